@@ -1,0 +1,61 @@
+# Entry points: `make test` (the README's test command), `make demo`,
+# `make bench`, `make fuzz`. Each sets itself up on a fresh machine.
+SHELL := /bin/bash
+.SHELLFLAGS := -eo pipefail -c
+.DEFAULT_GOAL := test
+
+VENV      := .venv
+PY        := $(VENV)/bin/python
+PIO       := $(VENV)/bin/pio
+PYTHON    ?= python3
+FUZZ_RUNS ?= 1000000
+# Short bounded fuzz run inside `make test`; `make fuzz` runs the full count.
+TEST_FUZZ_RUNS ?= 20000
+
+# PlatformIO: no telemetry, no update checks (nothing may touch the network).
+export PLATFORMIO_SETTING_ENABLE_TELEMETRY := no
+export PLATFORMIO_SETTING_CHECK_PLATFORMIO_INTERVAL := 3650
+export PLATFORMIO_SETTING_CHECK_PRUNE_SYSTEM_THRESHOLD := 0
+
+.PHONY: setup test test-native test-arm test-fuzz test-py demo bench fuzz clean
+
+build/.apt-stamp: tools/apt-packages.txt tools/setup_apt.sh
+	@bash tools/setup_apt.sh
+	@mkdir -p build && touch $@
+
+$(VENV)/.stamp: requirements.txt
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	@$(PY) -m pip install -q --disable-pip-version-check -r requirements.txt
+	@touch $@
+
+setup: build/.apt-stamp $(VENV)/.stamp
+
+test: setup
+	@$(MAKE) --no-print-directory test-native
+	@$(MAKE) --no-print-directory test-arm
+	@$(MAKE) --no-print-directory test-fuzz
+	@$(MAKE) --no-print-directory test-py
+
+test-native:
+	$(PIO) test -e native $(PIOFLAGS)
+
+test-arm:
+	bash tools/portability_gate.sh
+
+test-fuzz:
+	FUZZ_RUNS=$(TEST_FUZZ_RUNS) bash tools/fuzz.sh
+
+test-py:
+	$(PY) -m pytest -q hil host_tools tools
+
+demo: setup
+	$(PY) -m hil demo
+
+bench: setup
+	$(PY) tools/bench.py
+
+fuzz: setup
+	FUZZ_RUNS=$(FUZZ_RUNS) bash tools/fuzz.sh
+
+clean:
+	rm -rf build .pio/build
