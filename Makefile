@@ -36,8 +36,10 @@ test: setup
 	@$(MAKE) --no-print-directory test-fuzz
 	@$(MAKE) --no-print-directory test-py
 
+# Run without any network where we may (root): proves the build is offline.
+NONET := $(shell unshare -n true 2>/dev/null && echo "unshare -n")
 test-native:
-	$(PIO) test -e native $(PIOFLAGS)
+	$(NONET) $(PIO) test -e native $(PIOFLAGS)
 
 test-arm:
 	bash tools/portability_gate.sh
