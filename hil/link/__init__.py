@@ -1,0 +1,43 @@
+"""Wallbot link protocol, Python twin of lib/link (docs/link-protocol.md).
+
+codec:      frame encode/decode (COBS, CRC-32, HMAC-SHA-256), message classes, Reason, LinkError
+transport:  open_transport("serial:PORT_OR_URL" | "tcp:HOST:PORT" | "can:INTERFACE:CHANNEL") -> Transport
+can_map:    CAN segmentation of frames, mapped by hil/link/wallbot.dbc (cantools)
+"""
+from hil.link.codec import (
+    FLAG_MAC,
+    MAX_ENCODED,
+    MAX_PAYLOAD,
+    MAX_RAW,
+    MOTORS,
+    BATCH_MAX_POINTS,
+    BATCH_PERIOD_MS,
+    PARAM_RANGES,
+    VERSION,
+    Ack,
+    Auth,
+    ConfigGet,
+    ConfigSet,
+    ConfigValue,
+    Decoder,
+    Encoder,
+    FaultBit,
+    ForceBatch,
+    Frame,
+    ImuSample,
+    LinkError,
+    Message,
+    MsgType,
+    Param,
+    Ping,
+    Pong,
+    Reason,
+    ReplayWindow,
+    SafeHold,
+    State,
+    Telemetry,
+    is_command,
+)
+from hil.link.transport import Transport, open_transport
+
+__all__ = [name for name in dir() if not name.startswith("_")]
