@@ -1,0 +1,358 @@
+"""Rig configuration: TOML file -> validated, typed dataclasses.
+
+`load_rig_config(path)` is the one entry point. Every key is documented with
+its unit in docs/rig-config.md. Unknown keys are errors (they are usually
+typos), except the `[plant]` section, which belongs to the virtual rig (hil/)
+and is accepted and ignored here.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+N_WIRES = 5
+DEFAULT_RIG = Path(__file__).resolve().parent / "rigs" / "full_scale.toml"
+
+
+class RigConfigError(ValueError):
+    """A rig configuration file that cannot be used; the message names file, key and reason."""
+
+
+@dataclass(frozen=True)
+class FrameConfig:
+    mass_kg: float
+    inertia_zz_kg_m2: float
+    com_standoff_m: float          # COM distance from the anchor plane, +z
+    rotation_tolerance_deg: float  # rotation the tool holder absorbs, each way
+    outline_m: tuple[float, float, float, float]  # x_min, y_min, x_max, y_max around the COM
+
+    @property
+    def rotation_tolerance_rad(self) -> float:
+        return math.radians(self.rotation_tolerance_deg)
+
+
+@dataclass(frozen=True)
+class WallConfig:
+    width_m: float
+    height_m: float
+    friction_coefficient: float
+
+
+@dataclass(frozen=True)
+class TensionLimits:
+    min_n: float
+    max_n: float
+
+
+@dataclass(frozen=True)
+class WireConfig:
+    name: str
+    anchor_m: tuple[float, float, float]      # wall frame
+    attachment_m: tuple[float, float, float]  # frame coordinates, from the COM
+
+
+@dataclass(frozen=True)
+class WinchConfig:
+    supply_v: float
+    gear_ratio: float
+    drum_diameter_m: float
+    max_current_a: float
+    k_tau_n_per_a: float
+    stall_current_a: float
+    k_pwm_a_per_step: float
+    duty_max: int
+    unreel_current_a: float
+
+
+@dataclass(frozen=True)
+class CurrentSensorConfig:
+    sensitivity_v_per_a: float
+    supply_v: float
+    adc_bits: int
+
+
+@dataclass(frozen=True)
+class ControlConfig:
+    rate_hz: float
+    kp: float
+    ki: float
+    integral_clamp: float
+    filter_window: int
+    batch_points: int
+
+    @property
+    def dt_s(self) -> float:
+        return 1.0 / self.rate_hz
+
+
+@dataclass(frozen=True)
+class ImuConfig:
+    wire_imus: tuple[str, ...]
+    frame_imu: bool
+    wire_angle_sigma_rad: float
+    frame_rotation_sigma_rad: float
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    max_accel_m_s2: float
+    max_speed_m_s: float
+    max_angular_accel_rad_s2: float
+    max_angular_speed_rad_s: float
+    replan_hz: float
+    lead_ticks: int
+    position_tolerance_m: float
+    rotation_tolerance_deg: float
+    stop_speed_m_s: float
+    payout_speed_m_s: float
+    hold_kp_per_s2: float
+    hold_kd_per_s: float
+    process_accel_sigma_m_s2: float
+
+
+@dataclass(frozen=True)
+class RigConfig:
+    name: str
+    path: Path
+    frame: FrameConfig
+    wall: WallConfig
+    tension: TensionLimits
+    wires: tuple[WireConfig, ...]
+    winch: WinchConfig
+    current_sensor: CurrentSensorConfig
+    control: ControlConfig
+    imu: ImuConfig
+    planner: PlannerConfig
+    anchors: NDArray[np.float64] = field(repr=False, compare=False)      # (5, 3) m, wall frame
+    attachments: NDArray[np.float64] = field(repr=False, compare=False)  # (5, 3) m, frame coords
+
+    def wire_index(self, name: str) -> int:
+        for i, w in enumerate(self.wires):
+            if w.name == name:
+                return i
+        raise KeyError(f"no wire named {name!r} (wires: {', '.join(w.name for w in self.wires)})")
+
+    @property
+    def gravity_force_n(self) -> float:
+        return self.frame.mass_kg * GRAVITY_M_S2
+
+
+GRAVITY_M_S2 = 9.81
+
+
+class _Section:
+    """Reads one TOML table, remembering which keys were used so leftovers are reported."""
+
+    def __init__(self, path: Path, where: str, table: Any) -> None:
+        if not isinstance(table, dict):
+            raise RigConfigError(f"{path}: [{where}] must be a table")
+        self.path, self.where, self.table = path, where, table
+        self.used: set[str] = set()
+
+    def _fail(self, key: str, why: str) -> RigConfigError:
+        return RigConfigError(f"{self.path}: {self.where}.{key}: {why}")
+
+    def _get(self, key: str, default: Any) -> Any:
+        self.used.add(key)
+        if key in self.table:
+            return self.table[key]
+        if default is _REQUIRED:
+            raise self._fail(key, "missing")
+        return default
+
+    def number(self, key: str, *, positive: bool = False, non_negative: bool = False,
+               default: Any = None) -> float:
+        v = self._get(key, _REQUIRED if default is None else default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise self._fail(key, f"must be a finite number, got {v!r}")
+        if positive and v <= 0:
+            raise self._fail(key, f"must be > 0, got {v}")
+        if non_negative and v < 0:
+            raise self._fail(key, f"must be >= 0, got {v}")
+        return float(v)
+
+    def integer(self, key: str, *, minimum: int = 1, default: Any = None) -> int:
+        v = self._get(key, _REQUIRED if default is None else default)
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise self._fail(key, f"must be an integer, got {v!r}")
+        if v < minimum:
+            raise self._fail(key, f"must be >= {minimum}, got {v}")
+        return v
+
+    def string(self, key: str) -> str:
+        v = self._get(key, _REQUIRED)
+        if not isinstance(v, str) or not v:
+            raise self._fail(key, f"must be a non-empty string, got {v!r}")
+        return v
+
+    def boolean(self, key: str) -> bool:
+        v = self._get(key, _REQUIRED)
+        if not isinstance(v, bool):
+            raise self._fail(key, f"must be true or false, got {v!r}")
+        return v
+
+    def vector(self, key: str, n: int) -> tuple[float, ...]:
+        v = self._get(key, _REQUIRED)
+        if (not isinstance(v, list) or len(v) != n
+                or any(isinstance(e, bool) or not isinstance(e, (int, float)) or not math.isfinite(e)
+                       for e in v)):
+            raise self._fail(key, f"must be a list of {n} finite numbers, got {v!r}")
+        return tuple(float(e) for e in v)
+
+    def strings(self, key: str) -> tuple[str, ...]:
+        v = self._get(key, _REQUIRED)
+        if not isinstance(v, list) or not all(isinstance(e, str) for e in v):
+            raise self._fail(key, f"must be a list of strings, got {v!r}")
+        return tuple(v)
+
+    def done(self) -> None:
+        extra = sorted(set(self.table) - self.used)
+        if extra:
+            raise RigConfigError(f"{self.path}: [{self.where}]: unknown key(s) {', '.join(extra)}")
+
+
+_REQUIRED = object()
+_TOP_LEVEL = {"name", "frame", "wall", "tension", "wire", "winch", "current_sensor", "control",
+              "imu", "planner", "plant"}
+
+
+def load_rig_config(path: str | Path = DEFAULT_RIG) -> RigConfig:
+    """Load and validate a rig TOML file. Raises RigConfigError with a specific message."""
+    path = Path(path)
+    try:
+        with path.open("rb") as f:
+            data = tomllib.load(f)
+    except OSError as e:
+        raise RigConfigError(f"{path}: cannot read: {e.strerror}") from e
+    except tomllib.TOMLDecodeError as e:
+        raise RigConfigError(f"{path}: not valid TOML: {e}") from e
+    return parse_rig_config(data, path)
+
+
+def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> RigConfig:
+    """Validate an already-parsed TOML document (see load_rig_config)."""
+    unknown = sorted(set(data) - _TOP_LEVEL)
+    if unknown:
+        raise RigConfigError(f"{path}: unknown top-level key(s) {', '.join(unknown)}")
+    if not isinstance(data.get("name"), str) or not data["name"]:
+        raise RigConfigError(f"{path}: name: missing or not a string")
+
+    def section(key: str) -> _Section:
+        if key not in data:
+            raise RigConfigError(f"{path}: [{key}] section missing")
+        return _Section(path, key, data[key])
+
+    s = section("frame")
+    outline = s.vector("outline_m", 4)
+    frame = FrameConfig(s.number("mass_kg", positive=True), s.number("inertia_zz_kg_m2", positive=True),
+                        s.number("com_standoff_m", positive=True),
+                        s.number("rotation_tolerance_deg", non_negative=True),
+                        (outline[0], outline[1], outline[2], outline[3]))
+    s.done()
+    if not (outline[0] < 0.0 < outline[2] and outline[1] < 0.0 < outline[3]):
+        raise RigConfigError(f"{path}: frame.outline_m: must be [x_min, y_min, x_max, y_max] around"
+                             f" the COM (x_min < 0 < x_max, y_min < 0 < y_max), got {list(outline)}")
+    if frame.rotation_tolerance_deg >= 45.0:
+        raise RigConfigError(f"{path}: frame.rotation_tolerance_deg: must be < 45, got"
+                             f" {frame.rotation_tolerance_deg}")
+
+    s = section("wall")
+    wall = WallConfig(s.number("width_m", positive=True), s.number("height_m", positive=True),
+                      s.number("friction_coefficient", non_negative=True))
+    s.done()
+
+    s = section("tension")
+    tension = TensionLimits(s.number("min_n", positive=True), s.number("max_n", positive=True))
+    s.done()
+    if tension.min_n >= tension.max_n:
+        raise RigConfigError(f"{path}: tension: min_n ({tension.min_n}) must be below max_n"
+                             f" ({tension.max_n})")
+
+    raw_wires = data.get("wire")
+    if not isinstance(raw_wires, list) or len(raw_wires) != N_WIRES:
+        n = len(raw_wires) if isinstance(raw_wires, list) else 0
+        raise RigConfigError(f"{path}: [[wire]]: exactly {N_WIRES} wires required (M1..M5 in"
+                             f" motor order), found {n}")
+    wires: list[WireConfig] = []
+    for i, raw in enumerate(raw_wires):
+        s = _Section(path, f"wire[{i}]", raw)
+        name = s.string("name")
+        s.where = f"wire {name}"
+        anchor = s.vector("anchor_m", 3)
+        att = s.vector("attachment_m", 3)
+        s.done()
+        if not (outline[0] <= att[0] <= outline[2] and outline[1] <= att[1] <= outline[3]):
+            raise RigConfigError(f"{path}: wire {name}.attachment_m: ({att[0]}, {att[1]}) lies"
+                                 f" outside the frame outline {list(outline)}")
+        if frame.com_standoff_m + att[2] <= 0.0:
+            raise RigConfigError(f"{path}: wire {name}.attachment_m: z = {att[2]} puts the"
+                                 f" attachment behind the anchor plane (com_standoff_m ="
+                                 f" {frame.com_standoff_m})")
+        if anchor[2] != 0.0:
+            raise RigConfigError(f"{path}: wire {name}.anchor_m: z must be 0 (anchors lie in the"
+                                 f" anchor plane), got {anchor[2]}")
+        wires.append(WireConfig(name, (anchor[0], anchor[1], anchor[2]), (att[0], att[1], att[2])))
+    names = [w.name for w in wires]
+    if len(set(names)) != N_WIRES:
+        raise RigConfigError(f"{path}: [[wire]]: names must be unique, got {names}")
+    anchors = np.array([w.anchor_m for w in wires])
+    if len({(a[0], a[1]) for a in anchors}) != N_WIRES:
+        raise RigConfigError(f"{path}: [[wire]]: two wires share an anchor")
+
+    s = section("winch")
+    winch = WinchConfig(s.number("supply_v", positive=True), s.number("gear_ratio", positive=True),
+                        s.number("drum_diameter_m", positive=True),
+                        s.number("max_current_a", positive=True),
+                        s.number("k_tau_n_per_a", positive=True),
+                        s.number("stall_current_a", non_negative=True),
+                        s.number("k_pwm_a_per_step", positive=True), s.integer("duty_max"),
+                        s.number("unreel_current_a", positive=True))
+    s.done()
+
+    s = section("current_sensor")
+    sensor = CurrentSensorConfig(s.number("sensitivity_v_per_a", positive=True),
+                                 s.number("supply_v", positive=True), s.integer("adc_bits"))
+    s.done()
+
+    s = section("control")
+    control = ControlConfig(s.number("rate_hz", positive=True), s.number("kp", non_negative=True),
+                            s.number("ki", non_negative=True),
+                            s.number("integral_clamp", positive=True), s.integer("filter_window"),
+                            s.integer("batch_points"))
+    s.done()
+
+    s = section("imu")
+    imu = ImuConfig(s.strings("wire_imus"), s.boolean("frame_imu"),
+                    s.number("wire_angle_sigma_rad", positive=True, default=0.005),
+                    s.number("frame_rotation_sigma_rad", positive=True, default=0.005))
+    s.done()
+    for n in imu.wire_imus:
+        if n not in names:
+            raise RigConfigError(f"{path}: imu.wire_imus: {n!r} is not a wire (wires: {names})")
+
+    s = section("planner")
+    planner = PlannerConfig(
+        s.number("max_accel_m_s2", positive=True), s.number("max_speed_m_s", positive=True),
+        s.number("max_angular_accel_rad_s2", positive=True),
+        s.number("max_angular_speed_rad_s", positive=True), s.number("replan_hz", positive=True),
+        s.integer("lead_ticks", minimum=0), s.number("position_tolerance_m", positive=True),
+        s.number("rotation_tolerance_deg", positive=True), s.number("stop_speed_m_s", positive=True),
+        s.number("payout_speed_m_s", positive=True), s.number("hold_kp_per_s2", non_negative=True),
+        s.number("hold_kd_per_s", non_negative=True),
+        s.number("process_accel_sigma_m_s2", positive=True))
+    s.done()
+    if planner.replan_hz > control.rate_hz:
+        raise RigConfigError(f"{path}: planner.replan_hz ({planner.replan_hz}) cannot exceed"
+                             f" control.rate_hz ({control.rate_hz})")
+    if planner.lead_ticks >= control.batch_points:
+        raise RigConfigError(f"{path}: planner.lead_ticks ({planner.lead_ticks}) must be below"
+                             f" control.batch_points ({control.batch_points})")
+
+    return RigConfig(data["name"], path, frame, wall, tension, tuple(wires), winch, sensor, control,
+                     imu, planner, anchors, np.array([w.attachment_m for w in wires]))
