@@ -1,0 +1,256 @@
+/*
+ * Motor-controller core: five winch current loops at 100 Hz following the
+ * streamed force batches, with watchdog, fault detection and telemetry.
+ *
+ * Per motor and tick (10 ms, MC_TICK_S):
+ *   raw ADC -> saturation check (stuck sensor) -> adc_lut (V) -> current A
+ *   (over-current check on this unfiltered value) -> moving average ->
+ *   filtered current -> set-point from the force buffer -> motor_model target
+ *   -> PI on (target - filtered current in the drive direction) -> duty and
+ *   direction (docs/force-setpoints.md).
+ *
+ * Contexts: mc_core_tick / mc_core_run_tick run in the timer interrupt; all
+ * other functions run in the main (link) context, which the interrupt may
+ * preempt (the interrupt is never preempted by the main context: on an ESP32
+ * pin both to one core). Requests from the main context (safe-hold, config,
+ * zero calibration) are handed over through volatile words and take effect
+ * at the next tick. Telemetry is published with a sequence counter so a
+ * snapshot is never torn.
+ *
+ * States (values equal to the link's LINK_STATE_*):
+ *   IDLE      no batch yet; no drive.
+ *   RUNNING   following the active batch.
+ *   HOLDING   underrun: the last point is held for hold_ticks, then SAFE_HOLD.
+ *   SAFE_HOLD no drive (duty 0: the self-locking winches hold the wires).
+ *             Entered on underrun timeout, on link silence longer than
+ *             link_timeout_ticks while driving, or on command. A new batch
+ *             resumes it, except a commanded hold, which only
+ *             mc_core_safe_hold(mc, false) releases.
+ *   FAULT     a fault latched; no drive until mc_core_clear_faults.
+ * Faults (latched, per motor): over-current (|I| >= overcurrent_a for
+ * overcurrent_ticks ticks in a row), stuck sensor (raw at a rail for
+ * stuck_ticks), slack or broken wire (a tension of at least slack_force_n
+ * commanded, duty at least slack_duty_ratio times the model's duty for the
+ * target, yet the filtered current below slack_current_a for slack_ticks).
+ *
+ * Units: N, A, V, duty steps 0..254, ticks of 10 ms (uint32, wrap-safe).
+ * No heap; every buffer is fixed; mc_core_t is about 10 kB.
+ */
+#ifndef MC_CORE_H
+#define MC_CORE_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "adc_lut.h"
+#include "current_sensor.h"
+#include "force_buffer.h"
+#include "motor_model.h"
+#include "moving_avg.h"
+#include "pi_ctrl.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define MC_NUM_MOTORS   5u
+#define MC_BATCH_POINTS 100u
+#define MC_TICK_S       0.01f   /* control period, s */
+#define MC_NO_INDEX     0xFFFFu /* telemetry batch_index when no batch is active */
+
+typedef enum {
+    MC_STATE_IDLE = 0,
+    MC_STATE_RUNNING = 1,
+    MC_STATE_HOLDING = 2,
+    MC_STATE_SAFE_HOLD = 3,
+    MC_STATE_FAULT = 4
+} mc_state_t;
+
+/* fault_flags bits (equal to the link's LINK_FAULT_*): per motor m = 0..4 */
+#define MC_FAULT_OVERCURRENT(m)  (1ul << (0u + (m)))
+#define MC_FAULT_STUCK_SENSOR(m) (1ul << (5u + (m)))
+#define MC_FAULT_SLACK_WIRE(m)   (1ul << (10u + (m)))
+#define MC_FAULT_LATCHED_MASK    0x7FFFul       /* bits 0..14: faults (state FAULT) */
+/* why the controller is (or was last) in safe-hold; cleared when a batch resumes it */
+#define MC_FLAG_LINK_LOSS        (1ul << 15)
+#define MC_FLAG_UNDERRUN         (1ul << 16)
+#define MC_FLAG_COMMANDED_HOLD   (1ul << 17)
+
+typedef struct {
+    /* winch (full_scale.toml [winch]) */
+    float k_tau_n_per_a;       /* 77 */
+    float stall_current_a;     /* 2.0 */
+    float k_pwm_a_per_step;    /* 0.2606 */
+    uint8_t duty_max;          /* 254 */
+    float unreel_current_a;    /* 8.0 */
+    float max_current_a;       /* 145 */
+    /* tension ([tension]) */
+    float tension_max_n;       /* 3000: largest |set-point| accepted */
+    float tension_min_n;       /* 500: the planner's lower limit (informational) */
+    /* control ([control]) */
+    float kp;                  /* 0.0065 A per A of error */
+    float ki;                  /* 1.3072 A per (A s) */
+    float integral_clamp;      /* 100 (A) */
+    uint16_t filter_window;    /* 100 samples (1..MOVING_AVG_MAX_WINDOW) */
+    /* current sensor ([current_sensor]) */
+    float sensitivity_v_per_a; /* 0.040 */
+    float sensor_supply_v;     /* 3.3 */
+    uint16_t adc_max;          /* 4095 (12 bits) */
+    uint16_t rail_margin_counts; /* 8 */
+    /* watchdog and faults (ticks of 10 ms) */
+    uint32_t link_timeout_ticks;  /* 100 (1 s) without mc_core_feed_watchdog while driving */
+    uint32_t hold_ticks;          /* 50 (0.5 s) of holding the last point on underrun */
+    uint32_t max_lead_ticks;      /* 1000 (10 s): furthest start tick accepted ahead */
+    float overcurrent_a;          /* 41: about the sensor's full scale (3000 N needs 40.96 A) */
+    uint16_t overcurrent_ticks;   /* 3 */
+    uint16_t stuck_ticks;         /* 20 */
+    float slack_force_n;          /* 400 */
+    float slack_current_a;        /* 2.0 (the stall current) */
+    float slack_duty_ratio;       /* 2.0 */
+    uint16_t slack_ticks;         /* 100 */
+} mc_config_t;
+
+typedef enum {
+    MC_CONFIG_OK = 0,
+    MC_CONFIG_ERR_NULL,
+    MC_CONFIG_ERR_NON_FINITE,  /* a float field is NaN or infinite */
+    MC_CONFIG_ERR_WINCH,       /* winch/tension fields fail motor_model_config_valid */
+    MC_CONFIG_ERR_CONTROL,     /* gains or clamp negative, or window out of 1..128 */
+    MC_CONFIG_ERR_SENSOR,      /* sensor fields fail current_sensor_config_valid */
+    MC_CONFIG_ERR_TIMING,      /* a tick count of 0 where >= 1 is needed */
+    MC_CONFIG_ERR_FAULTS,      /* fault thresholds negative or zero */
+    MC_CONFIG_ERR_BUSY         /* refused while RUNNING or HOLDING (set it when not driving) */
+} mc_config_status_t;
+
+typedef enum {
+    MC_SUBMIT_OK = 0,
+    MC_SUBMIT_ERR_NULL,
+    MC_SUBMIT_ERR_LENGTH,      /* n_points not in 1..MC_BATCH_POINTS */
+    MC_SUBMIT_ERR_NON_FINITE,  /* a set-point is NaN or infinite */
+    MC_SUBMIT_ERR_RANGE,       /* |set-point| > tension_max_n */
+    MC_SUBMIT_ERR_START_PAST,  /* start_tick before the next tick */
+    MC_SUBMIT_ERR_START_FAR,   /* start_tick more than max_lead_ticks ahead */
+    MC_SUBMIT_ERR_STALE_ID,    /* batch_id not above the last accepted one */
+    MC_SUBMIT_ERR_BUSY,        /* a batch is waiting that starts before this one */
+    MC_SUBMIT_ERR_SAFE_HOLD,   /* a commanded safe-hold is active */
+    MC_SUBMIT_ERR_FAULT        /* a fault is latched */
+} mc_submit_status_t;
+
+typedef struct {
+    uint8_t duty[MC_NUM_MOTORS];     /* 0..duty_max */
+    int8_t direction[MC_NUM_MOTORS]; /* MOTOR_DIR_*: +1 reel in, -1 pay out, 0 no drive */
+} mc_outputs_t;
+
+typedef struct {
+    uint32_t tick;                        /* tick index of this snapshot */
+    uint8_t state;                        /* mc_state_t */
+    uint32_t fault_flags;                 /* MC_FAULT_* | MC_FLAG_* */
+    float current_a[MC_NUM_MOTORS];       /* filtered measured current, A (+ reel in) */
+    float target_current_a[MC_NUM_MOTORS];/* signed target current, A (- pay out) */
+    uint8_t duty[MC_NUM_MOTORS];
+    int8_t direction[MC_NUM_MOTORS];
+    float target_force_n[MC_NUM_MOTORS];  /* set-point, N (0 when none) */
+    uint32_t batch_id;                    /* active batch, 0 if none */
+    uint16_t batch_index;                 /* 0..99, MC_NO_INDEX if none */
+    uint32_t underruns;                   /* ticks without a fresh point, since init */
+    uint32_t rejected_batches;            /* submissions refused, since init */
+} mc_telemetry_t;
+
+typedef struct {
+    mc_config_t cfg;
+    motor_model_config_t model;
+    adc_lut_t lut;
+    current_sensor_t sensor[MC_NUM_MOTORS];
+    moving_avg_u16_t filter[MC_NUM_MOTORS];
+    pi_ctrl_f32_t pi[MC_NUM_MOTORS];
+    force_buffer_t buffer;
+    /* interrupt-owned state */
+    uint32_t tick;                        /* index of the next tick to run */
+    uint8_t state;
+    uint32_t fault_flags;
+    uint32_t hold_count;                  /* ticks spent HOLDING */
+    uint16_t overcurrent_count[MC_NUM_MOTORS];
+    uint16_t stuck_count[MC_NUM_MOTORS];
+    uint16_t slack_count[MC_NUM_MOTORS];
+    uint8_t mode[MC_NUM_MOTORS];          /* motor_mode_t of the last tick */
+    /* main-context state */
+    uint32_t last_batch_id;
+    bool have_batch_id;
+    uint32_t rejected_batches;
+    /* hand-over words, main -> interrupt */
+    volatile uint32_t feed_tick;          /* tick at the last valid frame */
+    volatile uint8_t hold_request;        /* 1 enter commanded hold, 2 release, 0 none */
+    volatile uint8_t hold_commanded;      /* interrupt: a commanded hold is in force */
+    volatile uint8_t clear_request;
+    volatile uint8_t zero_request;
+    volatile uint8_t config_pending;
+    mc_config_t pending_cfg;
+    /* telemetry, interrupt -> main */
+    volatile uint32_t telem_seq;          /* odd while being written */
+    mc_telemetry_t telem;
+} mc_core_t;
+
+/* The report's figures: the same as host_tools/rigs/full_scale.toml. */
+mc_config_t mc_config_default(void);
+
+/* Checks every field; MC_CONFIG_OK or the first reason found. */
+mc_config_status_t mc_config_validate(const mc_config_t *cfg);
+
+/* Starts the core in IDLE at tick 0 with a valid cfg (NULL: the default)
+ * and the ideal ADC line. Returns the validation result; on failure mc is
+ * unchanged. */
+mc_config_status_t mc_core_init(mc_core_t *mc, const mc_config_t *cfg);
+
+/* INTERRUPT, every 10 ms: five raw readings (counts) in, five duty and
+ * direction outputs out. Bounded time, no blocking. */
+void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outputs_t *out);
+
+/* INTERRUPT: mc_hal_read_adc -> mc_core_tick -> mc_hal_write_outputs. */
+void mc_core_run_tick(mc_core_t *mc);
+
+/* Validates a whole batch (n_points x 5 set-points, N; docs/force-setpoints.md)
+ * and publishes it to take effect at start_tick; a batch starting before a
+ * waiting one replaces it. Any rejection changes nothing but the rejection
+ * counter. */
+mc_submit_status_t mc_core_submit_batch(mc_core_t *mc, uint32_t batch_id, uint32_t start_tick,
+                                        uint16_t n_points, const float forces[][MC_NUM_MOTORS]);
+
+/* Called on every valid link frame: restarts the link watchdog. */
+void mc_core_feed_watchdog(mc_core_t *mc);
+
+/* Commanded safe-hold: hold true enters it (no drive, batches refused),
+ * false releases it (IDLE, batches accepted again). Effective next tick. */
+void mc_core_safe_hold(mc_core_t *mc, bool hold);
+
+/* Clears latched faults and flags; FAULT -> IDLE at the next tick. */
+void mc_core_clear_faults(mc_core_t *mc);
+
+/* Validates cfg and hands it to the interrupt, which applies it at the next
+ * tick (filters and PI states restart). Refused while RUNNING or HOLDING. */
+mc_config_status_t mc_core_set_config(mc_core_t *mc, const mc_config_t *cfg);
+
+/* Zero-offset calibration: at the next tick in IDLE, SAFE_HOLD or FAULT
+ * (no drive) with full filters, each sensor's filtered voltage becomes its
+ * zero (those outside the tolerance keep theirs). */
+void mc_core_calibrate_zero(mc_core_t *mc);
+
+/* Installs an ADC table image (adc_lut_deserialise); refused while driving
+ * (ADC_LUT_ERR_NULL is never returned for a valid mc). Not from the interrupt. */
+adc_lut_status_t mc_core_load_adc_table(mc_core_t *mc, const uint8_t *image, size_t len);
+
+/* Loads the image through mc_hal_storage_load and installs it as above;
+ * ADC_LUT_ERR_IMAGE_LENGTH if nothing is stored. Main context only. */
+adc_lut_status_t mc_core_load_adc_table_from_storage(mc_core_t *mc);
+
+/* Consistent telemetry snapshot of the last tick. Returns false if the
+ * interrupt kept rewriting it (after a few retries; *out then unchanged). */
+bool mc_core_get_telemetry(const mc_core_t *mc, mc_telemetry_t *out);
+
+/* Index of the next tick to run (the tick a batch submitted now could start at). */
+uint32_t mc_core_next_tick(const mc_core_t *mc);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* MC_CORE_H */

@@ -1,0 +1,74 @@
+/*
+ * Self-locking winch model: wire force set-point -> target current, and
+ * current command -> duty step and direction (docs/force-setpoints.md).
+ *
+ *   0 < F <= max_force_n : TENSION, forward,  I = stall_current_a + F / k_tau_n_per_a
+ *   F == 0               : HOLD, no drive (duty 0, the brake holds the length)
+ *   -max_force_n <= F < 0: PAYOUT, reverse at the fixed unreel_current_a
+ *   NaN, Inf, |F| > max  : invalid (motor_model_force_valid is false)
+ * Target currents are limited to max_current_a. duty = round(I / k_pwm),
+ * limited to 0..duty_max.
+ * Units: newtons, amperes, duty steps (0..254). No heap, O(1).
+ */
+#ifndef MOTOR_MODEL_H
+#define MOTOR_MODEL_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define MOTOR_MODEL_DUTY_LIMIT 254u /* the H-bridge's largest duty step */
+
+typedef enum {
+    MOTOR_MODE_HOLD = 0,    /* F == 0: no drive */
+    MOTOR_MODE_TENSION = 1, /* F > 0: pull forward (reel in) */
+    MOTOR_MODE_PAYOUT = 2   /* F < 0: drive backwards (pay out) */
+} motor_mode_t;
+
+/* Drive direction, as in telemetry: +1 reel in, -1 pay out, 0 no drive. */
+#define MOTOR_DIR_REEL_IN   ((int8_t)1)
+#define MOTOR_DIR_PAY_OUT   ((int8_t)-1)
+#define MOTOR_DIR_NONE      ((int8_t)0)
+
+typedef struct {
+    float k_tau_n_per_a;     /* 77 N/A above the stall current */
+    float stall_current_a;   /* 2 A */
+    float k_pwm_a_per_step;  /* 0.2606 A per duty step */
+    uint8_t duty_max;        /* 254 */
+    float unreel_current_a;  /* 8 A */
+    float max_current_a;     /* 145 A */
+    float max_force_n;       /* 3000 N: largest |F| accepted */
+} motor_model_config_t;
+
+typedef struct {
+    motor_mode_t mode;
+    int8_t dir;              /* MOTOR_DIR_* */
+    float current_a;         /* target current magnitude, A (0 in HOLD) */
+} motor_target_t;
+
+/* The report's winch (full_scale.toml [winch], [tension] max). */
+motor_model_config_t motor_model_config_default(void);
+
+/* True if all fields are finite, k_tau > 0, stall >= 0, k_pwm > 0,
+ * 1 <= duty_max <= 254, 0 <= unreel <= max_current, max_current > 0,
+ * max_force > 0 and stall + max_force / k_tau <= max_current. */
+bool motor_model_config_valid(const motor_model_config_t *cfg);
+
+/* True if force_n is finite and |force_n| <= max_force_n. */
+bool motor_model_force_valid(const motor_model_config_t *cfg, float force_n);
+
+/* Mode, direction and target current for a set-point already accepted by
+ * motor_model_force_valid (an invalid one gives HOLD). */
+motor_target_t motor_model_target(const motor_model_config_t *cfg, float force_n);
+
+/* Duty step for a current command magnitude in A: round(I / k_pwm) limited
+ * to 0..duty_max; negative or non-finite gives 0. */
+uint8_t motor_model_duty(const motor_model_config_t *cfg, float current_a);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* MOTOR_MODEL_H */

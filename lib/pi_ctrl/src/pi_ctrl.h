@@ -1,0 +1,69 @@
+/*
+ * Discrete PI controller, fixed period, single precision.
+ *
+ * Form (forward Euler, as MATLAB's discrete PID with Ts):
+ *     e[k]  = setpoint - measured
+ *     I[k]  = clamp(I[k-1] + ki * ts_s * e[k], integral_min, integral_max)
+ *     u[k]  = clamp(kp * e[k] + I[k], out_min, out_max)
+ * Anti-windup: the integral is clamped (the report's +-100) and is also not
+ * advanced while the output is saturated in the direction of the error
+ * (conditional integration), so leaving saturation never waits for the
+ * integral to unwind.
+ * Units: the caller's. In mc_core e is in amperes and u is a current command
+ * in amperes (duty = u / k_pwm, docs/force-setpoints.md).
+ * State lives in the caller's pi_ctrl_f32_t; no heap, no blocking, O(1).
+ */
+#ifndef PI_CTRL_H
+#define PI_CTRL_H
+
+#include <stdbool.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    float kp;            /* proportional gain, output units per error unit */
+    float ki;            /* integral gain, output units per (error unit * s) */
+    float ts_s;          /* fixed period, s (> 0) */
+    float integral_min;  /* integral clamp, output units (<= 0 <= integral_max) */
+    float integral_max;
+    float out_min;       /* output limits, output units (out_min < out_max) */
+    float out_max;
+} pi_ctrl_config_f32_t;
+
+typedef struct {
+    pi_ctrl_config_f32_t cfg;
+    float integral;      /* I[k-1], output units */
+    float out;           /* last output u[k-1], output units */
+} pi_ctrl_f32_t;
+
+/* The report's controller: kp 0.0065, ki 1.3072 (discrete, ts 0.01 s),
+ * integral clamped to +-100, output limited to +-100. */
+pi_ctrl_config_f32_t pi_ctrl_config_default_f32(void);
+
+/* True if every field is finite, ts_s > 0, kp >= 0, ki >= 0,
+ * integral_min <= 0 <= integral_max and out_min < out_max. */
+bool pi_ctrl_config_valid_f32(const pi_ctrl_config_f32_t *cfg);
+
+/* Copies a valid cfg and zeroes the state. Returns false (pi unchanged) if
+ * pi or cfg is NULL or cfg is invalid. */
+bool pi_ctrl_init_f32(pi_ctrl_f32_t *pi, const pi_ctrl_config_f32_t *cfg);
+
+/* One period: returns u[k] (output units) for setpoint and measured (error
+ * units). A non-finite input changes nothing and returns the last output. */
+float pi_ctrl_step_f32(pi_ctrl_f32_t *pi, float setpoint, float measured);
+
+/* Zeroes the integral and the last output (a cold start). */
+void pi_ctrl_reset_f32(pi_ctrl_f32_t *pi);
+
+/* Bumpless restart: sets the integral so that the next step with error
+ * error_now returns output_now (clamped to the limits), i.e. the controller
+ * takes over from whatever drove the plant without a jump. Non-finite
+ * arguments change nothing. */
+void pi_ctrl_restart_f32(pi_ctrl_f32_t *pi, float output_now, float error_now);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* PI_CTRL_H */
