@@ -1,0 +1,106 @@
+"""Sensor models of the virtual rig: Hall current sensors read by the ESP32 ADC, and IMUs.
+
+Deliberately written apart from lib/current_sensor and lib/wire_angle (the
+firmware's inverse models): the duplicates check may point at the shared
+physics; that duplication is intended, so a modelling error on one side shows
+up as error instead of cancelling out.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from hil.plant.params import GRAVITY_M_S2, PlantParams
+
+
+def _softplus(x: np.ndarray) -> np.ndarray:
+    return np.logaddexp(0.0, x)
+
+
+class CurrentSensors:
+    """Five bidirectional Hall sensors (zero at half supply) into the 12-bit ESP32 ADC.
+
+    The ADC transfer is the ESP32's well-known shape at 11 dB attenuation:
+    a dead zone near 0 V, a linear middle and a compression towards full
+    scale near 3.3 V, modelled as a smooth double knee
+    V_eff = w_lo*sp((V-v_lo)/w_lo) - w_hi*sp((V-v_hi)/w_hi), counts = full * V_eff / (v_hi - v_lo),
+    with per-channel knee positions (seeded), Gaussian noise and quantisation.
+    """
+
+    def __init__(self, params: PlantParams, rng: np.random.Generator) -> None:
+        told, section, truth = params.told, params.plant, params.truth
+        self._rng = rng
+        self._v_per_a = told.sensor_v_per_a
+        self._supply = told.sensor_supply_v
+        self._full = float((1 << told.adc_bits) - 1)
+        self._v_lo = truth.adc_knee_low_v
+        self._v_hi = truth.adc_knee_high_v
+        self._w_lo = section.adc_knee_low_width_v
+        self._w_hi = section.adc_knee_high_width_v
+        self._offset = truth.sensor_offset_v
+        self._noise = section.adc_noise_counts
+        self.stuck: dict[int, int] = {}   # channel -> raw count it is stuck at (fault injection)
+
+    def adc_counts_from_volts(self, volts: np.ndarray) -> np.ndarray:
+        """Noise-free ADC transfer (float counts) for pin voltages (V), shape (5,) or (n, 5)."""
+        v = np.asarray(volts, dtype=float)
+        v_eff = self._w_lo * _softplus((v - self._v_lo) / self._w_lo) - self._w_hi * _softplus(
+            (v - self._v_hi) / self._w_hi)
+        return np.clip(self._full * v_eff / (self._v_hi - self._v_lo), 0.0, self._full)
+
+    def pin_volts(self, current_a: np.ndarray) -> np.ndarray:
+        """Hall sensor output (V) for motor currents (A, + = reel in), clipped at its rails."""
+        v = 0.5 * self._supply + self._offset + self._v_per_a * np.asarray(current_a, dtype=float)
+        return np.clip(v, 0.0, self._supply)
+
+    def read(self, current_a: np.ndarray) -> np.ndarray:
+        """Raw 12-bit counts (uint16, (5,)) the firmware's ADC reads for these currents."""
+        counts = self.adc_counts_from_volts(self.pin_volts(current_a))
+        if self._noise > 0.0:
+            counts = counts + self._rng.normal(0.0, self._noise, counts.shape)
+        raw = np.clip(np.rint(counts), 0.0, self._full).astype(np.uint16)
+        for ch, value in self.stuck.items():
+            raw[ch] = value
+        return raw
+
+
+def wire_sensor_axes(direction: np.ndarray) -> np.ndarray:
+    """Nominal axes (rows x, y, z, wall frame) of an IMU riding on a wire.
+
+    x along the wire towards its anchor; z the wall normal made orthogonal to
+    x (out of the wall); y = z cross x completes the right-handed frame.
+    """
+    x = np.asarray(direction, dtype=float)
+    x = x / np.linalg.norm(x)
+    z = np.array([-x[2] * x[0], -x[2] * x[1], 1.0 - x[2] * x[2]])
+    z /= np.linalg.norm(z)
+    y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
+    return np.array([x, y, z])
+
+
+def frame_sensor_axes(theta: float) -> np.ndarray:
+    """Nominal axes (rows, wall frame) of the frame-centre IMU: the frame's x, y and the wall normal."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+class Imus:
+    """IMU 0 on the first named wire, IMU 1 on the second, IMU 2 at the frame centre.
+
+    Each reads specific force (acceleration minus gravity, in g) in its own
+    axes: nominal axes rotated by the seeded mounting error, plus bias and noise.
+    """
+
+    def __init__(self, params: PlantParams, rng: np.random.Generator) -> None:
+        self._rng = rng
+        self._mount = params.truth.imu_mount          # (3, 3, 3)
+        self._bias = params.truth.imu_bias_g          # (3, 3)
+        self._noise = params.plant.imu_noise_g
+
+    def read(self, axes: np.ndarray, accel_m_s2: np.ndarray) -> np.ndarray:
+        """Accelerometer vectors (3, 3) in g for nominal sensor axes (3, 3, 3) and accelerations (3, 3) m/s^2."""
+        specific = (accel_m_s2 + np.array([0.0, GRAVITY_M_S2, 0.0])) / GRAVITY_M_S2   # (3, 3) wall frame
+        true_axes = self._mount @ axes                                               # mounting error
+        out = (true_axes @ specific[:, :, None])[:, :, 0] + self._bias
+        if self._noise > 0.0:
+            out = out + self._rng.normal(0.0, self._noise, out.shape)
+        return out.astype(np.float32)

@@ -1,0 +1,184 @@
+"""Motion controller: re-planned feedforward batches of wire set-points.
+
+Transport-free: `MotionController.update(estimate, now_tick)` returns a Batch
+(start_tick, float32 (n_points, 5) set-points in newtons) or None when no new
+batch is due; the caller encodes and sends it (hil/link). Set-points follow
+docs/force-setpoints.md: a wire that shortens gets its planned tension (the
+winch reels in while its pull exceeds the tension); a wire that lengthens
+needs pay-out commands (negative set-points) because the winch self-locks, and
+the share of its 10 ms points carrying pay-out sets its pay-out rate.
+
+Feedback: every batch is re-planned from the current estimate (pose and
+velocity, extrapolated to the tick where the batch takes effect), and each
+wire's pay-out count comes from the planned length minus the length at that
+estimate, so a wire that paid out too little gets more pulses next batch.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .config import RigConfig
+from .estimation import PoseEstimate
+from .kinematics import wire_lengths
+from .planner import (InfeasibleMoveError, Move, Samples, best_rotation, describe_pose, plan_move,
+                      sample_motion, solve_points)
+from .trajectory import Trajectory, TrajectoryError, plan_trajectory, rest_state
+
+F64 = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Batch:
+    """One batch for the motor controller; point k applies at tick start_tick + k."""
+    start_tick: int
+    setpoints: NDArray[np.float32]   # (n_points, 5) N; < 0 means pay out
+    mode: str                        # "move" or "hold"
+    tensions: F64                    # (n_points, 5) planned tensions, N
+    poses: F64                       # (n_points, 3) planned poses
+    payout_points: NDArray[np.int64]  # (5,) how many points of each wire carry pay-out
+    message: str = ""
+
+
+def payout_pulses(lengths: F64, start_length: F64, step_m: float) -> NDArray[np.bool_]:
+    """Pulse-density pay-out: which points of each wire carry a pay-out command.
+
+    lengths: (n + 1, 5) planned wire lengths at the batch points and one beyond;
+    start_length: (5,) length at the estimate. Point k pays out when the pulses
+    so far (each worth step_m) fall short of the lengthening needed by point k + 1.
+    """
+    need = np.maximum.accumulate(np.maximum(lengths[1:] - start_length[None, :], 0.0), axis=0)
+    count = np.floor(need / step_m + 0.5)          # pulses due by the end of each point
+    return np.diff(np.vstack([np.zeros((1, lengths.shape[1])), count]), axis=0) > 0
+
+
+class MotionController:
+    """Plans a move to a goal and turns it into batches at `replan_hz` (default from the rig)."""
+
+    def __init__(self, rig: RigConfig, replan_hz: float | None = None) -> None:
+        hz = rig.planner.replan_hz if replan_hz is None else replan_hz
+        if not (0.0 < hz <= rig.control.rate_hz):
+            raise ValueError(f"replan_hz must be in (0, {rig.control.rate_hz}], got {hz}")
+        self.rig = rig
+        self.replan_ticks = max(1, int(round(rig.control.rate_hz / hz)))
+        self.move: Move | None = None
+        self.goal: F64 | None = None
+        self.holding = True
+        self._next_tick: int | None = None
+        self._last: Batch | None = None
+        self._last_accel: F64 | None = None  # (n_points, 3) planned accelerations of _last
+
+    # -- goals -------------------------------------------------------------------------------
+    def set_goal(self, estimate: PoseEstimate, x: float, y: float,
+                 rotation: float | None = None) -> Move:
+        """Plan and check the whole move from the estimate; raises InfeasibleMoveError (goal
+        outside the wrench-feasible workspace, or a point on the way that fails) and then keeps
+        the previous goal."""
+        start = np.vstack([estimate.pose, estimate.velocity, np.zeros(3)])
+        move = plan_move(self.rig, start, x, y, rotation)
+        self.move, self.goal, self.holding, self._next_tick = move, move.goal, False, None
+        return move
+
+    def at_goal(self, estimate: PoseEstimate) -> bool:
+        if self.goal is None:
+            return True
+        pl = self.rig.planner
+        return bool(np.hypot(*(estimate.pose[:2] - self.goal[:2])) <= pl.position_tolerance_m
+                    and abs(estimate.pose[2] - self.goal[2]) <= np.radians(pl.rotation_tolerance_deg)
+                    and np.hypot(*estimate.velocity[:2]) <= pl.stop_speed_m_s)
+
+    # -- the loop ----------------------------------------------------------------------------
+    def update(self, estimate: PoseEstimate, now_tick: int) -> Batch | None:
+        """Next batch if one is due at now_tick (every replan_ticks), else None."""
+        if self._next_tick is not None and now_tick < self._next_tick:
+            return None
+        self._next_tick = now_tick + self.replan_ticks
+        rig = self.rig
+        start_tick = now_tick + rig.planner.lead_ticks
+        lead_s = (start_tick - estimate.tick) * rig.control.dt_s
+        p0 = estimate.pose + estimate.velocity * lead_s
+        if self.goal is not None and not self.holding and self.at_goal(estimate):
+            self.holding = True
+        elif self.goal is not None and self.holding and not self._within(estimate, 2.0):
+            self.holding = False               # pushed away from the goal: move back
+        if self.goal is None or self.holding:
+            batch = self._hold(start_tick, estimate.pose, "at goal" if self.goal is not None else "no goal")
+        else:
+            batch = self._move(start_tick, p0, estimate.velocity)
+        self._last = batch
+        return batch
+
+    def _within(self, estimate: PoseEstimate, factor: float) -> bool:
+        assert self.goal is not None
+        return bool(np.hypot(*(estimate.pose[:2] - self.goal[:2]))
+                    <= factor * self.rig.planner.position_tolerance_m)
+
+    def _hold(self, start_tick: int, pose: F64, why: str) -> Batch:
+        n = self.rig.control.batch_points
+        sol = solve_points(self.rig, pose)
+        if not sol.feasible[0]:
+            rot, _ = best_rotation(self.rig, pose[None, :2])
+            raise InfeasibleMoveError(f"cannot hold at {describe_pose(pose)}: no tensions in the"
+                                      f" limits; feasible rotation there: "
+                                      f"{'none' if np.isnan(rot[0]) else f'{np.degrees(rot[0]):+.2f} deg'}")
+        t = np.repeat(sol.tensions, n, axis=0)
+        self._last_accel = np.zeros((n, 3))
+        return Batch(start_tick, t.astype(np.float32), "hold", t, np.repeat(pose[None], n, axis=0),
+                     np.zeros(5, dtype=np.int64), why)
+
+    def _start_accel(self, start_tick: int) -> F64:
+        """Planned acceleration of the previous batch at start_tick (continuity), else zero."""
+        if self._last is None or self._last_accel is None or self._last.mode != "move":
+            return np.zeros(3)
+        k = start_tick - self._last.start_tick
+        return self._last_accel[k].copy() if 0 <= k < len(self._last_accel) else np.zeros(3)
+
+    def _replan(self, p0: F64, v0: F64, a0: F64) -> Trajectory:
+        assert self.goal is not None
+        pl = self.rig.planner
+        a_max = np.array([pl.max_accel_m_s2, pl.max_accel_m_s2, pl.max_angular_accel_rad_s2])
+        v_max = np.array([pl.max_speed_m_s, pl.max_speed_m_s, pl.max_angular_speed_rad_s])
+        try:
+            return plan_trajectory(np.vstack([p0, v0, a0]), rest_state(self.goal), a_max, v_max)
+        except TrajectoryError:
+            # The estimate's velocity or the carried acceleration exceeds what the limits
+            # allow (noise, a push): restart the profile from a clipped velocity.
+            v = np.clip(v0, -0.95 * v_max, 0.95 * v_max)
+            return plan_trajectory(np.vstack([p0, v, np.zeros(3)]), rest_state(self.goal), a_max, v_max)
+
+    def _move(self, start_tick: int, p0: F64, v0: F64) -> Batch:
+        rig, n, dt = self.rig, self.rig.control.batch_points, self.rig.control.dt_s
+        traj = self._replan(p0, v0, self._start_accel(start_tick))
+        t = np.arange(n + 1) * dt
+        profile = self.move.profile if self.move is not None else None
+        smp = sample_motion(traj, t, profile, dt)
+        sol = solve_points(rig, smp.poses[:n], smp.accels[:n])
+        message = ""
+        if not np.all(sol.feasible):
+            # Off the checked path: move the failing points to their nearest feasible rotation.
+            bad = ~sol.feasible
+            rot, _ = best_rotation(rig, smp.poses[:n][bad, :2], smp.accels[:n][bad],
+                                   near=smp.poses[:n][bad, 2])
+            if np.any(np.isnan(rot)):
+                k = int(np.argmax(bad))
+                raise InfeasibleMoveError(f"re-plan from {describe_pose(p0)} fails at t ="
+                                          f" {smp.times[k]:.2f} s, pose {describe_pose(smp.poses[k])}:"
+                                          " no rotation in the tolerance is wrench-feasible")
+            smp.poses[np.flatnonzero(bad), 2] = rot
+            sol = solve_points(rig, smp.poses[:n], smp.accels[:n])
+            message = f"rotation adjusted at {int(bad.sum())} points"
+            if not np.all(sol.feasible):
+                raise InfeasibleMoveError(f"re-plan from {describe_pose(p0)}: {int((~sol.feasible).sum())}"
+                                          " points stay infeasible after the rotation adjustment")
+        lengths = wire_lengths(rig, smp.poses)
+        pulses = payout_pulses(lengths, wire_lengths(rig, p0), rig.planner.payout_speed_m_s * dt)
+        setpoints = np.where(pulses, -sol.tensions, sol.tensions).astype(np.float32)
+        self._last_accel = smp.accels[:n]
+        return Batch(start_tick, setpoints, "move", sol.tensions, smp.poses[:n],
+                     pulses.sum(axis=0).astype(np.int64), message)
+
+    @property
+    def samples(self) -> Samples | None:
+        return None if self.move is None else self.move.samples

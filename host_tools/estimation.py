@@ -1,0 +1,189 @@
+"""Pose from IMU wire angles: two-wire intersection, least squares, and a Kalman filter.
+
+Measurements: each wire IMU gives its wire's direction in the wall plane as an
+angle theta_i = atan2(u_y, u_x) of the wire from the frame towards its anchor
+(rad, wall frame); the frame IMU gives the frame rotation about the wall normal
+(rad). Missing wires are NaN. Degenerate geometry raises DegenerateGeometryError
+instead of returning a number.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .config import RigConfig
+from .kinematics import attachment_points, rotated_attachments
+
+F64 = NDArray[np.float64]
+
+_MIN_CROSSING_SIN = np.sin(np.radians(2.0))   # two wires closer than 2 deg: no usable crossing
+_MAX_CONDITION = 1e10                          # least-squares normal matrix condition limit
+
+
+class DegenerateGeometryError(ValueError):
+    """The measurements do not determine the pose (parallel wires, too few angles...)."""
+
+
+def wire_plane_angles(rig: RigConfig, pose: ArrayLike) -> F64:
+    """Measurement model: in-plane angle of every wire, frame -> anchor, at a pose: (5,) rad."""
+    v = rig.anchors[:, :2] - attachment_points(rig, pose)[..., :2]
+    return np.arctan2(v[..., 1], v[..., 0])
+
+
+def _wrap(a: F64) -> F64:
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def _check_angles(rig: RigConfig, angles: ArrayLike) -> F64:
+    th = np.asarray(angles, dtype=np.float64)
+    if th.shape != (len(rig.wires),):
+        raise ValueError(f"wire angles must have shape ({len(rig.wires)},) with NaN for wires"
+                         f" without an IMU, got {th.shape}")
+    if np.any(np.isinf(th)):
+        raise ValueError("wire angles must be finite or NaN (missing)")
+    return th
+
+
+def two_wire_intersection(rig: RigConfig, angles: ArrayLike, rotation_rad: float,
+                          wires: tuple[str, str] | None = None) -> F64:
+    """The report's estimate (chapter 4.2): cross two wire lines at a known rotation.
+
+    Each wire's attachment point lies on the line through its anchor along
+    -direction; shifting both lines by the rotated attachment offsets makes them
+    cross at the COM. wires: the two wire names (default: the rig's first two
+    wire IMUs). Returns pose (x, y, rotation).
+    """
+    th = _check_angles(rig, angles)
+    if not np.isfinite(rotation_rad):
+        raise DegenerateGeometryError("two-wire intersection needs the frame rotation (frame IMU)")
+    names = wires if wires is not None else tuple(rig.imu.wire_imus[:2])
+    if len(names) != 2:
+        raise DegenerateGeometryError(f"two-wire intersection needs two wire IMUs, rig has"
+                                      f" {list(rig.imu.wire_imus)}")
+    i, j = (rig.wire_index(n) for n in names)
+    if not (np.isfinite(th[i]) and np.isfinite(th[j])):
+        raise DegenerateGeometryError(f"no angle for wire {names[0] if np.isnan(th[i]) else names[1]}")
+    pose0 = np.array([0.0, 0.0, rotation_rad])
+    r = rotated_attachments(rig, pose0)[:, :2]
+    di = np.array([np.cos(th[i]), np.sin(th[i])])
+    dj = np.array([np.cos(th[j]), np.sin(th[j])])
+    cross = di[0] * dj[1] - di[1] * dj[0]
+    if abs(cross) < _MIN_CROSSING_SIN:
+        raise DegenerateGeometryError(f"wires {names[0]} and {names[1]} are within 2 deg of parallel"
+                                      f" ({np.degrees(th[i]):.2f} vs {np.degrees(th[j]):.2f} deg):"
+                                      " their crossing point is undetermined")
+    # c = a_i - r_i - s_i d_i = a_j - r_j - s_j d_j  ->  s_i d_i - s_j d_j = b
+    b = (rig.anchors[i, :2] - r[i]) - (rig.anchors[j, :2] - r[j])
+    s = np.linalg.solve(np.column_stack([di, -dj]), b)
+    if np.any(s <= 0.0):
+        raise DegenerateGeometryError(f"wire angles of {names[0]} and {names[1]} cross behind an"
+                                      " anchor: inconsistent measurements")
+    c = rig.anchors[i, :2] - r[i] - s[0] * di
+    return np.array([c[0], c[1], rotation_rad])
+
+
+@dataclass(frozen=True)
+class PoseFix:
+    pose: F64         # (3,) x m, y m, rotation rad
+    covariance: F64   # (3, 3)
+    rms_residual: float  # of the normalised residuals (about 1 when the noise model is right)
+
+
+def least_squares_pose(rig: RigConfig, angles: ArrayLike, rotation_rad: float = float("nan"),
+                       initial: ArrayLike | None = None) -> PoseFix:
+    """Weighted least squares over every available wire angle plus the frame rotation.
+
+    Gauss-Newton from `initial` (default: the two-wire intersection if available,
+    else the wall centre). Weights from imu.wire_angle_sigma_rad and
+    imu.frame_rotation_sigma_rad. Raises DegenerateGeometryError when fewer than
+    three independent measurements constrain (x, y, rotation).
+    """
+    th = _check_angles(rig, angles)
+    have = np.isfinite(th)
+    use_rot = bool(np.isfinite(rotation_rad))
+    if have.sum() + use_rot < 3:
+        raise DegenerateGeometryError(f"{int(have.sum())} wire angle(s)"
+                                      f"{' and the rotation' if use_rot else ''} cannot fix 3 unknowns")
+    if initial is not None:
+        x = np.asarray(initial, dtype=np.float64).copy()
+    else:
+        try:
+            x = two_wire_intersection(rig, th, rotation_rad)
+        except DegenerateGeometryError:
+            x = np.array([rig.wall.width_m / 2, rig.wall.height_m / 2,
+                          rotation_rad if use_rot else 0.0])
+    sig_w, sig_r = rig.imu.wire_angle_sigma_rad, rig.imu.frame_rotation_sigma_rad
+    a = rig.anchors[have, :2]
+    for _ in range(30):
+        q = rotated_attachments(rig, x)[have, :2]
+        v = a - (x[:2] + q)
+        n2 = np.einsum("ij,ij->i", v, v)
+        res = _wrap(th[have] - np.arctan2(v[:, 1], v[:, 0])) / sig_w
+        # d theta / d(cx, cy, rot) = (v_y, -v_x, -(v . q)) / |v|^2; residual Jacobian is its negative
+        jac = -np.column_stack([v[:, 1], -v[:, 0], -np.einsum("ij,ij->i", v, q)]) / n2[:, None] / sig_w
+        if use_rot:
+            res = np.append(res, _wrap(np.array([rotation_rad - x[2]]))[0] / sig_r)
+            jac = np.vstack([jac, [0.0, 0.0, -1.0 / sig_r]])
+        normal = jac.T @ jac
+        if np.linalg.cond(normal) > _MAX_CONDITION:
+            raise DegenerateGeometryError("wire angles and rotation do not determine the pose"
+                                          " (near-parallel wires at this position)")
+        step = np.linalg.solve(normal, -jac.T @ res)
+        x = x + step
+        if np.max(np.abs(step)) < 1e-12:
+            break
+    return PoseFix(x, np.linalg.inv(normal), float(np.sqrt(np.mean(res ** 2))))
+
+
+@dataclass(frozen=True)
+class PoseEstimate:
+    """What the controller consumes: pose and velocity at a controller tick."""
+    pose: F64       # (3,) m, m, rad
+    velocity: F64   # (3,) m/s, m/s, rad/s
+    tick: int       # controller tick (10 ms) the estimate refers to
+    covariance: F64 = field(default_factory=lambda: np.zeros((6, 6)))
+
+
+class PoseKalmanFilter:
+    """Constant-velocity Kalman filter over (x, y, rot, vx, vy, omega), driven by the commanded
+    acceleration and corrected by least-squares pose fixes."""
+
+    def __init__(self, rig: RigConfig, fix: PoseFix, tick: int) -> None:
+        self.rig = rig
+        self.x = np.concatenate([fix.pose, np.zeros(3)])
+        self.p = np.zeros((6, 6))
+        self.p[:3, :3] = fix.covariance
+        self.p[3:, 3:] = np.eye(3) * (2.0 * rig.planner.max_speed_m_s) ** 2
+        self.tick = tick
+
+    def predict(self, tick: int, accel: ArrayLike | None = None) -> None:
+        """Advance to `tick` with the commanded acceleration (m/s^2, m/s^2, rad/s^2; default 0)."""
+        if tick < self.tick:
+            raise ValueError(f"cannot predict backwards (tick {tick} < {self.tick})")
+        dt = (tick - self.tick) * self.rig.control.dt_s
+        a = np.zeros(3) if accel is None else np.asarray(accel, dtype=np.float64)
+        f = np.eye(6)
+        f[:3, 3:] = np.eye(3) * dt
+        self.x = f @ self.x + np.concatenate([0.5 * dt * dt * a, dt * a])
+        q1 = self.rig.planner.process_accel_sigma_m_s2 ** 2
+        q = np.block([[np.eye(3) * dt ** 4 / 4, np.eye(3) * dt ** 3 / 2],
+                      [np.eye(3) * dt ** 3 / 2, np.eye(3) * dt ** 2]]) * q1
+        self.p = f @ self.p @ f.T + q
+        self.tick = tick
+
+    def update(self, fix: PoseFix) -> None:
+        """Correct with a pose fix taken at the filter's current tick."""
+        h = np.zeros((3, 6))
+        h[:, :3] = np.eye(3)
+        innov = fix.pose - self.x[:3]
+        innov[2] = _wrap(np.array([innov[2]]))[0]
+        s = self.p[:3, :3] + fix.covariance
+        k = np.linalg.solve(s, h @ self.p).T
+        self.x = self.x + k @ innov
+        self.p = (np.eye(6) - k @ h) @ self.p
+
+    @property
+    def estimate(self) -> PoseEstimate:
+        return PoseEstimate(self.x[:3].copy(), self.x[3:].copy(), self.tick, self.p.copy())

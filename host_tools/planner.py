@@ -1,0 +1,225 @@
+"""Wrench-feasible motion: rotation choice, trajectory checks, and move planning.
+
+Orientation is a resource: a goal is (x, y) with the rotation free within
++-frame.rotation_tolerance_deg unless the caller fixes it. The planner picks the
+rotation with the lowest peak tension, plans the quintic, and checks every
+10 ms point (gravity plus inertia) for a tension distribution inside the
+limits. When points fail it replaces the rotation profile along the path by the
+feasible rotation nearest the straight interpolation, then stretches the
+duration; if points still fail it refuses and says where.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .config import RigConfig
+from .kinematics import required_wrench, structure_matrix
+from .tension import TensionSolution, distribute_tensions
+from .trajectory import Trajectory, TrajectoryError, plan_trajectory, rest_state
+
+F64 = NDArray[np.float64]
+
+ROTATION_CANDIDATES = 61   # rotations tried across the tolerance band (0.25 deg apart at 7.5 deg)
+_PROFILE_KNOTS = 41        # rotation profile resolution along the path
+
+
+class InfeasibleMoveError(ValueError):
+    """A goal or move the wires cannot hold; the message says where and why."""
+
+
+def describe_pose(pose: ArrayLike) -> str:
+    p = np.asarray(pose, dtype=np.float64)
+    return f"({p[0]:.3f} m, {p[1]:.3f} m, {np.degrees(p[2]):+.2f} deg)"
+
+
+def solve_points(rig: RigConfig, poses: ArrayLike, accels: ArrayLike | None = None) -> TensionSolution:
+    """Tensions for poses (N, 3) with COM accelerations (N, 3) (default: static)."""
+    p = np.atleast_2d(np.asarray(poses, dtype=np.float64))
+    a = np.zeros_like(p) if accels is None else np.atleast_2d(np.asarray(accels, dtype=np.float64))
+    return distribute_tensions(structure_matrix(rig, p), required_wrench(rig, a),
+                               rig.tension.min_n, rig.tension.max_n)
+
+
+def rotation_candidates(rig: RigConfig, n: int = ROTATION_CANDIDATES) -> F64:
+    tol = rig.frame.rotation_tolerance_rad
+    return np.linspace(-tol, tol, n) if tol > 0 else np.zeros(1)
+
+
+def best_rotation(rig: RigConfig, xy: ArrayLike, accels: ArrayLike | None = None,
+                  near: ArrayLike | None = None) -> tuple[F64, F64]:
+    """Per point (N, 2): the rotation inside the tolerance with the lowest peak tension.
+
+    With `near` (N,) it instead picks the feasible rotation closest to near[i]
+    (used to bend a rotation profile as little as possible). Returns
+    (rotations (N,), peak tensions (N,)); NaN / inf where no rotation is feasible.
+    """
+    pts = np.atleast_2d(np.asarray(xy, dtype=np.float64))
+    rots = rotation_candidates(rig)
+    n, k = pts.shape[0], rots.size
+    poses = np.column_stack([np.repeat(pts, k, axis=0), np.tile(rots, n)])
+    acc = None if accels is None else np.repeat(np.atleast_2d(accels), k, axis=0)
+    peak = solve_points(rig, poses, acc).max_tension.reshape(n, k)
+    if near is None:
+        cost = peak + 1e-6 * np.abs(rots)[None, :]          # ties: the smaller rotation
+    else:
+        cost = np.where(np.isfinite(peak), np.abs(rots[None, :] - np.asarray(near)[:, None]), np.inf)
+    j = np.argmin(cost, axis=1)
+    ok = np.isfinite(cost[np.arange(n), j])
+    return np.where(ok, rots[j], np.nan), np.where(ok, peak[np.arange(n), j], np.inf)
+
+
+def goal_rotation(rig: RigConfig, x: float, y: float, rotation: float | None = None) -> float:
+    """Validate a goal and choose its rotation; raises InfeasibleMoveError with the reason."""
+    if not (np.isfinite(x) and np.isfinite(y)) or (rotation is not None and not np.isfinite(rotation)):
+        raise InfeasibleMoveError(f"goal ({x}, {y}, {rotation}) is not finite")
+    if not (0.0 < x < rig.wall.width_m and 0.0 < y < rig.wall.height_m):
+        raise InfeasibleMoveError(f"goal ({x:.3f} m, {y:.3f} m) is off the {rig.wall.width_m} x"
+                                  f" {rig.wall.height_m} m wall")
+    lo, hi = rig.tension.min_n, rig.tension.max_n
+    if rotation is not None:
+        if abs(rotation) > rig.frame.rotation_tolerance_rad + 1e-12:
+            raise InfeasibleMoveError(f"goal rotation {np.degrees(rotation):.2f} deg exceeds the"
+                                      f" +-{rig.frame.rotation_tolerance_deg} deg tolerance")
+        if not solve_points(rig, [[x, y, rotation]]).feasible[0]:
+            raise InfeasibleMoveError(f"goal {describe_pose([x, y, rotation])} is outside the"
+                                      f" wrench-feasible workspace: no tensions in [{lo:.0f}, {hi:.0f}] N"
+                                      " hold the frame there at that rotation")
+        return float(rotation)
+    rot, _ = best_rotation(rig, [[x, y]])
+    if np.isnan(rot[0]):
+        raise InfeasibleMoveError(f"goal ({x:.3f} m, {y:.3f} m) is outside the wrench-feasible"
+                                  f" workspace: at no rotation within +-{rig.frame.rotation_tolerance_deg}"
+                                  f" deg do tensions in [{lo:.0f}, {hi:.0f}] N hold the frame there")
+    return float(rot[0])
+
+
+@dataclass(frozen=True)
+class RotationProfile:
+    """Rotation as a function of progress along the start->goal segment (0..1)."""
+    start_xy: F64
+    goal_xy: F64
+    knots: F64        # (K,) progress
+    rotation: F64     # (K,) rad
+
+    def progress(self, xy: F64) -> F64:
+        d = self.goal_xy - self.start_xy
+        n2 = float(d @ d)
+        if n2 == 0.0:
+            return np.ones(xy.shape[0])
+        return np.clip((xy - self.start_xy) @ d / n2, 0.0, 1.0)
+
+    def at(self, xy: F64) -> F64:
+        return np.interp(self.progress(xy), self.knots, self.rotation)
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Sampled motion, every 10 ms: times (n,), poses/velocities/accelerations (n, 3)."""
+    times: F64
+    poses: F64
+    velocities: F64
+    accels: F64
+
+
+def sample_motion(traj: Trajectory, t: F64, profile: RotationProfile | None, dt: float) -> Samples:
+    """Evaluate a trajectory at times t; a rotation profile (if any) replaces the rotation axis.
+
+    The profile's rotation is blended in from the trajectory's start rotation over
+    the move; angular velocity and acceleration then come from finite differences.
+    """
+    p, v, a = traj.evaluate(t)
+    if profile is not None:
+        blend = 1.0 - np.clip(t / traj.duration_s, 0.0, 1.0)
+        p0 = traj.evaluate(np.zeros(1))[0][0]
+        offset = p0[2] - profile.at(p0[None, :2])[0]
+        p[:, 2] = profile.at(p[:, :2]) + offset * blend
+        if t.size > 2:
+            v[:, 2] = np.gradient(p[:, 2], dt)
+            a[:, 2] = np.gradient(v[:, 2], dt)
+    return Samples(t, p, v, a)
+
+
+@dataclass
+class Move:
+    """A checked move: the reference trajectory, its rotation profile and every 10 ms point."""
+    goal: F64                      # (3,) goal pose
+    trajectory: Trajectory
+    profile: RotationProfile | None
+    samples: Samples
+    tensions: F64                  # (n, 5) N
+    notes: list[str] = field(default_factory=list)
+
+
+def _limits(rig: RigConfig, stretch: float = 1.0) -> tuple[F64, F64]:
+    pl = rig.planner
+    return (np.array([pl.max_accel_m_s2, pl.max_accel_m_s2, pl.max_angular_accel_rad_s2]) / stretch ** 2,
+            np.array([pl.max_speed_m_s, pl.max_speed_m_s, pl.max_angular_speed_rad_s]) / stretch)
+
+
+def plan_move(rig: RigConfig, start: ArrayLike, x: float, y: float,
+              rotation: float | None = None) -> Move:
+    """Plan and check a move from a start state ((3,) pose at rest or (3, 3) state) to (x, y).
+
+    Raises InfeasibleMoveError naming the first failing point when no rotation
+    profile or duration makes every point wrench-feasible.
+    """
+    s = np.asarray(start, dtype=np.float64)
+    s = rest_state(s) if s.shape == (3,) else s
+    goal = np.array([x, y, goal_rotation(rig, x, y, rotation)])
+    if not solve_points(rig, s[0]).feasible[0]:
+        rot, _ = best_rotation(rig, s[0][None, :2])
+        hint = (f"; rotation {np.degrees(rot[0]):+.2f} deg would be" if np.isfinite(rot[0])
+                else "; no rotation in the tolerance is")
+        raise InfeasibleMoveError(f"start pose {describe_pose(s[0])} is not wrench-feasible at its"
+                                  f" rotation{hint}")
+    dt = rig.control.dt_s
+    failure = ""
+    profiles: list[RotationProfile | None] = [None]
+    if rotation is None:
+        profiles.append(_feasible_profile(rig, s[0], goal))
+    for profile in profiles:
+        for stretch in (1.0, 2.0, 4.0):
+            a_max, v_max = _limits(rig, stretch)
+            try:
+                traj = plan_trajectory(s, rest_state(goal), a_max, v_max)
+            except TrajectoryError as e:
+                raise InfeasibleMoveError(f"cannot plan from {describe_pose(s[0])}: {e}") from e
+            n = int(np.ceil(traj.duration_s / dt - 1e-9)) + 1
+            smp = sample_motion(traj, np.minimum(np.arange(n) * dt, traj.duration_s), profile, dt)
+            sol = solve_points(rig, smp.poses, smp.accels)
+            if np.all(sol.feasible):
+                notes = []
+                if profile is not None:
+                    notes.append("rotation profile bent along the path to stay wrench-feasible")
+                if stretch > 1.0:
+                    notes.append(f"duration stretched x{stretch:g} to lower inertial forces")
+                return Move(goal, traj, profile, smp, sol.tensions, notes)
+            bad = ~sol.feasible
+            k = int(np.argmax(bad))
+            failure = (f"at t = {smp.times[k]:.2f} s of {traj.duration_s:.2f} s, pose"
+                       f" {describe_pose(smp.poses[k])}, no tensions in [{rig.tension.min_n:.0f},"
+                       f" {rig.tension.max_n:.0f}] N give the required wrench"
+                       f" {np.array2string(required_wrench(rig, smp.accels[k]), precision=2)}"
+                       f" ({int(bad.sum())} of {n} points fail)")
+            if not np.any(solve_points(rig, smp.poses[bad]).feasible):
+                break       # statically infeasible there: a longer duration cannot help
+        if profile is None and len(profiles) == 2 and profiles[1] is None:
+            failure += (f"; the path crosses ground where no rotation within"
+                        f" +-{rig.frame.rotation_tolerance_deg} deg is feasible")
+            break
+    raise InfeasibleMoveError(f"move {describe_pose(s[0])} -> {describe_pose(goal)} refused: {failure}")
+
+
+def _feasible_profile(rig: RigConfig, start: F64, goal: F64) -> RotationProfile | None:
+    """Feasible rotation nearest the straight rotation interpolation, at knots along the path."""
+    knots = np.linspace(0.0, 1.0, _PROFILE_KNOTS)
+    xy = start[None, :2] + knots[:, None] * (goal[:2] - start[:2])[None, :]
+    straight = start[2] + knots * (goal[2] - start[2])
+    rot, _ = best_rotation(rig, xy, near=straight)
+    if np.any(np.isnan(rot[1:-1])):
+        return None
+    rot[0], rot[-1] = start[2], goal[2]
+    return RotationProfile(start[:2].copy(), goal[:2].copy(), knots, rot)
