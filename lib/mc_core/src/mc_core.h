@@ -27,11 +27,21 @@
  *             resumes it, except a commanded hold, which only
  *             mc_core_safe_hold(mc, false) releases.
  *   FAULT     a fault latched; no drive until mc_core_clear_faults.
- * Faults (latched, per motor): over-current (|I| >= overcurrent_a for
- * overcurrent_ticks ticks in a row), stuck sensor (raw at a rail for
- * stuck_ticks), slack or broken wire (a tension of at least slack_force_n
- * commanded, duty at least slack_duty_ratio times the model's duty for the
- * target, yet the filtered current below slack_current_a for slack_ticks).
+ * Faults (latched, per motor; evaluated every tick in every state):
+ *   over-current: while driven, the unfiltered current in the drive
+ *     direction >= overcurrent_a, or the sensor at the rail of the drive
+ *     direction (beyond its range), for overcurrent_ticks ticks in a row;
+ *   stuck sensor: raw at a rail that over-current does not explain (no
+ *     drive, or the opposite rail) for stuck_ticks ticks in a row;
+ *   slack or broken wire: a tension of at least slack_force_n commanded, duty
+ *     at least min(duty_max, slack_duty_ratio x the model's duty for the
+ *     target), yet the filtered current below slack_current_a, for
+ *     slack_ticks ticks in a row (a free-spinning winch draws no current).
+ * PI per motor: e = target current - filtered current in the drive direction
+ * (A), output a current command in [0, duty_max * k_pwm] A. Whenever a motor
+ * starts to drive or changes direction, its PI restarts bumplessly from the
+ * model's current for the new target, so pay-out pulses (one 10 ms point)
+ * drive at once; the integral then corrects the model's error.
  *
  * Units: N, A, V, duty steps 0..254, ticks of 10 ms (uint32, wrap-safe).
  * No heap; every buffer is fixed; mc_core_t is about 10 kB.
@@ -102,7 +112,9 @@ typedef struct {
     uint32_t link_timeout_ticks;  /* 100 (1 s) without mc_core_feed_watchdog while driving */
     uint32_t hold_ticks;          /* 50 (0.5 s) of holding the last point on underrun */
     uint32_t max_lead_ticks;      /* 1000 (10 s): furthest start tick accepted ahead */
-    float overcurrent_a;          /* 41: about the sensor's full scale (3000 N needs 40.96 A) */
+    float overcurrent_a;          /* 41: above the largest target (3000 N -> 40.96 A), about
+                                     the sensor's full scale (41.25 A); must exceed
+                                     stall_current_a + tension_max_n / k_tau_n_per_a */
     uint16_t overcurrent_ticks;   /* 3 */
     uint16_t stuck_ticks;         /* 20 */
     float slack_force_n;          /* 400 */
@@ -166,8 +178,8 @@ typedef struct {
     pi_ctrl_f32_t pi[MC_NUM_MOTORS];
     force_buffer_t buffer;
     /* interrupt-owned state */
-    uint32_t tick;                        /* index of the next tick to run */
-    uint8_t state;
+    volatile uint32_t tick;               /* index of the next tick to run */
+    volatile uint8_t state;
     uint32_t fault_flags;
     uint32_t hold_count;                  /* ticks spent HOLDING */
     uint16_t overcurrent_count[MC_NUM_MOTORS];
@@ -186,6 +198,8 @@ typedef struct {
     volatile uint8_t zero_request;
     volatile uint8_t config_pending;
     mc_config_t pending_cfg;
+    volatile uint8_t lut_pending;
+    adc_lut_t pending_lut;
     /* telemetry, interrupt -> main */
     volatile uint32_t telem_seq;          /* odd while being written */
     mc_telemetry_t telem;
@@ -210,9 +224,12 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
 void mc_core_run_tick(mc_core_t *mc);
 
 /* Validates a whole batch (n_points x 5 set-points, N; docs/force-setpoints.md)
- * and publishes it to take effect at start_tick; a batch starting before a
- * waiting one replaces it. Any rejection changes nothing but the rejection
- * counter. */
+ * and publishes it to take effect at start_tick (>= mc_core_next_tick, at
+ * most max_lead_ticks ahead); a batch starting no later than a waiting one
+ * replaces it, one starting later is ERR_BUSY. batch_id must increase.
+ * Checks in order: NULL, fault, commanded hold, length, each set-point
+ * (non-finite, range), start tick, id, busy. An accepted batch also feeds
+ * the watchdog. Any rejection changes nothing but the rejection counter. */
 mc_submit_status_t mc_core_submit_batch(mc_core_t *mc, uint32_t batch_id, uint32_t start_tick,
                                         uint16_t n_points, const float forces[][MC_NUM_MOTORS]);
 
@@ -235,8 +252,10 @@ mc_config_status_t mc_core_set_config(mc_core_t *mc, const mc_config_t *cfg);
  * zero (those outside the tolerance keep theirs). */
 void mc_core_calibrate_zero(mc_core_t *mc);
 
-/* Installs an ADC table image (adc_lut_deserialise); refused while driving
- * (ADC_LUT_ERR_NULL is never returned for a valid mc). Not from the interrupt. */
+/* Validates an ADC table image (adc_lut_deserialise) and hands it to the
+ * interrupt, which installs it at the next tick without drive (a table never
+ * changes under a running loop). Returns the validation result; a rejected
+ * image changes nothing. Main context only. */
 adc_lut_status_t mc_core_load_adc_table(mc_core_t *mc, const uint8_t *image, size_t len);
 
 /* Loads the image through mc_hal_storage_load and installs it as above;

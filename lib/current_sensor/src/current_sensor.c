@@ -1,0 +1,51 @@
+/* Hall current sensor conversion; see current_sensor.h. */
+#include "current_sensor.h"
+
+#include <math.h>
+#include <stddef.h>
+
+current_sensor_config_t current_sensor_config_default(void)
+{
+    current_sensor_config_t c;
+    c.sensitivity_v_per_a = 0.040f;
+    c.supply_v = 3.3f;
+    c.adc_max = 4095u;
+    c.rail_margin_counts = 8u;
+    c.zero_tolerance_v = 0.15f;
+    return c;
+}
+
+bool current_sensor_config_valid(const current_sensor_config_t *cfg)
+{
+    if (cfg == NULL) return false;
+    if (!isfinite(cfg->sensitivity_v_per_a) || !isfinite(cfg->supply_v) || !isfinite(cfg->zero_tolerance_v))
+        return false;
+    return cfg->sensitivity_v_per_a > 0.0f && cfg->supply_v > 0.0f && cfg->supply_v <= 6.5f &&
+           cfg->adc_max >= 255u && 2u * (uint32_t)cfg->rail_margin_counts < cfg->adc_max &&
+           cfg->zero_tolerance_v >= 0.0f && cfg->zero_tolerance_v < 0.5f * cfg->supply_v;
+}
+
+bool current_sensor_init(current_sensor_t *cs, const current_sensor_config_t *cfg)
+{
+    if (cs == NULL || !current_sensor_config_valid(cfg)) return false;
+    cs->cfg = *cfg;
+    cs->zero_v = 0.5f * cfg->supply_v;
+    return true;
+}
+
+float current_sensor_amps(const current_sensor_t *cs, float volts)
+{
+    return (volts - cs->zero_v) / cs->cfg.sensitivity_v_per_a;
+}
+
+bool current_sensor_calibrate_zero(current_sensor_t *cs, float volts)
+{
+    if (!isfinite(volts) || fabsf(volts - 0.5f * cs->cfg.supply_v) > cs->cfg.zero_tolerance_v) return false;
+    cs->zero_v = volts;
+    return true;
+}
+
+bool current_sensor_saturated(const current_sensor_t *cs, uint16_t raw)
+{
+    return raw <= cs->cfg.rail_margin_counts || raw >= cs->cfg.adc_max - cs->cfg.rail_margin_counts;
+}

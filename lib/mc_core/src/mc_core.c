@@ -1,0 +1,471 @@
+/* Motor-controller core; see mc_core.h. */
+#include "mc_core.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "mc_hal.h"
+
+#define BARRIER() __sync_synchronize()
+#define TELEMETRY_RETRIES 4
+#define REQ_HOLD 1u
+#define REQ_RELEASE 2u
+
+mc_config_t mc_config_default(void)
+{
+    mc_config_t c;
+    motor_model_config_t w = motor_model_config_default();
+    pi_ctrl_config_f32_t p = pi_ctrl_config_default_f32();
+    current_sensor_config_t s = current_sensor_config_default();
+    memset(&c, 0, sizeof c);
+    c.k_tau_n_per_a = w.k_tau_n_per_a;
+    c.stall_current_a = w.stall_current_a;
+    c.k_pwm_a_per_step = w.k_pwm_a_per_step;
+    c.duty_max = w.duty_max;
+    c.unreel_current_a = w.unreel_current_a;
+    c.max_current_a = w.max_current_a;
+    c.tension_max_n = w.max_force_n;
+    c.tension_min_n = 500.0f;
+    c.kp = p.kp;
+    c.ki = p.ki;
+    c.integral_clamp = p.integral_max;
+    c.filter_window = 100u;
+    c.sensitivity_v_per_a = s.sensitivity_v_per_a;
+    c.sensor_supply_v = s.supply_v;
+    c.adc_max = s.adc_max;
+    c.rail_margin_counts = s.rail_margin_counts;
+    c.link_timeout_ticks = 100u;
+    c.hold_ticks = 50u;
+    c.max_lead_ticks = 1000u;
+    c.overcurrent_a = 41.0f;
+    c.overcurrent_ticks = 3u;
+    c.stuck_ticks = 20u;
+    c.slack_force_n = 400.0f;
+    c.slack_current_a = 2.0f;
+    c.slack_duty_ratio = 2.0f;
+    c.slack_ticks = 100u;
+    return c;
+}
+
+static motor_model_config_t model_of(const mc_config_t *c)
+{
+    motor_model_config_t m;
+    m.k_tau_n_per_a = c->k_tau_n_per_a;
+    m.stall_current_a = c->stall_current_a;
+    m.k_pwm_a_per_step = c->k_pwm_a_per_step;
+    m.duty_max = c->duty_max;
+    m.unreel_current_a = c->unreel_current_a;
+    m.max_current_a = c->max_current_a;
+    m.max_force_n = c->tension_max_n;
+    return m;
+}
+
+static current_sensor_config_t sensor_of(const mc_config_t *c)
+{
+    current_sensor_config_t s = current_sensor_config_default();
+    s.sensitivity_v_per_a = c->sensitivity_v_per_a;
+    s.supply_v = c->sensor_supply_v;
+    s.adc_max = c->adc_max;
+    s.rail_margin_counts = c->rail_margin_counts;
+    return s;
+}
+
+/* Output is a current command magnitude: 0 .. what duty_max delivers. */
+static pi_ctrl_config_f32_t pi_of(const mc_config_t *c)
+{
+    pi_ctrl_config_f32_t p;
+    p.kp = c->kp;
+    p.ki = c->ki;
+    p.ts_s = MC_TICK_S;
+    p.integral_min = -c->integral_clamp;
+    p.integral_max = c->integral_clamp;
+    p.out_min = 0.0f;
+    p.out_max = (float)c->duty_max * c->k_pwm_a_per_step;
+    return p;
+}
+
+mc_config_status_t mc_config_validate(const mc_config_t *cfg)
+{
+    motor_model_config_t m;
+    current_sensor_config_t s;
+    pi_ctrl_config_f32_t p;
+    if (cfg == NULL) return MC_CONFIG_ERR_NULL;
+    {
+        const float f[] = {cfg->k_tau_n_per_a, cfg->stall_current_a, cfg->k_pwm_a_per_step, cfg->unreel_current_a,
+                           cfg->max_current_a, cfg->tension_max_n, cfg->tension_min_n, cfg->kp, cfg->ki,
+                           cfg->integral_clamp, cfg->sensitivity_v_per_a, cfg->sensor_supply_v,
+                           cfg->overcurrent_a, cfg->slack_force_n, cfg->slack_current_a, cfg->slack_duty_ratio};
+        size_t i;
+        for (i = 0; i < sizeof f / sizeof f[0]; i++)
+            if (!isfinite(f[i])) return MC_CONFIG_ERR_NON_FINITE;
+    }
+    m = model_of(cfg);
+    if (!motor_model_config_valid(&m) || cfg->tension_min_n < 0.0f || cfg->tension_min_n > cfg->tension_max_n)
+        return MC_CONFIG_ERR_WINCH;
+    p = pi_of(cfg);
+    if (!pi_ctrl_config_valid_f32(&p) || cfg->filter_window == 0u || cfg->filter_window > MOVING_AVG_MAX_WINDOW)
+        return MC_CONFIG_ERR_CONTROL;
+    s = sensor_of(cfg);
+    if (!current_sensor_config_valid(&s)) return MC_CONFIG_ERR_SENSOR;
+    if (cfg->link_timeout_ticks == 0u || cfg->max_lead_ticks == 0u || cfg->overcurrent_ticks == 0u ||
+        cfg->stuck_ticks == 0u || cfg->slack_ticks == 0u)
+        return MC_CONFIG_ERR_TIMING;
+    if (!(cfg->overcurrent_a > cfg->stall_current_a + cfg->tension_max_n / cfg->k_tau_n_per_a) ||
+        cfg->slack_force_n < 0.0f || cfg->slack_current_a < 0.0f || !(cfg->slack_duty_ratio > 0.0f))
+        return MC_CONFIG_ERR_FAULTS;
+    return MC_CONFIG_OK;
+}
+
+/* Installs a validated configuration: model, sensors (keeping a calibrated
+ * zero that is still inside the new tolerance), filters and PIs restart. */
+static void apply_config(mc_core_t *mc, const mc_config_t *cfg)
+{
+    current_sensor_config_t s = sensor_of(cfg);
+    pi_ctrl_config_f32_t p = pi_of(cfg);
+    uint32_t m;
+    mc->cfg = *cfg;
+    mc->model = model_of(cfg);
+    for (m = 0; m < MC_NUM_MOTORS; m++) {
+        float zero = mc->sensor[m].zero_v;
+        bool had_sensor = mc->sensor[m].cfg.sensitivity_v_per_a > 0.0f;
+        (void)current_sensor_init(&mc->sensor[m], &s);
+        if (had_sensor) (void)current_sensor_calibrate_zero(&mc->sensor[m], zero);
+        (void)moving_avg_init_u16(&mc->filter[m], cfg->filter_window);
+        (void)pi_ctrl_init_f32(&mc->pi[m], &p);
+        mc->mode[m] = MOTOR_MODE_HOLD;
+    }
+}
+
+mc_config_status_t mc_core_init(mc_core_t *mc, const mc_config_t *cfg)
+{
+    mc_config_t def = mc_config_default();
+    mc_config_status_t st;
+    if (mc == NULL) return MC_CONFIG_ERR_NULL;
+    if (cfg == NULL) cfg = &def;
+    st = mc_config_validate(cfg);
+    if (st != MC_CONFIG_OK) return st;
+    memset(mc, 0, sizeof *mc);
+    apply_config(mc, cfg);
+    (void)adc_lut_init_linear(&mc->lut, cfg->sensor_supply_v);
+    force_buffer_init(&mc->buffer);
+    mc->state = MC_STATE_IDLE;
+    mc->telem.batch_index = MC_NO_INDEX;
+    return MC_CONFIG_OK;
+}
+
+static bool driving(uint8_t state)
+{
+    return state == MC_STATE_RUNNING || state == MC_STATE_HOLDING;
+}
+
+/* No drive from now on: forget the batches, cold PIs. */
+static void stop_drive(mc_core_t *mc, uint8_t new_state, uint32_t flag)
+{
+    uint32_t m;
+    force_buffer_drop(&mc->buffer);
+    for (m = 0; m < MC_NUM_MOTORS; m++) {
+        pi_ctrl_reset_f32(&mc->pi[m]);
+        mc->mode[m] = MOTOR_MODE_HOLD;
+    }
+    mc->hold_count = 0u;
+    mc->fault_flags |= flag;
+    mc->state = new_state;
+}
+
+/* Requests from the main context, taken once per tick. */
+static void take_requests(mc_core_t *mc)
+{
+    uint8_t req = mc->hold_request;
+    if (req != 0u) {
+        mc->hold_request = 0u;
+        if (req == REQ_HOLD) {
+            mc->hold_commanded = 1u;
+            if (mc->state != MC_STATE_FAULT) stop_drive(mc, MC_STATE_SAFE_HOLD, MC_FLAG_COMMANDED_HOLD);
+        } else {
+            mc->hold_commanded = 0u;
+            mc->fault_flags &= ~MC_FLAG_COMMANDED_HOLD;
+            if (mc->state == MC_STATE_SAFE_HOLD) mc->state = MC_STATE_IDLE;
+        }
+    }
+    if (mc->clear_request) {
+        uint32_t m;
+        mc->clear_request = 0u;
+        mc->fault_flags = mc->hold_commanded ? MC_FLAG_COMMANDED_HOLD : 0u;
+        for (m = 0; m < MC_NUM_MOTORS; m++) {
+            mc->overcurrent_count[m] = 0u;
+            mc->stuck_count[m] = 0u;
+            mc->slack_count[m] = 0u;
+        }
+        if (mc->state == MC_STATE_FAULT) mc->state = mc->hold_commanded ? MC_STATE_SAFE_HOLD : MC_STATE_IDLE;
+    }
+    if (driving(mc->state)) return;
+    /* Changes that must not happen under a running loop. */
+    if (mc->config_pending) {
+        apply_config(mc, &mc->pending_cfg);
+        mc->config_pending = 0u;
+    }
+    if (mc->lut_pending) {
+        mc->lut = mc->pending_lut;
+        mc->lut_pending = 0u;
+    }
+}
+
+/* Counts a condition's consecutive ticks; true once it reached limit. */
+static bool persist(uint16_t *count, bool cond, uint16_t limit)
+{
+    if (!cond) {
+        *count = 0u;
+        return false;
+    }
+    if (*count < limit) (*count)++;
+    return *count >= limit;
+}
+
+void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outputs_t *out)
+{
+    const mc_config_t *c;
+    float filtered_a[MC_NUM_MOTORS], point[MC_NUM_MOTORS];
+    float target_i[MC_NUM_MOTORS];
+    force_buffer_position_t pos;
+    uint32_t tick = mc->tick, m;
+    bool drive;
+
+    take_requests(mc);
+    c = &mc->cfg;
+
+    /* Sensors and the faults they show, in every state. The last outputs
+     * (still in telem) tell whether and which way each motor was driven. */
+    for (m = 0; m < MC_NUM_MOTORS; m++) {
+        const current_sensor_t *cs = &mc->sensor[m];
+        uint16_t raw = adc_raw[m];
+        uint16_t units = adc_lut_apply(&mc->lut, raw);
+        float now_a = current_sensor_amps(cs, (float)units * ADC_LUT_UNIT_V);
+        int8_t dir = mc->telem.duty[m] > 0u ? mc->telem.direction[m] : MOTOR_DIR_NONE;
+        bool sat = current_sensor_saturated(cs, raw);
+        bool high_rail = raw >= (uint16_t)(c->adc_max / 2u);
+        bool rail_in_drive = sat && dir != MOTOR_DIR_NONE && (high_rail == (dir == MOTOR_DIR_REEL_IN));
+        bool over = dir != MOTOR_DIR_NONE && ((float)dir * now_a >= c->overcurrent_a || rail_in_drive);
+        filtered_a[m] = current_sensor_amps(cs, moving_avg_step_u16(&mc->filter[m], units) * ADC_LUT_UNIT_V);
+        if (persist(&mc->overcurrent_count[m], over, c->overcurrent_ticks)) mc->fault_flags |= MC_FAULT_OVERCURRENT(m);
+        if (persist(&mc->stuck_count[m], sat && !rail_in_drive, c->stuck_ticks)) mc->fault_flags |= MC_FAULT_STUCK_SENSOR(m);
+        point[m] = 0.0f;
+        target_i[m] = 0.0f;
+    }
+    if (mc->zero_request && !driving(mc->state) && moving_avg_full_u16(&mc->filter[0])) {
+        for (m = 0; m < MC_NUM_MOTORS; m++)
+            (void)current_sensor_calibrate_zero(&mc->sensor[m],
+                                                moving_avg_mean_u16(&mc->filter[m]) * ADC_LUT_UNIT_V);
+        mc->zero_request = 0u;
+    }
+    if ((mc->fault_flags & MC_FAULT_LATCHED_MASK) != 0u && mc->state != MC_STATE_FAULT)
+        stop_drive(mc, MC_STATE_FAULT, 0u);
+
+    /* Set-point and state. */
+    pos.batch_id = 0u;
+    pos.index = MC_NO_INDEX;
+    if (mc->state == MC_STATE_IDLE || mc->state == MC_STATE_SAFE_HOLD || driving(mc->state)) {
+        force_buffer_read_t r = force_buffer_read(&mc->buffer, tick, point, &pos);
+        if (r == FORCE_BUFFER_POINT) {
+            if (!driving(mc->state)) mc->fault_flags &= ~(MC_FLAG_LINK_LOSS | MC_FLAG_UNDERRUN);
+            mc->state = MC_STATE_RUNNING;
+            mc->hold_count = 0u;
+        } else if (r == FORCE_BUFFER_UNDERRUN && driving(mc->state)) {
+            mc->state = MC_STATE_HOLDING;
+            if (++mc->hold_count > c->hold_ticks) stop_drive(mc, MC_STATE_SAFE_HOLD, MC_FLAG_UNDERRUN);
+        }
+        if (driving(mc->state) && (uint32_t)(tick - mc->feed_tick) > c->link_timeout_ticks)
+            stop_drive(mc, MC_STATE_SAFE_HOLD, MC_FLAG_LINK_LOSS);
+    }
+    drive = driving(mc->state);
+
+    /* Current loops. */
+    for (m = 0; m < MC_NUM_MOTORS; m++) {
+        uint8_t duty = 0u;
+        int8_t dir = MOTOR_DIR_NONE;
+        if (drive) {
+            motor_target_t t = motor_model_target(&mc->model, point[m]);
+            if (t.mode != MOTOR_MODE_HOLD) {
+                float meas = (float)t.dir * filtered_a[m];
+                float e = t.current_a - meas;
+                float slack_duty;
+                if (mc->mode[m] != (uint8_t)t.mode) pi_ctrl_restart_f32(&mc->pi[m], t.current_a, e);
+                duty = motor_model_duty(&mc->model, pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas));
+                dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
+                slack_duty = c->slack_duty_ratio * (float)motor_model_duty(&mc->model, t.current_a);
+                if (slack_duty > (float)c->duty_max) slack_duty = (float)c->duty_max;
+                if (persist(&mc->slack_count[m],
+                            t.mode == MOTOR_MODE_TENSION && point[m] >= c->slack_force_n &&
+                                (float)duty >= slack_duty && meas < c->slack_current_a,
+                            c->slack_ticks))
+                    mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);
+            } else {
+                mc->slack_count[m] = 0u;
+            }
+            mc->mode[m] = (uint8_t)t.mode;
+            target_i[m] = (float)t.dir * t.current_a;
+        }
+        out->duty[m] = duty;
+        out->direction[m] = dir;
+    }
+    if (drive && (mc->fault_flags & MC_FAULT_LATCHED_MASK) != 0u) {
+        /* A slack wire found just now: no drive from this tick on. */
+        stop_drive(mc, MC_STATE_FAULT, 0u);
+        for (m = 0; m < MC_NUM_MOTORS; m++) {
+            out->duty[m] = 0u;
+            out->direction[m] = MOTOR_DIR_NONE;
+        }
+    }
+
+    /* Telemetry, published under a sequence counter (odd while writing). */
+    mc->telem_seq++;
+    BARRIER();
+    mc->telem.tick = tick;
+    mc->telem.state = mc->state;
+    mc->telem.fault_flags = mc->fault_flags;
+    for (m = 0; m < MC_NUM_MOTORS; m++) {
+        mc->telem.current_a[m] = filtered_a[m];
+        mc->telem.target_current_a[m] = target_i[m];
+        mc->telem.duty[m] = out->duty[m];
+        mc->telem.direction[m] = out->direction[m];
+        mc->telem.target_force_n[m] = driving(mc->state) ? point[m] : 0.0f;
+    }
+    mc->telem.batch_id = driving(mc->state) ? pos.batch_id : 0u;
+    mc->telem.batch_index = driving(mc->state) ? pos.index : MC_NO_INDEX;
+    mc->telem.underruns = force_buffer_underruns(&mc->buffer);
+    mc->telem.rejected_batches = mc->rejected_batches;
+    BARRIER();
+    mc->telem_seq++;
+    mc->tick = tick + 1u;
+}
+
+void mc_core_run_tick(mc_core_t *mc)
+{
+    uint16_t raw[MC_NUM_MOTORS];
+    mc_outputs_t out;
+    mc_hal_read_adc(raw);
+    mc_core_tick(mc, raw, &out);
+    mc_hal_write_outputs(&out);
+}
+
+static mc_submit_status_t reject(mc_core_t *mc, mc_submit_status_t why)
+{
+    mc->rejected_batches++;
+    return why;
+}
+
+mc_submit_status_t mc_core_submit_batch(mc_core_t *mc, uint32_t batch_id, uint32_t start_tick,
+                                        uint16_t n_points, const float forces[][MC_NUM_MOTORS])
+{
+    uint32_t now, pending_start, i, m;
+    int32_t lead;
+    bool replace = false;
+    if (mc == NULL) return MC_SUBMIT_ERR_NULL;
+    if (forces == NULL) return reject(mc, MC_SUBMIT_ERR_NULL);
+    if (mc->state == MC_STATE_FAULT) return reject(mc, MC_SUBMIT_ERR_FAULT);
+    if (mc->hold_commanded || mc->hold_request == REQ_HOLD) return reject(mc, MC_SUBMIT_ERR_SAFE_HOLD);
+    if (n_points == 0u || n_points > MC_BATCH_POINTS) return reject(mc, MC_SUBMIT_ERR_LENGTH);
+    for (i = 0; i < n_points; i++)
+        for (m = 0; m < MC_NUM_MOTORS; m++) {
+            if (!isfinite(forces[i][m])) return reject(mc, MC_SUBMIT_ERR_NON_FINITE);
+            if (!motor_model_force_valid(&mc->model, forces[i][m])) return reject(mc, MC_SUBMIT_ERR_RANGE);
+        }
+    now = mc->tick;
+    lead = (int32_t)(start_tick - now);
+    if (lead < 0) return reject(mc, MC_SUBMIT_ERR_START_PAST);
+    if ((uint32_t)lead > mc->cfg.max_lead_ticks) return reject(mc, MC_SUBMIT_ERR_START_FAR);
+    if (mc->have_batch_id && (int32_t)(batch_id - mc->last_batch_id) <= 0) return reject(mc, MC_SUBMIT_ERR_STALE_ID);
+    if (force_buffer_pending(&mc->buffer, &pending_start)) {
+        if ((int32_t)(start_tick - pending_start) > 0) return reject(mc, MC_SUBMIT_ERR_BUSY);
+        replace = true;
+    }
+    if (force_buffer_begin(&mc->buffer, replace) != FORCE_BUFFER_OK) return reject(mc, MC_SUBMIT_ERR_BUSY);
+    for (i = 0; i < n_points; i++) (void)force_buffer_write_point(&mc->buffer, (uint16_t)i, forces[i]);
+    (void)force_buffer_publish(&mc->buffer, batch_id, start_tick, n_points);
+    mc->last_batch_id = batch_id;
+    mc->have_batch_id = true;
+    mc_core_feed_watchdog(mc);
+    return MC_SUBMIT_OK;
+}
+
+void mc_core_feed_watchdog(mc_core_t *mc)
+{
+    mc->feed_tick = mc->tick;
+}
+
+void mc_core_safe_hold(mc_core_t *mc, bool hold)
+{
+    mc->hold_request = hold ? REQ_HOLD : REQ_RELEASE;
+}
+
+void mc_core_clear_faults(mc_core_t *mc)
+{
+    mc->clear_request = 1u;
+}
+
+mc_config_status_t mc_core_set_config(mc_core_t *mc, const mc_config_t *cfg)
+{
+    mc_config_status_t st;
+    if (mc == NULL) return MC_CONFIG_ERR_NULL;
+    st = mc_config_validate(cfg);
+    if (st != MC_CONFIG_OK) return st;
+    if (driving(mc->state)) return MC_CONFIG_ERR_BUSY;
+    mc->config_pending = 0u; /* the interrupt must not copy a half-written one */
+    BARRIER();
+    mc->pending_cfg = *cfg;
+    BARRIER();
+    mc->config_pending = 1u;
+    return MC_CONFIG_OK;
+}
+
+void mc_core_calibrate_zero(mc_core_t *mc)
+{
+    mc->zero_request = 1u;
+}
+
+adc_lut_status_t mc_core_load_adc_table(mc_core_t *mc, const uint8_t *image, size_t len)
+{
+    adc_lut_t staged;
+    adc_lut_status_t st;
+    if (mc == NULL) return ADC_LUT_ERR_NULL;
+    st = adc_lut_deserialise(&staged, image, len);
+    if (st != ADC_LUT_OK) return st;
+    mc->lut_pending = 0u;
+    BARRIER();
+    mc->pending_lut = staged;
+    BARRIER();
+    mc->lut_pending = 1u;
+    return ADC_LUT_OK;
+}
+
+adc_lut_status_t mc_core_load_adc_table_from_storage(mc_core_t *mc)
+{
+    uint8_t buf[ADC_LUT_IMAGE_BYTES + 1u]; /* one more: an over-long image is rejected, not cut */
+    size_t len = 0;
+    if (mc == NULL) return ADC_LUT_ERR_NULL;
+    if (!mc_hal_storage_load(buf, sizeof buf, &len)) return ADC_LUT_ERR_IMAGE_LENGTH;
+    return mc_core_load_adc_table(mc, buf, len);
+}
+
+bool mc_core_get_telemetry(const mc_core_t *mc, mc_telemetry_t *out)
+{
+    int attempt;
+    for (attempt = 0; attempt < TELEMETRY_RETRIES; attempt++) {
+        uint32_t s1 = mc->telem_seq, s2;
+        mc_telemetry_t copy;
+        if (s1 & 1u) continue;
+        BARRIER();
+        copy = mc->telem;
+        BARRIER();
+        s2 = mc->telem_seq;
+        if (s1 == s2) {
+            *out = copy;
+            return true;
+        }
+    }
+    return false;
+}
+
+uint32_t mc_core_next_tick(const mc_core_t *mc)
+{
+    return mc->tick;
+}

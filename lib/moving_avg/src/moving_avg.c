@@ -1,0 +1,42 @@
+/* Integer running-sum moving average; see moving_avg.h. */
+#include "moving_avg.h"
+
+#include <stddef.h>
+
+bool moving_avg_init_u16(moving_avg_u16_t *ma, uint16_t window)
+{
+    if (ma == NULL || window == 0u || window > MOVING_AVG_MAX_WINDOW) return false;
+    ma->window = window;
+    moving_avg_reset_u16(ma);
+    return true;
+}
+
+void moving_avg_reset_u16(moving_avg_u16_t *ma)
+{
+    ma->sum = 0u;
+    ma->count = 0u;
+    ma->head = 0u;
+}
+
+float moving_avg_step_u16(moving_avg_u16_t *ma, uint16_t sample)
+{
+    if (ma->count == ma->window) {
+        ma->sum -= ma->buf[ma->head]; /* exact: this sample was added before */
+    } else {
+        ma->count++;
+    }
+    ma->buf[ma->head] = sample;
+    ma->sum += sample;
+    ma->head = (uint16_t)(ma->head + 1u == ma->window ? 0u : ma->head + 1u);
+    return (float)ma->sum / (float)ma->count;
+}
+
+float moving_avg_mean_u16(const moving_avg_u16_t *ma)
+{
+    return ma->count == 0u ? 0.0f : (float)ma->sum / (float)ma->count;
+}
+
+bool moving_avg_full_u16(const moving_avg_u16_t *ma)
+{
+    return ma->count == ma->window;
+}

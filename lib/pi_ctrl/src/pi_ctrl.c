@@ -1,0 +1,80 @@
+/* Discrete PI controller; see pi_ctrl.h. */
+#include "pi_ctrl.h"
+
+#include <math.h>
+#include <stddef.h>
+
+static float clampf(float v, float lo, float hi)
+{
+    return v < lo ? lo : (v > hi ? hi : v);
+}
+
+pi_ctrl_config_f32_t pi_ctrl_config_default_f32(void)
+{
+    pi_ctrl_config_f32_t c;
+    c.kp = 0.0065f;
+    c.ki = 1.3072f;
+    c.ts_s = 0.01f;
+    c.integral_min = -100.0f;
+    c.integral_max = 100.0f;
+    c.out_min = -100.0f;
+    c.out_max = 100.0f;
+    return c;
+}
+
+bool pi_ctrl_config_valid_f32(const pi_ctrl_config_f32_t *cfg)
+{
+    if (cfg == NULL) return false;
+    if (!isfinite(cfg->kp) || !isfinite(cfg->ki) || !isfinite(cfg->ts_s) ||
+        !isfinite(cfg->integral_min) || !isfinite(cfg->integral_max) ||
+        !isfinite(cfg->out_min) || !isfinite(cfg->out_max)) return false;
+    return cfg->ts_s > 0.0f && cfg->kp >= 0.0f && cfg->ki >= 0.0f &&
+           cfg->integral_min <= 0.0f && cfg->integral_max >= 0.0f &&
+           cfg->out_min < cfg->out_max;
+}
+
+bool pi_ctrl_init_f32(pi_ctrl_f32_t *pi, const pi_ctrl_config_f32_t *cfg)
+{
+    if (pi == NULL || !pi_ctrl_config_valid_f32(cfg)) return false;
+    pi->cfg = *cfg;
+    pi_ctrl_reset_f32(pi);
+    return true;
+}
+
+float pi_ctrl_step_f32(pi_ctrl_f32_t *pi, float setpoint, float measured)
+{
+    const pi_ctrl_config_f32_t *c = &pi->cfg;
+    float e = setpoint - measured;
+    float p, integral, u_free;
+    if (!isfinite(e)) return pi->out;
+    p = c->kp * e;
+    integral = clampf(pi->integral + c->ki * c->ts_s * e, c->integral_min, c->integral_max);
+    u_free = p + integral;
+    /* Conditional integration: while the output is saturated and the error
+     * pushes further into the limit, the integral keeps its old value. */
+    if ((u_free > c->out_max && e > 0.0f) || (u_free < c->out_min && e < 0.0f)) {
+        integral = pi->integral;
+        u_free = p + integral;
+    }
+    pi->integral = integral;
+    pi->out = clampf(u_free, c->out_min, c->out_max);
+    return pi->out;
+}
+
+void pi_ctrl_reset_f32(pi_ctrl_f32_t *pi)
+{
+    pi->integral = 0.0f;
+    pi->out = 0.0f;
+}
+
+void pi_ctrl_restart_f32(pi_ctrl_f32_t *pi, float output_now, float error_now)
+{
+    const pi_ctrl_config_f32_t *c = &pi->cfg;
+    float u, integral;
+    if (!isfinite(output_now) || !isfinite(error_now)) return;
+    u = clampf(output_now, c->out_min, c->out_max);
+    /* The next step adds kp*e + ki*ts*e to this integral: pre-subtract both. */
+    integral = u - c->kp * error_now - c->ki * c->ts_s * error_now;
+    pi->integral = clampf(integral, c->integral_min, c->integral_max);
+    pi->out = u;
+}
