@@ -111,8 +111,6 @@ class PlannerConfig:
     rotation_tolerance_deg: float
     stop_speed_m_s: float
     payout_speed_m_s: float
-    hold_kp_per_s2: float
-    hold_kd_per_s: float
     process_accel_sigma_m_s2: float
 
 
@@ -343,8 +341,7 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
         s.number("max_angular_speed_rad_s", positive=True), s.number("replan_hz", positive=True),
         s.integer("lead_ticks", minimum=0), s.number("position_tolerance_m", positive=True),
         s.number("rotation_tolerance_deg", positive=True), s.number("stop_speed_m_s", positive=True),
-        s.number("payout_speed_m_s", positive=True), s.number("hold_kp_per_s2", non_negative=True),
-        s.number("hold_kd_per_s", non_negative=True),
+        s.number("payout_speed_m_s", positive=True),
         s.number("process_accel_sigma_m_s2", positive=True))
     s.done()
     if planner.replan_hz > control.rate_hz:

@@ -59,33 +59,51 @@ def _batch(a: ArrayLike, w: ArrayLike) -> tuple[F64, F64, bool]:
     return a, w, single
 
 
-def feasible_polygons(a: ArrayLike, w: ArrayLike, t_min: float, t_max: float
-                      ) -> tuple[F64, F64, F64, NDArray[np.bool_], NDArray[np.bool_]]:
-    """Polygon of each row in null-space coordinates lam.
-
-    Returns (t_p (N,5), null basis (N,5,2), vertices (N,45,2), vertex valid mask (N,45),
-    singular (N,)). A row is feasible iff any vertex is valid.
-    """
+def _constraints(a: F64, w: F64, t_min: float, t_max: float) -> tuple[F64, F64, F64, F64, NDArray[np.bool_]]:
+    """t = t_p + N lam; limits as g lam <= h. Returns t_p (N,5), N (N,5,2), g (N,10,2), h (N,10),
+    singular (N,)."""
     if not (0.0 <= t_min < t_max) or not np.isfinite(t_max):
         raise ValueError(f"tension limits must satisfy 0 <= t_min < t_max, got {t_min}, {t_max}")
-    a, w, _ = _batch(a, w)
     u, s, vt = np.linalg.svd(a)                       # (N,3,3), (N,3), (N,5,5)
     singular = s[:, 2] <= _RANK_TOL * s[:, 0]
     s_safe = np.where(singular[:, None], 1.0, s)
-    t_p = np.einsum("nij,nj->ni", vt[:, :3, :].transpose(0, 2, 1),
-                    np.einsum("nji,nj->ni", u, w) / s_safe)
-    null = vt[:, 3:, :].transpose(0, 2, 1)            # (N,5,2), orthonormal columns
-    g = np.concatenate([null, -null], axis=1)         # (N,10,2): g lam <= h
+    coef = (np.transpose(u, (0, 2, 1)) @ w[:, :, None])[:, :, 0] / s_safe
+    t_p = (np.transpose(vt[:, :3, :], (0, 2, 1)) @ coef[:, :, None])[:, :, 0]
+    null = np.transpose(vt[:, 3:, :], (0, 2, 1))      # (N,5,2), orthonormal columns
+    g = np.concatenate([null, -null], axis=1)
     h = np.concatenate([t_max - t_p, t_p - t_min], axis=1)
+    return t_p, null, g, h, singular
+
+
+def _vertices(g: F64, h: F64) -> tuple[F64, NDArray[np.bool_]]:
+    """Pairwise intersections of the 10 boundary lines: (N,45,2) and a mask of proper crossings."""
     gi, gj, hi, hj = g[:, _PAIR_I], g[:, _PAIR_J], h[:, _PAIR_I], h[:, _PAIR_J]
     det = gi[..., 0] * gj[..., 1] - gi[..., 1] * gj[..., 0]
     ok = np.abs(det) > 1e-12
     det = np.where(ok, det, 1.0)
     verts = np.stack([(hi * gj[..., 1] - hj * gi[..., 1]) / det,
-                      (gi[..., 0] * hj - gj[..., 0] * hi) / det], axis=-1)   # (N,45,2)
-    slack = h[:, None, :] - np.einsum("nkc,npc->npk", g, verts)            # (N,45,10)
-    valid = ok & np.all(slack >= -1e-9 * t_max, axis=-1) & ~singular[:, None]
-    return t_p, null, verts, valid, singular
+                      (gi[..., 0] * hj - gj[..., 0] * hi) / det], axis=-1)
+    return verts, ok
+
+
+def _inside(g: F64, h: F64, pts: F64, t_max: float) -> NDArray[np.bool_]:
+    """Which points (N,P,2) satisfy all ten limits (to 1e-9 of t_max): (N,P)."""
+    slack = h[:, None, :] - pts @ np.transpose(g, (0, 2, 1))
+    return np.all(slack >= -1e-9 * t_max, axis=-1)
+
+
+def feasible_polygons(a: ArrayLike, w: ArrayLike, t_min: float, t_max: float
+                      ) -> tuple[F64, F64, F64, NDArray[np.bool_], NDArray[np.bool_]]:
+    """Polygon of each row in null-space coordinates lam.
+
+    Returns (t_p (N,5), null basis (N,5,2), vertices (N,45,2), vertex valid mask (N,45),
+    singular (N,)). A row is feasible iff any vertex is valid; the valid vertices,
+    ordered by angle about their mean, are the polygon.
+    """
+    a3, w3, _ = _batch(a, w)
+    t_p, null, g, h, singular = _constraints(a3, w3, t_min, t_max)
+    verts, ok = _vertices(g, h)
+    return t_p, null, verts, ok & _inside(g, h, verts, t_max) & ~singular[:, None], singular
 
 
 def distribute_tensions(a: ArrayLike, w: ArrayLike, t_min: float, t_max: float) -> TensionSolution:
@@ -97,23 +115,20 @@ def distribute_tensions(a: ArrayLike, w: ArrayLike, t_min: float, t_max: float) 
     into a wrong answer.
     """
     a3, w3, _ = _batch(a, w)
-    t_p, null, verts, valid, singular = feasible_polygons(a3, w3, t_min, t_max)
-    g = np.concatenate([null, -null], axis=1)
-    h = np.concatenate([t_max - t_p, t_p - t_min], axis=1)
-    # Candidates for the projection of lam = 0: the origin, its foot on each of the
-    # ten lines, and the vertices; keep the feasible one nearest the origin.
-    gn = np.einsum("nkc,nkc->nk", g, g)
-    feet = g * (h / gn)[..., None]                                           # (N,10,2)
-    cand = np.concatenate([np.zeros((a3.shape[0], 1, 2)), feet, verts], axis=1)  # (N,56,2)
-    slack = h[:, None, :] - np.einsum("nkc,npc->npk", g, cand)
-    cand_ok = np.all(slack >= -1e-9 * t_max, axis=-1)
-    cand_ok[:, 11:] &= valid
-    cand_ok &= ~singular[:, None]
+    n = a3.shape[0]
+    t_p, null, g, h, singular = _constraints(a3, w3, t_min, t_max)
+    verts, ok = _vertices(g, h)
+    # Candidates for the projection of lam = 0 onto the polygon: the origin itself, its
+    # foot on each of the ten lines, and the vertices; the feasible one nearest wins.
+    feet = g * (h / np.einsum("nkc,nkc->nk", g, g))[..., None]
+    cand = np.concatenate([np.zeros((n, 1, 2)), feet, verts], axis=1)      # (N,56,2)
+    cand_ok = _inside(g, h, cand, t_max) & ~singular[:, None]
+    cand_ok[:, 11:] &= ok
     dist = np.where(cand_ok, np.einsum("npc,npc->np", cand, cand), np.inf)
     best = np.argmin(dist, axis=1)
-    lam = cand[np.arange(a3.shape[0]), best]
-    feasible = np.isfinite(dist[np.arange(a3.shape[0]), best])
-    t = np.clip(t_p + np.einsum("nkc,nc->nk", null, lam), t_min, t_max)
+    rows = np.arange(n)
+    feasible = np.isfinite(dist[rows, best])
+    t = np.clip(t_p + (null @ cand[rows, best][:, :, None])[:, :, 0], t_min, t_max)
     residual = equilibrium_residual(a3, w3, t)
     feasible &= residual < RESIDUAL_LIMIT
     t[~feasible] = np.nan
@@ -125,7 +140,7 @@ def equilibrium_residual(a: ArrayLike, w: ArrayLike, t: ArrayLike) -> F64:
     """Relative residual ||A t - w|| / max(||w||, 1 N) per row: (N,)."""
     a3, w3, _ = _batch(a, w)
     t = np.atleast_2d(np.asarray(t, dtype=np.float64))
-    err = np.einsum("nij,nj->ni", a3, t) - w3
+    err = (a3 @ t[:, :, None])[:, :, 0] - w3
     return np.linalg.norm(err, axis=1) / np.maximum(np.linalg.norm(w3, axis=1), 1.0)
 
 
