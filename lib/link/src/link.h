@@ -69,7 +69,7 @@ typedef enum {
 typedef enum {
     LINK_OK                   = 0,  /* frame or message accepted */
     LINK_ERR_BAD_CRC          = 1,  /* CRC-32 mismatch */
-    LINK_ERR_BAD_COBS         = 2,  /* COBS block runs past the delimiter */
+    LINK_ERR_BAD_COBS         = 2,  /* a COBS block runs past the delimiter */
     LINK_ERR_TOO_LONG         = 3,  /* more than LINK_MAX_RAW bytes before a delimiter */
     LINK_ERR_BAD_VERSION      = 4,  /* version byte is not LINK_VERSION */
     LINK_ERR_UNKNOWN_TYPE     = 5,  /* message type not in link_type_t */
@@ -272,7 +272,7 @@ void link_decoder_init(link_decoder_t *d, const link_rx_config_t *cfg);
 /*
  * Feeds one received byte. Returns LINK_PENDING until a 0x00 delimiter ends a
  * non-empty frame; then LINK_OK with the frame in *out, or the reason it was
- * rejected. Checks, in order: COBS, size, CRC, version, flags, length, type,
+ * rejected. Checks, in order: size, COBS, CRC, version, flags, length, type,
  * MAC (required for command types unless allow_unauthenticated), sequence.
  * The replay window advances only for frames that are authenticated or come
  * over a link configured unauthenticated. Payload contents are checked by

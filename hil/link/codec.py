@@ -1,0 +1,642 @@
+"""Frames and messages of the Wallbot link protocol: the Python twin of lib/link.
+
+Layout, fields, units and reason codes: docs/link-protocol.md (and lib/link/src/link.h).
+Both sides are checked against test/vectors/link_vectors.txt.
+"""
+from __future__ import annotations
+
+import hmac
+import hashlib
+import math
+import struct
+import zlib
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import ClassVar, Iterable
+
+import numpy as np
+from cobs import cobs
+
+VERSION = 1
+MOTORS = 5
+BATCH_MAX_POINTS = 100
+BATCH_PERIOD_MS = 10
+HEADER_BYTES = 9
+TAG_BYTES = 16
+CRC_BYTES = 4
+KEY_MAX_BYTES = 64
+BATCH_HEADER_BYTES = 12
+MAX_PAYLOAD = BATCH_HEADER_BYTES + BATCH_MAX_POINTS * MOTORS * 4
+MAX_RAW = HEADER_BYTES + MAX_PAYLOAD + TAG_BYTES + CRC_BYTES
+MAX_ENCODED = MAX_RAW + MAX_RAW // 254 + 1 + 1
+FLAG_MAC = 0x01
+FLAGS_KNOWN = 0x01
+_HEADER = struct.Struct("<BBBIH")
+
+
+class MsgType(IntEnum):
+    FORCE_BATCH = 0x01
+    ACK = 0x02
+    TELEMETRY = 0x03
+    IMU_SAMPLE = 0x04
+    PING = 0x05
+    PONG = 0x06
+    CONFIG_GET = 0x07
+    CONFIG_SET = 0x08
+    CONFIG_VALUE = 0x09
+    SAFE_HOLD = 0x0A
+
+
+COMMAND_TYPES = frozenset({MsgType.FORCE_BATCH, MsgType.CONFIG_GET, MsgType.CONFIG_SET, MsgType.SAFE_HOLD})
+
+
+def is_command(msg_type: int) -> bool:
+    """True for the types that command the controller (they need a MAC)."""
+    return msg_type in COMMAND_TYPES
+
+
+class Reason(IntEnum):
+    """Reason codes, identical to link_reason_t in lib/link/src/link.h."""
+    OK = 0
+    BAD_CRC = 1
+    BAD_COBS = 2
+    TOO_LONG = 3
+    BAD_VERSION = 4
+    UNKNOWN_TYPE = 5
+    BAD_LENGTH = 6
+    STALE_SEQUENCE = 7
+    BAD_MAC = 8
+    MAC_REQUIRED = 9
+    NON_FINITE = 10
+    OUT_OF_RANGE = 11
+    BAD_PERIOD = 12
+    START_TICK_PAST = 13
+    BUFFER_BUSY = 14
+    UNKNOWN_PARAM = 15
+    BAD_FLAGS = 16
+    SAFE_HOLD_ACTIVE = 17
+    BAD_SEGMENT = 18
+
+
+class LinkError(Exception):
+    """The protocol's one error: carries the reason code and, when the header
+    was readable, the type and sequence number of the offending frame."""
+
+    def __init__(self, reason: Reason, detail: str = "", msg_type: int = 0, seq: int = 0) -> None:
+        self.reason = Reason(reason)
+        self.msg_type = msg_type
+        self.seq = seq
+        super().__init__(f"{self.reason.name}: {detail}" if detail else self.reason.name)
+
+
+class Param(IntEnum):
+    KP = 1
+    KI = 2
+    INTEGRAL_CLAMP = 3
+    K_TAU_N_PER_A = 4
+    STALL_CURRENT_A = 5
+    K_PWM_A_PER_STEP = 6
+    DUTY_MAX = 7
+    UNREEL_CURRENT_A = 8
+    TENSION_MAX_N = 9
+    TENSION_MIN_N = 10
+    OVERCURRENT_A = 11
+    HOLD_TIMEOUT_MS = 12
+    LINK_TIMEOUT_MS = 13
+    SLACK_CURRENT_A = 14
+    FILTER_WINDOW = 15
+
+
+# (min, max) per parameter in its unit, float32 as on the wire; same table as link.c.
+PARAM_RANGES: dict[Param, tuple[float, float]] = {
+    Param.KP: (0.0, 10.0),
+    Param.KI: (0.0, 100.0),
+    Param.INTEGRAL_CLAMP: (0.0, 1000.0),
+    Param.K_TAU_N_PER_A: (1.0, 1000.0),
+    Param.STALL_CURRENT_A: (0.0, 50.0),
+    Param.K_PWM_A_PER_STEP: (float(np.float32(0.001)), 10.0),
+    Param.DUTY_MAX: (0.0, 254.0),
+    Param.UNREEL_CURRENT_A: (0.0, 145.0),
+    Param.TENSION_MAX_N: (0.0, 10000.0),
+    Param.TENSION_MIN_N: (0.0, 10000.0),
+    Param.OVERCURRENT_A: (0.0, 200.0),
+    Param.HOLD_TIMEOUT_MS: (0.0, 10000.0),
+    Param.LINK_TIMEOUT_MS: (10.0, 60000.0),
+    Param.SLACK_CURRENT_A: (0.0, 50.0),
+    Param.FILTER_WINDOW: (1.0, 100.0),
+}
+
+
+class State(IntEnum):
+    IDLE = 0
+    RUNNING = 1
+    HOLDING = 2
+    SAFE_HOLD = 3
+    FAULT = 4
+
+
+class FaultBit:
+    """Bit positions in Telemetry.fault_flags (per motor: base + index 0..4)."""
+    OVERCURRENT_BASE = 0
+    STUCK_SENSOR_BASE = 5
+    SLACK_WIRE_BASE = 10
+    LINK_LOSS = 1 << 15
+    UNDERRUN = 1 << 16
+    COMMANDED_HOLD = 1 << 17
+
+
+TELEM_UNAUTH_ALLOWED = 0x01
+IMU_KIND_WIRE_DIRECTION = 0
+IMU_KIND_TILT = 1
+IMU_MAGNITUDE_OK = 0x01
+_PI_F32 = float(np.float32(3.14159265))
+
+
+def _f32(v: float) -> float:
+    return float(np.float32(v))
+
+
+def _finite(*values: float) -> None:
+    if not all(math.isfinite(v) for v in values):
+        raise LinkError(Reason.NON_FINITE)
+
+
+def _check_len(payload: bytes, n: int) -> None:
+    if len(payload) != n:
+        raise LinkError(Reason.BAD_LENGTH, f"payload {len(payload)} bytes, expected {n}")
+
+
+# ---- messages --------------------------------------------------------------
+class Message:
+    """Base of all payloads. pack() validates and serialises; unpack() parses and validates."""
+    TYPE: ClassVar[MsgType]
+
+    def pack(self) -> bytes:
+        raise NotImplementedError
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "Message":
+        raise NotImplementedError
+
+
+@dataclass
+class ForceBatch(Message):
+    """batch_id, start_tick (10 ms ticks), period_ms (10) and forces (n_points x 5, N; < 0 pays out)."""
+    TYPE: ClassVar[MsgType] = MsgType.FORCE_BATCH
+    batch_id: int
+    start_tick: int
+    forces_n: np.ndarray
+    period_ms: int = BATCH_PERIOD_MS
+    max_force_n: float = 3000.0  # validation limit (firmware: TENSION_MAX_N), not on the wire
+
+    def __post_init__(self) -> None:
+        self.forces_n = np.asarray(self.forces_n, dtype="<f4")
+
+    def __eq__(self, other: object) -> bool:
+        return (isinstance(other, ForceBatch) and (self.batch_id, self.start_tick, self.period_ms)
+                == (other.batch_id, other.start_tick, other.period_ms)
+                and self.forces_n.shape == other.forces_n.shape
+                and self.forces_n.tobytes() == other.forces_n.tobytes())
+
+    @staticmethod
+    def _check(period_ms: int, forces: np.ndarray, max_force_n: float) -> None:
+        n = forces.shape[0]
+        if not 1 <= n <= BATCH_MAX_POINTS or forces.shape[1:] != (MOTORS,):
+            raise LinkError(Reason.OUT_OF_RANGE, f"{forces.shape} points, need 1..100 x 5")
+        if period_ms != BATCH_PERIOD_MS:
+            raise LinkError(Reason.BAD_PERIOD, f"period {period_ms} ms")
+        flat = forces.reshape(-1)
+        bad_nonfinite = ~np.isfinite(flat)
+        with np.errstate(invalid="ignore"):
+            bad = bad_nonfinite | (np.abs(flat) > np.float32(max_force_n))
+        if bad.any():
+            i = int(np.argmax(bad))
+            if bad_nonfinite[i]:
+                raise LinkError(Reason.NON_FINITE, f"value {i}")
+            raise LinkError(Reason.OUT_OF_RANGE, f"value {i} = {flat[i]} N beyond +-{max_force_n} N")
+
+    def pack(self) -> bytes:
+        if self.forces_n.ndim != 2:
+            raise LinkError(Reason.OUT_OF_RANGE, "forces must be n_points x 5")
+        self._check(self.period_ms, self.forces_n, self.max_force_n)
+        return (struct.pack("<IIHH", self.batch_id, self.start_tick, self.period_ms, self.forces_n.shape[0])
+                + self.forces_n.tobytes())
+
+    @classmethod
+    def unpack(cls, payload: bytes, max_force_n: float = 3000.0) -> "ForceBatch":
+        if len(payload) < BATCH_HEADER_BYTES:
+            raise LinkError(Reason.BAD_LENGTH, "shorter than a batch header")
+        batch_id, start_tick, period, n = struct.unpack_from("<IIHH", payload)
+        if not 1 <= n <= BATCH_MAX_POINTS:
+            raise LinkError(Reason.OUT_OF_RANGE, f"n_points {n}")
+        _check_len(payload, BATCH_HEADER_BYTES + n * MOTORS * 4)
+        forces = np.frombuffer(payload, dtype="<f4", offset=BATCH_HEADER_BYTES).reshape(n, MOTORS).copy()
+        cls._check(period, forces, max_force_n)
+        return cls(batch_id, start_tick, forces, period, max_force_n)
+
+
+@dataclass
+class Ack(Message):
+    TYPE: ClassVar[MsgType] = MsgType.ACK
+    acked_type: int
+    reason: Reason
+    acked_seq: int
+    batch_id: int = 0
+    _S: ClassVar[struct.Struct] = struct.Struct("<BBII")
+
+    def pack(self) -> bytes:
+        if self.reason not in Reason._value2member_map_:
+            raise LinkError(Reason.OUT_OF_RANGE, f"reason {self.reason}")
+        return self._S.pack(self.acked_type, self.reason, self.acked_seq, self.batch_id)
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "Ack":
+        _check_len(payload, cls._S.size)
+        t, r, seq, bid = cls._S.unpack(payload)
+        if r not in Reason._value2member_map_:
+            raise LinkError(Reason.OUT_OF_RANGE, f"reason {r}")
+        return cls(t, Reason(r), seq, bid)
+
+
+@dataclass
+class Telemetry(Message):
+    TYPE: ClassVar[MsgType] = MsgType.TELEMETRY
+    tick: int
+    timestamp_us: int
+    current_a: tuple[float, ...]
+    duty: tuple[int, ...]
+    direction: tuple[int, ...]
+    target_force_n: tuple[float, ...]
+    batch_id: int
+    batch_index: int  # 0..99, 0xFFFF none
+    underruns: int
+    state: State
+    fault_flags: int
+    link_flags: int
+    _S: ClassVar[struct.Struct] = struct.Struct("<IQ5f5B5b5fIHIBIB")
+
+    def _check(self) -> None:
+        _finite(*self.current_a, *self.target_force_n)
+        if (any(not 0 <= d <= 254 for d in self.duty) or any(d not in (-1, 0, 1) for d in self.direction)
+                or not (self.batch_index < BATCH_MAX_POINTS or self.batch_index == 0xFFFF)
+                or self.state not in State._value2member_map_):
+            raise LinkError(Reason.OUT_OF_RANGE, "telemetry field out of range")
+
+    def pack(self) -> bytes:
+        if not all(len(v) == MOTORS for v in (self.current_a, self.duty, self.direction, self.target_force_n)):
+            raise LinkError(Reason.BAD_LENGTH, "per-motor fields need 5 values")
+        self._check()
+        return self._S.pack(self.tick, self.timestamp_us, *self.current_a, *self.duty, *self.direction,
+                            *self.target_force_n, self.batch_id, self.batch_index, self.underruns,
+                            self.state, self.fault_flags, self.link_flags)
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "Telemetry":
+        _check_len(payload, cls._S.size)
+        v = cls._S.unpack(payload)
+        t = cls(v[0], v[1], v[2:7], v[7:12], v[12:17], v[17:22], v[22], v[23], v[24], v[25], v[26], v[27])
+        t._check()
+        t.state = State(t.state)
+        return t
+
+
+@dataclass
+class ImuSample(Message):
+    TYPE: ClassVar[MsgType] = MsgType.IMU_SAMPLE
+    node_id: int
+    sample_seq: int
+    timestamp_us: int
+    kind: int                    # IMU_KIND_WIRE_DIRECTION (v unit vector) or IMU_KIND_TILT (tilt, rotation rad)
+    v: tuple[float, float, float]
+    magnitude_g: float
+    flags: int                   # IMU_MAGNITUDE_OK
+    _S: ClassVar[struct.Struct] = struct.Struct("<BIQB3ffB")
+
+    def _check(self) -> None:
+        v = np.asarray(self.v, dtype=np.float32)
+        _finite(*self.v, self.magnitude_g)
+        if self.node_id == 0xFF or self.kind not in (IMU_KIND_WIRE_DIRECTION, IMU_KIND_TILT):
+            raise LinkError(Reason.OUT_OF_RANGE, "node id or kind")
+        if not 0.0 <= self.magnitude_g <= 16.0:
+            raise LinkError(Reason.OUT_OF_RANGE, "magnitude")
+        if self.kind == IMU_KIND_WIRE_DIRECTION:
+            norm = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])  # float32, as the C side
+            if abs(norm - np.float32(1.0)) > np.float32(0.01):
+                raise LinkError(Reason.OUT_OF_RANGE, f"|v| = {norm}, not a unit vector")
+        elif np.any(np.abs(v) > np.float32(_PI_F32)):
+            raise LinkError(Reason.OUT_OF_RANGE, "angle beyond pi")
+
+    def pack(self) -> bytes:
+        self._check()
+        return self._S.pack(self.node_id, self.sample_seq, self.timestamp_us, self.kind, *self.v,
+                            self.magnitude_g, self.flags)
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "ImuSample":
+        _check_len(payload, cls._S.size)
+        v = cls._S.unpack(payload)
+        s = cls(v[0], v[1], v[2], v[3], (v[4], v[5], v[6]), v[7], v[8])
+        s._check()
+        return s
+
+
+@dataclass
+class Ping(Message):
+    TYPE: ClassVar[MsgType] = MsgType.PING
+    host_time_us: int
+
+    def pack(self) -> bytes:
+        return struct.pack("<Q", self.host_time_us)
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "Ping":
+        _check_len(payload, 8)
+        return cls(*struct.unpack("<Q", payload))
+
+
+@dataclass
+class Pong(Message):
+    TYPE: ClassVar[MsgType] = MsgType.PONG
+    host_time_us: int
+    device_time_us: int
+    device_tick: int
+    session: int
+    _S: ClassVar[struct.Struct] = struct.Struct("<QQII")
+
+    def pack(self) -> bytes:
+        return self._S.pack(self.host_time_us, self.device_time_us, self.device_tick, self.session)
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "Pong":
+        _check_len(payload, cls._S.size)
+        return cls(*cls._S.unpack(payload))
+
+
+def _param(param_id: int) -> Param:
+    if param_id not in Param._value2member_map_:
+        raise LinkError(Reason.UNKNOWN_PARAM, f"parameter {param_id}")
+    return Param(param_id)
+
+
+@dataclass
+class ConfigGet(Message):
+    TYPE: ClassVar[MsgType] = MsgType.CONFIG_GET
+    param_id: int
+
+    def pack(self) -> bytes:
+        return struct.pack("<H", _param(self.param_id))
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "ConfigGet":
+        _check_len(payload, 2)
+        return cls(_param(struct.unpack("<H", payload)[0]))
+
+
+@dataclass
+class ConfigSet(Message):
+    """Parameter id and value in its unit, inside PARAM_RANGES."""
+    TYPE: ClassVar[MsgType] = MsgType.CONFIG_SET
+    param_id: int
+    value: float
+
+    def _check(self) -> None:
+        lo, hi = PARAM_RANGES[_param(self.param_id)]
+        _finite(self.value)
+        if not lo <= _f32(self.value) <= hi:
+            raise LinkError(Reason.OUT_OF_RANGE, f"{Param(self.param_id).name} = {self.value} not in [{lo}, {hi}]")
+
+    def pack(self) -> bytes:
+        self._check()
+        return struct.pack("<Hf", self.param_id, self.value)
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "ConfigSet":
+        _check_len(payload, 6)
+        m = cls(*struct.unpack("<Hf", payload))
+        m._check()
+        m.param_id = Param(m.param_id)
+        return m
+
+
+@dataclass
+class ConfigValue(ConfigSet):
+    """The controller's answer to CONFIG_GET and CONFIG_SET: the value now in force."""
+    TYPE: ClassVar[MsgType] = MsgType.CONFIG_VALUE
+
+
+@dataclass
+class SafeHold(Message):
+    TYPE: ClassVar[MsgType] = MsgType.SAFE_HOLD
+    hold: int = 1    # 1 enter safe-hold, 0 leave it
+    cause: int = 0   # 0 operator, 1 planner, 2 harness
+
+    def pack(self) -> bytes:
+        if self.hold not in (0, 1):
+            raise LinkError(Reason.OUT_OF_RANGE, f"hold {self.hold}")
+        return struct.pack("<BB", self.hold, self.cause)
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "SafeHold":
+        _check_len(payload, 2)
+        m = cls(*struct.unpack("<BB", payload))
+        m.pack()  # same checks
+        return m
+
+
+MESSAGE_CLASSES: dict[MsgType, type[Message]] = {
+    cls.TYPE: cls for cls in (ForceBatch, Ack, Telemetry, ImuSample, Ping, Pong, ConfigGet, ConfigSet,
+                              ConfigValue, SafeHold)
+}
+
+
+# ---- authentication and replay ---------------------------------------------
+@dataclass
+class Auth:
+    """Pre-shared key (1..64 bytes) and the controller's session id (announced in PONG).
+    tag = HMAC-SHA-256(key, session u32 LE || raw frame before the tag)[:16]."""
+    key: bytes
+    session: int = 0
+
+    def __post_init__(self) -> None:
+        if not 1 <= len(self.key) <= KEY_MAX_BYTES:
+            raise LinkError(Reason.OUT_OF_RANGE, "key must be 1..64 bytes")
+
+    def tag(self, body: bytes) -> bytes:
+        return hmac.new(self.key, struct.pack("<I", self.session) + body, hashlib.sha256).digest()[:TAG_BYTES]
+
+
+@dataclass
+class ReplayWindow:
+    """Highest accepted sequence plus a 32-frame bitmap below it (as link_replay_t)."""
+    top: int = 0
+    seen: int = 0
+    started: bool = False
+
+    def check(self, seq: int) -> bool:
+        if not self.started or seq > self.top:
+            return True
+        back = self.top - seq - 1
+        return 0 <= back < 32 and not (self.seen >> back) & 1
+
+    def accept(self, seq: int) -> None:
+        if not self.started:
+            self.started, self.top, self.seen = True, seq, 0
+        elif seq > self.top:
+            shift = seq - self.top
+            self.seen = ((self.seen << shift) | (1 << (shift - 1))) & 0xFFFFFFFF if shift <= 32 else 0
+            self.top = seq
+        else:
+            self.seen |= 1 << (self.top - seq - 1)
+
+
+# ---- frames ----------------------------------------------------------------
+@dataclass
+class Frame:
+    """A validated frame: header fields and the raw payload (parse it with message())."""
+    msg_type: MsgType
+    seq: int
+    payload: bytes
+    flags: int = 0
+
+    @property
+    def authenticated(self) -> bool:
+        return bool(self.flags & FLAG_MAC)
+
+    def message(self, max_force_n: float = 3000.0) -> Message:
+        """Parses and validates the payload; raises LinkError with the frame's type and seq."""
+        try:
+            if self.msg_type == MsgType.FORCE_BATCH:
+                return ForceBatch.unpack(self.payload, max_force_n)
+            return MESSAGE_CLASSES[self.msg_type].unpack(self.payload)
+        except LinkError as e:
+            raise LinkError(e.reason, str(e), self.msg_type, self.seq) from None
+
+
+class Encoder:
+    """Sender side: numbers frames from first_seq and tags them when auth is given."""
+
+    def __init__(self, auth: Auth | None = None, first_seq: int = 0) -> None:
+        self.auth = auth
+        self.next_seq = first_seq
+
+    def frame(self, msg_type: int, payload: bytes) -> bytes:
+        """Wire bytes (COBS + 0x00) of one frame around an already packed payload."""
+        if msg_type not in MsgType._value2member_map_ or len(payload) > MAX_PAYLOAD:
+            raise LinkError(Reason.UNKNOWN_TYPE if len(payload) <= MAX_PAYLOAD else Reason.TOO_LONG)
+        flags = FLAG_MAC if self.auth else 0
+        body = _HEADER.pack(VERSION, msg_type, flags, self.next_seq, len(payload)) + payload
+        if self.auth:
+            body += self.auth.tag(body)
+        raw = body + struct.pack("<I", zlib.crc32(body))
+        self.next_seq += 1
+        return cobs.encode(raw) + b"\x00"
+
+    def encode(self, msg: Message) -> bytes:
+        return self.frame(msg.TYPE, msg.pack())
+
+
+class Decoder:
+    """Receiver side: splits a byte stream at 0x00, validates each frame as
+    link_decoder_feed does (COBS, size, CRC, version, flags, length, type, MAC,
+    sequence) and keeps the replay window."""
+
+    def __init__(self, auth: Auth | None = None, allow_unauthenticated: bool = False) -> None:
+        self.auth = auth
+        self.allow_unauthenticated = allow_unauthenticated  # BENCH ONLY; see docs/link-protocol.md
+        self.replay = ReplayWindow()
+        self._buf = bytearray()
+        self._overflow = False
+
+    def feed(self, data: bytes) -> list[Frame | LinkError]:
+        """Every frame completed by data, in order: a Frame or the LinkError it was rejected with."""
+        out: list[Frame | LinkError] = []
+        for chunk_end in _split_keep(data):
+            piece, ended = chunk_end
+            if len(self._buf) + len(piece) > _BUF_CAP:
+                self._overflow = True
+            if not self._overflow:
+                self._buf += piece
+            if ended:
+                if self._buf or self._overflow:
+                    try:
+                        out.append(self._frame(bytes(self._buf), self._overflow))
+                    except LinkError as e:
+                        out.append(e)
+                self._buf.clear()
+                self._overflow = False
+        return out
+
+    def decode(self, encoded: bytes) -> Frame:
+        """One frame (COBS bytes, with or without the trailing 0x00); raises LinkError."""
+        if encoded.endswith(b"\x00"):
+            encoded = encoded[:-1]
+        if b"\x00" in encoded or not encoded:
+            raise LinkError(Reason.BAD_COBS, "not exactly one frame")
+        return self._frame(encoded, len(encoded) > _BUF_CAP)
+
+    def _frame(self, encoded: bytes, overflow: bool) -> Frame:
+        decoded_len, complete = _cobs_extent(encoded)
+        if overflow or decoded_len > MAX_RAW:
+            raise LinkError(Reason.TOO_LONG, f"{decoded_len} bytes")
+        if not complete:
+            raise LinkError(Reason.BAD_COBS)
+        raw = cobs.decode(encoded)
+        if len(raw) < HEADER_BYTES + CRC_BYTES:
+            raise LinkError(Reason.BAD_LENGTH, "shorter than header + CRC")
+        if zlib.crc32(raw[:-CRC_BYTES]) != struct.unpack_from("<I", raw, len(raw) - CRC_BYTES)[0]:
+            raise LinkError(Reason.BAD_CRC)
+        version, msg_type, flags, seq, length = _HEADER.unpack_from(raw)
+
+        def reject(reason: Reason, detail: str = "") -> LinkError:
+            return LinkError(reason, detail, msg_type, seq)
+
+        if version != VERSION:
+            raise reject(Reason.BAD_VERSION, f"version {version}")
+        if flags & ~FLAGS_KNOWN:
+            raise reject(Reason.BAD_FLAGS, f"flags 0x{flags:02x}")
+        tagged = bool(flags & FLAG_MAC)
+        body = HEADER_BYTES + length
+        if length > MAX_PAYLOAD or len(raw) != body + (TAG_BYTES if tagged else 0) + CRC_BYTES:
+            raise reject(Reason.BAD_LENGTH, f"length field {length}, frame {len(raw)} bytes")
+        if msg_type not in MsgType._value2member_map_:
+            raise reject(Reason.UNKNOWN_TYPE, f"type {msg_type}")
+        if tagged:
+            if self.auth is None or not hmac.compare_digest(self.auth.tag(raw[:body]), raw[body:body + TAG_BYTES]):
+                raise reject(Reason.BAD_MAC)
+        elif is_command(msg_type) and not self.allow_unauthenticated:
+            raise reject(Reason.MAC_REQUIRED, MsgType(msg_type).name)
+        if not self.replay.check(seq):
+            raise reject(Reason.STALE_SEQUENCE, f"seq {seq}")
+        if tagged or self.allow_unauthenticated:
+            self.replay.accept(seq)
+        return Frame(MsgType(msg_type), seq, bytes(raw[HEADER_BYTES:body]), flags)
+
+
+# Garbage longer than this before a delimiter is dropped unread (any frame this
+# long decodes to more than MAX_RAW bytes, so it is TOO_LONG either way).
+_BUF_CAP = 4 * MAX_ENCODED
+
+
+def _cobs_extent(encoded: bytes) -> tuple[int, bool]:
+    """Decoded length of a COBS frame and whether its last block is complete,
+    counted as link_decoder_feed does (so TOO_LONG and BAD_COBS agree with C)."""
+    length, pos, prev, n = 0, 0, 0, len(encoded)
+    while pos < n:
+        code = encoded[pos]
+        if prev and prev != 0xFF:
+            length += 1
+        avail = n - pos - 1
+        if avail < code - 1:
+            return length + avail, False
+        length += code - 1
+        pos += code
+        prev = code
+    return length, True
+
+
+def _split_keep(data: bytes) -> Iterable[tuple[bytes, bool]]:
+    """Pieces of data between delimiters: (piece, True) for each 0x00, then the tail (tail, False)."""
+    parts = data.split(b"\x00")
+    for p in parts[:-1]:
+        yield p, True
+    yield parts[-1], False

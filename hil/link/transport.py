@@ -1,0 +1,180 @@
+"""One transport interface for the link, chosen by an address string:
+
+    serial:PORT_OR_URL       pyserial serial_for_url (a device path, socket://host:port, loop://, ...)
+    tcp:HOST:PORT            a TCP connection (as to the WiFi bridge)
+    can:INTERFACE:CHANNEL    python-can bus; frames segmented as wallbot.dbc maps them
+
+Transports move whole link frames as wire bytes (COBS + 0x00); hil.link.codec
+encodes and validates them. Nothing here interprets a frame beyond its type byte.
+"""
+from __future__ import annotations
+
+import socket
+import time
+from abc import ABC, abstractmethod
+from types import TracebackType
+
+from cobs import cobs
+
+from hil.link import can_map
+from hil.link.codec import MAX_ENCODED, LinkError, MsgType, Reason
+
+_STREAM_CAP = 4 * MAX_ENCODED  # garbage without a delimiter is cut here
+
+
+class Transport(ABC):
+    """send_frame(wire bytes of one frame), recv_frame(timeout s) -> wire bytes or None, close()."""
+
+    @abstractmethod
+    def send_frame(self, frame: bytes) -> None: ...
+
+    @abstractmethod
+    def recv_frame(self, timeout: float | None = None) -> bytes | None: ...
+
+    @abstractmethod
+    def close(self) -> None: ...
+
+    def __enter__(self) -> "Transport":
+        return self
+
+    def __exit__(self, et: type[BaseException] | None, ev: BaseException | None, tb: TracebackType | None) -> None:
+        self.close()
+
+
+class _StreamTransport(Transport):
+    """Byte streams (serial, TCP): frames end at 0x00; idle delimiters are skipped."""
+
+    def __init__(self) -> None:
+        self._buf = bytearray()
+
+    @abstractmethod
+    def _read(self, timeout: float) -> bytes: ...
+
+    def recv_frame(self, timeout: float | None = None) -> bytes | None:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            while self._buf[:1] == b"\x00":
+                del self._buf[:1]
+            end = self._buf.find(b"\x00")
+            if end >= 0:
+                frame = bytes(self._buf[:end + 1])
+                del self._buf[:end + 1]
+                return frame
+            if len(self._buf) > _STREAM_CAP:
+                frame = bytes(self._buf) + b"\x00"  # the decoder reports it TOO_LONG
+                self._buf.clear()
+                return frame
+            left = 1.0 if deadline is None else deadline - time.monotonic()
+            if left <= 0:
+                return None
+            self._buf += self._read(min(left, 1.0))
+
+
+class SerialTransport(_StreamTransport):
+    def __init__(self, url: str, baudrate: int = 921600) -> None:
+        import serial  # pyserial
+
+        super().__init__()
+        self._port = serial.serial_for_url(url, baudrate=baudrate, timeout=0.1)
+
+    def send_frame(self, frame: bytes) -> None:
+        self._port.write(frame)
+        self._port.flush()
+
+    def _read(self, timeout: float) -> bytes:
+        self._port.timeout = max(timeout, 0.001)
+        first = self._port.read(1)
+        return first + self._port.read(self._port.in_waiting) if first else b""
+
+    def close(self) -> None:
+        self._port.close()
+
+
+class TcpTransport(_StreamTransport):
+    def __init__(self, host: str, port: int, connect_timeout: float = 5.0, sock: socket.socket | None = None) -> None:
+        super().__init__()
+        self._sock = sock or socket.create_connection((host, port), timeout=connect_timeout)
+        self._sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+
+    def send_frame(self, frame: bytes) -> None:
+        self._sock.settimeout(None)
+        self._sock.sendall(frame)
+
+    def _read(self, timeout: float) -> bytes:
+        self._sock.settimeout(max(timeout, 0.001))
+        try:
+            data = self._sock.recv(65536)
+        except socket.timeout:
+            return b""
+        if not data:
+            raise ConnectionError("tcp: peer closed the connection")
+        return data
+
+    def close(self) -> None:
+        self._sock.close()
+
+
+class CanTransport(Transport):
+    """node is this end's DBC node ("HOST" or "CONTROLLER"): frames go out under
+    its ids, and only the other node's ids are received (a bus hears its own sends)."""
+
+    def __init__(self, interface: str, channel: str, node: str = "HOST", bitrate: int = 500000) -> None:
+        import can  # python-can
+
+        if node not in can_map.NODES:
+            raise ValueError(f"can: node must be one of {can_map.NODES}, not {node!r}")
+        self.node = node
+        kwargs: dict[str, object] = {}
+        if interface == "udp_multicast":
+            kwargs["fd"] = False  # classic CAN, as on the bench
+        else:
+            kwargs["bitrate"] = bitrate
+        self._bus = can.Bus(interface=interface, channel=channel, **kwargs)
+        self._can = can
+        self._reasm = can_map.Reassembler()
+        self._transfer: dict[MsgType, int] = {}
+
+    def send_frame(self, frame: bytes) -> None:
+        try:
+            msg_type = MsgType(cobs.decode(frame.rstrip(b"\x00"))[1])
+        except (cobs.DecodeError, IndexError, ValueError):
+            raise LinkError(Reason.UNKNOWN_TYPE, "can: cannot map a frame without a known type") from None
+        transfer = self._transfer.get(msg_type, 0)
+        self._transfer[msg_type] = (transfer + 1) & 0xF
+        for frame_id, data in can_map.segment(self.node, msg_type, frame, transfer):
+            self._bus.send(self._can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+
+    def recv_frame(self, timeout: float | None = None) -> bytes | None:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            left = None if deadline is None else deadline - time.monotonic()
+            if left is not None and left <= 0:
+                return None
+            msg = self._bus.recv(timeout=left)
+            if msg is None:
+                return None
+            who = can_map.decode_type(msg.arbitration_id)
+            if who is None or who[0] == self.node:
+                continue
+            frame = self._reasm.push(msg.arbitration_id, bytes(msg.data))
+            if frame is not None:
+                return frame
+
+    def close(self) -> None:
+        self._bus.shutdown()
+
+
+def open_transport(address: str, *, node: str = "HOST") -> Transport:
+    """Opens serial:PORT_OR_URL, tcp:HOST:PORT or can:INTERFACE:CHANNEL (node: CAN only)."""
+    kind, _, rest = address.partition(":")
+    if kind == "serial" and rest:
+        return SerialTransport(rest)
+    if kind == "tcp":
+        host, _, port = rest.rpartition(":")
+        if host and port.isdigit():
+            return TcpTransport(host, int(port))
+    if kind == "can":
+        interface, _, channel = rest.partition(":")
+        if interface and channel:
+            return CanTransport(interface, channel, node=node)
+    raise ValueError(f"bad link address {address!r}: use serial:PORT_OR_URL, tcp:HOST:PORT or can:INTERFACE:CHANNEL")

@@ -1,0 +1,700 @@
+/* Wallbot link protocol; see link.h and docs/link-protocol.md. */
+#include "link.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "link_mac.h"
+
+/* ---- little-endian helpers ---------------------------------------------- */
+static void put_u16(uint8_t *p, uint16_t v) { p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); }
+static void put_u32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); p[2] = (uint8_t)(v >> 16); p[3] = (uint8_t)(v >> 24);
+}
+static void put_u64(uint8_t *p, uint64_t v) { put_u32(p, (uint32_t)v); put_u32(p + 4, (uint32_t)(v >> 32)); }
+static void put_f32(uint8_t *p, float v) { uint32_t u; memcpy(&u, &v, 4); put_u32(p, u); }
+static uint16_t get_u16(const uint8_t *p) { return (uint16_t)(p[0] | (p[1] << 8)); }
+static uint32_t get_u32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+static uint64_t get_u64(const uint8_t *p) { return (uint64_t)get_u32(p) | ((uint64_t)get_u32(p + 4) << 32); }
+static float get_f32(const uint8_t *p) { uint32_t u = get_u32(p); float v; memcpy(&v, &u, 4); return v; }
+
+/* ---- CRC-32 (IEEE 802.3, reflected 0xEDB88320, init and xorout 0xFFFFFFFF) --- */
+/* Table generated from the polynomial (bit-reflected); const so it stays in flash. */
+static const uint32_t crc_table[256] = {
+    0x00000000u, 0x77073096u, 0xEE0E612Cu, 0x990951BAu, 0x076DC419u, 0x706AF48Fu,
+    0xE963A535u, 0x9E6495A3u, 0x0EDB8832u, 0x79DCB8A4u, 0xE0D5E91Eu, 0x97D2D988u,
+    0x09B64C2Bu, 0x7EB17CBDu, 0xE7B82D07u, 0x90BF1D91u, 0x1DB71064u, 0x6AB020F2u,
+    0xF3B97148u, 0x84BE41DEu, 0x1ADAD47Du, 0x6DDDE4EBu, 0xF4D4B551u, 0x83D385C7u,
+    0x136C9856u, 0x646BA8C0u, 0xFD62F97Au, 0x8A65C9ECu, 0x14015C4Fu, 0x63066CD9u,
+    0xFA0F3D63u, 0x8D080DF5u, 0x3B6E20C8u, 0x4C69105Eu, 0xD56041E4u, 0xA2677172u,
+    0x3C03E4D1u, 0x4B04D447u, 0xD20D85FDu, 0xA50AB56Bu, 0x35B5A8FAu, 0x42B2986Cu,
+    0xDBBBC9D6u, 0xACBCF940u, 0x32D86CE3u, 0x45DF5C75u, 0xDCD60DCFu, 0xABD13D59u,
+    0x26D930ACu, 0x51DE003Au, 0xC8D75180u, 0xBFD06116u, 0x21B4F4B5u, 0x56B3C423u,
+    0xCFBA9599u, 0xB8BDA50Fu, 0x2802B89Eu, 0x5F058808u, 0xC60CD9B2u, 0xB10BE924u,
+    0x2F6F7C87u, 0x58684C11u, 0xC1611DABu, 0xB6662D3Du, 0x76DC4190u, 0x01DB7106u,
+    0x98D220BCu, 0xEFD5102Au, 0x71B18589u, 0x06B6B51Fu, 0x9FBFE4A5u, 0xE8B8D433u,
+    0x7807C9A2u, 0x0F00F934u, 0x9609A88Eu, 0xE10E9818u, 0x7F6A0DBBu, 0x086D3D2Du,
+    0x91646C97u, 0xE6635C01u, 0x6B6B51F4u, 0x1C6C6162u, 0x856530D8u, 0xF262004Eu,
+    0x6C0695EDu, 0x1B01A57Bu, 0x8208F4C1u, 0xF50FC457u, 0x65B0D9C6u, 0x12B7E950u,
+    0x8BBEB8EAu, 0xFCB9887Cu, 0x62DD1DDFu, 0x15DA2D49u, 0x8CD37CF3u, 0xFBD44C65u,
+    0x4DB26158u, 0x3AB551CEu, 0xA3BC0074u, 0xD4BB30E2u, 0x4ADFA541u, 0x3DD895D7u,
+    0xA4D1C46Du, 0xD3D6F4FBu, 0x4369E96Au, 0x346ED9FCu, 0xAD678846u, 0xDA60B8D0u,
+    0x44042D73u, 0x33031DE5u, 0xAA0A4C5Fu, 0xDD0D7CC9u, 0x5005713Cu, 0x270241AAu,
+    0xBE0B1010u, 0xC90C2086u, 0x5768B525u, 0x206F85B3u, 0xB966D409u, 0xCE61E49Fu,
+    0x5EDEF90Eu, 0x29D9C998u, 0xB0D09822u, 0xC7D7A8B4u, 0x59B33D17u, 0x2EB40D81u,
+    0xB7BD5C3Bu, 0xC0BA6CADu, 0xEDB88320u, 0x9ABFB3B6u, 0x03B6E20Cu, 0x74B1D29Au,
+    0xEAD54739u, 0x9DD277AFu, 0x04DB2615u, 0x73DC1683u, 0xE3630B12u, 0x94643B84u,
+    0x0D6D6A3Eu, 0x7A6A5AA8u, 0xE40ECF0Bu, 0x9309FF9Du, 0x0A00AE27u, 0x7D079EB1u,
+    0xF00F9344u, 0x8708A3D2u, 0x1E01F268u, 0x6906C2FEu, 0xF762575Du, 0x806567CBu,
+    0x196C3671u, 0x6E6B06E7u, 0xFED41B76u, 0x89D32BE0u, 0x10DA7A5Au, 0x67DD4ACCu,
+    0xF9B9DF6Fu, 0x8EBEEFF9u, 0x17B7BE43u, 0x60B08ED5u, 0xD6D6A3E8u, 0xA1D1937Eu,
+    0x38D8C2C4u, 0x4FDFF252u, 0xD1BB67F1u, 0xA6BC5767u, 0x3FB506DDu, 0x48B2364Bu,
+    0xD80D2BDAu, 0xAF0A1B4Cu, 0x36034AF6u, 0x41047A60u, 0xDF60EFC3u, 0xA867DF55u,
+    0x316E8EEFu, 0x4669BE79u, 0xCB61B38Cu, 0xBC66831Au, 0x256FD2A0u, 0x5268E236u,
+    0xCC0C7795u, 0xBB0B4703u, 0x220216B9u, 0x5505262Fu, 0xC5BA3BBEu, 0xB2BD0B28u,
+    0x2BB45A92u, 0x5CB36A04u, 0xC2D7FFA7u, 0xB5D0CF31u, 0x2CD99E8Bu, 0x5BDEAE1Du,
+    0x9B64C2B0u, 0xEC63F226u, 0x756AA39Cu, 0x026D930Au, 0x9C0906A9u, 0xEB0E363Fu,
+    0x72076785u, 0x05005713u, 0x95BF4A82u, 0xE2B87A14u, 0x7BB12BAEu, 0x0CB61B38u,
+    0x92D28E9Bu, 0xE5D5BE0Du, 0x7CDCEFB7u, 0x0BDBDF21u, 0x86D3D2D4u, 0xF1D4E242u,
+    0x68DDB3F8u, 0x1FDA836Eu, 0x81BE16CDu, 0xF6B9265Bu, 0x6FB077E1u, 0x18B74777u,
+    0x88085AE6u, 0xFF0F6A70u, 0x66063BCAu, 0x11010B5Cu, 0x8F659EFFu, 0xF862AE69u,
+    0x616BFFD3u, 0x166CCF45u, 0xA00AE278u, 0xD70DD2EEu, 0x4E048354u, 0x3903B3C2u,
+    0xA7672661u, 0xD06016F7u, 0x4969474Du, 0x3E6E77DBu, 0xAED16A4Au, 0xD9D65ADCu,
+    0x40DF0B66u, 0x37D83BF0u, 0xA9BCAE53u, 0xDEBB9EC5u, 0x47B2CF7Fu, 0x30B5FFE9u,
+    0xBDBDF21Cu, 0xCABAC28Au, 0x53B39330u, 0x24B4A3A6u, 0xBAD03605u, 0xCDD70693u,
+    0x54DE5729u, 0x23D967BFu, 0xB3667A2Eu, 0xC4614AB8u, 0x5D681B02u, 0x2A6F2B94u,
+    0xB40BBE37u, 0xC30C8EA1u, 0x5A05DF1Bu, 0x2D02EF8Du};
+
+static uint32_t crc32_of(const uint8_t *p, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFu;
+    for (size_t i = 0; i < n; i++) c = crc_table[(c ^ p[i]) & 0xFFu] ^ (c >> 8);
+    return c ^ 0xFFFFFFFFu;
+}
+
+/* ---- message catalogue -------------------------------------------------- */
+#define ACK_BYTES 10u
+#define TELEMETRY_BYTES 78u
+#define IMU_BYTES 31u
+#define PING_BYTES 8u
+#define PONG_BYTES 24u
+#define CONFIG_GET_BYTES 2u
+#define CONFIG_SET_BYTES 6u
+#define SAFE_HOLD_BYTES 2u
+
+static int type_known(uint8_t type) { return type >= LINK_MSG_FORCE_BATCH && type <= LINK_MSG_SAFE_HOLD; }
+
+int link_type_is_command(uint8_t type)
+{
+    return type == LINK_MSG_FORCE_BATCH || type == LINK_MSG_CONFIG_GET || type == LINK_MSG_CONFIG_SET ||
+           type == LINK_MSG_SAFE_HOLD;
+}
+
+static const float param_min[LINK_PARAM_LAST + 1u] = {
+    0.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.001f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 10.0f, 0.0f, 1.0f};
+static const float param_max[LINK_PARAM_LAST + 1u] = {
+    0.0f, 10.0f, 100.0f, 1000.0f, 1000.0f, 50.0f, 10.0f, 254.0f, 145.0f, 10000.0f, 10000.0f, 200.0f,
+    10000.0f, 60000.0f, 50.0f, 100.0f};
+
+link_reason_t link_param_range(uint16_t param_id, float *min_out, float *max_out)
+{
+    if (param_id < LINK_PARAM_FIRST || param_id > LINK_PARAM_LAST) return LINK_ERR_UNKNOWN_PARAM;
+    *min_out = param_min[param_id];
+    *max_out = param_max[param_id];
+    return LINK_OK;
+}
+
+const char *link_reason_name(link_reason_t r)
+{
+    switch (r) {
+    case LINK_OK: return "OK";
+    case LINK_ERR_BAD_CRC: return "BAD_CRC";
+    case LINK_ERR_BAD_COBS: return "BAD_COBS";
+    case LINK_ERR_TOO_LONG: return "TOO_LONG";
+    case LINK_ERR_BAD_VERSION: return "BAD_VERSION";
+    case LINK_ERR_UNKNOWN_TYPE: return "UNKNOWN_TYPE";
+    case LINK_ERR_BAD_LENGTH: return "BAD_LENGTH";
+    case LINK_ERR_STALE_SEQUENCE: return "STALE_SEQUENCE";
+    case LINK_ERR_BAD_MAC: return "BAD_MAC";
+    case LINK_ERR_MAC_REQUIRED: return "MAC_REQUIRED";
+    case LINK_ERR_NON_FINITE: return "NON_FINITE";
+    case LINK_ERR_OUT_OF_RANGE: return "OUT_OF_RANGE";
+    case LINK_ERR_BAD_PERIOD: return "BAD_PERIOD";
+    case LINK_ERR_START_TICK_PAST: return "START_TICK_PAST";
+    case LINK_ERR_BUFFER_BUSY: return "BUFFER_BUSY";
+    case LINK_ERR_UNKNOWN_PARAM: return "UNKNOWN_PARAM";
+    case LINK_ERR_BAD_FLAGS: return "BAD_FLAGS";
+    case LINK_ERR_SAFE_HOLD_ACTIVE: return "SAFE_HOLD_ACTIVE";
+    case LINK_ERR_BAD_SEGMENT: return "BAD_SEGMENT";
+    case LINK_PENDING: return "PENDING";
+    }
+    return "?";
+}
+
+static int reason_known(uint8_t r) { return r <= (uint8_t)LINK_ERR_BAD_SEGMENT; }
+
+/* ---- authentication and replay window ------------------------------------ */
+link_reason_t link_auth_init(link_auth_t *auth, const uint8_t *key, size_t key_len, uint32_t session)
+{
+    memset(auth, 0, sizeof *auth);
+    if (key == NULL || key_len == 0u || key_len > LINK_KEY_MAX_BYTES) return LINK_ERR_OUT_OF_RANGE;
+    memcpy(auth->key_block, key, key_len);
+    auth->session = session;
+    auth->has_key = 1;
+    return LINK_OK;
+}
+
+void link_auth_set_session(link_auth_t *auth, uint32_t session) { auth->session = session; }
+
+void link_replay_init(link_replay_t *w) { memset(w, 0, sizeof *w); }
+
+link_reason_t link_replay_check(const link_replay_t *w, uint32_t seq)
+{
+    if (!w->started || seq > w->top) return LINK_OK;
+    if (seq == w->top) return LINK_ERR_STALE_SEQUENCE;
+    uint32_t back = w->top - seq - 1u; /* 0 = just below top */
+    if (back >= 32u) return LINK_ERR_STALE_SEQUENCE;
+    return (w->seen & (1ul << back)) ? LINK_ERR_STALE_SEQUENCE : LINK_OK;
+}
+
+void link_replay_accept(link_replay_t *w, uint32_t seq)
+{
+    if (!w->started) {
+        w->started = 1;
+        w->top = seq;
+        w->seen = 0;
+    } else if (seq > w->top) {
+        uint32_t shift = seq - w->top;
+        /* the old top becomes bit shift-1 */
+        w->seen = (shift >= 32u) ? 0u : ((w->seen << shift) | (1ul << (shift - 1u)));
+        if (shift == 32u) w->seen = 1ul << 31;
+        w->top = seq;
+    } else {
+        w->seen |= 1ul << (w->top - seq - 1u);
+    }
+}
+
+/* ---- receiving ------------------------------------------------------- */
+static void decoder_restart(link_decoder_t *d)
+{
+    d->raw_len = 0;
+    d->code = 0;
+    d->remaining = 0;
+    d->overflow = 0;
+}
+
+void link_decoder_init(link_decoder_t *d, const link_rx_config_t *cfg)
+{
+    d->cfg = *cfg;
+    link_replay_init(&d->replay);
+    decoder_restart(d);
+}
+
+static void raw_append(link_decoder_t *d, uint8_t b)
+{
+    if (d->raw_len < LINK_MAX_RAW) d->raw[d->raw_len++] = b;
+    else d->overflow = 1;
+}
+
+/* Validates the complete raw frame in d->raw (see link_decoder_feed). */
+static link_reason_t frame_check(link_decoder_t *d, link_frame_t *out)
+{
+    const uint8_t *r = d->raw;
+    size_t n = d->raw_len;
+    if (n < LINK_HEADER_BYTES + LINK_CRC_BYTES) return LINK_ERR_BAD_LENGTH;
+    if (crc32_of(r, n - LINK_CRC_BYTES) != get_u32(r + n - LINK_CRC_BYTES)) return LINK_ERR_BAD_CRC;
+    out->type = r[1];
+    out->flags = r[2];
+    out->seq = get_u32(r + 3);
+    if (r[0] != LINK_VERSION) return LINK_ERR_BAD_VERSION;
+    if (r[2] & (uint8_t)~LINK_FLAGS_KNOWN) return LINK_ERR_BAD_FLAGS;
+    uint16_t len = get_u16(r + 7);
+    int tagged = (r[2] & LINK_FLAG_MAC) != 0;
+    size_t body = LINK_HEADER_BYTES + (size_t)len;
+    if (len > LINK_MAX_PAYLOAD || n != body + (tagged ? LINK_TAG_BYTES : 0u) + LINK_CRC_BYTES)
+        return LINK_ERR_BAD_LENGTH;
+    if (!type_known(r[1])) return LINK_ERR_UNKNOWN_TYPE;
+    const link_auth_t *auth = d->cfg.auth;
+    if (tagged) {
+        uint8_t tag[LINK_TAG_BYTES];
+        if (auth == NULL || !auth->has_key) return LINK_ERR_BAD_MAC;
+        link_mac_compute(auth, r, body, tag);
+        if (!link_mac_equal(tag, r + body)) return LINK_ERR_BAD_MAC;
+    } else if (link_type_is_command(r[1]) && !d->cfg.allow_unauthenticated) {
+        return LINK_ERR_MAC_REQUIRED;
+    }
+    link_reason_t seq_ok = link_replay_check(&d->replay, out->seq);
+    if (seq_ok != LINK_OK) return seq_ok;
+    if (tagged || d->cfg.allow_unauthenticated) link_replay_accept(&d->replay, out->seq);
+    out->len = len;
+    memcpy(out->payload, r + LINK_HEADER_BYTES, len);
+    return LINK_OK;
+}
+
+link_reason_t link_decoder_feed(link_decoder_t *d, uint8_t byte, link_frame_t *out)
+{
+    if (byte == 0u) {
+        link_reason_t r;
+        if (d->code == 0u) return LINK_PENDING; /* idle delimiters between frames */
+        out->type = 0;
+        out->flags = 0;
+        out->seq = 0;
+        out->len = 0;
+        if (d->overflow) r = LINK_ERR_TOO_LONG;
+        else if (d->remaining != 0u) r = LINK_ERR_BAD_COBS;
+        else r = frame_check(d, out);
+        decoder_restart(d);
+        return r;
+    }
+    if (d->remaining == 0u) {
+        /* a code byte: the block before it ended in an implied zero unless it was full */
+        if (d->code != 0u && d->code != 0xFFu) raw_append(d, 0u);
+        d->code = byte;
+        d->remaining = (uint8_t)(byte - 1u);
+    } else {
+        raw_append(d, byte);
+        d->remaining--;
+    }
+    return LINK_PENDING;
+}
+
+/* ---- payload parsing --------------------------------------------------- */
+static link_reason_t expect(const link_frame_t *f, uint8_t type, uint16_t len)
+{
+    if (f->type != type) return LINK_ERR_UNKNOWN_TYPE;
+    return f->len == len ? LINK_OK : LINK_ERR_BAD_LENGTH;
+}
+
+static link_reason_t check_finite(const float *v, unsigned n)
+{
+    for (unsigned i = 0; i < n; i++)
+        if (!isfinite(v[i])) return LINK_ERR_NON_FINITE;
+    return LINK_OK;
+}
+
+/* One force set-point (N): finite and |F| <= max_force_n. */
+static link_reason_t force_check(float f, float max_force_n)
+{
+    if (!isfinite(f)) return LINK_ERR_NON_FINITE;
+    return fabsf(f) > max_force_n ? LINK_ERR_OUT_OF_RANGE : LINK_OK;
+}
+
+/* Force batch header fields, in the order the parser checks them. */
+static link_reason_t batch_header_check(uint16_t period_ms, uint16_t n_points)
+{
+    if (n_points < 1u || n_points > LINK_BATCH_MAX_POINTS) return LINK_ERR_OUT_OF_RANGE;
+    return period_ms == LINK_BATCH_PERIOD_MS ? LINK_OK : LINK_ERR_BAD_PERIOD;
+}
+
+link_reason_t link_parse_force_batch(const link_frame_t *f, float max_force_n, link_force_batch_t *out)
+{
+    const uint8_t *p = f->payload;
+    const uint8_t *w = p + LINK_BATCH_HEADER_BYTES;
+    if (f->type != LINK_MSG_FORCE_BATCH) return LINK_ERR_UNKNOWN_TYPE;
+    if (f->len < LINK_BATCH_HEADER_BYTES) return LINK_ERR_BAD_LENGTH;
+    uint16_t period = get_u16(p + 8);
+    uint16_t n = get_u16(p + 10);
+    unsigned count = (unsigned)n * LINK_MOTORS;
+    if (n < 1u || n > LINK_BATCH_MAX_POINTS) return LINK_ERR_OUT_OF_RANGE;
+    if (f->len != LINK_BATCH_HEADER_BYTES + 4u * count) return LINK_ERR_BAD_LENGTH;
+    link_reason_t r = batch_header_check(period, n);
+    /* check every value before writing any: *out changes only for a valid batch */
+    for (unsigned i = 0; r == LINK_OK && i < count; i++) r = force_check(get_f32(w + 4u * i), max_force_n);
+    if (r != LINK_OK) return r;
+    out->batch_id = get_u32(p);
+    out->start_tick = get_u32(p + 4);
+    out->period_ms = period;
+    out->n_points = n;
+    float *force = &out->force_n[0][0];
+    for (unsigned i = 0; i < count; i++) force[i] = get_f32(w + 4u * i);
+    return LINK_OK;
+}
+
+link_reason_t link_parse_ack(const link_frame_t *f, link_ack_t *out)
+{
+    link_reason_t r = expect(f, LINK_MSG_ACK, ACK_BYTES);
+    if (r != LINK_OK) return r;
+    if (!reason_known(f->payload[1])) return LINK_ERR_OUT_OF_RANGE;
+    out->acked_type = f->payload[0];
+    out->reason = f->payload[1];
+    out->acked_seq = get_u32(f->payload + 2);
+    out->batch_id = get_u32(f->payload + 6);
+    return LINK_OK;
+}
+
+static link_reason_t telemetry_check(const link_telemetry_t *t)
+{
+    link_reason_t r = check_finite(t->current_a, LINK_MOTORS);
+    if (r == LINK_OK) r = check_finite(t->target_force_n, LINK_MOTORS);
+    if (r != LINK_OK) return r;
+    for (unsigned m = 0; m < LINK_MOTORS; m++)
+        if (t->duty[m] > 254u || t->direction[m] < -1 || t->direction[m] > 1) return LINK_ERR_OUT_OF_RANGE;
+    if (t->batch_index >= LINK_BATCH_MAX_POINTS && t->batch_index != 0xFFFFu) return LINK_ERR_OUT_OF_RANGE;
+    if (t->state > LINK_STATE_LAST) return LINK_ERR_OUT_OF_RANGE;
+    return LINK_OK;
+}
+
+link_reason_t link_parse_telemetry(const link_frame_t *f, link_telemetry_t *out)
+{
+    link_telemetry_t t;
+    const uint8_t *p = f->payload;
+    link_reason_t r = expect(f, LINK_MSG_TELEMETRY, TELEMETRY_BYTES);
+    if (r != LINK_OK) return r;
+    t.tick = get_u32(p);
+    t.timestamp_us = get_u64(p + 4);
+    for (unsigned m = 0; m < LINK_MOTORS; m++) {
+        t.current_a[m] = get_f32(p + 12 + 4 * m);
+        t.duty[m] = p[32 + m];
+        t.direction[m] = (int8_t)p[37 + m];
+        t.target_force_n[m] = get_f32(p + 42 + 4 * m);
+    }
+    t.batch_id = get_u32(p + 62);
+    t.batch_index = get_u16(p + 66);
+    t.underruns = get_u32(p + 68);
+    t.state = p[72];
+    t.fault_flags = get_u32(p + 73);
+    t.link_flags = p[77];
+    r = telemetry_check(&t);
+    if (r == LINK_OK) *out = t;
+    return r;
+}
+
+static link_reason_t imu_check(const link_imu_sample_t *s)
+{
+    link_reason_t r = check_finite(s->v, 3);
+    if (r == LINK_OK) r = check_finite(&s->magnitude_g, 1);
+    if (r != LINK_OK) return r;
+    if (s->node_id == 0xFFu || s->kind > LINK_IMU_KIND_TILT) return LINK_ERR_OUT_OF_RANGE;
+    if (s->magnitude_g < 0.0f || s->magnitude_g > 16.0f) return LINK_ERR_OUT_OF_RANGE;
+    if (s->kind == LINK_IMU_KIND_WIRE_DIRECTION) {
+        float norm = sqrtf(s->v[0] * s->v[0] + s->v[1] * s->v[1] + s->v[2] * s->v[2]);
+        if (fabsf(norm - 1.0f) > 0.01f) return LINK_ERR_OUT_OF_RANGE;
+    } else {
+        for (unsigned i = 0; i < 3u; i++)
+            if (fabsf(s->v[i]) > 3.14159265f) return LINK_ERR_OUT_OF_RANGE;
+    }
+    return LINK_OK;
+}
+
+link_reason_t link_parse_imu_sample(const link_frame_t *f, link_imu_sample_t *out)
+{
+    link_imu_sample_t s;
+    const uint8_t *p = f->payload;
+    link_reason_t r = expect(f, LINK_MSG_IMU_SAMPLE, IMU_BYTES);
+    if (r != LINK_OK) return r;
+    s.node_id = p[0];
+    s.sample_seq = get_u32(p + 1);
+    s.timestamp_us = get_u64(p + 5);
+    s.kind = p[13];
+    for (unsigned i = 0; i < 3u; i++) s.v[i] = get_f32(p + 14 + 4 * i);
+    s.magnitude_g = get_f32(p + 26);
+    s.flags = p[30];
+    r = imu_check(&s);
+    if (r == LINK_OK) *out = s;
+    return r;
+}
+
+link_reason_t link_parse_ping(const link_frame_t *f, link_ping_t *out)
+{
+    link_reason_t r = expect(f, LINK_MSG_PING, PING_BYTES);
+    if (r == LINK_OK) out->host_time_us = get_u64(f->payload);
+    return r;
+}
+
+link_reason_t link_parse_pong(const link_frame_t *f, link_pong_t *out)
+{
+    link_reason_t r = expect(f, LINK_MSG_PONG, PONG_BYTES);
+    if (r != LINK_OK) return r;
+    out->host_time_us = get_u64(f->payload);
+    out->device_time_us = get_u64(f->payload + 8);
+    out->device_tick = get_u32(f->payload + 16);
+    out->session = get_u32(f->payload + 20);
+    return LINK_OK;
+}
+
+link_reason_t link_parse_config_get(const link_frame_t *f, link_config_get_t *out)
+{
+    float lo, hi;
+    link_reason_t r = expect(f, LINK_MSG_CONFIG_GET, CONFIG_GET_BYTES);
+    if (r != LINK_OK) return r;
+    uint16_t id = get_u16(f->payload);
+    r = link_param_range(id, &lo, &hi);
+    if (r == LINK_OK) out->param_id = id;
+    return r;
+}
+
+static link_reason_t config_value_check(uint16_t id, float value)
+{
+    float lo, hi;
+    link_reason_t r = link_param_range(id, &lo, &hi);
+    if (r != LINK_OK) return r;
+    if (!isfinite(value)) return LINK_ERR_NON_FINITE;
+    return (value < lo || value > hi) ? LINK_ERR_OUT_OF_RANGE : LINK_OK;
+}
+
+static link_reason_t parse_config_pair(const link_frame_t *f, uint8_t type, link_config_set_t *out)
+{
+    link_reason_t r = expect(f, type, CONFIG_SET_BYTES);
+    if (r != LINK_OK) return r;
+    uint16_t id = get_u16(f->payload);
+    float value = get_f32(f->payload + 2);
+    r = config_value_check(id, value);
+    if (r == LINK_OK) {
+        out->param_id = id;
+        out->value = value;
+    }
+    return r;
+}
+
+link_reason_t link_parse_config_set(const link_frame_t *f, link_config_set_t *out)
+{
+    return parse_config_pair(f, LINK_MSG_CONFIG_SET, out);
+}
+
+link_reason_t link_parse_config_value(const link_frame_t *f, link_config_set_t *out)
+{
+    return parse_config_pair(f, LINK_MSG_CONFIG_VALUE, out);
+}
+
+link_reason_t link_parse_safe_hold(const link_frame_t *f, link_safe_hold_t *out)
+{
+    link_reason_t r = expect(f, LINK_MSG_SAFE_HOLD, SAFE_HOLD_BYTES);
+    if (r != LINK_OK) return r;
+    if (f->payload[0] > 1u) return LINK_ERR_OUT_OF_RANGE;
+    out->hold = f->payload[0];
+    out->cause = f->payload[1];
+    return LINK_OK;
+}
+
+/* ---- sending ----------------------------------------------------------- */
+void link_tx_init(link_tx_t *tx, const link_auth_t *auth, uint32_t first_seq)
+{
+    tx->next_seq = first_seq;
+    tx->auth = auth;
+}
+
+/* Where the raw frame is staged inside out so that COBS can run in place:
+ * the encoder never writes ahead of the byte it reads (see cobs_in_place). */
+static size_t stage_offset(size_t raw_len) { return raw_len / 254u + 2u; }
+
+/* COBS-encodes raw[0..n) that sits at out + off (off = stage_offset(n)) into
+ * out[0..] and appends the delimiter. Output index <= input index + off - 1
+ * at every write, so no unread input byte is overwritten. Returns the length. */
+static size_t cobs_in_place(uint8_t *out, size_t off, size_t n)
+{
+    size_t pos = 0, code_pos = 0;
+    uint8_t code = 0; /* 0: no open block */
+    for (size_t i = 0; i < n; i++) {
+        uint8_t b = out[off + i];
+        if (code == 0u) {
+            code_pos = pos++;
+            code = 1;
+        }
+        if (b == 0u) {
+            out[code_pos] = code;
+            code_pos = pos++;
+            code = 1;
+        } else {
+            out[pos++] = b;
+            if (++code == 0xFFu) {
+                out[code_pos] = code;
+                code = 0;
+            }
+        }
+    }
+    if (code != 0u) out[code_pos] = code;
+    else if (n == 0u) out[pos++] = 1u;
+    out[pos++] = 0u;
+    return pos;
+}
+
+/* Payload serialisers write into p (the payload area of the staged frame). */
+typedef void (*serialise_fn)(uint8_t *p, const void *m);
+
+static size_t encode_staged(link_tx_t *tx, uint8_t type, uint16_t len, serialise_fn ser, const void *m,
+                            uint8_t *out, size_t cap)
+{
+    const link_auth_t *auth = tx->auth;
+    int tagged = auth != NULL && auth->has_key;
+    size_t body = LINK_HEADER_BYTES + (size_t)len;
+    size_t raw_len = body + (tagged ? LINK_TAG_BYTES : 0u) + LINK_CRC_BYTES;
+    size_t off = stage_offset(raw_len);
+    if (len > LINK_MAX_PAYLOAD || !type_known(type) || out == NULL || cap < off + raw_len) return 0;
+    uint8_t *r = out + off;
+    r[0] = LINK_VERSION;
+    r[1] = type;
+    r[2] = tagged ? LINK_FLAG_MAC : 0u;
+    put_u32(r + 3, tx->next_seq);
+    put_u16(r + 7, len);
+    ser(r + LINK_HEADER_BYTES, m);
+    if (tagged) link_mac_compute(auth, r, body, r + body);
+    put_u32(r + raw_len - LINK_CRC_BYTES, crc32_of(r, raw_len - LINK_CRC_BYTES));
+    tx->next_seq++;
+    return cobs_in_place(out, off, raw_len);
+}
+
+typedef struct {
+    const uint8_t *bytes;
+    uint16_t len;
+} raw_payload_t;
+
+static void ser_raw(uint8_t *p, const void *m)
+{
+    const raw_payload_t *rp = (const raw_payload_t *)m;
+    if (rp->len) memmove(p, rp->bytes, rp->len);
+}
+
+size_t link_encode_frame(link_tx_t *tx, uint8_t type, const uint8_t *payload, uint16_t len, uint8_t *out, size_t cap)
+{
+    raw_payload_t rp;
+    if (len > 0u && payload == NULL) return 0;
+    rp.bytes = payload;
+    rp.len = len;
+    return encode_staged(tx, type, len, ser_raw, &rp, out, cap);
+}
+
+static void ser_force_batch(uint8_t *p, const void *m)
+{
+    const link_force_batch_t *b = (const link_force_batch_t *)m;
+    put_u32(p, b->batch_id);
+    put_u32(p + 4, b->start_tick);
+    put_u16(p + 8, b->period_ms);
+    put_u16(p + 10, b->n_points);
+    const float *force = &b->force_n[0][0];
+    for (unsigned i = 0; i < (unsigned)b->n_points * LINK_MOTORS; i++)
+        put_f32(p + LINK_BATCH_HEADER_BYTES + 4u * i, force[i]);
+}
+
+size_t link_encode_force_batch(link_tx_t *tx, const link_force_batch_t *m, float max_force_n, uint8_t *out, size_t cap)
+{
+    link_reason_t r = batch_header_check(m->period_ms, m->n_points);
+    unsigned count = (unsigned)m->n_points * LINK_MOTORS;
+    for (unsigned i = 0; r == LINK_OK && i < count; i++) r = force_check((&m->force_n[0][0])[i], max_force_n);
+    if (r != LINK_OK) return 0;
+    return encode_staged(tx, LINK_MSG_FORCE_BATCH, (uint16_t)(LINK_BATCH_HEADER_BYTES + 4u * count), ser_force_batch,
+                         m, out, cap);
+}
+
+static void ser_ack(uint8_t *p, const void *m)
+{
+    const link_ack_t *a = (const link_ack_t *)m;
+    p[0] = a->acked_type;
+    p[1] = a->reason;
+    put_u32(p + 2, a->acked_seq);
+    put_u32(p + 6, a->batch_id);
+}
+
+size_t link_encode_ack(link_tx_t *tx, const link_ack_t *m, uint8_t *out, size_t cap)
+{
+    if (!reason_known(m->reason)) return 0;
+    return encode_staged(tx, LINK_MSG_ACK, ACK_BYTES, ser_ack, m, out, cap);
+}
+
+static void ser_telemetry(uint8_t *p, const void *m)
+{
+    const link_telemetry_t *t = (const link_telemetry_t *)m;
+    put_u32(p, t->tick);
+    put_u64(p + 4, t->timestamp_us);
+    for (unsigned i = 0; i < LINK_MOTORS; i++) {
+        put_f32(p + 12 + 4 * i, t->current_a[i]);
+        p[32 + i] = t->duty[i];
+        p[37 + i] = (uint8_t)t->direction[i];
+        put_f32(p + 42 + 4 * i, t->target_force_n[i]);
+    }
+    put_u32(p + 62, t->batch_id);
+    put_u16(p + 66, t->batch_index);
+    put_u32(p + 68, t->underruns);
+    p[72] = t->state;
+    put_u32(p + 73, t->fault_flags);
+    p[77] = t->link_flags;
+}
+
+size_t link_encode_telemetry(link_tx_t *tx, const link_telemetry_t *m, uint8_t *out, size_t cap)
+{
+    if (telemetry_check(m) != LINK_OK) return 0;
+    return encode_staged(tx, LINK_MSG_TELEMETRY, TELEMETRY_BYTES, ser_telemetry, m, out, cap);
+}
+
+static void ser_imu(uint8_t *p, const void *m)
+{
+    const link_imu_sample_t *s = (const link_imu_sample_t *)m;
+    p[0] = s->node_id;
+    put_u32(p + 1, s->sample_seq);
+    put_u64(p + 5, s->timestamp_us);
+    p[13] = s->kind;
+    for (unsigned i = 0; i < 3u; i++) put_f32(p + 14 + 4 * i, s->v[i]);
+    put_f32(p + 26, s->magnitude_g);
+    p[30] = s->flags;
+}
+
+size_t link_encode_imu_sample(link_tx_t *tx, const link_imu_sample_t *m, uint8_t *out, size_t cap)
+{
+    if (imu_check(m) != LINK_OK) return 0;
+    return encode_staged(tx, LINK_MSG_IMU_SAMPLE, IMU_BYTES, ser_imu, m, out, cap);
+}
+
+static void ser_ping(uint8_t *p, const void *m) { put_u64(p, ((const link_ping_t *)m)->host_time_us); }
+
+size_t link_encode_ping(link_tx_t *tx, const link_ping_t *m, uint8_t *out, size_t cap)
+{
+    return encode_staged(tx, LINK_MSG_PING, PING_BYTES, ser_ping, m, out, cap);
+}
+
+static void ser_pong(uint8_t *p, const void *m)
+{
+    const link_pong_t *g = (const link_pong_t *)m;
+    put_u64(p, g->host_time_us);
+    put_u64(p + 8, g->device_time_us);
+    put_u32(p + 16, g->device_tick);
+    put_u32(p + 20, g->session);
+}
+
+size_t link_encode_pong(link_tx_t *tx, const link_pong_t *m, uint8_t *out, size_t cap)
+{
+    return encode_staged(tx, LINK_MSG_PONG, PONG_BYTES, ser_pong, m, out, cap);
+}
+
+static void ser_config_get(uint8_t *p, const void *m) { put_u16(p, ((const link_config_get_t *)m)->param_id); }
+
+size_t link_encode_config_get(link_tx_t *tx, const link_config_get_t *m, uint8_t *out, size_t cap)
+{
+    float lo, hi;
+    if (link_param_range(m->param_id, &lo, &hi) != LINK_OK) return 0;
+    return encode_staged(tx, LINK_MSG_CONFIG_GET, CONFIG_GET_BYTES, ser_config_get, m, out, cap);
+}
+
+static void ser_config_pair(uint8_t *p, const void *m)
+{
+    const link_config_set_t *c = (const link_config_set_t *)m;
+    put_u16(p, c->param_id);
+    put_f32(p + 2, c->value);
+}
+
+size_t link_encode_config_set(link_tx_t *tx, const link_config_set_t *m, uint8_t *out, size_t cap)
+{
+    if (config_value_check(m->param_id, m->value) != LINK_OK) return 0;
+    return encode_staged(tx, LINK_MSG_CONFIG_SET, CONFIG_SET_BYTES, ser_config_pair, m, out, cap);
+}
+
+size_t link_encode_config_value(link_tx_t *tx, const link_config_set_t *m, uint8_t *out, size_t cap)
+{
+    if (config_value_check(m->param_id, m->value) != LINK_OK) return 0;
+    return encode_staged(tx, LINK_MSG_CONFIG_VALUE, CONFIG_SET_BYTES, ser_config_pair, m, out, cap);
+}
+
+static void ser_safe_hold(uint8_t *p, const void *m)
+{
+    const link_safe_hold_t *s = (const link_safe_hold_t *)m;
+    p[0] = s->hold;
+    p[1] = s->cause;
+}
+
+size_t link_encode_safe_hold(link_tx_t *tx, const link_safe_hold_t *m, uint8_t *out, size_t cap)
+{
+    if (m->hold > 1u) return 0;
+    return encode_staged(tx, LINK_MSG_SAFE_HOLD, SAFE_HOLD_BYTES, ser_safe_hold, m, out, cap);
+}

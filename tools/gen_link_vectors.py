@@ -1,0 +1,255 @@
+"""Generates test/vectors/link_vectors.txt, the link protocol's shared test vectors.
+
+    .venv/bin/python tools/gen_link_vectors.py          # rewrite the file
+    .venv/bin/python tools/gen_link_vectors.py --check  # exit 1 if the file is out of date
+
+Both test/test_link (Unity, C) and hil/tests/test_link_vectors.py (pytest) read
+the file. Format, one record a line, fields separated by single spaces:
+
+    key HEX                       pre-shared key of every vector
+    session N                     session id mixed into every MAC
+    max_force_n F                 force limit for batch validation
+    encode NAME TYPE SEQ TAGGED V1 V2 ...   a valid message: its fields in the
+                                  order of the C struct (floats as %.9g)
+    bytes HEX                     the exact wire bytes of the encode line above
+    stream NAME POLICY R1,R2,... HEX   bytes fed to a fresh decoder (POLICY auth:
+                                  MAC required, unauth: allow_unauthenticated);
+                                  Rk is the result of the k-th frame: its
+                                  decoder reason, or for an accepted frame the
+                                  reason its payload parse returns (OK if valid)
+
+The expectations of every stream record are written below by hand; the
+generator asserts that the Python codec agrees before writing anything.
+"""
+from __future__ import annotations
+
+import struct
+import sys
+import zlib
+from pathlib import Path
+
+import numpy as np
+from cobs import cobs
+
+TOP = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(TOP))
+
+from hil.link import codec  # noqa: E402
+from hil.link.codec import (  # noqa: E402
+    Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, ImuSample, LinkError,
+    Message, MsgType, Ping, Pong, Reason, SafeHold, State, Telemetry,
+)
+
+OUT = TOP / "test" / "vectors" / "link_vectors.txt"
+KEY = bytes(range(0x40, 0x60))  # test key only; real keys are provisioned, never committed
+SESSION = 0x5EED0001
+MAX_FORCE_N = 3000.0
+AUTH = Auth(KEY, SESSION)
+
+
+def fmt(v: object) -> str:
+    if isinstance(v, (float, np.floating)):
+        return "%.9g" % float(np.float32(v))
+    return str(int(v))  # type: ignore[call-overload]
+
+
+def values(msg: Message) -> list[object]:
+    """A message's fields in the order of its C struct (what the C test fills)."""
+    if isinstance(msg, ForceBatch):
+        return [msg.batch_id, msg.start_tick, msg.period_ms, msg.forces_n.shape[0], *msg.forces_n.reshape(-1)]
+    if isinstance(msg, Ack):
+        return [msg.acked_type, msg.reason, msg.acked_seq, msg.batch_id]
+    if isinstance(msg, Telemetry):
+        return [msg.tick, msg.timestamp_us, *msg.current_a, *msg.duty, *msg.direction, *msg.target_force_n,
+                msg.batch_id, msg.batch_index, msg.underruns, msg.state, msg.fault_flags, msg.link_flags]
+    if isinstance(msg, ImuSample):
+        return [msg.node_id, msg.sample_seq, msg.timestamp_us, msg.kind, *msg.v, msg.magnitude_g, msg.flags]
+    if isinstance(msg, Ping):
+        return [msg.host_time_us]
+    if isinstance(msg, Pong):
+        return [msg.host_time_us, msg.device_time_us, msg.device_tick, msg.session]
+    if isinstance(msg, ConfigGet):
+        return [msg.param_id]
+    if isinstance(msg, ConfigSet):  # and ConfigValue
+        return [msg.param_id, msg.value]
+    if isinstance(msg, SafeHold):
+        return [msg.hold, msg.cause]
+    raise TypeError(msg)
+
+
+def batch_forces(n: int) -> np.ndarray:
+    """Deterministic set-points covering tension, hold (0) and pay-out (< 0)."""
+    i = np.arange(n * 5, dtype=np.float64)
+    f = 500.0 + 2400.0 * ((i * 37.0) % 101.0) / 100.0 + 0.125 * (i % 8)
+    f[::13] = 0.0
+    f[5::17] = -1.0
+    return f.astype(np.float32).reshape(n, 5)
+
+
+def valid_messages() -> list[tuple[str, Message, bool]]:
+    """(name, message, tagged): every message type, a full batch, a short one, both tag states."""
+    return [
+        ("force_batch_full", ForceBatch(0x01020304, 123456, batch_forces(100)), True),
+        ("force_batch_one_point", ForceBatch(7, 0, batch_forces(1)), True),
+        ("force_batch_untagged", ForceBatch(8, 100, batch_forces(3)), False),
+        ("ack_ok", Ack(MsgType.FORCE_BATCH, Reason.OK, 41, 0x01020304), False),
+        ("ack_reject", Ack(MsgType.FORCE_BATCH, Reason.START_TICK_PAST, 42, 9), True),
+        ("telemetry", Telemetry(1000, 10_000_123_456, (10.25, -3.5, 0.0, 38.96875, 7.0), (254, 12, 0, 150, 3),
+                                (1, -1, 0, 1, 1), (2000.0, -1.0, 0.0, 2849.5, 512.25), 0x01020304, 37, 5,
+                                State.RUNNING, (1 << 3) | (1 << 12), 1), True),
+        ("imu_wire", ImuSample(2, 77, 5_000_000, 0, (0.6, 0.0, -0.8), 1.0, 1), False),
+        ("imu_tilt", ImuSample(3, 78, 5_000_100, 1, (0.125, -0.0625, 0.0), 0.98, 0), True),
+        ("ping", Ping(1_700_000_000_000_123), False),
+        ("pong", Pong(1_700_000_000_000_123, 987_654_321, 98765, SESSION), True),
+        ("config_get", ConfigGet(codec.Param.KI), True),
+        ("config_set", ConfigSet(codec.Param.KP, 0.0065), True),
+        ("config_value", ConfigValue(codec.Param.KI, 1.3072), False),
+        ("safe_hold", SafeHold(1, 2), True),
+    ]
+
+
+def raw_frame(msg_type: int, seq: int, payload: bytes, *, tag: bytes | None = None, version: int = 1,
+              flags: int | None = None, length: int | None = None, crc_fix: bool = True) -> bytes:
+    """Wire bytes of a hand-built (possibly malformed) frame; CRC correct unless crc_fix is False."""
+    fl = (codec.FLAG_MAC if tag is not None else 0) if flags is None else flags
+    body = struct.pack("<BBBIH", version, msg_type, fl, seq, len(payload) if length is None else length) + payload
+    if tag is not None:
+        body += tag
+    crc = zlib.crc32(body) if crc_fix else zlib.crc32(body) ^ 1
+    return cobs.encode(body + struct.pack("<I", crc)) + b"\x00"
+
+
+def tagged(msg_type: int, seq: int, payload: bytes, auth: Auth = AUTH, **kw: object) -> bytes:
+    body = struct.pack("<BBBIH", 1, msg_type, codec.FLAG_MAC, seq, len(payload)) + payload
+    return raw_frame(msg_type, seq, payload, tag=auth.tag(body), **kw)  # type: ignore[arg-type]
+
+
+def batch_payload(n: int, period: int = 10, forces: np.ndarray | None = None, n_field: int | None = None) -> bytes:
+    f = batch_forces(n) if forces is None else forces
+    return struct.pack("<IIHH", 5, 1000, period, n if n_field is None else n_field) + f.astype("<f4").tobytes()
+
+
+def streams() -> list[tuple[str, str, list[Reason], bytes]]:
+    """(name, policy, expected results, bytes): every malformed case and the resync ones."""
+    enc = lambda seq, msg, auth=AUTH: Encoder(auth, seq).encode(msg)  # noqa: E731
+    ping = Ping(42)
+    good = enc(10, ping)
+    flipped = bytearray(cobs.decode(good[:-1]))
+    flipped[10] ^= 0x01
+    bad_crc = cobs.encode(bytes(flipped)) + b"\x00"
+    nan = batch_forces(2)
+    nan[1, 3] = np.nan
+    inf = batch_forces(2)
+    inf[0, 0] = -np.inf
+    over = batch_forces(2)
+    over[1, 4] = 3000.5
+    under = batch_forces(2)
+    under[0, 2] = -3001.0
+    bad_tag_body = bytearray(cobs.decode(enc(3, SafeHold(1, 0))[:-1]))
+    bad_tag_body[-5] ^= 0x80  # last tag byte
+    bad_tag_body[-4:] = struct.pack("<I", zlib.crc32(bytes(bad_tag_body[:-4])))
+    ok = [Reason.OK]
+    R = Reason
+    return [
+        ("good_ping", "auth", ok, good),
+        ("bad_crc", "auth", [R.BAD_CRC], bad_crc),
+        ("bad_crc_flag", "auth", [R.BAD_CRC], raw_frame(MsgType.PING, 1, b"\0" * 8, crc_fix=False)),
+        ("bad_cobs_truncated_block", "auth", [R.BAD_COBS], b"\x09\x01\x05\x00"),
+        ("too_long", "auth", [R.TOO_LONG], cobs.encode(b"\x01" * (codec.MAX_RAW + 1)) + b"\x00"),
+        ("too_long_garbage", "auth", [R.TOO_LONG], b"\x01" * 3000 + b"\x00"),
+        ("too_short", "auth", [R.BAD_LENGTH], cobs.encode(b"\x01\x05\x00\x01") + b"\x00"),
+        ("bad_version", "auth", [R.BAD_VERSION], raw_frame(MsgType.PING, 1, b"\0" * 8, version=2)),
+        ("bad_flags", "auth", [R.BAD_FLAGS], raw_frame(MsgType.PING, 1, b"\0" * 8, flags=0x02)),
+        ("unknown_type", "auth", [R.UNKNOWN_TYPE], raw_frame(0x42, 1, b"\0" * 8)),
+        ("length_field_short", "auth", [R.BAD_LENGTH], raw_frame(MsgType.PING, 1, b"\0" * 8, length=7)),
+        ("length_field_long", "auth", [R.BAD_LENGTH], raw_frame(MsgType.PING, 1, b"\0" * 8, length=9)),
+        ("payload_length_ping", "auth", [R.BAD_LENGTH], raw_frame(MsgType.PING, 1, b"\0" * 7)),
+        ("payload_length_batch", "auth", [R.BAD_LENGTH], tagged(MsgType.FORCE_BATCH, 1, batch_payload(3)[:-4])),
+        ("batch_header_short", "auth", [R.BAD_LENGTH], tagged(MsgType.FORCE_BATCH, 1, b"\0" * 11)),
+        ("mac_required_batch", "auth", [R.MAC_REQUIRED], raw_frame(MsgType.FORCE_BATCH, 1, batch_payload(2))),
+        ("mac_required_safe_hold", "auth", [R.MAC_REQUIRED], enc(1, SafeHold(1, 0), None)),
+        ("mac_required_config_set", "auth", [R.MAC_REQUIRED], enc(1, ConfigSet(codec.Param.KP, 0.01), None)),
+        ("unauth_batch_allowed", "unauth", ok, raw_frame(MsgType.FORCE_BATCH, 1, batch_payload(2))),
+        ("bad_mac_wrong_key", "auth", [R.BAD_MAC], enc(1, SafeHold(1, 0), Auth(b"not the key", SESSION))),
+        ("bad_mac_wrong_session", "auth", [R.BAD_MAC], enc(1, SafeHold(1, 0), Auth(KEY, SESSION + 1))),
+        ("bad_mac_flipped_tag", "auth", [R.BAD_MAC], cobs.encode(bytes(bad_tag_body)) + b"\x00"),
+        ("bad_mac_on_unauth_link", "unauth", [R.BAD_MAC], enc(1, Ping(1), Auth(b"other", 0))),
+        ("replay_same_seq", "auth", [R.OK, R.STALE_SEQUENCE], enc(20, SafeHold(1, 0)) * 2),
+        ("replay_older_in_window", "auth", [R.OK, R.OK, R.OK, R.STALE_SEQUENCE],
+         enc(20, ping) + enc(25, ping) + enc(22, ping) + enc(22, ping)),
+        ("stale_beyond_window", "auth", [R.OK, R.STALE_SEQUENCE], enc(100, ping) + enc(67, ping)),
+        ("edge_of_window", "auth", [R.OK, R.OK], enc(100, ping) + enc(68, ping)),
+        ("untagged_does_not_advance", "auth", [R.OK, R.OK], enc(900, ping, None) + enc(5, ping)),
+        ("batch_nan", "auth", [R.NON_FINITE], tagged(MsgType.FORCE_BATCH, 1, batch_payload(2, forces=nan))),
+        ("batch_inf", "auth", [R.NON_FINITE], tagged(MsgType.FORCE_BATCH, 1, batch_payload(2, forces=inf))),
+        ("batch_over_max", "auth", [R.OUT_OF_RANGE], tagged(MsgType.FORCE_BATCH, 1, batch_payload(2, forces=over))),
+        ("batch_payout_beyond_max", "auth", [R.OUT_OF_RANGE],
+         tagged(MsgType.FORCE_BATCH, 1, batch_payload(2, forces=under))),
+        ("batch_zero_points", "auth", [R.OUT_OF_RANGE], tagged(MsgType.FORCE_BATCH, 1, batch_payload(0))),
+        ("batch_101_points", "auth", [R.OUT_OF_RANGE],
+         tagged(MsgType.FORCE_BATCH, 1, batch_payload(100, n_field=101))),
+        ("batch_bad_period", "auth", [R.BAD_PERIOD], tagged(MsgType.FORCE_BATCH, 1, batch_payload(2, period=20))),
+        ("config_unknown_param", "auth", [R.UNKNOWN_PARAM], tagged(MsgType.CONFIG_GET, 1, struct.pack("<H", 99))),
+        ("config_set_out_of_range", "auth", [R.OUT_OF_RANGE],
+         tagged(MsgType.CONFIG_SET, 1, struct.pack("<Hf", codec.Param.KP, 20.0))),
+        ("config_set_nan", "auth", [R.NON_FINITE],
+         tagged(MsgType.CONFIG_SET, 1, struct.pack("<Hf", codec.Param.KI, float("nan")))),
+        ("safe_hold_bad_value", "auth", [R.OUT_OF_RANGE], tagged(MsgType.SAFE_HOLD, 1, b"\x02\x00")),
+        ("ack_unknown_reason", "auth", [R.OUT_OF_RANGE], raw_frame(MsgType.ACK, 1, struct.pack("<BBII", 1, 200, 1, 0))),
+        ("imu_not_unit", "auth", [R.OUT_OF_RANGE],
+         raw_frame(MsgType.IMU_SAMPLE, 1, struct.pack("<BIQB3ffB", 1, 1, 1, 0, 0.5, 0.5, 0.0, 1.0, 1))),
+        ("telemetry_bad_duty", "auth", [R.OUT_OF_RANGE],
+         raw_frame(MsgType.TELEMETRY, 1, Telemetry._S.pack(1, 1, *[0.0] * 5, 255, 0, 0, 0, 0, *[0] * 5,
+                                                           *[0.0] * 5, 0, 0xFFFF, 0, 0, 0, 0))),
+        ("resync_after_garbage", "auth", [R.BAD_COBS, R.OK], b"\x13\x37\xfe\x55\x02\xaa\x00" + good),
+        ("resync_after_noise", "auth", [R.BAD_CRC, R.OK], b"\x0e" + bytes(range(0xa0, 0xad)) + b"\x00" + good),
+        ("resync_after_lost_byte", "auth", [R.BAD_CRC, R.OK], good[:5] + good[6:] + enc(11, ping)),
+        ("resync_midframe_start", "auth", [R.BAD_COBS, R.OK], good[len(good) // 2:] + enc(11, ping)),
+        ("idle_delimiters", "auth", [R.OK, R.OK], b"\x00\x00" + good + b"\x00\x00\x00" + enc(11, ping)),
+    ]
+
+
+def result_of(item: codec.Frame | LinkError) -> Reason:
+    if isinstance(item, LinkError):
+        return item.reason
+    try:
+        item.message(MAX_FORCE_N)
+    except LinkError as e:
+        return e.reason
+    return Reason.OK
+
+
+def render() -> str:
+    lines = ["# Wallbot link protocol shared test vectors. GENERATED by tools/gen_link_vectors.py: do not edit.",
+             f"key {KEY.hex()}", f"session {SESSION}", f"max_force_n {fmt(MAX_FORCE_N)}"]
+    seq = 1000
+    for name, msg, is_tagged in valid_messages():
+        wire = Encoder(AUTH if is_tagged else None, seq).encode(msg)
+        lines.append(" ".join(["encode", name, msg.TYPE.name, str(seq), str(int(is_tagged))]
+                              + [fmt(v) for v in values(msg)]))
+        lines.append(f"bytes {wire.hex()}")
+        seq += 1
+    for name, policy, expected, data in streams():
+        got = [result_of(x) for x in Decoder(AUTH, allow_unauthenticated=policy == "unauth").feed(data)]
+        if got != expected:
+            raise SystemExit(f"gen_link_vectors: {name}: python codec gives {[r.name for r in got]},"
+                             f" expected {[r.name for r in expected]}")
+        lines.append(f"stream {name} {policy} {','.join(r.name for r in expected)} {data.hex()}")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> int:
+    text = render()
+    if "--check" in sys.argv[1:]:
+        if not OUT.exists() or OUT.read_text() != text:
+            print(f"{OUT.relative_to(TOP)} is out of date: run tools/gen_link_vectors.py", file=sys.stderr)
+            return 1
+        return 0
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    OUT.write_text(text)
+    print(f"wrote {OUT.relative_to(TOP)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
