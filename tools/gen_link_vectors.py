@@ -41,6 +41,7 @@ from hil.link.codec import (  # noqa: E402
 )
 
 OUT = TOP / "test" / "vectors" / "link_vectors.txt"
+CORPUS = TOP / "test" / "fuzz" / "corpus" / "link_decode"  # seeds of test/fuzz/fuzz_link_decode.c
 KEY = bytes(range(0x40, 0x60))  # test key only; real keys are provisioned, never committed
 SESSION = 0x5EED0001
 MAX_FORCE_N = 3000.0
@@ -238,6 +239,23 @@ def render() -> str:
     return "\n".join(lines) + "\n"
 
 
+def write_corpus(text: str) -> None:
+    """One fuzz seed per vector: byte 0 is the policy (bit 0 key, bit 1 allow unauthenticated)."""
+    CORPUS.mkdir(parents=True, exist_ok=True)
+    for old in CORPUS.glob("v_*"):
+        old.unlink()
+    name = ""
+    for line in text.splitlines():
+        kw, _, rest = line.partition(" ")
+        if kw == "encode":
+            name = rest.split(" ")[0]
+        elif kw == "bytes":
+            (CORPUS / f"v_{name}").write_bytes(b"\x03" + bytes.fromhex(rest))
+        elif kw == "stream":
+            sname, policy, _, hexdata = rest.split(" ")
+            (CORPUS / f"v_{sname}").write_bytes((b"\x03" if policy == "unauth" else b"\x01") + bytes.fromhex(hexdata))
+
+
 def main() -> int:
     text = render()
     if "--check" in sys.argv[1:]:
@@ -247,7 +265,8 @@ def main() -> int:
         return 0
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(text)
-    print(f"wrote {OUT.relative_to(TOP)}")
+    write_corpus(text)
+    print(f"wrote {OUT.relative_to(TOP)} and {CORPUS.relative_to(TOP)}/")
     return 0
 
 

@@ -1,0 +1,83 @@
+/*
+ * libFuzzer target: the link decoder on arbitrary byte streams (tools/fuzz.sh,
+ * `make fuzz`). Byte 0 chooses the receive policy; the rest is fed one byte at
+ * a time, and every accepted frame goes through its payload parser. Checks, on
+ * top of ASan/UBSan: results are PENDING or a known reason, an accepted frame's
+ * length fits its buffer, and a parsed batch holds only finite in-range forces.
+ */
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+
+#include "link.h"
+
+static link_decoder_t dec;
+static link_frame_t frame;
+static link_force_batch_t batch;
+
+static void check(int ok)
+{
+    if (!ok) abort();
+}
+
+static void parse(const link_frame_t *f)
+{
+    union {
+        link_ack_t ack;
+        link_telemetry_t telemetry;
+        link_imu_sample_t imu;
+        link_ping_t ping;
+        link_pong_t pong;
+        link_config_get_t get;
+        link_config_set_t set;
+        link_safe_hold_t hold;
+    } m;
+    link_reason_t r = LINK_OK;
+    switch (f->type) {
+    case LINK_MSG_FORCE_BATCH:
+        r = link_parse_force_batch(f, 3000.0f, &batch);
+        if (r == LINK_OK) {
+            check(batch.n_points >= 1u && batch.n_points <= LINK_BATCH_MAX_POINTS && batch.period_ms == 10u);
+            for (unsigned i = 0; i < batch.n_points * LINK_MOTORS; i++) {
+                float v = (&batch.force_n[0][0])[i];
+                check(isfinite(v) && fabsf(v) <= 3000.0f);
+            }
+        }
+        break;
+    case LINK_MSG_ACK: r = link_parse_ack(f, &m.ack); break;
+    case LINK_MSG_TELEMETRY: r = link_parse_telemetry(f, &m.telemetry); break;
+    case LINK_MSG_IMU_SAMPLE: r = link_parse_imu_sample(f, &m.imu); break;
+    case LINK_MSG_PING: r = link_parse_ping(f, &m.ping); break;
+    case LINK_MSG_PONG: r = link_parse_pong(f, &m.pong); break;
+    case LINK_MSG_CONFIG_GET: r = link_parse_config_get(f, &m.get); break;
+    case LINK_MSG_CONFIG_SET: r = link_parse_config_set(f, &m.set); break;
+    case LINK_MSG_CONFIG_VALUE: r = link_parse_config_value(f, &m.set); break;
+    case LINK_MSG_SAFE_HOLD: r = link_parse_safe_hold(f, &m.hold); break;
+    default: check(0);
+    }
+    check(r <= LINK_ERR_BAD_SEGMENT);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    /* the test key and session of test/vectors/link_vectors.txt, so tagged seeds verify */
+    static const uint8_t key[32] = {0x40, 0x41, 0x42, 0x43, 0x44, 0x45, 0x46, 0x47, 0x48, 0x49, 0x4a,
+                                    0x4b, 0x4c, 0x4d, 0x4e, 0x4f, 0x50, 0x51, 0x52, 0x53, 0x54, 0x55,
+                                    0x56, 0x57, 0x58, 0x59, 0x5a, 0x5b, 0x5c, 0x5d, 0x5e, 0x5f};
+    static link_auth_t auth;
+    if (size == 0) return 0;
+    link_auth_init(&auth, key, sizeof key, 0x5EED0001u);
+    link_rx_config_t cfg = {(data[0] & 1u) ? &auth : NULL, (uint8_t)((data[0] >> 1) & 1u)};
+    link_decoder_init(&dec, &cfg);
+    for (size_t i = 1; i < size; i++) {
+        link_reason_t r = link_decoder_feed(&dec, data[i], &frame);
+        if (r == LINK_PENDING) continue;
+        check(r <= LINK_ERR_BAD_SEGMENT);
+        if (r == LINK_OK) {
+            check(frame.len <= LINK_MAX_PAYLOAD && frame.type >= 1u && frame.type <= 10u);
+            parse(&frame);
+        }
+    }
+    return 0;
+}
