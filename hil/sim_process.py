@@ -1,0 +1,243 @@
+"""Builds, starts and steps the `sim` firmware program (src/sim, docs/sim.md).
+
+The sim program is the motor-controller firmware (and the IMU-node role) built
+for the host. It exposes the real link on a pty or a loopback TCP port and gets
+its hardware readings from a plant process over the STEP INTERFACE: fixed-size
+little-endian records on a Unix-domain stream socket that the plant side (this
+module) listens on and the sim connects to.
+
+    plant -> sim  STEP  56 bytes: u32 magic "STEP", u32 seq, u16 adc_raw[5], u16 flags (0),
+                                  f32 accel_g[3][3]
+    sim -> plant  OUTP  32 bytes: u32 magic "OUTP", u32 seq (echo), u32 tick, u8 duty[5],
+                                  u8 dir[5], u8 state, u8 pad, u32 fault_flags, u32 pad2
+
+Lock-step: one tick per STEP record, answered by the OUTP record of the same
+seq. Real time: the sim ticks at 100 Hz from CLOCK_MONOTONIC using the latest
+STEP record and sends an OUTP record every tick.
+
+`python -m hil.sim_process bench` prints the sim's figures as `name value unit` lines.
+"""
+from __future__ import annotations
+
+import argparse
+import fcntl
+import os
+import re
+import select
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+TOP = Path(__file__).resolve().parent.parent
+MOTORS = 5
+IMUS = 3
+ADC_MAX = 4095
+STEP_MAGIC = 0x50455453  # "STEP"
+OUTP_MAGIC = 0x5054554F  # "OUTP"
+STEP = struct.Struct("<II5HH9f")
+OUTP = struct.Struct("<III5s5sBBII")
+assert STEP.size == 56 and OUTP.size == 32, "record sizes are part of the interface (docs/sim.md)"
+TICK_S = 0.01
+# What the sim prints on stderr: `SIM STATS mode=... ticks=N late_p50_us=.. late_p99_us=.. late_max_us=..`.
+STATS_LINE = re.compile(r"^SIM STATS (.*)$")
+
+
+class SimError(RuntimeError):
+    """The sim program could not be built or started, or broke the step interface."""
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """One OUTP record: what the firmware drives after one tick."""
+
+    seq: int
+    tick: int
+    duty: npt.NDArray[np.uint8]  # 0..254 per motor
+    dir: npt.NDArray[np.uint8]  # 1 = reel in / forward, 0 = reverse / pay out
+    state: int  # mc_core's state code
+    fault_flags: int  # mc_core's fault bits
+
+
+def encode_step(seq: int, adc_raw: Sequence[int] | npt.NDArray[np.integer],
+                accel_g: Sequence[Sequence[float]] | npt.NDArray[np.floating]) -> bytes:
+    """Packs a STEP record; raises ValueError on a reading the ADC cannot produce or a bad accel array."""
+    adc = np.asarray(adc_raw)
+    acc = np.asarray(accel_g, dtype=np.float32)
+    if adc.shape != (MOTORS,) or np.any(adc < 0) or np.any(adc > ADC_MAX):
+        raise ValueError(f"adc_raw must be {MOTORS} counts in 0..{ADC_MAX}, got {adc_raw!r}")
+    if acc.shape != (IMUS, 3) or not np.all(np.isfinite(acc)):
+        raise ValueError(f"accel_g must be {IMUS}x3 finite values in g, got shape {acc.shape}")
+    return STEP.pack(STEP_MAGIC, seq & 0xFFFFFFFF, *(int(a) for a in adc), 0, *acc.reshape(-1).tolist())
+
+
+def decode_outp(buf: bytes) -> Outputs:
+    """Unpacks an OUTP record; raises SimError on a wrong size or magic."""
+    if len(buf) != OUTP.size:
+        raise SimError(f"OUTP record must be {OUTP.size} bytes, got {len(buf)}")
+    magic, seq, tick, duty, dirs, state, _pad, faults, _pad2 = OUTP.unpack(buf)
+    if magic != OUTP_MAGIC:
+        raise SimError(f"bad OUTP magic 0x{magic:08x}")
+    return Outputs(seq, tick, np.frombuffer(duty, np.uint8).copy(), np.frombuffer(dirs, np.uint8).copy(),
+                   state, faults)
+
+
+def _build_dir() -> Path:
+    return Path(os.environ.get("PLATFORMIO_BUILD_DIR", TOP / ".pio" / "build"))
+
+
+def program_path() -> Path:
+    """Where `pio run -e sim` puts the sim program (honours PLATFORMIO_BUILD_DIR)."""
+    return _build_dir() / "sim" / "program"
+
+
+def _newest_source_mtime() -> float:
+    files = [TOP / "platformio.ini", *TOP.glob("src/sim/*"), *TOP.glob("lib/*/src/*")]
+    return max(f.stat().st_mtime for f in files if f.is_file())
+
+
+def build_program() -> Path:
+    """Runs `pio run -e sim` if the program is missing or older than its sources; returns its path.
+
+    A lock file keeps parallel test processes from building at the same time.
+    """
+    prog = program_path()
+    prog.parent.mkdir(parents=True, exist_ok=True)
+    with open(prog.parent / ".build.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if prog.exists() and prog.stat().st_mtime >= _newest_source_mtime():
+            return prog
+        env = dict(os.environ, PLATFORMIO_SETTING_ENABLE_TELEMETRY="no",
+                   PLATFORMIO_SETTING_CHECK_PLATFORMIO_INTERVAL="3650")
+        proc = subprocess.run([sys.executable, "-m", "platformio", "run", "-e", "sim"], cwd=TOP, env=env,
+                              capture_output=True, text=True)
+        if proc.returncode != 0 or not prog.exists():
+            raise SimError("`pio run -e sim` failed:\n" + (proc.stdout + proc.stderr)[-4000:])
+        return prog
+
+
+class SimProcess:
+    """A running sim program and the plant end of its step interface.
+
+    >>> with SimProcess(mode="lockstep") as sim:
+    ...     out = sim.step(adc_raw=[2048] * 5, accel_g=[[0, -1, 0]] * 3)
+    ...     sim.link_address   # 'serial:/dev/pts/N' or 'tcp:127.0.0.1:PORT'
+    """
+
+    def __init__(self, mode: str = "lockstep", link: str = "pty", imu_hz: float = 10.0,
+                 extra_args: Sequence[str] = (), start_timeout_s: float = 10.0) -> None:
+        if mode not in ("lockstep", "realtime"):
+            raise ValueError(f"mode must be 'lockstep' or 'realtime', got {mode!r}")
+        self.mode = mode
+        self._tmp = tempfile.TemporaryDirectory(prefix="wallbot-sim-")
+        self.step_path = os.path.join(self._tmp.name, "step.sock")
+        self._listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        self._listener.bind(self.step_path)
+        self._listener.listen(1)
+        self._seq = 0
+        self._rx = b""
+        self.stderr_lines: list[str] = []
+        args = [str(build_program()), "--step", self.step_path, "--mode", mode, "--link", link,
+                "--imu-hz", f"{imu_hz:g}", *extra_args]
+        self.proc = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True)
+        self._stderr_thread = threading.Thread(target=self._pump_stderr, daemon=True)
+        self._stderr_thread.start()
+        try:
+            self.link_address = self._read_link_line(start_timeout_s)
+            self._listener.settimeout(start_timeout_s)
+            self.sock, _ = self._listener.accept()
+        except BaseException:
+            self.close()
+            raise
+        self.sock.setblocking(True)
+
+    def _pump_stderr(self) -> None:
+        assert self.proc.stderr is not None
+        for line in self.proc.stderr:
+            self.stderr_lines.append(line.rstrip("\n"))
+
+    def _read_link_line(self, timeout_s: float) -> str:
+        assert self.proc.stdout is not None
+        ready, _, _ = select.select([self.proc.stdout], [], [], timeout_s)
+        line = self.proc.stdout.readline().strip() if ready else ""
+        m = re.fullmatch(r"LINK (PTY|TCP) (\S+)", line)
+        if not m:
+            time.sleep(0.1)
+            raise SimError(f"sim did not announce its link (got {line!r}); stderr: {self.stderr_lines[-10:]}")
+        return ("serial:" if m.group(1) == "PTY" else "tcp:") + m.group(2)
+
+    # ---- step interface -------------------------------------------------------------------
+    def send_step(self, adc_raw: Sequence[int] | npt.NDArray[np.integer],
+                  accel_g: Sequence[Sequence[float]] | npt.NDArray[np.floating]) -> int:
+        """Sends one STEP record; returns its seq."""
+        seq = self._seq
+        self.sock.sendall(encode_step(seq, adc_raw, accel_g))
+        self._seq += 1
+        return seq
+
+    def recv_outputs(self, timeout_s: float | None = 5.0) -> Outputs:
+        """Waits for the next OUTP record; raises SimError on a timeout or a closed socket."""
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        while len(self._rx) < OUTP.size:
+            left = None if deadline is None else max(0.0, deadline - time.monotonic())
+            if not select.select([self.sock], [], [], left)[0]:
+                raise SimError(f"no OUTP record within {timeout_s} s; stderr: {self.stderr_lines[-10:]}")
+            chunk = self.sock.recv(65536)
+            if not chunk:
+                raise SimError(f"sim closed the step socket; stderr: {self.stderr_lines[-10:]}")
+            self._rx += chunk
+        rec, self._rx = self._rx[:OUTP.size], self._rx[OUTP.size:]
+        return decode_outp(rec)
+
+    def step(self, adc_raw: Sequence[int] | npt.NDArray[np.integer],
+             accel_g: Sequence[Sequence[float]] | npt.NDArray[np.floating]) -> Outputs:
+        """Lock-step: sends one STEP record and returns the OUTP record that answers it."""
+        seq = self.send_step(adc_raw, accel_g)
+        out = self.recv_outputs()
+        if out.seq != seq & 0xFFFFFFFF:
+            raise SimError(f"OUTP answers seq {out.seq}, expected {seq}")
+        return out
+
+    # ---- life cycle -----------------------------------------------------------------------
+    def stats(self) -> dict[str, str]:
+        """The last `SIM STATS key=value ...` line the sim printed on stderr (empty if none yet)."""
+        for line in reversed(self.stderr_lines):
+            m = STATS_LINE.match(line)
+            if m:
+                return dict(kv.split("=", 1) for kv in m.group(1).split())
+        return {}
+
+    def close(self, timeout_s: float = 5.0) -> int | None:
+        """Stops the sim (SIGTERM: it prints its final stats line) and returns its exit status."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._stderr_thread.join(timeout_s)
+        for s in (getattr(self, "sock", None), self._listener):
+            if s is not None:
+                s.close()
+        if self.proc.stdout is not None:
+            self.proc.stdout.close()
+        self._tmp.cleanup()
+        return self.proc.returncode
+
+    def __enter__(self) -> "SimProcess":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,232 @@
+/* The motor controller's end of the link (see mc_link.h). */
+#include "mc_link.h"
+#include "mc_hal.h"
+
+#include <math.h>
+#include <string.h>
+
+link_reason_t mc_link_init(mc_link_t *ml, mc_core_t *core, const uint8_t *key, size_t key_len, uint32_t session,
+                           bool allow_unauthenticated, mc_link_write_fn write, void *write_ctx)
+{
+    if (ml == NULL) return LINK_ERR_OUT_OF_RANGE;
+    memset(ml, 0, sizeof *ml);
+    if (core == NULL || write == NULL) return LINK_ERR_OUT_OF_RANGE;
+    if (key != NULL || key_len != 0u) {
+        link_reason_t r = link_auth_init(&ml->auth, key, key_len, session);
+        if (r != LINK_OK) return r;
+    }
+    link_rx_config_t cfg = {ml->auth.has_key ? &ml->auth : NULL, allow_unauthenticated ? 1u : 0u};
+    link_decoder_init(&ml->dec, &cfg);
+    /* Answers and telemetry are not commands: they go out untagged. */
+    link_tx_init(&ml->tx, NULL, 1u);
+    ml->auth.session = session;
+    ml->unauth_allowed = cfg.allow_unauthenticated;
+    ml->write = write;
+    ml->write_ctx = write_ctx;
+    ml->core = core;
+    return LINK_OK;
+}
+
+static void emit(mc_link_t *ml, size_t n)
+{
+    if (n == 0u) return; /* an encoder refused the message: a bug, never half a frame */
+    ml->write(ml->write_ctx, ml->out, n);
+    ml->stats.tx_frames++;
+}
+
+static void send_ack(mc_link_t *ml, uint8_t type, uint32_t seq, uint32_t batch_id, link_reason_t reason)
+{
+    link_ack_t a = {type, (uint8_t)reason, seq, batch_id};
+    if (reason != LINK_OK) {
+        ml->stats.frames_rejected++;
+        if ((unsigned)reason < sizeof ml->stats.rejects / sizeof ml->stats.rejects[0]) ml->stats.rejects[reason]++;
+    }
+    emit(ml, link_encode_ack(&ml->tx, &a, ml->out, sizeof ml->out));
+}
+
+link_reason_t mc_link_submit_reason(mc_submit_status_t s)
+{
+    switch (s) {
+    case MC_SUBMIT_OK: return LINK_OK;
+    case MC_SUBMIT_ERR_LENGTH: return LINK_ERR_BAD_LENGTH;
+    case MC_SUBMIT_ERR_NON_FINITE: return LINK_ERR_NON_FINITE;
+    case MC_SUBMIT_ERR_START_PAST: return LINK_ERR_START_TICK_PAST;
+    case MC_SUBMIT_ERR_STALE_ID: return LINK_ERR_STALE_SEQUENCE;
+    case MC_SUBMIT_ERR_BUSY: return LINK_ERR_BUFFER_BUSY;
+    case MC_SUBMIT_ERR_SAFE_HOLD: /* fall through: no drive until released */
+    case MC_SUBMIT_ERR_FAULT: return LINK_ERR_SAFE_HOLD_ACTIVE;
+    case MC_SUBMIT_ERR_RANGE:     /* fall through */
+    case MC_SUBMIT_ERR_START_FAR: /* fall through */
+    case MC_SUBMIT_ERR_NULL:      /* fall through */
+    default: return LINK_ERR_OUT_OF_RANGE;
+    }
+}
+
+/* ---- configuration parameters <-> mc_config_t fields -------------------- */
+static float ticks_to_ms(uint32_t ticks) { return (float)ticks * (MC_TICK_S * 1000.0f); }
+
+static uint32_t ms_to_ticks(float ms) { return (uint32_t)(ms / (MC_TICK_S * 1000.0f) + 0.5f); }
+
+static bool param_get(const mc_config_t *c, uint16_t id, float *v)
+{
+    switch (id) {
+    case LINK_PARAM_KP: *v = c->kp; break;
+    case LINK_PARAM_KI: *v = c->ki; break;
+    case LINK_PARAM_INTEGRAL_CLAMP: *v = c->integral_clamp; break;
+    case LINK_PARAM_K_TAU_N_PER_A: *v = c->k_tau_n_per_a; break;
+    case LINK_PARAM_STALL_CURRENT_A: *v = c->stall_current_a; break;
+    case LINK_PARAM_K_PWM_A_PER_STEP: *v = c->k_pwm_a_per_step; break;
+    case LINK_PARAM_DUTY_MAX: *v = (float)c->duty_max; break;
+    case LINK_PARAM_UNREEL_CURRENT_A: *v = c->unreel_current_a; break;
+    case LINK_PARAM_TENSION_MAX_N: *v = c->tension_max_n; break;
+    case LINK_PARAM_TENSION_MIN_N: *v = c->tension_min_n; break;
+    case LINK_PARAM_OVERCURRENT_A: *v = c->overcurrent_a; break;
+    case LINK_PARAM_HOLD_TIMEOUT_MS: *v = ticks_to_ms(c->hold_ticks); break;
+    case LINK_PARAM_LINK_TIMEOUT_MS: *v = ticks_to_ms(c->link_timeout_ticks); break;
+    case LINK_PARAM_SLACK_CURRENT_A: *v = c->slack_current_a; break;
+    case LINK_PARAM_FILTER_WINDOW: *v = (float)c->filter_window; break;
+    default: return false;
+    }
+    return true;
+}
+
+/* v is already inside the parameter's link range (link_parse_config_set). */
+static void param_set(mc_config_t *c, uint16_t id, float v)
+{
+    switch (id) {
+    case LINK_PARAM_KP: c->kp = v; break;
+    case LINK_PARAM_KI: c->ki = v; break;
+    case LINK_PARAM_INTEGRAL_CLAMP: c->integral_clamp = v; break;
+    case LINK_PARAM_K_TAU_N_PER_A: c->k_tau_n_per_a = v; break;
+    case LINK_PARAM_STALL_CURRENT_A: c->stall_current_a = v; break;
+    case LINK_PARAM_K_PWM_A_PER_STEP: c->k_pwm_a_per_step = v; break;
+    case LINK_PARAM_DUTY_MAX: c->duty_max = (uint8_t)(v + 0.5f); break;
+    case LINK_PARAM_UNREEL_CURRENT_A: c->unreel_current_a = v; break;
+    case LINK_PARAM_TENSION_MAX_N: c->tension_max_n = v; break;
+    case LINK_PARAM_TENSION_MIN_N: c->tension_min_n = v; break;
+    case LINK_PARAM_OVERCURRENT_A: c->overcurrent_a = v; break;
+    case LINK_PARAM_HOLD_TIMEOUT_MS: c->hold_ticks = ms_to_ticks(v); break;
+    case LINK_PARAM_LINK_TIMEOUT_MS: c->link_timeout_ticks = ms_to_ticks(v); break;
+    case LINK_PARAM_SLACK_CURRENT_A: c->slack_current_a = v; break;
+    case LINK_PARAM_FILTER_WINDOW: c->filter_window = (uint16_t)(v + 0.5f); break;
+    default: break;
+    }
+}
+
+static void send_value(mc_link_t *ml, uint16_t id)
+{
+    link_config_set_t m = {id, 0.0f};
+    (void)param_get(&ml->core->cfg, id, &m.value);
+    emit(ml, link_encode_config_value(&ml->tx, &m, ml->out, sizeof ml->out));
+}
+
+static link_reason_t config_set(mc_link_t *ml, const link_config_set_t *m)
+{
+    mc_config_t c = ml->core->cfg;
+    param_set(&c, m->param_id, m->value);
+    mc_config_status_t s = mc_core_set_config(ml->core, &c);
+    if (s == MC_CONFIG_OK) {
+        /* The core applies it at its next tick; answer with the value it will use. */
+        link_config_set_t v = {m->param_id, 0.0f};
+        (void)param_get(&c, m->param_id, &v.value);
+        emit(ml, link_encode_config_value(&ml->tx, &v, ml->out, sizeof ml->out));
+        return LINK_OK;
+    }
+    return s == MC_CONFIG_ERR_BUSY ? LINK_ERR_BUFFER_BUSY : LINK_ERR_OUT_OF_RANGE;
+}
+
+/* ---- one valid frame ---------------------------------------------------- */
+static void handle(mc_link_t *ml, const link_frame_t *f)
+{
+    link_reason_t r = LINK_OK;
+    uint32_t batch_id = 0u;
+    mc_core_feed_watchdog(ml->core);
+    ml->stats.frames_ok++;
+    switch (f->type) {
+    case LINK_MSG_FORCE_BATCH:
+        r = link_parse_force_batch(f, ml->core->cfg.tension_max_n, &ml->batch);
+        if (r == LINK_OK) {
+            batch_id = ml->batch.batch_id;
+            r = mc_link_submit_reason(mc_core_submit_batch(ml->core, ml->batch.batch_id, ml->batch.start_tick,
+                                                           ml->batch.n_points,
+                                                           (const float(*)[MC_NUM_MOTORS])ml->batch.force_n));
+            if (r == LINK_OK) ml->stats.batches_accepted++;
+        }
+        send_ack(ml, f->type, f->seq, batch_id, r);
+        return;
+    case LINK_MSG_PING: {
+        link_ping_t p;
+        r = link_parse_ping(f, &p);
+        if (r != LINK_OK) break;
+        link_pong_t o = {p.host_time_us, mc_hal_micros(), mc_core_next_tick(ml->core), ml->auth.session};
+        emit(ml, link_encode_pong(&ml->tx, &o, ml->out, sizeof ml->out));
+        return;
+    }
+    case LINK_MSG_CONFIG_GET: {
+        link_config_get_t g;
+        float v;
+        r = link_parse_config_get(f, &g);
+        if (r == LINK_OK && !param_get(&ml->core->cfg, g.param_id, &v)) r = LINK_ERR_UNKNOWN_PARAM;
+        if (r != LINK_OK) break;
+        send_value(ml, g.param_id);
+        return;
+    }
+    case LINK_MSG_CONFIG_SET: {
+        link_config_set_t s;
+        r = link_parse_config_set(f, &s);
+        if (r == LINK_OK) r = config_set(ml, &s);
+        if (r != LINK_OK) break;
+        return;
+    }
+    case LINK_MSG_SAFE_HOLD: {
+        link_safe_hold_t h;
+        r = link_parse_safe_hold(f, &h);
+        if (r == LINK_OK) mc_core_safe_hold(ml->core, h.hold != 0u);
+        break;
+    }
+    default:
+        r = LINK_ERR_UNKNOWN_TYPE; /* valid frame, but nothing a controller takes */
+        break;
+    }
+    send_ack(ml, f->type, f->seq, 0u, r);
+}
+
+void mc_link_feed(mc_link_t *ml, const uint8_t *bytes, size_t len)
+{
+    if (ml == NULL || ml->core == NULL || bytes == NULL) return;
+    for (size_t i = 0; i < len; i++) {
+        link_reason_t r = link_decoder_feed(&ml->dec, bytes[i], &ml->frame);
+        if (r == LINK_PENDING) continue;
+        if (r == LINK_OK) {
+            handle(ml, &ml->frame);
+        } else {
+            /* Before the CRC passed nothing in the header can be trusted. */
+            bool trusted = r != LINK_ERR_BAD_COBS && r != LINK_ERR_TOO_LONG && r != LINK_ERR_BAD_CRC;
+            send_ack(ml, trusted ? ml->frame.type : 0u, trusted ? ml->frame.seq : 0u, 0u, r);
+        }
+    }
+}
+
+bool mc_link_send_telemetry(mc_link_t *ml, uint64_t timestamp_us)
+{
+    mc_telemetry_t t;
+    if (ml == NULL || ml->core == NULL || !mc_core_get_telemetry(ml->core, &t)) return false;
+    link_telemetry_t m;
+    memset(&m, 0, sizeof m);
+    m.tick = t.tick;
+    m.timestamp_us = timestamp_us;
+    for (unsigned k = 0; k < MC_NUM_MOTORS; k++) {
+        m.current_a[k] = t.current_a[k];
+        m.duty[k] = t.duty[k];
+        m.direction[k] = t.direction[k];
+        m.target_force_n[k] = t.target_force_n[k];
+    }
+    m.batch_id = t.batch_id;
+    m.batch_index = t.batch_index;
+    m.underruns = t.underruns;
+    m.state = t.state;
+    m.fault_flags = t.fault_flags;
+    m.link_flags = ml->unauth_allowed ? LINK_TELEM_UNAUTH_ALLOWED : 0u;
+    emit(ml, link_encode_telemetry(&ml->tx, &m, ml->out, sizeof ml->out));
+    return true;
+}

@@ -1,0 +1,426 @@
+/*
+ * sim: the motor-controller firmware (lib/mc_core + lib/mc_link) and the IMU
+ * node role (lib/imu_sampler) built for the host, with a simulated HAL.
+ * See docs/sim.md.
+ *
+ *   sim --step PATH [--mode lockstep|realtime] [--link pty|tcp:PORT]
+ *       (--key-file PATH | --unauthenticated) [--imu-hz HZ] [--storage PATH]
+ *       [--telemetry-every N] [--stats-s S]
+ *
+ * stdout, first line: `LINK PTY /dev/pts/N` or `LINK TCP 127.0.0.1:PORT`.
+ * stderr: `SIM STATS key=value ...` lines (tick jitter in real time,
+ * speed in lock-step), every --stats-s seconds and at exit.
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/random.h>
+
+#include "imu_sampler.h"
+#include "mc_core.h"
+#include "mc_hal.h"
+#include "mc_link.h"
+#include "sim_clock.h"
+#include "sim_port.h"
+#include "sim_step.h"
+
+#define TICK_NS 10000000LL /* 100 Hz */
+#define FIRST_STEP_TIMEOUT_MS 30000
+
+typedef struct {
+    const char *step_path;
+    int lockstep;
+    sim_port_kind_t link_kind;
+    uint16_t link_port;
+    const char *key_file;
+    int unauthenticated;
+    float imu_hz;
+    const char *storage_path;
+    unsigned telemetry_every;
+    float stats_s;
+} sim_args_t;
+
+/* ---- simulated hardware: what mc_hal.h asks of a board ------------------- */
+static sim_step_in_t g_in;        /* latest STEP record: the ADC and the IMUs */
+static sim_step_out_t g_out;      /* what the H-bridges are driven with */
+static int g_lockstep;
+static uint32_t g_ticks_run;
+static int64_t g_t0_ns;
+static const char *g_storage_path;
+
+void mc_hal_read_adc(uint16_t raw[MC_NUM_MOTORS]) { memcpy(raw, g_in.adc_raw, sizeof g_in.adc_raw); }
+
+void mc_hal_write_outputs(const mc_outputs_t *out)
+{
+    for (unsigned m = 0; m < MC_NUM_MOTORS; m++) {
+        g_out.duty[m] = out->duty[m];
+        g_out.dir[m] = out->direction[m] < 0 ? 0u : 1u; /* as the direction pin: LOW = pay out */
+    }
+}
+
+/* Lock-step runs on virtual time (10 ms per tick), so the harness measures the
+   same firmware timestamps in both modes; real time on CLOCK_MONOTONIC. */
+uint64_t mc_hal_micros(void)
+{
+    if (g_lockstep) return (uint64_t)g_ticks_run * 10000u;
+    return (uint64_t)((sim_clock_now_ns() - g_t0_ns) / 1000);
+}
+
+/* The board's NVS holds the ADC table; here a file (--storage). */
+bool mc_hal_storage_load(uint8_t *buf, size_t cap, size_t *len)
+{
+    FILE *f = g_storage_path ? fopen(g_storage_path, "rb") : NULL;
+    if (f == NULL) return false;
+    size_t n = fread(buf, 1, cap, f);
+    int more = fgetc(f) != EOF;
+    fclose(f);
+    if (more) return false;
+    *len = n;
+    return true;
+}
+
+bool mc_hal_storage_save(const uint8_t *buf, size_t len)
+{
+    FILE *f = g_storage_path ? fopen(g_storage_path, "wb") : NULL;
+    if (f == NULL) return false;
+    bool ok = fwrite(buf, 1, len, f) == len;
+    return fclose(f) == 0 && ok;
+}
+
+/* ---- command line -------------------------------------------------------- */
+static void usage(void)
+{
+    fprintf(stderr, "usage: sim --step PATH [--mode lockstep|realtime] [--link pty|tcp:PORT]\n"
+                    "           (--key-file PATH | --unauthenticated) [--imu-hz HZ] [--storage PATH]\n"
+                    "           [--telemetry-every N] [--stats-s S]\n");
+}
+
+static int parse_float(const char *s, float lo, float hi, float *out)
+{
+    char *end = NULL;
+    float v = strtof(s, &end);
+    if (end == s || *end != '\0' || !(v >= lo && v <= hi)) return -1;
+    *out = v;
+    return 0;
+}
+
+static int parse_args(int argc, char **argv, sim_args_t *a)
+{
+    memset(a, 0, sizeof *a);
+    a->lockstep = 1;
+    a->link_kind = SIM_PORT_PTY;
+    a->imu_hz = 10.0f;
+    a->telemetry_every = 1;
+    a->stats_s = 10.0f;
+    for (int i = 1; i < argc; i++) {
+        const char *o = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        float f;
+        if (strcmp(o, "--unauthenticated") == 0) { a->unauthenticated = 1; continue; }
+        if (v == NULL) { fprintf(stderr, "sim: %s needs a value\n", o); return -1; }
+        i++;
+        if (strcmp(o, "--step") == 0) a->step_path = v;
+        else if (strcmp(o, "--key-file") == 0) a->key_file = v;
+        else if (strcmp(o, "--storage") == 0) a->storage_path = v;
+        else if (strcmp(o, "--mode") == 0) {
+            if (strcmp(v, "lockstep") == 0) a->lockstep = 1;
+            else if (strcmp(v, "realtime") == 0) a->lockstep = 0;
+            else { fprintf(stderr, "sim: --mode must be lockstep or realtime, not '%s'\n", v); return -1; }
+        } else if (strcmp(o, "--link") == 0) {
+            if (sim_port_parse(v, &a->link_kind, &a->link_port) != 0) {
+                fprintf(stderr, "sim: --link must be pty or tcp:PORT (0..65535), not '%s'\n", v);
+                return -1;
+            }
+        } else if (strcmp(o, "--imu-hz") == 0) {
+            if (parse_float(v, 0.0f, 100.0f, &a->imu_hz) != 0) {
+                fprintf(stderr, "sim: --imu-hz must be 0 (off) .. 100, not '%s'\n", v);
+                return -1;
+            }
+        } else if (strcmp(o, "--telemetry-every") == 0) {
+            if (parse_float(v, 1.0f, 1000.0f, &f) != 0 || f != (float)(unsigned)f) {
+                fprintf(stderr, "sim: --telemetry-every must be a whole number of ticks 1..1000, not '%s'\n", v);
+                return -1;
+            }
+            a->telemetry_every = (unsigned)f;
+        } else if (strcmp(o, "--stats-s") == 0) {
+            if (parse_float(v, 0.1f, 3600.0f, &a->stats_s) != 0) {
+                fprintf(stderr, "sim: --stats-s must be 0.1..3600 seconds, not '%s'\n", v);
+                return -1;
+            }
+        } else {
+            fprintf(stderr, "sim: unknown option '%s'\n", o);
+            return -1;
+        }
+    }
+    if (a->step_path == NULL) { fprintf(stderr, "sim: --step PATH is required\n"); return -1; }
+    if ((a->key_file == NULL) == (a->unauthenticated == 0)) {
+        fprintf(stderr, "sim: give exactly one of --key-file PATH (hex link key) and --unauthenticated\n");
+        return -1;
+    }
+    return 0;
+}
+
+/* Reads a hex key (2..128 hex digits, surrounding whitespace ignored). */
+static int read_key(const char *path, uint8_t key[LINK_KEY_MAX_BYTES], size_t *len)
+{
+    char text[2 * LINK_KEY_MAX_BYTES + 8];
+    FILE *f = fopen(path, "r");
+    if (f == NULL) { fprintf(stderr, "sim: cannot read key file %s: %s\n", path, strerror(errno)); return -1; }
+    size_t n = fread(text, 1, sizeof text - 1, f);
+    fclose(f);
+    text[n] = '\0';
+    while (n > 0 && (text[n - 1] == '\n' || text[n - 1] == '\r' || text[n - 1] == ' ')) text[--n] = '\0';
+    if (n == 0 || n % 2 != 0 || n > 2 * LINK_KEY_MAX_BYTES) {
+        fprintf(stderr, "sim: key file %s must hold 2..%u hex digits (an even count)\n", path,
+                2u * LINK_KEY_MAX_BYTES);
+        return -1;
+    }
+    for (size_t i = 0; i < n / 2; i++) {
+        unsigned b;
+        if (sscanf(text + 2 * i, "%2x", &b) != 1 || strchr("0123456789abcdefABCDEF", text[2 * i + 1]) == NULL) {
+            fprintf(stderr, "sim: key file %s: not hex at digit %zu\n", path, 2 * i);
+            return -1;
+        }
+        key[i] = (uint8_t)b;
+    }
+    *len = n / 2;
+    return 0;
+}
+
+/* ---- the program --------------------------------------------------------- */
+typedef struct {
+    mc_core_t core;
+    mc_link_t link;
+    sim_port_t port;
+    sim_step_link_t step;
+    imu_sampler_t imu[SIM_IMUS];
+    unsigned imu_every;              /* ticks between IMU samples, 0 = off */
+    unsigned telemetry_every;
+    sim_jitter_t jitter;
+} sim_t;
+
+static volatile sig_atomic_t g_stop;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
+
+static void port_write(void *ctx, const uint8_t *bytes, size_t len) { sim_port_write((sim_port_t *)ctx, bytes, len); }
+
+static void service_link(sim_t *s)
+{
+    uint8_t buf[4096];
+    sim_port_accept(&s->port);
+    for (;;) {
+        long n = sim_port_read(&s->port, buf, sizeof buf);
+        if (n <= 0) break;
+        mc_link_feed(&s->link, buf, (size_t)n);
+    }
+    sim_port_flush(&s->port);
+}
+
+static void send_imu_samples(sim_t *s, uint64_t t_us)
+{
+    for (unsigned i = 0; i < SIM_IMUS; i++) {
+        link_imu_sample_t m;
+        uint8_t out[LINK_MAX_ENCODED];
+        if (!imu_sampler_sample(&s->imu[i], t_us, &m)) continue;
+        size_t n = link_encode_imu_sample(&s->link.tx, &m, out, sizeof out);
+        if (n > 0) sim_port_write(&s->port, out, n);
+    }
+}
+
+/* One control tick with the latest STEP record; answers the plant. */
+static int run_tick(sim_t *s)
+{
+    uint32_t tick = mc_core_next_tick(&s->core);
+    uint64_t t_us = mc_hal_micros();
+    mc_telemetry_t t;
+    mc_core_run_tick(&s->core);
+    g_ticks_run++;
+    for (unsigned i = 0; i < SIM_IMUS; i++) {
+        int16_t raw[3];
+        for (unsigned k = 0; k < 3; k++) raw[k] = imu_sampler_counts_from_g(g_in.accel_g[i][k]);
+        imu_sampler_push(&s->imu[i], raw);
+    }
+    g_out.seq = g_in.seq;
+    g_out.tick = tick;
+    if (mc_core_get_telemetry(&s->core, &t)) {
+        g_out.state = t.state;
+        g_out.fault_flags = t.fault_flags;
+    }
+    if (sim_step_send(&s->step, &g_out) != 0) return -2;
+    if (tick % s->telemetry_every == 0) (void)mc_link_send_telemetry(&s->link, t_us);
+    if (s->imu_every != 0 && tick % s->imu_every == 0) send_imu_samples(s, t_us);
+    sim_port_flush(&s->port);
+    return 0;
+}
+
+static void print_stats(const sim_t *s, int lockstep, int64_t start_ns)
+{
+    double wall_s = (double)(sim_clock_now_ns() - start_ns) * 1e-9;
+    if (lockstep) {
+        double rate = wall_s > 0.0 ? (double)g_ticks_run / wall_s : 0.0;
+        fprintf(stderr, "SIM STATS mode=lockstep ticks=%u wall_s=%.3f ticks_per_s=%.0f realtime_factor=%.1f "
+                        "dropped_tx_bytes=%u\n",
+                g_ticks_run, wall_s, rate, rate * 0.01, s->port.dropped_tx_bytes);
+    } else {
+        fprintf(stderr, "SIM STATS mode=realtime ticks=%u wall_s=%.3f late_p50_us=%u late_p99_us=%u "
+                        "late_max_us=%lld overruns=%llu dropped_tx_bytes=%u\n",
+                g_ticks_run, wall_s, sim_jitter_quantile_us(&s->jitter, 0.5f),
+                sim_jitter_quantile_us(&s->jitter, 0.99f), (long long)(s->jitter.max_ns / 1000),
+                (unsigned long long)s->jitter.overruns, s->port.dropped_tx_bytes);
+    }
+    fflush(stderr);
+}
+
+/* Waits up to timeout_ms for link or step input and serves the link; in
+   lock-step runs one tick per STEP record that arrived. Returns 0, or the
+   sim_step_poll / run_tick end code (-1 plant gone, -2 error). */
+static int wait_io(sim_t *s, int timeout_ms, int lockstep)
+{
+    struct pollfd p[2] = {{s->step.fd, POLLIN, 0}, {s->port.fd >= 0 ? s->port.fd : s->port.listen_fd, POLLIN, 0}};
+    nfds_t nfds = p[1].fd >= 0 ? 2 : 1;
+    if (poll(p, nfds, timeout_ms) < 0 && errno != EINTR) return -2;
+    service_link(s);
+    if (!lockstep || (p[0].revents & (POLLIN | POLLHUP | POLLERR)) == 0) return 0;
+    sim_step_in_t rec;
+    int r;
+    while ((r = sim_step_poll(&s->step, &rec, 0)) == 1) {
+        g_in = rec;
+        if ((r = run_tick(s)) != 0) return r;
+    }
+    return r;
+}
+
+/* Takes the newest STEP record if one arrived (real time). */
+static int take_latest(sim_t *s)
+{
+    sim_step_in_t rec;
+    int r = sim_step_poll(&s->step, &rec, 1);
+    if (r == 1) g_in = rec;
+    return r < 0 ? r : 0;
+}
+
+static int run_lockstep(sim_t *s, const sim_args_t *a, int64_t start_ns)
+{
+    int64_t next_stats = start_ns + (int64_t)(a->stats_s * 1e9f);
+    int r = run_tick(s);
+    while (r == 0 && !g_stop) {
+        r = wait_io(s, 100, 1);
+        if (sim_clock_now_ns() >= next_stats) {
+            print_stats(s, 1, start_ns);
+            next_stats += (int64_t)(a->stats_s * 1e9f);
+        }
+    }
+    print_stats(s, 1, start_ns);
+    return r;
+}
+
+static int run_realtime(sim_t *s, const sim_args_t *a, int64_t start_ns)
+{
+    int64_t next_stats = start_ns + (int64_t)(a->stats_s * 1e9f);
+    int64_t deadline = g_t0_ns;
+    int r = 0;
+    while (r == 0 && !g_stop) {
+        /* Serve the link until about 1 ms before the deadline, then sleep to it exactly. */
+        for (int64_t left = deadline - sim_clock_now_ns(); r == 0 && left > 1000000 && !g_stop;
+             left = deadline - sim_clock_now_ns()) {
+            r = wait_io(s, (int)(left / 1000000) - 1, 0);
+            if (r == 0) r = take_latest(s);
+        }
+        if (r != 0 || g_stop) break;
+        sim_clock_sleep_until(deadline);
+        sim_jitter_add(&s->jitter, sim_clock_now_ns() - deadline, TICK_NS);
+        r = take_latest(s);
+        if (r == 0) r = run_tick(s);
+        deadline += TICK_NS;
+        if (sim_clock_now_ns() >= next_stats) {
+            print_stats(s, 0, start_ns);
+            next_stats += (int64_t)(a->stats_s * 1e9f);
+        }
+    }
+    print_stats(s, 0, start_ns);
+    return r;
+}
+
+/* Returns the exit status: 0 when stopped by a signal or when the plant
+   closed the step socket (its normal end of a run), 1 on an error. */
+static int run(sim_t *s, const sim_args_t *a)
+{
+    int64_t start_ns = sim_clock_now_ns();
+    /* The first STEP record gives the ADC something real to read before any tick. */
+    sim_step_in_t rec;
+    int r = 0;
+    for (int waited = 0; r == 0 && !g_stop; waited += 10) {
+        if (waited > FIRST_STEP_TIMEOUT_MS) {
+            fprintf(stderr, "sim: no STEP record from the plant within %d ms\n", FIRST_STEP_TIMEOUT_MS);
+            return 1;
+        }
+        struct pollfd p = {s->step.fd, POLLIN, 0};
+        poll(&p, 1, 10);
+        r = sim_step_poll(&s->step, &rec, !a->lockstep);
+        service_link(s);
+    }
+    if (r < 0 || g_stop) return r == -2 ? 1 : 0;
+    g_in = rec;
+    g_t0_ns = sim_clock_now_ns();
+    r = a->lockstep ? run_lockstep(s, a, start_ns) : run_realtime(s, a, start_ns);
+    return r == -2 ? 1 : 0;
+}
+
+int main(int argc, char **argv)
+{
+    static sim_t s; /* about 40 kB: static, not on the stack */
+    sim_args_t a;
+    uint8_t key[LINK_KEY_MAX_BYTES];
+    size_t key_len = 0;
+    uint32_t session;
+
+    if (parse_args(argc, argv, &a) != 0) { usage(); return 2; }
+    if (a.key_file != NULL && read_key(a.key_file, key, &key_len) != 0) return 2;
+    g_lockstep = a.lockstep;
+    g_storage_path = a.storage_path;
+    signal(SIGTERM, on_signal);
+    signal(SIGINT, on_signal);
+    signal(SIGPIPE, SIG_IGN);
+
+    if (mc_core_init(&s.core, NULL) != MC_CONFIG_OK) { fprintf(stderr, "sim: mc_core_init failed\n"); return 1; }
+    if (a.storage_path != NULL) {
+        adc_lut_status_t st = mc_core_load_adc_table_from_storage(&s.core);
+        if (st != ADC_LUT_OK) {
+            fprintf(stderr, "sim: ADC table in %s rejected (adc_lut status %d); nothing applied\n", a.storage_path,
+                    (int)st);
+            return 2;
+        }
+    }
+    if (getrandom(&session, sizeof session, 0) != (ssize_t)sizeof session) session = (uint32_t)sim_clock_now_ns();
+    if (mc_link_init(&s.link, &s.core, key_len ? key : NULL, key_len, session, a.unauthenticated != 0, port_write,
+                     &s.port) != LINK_OK) {
+        fprintf(stderr, "sim: link setup failed (key length %zu)\n", key_len);
+        return 2;
+    }
+    for (unsigned i = 0; i < SIM_IMUS; i++) {
+        uint8_t kind = i == SIM_IMUS - 1 ? LINK_IMU_KIND_TILT : LINK_IMU_KIND_WIRE_DIRECTION;
+        if (!imu_sampler_init(&s.imu[i], (uint8_t)i, kind, 10)) return 1;
+    }
+    s.imu_every = a.imu_hz > 0.0f ? (unsigned)(100.0f / a.imu_hz + 0.5f) : 0u;
+    s.telemetry_every = a.telemetry_every;
+    sim_jitter_init(&s.jitter);
+
+    if (sim_port_open(&s.port, a.link_kind, a.link_port) != 0) return 1;
+    printf("LINK %s %s\n", a.link_kind == SIM_PORT_PTY ? "PTY" : "TCP", s.port.name);
+    fflush(stdout);
+    if (a.unauthenticated) fprintf(stderr, "sim: WARNING: link accepts UNAUTHENTICATED commands (bench mode)\n");
+    if (sim_step_connect(&s.step, a.step_path, 10000) != 0) return 1;
+    int rc = run(&s, &a);
+    sim_step_close(&s.step);
+    sim_port_close(&s.port);
+    return rc;
+}

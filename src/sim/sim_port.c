@@ -1,0 +1,186 @@
+/* The sim's link port: pty or loopback TCP (see sim_port.h). */
+#define _DEFAULT_SOURCE
+#define _XOPEN_SOURCE 700
+#include "sim_port.h"
+
+#include <arpa/inet.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <termios.h>
+#include <unistd.h>
+
+static void set_nonblock(int fd) { fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK); }
+
+int sim_port_parse(const char *addr, sim_port_kind_t *kind, uint16_t *port)
+{
+    if (strcmp(addr, "pty") == 0) {
+        *kind = SIM_PORT_PTY;
+        *port = 0;
+        return 0;
+    }
+    if (strncmp(addr, "tcp:", 4) == 0 && addr[4] != '\0') {
+        char *end = NULL;
+        long v = strtol(addr + 4, &end, 10);
+        if (*end != '\0' || v < 0 || v > 65535) return -1;
+        *kind = SIM_PORT_TCP;
+        *port = (uint16_t)v;
+        return 0;
+    }
+    return -1;
+}
+
+static int open_pty(sim_port_t *p)
+{
+    int m = posix_openpt(O_RDWR | O_NOCTTY);
+    if (m < 0 || grantpt(m) != 0 || unlockpt(m) != 0) {
+        perror("sim: posix_openpt");
+        return -1;
+    }
+    const char *slave = ptsname(m);
+    if (slave == NULL || strlen(slave) >= sizeof p->name) {
+        perror("sim: ptsname");
+        close(m);
+        return -1;
+    }
+    /* Raw mode on the slave side before any client opens it: no echo of our
+       own telemetry back to us, no line editing, 8 bits clean. The settings
+       stay with the pty between clients. */
+    int s = open(slave, O_RDWR | O_NOCTTY);
+    struct termios t;
+    if (s < 0 || tcgetattr(s, &t) != 0) {
+        perror("sim: pty slave");
+        close(m);
+        return -1;
+    }
+    cfmakeraw(&t);
+    tcsetattr(s, TCSANOW, &t);
+    close(s);
+    set_nonblock(m);
+    strcpy(p->name, slave);
+    p->fd = m;
+    return 0;
+}
+
+static int open_tcp(sim_port_t *p, uint16_t port)
+{
+    int l = socket(AF_INET, SOCK_STREAM, 0);
+    int one = 1;
+    struct sockaddr_in a;
+    socklen_t alen = sizeof a;
+    memset(&a, 0, sizeof a);
+    a.sin_family = AF_INET;
+    a.sin_port = htons(port);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK); /* loopback only: never on a real network */
+    if (l < 0 || setsockopt(l, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0 ||
+        bind(l, (struct sockaddr *)&a, sizeof a) != 0 || listen(l, 1) != 0 ||
+        getsockname(l, (struct sockaddr *)&a, &alen) != 0) {
+        fprintf(stderr, "sim: cannot listen on 127.0.0.1:%u: %s\n", (unsigned)port, strerror(errno));
+        if (l >= 0) close(l);
+        return -1;
+    }
+    set_nonblock(l);
+    p->listen_fd = l;
+    snprintf(p->name, sizeof p->name, "127.0.0.1:%u", (unsigned)ntohs(a.sin_port));
+    return 0;
+}
+
+int sim_port_open(sim_port_t *p, sim_port_kind_t kind, uint16_t port)
+{
+    memset(p, 0, sizeof *p);
+    p->kind = kind;
+    p->fd = -1;
+    p->listen_fd = -1;
+    return kind == SIM_PORT_PTY ? open_pty(p) : open_tcp(p, port);
+}
+
+void sim_port_accept(sim_port_t *p)
+{
+    if (p->kind != SIM_PORT_TCP) return;
+    int c = accept(p->listen_fd, NULL, NULL);
+    if (c < 0) return;
+    int one = 1;
+    setsockopt(c, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    set_nonblock(c);
+    if (p->fd >= 0) close(p->fd); /* one client: the newest wins, as on the bridge */
+    p->fd = c;
+    p->tx_len = 0;
+}
+
+int sim_port_connected(const sim_port_t *p)
+{
+    if (p->fd < 0) return 0;
+    if (p->kind == SIM_PORT_TCP) return 1;
+    /* A pty master reports POLLHUP while no process has the slave open. */
+    struct pollfd q = {p->fd, POLLOUT, 0};
+    return poll(&q, 1, 0) >= 0 && (q.revents & POLLHUP) == 0;
+}
+
+static void drop_client(sim_port_t *p)
+{
+    if (p->kind == SIM_PORT_TCP && p->fd >= 0) {
+        close(p->fd);
+        p->fd = -1;
+    }
+    p->tx_len = 0;
+}
+
+long sim_port_read(sim_port_t *p, uint8_t *buf, size_t cap)
+{
+    if (p->fd < 0) return 0;
+    ssize_t n = read(p->fd, buf, cap);
+    if (n > 0) return (long)n;
+    if (n == 0 && p->kind == SIM_PORT_TCP) {
+        drop_client(p);
+        return -1;
+    }
+    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
+        if (p->kind == SIM_PORT_TCP) {
+            drop_client(p);
+            return -1;
+        }
+        return 0; /* pty: EIO while no client has the slave open */
+    }
+    return 0;
+}
+
+void sim_port_flush(sim_port_t *p)
+{
+    if (p->tx_len == 0) return;
+    if (!sim_port_connected(p)) { /* the client left: what it did not read is lost, as on a UART */
+        p->dropped_tx_bytes += (uint32_t)p->tx_len;
+        p->tx_len = 0;
+        return;
+    }
+    ssize_t n = write(p->fd, p->tx, p->tx_len);
+    if (n < 0) {
+        if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) drop_client(p);
+        return;
+    }
+    memmove(p->tx, p->tx + n, p->tx_len - (size_t)n);
+    p->tx_len -= (size_t)n;
+}
+
+void sim_port_write(sim_port_t *p, const uint8_t *buf, size_t len)
+{
+    if (!sim_port_connected(p) || len > sizeof p->tx - p->tx_len) {
+        p->dropped_tx_bytes += (uint32_t)len;
+        return;
+    }
+    memcpy(p->tx + p->tx_len, buf, len);
+    p->tx_len += len;
+    sim_port_flush(p);
+}
+
+void sim_port_close(sim_port_t *p)
+{
+    if (p->fd >= 0) close(p->fd);
+    if (p->listen_fd >= 0) close(p->listen_fd);
+    p->fd = p->listen_fd = -1;
+}
