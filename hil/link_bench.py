@@ -1,0 +1,78 @@
+"""Benchmark producer of the link protocol (listed in tools/bench.py). Prints:
+
+    link.c_batch_roundtrip_us     C encode + decode + parse of a tagged 100 x 5 batch (tools/bench_link, -O2)
+    link.py_batch_roundtrip_us    the same with hil.link.codec
+    link.can_bus_load_pct         one such batch a second on 500 kbit/s classic CAN, from its actual
+                                  segments with exact bit stuffing (worst case printed too)
+"""
+from __future__ import annotations
+
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hil.link import can_map
+from hil.link.codec import Auth, Decoder, Encoder, ForceBatch, MsgType
+
+TOP = Path(__file__).resolve().parent.parent
+CAN_BITRATE = 500_000
+
+
+def c_roundtrip_lines() -> list[str]:
+    srcs = [str(p) for p in sorted((TOP / "lib" / "link" / "src").glob("*.c"))]
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = Path(tmp) / "bench_link"
+        subprocess.run(["gcc", "-std=c99", "-O2", "-I", str(TOP / "lib" / "link" / "src"),
+                        str(TOP / "tools" / "bench_link" / "bench_link.c"), *srcs, "-o", str(exe),
+                        "-lmbedcrypto", "-lm"], check=True)
+        out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
+    lines = out.splitlines()
+    if not lines or not lines[0].startswith("link.c_batch_roundtrip_us "):
+        raise RuntimeError(f"bench_link printed {out!r}")
+    return lines
+
+
+def batch() -> ForceBatch:
+    forces = (500.0 + np.arange(500, dtype=np.float32).reshape(100, 5) * 3.0).astype(np.float32)
+    return ForceBatch(1, 0, forces)
+
+
+def py_roundtrip_us(reps: int = 300, runs: int = 15) -> float:
+    auth = Auth(b"bench key, not a real secret...\0")
+    enc, dec, msg = Encoder(auth, 1), Decoder(auth), batch()
+    per = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        for _ in range(reps):
+            (frame,) = dec.feed(enc.encode(msg))
+            frame.message()  # type: ignore[union-attr]
+        per.append((time.perf_counter() - t0) / reps * 1e6)
+    return statistics.median(per)
+
+
+def can_bus_load_pct() -> tuple[float, float, int]:
+    wire = Encoder(Auth(b"k" * 32), 1).encode(batch())
+    segs = can_map.segment("HOST", MsgType.FORCE_BATCH, wire, 0)
+    exact = sum(can_map.frame_bits(fid, data) for fid, data in segs)
+    worst = sum(can_map.frame_bits_worst(len(data)) for _fid, data in segs)
+    return 100.0 * exact / CAN_BITRATE, 100.0 * worst / CAN_BITRATE, len(segs)
+
+
+def main() -> int:
+    for line in c_roundtrip_lines():
+        print(line)
+    print(f"link.py_batch_roundtrip_us {py_roundtrip_us():.1f} us")
+    exact, worst, n = can_bus_load_pct()
+    print(f"link.can_bus_load_pct {exact:.2f} %")
+    print(f"link.can_bus_load_worst_pct {worst:.2f} %")
+    print(f"link.can_batch_frames {n} frames")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

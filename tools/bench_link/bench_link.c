@@ -1,0 +1,76 @@
+/*
+ * Benchmark producer (run by hil/link_bench.py): encode + decode + parse of a
+ * tagged 100 x 5 force batch with lib/link, host build at -O2. Prints
+ * `link.c_batch_roundtrip_us VALUE us` (median of 51 runs of 200 round trips),
+ * then the same without a MAC (`link.c_batch_roundtrip_nomac_us`) to show
+ * what the software SHA-256 costs.
+ */
+#define _POSIX_C_SOURCE 199309L /* clock_gettime */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "link.h"
+
+static link_force_batch_t batch, parsed;
+static link_decoder_t dec;
+static link_frame_t frame;
+static uint8_t wire[LINK_MAX_ENCODED];
+
+static double now_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e6 + (double)ts.tv_nsec / 1e3;
+}
+
+static int cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Median time of one tagged (auth != NULL) or untagged round trip, us. */
+static double roundtrip_us(const link_auth_t *auth)
+{
+    enum { REPS = 200, RUNS = 51 };
+    double per[RUNS];
+    link_tx_t tx;
+    link_rx_config_t cfg;
+    link_tx_init(&tx, auth, 1u);
+    cfg.auth = auth;
+    cfg.allow_unauthenticated = auth == NULL;
+    link_decoder_init(&dec, &cfg);
+    for (int run = 0; run < RUNS; run++) {
+        double t0 = now_us();
+        for (int i = 0; i < REPS; i++) {
+            batch.start_tick = (uint32_t)i;
+            size_t n = link_encode_force_batch(&tx, &batch, 3000.0f, wire, sizeof wire);
+            link_reason_t r = LINK_PENDING;
+            for (size_t k = 0; k < n; k++) r = link_decoder_feed(&dec, wire[k], &frame);
+            if (n == 0 || r != LINK_OK || link_parse_force_batch(&frame, 3000.0f, &parsed) != LINK_OK) {
+                fprintf(stderr, "bench_link: round trip failed (n=%zu, %s)\n", n, link_reason_name(r));
+                exit(1);
+            }
+        }
+        per[run] = (now_us() - t0) / REPS;
+    }
+    qsort(per, RUNS, sizeof per[0], cmp);
+    return per[RUNS / 2];
+}
+
+int main(void)
+{
+    static const uint8_t key[32] = "bench key, not a real secret...";
+    link_auth_t auth;
+    link_auth_init(&auth, key, sizeof key, 1u);
+    batch.batch_id = 1;
+    batch.period_ms = LINK_BATCH_PERIOD_MS;
+    batch.n_points = LINK_BATCH_MAX_POINTS;
+    for (unsigned p = 0; p < LINK_BATCH_MAX_POINTS; p++)
+        for (unsigned m = 0; m < LINK_MOTORS; m++) batch.force_n[p][m] = 500.0f + (float)(p * 7u + m * 3u);
+    printf("link.c_batch_roundtrip_us %.2f us\n", roundtrip_us(&auth));
+    printf("link.c_batch_roundtrip_nomac_us %.2f us\n", roundtrip_us(NULL));
+    return memcmp(&parsed.force_n, &batch.force_n, sizeof batch.force_n) != 0;
+}
