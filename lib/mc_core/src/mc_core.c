@@ -288,7 +288,13 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                 float meas = (float)t.dir * filtered_a[m];
                 float e = t.current_a - meas;
                 float slack_duty;
-                if (mc->mode[m] != (uint8_t)t.mode) pi_ctrl_restart_f32(&mc->pi[m], t.current_a, e);
+                if (mc->mode[m] != (uint8_t)t.mode) {
+                    pi_ctrl_hold_integral_f32(&mc->pi[m], true);
+                    pi_ctrl_restart_f32(&mc->pi[m], t.current_a, e);
+                    mc->drive_ticks[m] = 0u;
+                }
+                if (mc->drive_ticks[m] < c->filter_window && ++mc->drive_ticks[m] == c->filter_window)
+                    pi_ctrl_hold_integral_f32(&mc->pi[m], false);
                 duty = motor_model_duty(&mc->model, pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas));
                 dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
                 slack_duty = c->slack_duty_ratio * (float)motor_model_duty(&mc->model, t.current_a);

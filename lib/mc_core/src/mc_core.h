@@ -41,7 +41,10 @@
  * (A), output a current command in [0, duty_max * k_pwm] A. Whenever a motor
  * starts to drive or changes direction, its PI restarts bumplessly from the
  * model's current for the new target, so pay-out pulses (one 10 ms point)
- * drive at once; the integral then corrects the model's error.
+ * drive at once, and its integral is held until the moving average holds
+ * only samples of the new drive (filter_window ticks): integrating the
+ * filter's stale lag is what overshoots. Then the integral corrects the
+ * model's error.
  *
  * Units: N, A, V, duty steps 0..254, ticks of 10 ms (uint32, wrap-safe).
  * No heap; every buffer is fixed; mc_core_t is about 10 kB.
@@ -186,6 +189,7 @@ typedef struct {
     uint16_t stuck_count[MC_NUM_MOTORS];
     uint16_t slack_count[MC_NUM_MOTORS];
     uint8_t mode[MC_NUM_MOTORS];          /* motor_mode_t of the last tick */
+    uint16_t drive_ticks[MC_NUM_MOTORS];  /* ticks since the drive (re)started, up to filter_window */
     /* main-context state */
     uint32_t last_batch_id;
     bool have_batch_id;

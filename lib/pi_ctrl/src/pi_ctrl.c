@@ -50,9 +50,10 @@ float pi_ctrl_step_f32(pi_ctrl_f32_t *pi, float setpoint, float measured)
     p = c->kp * e;
     integral = clampf(pi->integral + c->ki * c->ts_s * e, c->integral_min, c->integral_max);
     u_free = p + integral;
-    /* Conditional integration: while the output is saturated and the error
-     * pushes further into the limit, the integral keeps its old value. */
-    if ((u_free > c->out_max && e > 0.0f) || (u_free < c->out_min && e < 0.0f)) {
+    /* Conditional integration: while held, or while the output is saturated
+     * and the error pushes further into the limit, the integral keeps its
+     * old value. */
+    if (pi->hold_integral || (u_free > c->out_max && e > 0.0f) || (u_free < c->out_min && e < 0.0f)) {
         integral = pi->integral;
         u_free = p + integral;
     }
@@ -61,10 +62,16 @@ float pi_ctrl_step_f32(pi_ctrl_f32_t *pi, float setpoint, float measured)
     return pi->out;
 }
 
+void pi_ctrl_hold_integral_f32(pi_ctrl_f32_t *pi, bool hold)
+{
+    pi->hold_integral = hold;
+}
+
 void pi_ctrl_reset_f32(pi_ctrl_f32_t *pi)
 {
     pi->integral = 0.0f;
     pi->out = 0.0f;
+    pi->hold_integral = false;
 }
 
 void pi_ctrl_restart_f32(pi_ctrl_f32_t *pi, float output_now, float error_now)
@@ -73,8 +80,9 @@ void pi_ctrl_restart_f32(pi_ctrl_f32_t *pi, float output_now, float error_now)
     float u, integral;
     if (!isfinite(output_now) || !isfinite(error_now)) return;
     u = clampf(output_now, c->out_min, c->out_max);
-    /* The next step adds kp*e + ki*ts*e to this integral: pre-subtract both. */
-    integral = u - c->kp * error_now - c->ki * c->ts_s * error_now;
+    /* The next step adds kp*e (and ki*ts*e unless held) to this integral:
+     * pre-subtract what it will add. */
+    integral = u - c->kp * error_now - (pi->hold_integral ? 0.0f : c->ki * c->ts_s * error_now);
     pi->integral = clampf(integral, c->integral_min, c->integral_max);
     pi->out = u;
 }

@@ -36,6 +36,7 @@ typedef struct {
     pi_ctrl_config_f32_t cfg;
     float integral;      /* I[k-1], output units */
     float out;           /* last output u[k-1], output units */
+    bool hold_integral;  /* true: steps keep the integral (see pi_ctrl_hold_integral_f32) */
 } pi_ctrl_f32_t;
 
 /* The report's controller: kp 0.0065, ki 1.3072 (discrete, ts 0.01 s),
@@ -54,7 +55,11 @@ bool pi_ctrl_init_f32(pi_ctrl_f32_t *pi, const pi_ctrl_config_f32_t *cfg);
  * units). A non-finite input changes nothing and returns the last output. */
 float pi_ctrl_step_f32(pi_ctrl_f32_t *pi, float setpoint, float measured);
 
-/* Zeroes the integral and the last output (a cold start). */
+/* While hold is true, steps use but do not advance the integral (P plus the
+ * held integral), e.g. while the feedback is not yet representative. */
+void pi_ctrl_hold_integral_f32(pi_ctrl_f32_t *pi, bool hold);
+
+/* Zeroes the integral and the last output (a cold start); integration on. */
 void pi_ctrl_reset_f32(pi_ctrl_f32_t *pi);
 
 /* Bumpless restart: sets the integral so that the next step with error

@@ -1,0 +1,275 @@
+/* Unit tests of lib/adc_lut: ADC linearisation table from a loop-back sweep. */
+#include <math.h>
+#include <string.h>
+#include "adc_lut.h"
+#include "unity.h"
+
+void setUp(void) {}
+void tearDown(void) {}
+
+#define N_SWEEP 256
+
+static float volts[N_SWEEP];
+static uint16_t raws[N_SWEEP];
+
+/* A plausible ESP32 ADC (11 dB): dead below 0.1 V, bowed in the middle,
+ * clipped at 4095 above about 3.1 V. Returns raw counts for v volts. */
+static float esp32_curve(float v)
+{
+    float x = (v - 0.1f) / 3.0f;
+    float r;
+    if (x < 0.0f) return 0.0f;
+    r = 4095.0f * (x + 0.06f * x * (1.0f - x)); /* concave bow, up to ~60 counts */
+    return r > 4095.0f ? 4095.0f : r;
+}
+
+/* Deterministic noise in [-amp, amp]. */
+static float noise(unsigned *state, float amp)
+{
+    *state = *state * 1103515245u + 12345u;
+    return amp * (((float)((*state >> 16) & 0x7FFFu) / 16383.5f) - 1.0f);
+}
+
+/* The 8-bit DAC sweep 0..3.3 V through the curve above, with +-amp counts of noise. */
+static void make_sweep(float amp)
+{
+    unsigned st = 7u;
+    int i;
+    for (i = 0; i < N_SWEEP; i++) {
+        float r;
+        volts[i] = 3.3f * (float)i / 255.0f;
+        r = esp32_curve(volts[i]) + noise(&st, amp);
+        if (r < 0.0f) r = 0.0f;
+        if (r > 4095.0f) r = 4095.0f;
+        raws[i] = (uint16_t)(r + 0.5f);
+    }
+}
+
+static void assert_monotonic(const adc_lut_t *lut)
+{
+    uint32_t r;
+    uint16_t prev = 0;
+    for (r = 0; r < ADC_LUT_KNOTS - 1u; r++) TEST_ASSERT_TRUE(lut->knot[r + 1] >= lut->knot[r]);
+    for (r = 0; r <= ADC_LUT_RAW_MAX; r++) {
+        uint16_t v = adc_lut_apply(lut, (uint16_t)r);
+        TEST_ASSERT_TRUE(v >= prev);
+        prev = v;
+    }
+}
+
+/* Guards: the ideal line off by more than rounding at its ends and middle. */
+static void test_linear_table(void)
+{
+    adc_lut_t lut;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.3f));
+    TEST_ASSERT_EQUAL_UINT16(0, adc_lut_apply(&lut, 0));
+    TEST_ASSERT_UINT32_WITHIN(1, 33000, adc_lut_apply(&lut, 4095));
+    TEST_ASSERT_UINT32_WITHIN(1, 16496, adc_lut_apply(&lut, 2047)); /* 2047 * 3.3 / 4095 = 1.64960 V */
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_init_linear(&lut, 0.0f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_init_linear(&lut, NAN));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_init_linear(&lut, 7.0f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, adc_lut_init_linear(NULL, 3.3f));
+}
+
+/* Guards: raw readings above 12 bits indexing past the table. */
+static void test_apply_clamps_raw(void)
+{
+    adc_lut_t lut;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.3f));
+    TEST_ASSERT_EQUAL_UINT16(adc_lut_apply(&lut, 4095), adc_lut_apply(&lut, 4096));
+    TEST_ASSERT_EQUAL_UINT16(adc_lut_apply(&lut, 4095), adc_lut_apply(&lut, 65535));
+}
+
+/* Guards: a noise-free linear sweep not reproducing the line (bad fit or
+ * interpolation): error at most 1 mV (1.25 counts; the sweep's readings are
+ * rounded to whole counts) everywhere. */
+static void test_build_from_clean_linear_sweep(void)
+{
+    adc_lut_t lut;
+    int i;
+    for (i = 0; i < N_SWEEP; i++) {
+        volts[i] = 3.3f * (float)i / 255.0f;
+        raws[i] = (uint16_t)(volts[i] / 3.3f * 4095.0f + 0.5f);
+    }
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&lut, volts, raws, N_SWEEP));
+    for (i = 0; i <= 4095; i += 5)
+        TEST_ASSERT_FLOAT_WITHIN(0.001f, (float)i * 3.3f / 4095.0f, (float)adc_lut_apply(&lut, (uint16_t)i) * ADC_LUT_UNIT_V);
+}
+
+/* Guards: the ESP32's bow not being corrected, or noise making the table
+ * non-monotonic. With +-20 counts of noise the linearised voltage must be
+ * within 15 mV of the truth over 0.2..3.0 V (uncorrected the bow is ~45 mV)
+ * and non-decreasing over every raw value. */
+static void test_build_from_noisy_esp32_sweep(void)
+{
+    adc_lut_t lut;
+    float v;
+    make_sweep(20.0f);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&lut, volts, raws, N_SWEEP));
+    assert_monotonic(&lut);
+    for (v = 0.2f; v <= 3.0f; v += 0.01f) {
+        uint16_t raw = (uint16_t)(esp32_curve(v) + 0.5f);
+        TEST_ASSERT_FLOAT_WITHIN(0.015f, v, (float)adc_lut_apply(&lut, raw) * ADC_LUT_UNIT_V);
+    }
+}
+
+/* Guards: the monotonic fix-up. A reading that goes backwards is pooled with
+ * its neighbour (isotonic least squares): raws 100, 300, 200, 400 ... give
+ * the middle two one block at their mean reading 250 and mean voltage. */
+static void test_backwards_reading_is_pooled(void)
+{
+    adc_lut_t lut;
+    const float v[8] = {0.0f, 0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f, 0.7f};
+    const uint16_t r[8] = {0, 256, 768, 512, 1024, 1280, 1536, 1792};
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&lut, v, r, 8));
+    assert_monotonic(&lut);
+    /* pooled block: raw 640 at 0.25 V; knot 20 is raw 640 */
+    TEST_ASSERT_UINT32_WITHIN(1, 2500, lut.knot[20]);
+    TEST_ASSERT_UINT32_WITHIN(1, 1000, lut.knot[8]);  /* raw 256 -> 0.1 V, untouched */
+    TEST_ASSERT_UINT32_WITHIN(1, 7000, lut.knot[56]); /* raw 1792 -> 0.7 V: last point */
+    TEST_ASSERT_EQUAL_UINT16(7000, lut.knot[128]);    /* held beyond the sweep */
+}
+
+/* Guards: bad sweeps accepted, or a rejected sweep overwriting a good table. */
+static void test_build_rejects_bad_sweeps_and_keeps_table(void)
+{
+    adc_lut_t lut, before;
+    uint16_t flat[N_SWEEP];
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.3f));
+    before = lut;
+    make_sweep(0.0f);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_SWEEP_LENGTH, adc_lut_build(&lut, volts, raws, ADC_LUT_MIN_SWEEP - 1u));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_SWEEP_LENGTH, adc_lut_build(&lut, volts, raws, ADC_LUT_MAX_SWEEP + 1u));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, adc_lut_build(&lut, NULL, raws, N_SWEEP));
+    volts[10] = NAN;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_build(&lut, volts, raws, N_SWEEP));
+    make_sweep(0.0f);
+    volts[0] = -0.1f;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_build(&lut, volts, raws, N_SWEEP));
+    make_sweep(0.0f);
+    raws[5] = 4096;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_RAW, adc_lut_build(&lut, volts, raws, N_SWEEP));
+    make_sweep(0.0f);
+    volts[100] = volts[99];
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NOT_SORTED, adc_lut_build(&lut, volts, raws, N_SWEEP));
+    make_sweep(0.0f);
+    memset(flat, 0, sizeof flat);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_FLAT, adc_lut_build(&lut, volts, flat, N_SWEEP));
+    TEST_ASSERT_EQUAL_MEMORY(&before, &lut, sizeof lut);
+}
+
+/* Guards: a flash image that the Python side (zlib.crc32) cannot check, or a
+ * changed layout. Vector: the ideal 3.3 V table; CRC computed with zlib. */
+static void test_serialise_layout_and_crc_vector(void)
+{
+    adc_lut_t lut;
+    uint8_t img[ADC_LUT_IMAGE_BYTES];
+    const uint8_t head[8] = {'A', 'L', 'U', 'T', 1, 0, 129, 0};
+    const uint8_t crc[4] = {0x86, 0x98, 0xC7, 0x77}; /* 0x77c79886 LE */
+    TEST_ASSERT_EQUAL_UINT(270, ADC_LUT_IMAGE_BYTES);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.3f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, img, sizeof img));
+    TEST_ASSERT_EQUAL_MEMORY(head, img, 8);
+    TEST_ASSERT_EQUAL_MEMORY(crc, img + ADC_LUT_IMAGE_BYTES - 4, 4);
+}
+
+/* Guards: round trip losing or reordering knots. */
+static void test_round_trip(void)
+{
+    adc_lut_t a, b;
+    uint8_t img[ADC_LUT_IMAGE_BYTES];
+    make_sweep(20.0f);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&a, volts, raws, N_SWEEP));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&a, img, sizeof img));
+    memset(&b, 0, sizeof b);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_deserialise(&b, img, sizeof img));
+    TEST_ASSERT_EQUAL_UINT16_ARRAY(a.knot, b.knot, ADC_LUT_KNOTS);
+}
+
+/* Guards: a corrupt flash image being installed. Every single-bit flip of
+ * every byte must be rejected and leave the table untouched. */
+static void test_every_bit_flip_rejected(void)
+{
+    adc_lut_t lut, before;
+    uint8_t img[ADC_LUT_IMAGE_BYTES];
+    unsigned i, bit;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.3f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, img, sizeof img));
+    lut.knot[3] = 1234; /* make the destination distinguishable */
+    before = lut;
+    for (i = 0; i < ADC_LUT_IMAGE_BYTES; i++) {
+        for (bit = 0; bit < 8; bit++) {
+            img[i] ^= (uint8_t)(1u << bit);
+            TEST_ASSERT_NOT_EQUAL(ADC_LUT_OK, adc_lut_deserialise(&lut, img, sizeof img));
+            img[i] ^= (uint8_t)(1u << bit);
+        }
+    }
+    TEST_ASSERT_EQUAL_MEMORY(&before, &lut, sizeof lut);
+}
+
+/* Guards: each header check naming the wrong reason (the ack must say why). */
+static void test_specific_rejection_reasons(void)
+{
+    adc_lut_t lut;
+    uint8_t img[ADC_LUT_IMAGE_BYTES + 1];
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.3f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, img, sizeof img));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_IMAGE_LENGTH, adc_lut_deserialise(&lut, img, ADC_LUT_IMAGE_BYTES - 1));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_IMAGE_LENGTH, adc_lut_deserialise(&lut, img, ADC_LUT_IMAGE_BYTES + 1));
+    img[0] = 'X';
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_MAGIC, adc_lut_deserialise(&lut, img, ADC_LUT_IMAGE_BYTES));
+    img[0] = 'A';
+    img[4] = 2;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VERSION, adc_lut_deserialise(&lut, img, ADC_LUT_IMAGE_BYTES));
+    img[4] = 1;
+    img[6] = 65;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_KNOT_COUNT, adc_lut_deserialise(&lut, img, ADC_LUT_IMAGE_BYTES));
+    img[6] = 129;
+    img[100] ^= 0x10;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_CHECKSUM, adc_lut_deserialise(&lut, img, ADC_LUT_IMAGE_BYTES));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, adc_lut_deserialise(&lut, NULL, ADC_LUT_IMAGE_BYTES));
+}
+
+/* Guards: an intact-CRC image with decreasing knots (written by a buggy
+ * tool) being installed: apply would then underflow. */
+static void test_non_monotonic_image_rejected(void)
+{
+    adc_lut_t bad, lut;
+    uint8_t img[ADC_LUT_IMAGE_BYTES];
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&bad, 3.3f));
+    bad.knot[50] = (uint16_t)(bad.knot[49] - 1u);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&bad, img, sizeof img));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.3f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NOT_MONOTONIC, adc_lut_deserialise(&lut, img, sizeof img));
+    TEST_ASSERT_TRUE(lut.knot[50] > lut.knot[49]);
+}
+
+/* Guards: serialise writing past a short buffer. */
+static void test_serialise_short_buffer(void)
+{
+    adc_lut_t lut;
+    uint8_t img[ADC_LUT_IMAGE_BYTES];
+    memset(img, 0xAA, sizeof img);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.3f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_IMAGE_LENGTH, adc_lut_serialise(&lut, img, sizeof img - 1));
+    TEST_ASSERT_EQUAL_HEX8(0xAA, img[0]);
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_linear_table);
+    RUN_TEST(test_apply_clamps_raw);
+    RUN_TEST(test_build_from_clean_linear_sweep);
+    RUN_TEST(test_build_from_noisy_esp32_sweep);
+    RUN_TEST(test_backwards_reading_is_pooled);
+    RUN_TEST(test_build_rejects_bad_sweeps_and_keeps_table);
+    RUN_TEST(test_serialise_layout_and_crc_vector);
+    RUN_TEST(test_round_trip);
+    RUN_TEST(test_every_bit_flip_rejected);
+    RUN_TEST(test_specific_rejection_reasons);
+    RUN_TEST(test_non_monotonic_image_rejected);
+    RUN_TEST(test_serialise_short_buffer);
+    UNITY_END();
+    return 0;
+}

@@ -1,0 +1,212 @@
+/* Unit tests of lib/pi_ctrl: the discrete PI current controller. */
+#include <math.h>
+#include "pi_ctrl.h"
+#include "unity.h"
+
+void setUp(void) {}
+void tearDown(void) {}
+
+static pi_ctrl_f32_t make(float out_min, float out_max)
+{
+    pi_ctrl_f32_t pi;
+    pi_ctrl_config_f32_t c = pi_ctrl_config_default_f32();
+    c.out_min = out_min;
+    c.out_max = out_max;
+    TEST_ASSERT_TRUE(pi_ctrl_init_f32(&pi, &c));
+    return pi;
+}
+
+/* Guards: defaults drifting from the report's tuned controller (Kp 0.0065,
+ * Ki 1.3072 at 100 Hz, integral clamp +-100). */
+static void test_default_config_is_the_reports(void)
+{
+    pi_ctrl_config_f32_t c = pi_ctrl_config_default_f32();
+    TEST_ASSERT_EQUAL_FLOAT(0.0065f, c.kp);
+    TEST_ASSERT_EQUAL_FLOAT(1.3072f, c.ki);
+    TEST_ASSERT_EQUAL_FLOAT(0.01f, c.ts_s);
+    TEST_ASSERT_EQUAL_FLOAT(-100.0f, c.integral_min);
+    TEST_ASSERT_EQUAL_FLOAT(100.0f, c.integral_max);
+    TEST_ASSERT_TRUE(pi_ctrl_config_valid_f32(&c));
+}
+
+/* Guards: an invalid configuration being accepted, or a rejected one
+ * overwriting a working controller. */
+static void test_init_rejects_bad_config_and_keeps_state(void)
+{
+    pi_ctrl_f32_t pi = make(-100.0f, 100.0f);
+    pi_ctrl_config_f32_t bad;
+    (void)pi_ctrl_step_f32(&pi, 10.0f, 0.0f);
+    float integral = pi.integral;
+    bad = pi_ctrl_config_default_f32(); bad.kp = NAN;
+    TEST_ASSERT_FALSE(pi_ctrl_init_f32(&pi, &bad));
+    bad = pi_ctrl_config_default_f32(); bad.ts_s = 0.0f;
+    TEST_ASSERT_FALSE(pi_ctrl_init_f32(&pi, &bad));
+    bad = pi_ctrl_config_default_f32(); bad.ki = -1.0f;
+    TEST_ASSERT_FALSE(pi_ctrl_init_f32(&pi, &bad));
+    bad = pi_ctrl_config_default_f32(); bad.out_min = bad.out_max;
+    TEST_ASSERT_FALSE(pi_ctrl_init_f32(&pi, &bad));
+    bad = pi_ctrl_config_default_f32(); bad.integral_min = 1.0f;
+    TEST_ASSERT_FALSE(pi_ctrl_init_f32(&pi, &bad));
+    bad = pi_ctrl_config_default_f32(); bad.integral_max = INFINITY;
+    TEST_ASSERT_FALSE(pi_ctrl_init_f32(&pi, &bad));
+    TEST_ASSERT_FALSE(pi_ctrl_init_f32(&pi, NULL));
+    TEST_ASSERT_FALSE(pi_ctrl_init_f32(NULL, &bad));
+    TEST_ASSERT_EQUAL_FLOAT(integral, pi.integral);
+    TEST_ASSERT_EQUAL_FLOAT(0.0065f, pi.cfg.kp);
+}
+
+/* Guards: a wrong discrete form (e.g. Ki used per step instead of per
+ * second, or P term missing). u = kp e + ki ts e on the first step. */
+static void test_first_step_value(void)
+{
+    pi_ctrl_f32_t pi = make(-100.0f, 100.0f);
+    float u = pi_ctrl_step_f32(&pi, 10.0f, 2.0f); /* e = 8 */
+    TEST_ASSERT_FLOAT_WITHIN(1e-6f, 0.0065f * 8.0f + 1.3072f * 0.01f * 8.0f, u);
+    u = pi_ctrl_step_f32(&pi, 10.0f, 2.0f);
+    TEST_ASSERT_FLOAT_WITHIN(1e-6f, 0.0065f * 8.0f + 2.0f * 1.3072f * 0.01f * 8.0f, u);
+}
+
+/* Guards: the integral escaping its +-100 clamp under a lasting error. */
+static void test_integral_clamped(void)
+{
+    pi_ctrl_f32_t pi = make(-1000.0f, 1000.0f);
+    int i;
+    for (i = 0; i < 100000; i++) (void)pi_ctrl_step_f32(&pi, 1000.0f, 0.0f);
+    TEST_ASSERT_EQUAL_FLOAT(100.0f, pi.integral);
+    for (i = 0; i < 100000; i++) (void)pi_ctrl_step_f32(&pi, -1000.0f, 0.0f);
+    TEST_ASSERT_EQUAL_FLOAT(-100.0f, pi.integral);
+}
+
+/* Guards: an output beyond the limits reaching the actuator. */
+static void test_output_limited(void)
+{
+    pi_ctrl_f32_t pi = make(0.0f, 5.0f);
+    int i;
+    for (i = 0; i < 1000; i++) TEST_ASSERT_LESS_OR_EQUAL(5, (int)ceilf(pi_ctrl_step_f32(&pi, 1e4f, 0.0f)));
+    TEST_ASSERT_EQUAL_FLOAT(5.0f, pi.out);
+    for (i = 0; i < 1000; i++) (void)pi_ctrl_step_f32(&pi, -1e4f, 0.0f);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, pi.out);
+}
+
+/* Guards: windup while saturated. After a long saturation the output must
+ * leave the limit on the first step the error reverses; with the clamp
+ * alone the integral would sit at 100 and the output would stay at 5 for
+ * hundreds of steps. */
+static void test_anti_windup_leaves_saturation_at_once(void)
+{
+    pi_ctrl_f32_t pi = make(0.0f, 5.0f);
+    int i;
+    for (i = 0; i < 5000; i++) (void)pi_ctrl_step_f32(&pi, 100.0f, 0.0f);
+    TEST_ASSERT_LESS_OR_EQUAL(6, (int)pi.integral);
+    TEST_ASSERT_LESS_THAN_FLOAT(5.0f, pi_ctrl_step_f32(&pi, 0.0f, 1.0f));
+}
+
+/* Guards: reset leaving integral or output behind (a warm "cold start"). */
+static void test_reset_zeroes(void)
+{
+    pi_ctrl_f32_t pi = make(-100.0f, 100.0f);
+    (void)pi_ctrl_step_f32(&pi, 50.0f, 0.0f);
+    pi_ctrl_hold_integral_f32(&pi, true);
+    pi_ctrl_reset_f32(&pi);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, pi.integral);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, pi.out);
+    TEST_ASSERT_FALSE(pi.hold_integral);
+    TEST_ASSERT_FLOAT_WITHIN(1e-6f, (0.0065f + 0.013072f) * 1.0f, pi_ctrl_step_f32(&pi, 1.0f, 0.0f));
+}
+
+/* Guards: a jump at restart. The first step after restart(u0, e0) with the
+ * same error must return exactly u0, held integral or not. */
+static void test_restart_is_bumpless(void)
+{
+    pi_ctrl_f32_t pi = make(0.0f, 66.0f);
+    pi_ctrl_restart_f32(&pi, 8.49f, 8.49f);
+    TEST_ASSERT_FLOAT_WITHIN(1e-5f, 8.49f, pi_ctrl_step_f32(&pi, 8.49f, 0.0f));
+    pi_ctrl_hold_integral_f32(&pi, true);
+    pi_ctrl_restart_f32(&pi, 20.0f, -3.0f);
+    TEST_ASSERT_FLOAT_WITHIN(1e-5f, 20.0f, pi_ctrl_step_f32(&pi, 0.0f, 3.0f));
+    TEST_ASSERT_FLOAT_WITHIN(1e-5f, 20.0f, pi_ctrl_step_f32(&pi, 0.0f, 3.0f)); /* held: no drift */
+}
+
+/* Guards: restart to a value outside the limits, or with NaN, corrupting state. */
+static void test_restart_limits_and_bad_input(void)
+{
+    pi_ctrl_f32_t pi = make(0.0f, 10.0f);
+    pi_ctrl_restart_f32(&pi, 50.0f, 0.0f);
+    TEST_ASSERT_EQUAL_FLOAT(10.0f, pi.out);
+    TEST_ASSERT_EQUAL_FLOAT(10.0f, pi.integral);
+    pi_ctrl_restart_f32(&pi, NAN, 0.0f);
+    pi_ctrl_restart_f32(&pi, 1.0f, INFINITY);
+    TEST_ASSERT_EQUAL_FLOAT(10.0f, pi.integral);
+}
+
+/* Guards: a NaN measurement (broken sensor path) entering the integral and
+ * poisoning every later output. */
+static void test_non_finite_input_changes_nothing(void)
+{
+    pi_ctrl_f32_t pi = make(-100.0f, 100.0f);
+    float u = pi_ctrl_step_f32(&pi, 5.0f, 1.0f), integral = pi.integral;
+    TEST_ASSERT_EQUAL_FLOAT(u, pi_ctrl_step_f32(&pi, 5.0f, NAN));
+    TEST_ASSERT_EQUAL_FLOAT(u, pi_ctrl_step_f32(&pi, INFINITY, 1.0f));
+    TEST_ASSERT_EQUAL_FLOAT(integral, pi.integral);
+    TEST_ASSERT_FLOAT_IS_NOT_NAN(pi_ctrl_step_f32(&pi, 5.0f, 1.0f));
+}
+
+/* Guards: hold_integral not holding (integral creeping) or not releasing. */
+static void test_hold_integral(void)
+{
+    pi_ctrl_f32_t pi = make(-100.0f, 100.0f);
+    int i;
+    pi_ctrl_hold_integral_f32(&pi, true);
+    for (i = 0; i < 100; i++) TEST_ASSERT_FLOAT_WITHIN(1e-6f, 0.0065f * 4.0f, pi_ctrl_step_f32(&pi, 4.0f, 0.0f));
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, pi.integral);
+    pi_ctrl_hold_integral_f32(&pi, false);
+    (void)pi_ctrl_step_f32(&pi, 4.0f, 0.0f);
+    TEST_ASSERT_FLOAT_WITHIN(1e-6f, 1.3072f * 0.01f * 4.0f, pi.integral);
+}
+
+/* Step response of the default PI against a first-order current model of
+ * winch and H-bridge (I' = (k_pwm * duty - I) / tau, tau 50 ms, duty =
+ * round(u / 0.2606) limited to 254), for 500 N (8.49 A) from a cold start.
+ * Invariant: settles within 2 % of the target within 5 s and overshoots by
+ * at most 2 % (measured: 0.9 %), also with the plant's k_pwm 30 % off.
+ * Guards: a sign error, a wrong discrete form or gains that ring. */
+static void test_step_response_first_order_motor(void)
+{
+    const float ratios[3] = {1.0f, 1.3f, 0.7f};
+    int r;
+    for (r = 0; r < 3; r++) {
+        pi_ctrl_f32_t pi = make(0.0f, 254.0f * 0.2606f);
+        const float target = 2.0f + 500.0f / 77.0f, alpha = 1.0f - expf(-0.01f / 0.05f);
+        float i_a = 0.0f, peak = 0.0f;
+        int k, last_out = -1;
+        for (k = 0; k < 1000; k++) {
+            float u = pi_ctrl_step_f32(&pi, target, i_a);
+            float duty = floorf(u / 0.2606f + 0.5f);
+            if (duty > 254.0f) duty = 254.0f;
+            i_a += (duty * 0.2606f * ratios[r] - i_a) * alpha;
+            if (i_a > peak) peak = i_a;
+            if (fabsf(i_a - target) > 0.02f * target) last_out = k;
+        }
+        TEST_ASSERT_LESS_OR_EQUAL(500, last_out);
+        TEST_ASSERT_LESS_OR_EQUAL_MESSAGE(0, (int)(1000.0f * (peak - 1.02f * target)), "overshoot above 2 %");
+    }
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_default_config_is_the_reports);
+    RUN_TEST(test_init_rejects_bad_config_and_keeps_state);
+    RUN_TEST(test_first_step_value);
+    RUN_TEST(test_integral_clamped);
+    RUN_TEST(test_output_limited);
+    RUN_TEST(test_anti_windup_leaves_saturation_at_once);
+    RUN_TEST(test_reset_zeroes);
+    RUN_TEST(test_restart_is_bumpless);
+    RUN_TEST(test_restart_limits_and_bad_input);
+    RUN_TEST(test_non_finite_input_changes_nothing);
+    RUN_TEST(test_hold_integral);
+    RUN_TEST(test_step_response_first_order_motor);
+    UNITY_END();
+    return 0;
+}
