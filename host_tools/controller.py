@@ -25,7 +25,7 @@ from .estimation import PoseEstimate
 from .kinematics import wire_lengths
 from .planner import (InfeasibleMoveError, Move, Samples, best_rotation, describe_pose, plan_move,
                       sample_motion, solve_points)
-from .trajectory import Trajectory, TrajectoryError, plan_trajectory, rest_state
+from .trajectory import Trajectory, plan_trajectory, rest_state
 
 F64 = NDArray[np.float64]
 
@@ -67,8 +67,7 @@ class MotionController:
         self.goal: F64 | None = None
         self.holding = True
         self._next_tick: int | None = None
-        self._last: Batch | None = None
-        self._last_accel: F64 | None = None  # (n_points, 3) planned accelerations of _last
+        self.last_batch: Batch | None = None
 
     # -- goals -------------------------------------------------------------------------------
     def set_goal(self, estimate: PoseEstimate, x: float, y: float,
@@ -107,7 +106,7 @@ class MotionController:
             batch = self._hold(start_tick, estimate.pose, "at goal" if self.goal is not None else "no goal")
         else:
             batch = self._move(start_tick, p0, estimate.velocity)
-        self._last = batch
+        self.last_batch = batch
         return batch
 
     def _within(self, estimate: PoseEstimate, factor: float) -> bool:
@@ -124,36 +123,30 @@ class MotionController:
                                       f" limits; feasible rotation there: "
                                       f"{'none' if np.isnan(rot[0]) else f'{np.degrees(rot[0]):+.2f} deg'}")
         t = np.repeat(sol.tensions, n, axis=0)
-        self._last_accel = np.zeros((n, 3))
         return Batch(start_tick, t.astype(np.float32), "hold", t, np.repeat(pose[None], n, axis=0),
                      np.zeros(5, dtype=np.int64), why)
 
-    def _start_accel(self, start_tick: int) -> F64:
-        """Planned acceleration of the previous batch at start_tick (continuity), else zero."""
-        if self._last is None or self._last_accel is None or self._last.mode != "move":
-            return np.zeros(3)
-        k = start_tick - self._last.start_tick
-        return self._last_accel[k].copy() if 0 <= k < len(self._last_accel) else np.zeros(3)
-
-    def _replan(self, p0: F64, v0: F64, a0: F64) -> Trajectory:
+    def _replan(self, p0: F64, v0: F64) -> Trajectory:
+        """Quintic from the estimated state to rest at the goal. It starts at zero acceleration
+        (a tension step of m * a, a few newtons, is harmless) and at the estimated velocity
+        clipped into the limits, so estimate noise cannot make the limits unreachable."""
         assert self.goal is not None
         pl = self.rig.planner
         a_max = np.array([pl.max_accel_m_s2, pl.max_accel_m_s2, pl.max_angular_accel_rad_s2])
         v_max = np.array([pl.max_speed_m_s, pl.max_speed_m_s, pl.max_angular_speed_rad_s])
-        try:
-            return plan_trajectory(np.vstack([p0, v0, a0]), rest_state(self.goal), a_max, v_max)
-        except TrajectoryError:
-            # The estimate's velocity or the carried acceleration exceeds what the limits
-            # allow (noise, a push): restart the profile from a clipped velocity.
-            v = np.clip(v0, -0.95 * v_max, 0.95 * v_max)
-            return plan_trajectory(np.vstack([p0, v, np.zeros(3)]), rest_state(self.goal), a_max, v_max)
+        v = np.clip(v0, -0.98 * v_max, 0.98 * v_max)
+        return plan_trajectory(np.vstack([p0, v, np.zeros(3)]), rest_state(self.goal), a_max, v_max)
 
     def _move(self, start_tick: int, p0: F64, v0: F64) -> Batch:
         rig, n, dt = self.rig, self.rig.control.batch_points, self.rig.control.dt_s
-        traj = self._replan(p0, v0, self._start_accel(start_tick))
+        traj = self._replan(p0, v0)
         t = np.arange(n + 1) * dt
         profile = self.move.profile if self.move is not None else None
         smp = sample_motion(traj, t, profile, dt)
+        # A re-plan from a noisy angular velocity may overshoot a goal rotation at the edge
+        # of the tolerance: the rotation never leaves the band the tool holder absorbs.
+        tol = rig.frame.rotation_tolerance_rad
+        np.clip(smp.poses[:, 2], -tol, tol, out=smp.poses[:, 2])
         sol = solve_points(rig, smp.poses[:n], smp.accels[:n])
         message = ""
         if not np.all(sol.feasible):
@@ -175,7 +168,6 @@ class MotionController:
         lengths = wire_lengths(rig, smp.poses)
         pulses = payout_pulses(lengths, wire_lengths(rig, p0), rig.planner.payout_speed_m_s * dt)
         setpoints = np.where(pulses, -sol.tensions, sol.tensions).astype(np.float32)
-        self._last_accel = smp.accels[:n]
         return Batch(start_tick, setpoints, "move", sol.tensions, smp.poses[:n],
                      pulses.sum(axis=0).astype(np.int64), message)
 

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .config import RigConfig
-from .kinematics import attachment_points, rotated_attachments
+from .kinematics import rotated_attachments, wire_directions
 
 F64 = NDArray[np.float64]
 
@@ -27,9 +27,15 @@ class DegenerateGeometryError(ValueError):
 
 
 def wire_plane_angles(rig: RigConfig, pose: ArrayLike) -> F64:
-    """Measurement model: in-plane angle of every wire, frame -> anchor, at a pose: (5,) rad."""
-    v = rig.anchors[:, :2] - attachment_points(rig, pose)[..., :2]
-    return np.arctan2(v[..., 1], v[..., 0])
+    """Measurement model: what each wire IMU reads at a pose, (5,) or (N, 5) rad.
+
+    The IMU rides on the wire (body x along the 3-D wire, towards the anchor; body
+    z the wall normal made orthogonal to it) and reads theta = atan2(a_x, a_y) of
+    gravity (lib/wire_angle): a_x = u_y and a_y = u_x / sqrt(1 - u_z^2), so
+    theta = atan2(u_y, u_x / sqrt(1 - u_z^2)); the standoff enters through u_z.
+    """
+    u = wire_directions(rig, pose)
+    return np.arctan2(u[..., 1], u[..., 0] / np.sqrt(1.0 - u[..., 2] ** 2))
 
 
 def _wrap(a: F64) -> F64:
@@ -115,24 +121,27 @@ def least_squares_pose(rig: RigConfig, angles: ArrayLike, rotation_rad: float = 
             x = np.array([rig.wall.width_m / 2, rig.wall.height_m / 2,
                           rotation_rad if use_rot else 0.0])
     sig_w, sig_r = rig.imu.wire_angle_sigma_rad, rig.imu.frame_rotation_sigma_rad
-    a = rig.anchors[have, :2]
-    for _ in range(30):
-        q = rotated_attachments(rig, x)[have, :2]
-        v = a - (x[:2] + q)
-        n2 = np.einsum("ij,ij->i", v, v)
-        res = _wrap(th[have] - np.arctan2(v[:, 1], v[:, 0])) / sig_w
-        # d theta / d(cx, cy, rot) = (v_y, -v_x, -(v . q)) / |v|^2; residual Jacobian is its negative
-        jac = -np.column_stack([v[:, 1], -v[:, 0], -np.einsum("ij,ij->i", v, q)]) / n2[:, None] / sig_w
+
+    def residuals(poses: F64) -> F64:
+        """Normalised residuals for poses (K, 3): (K, n_measurements)."""
+        r = _wrap(th[have][None, :] - wire_plane_angles(rig, poses)[:, have]) / sig_w
         if use_rot:
-            res = np.append(res, _wrap(np.array([rotation_rad - x[2]]))[0] / sig_r)
-            jac = np.vstack([jac, [0.0, 0.0, -1.0 / sig_r]])
+            r = np.column_stack([r, _wrap(rotation_rad - poses[:, 2]) / sig_r])
+        return r
+
+    h = 1e-7
+    for _ in range(30):
+        both = residuals(np.vstack([x, x + np.eye(3) * h]))   # the point and 3 forward steps
+        res = both[0]
+        jac = (both[1:] - res).T / h
         normal = jac.T @ jac
         if np.linalg.cond(normal) > _MAX_CONDITION:
             raise DegenerateGeometryError("wire angles and rotation do not determine the pose"
                                           " (near-parallel wires at this position)")
         step = np.linalg.solve(normal, -jac.T @ res)
         x = x + step
-        if np.max(np.abs(step)) < 1e-12:
+        if np.max(np.abs(step)) < 1e-9:
+            res = residuals(x[None])[0]
             break
     return PoseFix(x, np.linalg.inv(normal), float(np.sqrt(np.mean(res ** 2))))
 

@@ -31,6 +31,7 @@ F64 = NDArray[np.float64]
 RESIDUAL_LIMIT = 1e-6   # relative equilibrium residual ||A t - w|| / ||w|| every solution meets
 _RANK_TOL = 1e-9        # smallest/largest singular value below this: A is singular
 _PAIR_I, _PAIR_J = np.triu_indices(10, 1)  # the 45 pairs of the 10 constraint lines
+_CHUNK_ROWS = 4096
 
 
 @dataclass(frozen=True)
@@ -116,6 +117,11 @@ def distribute_tensions(a: ArrayLike, w: ArrayLike, t_min: float, t_max: float) 
     """
     a3, w3, _ = _batch(a, w)
     n = a3.shape[0]
+    if n > _CHUNK_ROWS:       # bounded memory: the candidate arrays are ~5 kB per row
+        parts = [distribute_tensions(a3[i:i + _CHUNK_ROWS], w3[i:i + _CHUNK_ROWS], t_min, t_max)
+                 for i in range(0, n, _CHUNK_ROWS)]
+        return TensionSolution(*(np.concatenate([getattr(p, f) for p in parts])
+                                 for f in ("tensions", "feasible", "residual", "singular")))
     t_p, null, g, h, singular = _constraints(a3, w3, t_min, t_max)
     verts, ok = _vertices(g, h)
     # Candidates for the projection of lam = 0 onto the polygon: the origin itself, its
