@@ -20,7 +20,7 @@ Integration (per 10 ms tick, `substeps` steps of h):
   ((M + hC + h^2 K) v' = (M + hC) v + h F), stable for the stiff steel wires
   (frame-on-wire mode ~50 Hz) at any h, then wall friction as an impulse
   bounded by mu*N on an elliptic limit surface (stick when it can stop the
-  frame within the step). The default 4 substeps agree with 40 to well under a
+  frame within the step). The default 2 substeps agree with 20 to well under a
   millimetre (hil/tests/test_plant_integrator.py).
 """
 from __future__ import annotations
@@ -339,16 +339,16 @@ class Plant:
         """Raw ADC counts (5,) uint16 and accelerometer vectors (3, 3) float32 in g, now."""
         raw = self.current_sensors.read(np.array(self._i))
         c, s = math.cos(self.theta), math.sin(self.theta)
-        dirs = []
+        axes = []
         for w in self._imu_wires:
             bx, by = self._bx[w], self._by[w]
-            dirs.append(wire_sensor_axes(np.array([self._ax[w] - self.pc[0] - (c * bx - s * by),
-                                                   self._ay[w] - self.pc[1] - (s * bx + c * by),
-                                                   self._az[w] - self._zatt[w]])))
-        axes = np.array([dirs[0], dirs[1], frame_sensor_axes(self.theta)])
+            axes.append(wire_sensor_axes(self._ax[w] - self.pc[0] - (c * bx - s * by),
+                                         self._ay[w] - self.pc[1] - (s * bx + c * by),
+                                         self._az[w] - self._zatt[w]))
+        axes.append(frame_sensor_axes(self.theta))
         accel = np.zeros((3, 3))
         accel[:, :2] = self._accel
-        return raw, self.imus.read(axes, accel)
+        return raw, self.imus.read(np.array(axes), accel)
 
     def origin(self) -> np.ndarray:
         """Pose (x m, y m, theta rad) of the frame origin, the point the planner calls the COM."""

@@ -7,6 +7,8 @@ up as error instead of cancelling out.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from hil.plant.params import GRAVITY_M_S2, PlantParams
@@ -28,7 +30,7 @@ class CurrentSensors:
 
     def __init__(self, params: PlantParams, rng: np.random.Generator) -> None:
         told, section, truth = params.told, params.plant, params.truth
-        self._rng = rng
+        self.rng = rng
         self._v_per_a = told.sensor_v_per_a
         self._supply = told.sensor_supply_v
         self._full = float((1 << told.adc_bits) - 1)
@@ -37,15 +39,20 @@ class CurrentSensors:
         self._w_lo = section.adc_knee_low_width_v
         self._w_hi = section.adc_knee_high_width_v
         self._offset = truth.sensor_offset_v
-        self._noise = section.adc_noise_counts
+        self.noise_counts = section.adc_noise_counts
         self.stuck: dict[int, int] = {}   # channel -> raw count it is stuck at (fault injection)
 
-    def adc_counts_from_volts(self, volts: np.ndarray) -> np.ndarray:
-        """Noise-free ADC transfer (float counts) for pin voltages (V), shape (5,) or (n, 5)."""
+    def adc_counts_from_volts(self, volts: np.ndarray, channel: int | None = None) -> np.ndarray:
+        """Noise-free ADC transfer (float counts) for pin voltages (V).
+
+        channel None: volts has the five channels last, shape (5,) or (n, 5);
+        otherwise any shape, through that one channel's curve.
+        """
         v = np.asarray(volts, dtype=float)
-        v_eff = self._w_lo * _softplus((v - self._v_lo) / self._w_lo) - self._w_hi * _softplus(
-            (v - self._v_hi) / self._w_hi)
-        return np.clip(self._full * v_eff / (self._v_hi - self._v_lo), 0.0, self._full)
+        v_lo = self._v_lo if channel is None else self._v_lo[channel]
+        v_hi = self._v_hi if channel is None else self._v_hi[channel]
+        v_eff = self._w_lo * _softplus((v - v_lo) / self._w_lo) - self._w_hi * _softplus((v - v_hi) / self._w_hi)
+        return np.clip(self._full * v_eff / (v_hi - v_lo), 0.0, self._full)
 
     def pin_volts(self, current_a: np.ndarray) -> np.ndarray:
         """Hall sensor output (V) for motor currents (A, + = reel in), clipped at its rails."""
@@ -55,32 +62,31 @@ class CurrentSensors:
     def read(self, current_a: np.ndarray) -> np.ndarray:
         """Raw 12-bit counts (uint16, (5,)) the firmware's ADC reads for these currents."""
         counts = self.adc_counts_from_volts(self.pin_volts(current_a))
-        if self._noise > 0.0:
-            counts = counts + self._rng.normal(0.0, self._noise, counts.shape)
+        if self.noise_counts > 0.0:
+            counts = counts + self.rng.normal(0.0, self.noise_counts, counts.shape)
         raw = np.clip(np.rint(counts), 0.0, self._full).astype(np.uint16)
         for ch, value in self.stuck.items():
             raw[ch] = value
         return raw
 
 
-def wire_sensor_axes(direction: np.ndarray) -> np.ndarray:
-    """Nominal axes (rows x, y, z, wall frame) of an IMU riding on a wire.
+def wire_sensor_axes(dx: float, dy: float, dz: float) -> list[list[float]]:
+    """Nominal axes (rows x, y, z, wall frame) of an IMU riding on a wire along (dx, dy, dz).
 
     x along the wire towards its anchor; z the wall normal made orthogonal to
     x (out of the wall); y = z cross x completes the right-handed frame.
     """
-    x = np.asarray(direction, dtype=float)
-    x = x / np.linalg.norm(x)
-    z = np.array([-x[2] * x[0], -x[2] * x[1], 1.0 - x[2] * x[2]])
-    z /= np.linalg.norm(z)
-    y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
-    return np.array([x, y, z])
+    n = math.sqrt(dx * dx + dy * dy + dz * dz)
+    x0, x1, x2 = dx / n, dy / n, dz / n
+    zn = math.sqrt(1.0 - x2 * x2)
+    z0, z1, z2 = -x2 * x0 / zn, -x2 * x1 / zn, (1.0 - x2 * x2) / zn
+    return [[x0, x1, x2], [z1 * x2 - z2 * x1, z2 * x0 - z0 * x2, z0 * x1 - z1 * x0], [z0, z1, z2]]
 
 
-def frame_sensor_axes(theta: float) -> np.ndarray:
+def frame_sensor_axes(theta: float) -> list[list[float]]:
     """Nominal axes (rows, wall frame) of the frame-centre IMU: the frame's x, y and the wall normal."""
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    c, s = math.cos(theta), math.sin(theta)
+    return [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]
 
 
 class Imus:

@@ -68,7 +68,7 @@ def test_missing_plant_section_is_a_clear_error(tmp_path):
 
 @pytest.mark.parametrize("key,bad,needle", [
     ("wire_ea_n = 7.5e5", "wire_ea_n = -1.0", "plant.wire_ea_n"),
-    ("substeps = 4", "substeps = 0", "plant.substeps"),
+    ("substeps = 2", "substeps = 0", "plant.substeps"),
     ("motor = 0.15", 'motor = "lots"', "plant.mismatch.motor"),
     ("start_m = [1.675, 2.2]", "start_m = [1.675]", "plant.start_m"),
 ])

@@ -1,0 +1,219 @@
+"""The virtual rig: the `sim` firmware program and the plant model, joined by the step interface.
+
+The sim program (src/sim, started through hil.sim_process) is the real
+motor-controller firmware and IMU-node role built for the host; it exposes the
+real link on a pty (or a loopback TCP port), exactly as the board exposes its
+serial port. This module feeds it the plant's sensor readings and applies its
+H-bridge outputs to the plant, tick by tick:
+
+  lock-step  one tick per STEP record, only while the harness waits for a tick
+             (`run_until`): virtual time stands still while the host computes,
+             so the run is deterministic and as fast as the machine allows;
+  real time  the sim ticks at 100 Hz from its own clock; a thread answers every
+             OUTP record by advancing the plant one tick and sending the next STEP.
+
+Before the sim starts, the rig runs the calibration station's DAC-to-ADC sweep
+through the plant's ADC model and hands the table to the sim (`--storage`),
+as the calibration mode stores it in NVS on a board.
+"""
+from __future__ import annotations
+
+import os
+import secrets
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from hil.plant import Plant, PlantState, load_plant_params
+from hil.plant.adc_calibration import calibration_image
+from hil.sim_process import Outputs, SimProcess
+
+TOP = Path(__file__).resolve().parent.parent
+DEFAULT_RIG = TOP / "host_tools" / "rigs" / "full_scale.toml"
+FAULTS = ("wire_break", "stuck_sensor", "short_winding")
+
+
+class VirtualRigError(RuntimeError):
+    """The virtual rig could not start, or was asked for something it cannot do."""
+
+
+@dataclass
+class Trace:
+    """Per-tick record of the plant's truth and the firmware's outputs (lists; arrays on demand)."""
+
+    tick: list[int] = field(default_factory=list)
+    pose: list[tuple[float, float, float]] = field(default_factory=list)
+    tension: list[tuple[float, ...]] = field(default_factory=list)
+    duty: list[bytes] = field(default_factory=list)
+    direction: list[bytes] = field(default_factory=list)
+    state: list[int] = field(default_factory=list)
+    fault_flags: list[int] = field(default_factory=list)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {"tick": np.array(self.tick, dtype=np.int64), "pose": np.array(self.pose).reshape(-1, 3),
+                "tension": np.array(self.tension).reshape(-1, 5),
+                "duty": np.frombuffer(b"".join(self.duty), np.uint8).reshape(-1, 5),
+                "direction": np.frombuffer(b"".join(self.direction), np.uint8).reshape(-1, 5),
+                "state": np.array(self.state, dtype=np.int64), "fault_flags": np.array(self.fault_flags, np.int64)}
+
+
+class VirtualRig:
+    """Plant + sim program. `link_address` and `key` are what a Rig connects with."""
+
+    def __init__(self, rig_config: str | Path = DEFAULT_RIG, seed: int = 1, mode: str = "lockstep",
+                 link: str = "pty", imu_hz: float = 10.0, telemetry_every: int = 1,
+                 start_pose: tuple[float, float, float] | None = None, mismatch_scale: float = 1.0,
+                 calibrate_adc: bool = True) -> None:
+        if mode not in ("lockstep", "realtime"):
+            raise VirtualRigError(f"mode must be 'lockstep' or 'realtime', got {mode!r}")
+        self.mode = mode
+        self.rig_config = Path(rig_config)
+        self.params = load_plant_params(self.rig_config, seed=seed, mismatch_scale=mismatch_scale)
+        self.plant = Plant(self.params, start_pose=start_pose)
+        self.trace = Trace()
+        self.key = secrets.token_bytes(32)
+        self._tmp = tempfile.TemporaryDirectory(prefix="wallbot-vrig-")
+        key_file = Path(self._tmp.name) / "link.key"
+        key_file.write_text(self.key.hex() + "\n")
+        os.chmod(key_file, 0o600)
+        args = ["--key-file", str(key_file), "--telemetry-every", str(int(telemetry_every))]
+        if calibrate_adc:
+            table = Path(self._tmp.name) / "adc_table.bin"
+            table.write_bytes(calibration_image(self.plant.current_sensors,
+                                                self.params.told.sensor_supply_v))
+            args += ["--storage", str(table)]
+        self._lock = threading.Lock()
+        self._tick_cv = threading.Condition(self._lock)
+        self._stop = threading.Event()
+        self._error: BaseException | None = None
+        self.last_outputs: Outputs | None = None
+        self.ticks = 0                       # ticks the sim has run with this plant
+        try:
+            self.sim = SimProcess(mode=mode, link=link, imu_hz=imu_hz, extra_args=args)
+        except BaseException:
+            self._tmp.cleanup()
+            raise
+        self.link_address = self.sim.link_address
+        self._thread: threading.Thread | None = None
+        if mode == "realtime":
+            self._thread = threading.Thread(target=self._realtime_loop, name="virtual-rig", daemon=True)
+            self._thread.start()
+        else:
+            self._step_once()                # the sim's first tick needs a STEP record
+
+    # ---- stepping -----------------------------------------------------------------------
+    def _apply(self, out: Outputs) -> None:
+        self.plant.advance(out.duty, out.dir)
+        p = self.plant.origin()
+        tr = self.trace
+        tr.tick.append(out.tick)
+        tr.pose.append((float(p[0]), float(p[1]), float(p[2])))
+        tr.tension.append(tuple(self.plant._tension_list))
+        tr.duty.append(out.duty.tobytes())
+        tr.direction.append(out.dir.tobytes())
+        tr.state.append(out.state)
+        tr.fault_flags.append(out.fault_flags)
+        self.last_outputs = out
+
+    def _step_once(self) -> None:
+        raw, acc = self.plant.sense()
+        out = self.sim.step(raw, acc)
+        self._apply(out)
+        self.ticks += 1
+
+    def _realtime_loop(self) -> None:
+        try:
+            raw, acc = self.plant.sense()
+            self.sim.send_step(raw, acc)
+            while not self._stop.is_set():
+                out = self.sim.recv_outputs(timeout_s=1.0)
+                with self._tick_cv:
+                    self._apply(out)
+                    self.ticks += 1
+                    raw, acc = self.plant.sense()
+                    self._tick_cv.notify_all()
+                self.sim.send_step(raw, acc)
+        except BaseException as exc:           # surfaced to the harness by run_until / truth
+            if not self._stop.is_set():
+                self._error = exc
+            with self._tick_cv:
+                self._tick_cv.notify_all()
+
+    @property
+    def next_tick(self) -> int:
+        """The controller tick the sim runs next."""
+        out = self.last_outputs
+        return 0 if out is None else out.tick + 1
+
+    def run_until(self, tick: int, timeout_s: float = 60.0, on_ticks: Callable[[], None] | None = None,
+                  every: int = 8) -> None:
+        """Returns once the sim has run every tick before `tick`.
+
+        Lock-step: runs them now, as fast as possible, calling on_ticks every `every`
+        ticks (the harness drains its link there). Real time: waits for the clock.
+        """
+        self._check()
+        if self.mode == "lockstep":
+            n = 0
+            while self.next_tick < tick:
+                self._step_once()
+                n += 1
+                if on_ticks is not None and n % every == 0:
+                    on_ticks()
+            return
+        deadline = time.monotonic() + timeout_s
+        with self._tick_cv:
+            while self.next_tick < tick:
+                left = deadline - time.monotonic()
+                if left <= 0 or self._error is not None:
+                    break
+                self._tick_cv.wait(min(left, 0.5))
+        self._check()
+        if self.next_tick < tick:
+            raise VirtualRigError(f"tick {tick} not reached within {timeout_s} s (at {self.next_tick})")
+
+    def _check(self) -> None:
+        if self._error is not None:
+            raise VirtualRigError(f"virtual rig stopped: {self._error}") from self._error
+
+    # ---- truth and faults ---------------------------------------------------------------
+    def truth(self) -> PlantState:
+        with self._lock:
+            return self.plant.state()
+
+    def inject(self, fault: str, motor: int, value: float | None = None) -> None:
+        """Injects a plant fault: wire_break, stuck_sensor (value = raw counts, default 4095)
+        or short_winding (value = resistance divisor, default 20)."""
+        if fault not in FAULTS:
+            raise VirtualRigError(f"unknown fault {fault!r}; one of {', '.join(FAULTS)}")
+        if not 0 <= motor < 5:
+            raise VirtualRigError(f"motor must be 0..4, got {motor}")
+        with self._lock:
+            if fault == "wire_break":
+                self.plant.break_wire(motor)
+            elif fault == "stuck_sensor":
+                self.plant.stick_sensor(motor, int(4095 if value is None else value))
+            else:
+                self.plant.short_winding(motor, 20.0 if value is None else float(value))
+
+    def stats(self) -> dict[str, str]:
+        """The sim's last `SIM STATS` fields (jitter in real time, speed in lock-step)."""
+        return self.sim.stats()
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(2.0)
+        self.sim.close()
+        self._tmp.cleanup()
+
+    def __enter__(self) -> "VirtualRig":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
