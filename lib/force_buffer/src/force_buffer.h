@@ -17,6 +17,9 @@
  * t - start_tick. Past the last point the last point is returned, marked
  * FORCE_BUFFER_UNDERRUN, and the underrun counter counts that tick. O(1).
  * Tick comparisons are wrap-safe (uint32 ticks, signed difference).
+ * Concurrency model: the consumer runs to completion with respect to the
+ * producer (an interrupt on the producer's core), as on the ESP32 with the
+ * link task and the timer interrupt pinned to one core.
  */
 #ifndef FORCE_BUFFER_H
 #define FORCE_BUFFER_H
@@ -48,7 +51,7 @@ typedef struct {
     volatile uint8_t active;     /* consumer: slot being read, FORCE_BUFFER_NONE if none */
     uint8_t filling;             /* producer: slot being written, FORCE_BUFFER_NONE if none */
     uint32_t seq;                /* producer: sequence of the last publish */
-    volatile uint32_t underruns; /* consumer: ticks that had no fresh point */
+    volatile uint32_t underruns; /* consumer: ticks past the active batch's end */
 } force_buffer_t;
 
 typedef enum {
@@ -98,7 +101,8 @@ force_buffer_read_t force_buffer_read(force_buffer_t *fb, uint32_t tick, float f
  * read is EMPTY until a batch published after this call starts. */
 void force_buffer_drop(force_buffer_t *fb);
 
-/* Ticks with no fresh point since init. */
+/* Ticks that held a batch's last point (past its end) since init; ticks
+ * before the first batch do not count. */
 uint32_t force_buffer_underruns(const force_buffer_t *fb);
 
 #ifdef __cplusplus

@@ -1,0 +1,99 @@
+/* Unit tests of lib/current_sensor: Hall sensor volts -> amperes, zero
+ * calibration, rail saturation. */
+#include <math.h>
+#include "current_sensor.h"
+#include "unity.h"
+
+void setUp(void) {}
+void tearDown(void) {}
+
+static current_sensor_t make(void)
+{
+    current_sensor_t cs;
+    current_sensor_config_t c = current_sensor_config_default();
+    TEST_ASSERT_TRUE(current_sensor_init(&cs, &c));
+    return cs;
+}
+
+/* Guards: defaults drifting from full_scale.toml [current_sensor]. */
+static void test_defaults(void)
+{
+    current_sensor_config_t c = current_sensor_config_default();
+    TEST_ASSERT_EQUAL_FLOAT(0.040f, c.sensitivity_v_per_a);
+    TEST_ASSERT_EQUAL_FLOAT(3.3f, c.supply_v);
+    TEST_ASSERT_EQUAL_UINT16(4095, c.adc_max);
+    TEST_ASSERT_TRUE(current_sensor_config_valid(&c));
+}
+
+/* Guards: the report's eq. 5.9 (zero at half supply, 40 mV/A, sign). */
+static void test_volts_to_amps(void)
+{
+    current_sensor_t cs = make();
+    TEST_ASSERT_FLOAT_WITHIN(1e-5f, 0.0f, current_sensor_amps(&cs, 1.65f));
+    TEST_ASSERT_FLOAT_WITHIN(1e-4f, 10.0f, current_sensor_amps(&cs, 1.65f + 0.4f));
+    TEST_ASSERT_FLOAT_WITHIN(1e-4f, -8.0f, current_sensor_amps(&cs, 1.65f - 0.32f));
+    TEST_ASSERT_FLOAT_WITHIN(1e-3f, 41.25f, current_sensor_amps(&cs, 3.3f));
+}
+
+/* Guards: zero calibration not shifting the zero, or accepting a value
+ * that is clearly not a zero-current reading. */
+static void test_zero_calibration(void)
+{
+    current_sensor_t cs = make();
+    TEST_ASSERT_TRUE(current_sensor_calibrate_zero(&cs, 1.70f));
+    TEST_ASSERT_FLOAT_WITHIN(1e-5f, 0.0f, current_sensor_amps(&cs, 1.70f));
+    TEST_ASSERT_FLOAT_WITHIN(1e-4f, 5.0f, current_sensor_amps(&cs, 1.90f));
+    TEST_ASSERT_FALSE(current_sensor_calibrate_zero(&cs, 1.65f + 0.16f)); /* 4 A: a live motor */
+    TEST_ASSERT_FALSE(current_sensor_calibrate_zero(&cs, NAN));
+    TEST_ASSERT_FALSE(current_sensor_calibrate_zero(&cs, 0.0f));
+    TEST_ASSERT_FLOAT_WITHIN(1e-6f, 1.70f, cs.zero_v); /* rejections changed nothing */
+}
+
+/* Guards: saturation flagged only exactly at 0/4095 (the ESP32 clips over a
+ * band), or flagged inside the usable range. */
+static void test_saturation_band(void)
+{
+    current_sensor_t cs = make();
+    TEST_ASSERT_TRUE(current_sensor_saturated(&cs, 0));
+    TEST_ASSERT_TRUE(current_sensor_saturated(&cs, 8));
+    TEST_ASSERT_FALSE(current_sensor_saturated(&cs, 9));
+    TEST_ASSERT_FALSE(current_sensor_saturated(&cs, 2048));
+    TEST_ASSERT_FALSE(current_sensor_saturated(&cs, 4086));
+    TEST_ASSERT_TRUE(current_sensor_saturated(&cs, 4087));
+    TEST_ASSERT_TRUE(current_sensor_saturated(&cs, 4095));
+    TEST_ASSERT_TRUE(current_sensor_saturated(&cs, 65535));
+}
+
+/* Guards: invalid sensor configurations (zero sensitivity divides by zero,
+ * a margin wider than half the range flags everything) being accepted, and
+ * a rejected init overwriting a working sensor. */
+static void test_config_validation(void)
+{
+    current_sensor_t cs = make();
+    current_sensor_config_t c;
+    (void)current_sensor_calibrate_zero(&cs, 1.6f);
+    c = current_sensor_config_default(); c.sensitivity_v_per_a = 0.0f;
+    TEST_ASSERT_FALSE(current_sensor_init(&cs, &c));
+    c = current_sensor_config_default(); c.supply_v = NAN;
+    TEST_ASSERT_FALSE(current_sensor_init(&cs, &c));
+    c = current_sensor_config_default(); c.rail_margin_counts = 2048;
+    TEST_ASSERT_FALSE(current_sensor_init(&cs, &c));
+    c = current_sensor_config_default(); c.adc_max = 100;
+    TEST_ASSERT_FALSE(current_sensor_init(&cs, &c));
+    c = current_sensor_config_default(); c.zero_tolerance_v = 2.0f;
+    TEST_ASSERT_FALSE(current_sensor_init(&cs, &c));
+    TEST_ASSERT_FALSE(current_sensor_init(&cs, NULL));
+    TEST_ASSERT_FLOAT_WITHIN(1e-6f, 1.6f, cs.zero_v);
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_defaults);
+    RUN_TEST(test_volts_to_amps);
+    RUN_TEST(test_zero_calibration);
+    RUN_TEST(test_saturation_band);
+    RUN_TEST(test_config_validation);
+    UNITY_END();
+    return 0;
+}

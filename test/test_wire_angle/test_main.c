@@ -1,0 +1,189 @@
+/* Unit tests of lib/wire_angle: gravity -> wire direction and frame rotation. */
+#include <math.h>
+#include "wire_angle.h"
+#include "unity.h"
+
+void setUp(void) {}
+void tearDown(void) {}
+
+#define DEG (3.14159265f / 180.0f)
+
+/* Accelerometer reading of a body whose x axis is at theta in the wall
+ * plane (z = wall normal): +1 g upwards -> (sin, cos, 0) g, times mag. */
+static void body_reading(float theta, float mag, float out[3])
+{
+    out[0] = mag * sinf(theta);
+    out[1] = mag * cosf(theta);
+    out[2] = 0.0f;
+}
+
+/* Sensor reading for a mounting rotation R (sensor -> body): a_s = R^T a_b. */
+static void sensor_reading(const float r[3][3], float theta, float mag, float out[3])
+{
+    float b[3];
+    int i;
+    body_reading(theta, mag, b);
+    for (i = 0; i < 3; i++) out[i] = r[0][i] * b[0] + r[1][i] * b[1] + r[2][i] * b[2];
+}
+
+/* A rotation from three Euler angles (z-y-x), row-major. */
+static void rotation(float yaw, float pitch, float roll, float r[3][3])
+{
+    float cy = cosf(yaw), sy = sinf(yaw), cp = cosf(pitch), sp = sinf(pitch), cr = cosf(roll), sr = sinf(roll);
+    r[0][0] = cy * cp; r[0][1] = cy * sp * sr - sy * cr; r[0][2] = cy * sp * cr + sy * sr;
+    r[1][0] = sy * cp; r[1][1] = sy * sp * sr + cy * cr; r[1][2] = sy * sp * cr - cy * sr;
+    r[2][0] = -sp;     r[2][1] = cp * sr;                r[2][2] = cp * cr;
+}
+
+/* Guards: the angle convention (wall +x = 0, counter-clockwise about +z)
+ * or the direction's axes swapped. A wire up-left at 135 deg (the top-left
+ * anchor seen from the frame) must read 135 deg and (-0.707, 0.707, 0). */
+static void test_direction_convention(void)
+{
+    wire_angle_t wa;
+    wire_angle_result_t res;
+    float a[3];
+    wire_angle_init(&wa);
+    body_reading(135.0f * DEG, 1.0f, a);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a, &res));
+    TEST_ASSERT_FLOAT_WITHIN(1e-4f, 135.0f * DEG, res.angle_rad);
+    TEST_ASSERT_FLOAT_WITHIN(1e-4f, -0.70711f, res.dir[0]);
+    TEST_ASSERT_FLOAT_WITHIN(1e-4f, 0.70711f, res.dir[1]);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, res.dir[2]);
+    body_reading(90.0f * DEG, 1.0f, a); /* straight up */
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a, &res));
+    TEST_ASSERT_FLOAT_WITHIN(1e-4f, 0.0f, res.dir[0]);
+    TEST_ASSERT_FLOAT_WITHIN(1e-4f, 1.0f, res.dir[1]);
+}
+
+/* Guards: frame rotation sign. The centre IMU of a frame turned +5 deg
+ * (counter-clockwise) must read +5 deg; level must read 0. */
+static void test_frame_rotation(void)
+{
+    wire_angle_t wa;
+    wire_angle_result_t res;
+    float a[3];
+    wire_angle_init(&wa);
+    body_reading(5.0f * DEG, 1.0f, a);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a, &res));
+    TEST_ASSERT_FLOAT_WITHIN(1e-5f, 5.0f * DEG, res.angle_rad);
+    body_reading(0.0f, 1.0f, a);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a, &res));
+    TEST_ASSERT_FLOAT_WITHIN(1e-6f, 0.0f, res.angle_rad);
+}
+
+/* Guards: the result not being a unit vector when |a| is not exactly 1 g. */
+static void test_unit_length(void)
+{
+    wire_angle_t wa;
+    wire_angle_result_t res;
+    float a[3];
+    wire_angle_init(&wa);
+    body_reading(-30.0f * DEG, 1.08f, a);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a, &res));
+    TEST_ASSERT_FLOAT_WITHIN(1e-5f, 1.0f, sqrtf(res.dir[0] * res.dir[0] + res.dir[1] * res.dir[1]));
+    TEST_ASSERT_FLOAT_WITHIN(1e-4f, 1.08f, res.magnitude_g);
+}
+
+/* Guards: samples taken while shaken (|a| far from 1 g), NaN samples, or
+ * gravity along the wall normal producing an angle; and *out being
+ * overwritten on rejection. */
+static void test_rejections(void)
+{
+    wire_angle_t wa;
+    wire_angle_result_t res;
+    float a[3];
+    const float flat[3] = {0.1f, 0.1f, 0.99f};
+    const float nan_a[3] = {NAN, 1.0f, 0.0f};
+    wire_angle_init(&wa);
+    res.angle_rad = 42.0f;
+    body_reading(0.3f, 1.2f, a);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_MAGNITUDE, wire_angle_from_accel(&wa, a, &res));
+    body_reading(0.3f, 0.8f, a);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_MAGNITUDE, wire_angle_from_accel(&wa, a, &res));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NON_FINITE, wire_angle_from_accel(&wa, nan_a, &res));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_OUT_OF_PLANE, wire_angle_from_accel(&wa, flat, &res));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NULL, wire_angle_from_accel(&wa, NULL, &res));
+    TEST_ASSERT_EQUAL_FLOAT(42.0f, res.angle_rad);
+}
+
+/* Guards: the mounting calibration. For an arbitrary mounting rotation,
+ * two samples at known angles must recover it so that every other angle
+ * reads back within 1e-3 rad. */
+static void test_calibration_recovers_any_mounting(void)
+{
+    const float mounts[3][3] = {{0.3f, -0.4f, 1.2f}, {2.5f, 0.7f, -2.0f}, {-1.0f, 1.3f, 0.2f}};
+    int k;
+    for (k = 0; k < 3; k++) {
+        wire_angle_t wa;
+        wire_angle_result_t res;
+        float r[3][3], a1[3], a2[3], a[3], th;
+        rotation(mounts[k][0], mounts[k][1], mounts[k][2], r);
+        wire_angle_init(&wa);
+        sensor_reading(r, 120.0f * DEG, 1.0f, a1);
+        sensor_reading(r, 150.0f * DEG, 1.0f, a2);
+        TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_calibrate(&wa, a1, 120.0f * DEG, a2, 150.0f * DEG));
+        for (th = -170.0f * DEG; th < 170.0f * DEG; th += 10.0f * DEG) {
+            sensor_reading(r, th, 1.0f, a);
+            TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a, &res));
+            TEST_ASSERT_FLOAT_WITHIN(1e-3f, th, res.angle_rad);
+        }
+    }
+}
+
+/* Guards: calibration accepting samples that cannot define the wall normal
+ * (angles too close or opposite), inconsistent samples (the second does not
+ * read its claimed angle), or bad samples; each leaves wa unchanged. */
+static void test_calibration_rejections(void)
+{
+    wire_angle_t wa;
+    float a1[3], a2[3], r[3][3];
+    float before00;
+    rotation(0.2f, 0.1f, -0.3f, r);
+    wire_angle_init(&wa);
+    before00 = wa.r[0][0];
+    sensor_reading(r, 100.0f * DEG, 1.0f, a1);
+    sensor_reading(r, 105.0f * DEG, 1.0f, a2);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_CALIBRATION, wire_angle_calibrate(&wa, a1, 100.0f * DEG, a2, 105.0f * DEG));
+    sensor_reading(r, 280.0f * DEG, 1.0f, a2);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_CALIBRATION, wire_angle_calibrate(&wa, a1, 100.0f * DEG, a2, 280.0f * DEG));
+    sensor_reading(r, 160.0f * DEG, 1.0f, a2);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_CALIBRATION, wire_angle_calibrate(&wa, a1, 100.0f * DEG, a2, 130.0f * DEG));
+    sensor_reading(r, 130.0f * DEG, 1.5f, a2);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_MAGNITUDE, wire_angle_calibrate(&wa, a1, 100.0f * DEG, a2, 130.0f * DEG));
+    sensor_reading(r, 130.0f * DEG, 1.0f, a2);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NON_FINITE, wire_angle_calibrate(&wa, a1, NAN, a2, 130.0f * DEG));
+    TEST_ASSERT_EQUAL_FLOAT(before00, wa.r[0][0]);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, wa.r[0][1]);
+}
+
+/* Guards: the acceptance limits not being validated or not applied. */
+static void test_limits(void)
+{
+    wire_angle_t wa;
+    wire_angle_result_t res;
+    float a[3];
+    wire_angle_init(&wa);
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, 0.0f, 0.5f));
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, 0.1f, NAN));
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, 1.5f, 0.5f));
+    TEST_ASSERT_TRUE(wire_angle_set_limits(&wa, 0.02f, 0.5f));
+    body_reading(0.5f, 1.05f, a);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_MAGNITUDE, wire_angle_from_accel(&wa, a, &res));
+    TEST_ASSERT_TRUE(wire_angle_set_limits(&wa, 0.1f, 0.5f));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a, &res));
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_direction_convention);
+    RUN_TEST(test_frame_rotation);
+    RUN_TEST(test_unit_length);
+    RUN_TEST(test_rejections);
+    RUN_TEST(test_calibration_recovers_any_mounting);
+    RUN_TEST(test_calibration_rejections);
+    RUN_TEST(test_limits);
+    UNITY_END();
+    return 0;
+}
