@@ -53,6 +53,16 @@ TICK_S = 0.01
 STATS_LINE = re.compile(r"^SIM STATS (.*)$")
 
 
+def resistive_adc(out: "Outputs", k_pwm_a_per_step: float = 0.2606, sensitivity_v_per_a: float = 0.040,
+                  supply_v: float = 3.3) -> npt.NDArray[np.int64]:
+    """The simplest plant the firmware can close its loops on: current = duty x K_PWM in the drive
+    direction, read by an ideal 12-bit ADC through the 40 mV/A Hall sensor. For the sim's own tests
+    and benchmark only; the virtual rig's plant is hil/plant (deliberately independent, with mismatch)."""
+    amps = out.duty.astype(np.float64) * k_pwm_a_per_step * np.where(out.dir == 1, 1.0, -1.0)
+    volts = supply_v / 2 + sensitivity_v_per_a * amps
+    return np.clip(np.round(volts / supply_v * ADC_MAX), 0, ADC_MAX).astype(np.int64)
+
+
 class SimError(RuntimeError):
     """The sim program could not be built or started, or broke the step interface."""
 
