@@ -275,6 +275,11 @@ class Telemetry(Message):
     link_flags: int
     _S: ClassVar[struct.Struct] = struct.Struct("<IQ5f5B5b5fIHIBIB")
 
+    def __post_init__(self) -> None:  # floats as the wire holds them, so equality is exact
+        self.current_a = tuple(_f32(v) for v in self.current_a)
+        self.target_force_n = tuple(_f32(v) for v in self.target_force_n)
+        self.duty, self.direction = tuple(self.duty), tuple(self.direction)
+
     def _check(self) -> None:
         _finite(*self.current_a, *self.target_force_n)
         if (any(not 0 <= d <= 254 for d in self.duty) or any(d not in (-1, 0, 1) for d in self.direction)
@@ -311,6 +316,10 @@ class ImuSample(Message):
     magnitude_g: float
     flags: int                   # IMU_MAGNITUDE_OK
     _S: ClassVar[struct.Struct] = struct.Struct("<BIQB3ffB")
+
+    def __post_init__(self) -> None:
+        self.v = (_f32(self.v[0]), _f32(self.v[1]), _f32(self.v[2]))
+        self.magnitude_g = _f32(self.magnitude_g)
 
     def _check(self) -> None:
         v = np.asarray(self.v, dtype=np.float32)
@@ -399,10 +408,13 @@ class ConfigSet(Message):
     param_id: int
     value: float
 
+    def __post_init__(self) -> None:
+        self.value = _f32(self.value)
+
     def _check(self) -> None:
         lo, hi = PARAM_RANGES[_param(self.param_id)]
         _finite(self.value)
-        if not lo <= _f32(self.value) <= hi:
+        if not lo <= self.value <= hi:
             raise LinkError(Reason.OUT_OF_RANGE, f"{Param(self.param_id).name} = {self.value} not in [{lo}, {hi}]")
 
     def pack(self) -> bytes:

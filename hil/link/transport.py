@@ -124,12 +124,19 @@ class CanTransport(Transport):
         if node not in can_map.NODES:
             raise ValueError(f"can: node must be one of {can_map.NODES}, not {node!r}")
         self.node = node
+        self.bitrate = bitrate
         kwargs: dict[str, object] = {}
-        if interface == "udp_multicast":
+        # A virtual bus (UDP multicast) has no bit timing of its own: sends are
+        # paced to what the bitrate allows, as a real controller's queue would be,
+        # and the receive buffer is enlarged so a burst of segments is not dropped.
+        self._virtual = interface == "udp_multicast"
+        if self._virtual:
             kwargs["fd"] = False  # classic CAN, as on the bench
         else:
             kwargs["bitrate"] = bitrate
         self._bus = can.Bus(interface=interface, channel=channel, **kwargs)
+        if self._virtual:
+            _enlarge_rcvbuf(self._bus)
         self._can = can
         self._reasm = can_map.Reassembler()
         self._transfer: dict[MsgType, int] = {}
@@ -141,8 +148,13 @@ class CanTransport(Transport):
             raise LinkError(Reason.UNKNOWN_TYPE, "can: cannot map a frame without a known type") from None
         transfer = self._transfer.get(msg_type, 0)
         self._transfer[msg_type] = (transfer + 1) & 0xF
-        for frame_id, data in can_map.segment(self.node, msg_type, frame, transfer):
+        start, bits = time.monotonic(), 0
+        for k, (frame_id, data) in enumerate(can_map.segment(self.node, msg_type, frame, transfer)):
             self._bus.send(self._can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+            if self._virtual:
+                bits += can_map.frame_bits(frame_id, data)
+                if k % 16 == 15:
+                    time.sleep(max(0.0, start + bits / self.bitrate - time.monotonic()))
 
     def recv_frame(self, timeout: float | None = None) -> bytes | None:
         deadline = None if timeout is None else time.monotonic() + timeout
@@ -162,6 +174,21 @@ class CanTransport(Transport):
 
     def close(self) -> None:
         self._bus.shutdown()
+
+
+def _enlarge_rcvbuf(bus: object, size: int = 4 << 20) -> None:
+    """Best effort: SO_RCVBUFFORCE (root) or SO_RCVBUF on python-can's UDP socket."""
+    sock = getattr(getattr(bus, "_multicast", None), "_socket", None)
+    if not isinstance(sock, socket.socket):
+        return
+    for opt in (getattr(socket, "SO_RCVBUFFORCE", None), socket.SO_RCVBUF):
+        if opt is None:
+            continue
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, opt, size)
+            return
+        except OSError:
+            continue
 
 
 def open_transport(address: str, *, node: str = "HOST") -> Transport:
