@@ -1,0 +1,661 @@
+/* Unit tests of lib/mc_core: the 100 Hz motor-controller core, driven
+ * against a small first-order winch/sensor model. */
+#include <math.h>
+#include <string.h>
+#include "mc_core.h"
+#include "mc_hal.h"
+#include "unity.h"
+
+void setUp(void) {}
+void tearDown(void) {}
+
+static mc_core_t mc;
+static mc_outputs_t out;
+static float batch[MC_BATCH_POINTS][MC_NUM_MOTORS];
+
+/* Plant: current follows dir * duty * k_pwm * ratio with tau 50 ms; a broken
+ * wire spins free (0.05 A); a forced reading overrides the sensor. */
+typedef struct {
+    float i_a[MC_NUM_MOTORS];
+    float ratio;
+    bool broken[MC_NUM_MOTORS];
+    int forced_raw[MC_NUM_MOTORS]; /* -1: none */
+    float zero_v;
+} plant_t;
+
+static plant_t plant;
+
+static void plant_init(void)
+{
+    int m;
+    memset(&plant, 0, sizeof plant);
+    plant.ratio = 1.0f;
+    plant.zero_v = 1.65f;
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) plant.forced_raw[m] = -1;
+}
+
+static uint16_t raw_of_amps(float amps, float zero_v)
+{
+    float r = (zero_v + 0.040f * amps) / 3.3f * 4095.0f + 0.5f;
+    if (r < 0.0f) r = 0.0f;
+    if (r > 4095.0f) r = 4095.0f;
+    return (uint16_t)r;
+}
+
+static void plant_read(uint16_t raw[MC_NUM_MOTORS])
+{
+    int m;
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++)
+        raw[m] = plant.forced_raw[m] >= 0 ? (uint16_t)plant.forced_raw[m] : raw_of_amps(plant.i_a[m], plant.zero_v);
+}
+
+static void plant_step(const mc_outputs_t *o)
+{
+    const float alpha = 1.0f - expf(-0.01f / 0.05f);
+    int m;
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        float target = (float)o->direction[m] * (float)o->duty[m] * 0.2606f * plant.ratio;
+        if (plant.broken[m]) target = 0.05f * (float)o->direction[m];
+        plant.i_a[m] += (target - plant.i_a[m]) * alpha;
+    }
+}
+
+/* One closed-loop tick. */
+static void tick(void)
+{
+    uint16_t raw[MC_NUM_MOTORS];
+    plant_read(raw);
+    mc_core_tick(&mc, raw, &out);
+    plant_step(&out);
+}
+
+static void ticks(int n)
+{
+    while (n-- > 0) tick();
+}
+
+static void fill(float f)
+{
+    int i, m;
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = f;
+}
+
+static void start(const mc_config_t *cfg)
+{
+    plant_init();
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_init(&mc, cfg));
+}
+
+static mc_telemetry_t telem(void)
+{
+    mc_telemetry_t t;
+    TEST_ASSERT_TRUE(mc_core_get_telemetry(&mc, &t));
+    return t;
+}
+
+static uint32_t next_id = 1;
+
+static mc_submit_status_t submit(uint32_t start_tick, uint16_t n)
+{
+    return mc_core_submit_batch(&mc, next_id++, start_tick, n, (const float (*)[MC_NUM_MOTORS])batch);
+}
+
+/* ---------------------------------------------------------------- config */
+
+/* Guards: firmware defaults drifting from host_tools/rigs/full_scale.toml
+ * ([winch], [tension], [control], [current_sensor]). */
+static void test_config_default_matches_rig(void)
+{
+    mc_config_t c = mc_config_default();
+    TEST_ASSERT_EQUAL_FLOAT(77.0f, c.k_tau_n_per_a);
+    TEST_ASSERT_EQUAL_FLOAT(2.0f, c.stall_current_a);
+    TEST_ASSERT_EQUAL_FLOAT(0.2606f, c.k_pwm_a_per_step);
+    TEST_ASSERT_EQUAL_UINT8(254, c.duty_max);
+    TEST_ASSERT_EQUAL_FLOAT(8.0f, c.unreel_current_a);
+    TEST_ASSERT_EQUAL_FLOAT(145.0f, c.max_current_a);
+    TEST_ASSERT_EQUAL_FLOAT(3000.0f, c.tension_max_n);
+    TEST_ASSERT_EQUAL_FLOAT(500.0f, c.tension_min_n);
+    TEST_ASSERT_EQUAL_FLOAT(0.0065f, c.kp);
+    TEST_ASSERT_EQUAL_FLOAT(1.3072f, c.ki);
+    TEST_ASSERT_EQUAL_FLOAT(100.0f, c.integral_clamp);
+    TEST_ASSERT_EQUAL_UINT16(100, c.filter_window);
+    TEST_ASSERT_EQUAL_FLOAT(0.040f, c.sensitivity_v_per_a);
+    TEST_ASSERT_EQUAL_FLOAT(3.3f, c.sensor_supply_v);
+    TEST_ASSERT_EQUAL_UINT16(4095, c.adc_max);
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+}
+
+/* Guards: each class of bad configuration passing validation or naming the
+ * wrong reason. */
+static void test_config_validation_reasons(void)
+{
+    mc_config_t c;
+    c = mc_config_default(); c.ki = NAN;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_config_validate(&c));
+    c = mc_config_default(); c.k_tau_n_per_a = 0.0f;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+    c = mc_config_default(); c.tension_min_n = 4000.0f;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+    c = mc_config_default(); c.filter_window = 0;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_CONTROL, mc_config_validate(&c));
+    c = mc_config_default(); c.filter_window = MOVING_AVG_MAX_WINDOW + 1u;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_CONTROL, mc_config_validate(&c));
+    c = mc_config_default(); c.kp = -1.0f;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_CONTROL, mc_config_validate(&c));
+    c = mc_config_default(); c.sensitivity_v_per_a = -0.04f;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_SENSOR, mc_config_validate(&c));
+    c = mc_config_default(); c.link_timeout_ticks = 0;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_TIMING, mc_config_validate(&c));
+    c = mc_config_default(); c.overcurrent_a = 40.0f; /* below the 40.96 A a 3000 N set-point needs */
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
+    c = mc_config_default(); c.slack_duty_ratio = 0.0f;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NULL, mc_config_validate(NULL));
+}
+
+/* Guards: init with a bad configuration touching the core. */
+static void test_init_rejects_bad_config(void)
+{
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    ticks(5);
+    c.duty_max = 0;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_core_init(&mc, &c));
+    TEST_ASSERT_EQUAL_UINT32(5, mc_core_next_tick(&mc));
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NULL, mc_core_init(NULL, NULL));
+}
+
+/* Guards: a configuration applied mid-run (it would restart the loops under
+ * load), applied without validation, or not applied at all. */
+static void test_set_config(void)
+{
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    c.filter_window = 10;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_set_config(&mc, &c));
+    tick();
+    TEST_ASSERT_EQUAL_UINT16(10, mc.cfg.filter_window);
+    TEST_ASSERT_EQUAL_UINT16(10, mc.filter[4].window);
+    c.kp = INFINITY;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_core_set_config(&mc, &c));
+    tick();
+    TEST_ASSERT_EQUAL_FLOAT(0.0065f, mc.cfg.kp);
+    fill(800.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    tick();
+    c = mc_config_default();
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_BUSY, mc_core_set_config(&mc, &c));
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NULL, mc_core_set_config(NULL, &c));
+}
+
+/* ------------------------------------------------------------- batches */
+
+/* Guards: drive without a batch, or telemetry claiming a batch in IDLE. */
+static void test_idle_no_drive(void)
+{
+    mc_telemetry_t t;
+    int m;
+    start(NULL);
+    ticks(10);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        TEST_ASSERT_EQUAL_UINT8(0, out.duty[m]);
+        TEST_ASSERT_EQUAL_INT8(0, out.direction[m]);
+    }
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, t.state);
+    TEST_ASSERT_EQUAL_UINT16(MC_NO_INDEX, t.batch_index);
+    TEST_ASSERT_EQUAL_UINT32(9, t.tick);
+    TEST_ASSERT_FLOAT_WITHIN(0.05f, 0.0f, t.current_a[0]);
+}
+
+/* Guards: an invalid batch (any single bad value, length, timing, id or
+ * state) being accepted, the wrong reason being named, or a rejection
+ * changing anything but the rejection counter. */
+static void test_submit_rejections_change_nothing(void)
+{
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    ticks(10);
+    fill(600.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_NULL, mc_core_submit_batch(&mc, 1, 10, 100, NULL));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_LENGTH, submit(10, 0));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_LENGTH, submit(10, MC_BATCH_POINTS + 1u));
+    batch[37][2] = NAN;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_NON_FINITE, submit(10, 100));
+    batch[37][2] = -INFINITY;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_NON_FINITE, submit(10, 100));
+    batch[37][2] = 3000.5f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_RANGE, submit(10, 100));
+    batch[37][2] = -3000.5f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_RANGE, submit(10, 100));
+    batch[99][4] = NAN; /* beyond n_points: not part of a 50-point batch */
+    batch[37][2] = 600.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_START_PAST, submit(9, 50));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_START_FAR, submit(10 + c.max_lead_ticks + 1u, 50));
+    TEST_ASSERT_EQUAL_UINT32(9, mc.rejected_batches);
+    TEST_ASSERT_FALSE(force_buffer_pending(&mc.buffer, NULL));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, mc_core_submit_batch(&mc, 100, 10, 50, (const float (*)[MC_NUM_MOTORS])batch));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_STALE_ID, mc_core_submit_batch(&mc, 100, 10, 50, (const float (*)[MC_NUM_MOTORS])batch));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_BUSY, mc_core_submit_batch(&mc, 101, 11, 50, (const float (*)[MC_NUM_MOTORS])batch));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_NULL, mc_core_submit_batch(NULL, 1, 10, 100, NULL));
+    tick();
+    TEST_ASSERT_EQUAL_UINT32(100, telem().batch_id);
+    TEST_ASSERT_EQUAL_FLOAT(600.0f, telem().target_force_n[2]);
+    TEST_ASSERT_EQUAL_UINT32(11, telem().rejected_batches); /* a NULL core counts nothing */
+}
+
+/* Guards: the batch starting a tick early or late, the index not following
+ * the tick, and the docs/force-setpoints.md actions per motor: F > 0 pulls
+ * forward, F == 0 no drive, F < 0 reverse at the unreel current. */
+static void test_batch_starts_on_its_tick_with_setpoint_actions(void)
+{
+    mc_telemetry_t t;
+    int i;
+    start(NULL);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++) {
+        batch[i][0] = 500.0f;
+        batch[i][1] = 0.0f;
+        batch[i][2] = -200.0f;
+        batch[i][3] = 3000.0f;
+        batch[i][4] = 1000.0f;
+    }
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(3, 100));
+    ticks(3);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[0]);
+    tick(); /* tick 3 */
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, t.state);
+    TEST_ASSERT_EQUAL_UINT16(0, t.batch_index);
+    TEST_ASSERT_EQUAL_UINT8(33, out.duty[0]); /* warm start at the model: 8.49 A / 0.2606 */
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[1]);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[1]);
+    TEST_ASSERT_EQUAL_UINT8(31, out.duty[2]); /* 8 A / 0.2606 = 30.7 */
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[2]);
+    TEST_ASSERT_EQUAL_UINT8(157, out.duty[3]); /* 40.96 A */
+    TEST_ASSERT_FLOAT_WITHIN(1e-3f, -8.0f, t.target_current_a[2]);
+    TEST_ASSERT_FLOAT_WITHIN(1e-3f, 2.0f + 1000.0f / 77.0f, t.target_current_a[4]);
+    ticks(40);
+    TEST_ASSERT_EQUAL_UINT16(40, telem().batch_index);
+}
+
+/* Guards: a new batch not replacing the rest of the running one exactly at
+ * its start tick (a gap or a stale point). */
+static void test_batch_replaces_rest_at_start_tick(void)
+{
+    start(NULL);
+    fill(500.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(20);
+    fill(1500.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(50, 100));
+    ticks(30); /* ticks 20..49 */
+    TEST_ASSERT_EQUAL_FLOAT(500.0f, telem().target_force_n[0]);
+    TEST_ASSERT_EQUAL_UINT16(49, telem().batch_index);
+    tick(); /* tick 50 */
+    TEST_ASSERT_EQUAL_FLOAT(1500.0f, telem().target_force_n[0]);
+    TEST_ASSERT_EQUAL_UINT16(0, telem().batch_index);
+    TEST_ASSERT_EQUAL_UINT32(next_id - 1u, telem().batch_id);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().underruns);
+}
+
+/* Closed loop against the first-order plant with the 100-sample filter in
+ * the feedback: 500 N for 10 s. Invariant: the filtered current settles
+ * within 3 % of 8.49 A and the plant current overshoots by at most 5 %
+ * (exact model) and 30 % (plant k_pwm 30 % above the model: the warm start
+ * applies the model's duty, so its error shows until the loop corrects it).
+ * Guards: the loop diverging, integrating the filter's lag, or a sign error. */
+static void test_closed_loop_tracks_tension(void)
+{
+    const float ratios[2] = {1.0f, 1.3f}, bounds[2] = {0.05f, 0.30f};
+    const float target = 2.0f + 500.0f / 77.0f;
+    int r, k;
+    for (r = 0; r < 2; r++) {
+        float peak = 0.0f;
+        start(NULL);
+        plant.ratio = ratios[r];
+        fill(500.0f);
+        for (k = 0; k < 10; k++) {
+            int j;
+            TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+            for (j = 0; j < 100; j++) {
+                tick();
+                if (plant.i_a[0] > peak) peak = plant.i_a[0];
+            }
+        }
+        TEST_ASSERT_FLOAT_WITHIN(0.03f * target, target, telem().current_a[0]);
+        TEST_ASSERT_LESS_OR_EQUAL_MESSAGE(0, (int)(1000.0f * (peak - (1.0f + bounds[r]) * target)), "overshoot");
+        TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    }
+}
+
+/* Guards: a one-point pay-out pulse between tension points not driving
+ * (a cold PI would give duty ~0 for one tick, so pay-out never happens). */
+static void test_payout_pulse_drives_at_once(void)
+{
+    start(NULL);
+    fill(800.0f);
+    batch[50][1] = -1.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(50);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[1]);
+    tick(); /* point 50 */
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[1]);
+    TEST_ASSERT_EQUAL_UINT8(31, out.duty[1]);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
+    tick();
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[1]);
+}
+
+/* ------------------------------------------------------------ watchdog */
+
+/* Guards: underrun not holding the last point, holding forever, or not
+ * being flagged; and a new batch not resuming from that safe-hold. */
+static void test_underrun_holds_then_safe_hold_then_resumes(void)
+{
+    mc_config_t c = mc_config_default();
+    mc_telemetry_t t;
+    uint8_t last_duty;
+    int m;
+    start(NULL);
+    fill(700.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(100);
+    last_duty = out.duty[0];
+    tick(); /* tick 100: past the end */
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_HOLDING, t.state);
+    TEST_ASSERT_EQUAL_FLOAT(700.0f, t.target_force_n[0]);
+    TEST_ASSERT_UINT32_WITHIN(2, last_duty, out.duty[0]);
+    mc_core_feed_watchdog(&mc);
+    ticks((int)c.hold_ticks - 1);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_HOLDING, telem().state);
+    tick();
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, t.state);
+    TEST_ASSERT_TRUE((t.fault_flags & MC_FLAG_UNDERRUN) != 0u);
+    TEST_ASSERT_EQUAL_UINT32(c.hold_ticks + 1u, t.underruns);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(0, out.duty[m]);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc) + 2u, 100));
+    ticks(3);
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, t.state);
+    TEST_ASSERT_EQUAL_UINT32(0, t.fault_flags);
+    TEST_ASSERT_GREATER_THAN(0, out.duty[0]);
+}
+
+/* Guards: link silence not ending the drive, or a fed link being dropped.
+ * Timeout 30 ticks: fed every 10 ticks it keeps running; silent, it is in
+ * safe-hold (flag LINK_LOSS, no drive) 31 ticks after the last frame. */
+static void test_link_watchdog(void)
+{
+    mc_config_t c = mc_config_default();
+    mc_telemetry_t t;
+    int i;
+    c.link_timeout_ticks = 30;
+    start(&c);
+    fill(900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100)); /* feeds at tick 0 */
+    for (i = 0; i < 6; i++) {
+        ticks(10);
+        mc_core_feed_watchdog(&mc);
+    }
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state); /* tick 59, last fed at 60 */
+    ticks(30);                                                 /* ticks 60..89: 29 ticks old */
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+    ticks(2);
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, t.state);
+    TEST_ASSERT_TRUE((t.fault_flags & MC_FLAG_LINK_LOSS) != 0u);
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[0]);
+}
+
+/* Guards: a commanded safe-hold not stopping the drive at the next tick, a
+ * batch sneaking in while it holds, or release not re-enabling batches. */
+static void test_commanded_safe_hold(void)
+{
+    mc_telemetry_t t;
+    start(NULL);
+    fill(900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(10);
+    TEST_ASSERT_GREATER_THAN(0, out.duty[0]);
+    mc_core_safe_hold(&mc, true);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_SAFE_HOLD, submit(mc_core_next_tick(&mc) + 1u, 100));
+    tick();
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, t.state);
+    TEST_ASSERT_TRUE((t.fault_flags & MC_FLAG_COMMANDED_HOLD) != 0u);
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[0]);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_SAFE_HOLD, submit(mc_core_next_tick(&mc) + 1u, 100));
+    ticks(200);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, telem().state);
+    mc_core_safe_hold(&mc, false);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+}
+
+/* -------------------------------------------------------------- faults */
+
+/* Guards: a current beyond the sensor's range in the drive direction not
+ * latching over-current within overcurrent_ticks, or the drive continuing. */
+static void test_overcurrent_at_drive_rail(void)
+{
+    mc_telemetry_t t;
+    start(NULL);
+    fill(900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(20);
+    plant.forced_raw[3] = 4095;
+    ticks(3);
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, t.state);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(3), t.fault_flags);
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[0]);
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[3]);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_FAULT, submit(mc_core_next_tick(&mc), 100));
+}
+
+/* Guards: a measured over-current inside the sensor range (threshold set
+ * below full scale) not latching, or a short spike latching. */
+static void test_overcurrent_threshold_and_persistence(void)
+{
+    mc_config_t c = mc_config_default();
+    c.tension_max_n = 1000.0f; /* largest target 15 A */
+    c.overcurrent_a = 20.0f;
+    start(&c);
+    fill(900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(20);
+    plant.forced_raw[1] = raw_of_amps(25.0f, 1.65f);
+    ticks(2);
+    plant.forced_raw[1] = -1;
+    ticks(5);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags); /* a 2-tick spike is not a fault */
+    plant.forced_raw[1] = raw_of_amps(25.0f, 1.65f);
+    ticks(3);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(1), telem().fault_flags);
+}
+
+/* Guards: a sensor stuck at a rail while not driven (disconnected: reads
+ * 0 V) not being reported as a stuck sensor after stuck_ticks. */
+static void test_stuck_sensor_when_idle(void)
+{
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    plant.forced_raw[2] = 0;
+    ticks((int)c.stuck_ticks - 1);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(2), telem().fault_flags);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+}
+
+/* Guards: the rail opposite to the drive direction being taken as
+ * over-current (it cannot be) instead of a stuck sensor. */
+static void test_stuck_at_opposite_rail_while_driving(void)
+{
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    fill(900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(10);
+    plant.forced_raw[0] = 0; /* reads -41 A while pulling forward */
+    ticks((int)c.stuck_ticks);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(0), telem().fault_flags);
+}
+
+/* Guards: a broken wire (free-spinning winch, no current at high duty) not
+ * being detected, or a healthy loop being flagged slack. */
+static void test_slack_wire_detected_and_not_false(void)
+{
+    mc_telemetry_t t;
+    int k;
+    start(NULL);
+    fill(1000.0f);
+    plant.broken[4] = true;
+    for (k = 0; k < 10 && telem().state != MC_STATE_FAULT; k++) {
+        TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+        ticks(100);
+    }
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, t.state);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(4), t.fault_flags);
+    TEST_ASSERT_LESS_OR_EQUAL(6, k); /* found within 6 s */
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[4]);
+}
+
+/* Guards: clear_faults not returning to IDLE, or hiding a fault that is
+ * still present (it must latch again). */
+static void test_clear_faults(void)
+{
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    plant.forced_raw[2] = 4095;
+    ticks((int)c.stuck_ticks);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    plant.forced_raw[2] = -1;
+    mc_core_clear_faults(&mc);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    plant.forced_raw[2] = 4095;
+    mc_core_clear_faults(&mc);
+    ticks((int)c.stuck_ticks);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+}
+
+/* ------------------------------------------------- sensors and storage */
+
+/* Guards: zero calibration ignored, applied while driving, or from an
+ * unfilled filter; a sensor offset of 50 mV (1.25 A) must read 0 after it. */
+static void test_zero_calibration(void)
+{
+    start(NULL);
+    plant.zero_v = 1.70f;
+    ticks(100);
+    TEST_ASSERT_FLOAT_WITHIN(0.05f, 1.25f, telem().current_a[0]);
+    mc_core_calibrate_zero(&mc);
+    ticks(2);
+    TEST_ASSERT_FLOAT_WITHIN(0.05f, 0.0f, telem().current_a[0]);
+    TEST_ASSERT_FLOAT_WITHIN(0.05f, 0.0f, telem().current_a[4]);
+}
+
+/* Guards: a corrupt table image being installed, or a good one installed
+ * under a running loop (it must wait for a tick without drive). */
+static void test_adc_table_load(void)
+{
+    adc_lut_t lut;
+    uint8_t img[ADC_LUT_IMAGE_BYTES];
+    uint16_t knot_before;
+    start(NULL);
+    knot_before = mc.lut.knot[64];
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.0f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, img, sizeof img));
+    img[20] ^= 1u;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_CHECKSUM, mc_core_load_adc_table(&mc, img, sizeof img));
+    tick();
+    TEST_ASSERT_EQUAL_UINT16(knot_before, mc.lut.knot[64]);
+    img[20] ^= 1u;
+    fill(600.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 10));
+    tick();
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, mc_core_load_adc_table(&mc, img, sizeof img));
+    tick();
+    TEST_ASSERT_EQUAL_UINT16(knot_before, mc.lut.knot[64]); /* still running */
+    mc_core_safe_hold(&mc, true);
+    ticks(2);
+    TEST_ASSERT_EQUAL_UINT16(lut.knot[64], mc.lut.knot[64]);
+}
+
+/* Guards: the weak HAL defaults not linking or not giving a quiet
+ * (zero-current, no storage) board; run_tick must advance the core. */
+static void test_run_tick_with_default_hal(void)
+{
+    uint8_t buf[4];
+    size_t len = 0;
+    start(NULL);
+    mc_core_run_tick(&mc);
+    mc_core_run_tick(&mc);
+    TEST_ASSERT_EQUAL_UINT32(2, mc_core_next_tick(&mc));
+    TEST_ASSERT_FLOAT_WITHIN(0.05f, 0.0f, telem().current_a[0]);
+    TEST_ASSERT_FALSE(mc_hal_storage_load(buf, sizeof buf, &len));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_IMAGE_LENGTH, mc_core_load_adc_table_from_storage(&mc));
+    TEST_ASSERT_TRUE(mc_hal_micros() < mc_hal_micros());
+}
+
+/* Guards: telemetry disagreeing with the outputs of the tick it reports. */
+static void test_telemetry_matches_outputs(void)
+{
+    mc_telemetry_t t;
+    int m;
+    start(NULL);
+    fill(1200.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(37);
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT32(36, t.tick);
+    TEST_ASSERT_EQUAL_UINT16(36, t.batch_index);
+    TEST_ASSERT_TRUE((mc.telem_seq & 1u) == 0u);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        TEST_ASSERT_EQUAL_UINT8(out.duty[m], t.duty[m]);
+        TEST_ASSERT_EQUAL_INT8(out.direction[m], t.direction[m]);
+        TEST_ASSERT_EQUAL_FLOAT(1200.0f, t.target_force_n[m]);
+    }
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_config_default_matches_rig);
+    RUN_TEST(test_config_validation_reasons);
+    RUN_TEST(test_init_rejects_bad_config);
+    RUN_TEST(test_set_config);
+    RUN_TEST(test_idle_no_drive);
+    RUN_TEST(test_submit_rejections_change_nothing);
+    RUN_TEST(test_batch_starts_on_its_tick_with_setpoint_actions);
+    RUN_TEST(test_batch_replaces_rest_at_start_tick);
+    RUN_TEST(test_closed_loop_tracks_tension);
+    RUN_TEST(test_payout_pulse_drives_at_once);
+    RUN_TEST(test_underrun_holds_then_safe_hold_then_resumes);
+    RUN_TEST(test_link_watchdog);
+    RUN_TEST(test_commanded_safe_hold);
+    RUN_TEST(test_overcurrent_at_drive_rail);
+    RUN_TEST(test_overcurrent_threshold_and_persistence);
+    RUN_TEST(test_stuck_sensor_when_idle);
+    RUN_TEST(test_stuck_at_opposite_rail_while_driving);
+    RUN_TEST(test_slack_wire_detected_and_not_false);
+    RUN_TEST(test_clear_faults);
+    RUN_TEST(test_zero_calibration);
+    RUN_TEST(test_adc_table_load);
+    RUN_TEST(test_run_tick_with_default_hal);
+    RUN_TEST(test_telemetry_matches_outputs);
+    UNITY_END();
+    return 0;
+}
