@@ -1,0 +1,368 @@
+/* Unity tests of lib/mc_link: the controller's end of the link, between lib/link and lib/mc_core. */
+#include <math.h>
+#include <string.h>
+
+#include "link.h"
+#include "mc_core.h"
+#include "mc_link.h"
+#include "unity.h"
+
+static const uint8_t KEY[16] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
+#define SESSION 0xC0FFEEu
+
+static mc_core_t core;
+static mc_link_t ml;
+static link_auth_t host_auth;
+static link_tx_t host_tx;        /* signed host frames */
+static link_tx_t plain_tx;       /* unsigned host frames */
+static link_decoder_t answers;   /* host side: decodes what the controller sent */
+static uint8_t wire[8 * LINK_MAX_ENCODED];
+static size_t wire_len;
+static link_frame_t frame;
+static uint8_t buf[LINK_MAX_ENCODED];
+static link_force_batch_t batch;
+
+static void capture(void *ctx, const uint8_t *bytes, size_t len)
+{
+    (void)ctx;
+    TEST_ASSERT_TRUE(wire_len + len <= sizeof wire);
+    memcpy(wire + wire_len, bytes, len);
+    wire_len += len;
+}
+
+static void start(bool allow_unauth)
+{
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_init(&core, NULL));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, mc_link_init(&ml, &core, KEY, sizeof KEY, SESSION, allow_unauth, capture, NULL));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&host_auth, KEY, sizeof KEY, SESSION));
+    link_tx_init(&host_tx, &host_auth, 1u);
+    link_tx_init(&plain_tx, NULL, 1000u);
+    link_rx_config_t cfg = {NULL, 0u};
+    link_decoder_init(&answers, &cfg);
+    wire_len = 0;
+}
+
+void setUp(void) { start(false); }
+void tearDown(void) {}
+
+/* Decodes the n-th frame the controller sent into frame; returns its type. */
+static uint8_t answer(unsigned n)
+{
+    unsigned seen = 0;
+    link_decoder_init(&answers, &(link_rx_config_t){NULL, 0u});
+    for (size_t i = 0; i < wire_len; i++) {
+        link_reason_t r = link_decoder_feed(&answers, wire[i], &frame);
+        if (r == LINK_PENDING) continue;
+        TEST_ASSERT_EQUAL_INT(LINK_OK, r);
+        if (seen++ == n) return frame.type;
+    }
+    TEST_FAIL_MESSAGE("fewer answers than expected");
+    return 0;
+}
+
+static unsigned answers_count(void)
+{
+    unsigned n = 0;
+    link_decoder_init(&answers, &(link_rx_config_t){NULL, 0u});
+    for (size_t i = 0; i < wire_len; i++)
+        if (link_decoder_feed(&answers, wire[i], &frame) == LINK_OK) n++;
+    return n;
+}
+
+static link_ack_t last_ack(void)
+{
+    link_ack_t a;
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_ACK, answer(answers_count() - 1u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_ack(&frame, &a));
+    return a;
+}
+
+static void fill_batch(uint32_t id, uint32_t start_tick, float f)
+{
+    memset(&batch, 0, sizeof batch);
+    batch.batch_id = id;
+    batch.start_tick = start_tick;
+    batch.period_ms = LINK_BATCH_PERIOD_MS;
+    batch.n_points = LINK_BATCH_MAX_POINTS;
+    for (unsigned i = 0; i < LINK_BATCH_MAX_POINTS; i++)
+        for (unsigned m = 0; m < LINK_MOTORS; m++) batch.force_n[i][m] = f + (float)i;
+}
+
+static void send_batch(link_tx_t *tx)
+{
+    size_t n = link_encode_force_batch(tx, &batch, 3000.0f, buf, sizeof buf);
+    TEST_ASSERT_TRUE(n > 0);
+    mc_link_feed(&ml, buf, n);
+}
+
+static void tick(unsigned n)
+{
+    static const uint16_t mid[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
+    mc_outputs_t out;
+    while (n--) mc_core_tick(&core, mid, &out);
+}
+
+/* Invariant: a PING is answered with a PONG that echoes the host time and names the session and tick. */
+static void test_ping_answered_with_pong(void)
+{
+    link_ping_t p = {123456789ull};
+    tick(3);
+    size_t n = link_encode_ping(&plain_tx, &p, buf, sizeof buf);
+    mc_link_feed(&ml, buf, n);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(0));
+    link_pong_t o;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_pong(&frame, &o));
+    TEST_ASSERT_EQUAL_UINT64(123456789ull, o.host_time_us);
+    TEST_ASSERT_EQUAL_UINT32(SESSION, o.session);
+    TEST_ASSERT_EQUAL_UINT32(3u, o.device_tick);
+}
+
+/* Invariant: a signed, valid batch reaches the core (ACK OK with its id) and applies from its start tick. */
+static void test_signed_batch_accepted_and_applied(void)
+{
+    mc_telemetry_t t;
+    fill_batch(7u, 2u, 800.0f);
+    send_batch(&host_tx);
+    link_ack_t a = last_ack();
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, a.reason);
+    TEST_ASSERT_EQUAL_UINT32(7u, a.batch_id);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_FORCE_BATCH, a.acked_type);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.batches_accepted);
+    tick(2);
+    TEST_ASSERT_TRUE(mc_core_get_telemetry(&core, &t));
+    TEST_ASSERT_EQUAL_UINT16(MC_NO_INDEX, t.batch_index); /* tick 1: not yet */
+    tick(2);
+    TEST_ASSERT_TRUE(mc_core_get_telemetry(&core, &t));
+    TEST_ASSERT_EQUAL_UINT32(7u, t.batch_id);
+    TEST_ASSERT_EQUAL_UINT16(1u, t.batch_index); /* tick 3 = start + 1 */
+    TEST_ASSERT_EQUAL_FLOAT(801.0f, t.target_force_n[0]);
+}
+
+/* Invariant: on an authenticated link an unsigned batch is refused (MAC_REQUIRED) and nothing is applied. */
+static void test_unsigned_batch_refused(void)
+{
+    mc_telemetry_t t;
+    fill_batch(1u, 1u, 800.0f);
+    send_batch(&plain_tx);
+    link_ack_t a = last_ack();
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_MAC_REQUIRED, a.reason);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.rejects[LINK_ERR_MAC_REQUIRED]);
+    tick(5);
+    TEST_ASSERT_TRUE(mc_core_get_telemetry(&core, &t));
+    TEST_ASSERT_EQUAL_UINT16(MC_NO_INDEX, t.batch_index);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, t.state);
+}
+
+/* Invariant: the bench mode takes unsigned commands, and says so in every telemetry frame. */
+static void test_unauthenticated_mode_is_visible(void)
+{
+    start(true);
+    fill_batch(1u, 1u, 800.0f);
+    send_batch(&plain_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+    tick(1);
+    TEST_ASSERT_TRUE(mc_link_send_telemetry(&ml, 42u));
+    link_telemetry_t t;
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_TELEMETRY, answer(answers_count() - 1u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_telemetry(&frame, &t));
+    TEST_ASSERT_EQUAL_HEX8(LINK_TELEM_UNAUTH_ALLOWED, t.link_flags);
+}
+
+/* Invariant: a replayed signed frame is refused as STALE_SEQUENCE; the first copy alone counts. */
+static void test_replay_refused(void)
+{
+    fill_batch(3u, 5u, 700.0f);
+    size_t n = link_encode_force_batch(&host_tx, &batch, 3000.0f, buf, sizeof buf);
+    mc_link_feed(&ml, buf, n);
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+    mc_link_feed(&ml, buf, n);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_STALE_SEQUENCE, last_ack().reason);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.batches_accepted);
+}
+
+/* Invariant: a core rejection is answered with the matching link reason (start tick in the past). */
+static void test_core_rejection_named(void)
+{
+    tick(10);
+    fill_batch(1u, 3u, 800.0f);
+    send_batch(&host_tx);
+    link_ack_t a = last_ack();
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_START_TICK_PAST, a.reason);
+    TEST_ASSERT_EQUAL_UINT32(1u, a.batch_id);
+    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.batches_accepted);
+}
+
+/* Invariant: every core submit status maps to a specific link reason; only OK maps to LINK_OK. */
+static void test_submit_reason_table(void)
+{
+    TEST_ASSERT_EQUAL_INT(LINK_OK, mc_link_submit_reason(MC_SUBMIT_OK));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_LENGTH, mc_link_submit_reason(MC_SUBMIT_ERR_LENGTH));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_NON_FINITE, mc_link_submit_reason(MC_SUBMIT_ERR_NON_FINITE));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, mc_link_submit_reason(MC_SUBMIT_ERR_RANGE));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_START_TICK_PAST, mc_link_submit_reason(MC_SUBMIT_ERR_START_PAST));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, mc_link_submit_reason(MC_SUBMIT_ERR_START_FAR));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, mc_link_submit_reason(MC_SUBMIT_ERR_STALE_ID));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BUFFER_BUSY, mc_link_submit_reason(MC_SUBMIT_ERR_BUSY));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_SAFE_HOLD_ACTIVE, mc_link_submit_reason(MC_SUBMIT_ERR_SAFE_HOLD));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_SAFE_HOLD_ACTIVE, mc_link_submit_reason(MC_SUBMIT_ERR_FAULT));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, mc_link_submit_reason(MC_SUBMIT_ERR_NULL));
+}
+
+/* Invariant: a corrupted frame is answered with BAD_CRC naming no type or seq (its header is untrusted),
+ * and the next good frame is still decoded (resync at the delimiter). */
+static void test_corrupt_frame_answered_and_resynced(void)
+{
+    link_ping_t p = {5u};
+    size_t n = link_encode_ping(&plain_tx, &p, buf, sizeof buf);
+    buf[3] ^= 0x01u;
+    mc_link_feed(&ml, buf, n);
+    link_ack_t a = last_ack();
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_BAD_CRC, a.reason);
+    TEST_ASSERT_EQUAL_UINT8(0u, a.acked_type);
+    TEST_ASSERT_EQUAL_UINT32(0u, a.acked_seq);
+    n = link_encode_ping(&plain_tx, &p, buf, sizeof buf);
+    mc_link_feed(&ml, buf, n);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(1));
+}
+
+/* Invariant: CONFIG_GET reads the value in force; CONFIG_SET of a valid value answers with it and the
+ * core uses it from the next tick; a value outside the link's range is refused and changes nothing. */
+static void test_config_get_set(void)
+{
+    link_config_get_t g = {LINK_PARAM_HOLD_TIMEOUT_MS};
+    link_config_set_t v;
+    mc_link_feed(&ml, buf, link_encode_config_get(&host_tx, &g, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_CONFIG_VALUE, answer(0));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_config_value(&frame, &v));
+    TEST_ASSERT_EQUAL_FLOAT((float)mc_config_default().hold_ticks * 10.0f, v.value);
+
+    link_config_set_t s = {LINK_PARAM_KP, 0.02f};
+    mc_link_feed(&ml, buf, link_encode_config_set(&host_tx, &s, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_CONFIG_VALUE, answer(1));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_config_value(&frame, &v));
+    TEST_ASSERT_EQUAL_FLOAT(0.02f, v.value);
+    tick(1);
+    TEST_ASSERT_EQUAL_FLOAT(0.02f, core.cfg.kp);
+
+    /* Out of the link's range: refused before it reaches the core. */
+    uint8_t payload[6] = {LINK_PARAM_KP, 0};
+    float big = 1000.0f; /* kp range is [0, 10] */
+    memcpy(payload + 2, &big, 4);
+    mc_link_feed(&ml, buf, link_encode_frame(&host_tx, LINK_MSG_CONFIG_SET, payload, 6, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_OUT_OF_RANGE, last_ack().reason);
+    tick(1);
+    TEST_ASSERT_EQUAL_FLOAT(0.02f, core.cfg.kp);
+
+    /* Unknown parameter id. */
+    uint8_t get_payload[2] = {99, 0};
+    mc_link_feed(&ml, buf, link_encode_frame(&host_tx, LINK_MSG_CONFIG_GET, get_payload, 2, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_PARAM, last_ack().reason);
+}
+
+/* Invariant: a setting inside the link's range that the core refuses (duty_max 0: the motor model needs
+ * at least 1) is answered OUT_OF_RANGE and changes nothing. */
+static void test_config_refused_by_core(void)
+{
+    link_config_set_t s = {LINK_PARAM_DUTY_MAX, 0.0f};
+    uint8_t before = core.cfg.duty_max;
+    mc_link_feed(&ml, buf, link_encode_config_set(&host_tx, &s, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_OUT_OF_RANGE, last_ack().reason);
+    tick(1);
+    TEST_ASSERT_EQUAL_UINT8(before, core.cfg.duty_max);
+}
+
+/* Invariant: SAFE_HOLD is acknowledged, stops the drive at the next tick and refuses later batches. */
+static void test_safe_hold_command(void)
+{
+    mc_telemetry_t t;
+    link_safe_hold_t h = {1u, 0u};
+    mc_link_feed(&ml, buf, link_encode_safe_hold(&host_tx, &h, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+    tick(1);
+    TEST_ASSERT_TRUE(mc_core_get_telemetry(&core, &t));
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, t.state);
+    fill_batch(1u, 5u, 800.0f);
+    send_batch(&host_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_SAFE_HOLD_ACTIVE, last_ack().reason);
+}
+
+/* Invariant: a valid frame of a type the controller does not take is answered UNKNOWN_TYPE. */
+static void test_foreign_type_refused(void)
+{
+    link_ack_t a = {LINK_MSG_PING, LINK_OK, 1u, 0u};
+    mc_link_feed(&ml, buf, link_encode_ack(&plain_tx, &a, buf, sizeof buf));
+    link_ack_t got = last_ack();
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_TYPE, got.reason);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_ACK, got.acked_type);
+}
+
+/* Invariant: telemetry carries the core's snapshot and the caller's timestamp, field for field. */
+static void test_telemetry_matches_core(void)
+{
+    mc_telemetry_t s;
+    link_telemetry_t t;
+    fill_batch(9u, 1u, 1000.0f);
+    send_batch(&host_tx);
+    tick(4);
+    TEST_ASSERT_TRUE(mc_link_send_telemetry(&ml, 987654321ull));
+    TEST_ASSERT_TRUE(mc_core_get_telemetry(&core, &s));
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_TELEMETRY, answer(answers_count() - 1u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_telemetry(&frame, &t));
+    TEST_ASSERT_EQUAL_UINT32(s.tick, t.tick);
+    TEST_ASSERT_EQUAL_UINT64(987654321ull, t.timestamp_us);
+    TEST_ASSERT_EQUAL_UINT32(9u, t.batch_id);
+    TEST_ASSERT_EQUAL_UINT16(s.batch_index, t.batch_index);
+    TEST_ASSERT_EQUAL_FLOAT_ARRAY(s.target_force_n, t.target_force_n, MC_NUM_MOTORS);
+    TEST_ASSERT_EQUAL_FLOAT_ARRAY(s.current_a, t.current_a, MC_NUM_MOTORS);
+    TEST_ASSERT_EQUAL_UINT8_ARRAY(s.duty, t.duty, MC_NUM_MOTORS);
+    TEST_ASSERT_EQUAL_UINT8(s.state, t.state);
+    TEST_ASSERT_EQUAL_HEX32(s.fault_flags, t.fault_flags);
+    TEST_ASSERT_EQUAL_HEX8(0u, t.link_flags);
+}
+
+/* Invariant: bad set-up arguments are refused; the port then ignores input instead of crashing. */
+static void test_init_rejects_bad_arguments(void)
+{
+    uint8_t long_key[LINK_KEY_MAX_BYTES + 1] = {0};
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, mc_link_init(&ml, NULL, KEY, 16, 1u, false, capture, NULL));
+    mc_link_feed(&ml, buf, 10); /* no core: a no-op */
+    TEST_ASSERT_FALSE(mc_link_send_telemetry(&ml, 0u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, mc_link_init(&ml, &core, KEY, 16, 1u, false, NULL, NULL));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE,
+                          mc_link_init(&ml, &core, long_key, sizeof long_key, 1u, false, capture, NULL));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, mc_link_init(NULL, &core, KEY, 16, 1u, false, capture, NULL));
+}
+
+/* Invariant: with no key and no bench mode every command is refused; pings still work. */
+static void test_no_key_refuses_commands(void)
+{
+    TEST_ASSERT_EQUAL_INT(LINK_OK, mc_link_init(&ml, &core, NULL, 0u, 1u, false, capture, NULL));
+    fill_batch(1u, 1u, 800.0f);
+    send_batch(&host_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_BAD_MAC, last_ack().reason);
+    send_batch(&plain_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_MAC_REQUIRED, last_ack().reason);
+    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.batches_accepted);
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_ping_answered_with_pong);
+    RUN_TEST(test_signed_batch_accepted_and_applied);
+    RUN_TEST(test_unsigned_batch_refused);
+    RUN_TEST(test_unauthenticated_mode_is_visible);
+    RUN_TEST(test_replay_refused);
+    RUN_TEST(test_core_rejection_named);
+    RUN_TEST(test_submit_reason_table);
+    RUN_TEST(test_corrupt_frame_answered_and_resynced);
+    RUN_TEST(test_config_get_set);
+    RUN_TEST(test_config_refused_by_core);
+    RUN_TEST(test_safe_hold_command);
+    RUN_TEST(test_foreign_type_refused);
+    RUN_TEST(test_telemetry_matches_core);
+    RUN_TEST(test_init_rejects_bad_arguments);
+    RUN_TEST(test_no_key_refuses_commands);
+    UNITY_END();
+    return 0;
+}
