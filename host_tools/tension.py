@@ -126,7 +126,8 @@ def distribute_tensions(a: ArrayLike, w: ArrayLike, t_min: float, t_max: float) 
     verts, ok = _vertices(g, h)
     # Candidates for the projection of lam = 0 onto the polygon: the origin itself, its
     # foot on each of the ten lines, and the vertices; the feasible one nearest wins.
-    feet = g * (h / np.einsum("nkc,nkc->nk", g, g))[..., None]
+    gn = np.einsum("nkc,nkc->nk", g, g)        # 0 where a wire's tension is fixed by w alone
+    feet = g * (h / np.where(gn > 0.0, gn, 1.0))[..., None]
     cand = np.concatenate([np.zeros((n, 1, 2)), feet, verts], axis=1)      # (N,56,2)
     cand_ok = _inside(g, h, cand, t_max) & ~singular[:, None]
     cand_ok[:, 11:] &= ok

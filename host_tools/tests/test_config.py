@@ -1,0 +1,143 @@
+"""Rig configuration loader: shipped files load with the report's figures; bad files fail
+with a specific message."""
+from __future__ import annotations
+
+import copy
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from host_tools.config import DEFAULT_RIG, RigConfig, RigConfigError, load_rig_config, parse_rig_config
+
+
+def _raw() -> dict[str, Any]:
+    with DEFAULT_RIG.open("rb") as f:
+        return tomllib.load(f)
+
+
+def _fails(data: dict[str, Any], *fragments: str) -> None:
+    with pytest.raises(RigConfigError) as e:
+        parse_rig_config(data, Path("rig.toml"))
+    for frag in fragments:
+        assert frag in str(e.value), str(e.value)
+
+
+def test_full_scale_carries_the_report_figures(rig: RigConfig) -> None:
+    # Invariant: the shipped full-scale file holds the DESIGN.md figures in motor order M1..M5.
+    assert rig.frame.mass_kg == pytest.approx(59.49)
+    assert rig.frame.inertia_zz_kg_m2 == pytest.approx(6.167)
+    assert rig.frame.com_standoff_m == pytest.approx(0.120)
+    assert [w.name for w in rig.wires] == ["M1", "M2", "M3", "M4", "M5"]
+    assert rig.attachments[2] == pytest.approx([0.4199, 0.16827, -0.00996])
+    assert rig.anchors[:, :2].tolist() == [[0, 4], [1.675, 4], [3.35, 4], [3.35, 0], [0, 0]]
+    assert (rig.tension.min_n, rig.tension.max_n) == (500.0, 3000.0)
+
+
+def test_mockup_loads(mockup: RigConfig) -> None:
+    # Invariant: both shipped rigs are valid and distinct.
+    assert mockup.name == "mockup" and mockup.frame.mass_kg < 59.49
+
+
+def test_plant_section_is_accepted_and_ignored() -> None:
+    # Invariant: whatever the virtual rig puts in [plant] never changes or breaks the planner's view.
+    data = _raw()
+    data["plant"] = {"anything": 1, "nested": {"x": [1, 2]}}
+    base = {k: v for k, v in _raw().items() if k != "plant"}
+    assert parse_rig_config(data) == parse_rig_config(base)
+
+
+def test_missing_anchor_is_named() -> None:
+    # Invariant: a wire without an anchor is an error naming that wire and key.
+    data = _raw()
+    del data["wire"][2]["anchor_m"]
+    _fails(data, "wire M3.anchor_m", "missing")
+
+
+def test_attachment_outside_the_frame_is_refused() -> None:
+    # Invariant: attachment points must lie within the frame outline around the COM.
+    data = _raw()
+    data["wire"][0]["attachment_m"] = [-0.9, 0.25, -0.01]
+    _fails(data, "wire M1.attachment_m", "outside the frame outline")
+
+
+def test_attachment_behind_the_anchor_plane_is_refused() -> None:
+    # Invariant: an attachment z that puts the point into the wall is refused.
+    data = _raw()
+    data["wire"][1]["attachment_m"] = [0.0, 0.25, -0.2]
+    _fails(data, "wire M2.attachment_m", "behind the anchor plane")
+
+
+def test_inverted_tension_limits_are_refused() -> None:
+    # Invariant: min_n must be below max_n.
+    data = _raw()
+    data["tension"] = {"min_n": 3000.0, "max_n": 500.0}
+    _fails(data, "tension", "min_n (3000.0) must be below max_n (500.0)")
+
+
+@pytest.mark.parametrize("n", [4, 6])
+def test_wrong_wire_count_is_refused(n: int) -> None:
+    # Invariant: exactly five wires (the structure matrix is 3x5).
+    data = _raw()
+    wires = data["wire"]
+    data["wire"] = wires[:n] if n < 5 else wires + [copy.deepcopy(wires[0])]
+    _fails(data, "exactly 5 wires", f"found {n}")
+
+
+@pytest.mark.parametrize("section,key,value,fragment", [
+    ("frame", "mass_kg", -1.0, "must be > 0"),
+    ("frame", "mass_kg", "60", "must be a finite number"),
+    ("frame", "mass_kg", True, "must be a finite number"),
+    ("control", "batch_points", 1.5, "must be an integer"),
+    ("planner", "max_speed_m_s", 0.0, "must be > 0"),
+    ("planner", "lead_ticks", 100, "must be below control.batch_points"),
+    ("planner", "replan_hz", 200.0, "cannot exceed control.rate_hz"),
+    ("frame", "outline_m", [0.1, -0.3, 0.4, 0.3], "x_min < 0 < x_max"),
+])
+def test_bad_values_are_refused(section: str, key: str, value: Any, fragment: str) -> None:
+    # Invariant: out-of-range or mistyped values fail with the key named.
+    data = _raw()
+    data[section][key] = value
+    _fails(data, fragment)
+
+
+def test_unknown_keys_and_sections_are_refused() -> None:
+    # Invariant: typos do not pass silently (outside [plant]).
+    data = _raw()
+    data["planner"]["max_sped_m_s"] = 1.0
+    _fails(data, "[planner]", "unknown key(s) max_sped_m_s")
+    data = _raw()
+    data["planer"] = {}
+    _fails(data, "unknown top-level key(s) planer")
+
+
+def test_imu_on_unknown_wire_and_duplicate_names_are_refused() -> None:
+    # Invariant: IMU placement refers to real wires; wire names are unique.
+    data = _raw()
+    data["imu"]["wire_imus"] = ["M1", "M9"]
+    _fails(data, "imu.wire_imus", "'M9' is not a wire")
+    data = _raw()
+    data["wire"][1]["name"] = "M1"
+    _fails(data, "names must be unique")
+
+
+def test_missing_section_and_unreadable_files(tmp_path: Path) -> None:
+    # Invariant: missing sections, unreadable and malformed files raise RigConfigError, not
+    # KeyError or a TOML exception.
+    data = _raw()
+    del data["planner"]
+    _fails(data, "[planner] section missing")
+    with pytest.raises(RigConfigError, match="cannot read"):
+        load_rig_config(tmp_path / "none.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("name = \n")
+    with pytest.raises(RigConfigError, match="not valid TOML"):
+        load_rig_config(bad)
+
+
+def test_arrays_match_the_wire_list(rig: RigConfig) -> None:
+    # Invariant: the numpy views used by the kinematics are the wire table, in order.
+    assert np.array_equal(rig.anchors, np.array([w.anchor_m for w in rig.wires]))
+    assert np.array_equal(rig.attachments, np.array([w.attachment_m for w in rig.wires]))

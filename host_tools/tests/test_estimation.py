@@ -1,0 +1,112 @@
+"""Pose estimation from wire angles: exactness without noise, statistics with noise,
+degenerate geometry reported, Kalman filter tracking."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from host_tools.config import RigConfig
+from host_tools.estimation import (DegenerateGeometryError, PoseKalmanFilter, least_squares_pose,
+                                   two_wire_intersection, wire_plane_angles)
+
+
+def _imu_angles(rig: RigConfig, pose: np.ndarray) -> np.ndarray:
+    th = wire_plane_angles(rig, pose)
+    return np.where([w.name in rig.imu.wire_imus for w in rig.wires], th, np.nan)
+
+
+POSES = [np.array(p) for p in ([1.2, 2.1, 0.05], [2.2, 1.4, -0.1], [1.675, 2.0, 0.0], [0.9, 3.0, 0.12])]
+
+
+@pytest.mark.parametrize("pose", POSES)
+def test_least_squares_is_exact_without_noise(rig: RigConfig, pose: np.ndarray) -> None:
+    # Invariant: two wire angles plus the rotation reproduce the pose (3-D measurement model).
+    fix = least_squares_pose(rig, _imu_angles(rig, pose), pose[2])
+    assert fix.pose == pytest.approx(pose, abs=1e-9)
+
+
+@pytest.mark.parametrize("pose", POSES)
+def test_two_wire_intersection_is_the_in_plane_answer(rig: RigConfig, pose: np.ndarray) -> None:
+    # Invariant: the report's line crossing is right to the few mm the standoff's out-of-plane
+    # wire component costs it (it treats the wires as lying in the wall plane).
+    est = two_wire_intersection(rig, _imu_angles(rig, pose), pose[2])
+    assert np.hypot(*(est[:2] - pose[:2])) < 0.005
+
+
+def test_all_wires_without_rotation_determine_the_pose(rig: RigConfig) -> None:
+    # Invariant: five wire angles alone fix (x, y, rotation).
+    pose = np.array([1.4, 2.5, -0.07])
+    assert least_squares_pose(rig, wire_plane_angles(rig, pose)).pose == pytest.approx(pose, abs=1e-9)
+
+
+def test_noise_statistics_match_the_covariance(rig: RigConfig) -> None:
+    # Invariant: with the configured noise, the reported covariance is honest: the mean squared
+    # Mahalanobis error over many trials is about 3 (the number of unknowns).
+    rng = np.random.default_rng(7)
+    pose = np.array([1.5, 2.3, 0.04])
+    clean = _imu_angles(rig, pose)
+    d2 = []
+    for _ in range(300):
+        th = clean + rng.normal(0, rig.imu.wire_angle_sigma_rad, 5)
+        fix = least_squares_pose(rig, th, pose[2] + rng.normal(0, rig.imu.frame_rotation_sigma_rad))
+        e = fix.pose - pose
+        d2.append(e @ np.linalg.solve(fix.covariance, e))
+    assert 2.5 < np.mean(d2) < 3.5
+
+
+def test_degenerate_geometry_is_reported(rig: RigConfig) -> None:
+    # Invariant: parallel wires, too few measurements, a missing rotation or angles crossing
+    # behind the anchors raise DegenerateGeometryError, never a number.
+    pose = np.array([1.5, 2.3, 0.0])
+    th = _imu_angles(rig, pose)
+    parallel = th.copy()
+    parallel[2] = parallel[0] + np.pi      # M3's wire along the same line as M1's
+    with pytest.raises(DegenerateGeometryError, match="parallel"):
+        two_wire_intersection(rig, parallel, 0.0)
+    one = np.full(5, np.nan)
+    one[0] = th[0]
+    with pytest.raises(DegenerateGeometryError, match="cannot fix 3 unknowns"):
+        least_squares_pose(rig, one, 0.0)
+    with pytest.raises(DegenerateGeometryError, match="rotation"):
+        two_wire_intersection(rig, th, float("nan"))
+    behind = th.copy()
+    behind[0], behind[2] = th[0] + np.pi - 0.3, th[2] + np.pi + 0.3
+    with pytest.raises(DegenerateGeometryError):
+        two_wire_intersection(rig, behind, 0.0)
+    same = np.full(5, np.nan)
+    same[0] = same[1] = th[0]              # two angles that agree with a whole family of poses
+    with pytest.raises(DegenerateGeometryError):
+        least_squares_pose(rig, same, float("nan"), initial=pose)
+
+
+def test_wrong_input_shape_is_refused(rig: RigConfig) -> None:
+    # Invariant: angles must come as one value (or NaN) per wire.
+    with pytest.raises(ValueError):
+        least_squares_pose(rig, np.zeros(2), 0.0)
+
+
+def test_kalman_filter_tracks_position_and_velocity(rig: RigConfig) -> None:
+    # Invariant: on a constant-velocity move with noisy fixes the filter's position beats the raw
+    # fixes and its velocity converges to the true one.
+    rng = np.random.default_rng(11)
+    vel = np.array([0.02, -0.015, 0.002])
+    pose = np.array([1.2, 2.4, 0.0])
+
+    def fix_at(p: np.ndarray):  # noqa: ANN202
+        th = _imu_angles(rig, p) + rng.normal(0, rig.imu.wire_angle_sigma_rad, 5)
+        return least_squares_pose(rig, th, p[2] + rng.normal(0, rig.imu.frame_rotation_sigma_rad))
+
+    kf = PoseKalmanFilter(rig, fix_at(pose), 0)
+    raw_err, kf_err = [], []
+    for tick in range(1, 1001):
+        truth = pose + vel * tick * rig.control.dt_s
+        f = fix_at(truth)
+        kf.predict(tick)
+        kf.update(f)
+        if tick > 500:
+            raw_err.append(np.hypot(*(f.pose[:2] - truth[:2])))
+            kf_err.append(np.hypot(*(kf.estimate.pose[:2] - truth[:2])))
+    assert np.mean(kf_err) < 0.5 * np.mean(raw_err)
+    assert kf.estimate.velocity[:2] == pytest.approx(vel[:2], abs=0.004)
+    with pytest.raises(ValueError):
+        kf.predict(10)

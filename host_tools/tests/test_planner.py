@@ -1,0 +1,113 @@
+"""Rotation as a resource, goal validation, and wrench-feasible move planning."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from host_tools.config import RigConfig
+from host_tools.kinematics import required_wrench, structure_matrix
+from host_tools.planner import (InfeasibleMoveError, best_rotation, goal_rotation, plan_move,
+                                rotation_candidates, solve_points)
+from host_tools.tension import distribute_tensions
+from host_tools.workspace import inner_grid, raised_centre_anchor, tension_map
+
+
+def test_best_rotation_has_the_lowest_peak_tension(rig: RigConfig) -> None:
+    # Invariant: the chosen rotation's peak tension is the minimum over all candidates (brute force).
+    xy = np.array([[1.675, 2.0], [1.2, 2.8], [2.3, 1.2]])
+    rot, peak = best_rotation(rig, xy)
+    for i, (x, y) in enumerate(xy):
+        cands = rotation_candidates(rig)
+        poses = np.column_stack([np.full(cands.size, x), np.full(cands.size, y), cands])
+        peaks = solve_points(rig, poses).max_tension
+        assert peak[i] == pytest.approx(peaks.min())
+        assert abs(rot[i]) <= rig.frame.rotation_tolerance_rad + 1e-12
+
+
+def test_level_frame_feasible_only_on_a_diagonal_band(rig: RigConfig) -> None:
+    # Invariant (the design brief's finding): at rotation 0 the feasible set is a band from top
+    # left to bottom right; the free rotation opens the opposite corners.
+    band = np.array([[0.75, 3.25], [1.675, 2.0], [2.5, 1.0]])
+    off = np.array([[2.75, 3.25], [0.75, 1.0], [0.75, 2.0], [2.5, 2.5]])
+    assert solve_points(rig, np.column_stack([band, np.zeros(3)])).feasible.all()
+    assert not solve_points(rig, np.column_stack([off, np.zeros(4)])).feasible.any()
+    free, _ = best_rotation(rig, off)
+    assert np.isfinite(free).sum() == 2      # (0.75, 1.0) and (0.75, 2.0) open up when rotated
+
+
+def test_inner_grid_coverage_matches_the_independent_reference(rig: RigConfig) -> None:
+    # Invariant: the design brief's independent measurement (39 % at rotation 0, 76 % with the
+    # rotation free, 500-3000 N) is reproduced within a few points on the inner grid.
+    m = tension_map(rig, *inner_grid(rig))
+    assert m.coverage_rot0 == pytest.approx(0.39, abs=0.02)
+    assert m.coverage_free == pytest.approx(0.76, abs=0.04)
+    raised = tension_map(raised_centre_anchor(rig), *inner_grid(rig))
+    assert raised.coverage_free > m.coverage_free     # the report's anchor study: more workspace
+
+
+def test_goal_outside_the_workspace_is_refused_with_a_reason(rig: RigConfig) -> None:
+    # Invariant: unreachable goals raise InfeasibleMoveError saying why, before any motion.
+    with pytest.raises(InfeasibleMoveError, match="outside the wrench-feasible workspace"):
+        goal_rotation(rig, 0.3, 3.7)
+    with pytest.raises(InfeasibleMoveError, match="off the"):
+        goal_rotation(rig, 4.0, 2.0)
+    with pytest.raises(InfeasibleMoveError, match="exceeds the"):
+        goal_rotation(rig, 1.6, 2.0, np.radians(10.0))
+    with pytest.raises(InfeasibleMoveError, match="at that rotation"):
+        goal_rotation(rig, 2.5, 2.5, 0.0)
+    with pytest.raises(InfeasibleMoveError, match="not finite"):
+        goal_rotation(rig, float("nan"), 2.0)
+
+
+def _check_every_point(rig: RigConfig, move) -> None:  # noqa: ANN001
+    smp = move.samples
+    a = structure_matrix(rig, smp.poses)
+    w = required_wrench(rig, smp.accels)
+    t = move.tensions
+    assert np.all(t >= rig.tension.min_n) and np.all(t <= rig.tension.max_n)
+    assert np.linalg.norm(np.einsum("nij,nj->ni", a, t) - w, axis=1).max() < 1e-6 * np.linalg.norm(w, axis=1).min()
+    assert np.all(np.abs(smp.poses[:, 2]) <= rig.frame.rotation_tolerance_rad + 1e-9)
+    assert np.allclose(np.diff(smp.times)[:-1], rig.control.dt_s)
+
+
+def test_planned_move_is_feasible_at_every_point(rig: RigConfig) -> None:
+    # Invariant: every 10 ms point of a returned move (gravity + inertia) has tensions inside the
+    # limits that produce the wrench, and the move ends at the goal.
+    move = plan_move(rig, np.array([1.2, 2.4, 0.05]), 2.0, 1.8)
+    _check_every_point(rig, move)
+    assert move.samples.poses[-1] == pytest.approx(move.goal)
+    assert move.goal[:2] == pytest.approx([2.0, 1.8])
+
+
+def test_rotation_profile_is_bent_when_the_straight_one_fails(rig: RigConfig) -> None:
+    # Invariant: when interpolating the rotation straight would cross infeasible ground, the planner
+    # bends the rotation profile, and the bent move is feasible everywhere.
+    start = np.array([0.5, 3.5, np.radians(-5.0)])
+    straight_goal = goal_rotation(rig, 1.5, 1.5)
+    s = np.linspace(0, 1, 41)
+    straight = np.column_stack([0.5 + s, 3.5 - 2 * s, start[2] + s * (straight_goal - start[2])])
+    assert not solve_points(rig, straight).feasible.all()     # the premise of this test
+    move = plan_move(rig, start, 1.5, 1.5)
+    assert move.profile is not None and any("rotation profile" in n for n in move.notes)
+    _check_every_point(rig, move)
+
+
+def test_move_through_infeasible_ground_is_refused_with_where(rig: RigConfig) -> None:
+    # Invariant: a move that no rotation profile or duration makes feasible is refused, naming the
+    # time and pose of a failing point.
+    with pytest.raises(InfeasibleMoveError, match=r"refused: at t = .* s .*pose \("):
+        plan_move(rig, np.array([0.5, 3.5, np.radians(-5.0)]), 0.75, 0.75)
+
+
+def test_infeasible_start_is_refused(rig: RigConfig) -> None:
+    # Invariant: planning from a pose the wires cannot hold says so and suggests a rotation.
+    with pytest.raises(InfeasibleMoveError, match="start pose .* not wrench-feasible.*would be"):
+        plan_move(rig, np.array([0.75, 2.0, 0.0]), 2.0, 2.0)
+
+
+def test_tensions_of_points_equal_direct_solver(rig: RigConfig) -> None:
+    # Invariant: solve_points is exactly the polygon solver on the structure matrix and wrench.
+    poses = np.array([[1.3, 2.5, 0.02], [2.0, 1.5, 0.1]])
+    acc = np.array([[0.01, 0.0, 0.0], [0.0, -0.02, 0.01]])
+    a = distribute_tensions(structure_matrix(rig, poses), required_wrench(rig, acc), 500, 3000)
+    assert np.array_equal(solve_points(rig, poses, acc).tensions, a.tensions)
