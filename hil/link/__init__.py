@@ -6,6 +6,10 @@ can_map:    CAN segmentation of frames, mapped by hil/link/wallbot.dbc (cantools
 """
 from hil.link.codec import (
     FLAG_MAC,
+    IMU_KIND_TILT,
+    IMU_KIND_WIRE_DIRECTION,
+    IMU_MAGNITUDE_OK,
+    TELEM_UNAUTH_ALLOWED,
     MAX_ENCODED,
     MAX_PAYLOAD,
     MAX_RAW,

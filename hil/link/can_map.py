@@ -63,6 +63,7 @@ class Reassembler:
 
     def __init__(self) -> None:
         self._partial: dict[int, _Partial] = {}
+        self._discard: set[int] = set()  # ids whose broken transfer is skipped until the next segment 0
 
     def push(self, frame_id: int, data: bytes) -> bytes | None:
         """Adds one segment; returns the frame's wire bytes when it completes.
@@ -71,24 +72,28 @@ class Reassembler:
         idx, transfer, last = int(sig["SegIndex"]), int(sig["Transfer"]), int(sig["Last"])
         chunk = bytes(int(sig[f"Data{k}"]) for k in range(SEGMENT_DATA_BYTES))
         part = self._partial.get(frame_id)
+        if idx != 0 and frame_id in self._discard:
+            return None  # the rest of a transfer already reported broken
+        self._discard.discard(frame_id)
         if idx == 0:
+            # a new transfer; one still open on this id lost its tail
+            self._partial[frame_id] = _Partial(transfer)
             if part is not None:
-                del self._partial[frame_id]
-                self._partial[frame_id] = _Partial(transfer)
-                part = self._partial[frame_id]
-                part.data += chunk
-                part.next_index = 1
+                self._partial[frame_id].data += chunk
+                self._partial[frame_id].next_index = 1
                 if last:
-                    return self._finish(frame_id)
-                raise LinkError(Reason.BAD_SEGMENT, f"id 0x{frame_id:x}: transfer restarted before its last segment")
-            part = self._partial[frame_id] = _Partial(transfer)
+                    self._partial.pop(frame_id)
+                raise LinkError(Reason.BAD_SEGMENT, f"id 0x{frame_id:x}: transfer {part.transfer} lost its tail")
+            part = self._partial[frame_id]
         elif part is None or idx != part.next_index or transfer != part.transfer:
             self._partial.pop(frame_id, None)
+            self._discard.add(frame_id)
             raise LinkError(Reason.BAD_SEGMENT, f"id 0x{frame_id:x}: segment {idx} of transfer {transfer} unexpected")
         part.data += chunk
         part.next_index += 1
         if len(part.data) > MAX_ENCODED + SEGMENT_DATA_BYTES:
             self._partial.pop(frame_id, None)
+            self._discard.add(frame_id)
             raise LinkError(Reason.TOO_LONG, f"id 0x{frame_id:x}: segments beyond the largest frame")
         return self._finish(frame_id) if last else None
 

@@ -118,7 +118,7 @@ def test_can_segments_reassemble_and_use_the_dbc_ids():
 
 @pytest.mark.parametrize("damage", ["lose", "repeat", "swap", "other_transfer"])
 def test_can_segment_loss_or_disorder_is_bad_segment(damage):
-    # Invariant: a lost, repeated or reordered segment is reported as BAD_SEGMENT, never
+    # Invariant: a lost, repeated or reordered segment is reported as BAD_SEGMENT once, never
     # reassembled into a frame; the next complete transfer gets through.
     wire, segs = _batch_segments(3)
     segs = list(segs)
@@ -131,10 +131,13 @@ def test_can_segment_loss_or_disorder_is_bad_segment(damage):
     else:
         segs[10] = _batch_segments(4)[1][10]
     r = can_map.Reassembler()
-    with pytest.raises(LinkError) as e:
-        for fid, d in segs:
+    errors = []
+    for fid, d in segs:
+        try:
             assert r.push(fid, d) is None
-    assert e.value.reason == Reason.BAD_SEGMENT
+        except LinkError as e:
+            errors.append(e.reason)
+    assert errors == [Reason.BAD_SEGMENT]  # reported once, the rest of the transfer skipped
     _, fresh = _batch_segments(5)
     assert [r.push(fid, d) for fid, d in fresh][-1] == wire
 
