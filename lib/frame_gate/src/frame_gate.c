@@ -1,0 +1,50 @@
+/* Frame gate: whole valid frames only (see frame_gate.h). */
+#include "frame_gate.h"
+
+#include <string.h>
+
+void frame_gate_init(frame_gate_t *g, const link_rx_config_t *cfg)
+{
+    memset(g, 0, sizeof *g);
+    link_decoder_init(&g->dec, cfg);
+}
+
+size_t frame_gate_feed(frame_gate_t *g, uint8_t byte, link_reason_t *reason)
+{
+    link_reason_t r = link_decoder_feed(&g->dec, byte, &g->frame);
+    g->stats.bytes_in++;
+    if (reason != NULL) *reason = r;
+    if (byte != 0u) {
+        if (g->len < sizeof g->buf) g->buf[g->len++] = byte;
+        else g->overflow = true;
+        return 0;
+    }
+    /* Delimiter: release or drop what was buffered. Empty frames (idle
+       delimiters) are neither. */
+    size_t n = g->len;
+    bool whole = !g->overflow && n + 1u <= sizeof g->buf;
+    g->len = 0;
+    g->overflow = false;
+    if (r == LINK_PENDING) return 0;
+    if (r == LINK_OK && whole) {
+        g->buf[n] = 0u;
+        g->stats.passed++;
+        return n + 1u;
+    }
+    if (r == LINK_OK) r = LINK_ERR_TOO_LONG;
+    g->stats.dropped++;
+    if ((unsigned)r < sizeof g->stats.by_reason / sizeof g->stats.by_reason[0]) g->stats.by_reason[r]++;
+    if (reason != NULL) *reason = r;
+    return 0;
+}
+
+bool frame_gate_learn_session(const frame_gate_t *g, link_auth_t *auth)
+{
+    link_pong_t p;
+    if (g->frame.type != LINK_MSG_PONG || link_parse_pong(&g->frame, &p) != LINK_OK) return false;
+    if (auth->session == p.session) return false;
+    link_auth_set_session(auth, p.session);
+    return true;
+}
+
+void frame_gate_new_session(frame_gate_t *g) { link_replay_init(&g->dec.replay); }

@@ -1,0 +1,176 @@
+/* Unity tests of lib/frame_gate: only whole, valid (and, for commands, authenticated) frames pass. */
+#include <string.h>
+
+#include "frame_gate.h"
+#include "link.h"
+#include "unity.h"
+
+static const uint8_t KEY[8] = {9, 8, 7, 6, 5, 4, 3, 2};
+static link_auth_t auth;
+static frame_gate_t g;
+static link_tx_t signed_tx, plain_tx;
+static uint8_t buf[LINK_MAX_ENCODED];
+static uint8_t out[4 * LINK_MAX_ENCODED];
+static size_t out_len;
+static unsigned released;
+
+void setUp(void)
+{
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&auth, KEY, sizeof KEY, 77u));
+    link_rx_config_t cfg = {&auth, 0u};
+    frame_gate_init(&g, &cfg);
+    link_tx_init(&signed_tx, &auth, 1u);
+    link_tx_init(&plain_tx, NULL, 1u);
+    out_len = 0;
+    released = 0;
+}
+void tearDown(void) {}
+
+/* Feeds bytes; appends whatever the gate releases to out. */
+static link_reason_t feed(const uint8_t *p, size_t n)
+{
+    link_reason_t last = LINK_PENDING, r;
+    for (size_t i = 0; i < n; i++) {
+        size_t k = frame_gate_feed(&g, p[i], &r);
+        if (r != LINK_PENDING) last = r;
+        if (k) {
+            memcpy(out + out_len, g.buf, k);
+            out_len += k;
+            released++;
+        }
+    }
+    return last;
+}
+
+static size_t ping(link_tx_t *tx, uint64_t t)
+{
+    link_ping_t p = {t};
+    return link_encode_ping(tx, &p, buf, sizeof buf);
+}
+
+static size_t safe_hold(link_tx_t *tx)
+{
+    link_safe_hold_t h = {1u, 0u};
+    return link_encode_safe_hold(tx, &h, buf, sizeof buf);
+}
+
+/* Invariant: a valid frame comes out byte for byte as it went in, delimiter included. */
+static void test_valid_frame_passes_unchanged(void)
+{
+    size_t n = ping(&plain_tx, 42u);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, feed(buf, n));
+    TEST_ASSERT_EQUAL_UINT(1u, released);
+    TEST_ASSERT_EQUAL_UINT(n, out_len);
+    TEST_ASSERT_EQUAL_MEMORY(buf, out, n);
+    TEST_ASSERT_EQUAL_UINT32(1u, g.stats.passed);
+}
+
+/* Invariant: garbage before a frame is dropped at its delimiter and counted; the frame after it passes. */
+static void test_garbage_dropped_then_resync(void)
+{
+    const uint8_t junk[] = {0x13, 0x37, 0x42, 0x00};
+    TEST_ASSERT_TRUE(feed(junk, sizeof junk) != LINK_OK);
+    TEST_ASSERT_EQUAL_UINT(0u, released);
+    TEST_ASSERT_EQUAL_UINT32(1u, g.stats.dropped);
+    size_t n = ping(&plain_tx, 1u);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, feed(buf, n));
+    TEST_ASSERT_EQUAL_UINT(1u, released);
+    TEST_ASSERT_EQUAL_MEMORY(buf, out, n);
+}
+
+/* Invariant: a frame with one flipped bit never passes (BAD_CRC), so the UART never sees it. */
+static void test_corrupt_frame_dropped(void)
+{
+    size_t n = ping(&plain_tx, 1u);
+    buf[n / 2] ^= 0x04u;
+    if (buf[n / 2] == 0u) buf[n / 2] = 0x01u;
+    TEST_ASSERT_TRUE(feed(buf, n) != LINK_OK);
+    TEST_ASSERT_EQUAL_UINT(0u, released);
+}
+
+/* Invariant: an unsigned command is dropped (MAC_REQUIRED); a command signed with another session is
+ * dropped (BAD_MAC); the correctly signed one passes; its replay is dropped (STALE_SEQUENCE). */
+static void test_commands_need_mac_and_fresh_seq(void)
+{
+    link_auth_t other;
+    link_tx_t other_tx;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&other, KEY, sizeof KEY, 78u));
+    link_tx_init(&other_tx, &other, 50u);
+    size_t n = safe_hold(&plain_tx);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_MAC_REQUIRED, feed(buf, n));
+    n = safe_hold(&other_tx);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_MAC, feed(buf, n));
+    n = safe_hold(&signed_tx);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, feed(buf, n));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, feed(buf, n));
+    TEST_ASSERT_EQUAL_UINT(1u, released);
+    TEST_ASSERT_EQUAL_UINT32(1u, g.stats.by_reason[LINK_ERR_MAC_REQUIRED]);
+    TEST_ASSERT_EQUAL_UINT32(1u, g.stats.by_reason[LINK_ERR_BAD_MAC]);
+    TEST_ASSERT_EQUAL_UINT32(1u, g.stats.by_reason[LINK_ERR_STALE_SEQUENCE]);
+}
+
+/* Invariant: a run of bytes longer than any frame is dropped whole (TOO_LONG), never forwarded in part. */
+static void test_overlong_dropped_whole(void)
+{
+    static uint8_t big[LINK_MAX_ENCODED + 50];
+    memset(big, 0x11, sizeof big);
+    big[sizeof big - 1] = 0u;
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_TOO_LONG, feed(big, sizeof big));
+    TEST_ASSERT_EQUAL_UINT(0u, released);
+    size_t n = ping(&plain_tx, 3u);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, feed(buf, n));
+    TEST_ASSERT_EQUAL_UINT(1u, released);
+}
+
+/* Invariant: idle delimiters between frames are neither forwarded nor counted as drops. */
+static void test_idle_delimiters_ignored(void)
+{
+    const uint8_t idle[] = {0, 0, 0};
+    feed(idle, sizeof idle);
+    TEST_ASSERT_EQUAL_UINT(0u, released);
+    TEST_ASSERT_EQUAL_UINT32(0u, g.stats.dropped);
+}
+
+/* Invariant: a PONG that announces a new session re-keys the gate's auth (once); other frames do not. */
+static void test_learns_session_from_pong(void)
+{
+    link_auth_t seen;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&seen, KEY, sizeof KEY, 1u));
+    link_pong_t p = {1u, 2u, 3u, 0xABCDu};
+    size_t n = link_encode_pong(&plain_tx, &p, buf, sizeof buf);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, feed(buf, n));
+    TEST_ASSERT_TRUE(frame_gate_learn_session(&g, &seen));
+    TEST_ASSERT_EQUAL_UINT32(0xABCDu, seen.session);
+    TEST_ASSERT_FALSE(frame_gate_learn_session(&g, &seen)); /* same session: nothing to do */
+    n = ping(&plain_tx, 9u);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, feed(buf, n));
+    TEST_ASSERT_FALSE(frame_gate_learn_session(&g, &seen));
+}
+
+/* Invariant: after a new session the replay window restarts, so a host that restarts its numbering is
+ * accepted, while within a session an old number stays refused. */
+static void test_new_session_restarts_replay(void)
+{
+    size_t n = safe_hold(&signed_tx);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, feed(buf, n));
+    link_tx_init(&signed_tx, &auth, 1u);
+    n = safe_hold(&signed_tx);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, feed(buf, n));
+    frame_gate_new_session(&g);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, feed(buf, n));
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_valid_frame_passes_unchanged);
+    RUN_TEST(test_garbage_dropped_then_resync);
+    RUN_TEST(test_corrupt_frame_dropped);
+    RUN_TEST(test_commands_need_mac_and_fresh_seq);
+    RUN_TEST(test_overlong_dropped_whole);
+    RUN_TEST(test_idle_delimiters_ignored);
+    RUN_TEST(test_learns_session_from_pong);
+    RUN_TEST(test_new_session_restarts_replay);
+    UNITY_END();
+    return 0;
+}
