@@ -334,6 +334,10 @@ size_t link_encode_safe_hold(link_tx_t *tx, const link_safe_hold_t *m, uint8_t *
  * payloads on purpose. Returns the wire length or 0. */
 size_t link_encode_frame(link_tx_t *tx, uint8_t type, const uint8_t *payload, uint16_t len, uint8_t *out, size_t cap);
 
+/* CRC-32 of n bytes (IEEE 802.3, reflected, init and xorout 0xFFFFFFFF; the
+ * same as zlib.crc32). The frame check of the protocol. */
+uint32_t link_crc32(const uint8_t *data, size_t n);
+
 /* Name of a reason code for logs ("BAD_CRC", ...), "?" if unknown. */
 const char *link_reason_name(link_reason_t r);
 
