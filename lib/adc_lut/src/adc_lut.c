@@ -84,16 +84,6 @@ adc_lut_status_t adc_lut_build(adc_lut_t *lut, const float *volts, const uint16_
     return ADC_LUT_OK;
 }
 
-uint16_t adc_lut_apply(const adc_lut_t *lut, uint16_t raw)
-{
-    uint32_t r = raw > ADC_LUT_RAW_MAX ? ADC_LUT_RAW_MAX : raw;
-    uint32_t idx = r >> ADC_LUT_STEP_LOG2;
-    uint32_t frac = r & (ADC_LUT_STEP - 1u);
-    uint32_t k0 = lut->knot[idx], k1 = lut->knot[idx + 1u];
-    /* knots are non-decreasing (built so, or checked on load): k1 >= k0 */
-    return (uint16_t)(k0 + (((k1 - k0) * frac + ADC_LUT_STEP / 2u) >> ADC_LUT_STEP_LOG2));
-}
-
 static uint32_t crc32_ieee(const uint8_t *p, size_t n)
 {
     uint32_t crc = 0xFFFFFFFFu;

@@ -74,8 +74,17 @@ adc_lut_status_t adc_lut_init_linear(adc_lut_t *lut, float full_scale_v);
 adc_lut_status_t adc_lut_build(adc_lut_t *lut, const float *volts, const uint16_t *raw, size_t n);
 
 /* Linearised voltage of a raw reading, 100 uV units; raw above
- * ADC_LUT_RAW_MAX is treated as ADC_LUT_RAW_MAX. O(1), ISR-safe. */
-uint16_t adc_lut_apply(const adc_lut_t *lut, uint16_t raw);
+ * ADC_LUT_RAW_MAX is treated as ADC_LUT_RAW_MAX. O(1), ISR-safe; inline:
+ * it runs five times per control tick. */
+static inline uint16_t adc_lut_apply(const adc_lut_t *lut, uint16_t raw)
+{
+    uint32_t r = raw > ADC_LUT_RAW_MAX ? ADC_LUT_RAW_MAX : raw;
+    uint32_t idx = r >> ADC_LUT_STEP_LOG2;
+    uint32_t frac = r & (ADC_LUT_STEP - 1u);
+    uint32_t k0 = lut->knot[idx], k1 = lut->knot[idx + 1u];
+    /* knots are non-decreasing (built so, or checked on load): k1 >= k0 */
+    return (uint16_t)(k0 + (((k1 - k0) * frac + ADC_LUT_STEP / 2u) >> ADC_LUT_STEP_LOG2));
+}
 
 /* Writes the image (ADC_LUT_IMAGE_BYTES) into out. Returns ADC_LUT_OK or
  * ADC_LUT_ERR_IMAGE_LENGTH if cap is too small (out unchanged). */

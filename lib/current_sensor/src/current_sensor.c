@@ -33,19 +33,9 @@ bool current_sensor_init(current_sensor_t *cs, const current_sensor_config_t *cf
     return true;
 }
 
-float current_sensor_amps(const current_sensor_t *cs, float volts)
-{
-    return (volts - cs->zero_v) / cs->cfg.sensitivity_v_per_a;
-}
-
 bool current_sensor_calibrate_zero(current_sensor_t *cs, float volts)
 {
     if (!isfinite(volts) || fabsf(volts - 0.5f * cs->cfg.supply_v) > cs->cfg.zero_tolerance_v) return false;
     cs->zero_v = volts;
     return true;
-}
-
-bool current_sensor_saturated(const current_sensor_t *cs, uint16_t raw)
-{
-    return raw <= cs->cfg.rail_margin_counts || raw >= cs->cfg.adc_max - cs->cfg.rail_margin_counts;
 }

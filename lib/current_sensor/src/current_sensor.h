@@ -42,8 +42,11 @@ bool current_sensor_config_valid(const current_sensor_config_t *cfg);
 bool current_sensor_init(current_sensor_t *cs, const current_sensor_config_t *cfg);
 
 /* Current in A (positive: the forward, reel-in direction) for a linearised
- * sensor voltage in V. */
-float current_sensor_amps(const current_sensor_t *cs, float volts);
+ * sensor voltage in V. Inline, as the saturation test: per tick and motor. */
+static inline float current_sensor_amps(const current_sensor_t *cs, float volts)
+{
+    return (volts - cs->zero_v) / cs->cfg.sensitivity_v_per_a;
+}
 
 /* Zero-offset calibration: takes volts (V, averaged with the motor off) as
  * V_zero. Rejects (false, unchanged) non-finite values or values further
@@ -51,7 +54,10 @@ float current_sensor_amps(const current_sensor_t *cs, float volts);
 bool current_sensor_calibrate_zero(current_sensor_t *cs, float volts);
 
 /* True if raw is within the rail margin of either end of the ADC range. */
-bool current_sensor_saturated(const current_sensor_t *cs, uint16_t raw);
+static inline bool current_sensor_saturated(const current_sensor_t *cs, uint16_t raw)
+{
+    return raw <= cs->cfg.rail_margin_counts || raw >= cs->cfg.adc_max - cs->cfg.rail_margin_counts;
+}
 
 #ifdef __cplusplus
 }

@@ -221,6 +221,15 @@ static bool persist(uint16_t *count, bool cond, uint16_t limit)
     return *count >= limit;
 }
 
+/* Slack-wire duty test: duty >= min(duty_max, slack_duty_ratio x the
+ * model's duty for the target current). Evaluated last: it is the dear one. */
+static bool slack_duty_reached(const mc_core_t *mc, uint8_t duty, float target_a)
+{
+    float limit = mc->cfg.slack_duty_ratio * (float)motor_model_duty(&mc->model, target_a);
+    if (limit > (float)mc->cfg.duty_max) limit = (float)mc->cfg.duty_max;
+    return (float)duty >= limit;
+}
+
 void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outputs_t *out)
 {
     const mc_config_t *c;
@@ -287,7 +296,6 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
             if (t.mode != MOTOR_MODE_HOLD) {
                 float meas = (float)t.dir * filtered_a[m];
                 float e = t.current_a - meas;
-                float slack_duty;
                 if (mc->mode[m] != (uint8_t)t.mode) {
                     pi_ctrl_hold_integral_f32(&mc->pi[m], true);
                     pi_ctrl_restart_f32(&mc->pi[m], t.current_a, e);
@@ -297,11 +305,9 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                     pi_ctrl_hold_integral_f32(&mc->pi[m], false);
                 duty = motor_model_duty(&mc->model, pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas));
                 dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
-                slack_duty = c->slack_duty_ratio * (float)motor_model_duty(&mc->model, t.current_a);
-                if (slack_duty > (float)c->duty_max) slack_duty = (float)c->duty_max;
                 if (persist(&mc->slack_count[m],
-                            t.mode == MOTOR_MODE_TENSION && point[m] >= c->slack_force_n &&
-                                (float)duty >= slack_duty && meas < c->slack_current_a,
+                            t.mode == MOTOR_MODE_TENSION && meas < c->slack_current_a &&
+                                point[m] >= c->slack_force_n && slack_duty_reached(mc, duty, t.current_a),
                             c->slack_ticks))
                     mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);
             } else {
@@ -325,6 +331,7 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
     /* Telemetry, published under a sequence counter (odd while writing). */
     mc->telem_seq++;
     BARRIER();
+    drive = driving(mc->state);
     mc->telem.tick = tick;
     mc->telem.state = mc->state;
     mc->telem.fault_flags = mc->fault_flags;
@@ -333,10 +340,10 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
         mc->telem.target_current_a[m] = target_i[m];
         mc->telem.duty[m] = out->duty[m];
         mc->telem.direction[m] = out->direction[m];
-        mc->telem.target_force_n[m] = driving(mc->state) ? point[m] : 0.0f;
+        mc->telem.target_force_n[m] = drive ? point[m] : 0.0f;
     }
-    mc->telem.batch_id = driving(mc->state) ? pos.batch_id : 0u;
-    mc->telem.batch_index = driving(mc->state) ? pos.index : MC_NO_INDEX;
+    mc->telem.batch_id = drive ? pos.batch_id : 0u;
+    mc->telem.batch_index = drive ? pos.index : MC_NO_INDEX;
     mc->telem.underruns = force_buffer_underruns(&mc->buffer);
     mc->telem.rejected_batches = mc->rejected_batches;
     BARRIER();

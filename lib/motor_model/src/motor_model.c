@@ -1,7 +1,6 @@
 /* Winch force/current/duty model; see motor_model.h. */
 #include "motor_model.h"
 
-#include <math.h>
 #include <stddef.h>
 
 motor_model_config_t motor_model_config_default(void)
@@ -28,38 +27,4 @@ bool motor_model_config_valid(const motor_model_config_t *cfg)
            cfg->unreel_current_a >= 0.0f && cfg->unreel_current_a <= cfg->max_current_a &&
            cfg->max_force_n > 0.0f &&
            cfg->stall_current_a + cfg->max_force_n / cfg->k_tau_n_per_a <= cfg->max_current_a;
-}
-
-bool motor_model_force_valid(const motor_model_config_t *cfg, float force_n)
-{
-    return isfinite(force_n) && fabsf(force_n) <= cfg->max_force_n;
-}
-
-motor_target_t motor_model_target(const motor_model_config_t *cfg, float force_n)
-{
-    motor_target_t t;
-    t.mode = MOTOR_MODE_HOLD;
-    t.dir = MOTOR_DIR_NONE;
-    t.current_a = 0.0f;
-    if (!motor_model_force_valid(cfg, force_n) || force_n == 0.0f) return t;
-    if (force_n > 0.0f) {
-        t.mode = MOTOR_MODE_TENSION;
-        t.dir = MOTOR_DIR_REEL_IN;
-        t.current_a = cfg->stall_current_a + force_n / cfg->k_tau_n_per_a;
-    } else {
-        t.mode = MOTOR_MODE_PAYOUT;
-        t.dir = MOTOR_DIR_PAY_OUT;
-        t.current_a = cfg->unreel_current_a;
-    }
-    if (t.current_a > cfg->max_current_a) t.current_a = cfg->max_current_a;
-    return t;
-}
-
-uint8_t motor_model_duty(const motor_model_config_t *cfg, float current_a)
-{
-    float d;
-    if (!(current_a > 0.0f)) return 0u; /* negative, zero or NaN */
-    d = current_a / cfg->k_pwm_a_per_step + 0.5f;
-    if (!(d < (float)cfg->duty_max)) return cfg->duty_max; /* also +Inf */
-    return (uint8_t)d;
 }

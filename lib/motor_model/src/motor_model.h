@@ -13,6 +13,7 @@
 #ifndef MOTOR_MODEL_H
 #define MOTOR_MODEL_H
 
+#include <math.h>
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -57,16 +58,46 @@ motor_model_config_t motor_model_config_default(void);
  * max_force > 0 and stall + max_force / k_tau <= max_current. */
 bool motor_model_config_valid(const motor_model_config_t *cfg);
 
-/* True if force_n is finite and |force_n| <= max_force_n. */
-bool motor_model_force_valid(const motor_model_config_t *cfg, float force_n);
+/* True if force_n is finite and |force_n| <= max_force_n (one comparison:
+ * NaN and infinities fail it). */
+static inline bool motor_model_force_valid(const motor_model_config_t *cfg, float force_n)
+{
+    return fabsf(force_n) <= cfg->max_force_n;
+}
 
 /* Mode, direction and target current for a set-point already accepted by
- * motor_model_force_valid (an invalid one gives HOLD). */
-motor_target_t motor_model_target(const motor_model_config_t *cfg, float force_n);
+ * motor_model_force_valid (an invalid one gives HOLD). Inline, as
+ * motor_model_duty: both run per motor every control tick. */
+static inline motor_target_t motor_model_target(const motor_model_config_t *cfg, float force_n)
+{
+    motor_target_t t;
+    t.mode = MOTOR_MODE_HOLD;
+    t.dir = MOTOR_DIR_NONE;
+    t.current_a = 0.0f;
+    if (!motor_model_force_valid(cfg, force_n) || force_n == 0.0f) return t;
+    if (force_n > 0.0f) {
+        t.mode = MOTOR_MODE_TENSION;
+        t.dir = MOTOR_DIR_REEL_IN;
+        t.current_a = cfg->stall_current_a + force_n / cfg->k_tau_n_per_a;
+    } else {
+        t.mode = MOTOR_MODE_PAYOUT;
+        t.dir = MOTOR_DIR_PAY_OUT;
+        t.current_a = cfg->unreel_current_a;
+    }
+    if (t.current_a > cfg->max_current_a) t.current_a = cfg->max_current_a;
+    return t;
+}
 
 /* Duty step for a current command magnitude in A: round(I / k_pwm) limited
  * to 0..duty_max; negative or non-finite gives 0. */
-uint8_t motor_model_duty(const motor_model_config_t *cfg, float current_a);
+static inline uint8_t motor_model_duty(const motor_model_config_t *cfg, float current_a)
+{
+    float d;
+    if (!(current_a > 0.0f)) return 0u; /* negative, zero or NaN */
+    d = current_a / cfg->k_pwm_a_per_step + 0.5f;
+    if (!(d < (float)cfg->duty_max)) return cfg->duty_max; /* also +Inf */
+    return (uint8_t)d;
+}
 
 #ifdef __cplusplus
 }

@@ -18,19 +18,6 @@ void moving_avg_reset_u16(moving_avg_u16_t *ma)
     ma->head = 0u;
 }
 
-float moving_avg_step_u16(moving_avg_u16_t *ma, uint16_t sample)
-{
-    if (ma->count == ma->window) {
-        ma->sum -= ma->buf[ma->head]; /* exact: this sample was added before */
-    } else {
-        ma->count++;
-    }
-    ma->buf[ma->head] = sample;
-    ma->sum += sample;
-    ma->head = (uint16_t)(ma->head + 1u == ma->window ? 0u : ma->head + 1u);
-    return (float)ma->sum / (float)ma->count;
-}
-
 float moving_avg_mean_u16(const moving_avg_u16_t *ma)
 {
     return ma->count == 0u ? 0.0f : (float)ma->sum / (float)ma->count;

@@ -35,8 +35,19 @@ bool moving_avg_init_u16(moving_avg_u16_t *ma, uint16_t window);
 void moving_avg_reset_u16(moving_avg_u16_t *ma);
 
 /* Adds one sample (dropping the oldest once full) and returns the new mean,
- * in sample units. */
-float moving_avg_step_u16(moving_avg_u16_t *ma, uint16_t sample);
+ * in sample units. Inline: it runs five times per control tick. */
+static inline float moving_avg_step_u16(moving_avg_u16_t *ma, uint16_t sample)
+{
+    if (ma->count == ma->window) {
+        ma->sum -= ma->buf[ma->head]; /* exact: this sample was added before */
+    } else {
+        ma->count++;
+    }
+    ma->buf[ma->head] = sample;
+    ma->sum += sample;
+    ma->head = (uint16_t)(ma->head + 1u == ma->window ? 0u : ma->head + 1u);
+    return (float)ma->sum / (float)ma->count;
+}
 
 /* Mean of the samples held (fewer than `window` while filling), in sample
  * units; 0 when empty. */

@@ -1,13 +1,7 @@
 /* Discrete PI controller; see pi_ctrl.h. */
 #include "pi_ctrl.h"
 
-#include <math.h>
 #include <stddef.h>
-
-static float clampf(float v, float lo, float hi)
-{
-    return v < lo ? lo : (v > hi ? hi : v);
-}
 
 pi_ctrl_config_f32_t pi_ctrl_config_default_f32(void)
 {
@@ -41,27 +35,6 @@ bool pi_ctrl_init_f32(pi_ctrl_f32_t *pi, const pi_ctrl_config_f32_t *cfg)
     return true;
 }
 
-float pi_ctrl_step_f32(pi_ctrl_f32_t *pi, float setpoint, float measured)
-{
-    const pi_ctrl_config_f32_t *c = &pi->cfg;
-    float e = setpoint - measured;
-    float p, integral, u_free;
-    if (!isfinite(e)) return pi->out;
-    p = c->kp * e;
-    integral = clampf(pi->integral + c->ki * c->ts_s * e, c->integral_min, c->integral_max);
-    u_free = p + integral;
-    /* Conditional integration: while held, or while the output is saturated
-     * and the error pushes further into the limit, the integral keeps its
-     * old value. */
-    if (pi->hold_integral || (u_free > c->out_max && e > 0.0f) || (u_free < c->out_min && e < 0.0f)) {
-        integral = pi->integral;
-        u_free = p + integral;
-    }
-    pi->integral = integral;
-    pi->out = clampf(u_free, c->out_min, c->out_max);
-    return pi->out;
-}
-
 void pi_ctrl_hold_integral_f32(pi_ctrl_f32_t *pi, bool hold)
 {
     pi->hold_integral = hold;
@@ -79,10 +52,10 @@ void pi_ctrl_restart_f32(pi_ctrl_f32_t *pi, float output_now, float error_now)
     const pi_ctrl_config_f32_t *c = &pi->cfg;
     float u, integral;
     if (!isfinite(output_now) || !isfinite(error_now)) return;
-    u = clampf(output_now, c->out_min, c->out_max);
+    u = pi_ctrl_clamp_f32(output_now, c->out_min, c->out_max);
     /* The next step adds kp*e (and ki*ts*e unless held) to this integral:
      * pre-subtract what it will add. */
     integral = u - c->kp * error_now - (pi->hold_integral ? 0.0f : c->ki * c->ts_s * error_now);
-    pi->integral = clampf(integral, c->integral_min, c->integral_max);
+    pi->integral = pi_ctrl_clamp_f32(integral, c->integral_min, c->integral_max);
     pi->out = u;
 }

@@ -16,6 +16,7 @@
 #ifndef PI_CTRL_H
 #define PI_CTRL_H
 
+#include <math.h>
 #include <stdbool.h>
 
 #ifdef __cplusplus
@@ -51,9 +52,35 @@ bool pi_ctrl_config_valid_f32(const pi_ctrl_config_f32_t *cfg);
  * pi or cfg is NULL or cfg is invalid. */
 bool pi_ctrl_init_f32(pi_ctrl_f32_t *pi, const pi_ctrl_config_f32_t *cfg);
 
+/* Limits v to [lo, hi]. */
+static inline float pi_ctrl_clamp_f32(float v, float lo, float hi)
+{
+    return v < lo ? lo : (v > hi ? hi : v);
+}
+
 /* One period: returns u[k] (output units) for setpoint and measured (error
- * units). A non-finite input changes nothing and returns the last output. */
-float pi_ctrl_step_f32(pi_ctrl_f32_t *pi, float setpoint, float measured);
+ * units). A non-finite input changes nothing and returns the last output.
+ * Inline (as CMSIS-DSP's arm_pid_f32): it runs per motor every tick. */
+static inline float pi_ctrl_step_f32(pi_ctrl_f32_t *pi, float setpoint, float measured)
+{
+    const pi_ctrl_config_f32_t *c = &pi->cfg;
+    float e = setpoint - measured;
+    float p, integral, u_free;
+    if (!isfinite(e)) return pi->out;
+    p = c->kp * e;
+    integral = pi_ctrl_clamp_f32(pi->integral + c->ki * c->ts_s * e, c->integral_min, c->integral_max);
+    u_free = p + integral;
+    /* Conditional integration: while held, or while the output is saturated
+     * and the error pushes further into the limit, the integral keeps its
+     * old value. */
+    if (pi->hold_integral || (u_free > c->out_max && e > 0.0f) || (u_free < c->out_min && e < 0.0f)) {
+        integral = pi->integral;
+        u_free = p + integral;
+    }
+    pi->integral = integral;
+    pi->out = pi_ctrl_clamp_f32(u_free, c->out_min, c->out_max);
+    return pi->out;
+}
 
 /* While hold is true, steps use but do not advance the integral (P plus the
  * held integral), e.g. while the feedback is not yet representative. */
