@@ -98,12 +98,12 @@ def serve(address: str, auth: Auth, idle_s: float) -> int:
                 continue
             last = time.monotonic()
             for item in dec.feed(wire):
-                for reply in _answer(item):
+                for reply in _answer(item, auth.session):
                     transport.send_frame(enc.encode(reply))
     return 0
 
 
-def _answer(item: Frame | LinkError) -> list:
+def _answer(item: Frame | LinkError, session: int) -> list:
     if isinstance(item, LinkError):
         return [Ack(item.msg_type, item.reason, item.seq)]
     try:
@@ -113,7 +113,8 @@ def _answer(item: Frame | LinkError) -> list:
     if isinstance(msg, ForceBatch):
         return [Ack(item.msg_type, Reason.OK, item.seq, msg.batch_id), msg]
     if isinstance(msg, Ping):
-        return [Ack(item.msg_type, Reason.OK, item.seq), Pong(msg.host_time_us, time.monotonic_ns() // 1000, 0, 0)]
+        pong = Pong(msg.host_time_us, time.monotonic_ns() // 1000, 0, session)
+        return [Ack(item.msg_type, Reason.OK, item.seq), pong]
     return [Ack(item.msg_type, Reason.OK, item.seq)]
 
 
