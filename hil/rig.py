@@ -106,6 +106,7 @@ class Rig:
                  key: bytes | None = None, start_pose: tuple[float, float, float] | None = None,
                  mismatch_scale: float = 1.0, imu_hz: float = 10.0, telemetry_every: int = 1) -> None:
         self.address = address
+        self.telemetry_every = max(1, int(telemetry_every))   # the controller's telemetry period, ticks
         self.rig_config = Path(rig_config) if rig_config is not None else DEFAULT_RIG
         self.virtual: VirtualRig | None = None
         kind, _, rest = address.partition(":")
@@ -152,6 +153,8 @@ class Rig:
             self.close()
             raise
         self._auth.session = pong.session           # the MAC covers the controller's session id
+        if self.virtual is not None:                # the sim ran ticks before this link was open
+            self.wait_until_tick(self.next_tick() + self.telemetry_every)
 
     @classmethod
     def open(cls, address: str, **kw: object) -> "Rig":
@@ -201,7 +204,7 @@ class Rig:
         elif isinstance(msg, Pong):
             box.pongs.append((now, msg))
         elif isinstance(msg, ConfigValue):
-            box.config[int(msg.param)] = msg
+            box.config[int(msg.param_id)] = msg
 
     def _wait(self, pred: Callable[[], object], timeout_s: float, what: str) -> object:
         deadline = time.monotonic() + timeout_s
@@ -290,16 +293,26 @@ class Rig:
         seq = self._send(SafeHold(1 if hold else 0, 2))
         return self.wait_ack(seq, timeout_s)
 
-    def config_get(self, param: Param, timeout_s: float = 2.0) -> float:
+    def _config(self, msg: ConfigGet | ConfigSet, timeout_s: float) -> float:
+        """Sends a config get/set; the controller answers with the value in force, or an ack naming
+        the reason it refused."""
+        param = int(msg.param_id)
         with self._cv:
-            self._inbox.config.pop(int(param), None)
-        self._send(ConfigGet(param))
-        val = self._wait(lambda: self._inbox.config.get(int(param)), timeout_s, f"config value {param.name}")
-        return float(val.value)  # type: ignore[union-attr]
+            self._inbox.config.pop(param, None)
+        seq = self._send(msg)
+        got = self._wait(lambda: self._inbox.config.get(param) or self._inbox.acks.get(seq, (0, None))[1],
+                         timeout_s, f"the answer to config {Param(param).name}")
+        if isinstance(got, Ack):
+            raise RigError(f"config {Param(param).name} refused: {got.reason.name}")
+        return float(got.value)  # type: ignore[union-attr]
 
-    def config_set(self, param: Param, value: float, timeout_s: float = 2.0) -> Ack:
-        seq = self._send(ConfigSet(param, value))
-        return self.wait_ack(seq, timeout_s)
+    def config_get(self, param: Param, timeout_s: float = 2.0) -> float:
+        """The controller's value of a configuration parameter (its unit, docs/link-protocol.md)."""
+        return self._config(ConfigGet(param), timeout_s)
+
+    def config_set(self, param: Param, value: float, timeout_s: float = 2.0) -> float:
+        """Sets a parameter (only while not driving); returns the value now in force."""
+        return self._config(ConfigSet(param, value), timeout_s)
 
     # ---- time -------------------------------------------------------------------------------
     def latest_telemetry(self) -> Telemetry | None:
@@ -316,20 +329,14 @@ class Rig:
     def wait_until_tick(self, tick: int, timeout_s: float = 30.0) -> Telemetry:
         """Lets time pass until the controller has run tick - 1; returns the telemetry of that tick
         (or the newest before it, when telemetry is sent less often than every tick)."""
-        want = tick - 1
+        want = tick - 1 - (tick - 1) % self.telemetry_every   # the last tick that sends telemetry
         if self.virtual is not None:
             self.virtual.run_until(tick, timeout_s, on_ticks=None if self._reader else lambda: self._pump(0.001))
 
         def got() -> Telemetry | None:
             tl = self._inbox.telemetry
             return tl[-1][1] if tl and tl[-1][1].tick >= want else None
-        try:
-            return self._wait(got, timeout_s if self.virtual is None else 5.0,  # type: ignore[return-value]
-                              f"telemetry of tick {want}")
-        except RigError:
-            if self.virtual is not None and self._inbox.telemetry:
-                return self._inbox.telemetry[-1][1]          # telemetry thinned by --telemetry-every
-            raise
+        return self._wait(got, timeout_s, f"telemetry of tick {want}")  # type: ignore[return-value]
 
     def wait_ticks(self, n: int) -> Telemetry:
         return self.wait_until_tick(self.next_tick() + n)
