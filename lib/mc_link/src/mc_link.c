@@ -211,22 +211,28 @@ bool mc_link_send_telemetry(mc_link_t *ml, uint64_t timestamp_us)
 {
     mc_telemetry_t t;
     if (ml == NULL || ml->core == NULL || !mc_core_get_telemetry(ml->core, &t)) return false;
+    mc_link_send_snapshot(ml, &t, timestamp_us);
+    return true;
+}
+
+void mc_link_send_snapshot(mc_link_t *ml, const mc_telemetry_t *t, uint64_t timestamp_us)
+{
+    if (ml == NULL || ml->core == NULL || t == NULL) return;
     link_telemetry_t m;
     memset(&m, 0, sizeof m);
-    m.tick = t.tick;
+    m.tick = t->tick;
     m.timestamp_us = timestamp_us;
     for (unsigned k = 0; k < MC_NUM_MOTORS; k++) {
-        m.current_a[k] = t.current_a[k];
-        m.duty[k] = t.duty[k];
-        m.direction[k] = t.direction[k];
-        m.target_force_n[k] = t.target_force_n[k];
+        m.current_a[k] = t->current_a[k];
+        m.duty[k] = t->duty[k];
+        m.direction[k] = t->direction[k];
+        m.target_force_n[k] = t->target_force_n[k];
     }
-    m.batch_id = t.batch_id;
-    m.batch_index = t.batch_index;
-    m.underruns = t.underruns;
-    m.state = t.state;
-    m.fault_flags = t.fault_flags;
+    m.batch_id = t->batch_id;
+    m.batch_index = t->batch_index;
+    m.underruns = t->underruns;
+    m.state = t->state;
+    m.fault_flags = t->fault_flags;
     m.link_flags = ml->unauth_allowed ? LINK_TELEM_UNAUTH_ALLOWED : 0u;
     emit(ml, link_encode_telemetry(&ml->tx, &m, ml->out, sizeof ml->out));
-    return true;
 }

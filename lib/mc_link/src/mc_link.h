@@ -79,6 +79,10 @@ void mc_link_feed(mc_link_t *ml, const uint8_t *bytes, size_t len);
  * consistent snapshot could be taken (nothing sent). */
 bool mc_link_send_telemetry(mc_link_t *ml, uint64_t timestamp_us);
 
+/* Sends one TELEMETRY frame from a snapshot the caller took (so it can look
+ * up the time its tick ran, e.g. from a ring the tick task fills). */
+void mc_link_send_snapshot(mc_link_t *ml, const mc_telemetry_t *t, uint64_t timestamp_us);
+
 /* The link reason that names a core rejection of a batch. */
 link_reason_t mc_link_submit_reason(mc_submit_status_t s);
 
