@@ -65,7 +65,8 @@ class Timing:
     tick_period_ms: float
     tick_jitter_p99_ms: float
     tick_jitter_max_ms: float
-    batch_period_ms: float | None
+    batch_period_ms: float | None        # host wall clock between sends
+    batch_period_ticks: float | None     # controller ticks between batch start ticks
     send_to_apply_ms_p50: float | None
     send_to_apply_ms_max: float | None
     ack_latency_ms_p50: float | None
@@ -378,6 +379,7 @@ class Rig:
             ticks=int(ticks[-1] - ticks[0] + 1), tick_period_ms=period,
             tick_jitter_p99_ms=float(np.percentile(dev, 99)), tick_jitter_max_ms=float(dev.max()),
             batch_period_ms=float(np.median(np.diff(sent)) * 1e3) if len(sent) > 1 else None,
+            batch_period_ticks=float(np.median(np.diff([r.start_tick for r in recs]))) if len(recs) > 1 else None,
             send_to_apply_ms_p50=float(np.median(apply)) if apply else None,
             send_to_apply_ms_max=float(np.max(apply)) if apply else None,
             ack_latency_ms_p50=float(np.median(acks)) if acks else None,

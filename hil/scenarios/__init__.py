@@ -1,0 +1,95 @@
+"""HIL scenarios: one module per scenario, each `run(Options) -> Report`.
+
+Every scenario runs unchanged on the bench and on the virtual rig; it writes the
+JSON report {"scenario", "passed", "cases": [{"name", "passed", "metrics"}]} and,
+where a person would rather look, a PNG beside it. docs/scenarios.md says what
+each one checks and its pass limits.
+"""
+from __future__ import annotations
+
+import importlib
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from hil.rig import Rig
+from hil.virtual_rig import DEFAULT_RIG
+
+NAMES = ("streaming", "underrun", "link_loss", "bad_frames", "overcurrent", "stuck_sensor", "wire_break",
+         "pose_estimation", "reach_goal", "follow_trajectory")
+
+Metric = float | int | str | bool | None
+
+
+@dataclass
+class Case:
+    name: str
+    passed: bool
+    metrics: dict[str, Metric] = field(default_factory=dict)
+
+
+@dataclass
+class Report:
+    scenario: str
+    cases: list[Case] = field(default_factory=list)
+    plots: list[Path] = field(default_factory=list)   # written beside the report, not part of the JSON
+
+    @property
+    def passed(self) -> bool:
+        return bool(self.cases) and all(c.passed for c in self.cases)
+
+    def add(self, name: str, passed: bool, **metrics: Metric) -> Case:
+        case = Case(name, bool(passed), {k: _clean(v) for k, v in metrics.items()})
+        self.cases.append(case)
+        return case
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"scenario": self.scenario, "passed": self.passed,
+                "cases": [{"name": c.name, "passed": c.passed, "metrics": c.metrics} for c in self.cases]}
+
+    def write(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(self.as_dict(), indent=2) + "\n")
+
+
+def _clean(v: Any) -> Metric:
+    """JSON-safe metric: numpy scalars to Python, NaN/inf to None."""
+    if hasattr(v, "item"):
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v  # type: ignore[no-any-return]
+
+
+@dataclass
+class Options:
+    """How a scenario runs: where (address, rig file, seed), how big (quick for pytest), plots to."""
+
+    address: str = "sim"
+    rig_config: Path = DEFAULT_RIG
+    seed: int = 1
+    quick: bool = False
+    out_dir: Path = Path("build/hil")
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def open_rig(self, **kw: Any) -> Rig:
+        return Rig(self.address, rig_config=self.rig_config, seed=self.seed, **kw)
+
+    def plot_path(self, scenario: str) -> Path:
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        return self.out_dir / f"{scenario}.png"
+
+
+def scenario(name: str) -> Callable[[Options], Report]:
+    """The run function of a scenario by name; KeyError with the list for an unknown one."""
+    if name not in NAMES:
+        raise KeyError(f"unknown scenario {name!r}; one of: {', '.join(NAMES)}")
+    return importlib.import_module(f"hil.scenarios.{name}").run  # type: ignore[no-any-return]
+
+
+def describe(name: str) -> str:
+    """First line of a scenario module's docstring."""
+    doc = importlib.import_module(f"hil.scenarios.{name}").__doc__ or ""
+    return doc.strip().splitlines()[0] if doc.strip() else ""
