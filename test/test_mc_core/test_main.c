@@ -630,6 +630,72 @@ static void test_telemetry_matches_outputs(void)
     }
 }
 
+/* Guards: the uint32 tick counter wrapping (after 497 days) breaking start
+ * tick validation, batch switching or the watchdog. */
+static void test_tick_wrap(void)
+{
+    start(NULL);
+    mc.tick = 0xFFFFFFF0u;
+    mc.feed_tick = mc.tick;
+    fill(700.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_START_PAST, submit(0xFFFFFFEFu, 100));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0xFFFFFFF8u, 100));
+    ticks(8);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+    TEST_ASSERT_EQUAL_UINT16(0, telem().batch_index);
+    ticks(50); /* across the wrap */
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+    TEST_ASSERT_EQUAL_UINT16(50, telem().batch_index);
+    TEST_ASSERT_EQUAL_UINT32(0x2Au, telem().tick);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(60u, 100));
+    ticks(18); /* ticks 43..60 */
+    TEST_ASSERT_EQUAL_UINT16(0, telem().batch_index); /* the new batch took over at tick 60 */
+    TEST_ASSERT_EQUAL_UINT32(60u, telem().tick);
+}
+
+/* Guards: a waiting batch not being superseded by a later plan that starts
+ * no later, or being superseded by one that starts later (a gap). */
+static void test_waiting_batch_replaced_only_by_earlier_start(void)
+{
+    start(NULL);
+    fill(500.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    tick();
+    fill(900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(80, 100));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_BUSY, submit(81, 100));
+    fill(1300.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(40, 100));
+    ticks(39); /* ticks 1..39 */
+    TEST_ASSERT_EQUAL_FLOAT(500.0f, telem().target_force_n[0]);
+    tick();
+    TEST_ASSERT_EQUAL_FLOAT(1300.0f, telem().target_force_n[0]);
+    ticks(60);
+    TEST_ASSERT_EQUAL_FLOAT(1300.0f, telem().target_force_n[0]); /* the 900 N plan never ran */
+}
+
+/* Guards: a batch arriving while HOLDING after an underrun not resuming
+ * the drive (or counting as a safe-hold exit). */
+static void test_resume_from_holding(void)
+{
+    start(NULL);
+    fill(700.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(60);
+    mc_core_feed_watchdog(&mc); /* a heartbeat: only the batch stream stops */
+    ticks(50);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_HOLDING, telem().state);
+    fill(750.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+    TEST_ASSERT_EQUAL_FLOAT(750.0f, telem().target_force_n[3]);
+    TEST_ASSERT_EQUAL_UINT32(10, telem().underruns);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -656,6 +722,9 @@ int main(void)
     RUN_TEST(test_adc_table_load);
     RUN_TEST(test_run_tick_with_default_hal);
     RUN_TEST(test_telemetry_matches_outputs);
+    RUN_TEST(test_tick_wrap);
+    RUN_TEST(test_waiting_batch_replaced_only_by_earlier_start);
+    RUN_TEST(test_resume_from_holding);
     UNITY_END();
     return 0;
 }
