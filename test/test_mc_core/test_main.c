@@ -189,6 +189,26 @@ static void test_set_config(void)
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NULL, mc_core_set_config(NULL, &c));
 }
 
+/* Guards: two configuration changes between ticks undoing each other (the
+ * second must start from the first, not from the config still in force). */
+static void test_get_config_sees_pending_change(void)
+{
+    mc_config_t c;
+    start(NULL);
+    mc_core_get_config(&mc, &c);
+    c.kp = 0.01f;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_set_config(&mc, &c));
+    mc_core_get_config(&mc, &c);
+    TEST_ASSERT_EQUAL_FLOAT(0.01f, c.kp);
+    c.ki = 2.0f;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_set_config(&mc, &c));
+    tick();
+    TEST_ASSERT_EQUAL_FLOAT(0.01f, mc.cfg.kp);
+    TEST_ASSERT_EQUAL_FLOAT(2.0f, mc.cfg.ki);
+    mc_core_get_config(&mc, &c);
+    TEST_ASSERT_EQUAL_FLOAT(2.0f, c.ki);
+}
+
 /* ------------------------------------------------------------- batches */
 
 /* Guards: drive without a batch, or telemetry claiming a batch in IDLE. */
@@ -703,6 +723,7 @@ int main(void)
     RUN_TEST(test_config_validation_reasons);
     RUN_TEST(test_init_rejects_bad_config);
     RUN_TEST(test_set_config);
+    RUN_TEST(test_get_config_sees_pending_change);
     RUN_TEST(test_idle_no_drive);
     RUN_TEST(test_submit_rejections_change_nothing);
     RUN_TEST(test_batch_starts_on_its_tick_with_setpoint_actions);

@@ -430,6 +430,13 @@ mc_config_status_t mc_core_set_config(mc_core_t *mc, const mc_config_t *cfg)
     return MC_CONFIG_OK;
 }
 
+void mc_core_get_config(const mc_core_t *mc, mc_config_t *out)
+{
+    /* pending_cfg is written only here in the main context; cfg only changes
+     * when the interrupt applies a pending one, so neither read can tear. */
+    *out = mc->config_pending ? mc->pending_cfg : mc->cfg;
+}
+
 void mc_core_calibrate_zero(mc_core_t *mc)
 {
     mc->zero_request = 1u;

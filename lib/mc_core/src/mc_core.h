@@ -251,6 +251,12 @@ void mc_core_clear_faults(mc_core_t *mc);
  * tick (filters and PI states restart). Refused while RUNNING or HOLDING. */
 mc_config_status_t mc_core_set_config(mc_core_t *mc, const mc_config_t *cfg);
 
+/* The configuration in force after the next tick: a change handed over by
+ * mc_core_set_config and not yet applied, else the current one. Start
+ * read-modify-write changes from this, so two changes between ticks do not
+ * undo each other. Main context only. */
+void mc_core_get_config(const mc_core_t *mc, mc_config_t *out);
+
 /* Zero-offset calibration: at the next tick in IDLE, SAFE_HOLD or FAULT
  * (no drive) with full filters, each sensor's filtered voltage becomes its
  * zero (those outside the tolerance keep theirs). */
