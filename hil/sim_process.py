@@ -251,3 +251,66 @@ class SimProcess:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+# ---- benchmark: `python -m hil.sim_process bench` ------------------------------------------------
+LEVEL_G = [[0.0, 1.0, 0.0]] * IMUS
+
+
+def bench_lockstep(ticks: int = 20000) -> float:
+    """Lock-step speed with the resistive stand-in plant in this process: x real time."""
+    with SimProcess(mode="lockstep", extra_args=["--unauthenticated"]) as sim:
+        out = sim.step([2048] * MOTORS, LEVEL_G)
+        t0 = time.perf_counter()
+        for _ in range(ticks):
+            out = sim.step(resistive_adc(out), LEVEL_G)
+        return ticks * TICK_S / (time.perf_counter() - t0)
+
+
+def bench_realtime(seconds: float = 10.0) -> tuple[dict[str, str], list[float]]:
+    """Real-time run: the sim's SIM STATS (tick lateness) and ping round trips (ms) over its pty."""
+    from hil.link import Decoder, Encoder, LinkError, MsgType, Ping, open_transport
+    rtts: list[float] = []
+    with SimProcess(mode="realtime", extra_args=["--unauthenticated", "--stats-s", str(seconds)]) as sim:
+        link = open_transport(sim.link_address)
+        enc, dec = Encoder(first_seq=1), Decoder()
+        t_end = time.monotonic() + seconds
+        next_ping = 0.0
+        while time.monotonic() < t_end:
+            sim.send_step([2048] * MOTORS, LEVEL_G)
+            sim.recv_outputs()  # one per tick: the plant keeps pace with the sim
+            if time.monotonic() >= next_ping:  # 5 Hz heartbeat, timed to its PONG
+                next_ping = time.monotonic() + 0.2
+                t0 = time.perf_counter()
+                link.send_frame(enc.encode(Ping(int(t0 * 1e6))))
+                while (frame := link.recv_frame(timeout=0.1)) is not None:
+                    try:
+                        if dec.decode(frame).msg_type == MsgType.PONG:
+                            rtts.append((time.perf_counter() - t0) * 1e3)
+                            break
+                    except LinkError:
+                        pass
+        link.close()
+    return sim.stats(), rtts
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m hil.sim_process", description=__doc__.split("\n")[0])
+    ap.add_argument("command", choices=["bench", "build"])
+    ap.add_argument("--seconds", type=float, default=10.0, help="real-time run length (bench)")
+    args = ap.parse_args(argv)
+    if args.command == "build":
+        print(build_program())
+        return 0
+    print(f"sim.lockstep_realtime_factor {bench_lockstep():.1f} x")
+    stats, rtts = bench_realtime(args.seconds)
+    for key in ("late_p50_us", "late_p99_us", "late_max_us"):
+        print(f"sim.rt_tick_{key[:-3]} {int(stats[key])} us")
+    print(f"sim.rt_ticks {int(stats['ticks'])} ticks")
+    print(f"sim.ping_rtt_median_ms {float(np.median(rtts)):.3f} ms")
+    print(f"sim.ping_rtt_max_ms {max(rtts):.3f} ms")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -285,8 +285,13 @@ static void print_stats(const sim_t *s, int lockstep, int64_t start_ns)
    sim_step_poll / run_tick end code (-1 plant gone, -2 error). */
 static int wait_io(sim_t *s, int timeout_ms, int lockstep)
 {
-    struct pollfd p[2] = {{s->step.fd, POLLIN, 0}, {s->port.fd >= 0 ? s->port.fd : s->port.listen_fd, POLLIN, 0}};
-    nfds_t nfds = p[1].fd >= 0 ? 2 : 1;
+    /* A pty master reports POLLHUP at once while no client has the slave open:
+       leave it out then (or poll would spin) and look again every 10 ms. */
+    int link_fd = s->port.kind == SIM_PORT_TCP ? (s->port.fd >= 0 ? s->port.fd : s->port.listen_fd)
+                                               : (sim_port_connected(&s->port) ? s->port.fd : -1);
+    struct pollfd p[2] = {{s->step.fd, POLLIN, 0}, {link_fd, POLLIN, 0}};
+    nfds_t nfds = link_fd >= 0 ? 2 : 1;
+    if (link_fd < 0 && (timeout_ms < 0 || timeout_ms > 10)) timeout_ms = 10;
     if (poll(p, nfds, timeout_ms) < 0 && errno != EINTR) return -2;
     service_link(s);
     if (!lockstep || (p[0].revents & (POLLIN | POLLHUP | POLLERR)) == 0) return 0;
