@@ -20,6 +20,7 @@ PRODUCERS: list[list[str]] = [
     [PY, "-m", "hil.link_bench"],
     [PY, "-m", "host_tools", "bench", "all", "--lines"],
     [PY, "-m", "hil", "bench"],
+    [PY, "-m", "hil.sim_process", "bench"],
 ]
 
 FIGURE = re.compile(r"^([a-z][a-z0-9_]*\.[a-z0-9_.]+) (-?[0-9.]+(?:e[-+]?[0-9]+)?) (\S+)$")
