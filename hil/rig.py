@@ -85,6 +85,7 @@ class _Inbox:
     imu_log: collections.deque[tuple[float, ImuSample]] = field(
         default_factory=lambda: collections.deque(maxlen=TELEMETRY_KEEP))
     acks: dict[int, tuple[float, Ack]] = field(default_factory=dict)
+    ack_log: list[Ack] = field(default_factory=list)         # every ack in arrival order
     pongs: collections.deque[tuple[float, Pong]] = field(default_factory=lambda: collections.deque(maxlen=64))
     config: dict[int, ConfigValue] = field(default_factory=dict)
     rx_errors: collections.Counter[str] = field(default_factory=collections.Counter)
@@ -199,6 +200,7 @@ class Rig:
             box.imu_log.append((now, msg))
         elif isinstance(msg, Ack):
             box.acks[msg.acked_seq] = (now, msg)
+            box.ack_log.append(msg)
             rec = self._batch_by_id.get(msg.batch_id) if msg.acked_type == MsgType.FORCE_BATCH else None
             if rec is not None and rec.seq == msg.acked_seq:
                 rec.ack, rec.ack_wall_s = msg, now
@@ -277,6 +279,17 @@ class Rig:
             self.batches.append(rec)
             self._batch_by_id[batch_id] = rec
         return rec
+
+    def acks_received(self) -> int:
+        with self._cv:
+            return len(self._inbox.ack_log)
+
+    def wait_new_ack(self, count_before: int, timeout_s: float = 2.0) -> Ack:
+        """The first ack that arrived after acks_received() was count_before (for frames whose
+        sequence number the controller cannot trust: it answers those with seq 0)."""
+        log = self._inbox.ack_log
+        return self._wait(lambda: log[count_before] if len(log) > count_before else None,  # type: ignore[return-value]
+                          timeout_s, "an ack")
 
     def wait_ack(self, seq: int, timeout_s: float = 2.0) -> Ack:
         """The acknowledgement of the frame with this sequence number."""

@@ -22,9 +22,9 @@ class CurrentSensors:
     """Five bidirectional Hall sensors (zero at half supply) into the 12-bit ESP32 ADC.
 
     The ADC transfer is the ESP32's well-known shape at 11 dB attenuation:
-    a dead zone near 0 V, a linear middle and a compression towards full
-    scale near 3.3 V, modelled as a smooth double knee
-    V_eff = w_lo*sp((V-v_lo)/w_lo) - w_hi*sp((V-v_hi)/w_hi), counts = full * V_eff / (v_hi - v_lo),
+    a dead zone near 0 V, a linear middle and a compression into saturation
+    (4095) around 3.1 V, modelled as a smooth double knee
+    V_eff = w_lo*sp((V-v_lo)/w_lo) - w_hi*sp((V-v_hi)/w_hi), scaled to full at v_hi + 2 w_hi,
     with per-channel knee positions (seeded), Gaussian noise and quantisation.
     """
 
@@ -46,13 +46,17 @@ class CurrentSensors:
         """Noise-free ADC transfer (float counts) for pin voltages (V).
 
         channel None: volts has the five channels last, shape (5,) or (n, 5);
-        otherwise any shape, through that one channel's curve.
+        otherwise any shape, through that one channel's curve. Full scale is
+        reached two knee widths above the upper knee and held (saturation).
         """
         v = np.asarray(volts, dtype=float)
         v_lo = self._v_lo if channel is None else self._v_lo[channel]
         v_hi = self._v_hi if channel is None else self._v_hi[channel]
-        v_eff = self._w_lo * _softplus((v - v_lo) / self._w_lo) - self._w_hi * _softplus((v - v_hi) / self._w_hi)
-        return np.clip(self._full * v_eff / (v_hi - v_lo), 0.0, self._full)
+        w_lo, w_hi = self._w_lo, self._w_hi
+
+        def v_eff(x: np.ndarray) -> np.ndarray:
+            return w_lo * _softplus((x - v_lo) / w_lo) - w_hi * _softplus((x - v_hi) / w_hi)
+        return np.clip(self._full * v_eff(v) / v_eff(v_hi + 2.0 * w_hi), 0.0, self._full)
 
     def pin_volts(self, current_a: np.ndarray) -> np.ndarray:
         """Hall sensor output (V) for motor currents (A, + = reel in), clipped at its rails."""

@@ -1,13 +1,16 @@
 """Helpers the scenarios share: hold streams, waiting on telemetry, frame motion, plots."""
 from __future__ import annotations
 
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
 from hil.link import Telemetry
 from hil.rig import Rig
 from hil.scenarios._loop import ClosedLoop
+
+if TYPE_CHECKING:
+    from hil.scenarios import Report
 
 MOTOR_NAMES = ("M1", "M2", "M3", "M4", "M5")
 
@@ -69,3 +72,43 @@ def figure(rows: int = 1, cols: int = 1, size: tuple[float, float] = (8.0, 6.0))
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(rows, cols, figsize=size, squeeze=False)
     return plt, fig, axes
+
+
+def fault_case(rep: "Report", rig: Rig, loop: ClosedLoop, fault: str, motor: int, bit_base: int,
+               max_ticks: int, value: float | None = None, max_motion_m: float = 0.02) -> None:
+    """Injects a plant fault while the loop streams, then checks it is detected and latched for
+    that motor (fault bit, state FAULT), that nothing drives afterwards and the frame is held."""
+    from hil.link import State
+    from hil.rig import RigError
+
+    bit = fault_bit(bit_base, motor)
+    at = rig.next_tick()
+    try:
+        rig.inject(fault, motor, value)
+    except RigError as exc:
+        rep.add(f"{fault} on {MOTOR_NAMES[motor]} detected", False, error=str(exc))
+        return
+    detected = None
+    end = at + max_ticks
+    while rig.next_tick() < end and detected is None:
+        loop.step()                                   # the planner keeps streaming, unaware
+        detected = next((t for t in rig.telemetry_since(at) if t.fault_flags & bit), None)
+    if detected is not None:
+        stream(loop, 1.0)                             # batches now refused; check they change nothing
+    rig.wait_ticks(300)
+    after = rig.latest_telemetry()
+    assert after is not None
+    motion_after_fault = max_motion_since(rig, at)
+    motion_after_detect = max_motion_since(rig, detected.tick) if detected is not None else None
+    refused = [r for r in rig.batches if r.start_tick > (detected.tick if detected else end)
+               and r.ack is not None and r.ack.reason != 0]
+    others = after.fault_flags & 0x7FFF & ~bit
+    rep.add(f"{fault} on {MOTOR_NAMES[motor]} detected", detected is not None and after.state == State.FAULT,
+            injected_tick=at, detected_tick=detected.tick if detected else None,
+            detection_ticks=(detected.tick - at) if detected else None, state_after=int(after.state),
+            fault_flags=hex(after.fault_flags), other_fault_bits=hex(others))
+    rep.add("no drive after the fault", detected is not None and all(d == 0 for d in after.duty)
+            and len(refused) > 0, duty_after=str(list(after.duty)), batches_refused_after=len(refused))
+    rep.add("frame held", motion_after_fault is not None and motion_after_fault < max_motion_m,
+            max_motion_after_fault_m=motion_after_fault, max_motion_after_detection_m=motion_after_detect,
+            limit_m=max_motion_m)

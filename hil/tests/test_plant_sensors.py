@@ -20,7 +20,8 @@ def test_adc_has_the_esp32_dead_zone_and_top_compression():
     assert np.all(counts[v < 0.04] < 10.0)
     slope = np.gradient(counts[:, 0], v)
     mid = slope[(v > 1.0) & (v < 2.3)].mean()
-    assert slope[np.argmin(abs(v - 3.25))] < 0.5 * mid
+    assert slope[np.argmin(abs(v - 3.05))] < 0.5 * mid
+    assert np.all(counts[v >= 3.2] == 4095.0), "the ESP32 ADC saturates below 3.3 V"
     ideal = 4095.0 * v / 3.3
     assert np.max(np.abs(counts[:, 0] - ideal)) > 100.0
 
@@ -30,7 +31,7 @@ def test_zero_current_reads_near_half_scale_and_noise_has_its_rms():
     # with Gaussian noise of the configured rms: the firmware's filter has something to do.
     pl = Plant(params(seed=1, adc_noise_counts=4.0))
     samples = np.array([pl.current_sensors.read(np.zeros(5)) for _ in range(2000)], dtype=float)
-    assert np.all(np.abs(samples.mean(axis=0) - 2048.0) < 200.0)
+    assert np.all(np.abs(samples.mean(axis=0) - 2048.0) < 250.0)
     assert np.all(np.abs(samples.std(axis=0) - 4.0) < 0.5)
 
 
@@ -41,7 +42,8 @@ def test_positive_current_reads_above_zero_point():
     zero = pl.current_sensors.read(np.zeros(5)).astype(float)
     plus = pl.current_sensors.read(np.full(5, 10.0)).astype(float)
     per_amp = (plus - zero) / 10.0
-    expected = 4095.0 * 0.040 / (3.05 - 0.10)
+    sec = pl.params.plant
+    expected = 4095.0 * 0.040 / (sec.adc_knee_high_v - sec.adc_knee_low_v)   # the linear middle's slope
     assert np.all(np.abs(per_amp / expected - 1.0) < 0.1)
 
 

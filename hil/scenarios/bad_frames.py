@@ -1,0 +1,116 @@
+"""Corrupted and malicious frames: each is rejected with its reason, counted, and nothing is applied.
+
+While the planner streams hold batches (controller RUNNING), sends one bad frame
+of each kind: bit errors (CRC), broken COBS, an over-long frame, a wrong MAC, no
+MAC, a replay, NaN and out-of-range forces, a bad period, a start tick in the
+past, a wrong version, an unknown type, a length field that lies, and garbage
+followed by a good frame (resynchronisation). Each must be answered with its
+reason code, and no bad batch may ever become active (telemetry batch id) while
+the good stream goes on without underruns.
+"""
+from __future__ import annotations
+
+import math
+import struct
+import zlib
+
+import numpy as np
+from cobs import cobs
+
+from hil.link import Ack, Auth, Encoder, ForceBatch, MsgType, Reason, State
+from hil.link.codec import FLAG_MAC, VERSION, _HEADER
+from hil.rig import Rig, RigError
+from hil.scenarios import Options, Report
+from hil.scenarios._common import start_holding, stream
+
+BAD_ID = 900_000          # bad batches carry ids from here, so telemetry would show one applied
+
+
+def _raw(rig: Rig, payload: bytes, msg_type: int = MsgType.FORCE_BATCH, version: int = VERSION,
+         length: int | None = None, auth: Auth | None = None, flip: int | None = None) -> bytes:
+    """A frame built by hand (the codec refuses to build bad ones): header, payload, tag, CRC, COBS."""
+    seq = rig._encoder.next_seq
+    rig._encoder.next_seq += 1
+    key = auth if auth is not None else rig._auth
+    body = _HEADER.pack(version, msg_type, FLAG_MAC, seq, len(payload) if length is None else length) + payload
+    raw = bytearray(body + key.tag(body))
+    raw += struct.pack("<I", zlib.crc32(raw))
+    if flip is not None:
+        raw[flip] ^= 0x10                                  # one bit error after the CRC was computed
+    return cobs.encode(bytes(raw)) + b"\x00"
+
+
+def _batch_payload(batch_id: int, start_tick: int, forces: np.ndarray, period: int = 10, n: int | None = None) -> bytes:
+    f = np.asarray(forces, dtype="<f4")
+    return struct.pack("<IIHH", batch_id, start_tick, period, f.shape[0] if n is None else n) + f.tobytes()
+
+
+def run(opts: Options) -> Report:
+    rep = Report("bad_frames")
+    with opts.open_rig() as rig:
+        loop = start_holding(rig, seconds=0.5)
+        good = rig.batches[-1]
+        hold = np.tile(np.asarray(rig.latest_telemetry().target_force_n, dtype=np.float32), (100, 1))  # type: ignore[union-attr]
+        start = rig.next_tick() + 20
+        ok_payload = _batch_payload(BAD_ID, start, hold)
+        nan = hold.copy()
+        nan[3, 2] = math.nan
+        over = hold.copy()
+        over[7, 0] = 5000.0
+        valid = Encoder(rig._auth, first_seq=0)            # the seq is replaced per frame below
+        accepted_wire = None
+        for r in rig.batches:
+            if r.ack is not None and r.ack.reason == Reason.OK:
+                accepted_wire = r
+        kinds: list[tuple[str, bytes, Reason]] = []
+        kinds.append(("bit error (CRC)", _raw(rig, ok_payload, flip=12), Reason.BAD_CRC))
+        kinds.append(("broken COBS", b"\x05\x01\x02\x00", Reason.BAD_COBS))
+        kinds.append(("over-long frame", b"\x01" * 3000 + b"\x00", Reason.TOO_LONG))
+        kinds.append(("wrong MAC", _raw(rig, _batch_payload(BAD_ID + 1, start, hold),
+                                        auth=Auth(b"not the key" * 2, rig._auth.session)), Reason.BAD_MAC))
+        valid.auth = None
+        valid.next_seq = rig._encoder.next_seq
+        rig._encoder.next_seq += 1
+        kinds.append(("no MAC", valid.encode(ForceBatch(BAD_ID + 2, start, hold)), Reason.MAC_REQUIRED))
+        kinds.append(("NaN force", _raw(rig, _batch_payload(BAD_ID + 3, start, nan)), Reason.NON_FINITE))
+        kinds.append(("force out of range", _raw(rig, _batch_payload(BAD_ID + 4, start, over)), Reason.OUT_OF_RANGE))
+        kinds.append(("bad period", _raw(rig, _batch_payload(BAD_ID + 5, start, hold, period=20)), Reason.BAD_PERIOD))
+        kinds.append(("start tick in the past", _raw(rig, _batch_payload(BAD_ID + 6, 1, hold)),
+                      Reason.START_TICK_PAST))
+        kinds.append(("wrong version", _raw(rig, _batch_payload(BAD_ID + 7, start, hold), version=VERSION + 1),
+                      Reason.BAD_VERSION))
+        kinds.append(("unknown type", _raw(rig, b"\x00" * 4, msg_type=0x7E), Reason.UNKNOWN_TYPE))
+        kinds.append(("length field lies", _raw(rig, _batch_payload(BAD_ID + 8, start, hold[:50], n=100)),
+                      Reason.BAD_LENGTH))
+        replay_seq = accepted_wire.seq if accepted_wire is not None else 0
+        kinds.append(("replayed frame", Encoder(rig._auth, first_seq=replay_seq).encode(
+            ForceBatch(BAD_ID + 9, start, hold)), Reason.STALE_SEQUENCE))
+        rejected = 0
+        for name, wire, want in kinds:
+            n_before = rig.acks_received()
+            rig.send_raw(wire)
+            try:
+                ack: Ack | None = rig.wait_new_ack(n_before)
+            except RigError:
+                ack = None
+            rejected += ack is not None
+            stream(loop, 0.1)
+            rep.add(name, ack is not None and ack.reason == want, expected=want.name,
+                    got=ack.reason.name if ack is not None else None)
+        # Garbage without a delimiter, then a good batch: the decoder resynchronises and takes it.
+        rig.send_raw(bytes(range(1, 200)))
+        stream(loop, 0.3)
+        after_garbage = [r for r in rig.batches if r.ack is not None][-1]
+        stream(loop, 0.5)
+        tel = rig.telemetry_since(good.start_tick)
+        applied_bad = sorted({t.batch_id for t in tel if t.batch_id >= BAD_ID})
+        states = {t.state for t in tel}
+        rep.add("resynchronises after garbage", after_garbage.ack is not None
+                and after_garbage.ack.reason == Reason.OK, ack=after_garbage.ack.reason.name
+                if after_garbage.ack else None)
+        rep.add("nothing bad applied, good stream unbroken",
+                not applied_bad and states == {State.RUNNING} and tel[-1].underruns == tel[0].underruns,
+                bad_batches_applied=str(applied_bad), states=str(sorted(int(s) for s in states)),
+                underruns=tel[-1].underruns - tel[0].underruns, rejections_counted=rejected,
+                bad_frames_sent=len(kinds))
+    return rep

@@ -1,0 +1,23 @@
+"""Over-current: a winding shorts while the frame is held; detected, latched, no drive, frame held.
+
+The virtual rig divides motor M1's armature resistance by 20 (`short_winding`);
+on the bench a person shorts it through a power resistor (docs/scenarios.md).
+The planner keeps streaming. Checks the OVERCURRENT bit of that motor and state
+FAULT, duty 0 everywhere and batches refused afterwards, frame moves < 0.02 m.
+"""
+from __future__ import annotations
+
+from hil.link import FaultBit
+from hil.scenarios import Options, Report
+from hil.scenarios._common import fault_case, start_holding
+
+MOTOR = 0
+
+
+def run(opts: Options) -> Report:
+    rep = Report("overcurrent")
+    with opts.open_rig() as rig:
+        loop = start_holding(rig, seconds=1.0)
+        fault_case(rep, rig, loop, "short_winding", int(opts.extra.get("motor", MOTOR)),
+                   FaultBit.OVERCURRENT_BASE, max_ticks=100, value=opts.extra.get("factor"))
+    return rep
