@@ -369,3 +369,33 @@ def test_link_silence_ends_in_safe_hold_within_the_link_timeout(sim_and_peer: tu
     assert stopped and stopped[0] <= fed_at + timeout_ticks + 1 and stopped[0] < start + 99, (stopped[:1], fed_at)
     assert all(o.duty.max() == 0 for o in outputs if o.tick >= stopped[0])
     assert outputs[-1].fault_flags & (1 << 15)
+
+
+def test_adc_table_from_storage_is_used_and_a_corrupt_one_refused(tmp_path: Path,
+                                                                  key_file: tuple[Path, bytes]) -> None:
+    # Invariant: --storage stands in for NVS: a valid adc_lut image is what converts the raw readings (a
+    # table reading 40 mV high shows as +1 A at mid-scale), and a corrupt image stops the program with
+    # its reason instead of being applied.
+    from hil.plant.adc_calibration import KNOT_STEP, KNOTS, table_image
+    knots = np.arange(KNOTS) * KNOT_STEP / 4095 * 3.3 + 0.040
+    image = tmp_path / "nvs.bin"
+    image.write_bytes(table_image(np.minimum(knots, 6.5)))
+    with SimProcess(mode="lockstep", extra_args=["--key-file", str(key_file[0]), "--storage", str(image)]) as sim:
+        sim.step([2048] * 5, LEVEL)
+        peer = Peer(sim.link_address, key_file[1])
+        try:
+            for _ in range(120):  # fill the 100-sample filters
+                sim.step([2048] * 5, LEVEL)
+            got: list[Message] = []
+            time.sleep(0.05)
+            peer.drain(got)
+        finally:
+            peer.close()
+    tel = [m for m in got if isinstance(m, Telemetry)]
+    assert np.allclose(tel[-1].current_a, 1.0, atol=0.05), tel[-1].current_a
+    corrupt = bytearray(image.read_bytes())
+    corrupt[20] ^= 0xFF
+    image.write_bytes(bytes(corrupt))
+    proc = subprocess.run([str(build_program()), "--step", str(tmp_path / "none.sock"), "--unauthenticated",
+                           "--storage", str(image)], capture_output=True, text=True, timeout=10)
+    assert proc.returncode == 2 and "ADC table" in proc.stderr and "rejected" in proc.stderr
