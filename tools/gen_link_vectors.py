@@ -210,11 +210,12 @@ def streams() -> list[tuple[str, str, list[Reason], bytes]]:
     ]
 
 
-def result_of(item: codec.Frame | LinkError) -> Reason:
+def result_of(item: codec.Frame | LinkError, max_force_n: float = MAX_FORCE_N) -> Reason:
+    """A frame's result as the vectors list it: its rejection, or its payload parse result."""
     if isinstance(item, LinkError):
         return item.reason
     try:
-        item.message(MAX_FORCE_N)
+        item.message(max_force_n)
     except LinkError as e:
         return e.reason
     return Reason.OK
