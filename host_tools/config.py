@@ -111,6 +111,10 @@ class PlannerConfig:
     rotation_tolerance_deg: float
     stop_speed_m_s: float
     payout_speed_m_s: float
+    feedback_force_n_per_m: float
+    feedback_moment_nm_per_rad: float
+    feedback_max_force_n: float
+    feedback_max_moment_nm: float
     process_accel_sigma_m_s2: float
 
 
@@ -342,6 +346,10 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
         s.integer("lead_ticks", minimum=0), s.number("position_tolerance_m", positive=True),
         s.number("rotation_tolerance_deg", positive=True), s.number("stop_speed_m_s", positive=True),
         s.number("payout_speed_m_s", positive=True),
+        s.number("feedback_force_n_per_m", non_negative=True),
+        s.number("feedback_moment_nm_per_rad", non_negative=True),
+        s.number("feedback_max_force_n", non_negative=True),
+        s.number("feedback_max_moment_nm", non_negative=True),
         s.number("process_accel_sigma_m_s2", positive=True))
     s.done()
     if planner.replan_hz > control.rate_hz:

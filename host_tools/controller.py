@@ -8,10 +8,12 @@ winch reels in while its pull exceeds the tension); a wire that lengthens
 needs pay-out commands (negative set-points) because the winch self-locks, and
 the share of its 10 ms points carrying pay-out sets its pay-out rate.
 
-Feedback: every batch is re-planned from the current estimate (pose and
-velocity, extrapolated to the tick where the batch takes effect), and each
-wire's pay-out count comes from the planned length minus the length at that
-estimate, so a wire that paid out too little gets more pulses next batch.
+Feedback: every batch is re-planned from the current estimate (its pose,
+extrapolated to the tick where the batch takes effect) to the goal, carrying
+the previous plan's velocity so a frame that lags is driven on rather than
+re-started from rest. Each wire's pay-out count is its planned length minus its
+length at the estimate; the pulses of each re-plan window are run back to back
+because a geared winch needs a sustained reverse drive to spin up.
 """
 from __future__ import annotations
 
@@ -29,6 +31,8 @@ from .trajectory import Trajectory, plan_trajectory, rest_state
 
 F64 = NDArray[np.float64]
 
+MAX_OWED_M = 0.002
+
 
 @dataclass(frozen=True)
 class Batch:
@@ -38,20 +42,27 @@ class Batch:
     mode: str                        # "move" or "hold"
     tensions: F64                    # (n_points, 5) planned tensions, N
     poses: F64                       # (n_points, 3) planned poses
+    velocities: F64                  # (n_points, 3) planned velocities
     payout_points: NDArray[np.int64]  # (5,) how many points of each wire carry pay-out
     message: str = ""
 
 
-def payout_pulses(lengths: F64, start_length: F64, step_m: float) -> NDArray[np.bool_]:
-    """Pulse-density pay-out: which points of each wire carry a pay-out command.
+def payout_pulses(lengths: F64, start_length: F64, step_m: float, window: int) -> NDArray[np.bool_]:
+    """Which points of each wire carry a pay-out command: (n, 5) bool.
 
     lengths: (n + 1, 5) planned wire lengths at the batch points and one beyond;
-    start_length: (5,) length at the estimate. Point k pays out when the pulses
-    so far (each worth step_m) fall short of the lengthening needed by point k + 1.
+    start_length: (5,) lengths at the estimate; step_m: wire paid out per pay-out
+    point (the planner's pay-out speed times 10 ms). The pulses due by the end of
+    each window of `window` points (lengthening needed / step_m, rounded) are put
+    at the start of that window, back to back.
     """
+    n = lengths.shape[0] - 1
     need = np.maximum.accumulate(np.maximum(lengths[1:] - start_length[None, :], 0.0), axis=0)
-    count = np.floor(need / step_m + 0.5)          # pulses due by the end of each point
-    return np.diff(np.vstack([np.zeros((1, lengths.shape[1])), count]), axis=0) > 0
+    due = np.floor(need / step_m + 0.5)                       # pulses due by the end of each point
+    ends = np.minimum(np.arange(window, n + window, window), n) - 1
+    per_window = np.diff(np.vstack([np.zeros((1, lengths.shape[1])), due[ends]]), axis=0)
+    pos = np.arange(n) % window                               # position inside its window
+    return pos[:, None] < np.repeat(per_window, window, axis=0)[:n]
 
 
 class MotionController:
@@ -67,6 +78,7 @@ class MotionController:
         self.goal: F64 | None = None
         self.holding = True
         self._next_tick: int | None = None
+        self._target_length: F64 | None = None   # (5,) m, pay-out reference of the move
         self.last_batch: Batch | None = None
 
     # -- goals -------------------------------------------------------------------------------
@@ -78,6 +90,7 @@ class MotionController:
         start = np.vstack([estimate.pose, estimate.velocity, np.zeros(3)])
         move = plan_move(self.rig, start, x, y, rotation)
         self.move, self.goal, self.holding, self._next_tick = move, move.goal, False, None
+        self._target_length = None
         return move
 
     def at_goal(self, estimate: PoseEstimate) -> bool:
@@ -98,6 +111,7 @@ class MotionController:
         start_tick = now_tick + rig.planner.lead_ticks
         lead_s = (start_tick - estimate.tick) * rig.control.dt_s
         p0 = estimate.pose + estimate.velocity * lead_s
+        v0 = self._planned_velocity(start_tick, estimate.velocity)
         if self.goal is not None and not self.holding and self.at_goal(estimate):
             self.holding = True
         elif self.goal is not None and self.holding and not self._within(estimate, 2.0):
@@ -105,7 +119,7 @@ class MotionController:
         if self.goal is None or self.holding:
             batch = self._hold(start_tick, estimate.pose, "at goal" if self.goal is not None else "no goal")
         else:
-            batch = self._move(start_tick, p0, estimate.velocity)
+            batch = self._move(start_tick, p0, v0)
         self.last_batch = batch
         return batch
 
@@ -124,12 +138,40 @@ class MotionController:
                                       f"{'none' if np.isnan(rot[0]) else f'{np.degrees(rot[0]):+.2f} deg'}")
         t = np.repeat(sol.tensions, n, axis=0)
         return Batch(start_tick, t.astype(np.float32), "hold", t, np.repeat(pose[None], n, axis=0),
-                     np.zeros(5, dtype=np.int64), why)
+                     np.zeros((n, 3)), np.zeros(5, dtype=np.int64), why)
+
+    def _feedback_accel(self, pose: F64) -> F64:
+        """Pose feedback as an acceleration (3,): a proportional pull back onto the checked path.
+
+        The error is from the estimate to the nearest point of the move's reference path (so
+        re-planning from the estimate cannot reset it); it corrects what the feedforward model
+        gets wrong, such as a COM offset's moment. Saturated by the [planner] limits.
+        """
+        if self.move is None:
+            return np.zeros(3)
+        pl, ref = self.rig.planner, self.move.samples.poses
+        k = int(np.argmin(np.sum((ref[:, :2] - pose[None, :2]) ** 2, axis=1)))
+        err = ref[k] - pose
+        force = pl.feedback_force_n_per_m * err[:2]
+        norm = float(np.hypot(*force))
+        if norm > pl.feedback_max_force_n:
+            force *= pl.feedback_max_force_n / norm
+        moment = float(np.clip(pl.feedback_moment_nm_per_rad * err[2], -pl.feedback_max_moment_nm,
+                               pl.feedback_max_moment_nm))
+        return np.array([force[0] / self.rig.frame.mass_kg, force[1] / self.rig.frame.mass_kg,
+                         moment / self.rig.frame.inertia_zz_kg_m2])
+
+    def _planned_velocity(self, start_tick: int, measured: F64) -> F64:
+        """The last move batch's planned velocity at start_tick, else the measured one."""
+        b = self.last_batch
+        if b is None or b.mode != "move" or not 0 <= start_tick - b.start_tick < len(b.velocities):
+            return measured
+        return b.velocities[start_tick - b.start_tick].copy()
 
     def _replan(self, p0: F64, v0: F64) -> Trajectory:
         """Quintic from the estimated state to rest at the goal. It starts at zero acceleration
-        (a tension step of m * a, a few newtons, is harmless) and at the estimated velocity
-        clipped into the limits, so estimate noise cannot make the limits unreachable."""
+        (a tension step of m * a, a few newtons, is harmless) and at the given velocity
+        clipped into the limits, so noise cannot make the limits unreachable."""
         assert self.goal is not None
         pl = self.rig.planner
         a_max = np.array([pl.max_accel_m_s2, pl.max_accel_m_s2, pl.max_angular_accel_rad_s2])
@@ -147,8 +189,12 @@ class MotionController:
         # of the tolerance: the rotation never leaves the band the tool holder absorbs.
         tol = rig.frame.rotation_tolerance_rad
         np.clip(smp.poses[:, 2], -tol, tol, out=smp.poses[:, 2])
-        sol = solve_points(rig, smp.poses[:n], smp.accels[:n])
+        fb = self._feedback_accel(p0)
+        sol = solve_points(rig, smp.poses[:n], smp.accels[:n] + fb)
         message = ""
+        if not np.all(sol.feasible) and np.any(fb != 0.0):
+            sol = solve_points(rig, smp.poses[:n], smp.accels[:n])   # feedforward alone
+            message = "feedback dropped (infeasible with it)"
         if not np.all(sol.feasible):
             # Off the checked path: move the failing points to their nearest feasible rotation.
             bad = ~sol.feasible
@@ -166,9 +212,19 @@ class MotionController:
                 raise InfeasibleMoveError(f"re-plan from {describe_pose(p0)}: {int((~sol.feasible).sum())}"
                                           " points stay infeasible after the rotation adjustment")
         lengths = wire_lengths(rig, smp.poses)
-        pulses = payout_pulses(lengths, wire_lengths(rig, p0), rig.planner.payout_speed_m_s * dt)
+        measured = wire_lengths(rig, p0)
+        # Integral action: each wire's target length advances by the planned lengthening of
+        # every executed window; pay-out that fell short (winch spin-up, drag) is owed next time.
+        if self._target_length is None:
+            self._target_length = measured.copy()
+        w = min(self.replan_ticks, n)
+        lengthening = lengths[w] > lengths[0]        # only a wire the plan lets out may owe pay-out
+        owed = np.where(lengthening, np.clip(self._target_length - measured, 0.0, MAX_OWED_M), 0.0)
+        pulses = payout_pulses(lengths + owed[None, :] - lengths[0][None, :] + measured[None, :],
+                               measured, rig.planner.payout_speed_m_s * dt, self.replan_ticks)
+        self._target_length = measured + owed + (lengths[w] - lengths[0])
         setpoints = np.where(pulses, -sol.tensions, sol.tensions).astype(np.float32)
-        return Batch(start_tick, setpoints, "move", sol.tensions, smp.poses[:n],
+        return Batch(start_tick, setpoints, "move", sol.tensions, smp.poses[:n], smp.velocities[:n],
                      pulses.sum(axis=0).astype(np.int64), message)
 
     @property

@@ -49,15 +49,18 @@ def rotation_candidates(rig: RigConfig, n: int = ROTATION_CANDIDATES) -> F64:
 
 
 def best_rotation(rig: RigConfig, xy: ArrayLike, accels: ArrayLike | None = None,
-                  near: ArrayLike | None = None) -> tuple[F64, F64]:
+                  near: ArrayLike | None = None, limit_rad: float | None = None) -> tuple[F64, F64]:
     """Per point (N, 2): the rotation inside the tolerance with the lowest peak tension.
 
     With `near` (N,) it instead picks the feasible rotation closest to near[i]
-    (used to bend a rotation profile as little as possible). Returns
-    (rotations (N,), peak tensions (N,)); NaN / inf where no rotation is feasible.
+    (used to bend a rotation profile as little as possible). limit_rad narrows the
+    band. Returns (rotations (N,), peak tensions (N,)); NaN / inf where no rotation
+    is feasible.
     """
     pts = np.atleast_2d(np.asarray(xy, dtype=np.float64))
     rots = rotation_candidates(rig)
+    if limit_rad is not None:
+        rots = rots[np.abs(rots) <= limit_rad + 1e-12]
     n, k = pts.shape[0], rots.size
     poses = np.column_stack([np.repeat(pts, k, axis=0), np.tile(rots, n)])
     acc = None if accels is None else np.repeat(np.atleast_2d(accels), k, axis=0)
@@ -88,7 +91,12 @@ def goal_rotation(rig: RigConfig, x: float, y: float, rotation: float | None = N
                                       f" wrench-feasible workspace: no tensions in [{lo:.0f}, {hi:.0f}] N"
                                       " hold the frame there at that rotation")
         return float(rotation)
-    rot, _ = best_rotation(rig, [[x, y]])
+    # Prefer a rotation that leaves the stop tolerance inside the band, so a frame that
+    # stops within tolerance of the goal rotation is still inside what the tool absorbs.
+    inner = rig.frame.rotation_tolerance_rad - np.radians(rig.planner.rotation_tolerance_deg)
+    rot, _ = best_rotation(rig, [[x, y]], limit_rad=max(inner, 0.0))
+    if np.isnan(rot[0]):
+        rot, _ = best_rotation(rig, [[x, y]])
     if np.isnan(rot[0]):
         raise InfeasibleMoveError(f"goal ({x:.3f} m, {y:.3f} m) is outside the wrench-feasible"
                                   f" workspace: at no rotation within +-{rig.frame.rotation_tolerance_deg}"
