@@ -87,12 +87,22 @@ def batch_forces(n: int) -> np.ndarray:
     return f.astype(np.float32).reshape(n, 5)
 
 
+def dense_forces(n: int) -> np.ndarray:
+    """Set-points with no zero byte on the wire, so COBS runs fill whole 254-byte blocks (code 0xFF)."""
+    f = (600.0 + 2300.0 * ((np.arange(n * 5) * 0.6180339887) % 1.0)).astype(np.float32)
+    for i in range(f.size):
+        while b"\x00" in f[i:i + 1].tobytes():
+            f[i] = np.nextafter(f[i], np.float32(3000.0))
+    return f.reshape(n, 5)
+
+
 def valid_messages() -> list[tuple[str, Message, bool]]:
     """(name, message, tagged): every message type, a full batch, a short one, both tag states."""
     return [
         ("force_batch_full", ForceBatch(0x01020304, 123456, batch_forces(100)), True),
         ("force_batch_one_point", ForceBatch(7, 0, batch_forces(1)), True),
         ("force_batch_untagged", ForceBatch(8, 100, batch_forces(3)), False),
+        ("force_batch_dense", ForceBatch(0x11223344, 0x55667788, dense_forces(100)), True),
         ("ack_ok", Ack(MsgType.FORCE_BATCH, Reason.OK, 41, 0x01020304), False),
         ("ack_reject", Ack(MsgType.FORCE_BATCH, Reason.START_TICK_PAST, 42, 9), True),
         ("telemetry", Telemetry(1000, 10_000_123_456, (10.25, -3.5, 0.0, 38.96875, 7.0), (254, 12, 0, 150, 3),
@@ -206,6 +216,7 @@ def streams() -> list[tuple[str, str, list[Reason], bytes]]:
         ("resync_after_noise", "auth", [R.BAD_CRC, R.OK], b"\x0e" + bytes(range(0xa0, 0xad)) + b"\x00" + good),
         ("resync_after_lost_byte", "auth", [R.BAD_CRC, R.OK], good[:5] + good[6:] + enc(11, ping)),
         ("resync_midframe_start", "auth", [R.BAD_COBS, R.OK], good[len(good) // 2:] + enc(11, ping)),
+        ("resync_after_too_long", "auth", [R.TOO_LONG, R.OK], b"\x01" * 3000 + b"\x00" + good),
         ("idle_delimiters", "auth", [R.OK, R.OK], b"\x00\x00" + good + b"\x00\x00\x00" + enc(11, ping)),
     ]
 
