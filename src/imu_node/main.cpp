@@ -5,7 +5,10 @@
 // a sample is sent every 1/rate_hz s. Settings (provisioning console, docs/bench.md):
 // host, port (default 5001), node (0..254), kind (wire | tilt), rate_hz (1..100).
 // IMU samples are not commands, so they carry no MAC; the link key is not needed here.
+// Mounting: console commands `mount1 DEG` and `mount2 DEG` (the wire or frame held at two
+// known angles) compute the sensor->body rotation with wire_angle_calibrate and store it in NVS.
 #include <Arduino.h>
+#include <Preferences.h>
 #include <WiFi.h>
 #include <Wire.h>
 #include <esp_timer.h>
@@ -65,6 +68,69 @@ static bool mpu_init()
            && mpu_write(MPU_ACCEL_CONFIG, 0x00);  // +-2 g
 }
 
+// Mean of one second of readings, g (sensor frame).
+static bool average_g(float a[3])
+{
+    imu_sampler_t tmp;
+    if (!imu_sampler_init(&tmp, 0, LINK_IMU_KIND_WIRE_DIRECTION, 100)) return false;
+    for (unsigned k = 0; k < 100; k++) {
+        uint8_t b[6];
+        if (!mpu_read(MPU_ACCEL_XOUT_H, b, sizeof b)) return false;
+        const int16_t raw[3] = {(int16_t)(b[0] << 8 | b[1]), (int16_t)(b[2] << 8 | b[3]),
+                                (int16_t)(b[4] << 8 | b[5])};
+        imu_sampler_push(&tmp, raw);
+        delay(10);
+    }
+    imu_sampler_accel_g(&tmp, a);
+    return true;
+}
+
+static bool mounting_command(Stream &io, const String &line)
+{
+    static float a1[3], th1;
+    static bool have1 = false;
+    const bool first = line.startsWith("mount1 "), second = line.startsWith("mount2 ");
+    if (!first && !second) return false;
+    const float th = line.substring(7).toFloat() * 0.017453293f;
+    float a[3];
+    if (!average_g(a)) {
+        io.println("mount: error: MPU-6050 read failed");
+        return true;
+    }
+    if (first) {
+        memcpy(a1, a, sizeof a1);
+        th1 = th;
+        have1 = true;
+        io.println("mount: first position taken; move to the second and `mount2 DEG`");
+        return true;
+    }
+    wire_angle_t wa;
+    wire_angle_init(&wa);
+    wire_angle_status_t st = have1 ? wire_angle_calibrate(&wa, a1, th1, a, th) : WIRE_ANGLE_ERR_CALIBRATION;
+    if (st != WIRE_ANGLE_OK) {
+        io.printf("mount: error: calibration rejected (wire_angle status %d); nothing stored\n", (int)st);
+        return true;
+    }
+    Preferences p;
+    p.begin("wallbot", false);
+    const bool ok = p.putBytes("mount", wa.r, sizeof wa.r) == sizeof wa.r;
+    p.end();
+    io.println(ok ? "mount: ok: rotation stored" : "mount: error: NVS write failed");
+    return true;
+}
+
+// The stored mounting rotation, if any, replaces the identity.
+static void load_mounting()
+{
+    float r[3][3];
+    Preferences p;
+    p.begin("wallbot", true);
+    const bool ok = p.getBytesLength("mount") == sizeof r && p.getBytes("mount", r, sizeof r) == sizeof r;
+    p.end();
+    if (ok) memcpy(g_imu.wa.r, r, sizeof r);
+    Serial.println(ok ? "mounting rotation loaded" : "no mounting rotation stored: identity");
+}
+
 static void keep_connected()
 {
     static uint32_t last_try = 0;
@@ -77,10 +143,12 @@ static void keep_connected()
 void setup()
 {
     Serial.begin(115200);
+    Wire.begin(PIN_SDA, PIN_SCL, 400000);
+    bool mpu_ok = mpu_init();  // before the console, which the mounting commands need; retried below
     provision::load(g_secrets);
     if (g_secrets.ssid.length() == 0 || provision::get("host", "").length() == 0 ||
         provision::requested(Serial, PIN_CONSOLE_BUTTON, 3000)) {
-        provision::console(Serial, nullptr, "imu_node");
+        provision::console(Serial, mounting_command, "imu_node");
         provision::load(g_secrets);
     }
     memset(g_secrets.key, 0, sizeof g_secrets.key);
@@ -89,10 +157,9 @@ void setup()
     const uint8_t node = (uint8_t)provision::get_long("node", 0, 0, 254);
     const uint8_t kind = provision::get("kind", "wire") == "tilt" ? LINK_IMU_KIND_TILT : LINK_IMU_KIND_WIRE_DIRECTION;
     if (!imu_sampler_init(&g_imu, node, kind, FILTER_WINDOW)) Serial.println("imu_sampler_init failed");
+    load_mounting();
     link_tx_init(&g_tx, nullptr, 1u);
-
-    Wire.begin(PIN_SDA, PIN_SCL, 400000);
-    while (!mpu_init()) delay(1000);
+    while (!mpu_ok && !(mpu_ok = mpu_init())) delay(1000);
     WiFi.mode(WIFI_STA);
     WiFi.setSleep(false);
     WiFi.setAutoReconnect(true);
