@@ -350,7 +350,12 @@ class Rig:
         def got() -> Telemetry | None:
             tl = self._inbox.telemetry
             return tl[-1][1] if tl and tl[-1][1].tick >= want else None
-        return self._wait(got, timeout_s, f"telemetry of tick {want}")  # type: ignore[return-value]
+        try:
+            return self._wait(got, timeout_s, f"telemetry of tick {want}")  # type: ignore[return-value]
+        except RigError as exc:
+            last = self.latest_telemetry()
+            raise RigError(f"{exc} (newest telemetry: tick {last.tick if last else None}; link errors:"
+                           f" {self.rx_errors()})") from None
 
     def wait_ticks(self, n: int) -> Telemetry:
         return self.wait_until_tick(self.next_tick() + n)

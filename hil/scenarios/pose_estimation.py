@@ -1,0 +1,90 @@
+"""Pose estimation at 10 points: the planner's estimate from the IMUs against the frame's true pose.
+
+The IMUs are calibrated once at the surveyed start pose (the mounting error shows
+as an angle offset); then the frame is rigged at each of 10 points spread over
+the inner workspace (virtual rig: a fresh rig, same seed, so the same IMUs) and
+the least-squares estimate from 1 s of IMU samples is compared with the truth.
+Pass: every point within 0.1 m and 7.5 deg, mean position error < 0.03 m.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hil.rig import RigError
+from hil.scenarios import Options, Report
+from hil.scenarios._common import figure
+from hil.scenarios._loop import PoseSource, grid_points
+from hil.plant import load_plant_params
+from host_tools.config import load_rig_config
+from host_tools.planner import best_rotation
+
+POS_LIMIT_M = 0.1
+ROT_LIMIT_DEG = 7.5
+MEAN_LIMIT_M = 0.03
+
+
+def estimate_at(src: PoseSource, rounds: int) -> np.ndarray:
+    """Least-squares pose from `rounds` IMU rounds averaged (angles averaged, then one fix)."""
+    data = src.collect(rounds)
+    angles = np.nanmean(np.array([a for a, _ in data]), axis=0)
+    rotation = float(np.nanmean([r for _, r in data]))
+    from host_tools.estimation import least_squares_pose
+    return least_squares_pose(src.cfg, angles - src.cal.wire_offset_rad,
+                              rotation - src.cal.rotation_offset_rad).pose
+
+
+def run(opts: Options) -> Report:
+    rep = Report("pose_estimation")
+    cfg = load_rig_config(opts.rig_config)
+    section = load_plant_params(opts.rig_config).plant
+    surveyed = np.array([section.start_m[0], section.start_m[1], math.radians(section.start_rotation_deg)])
+    n = 4 if opts.quick else 10
+    rounds = 5 if opts.quick else 10
+    with opts.open_rig() as rig:
+        src = PoseSource(rig, cfg)
+        cal = src.calibrate(surveyed, rounds)
+    pts = grid_points(cfg, n)
+    rots, _ = best_rotation(cfg, pts)
+    errors, truths, ests = [], [], []
+    for (x, y), rot in zip(pts, rots):
+        with opts.open_rig(start_pose=(float(x), float(y), float(rot))) as rig:
+            src = PoseSource(rig, cfg, cal)
+            est = estimate_at(src, rounds)
+            try:
+                truth = rig.truth().pose
+            except RigError as exc:
+                rep.add(f"({x:.2f}, {y:.2f})", False, error=str(exc))
+                continue
+        pos_err = float(np.hypot(*(est[:2] - truth[:2])))
+        rot_err = math.degrees(abs(est[2] - truth[2]))
+        errors.append(pos_err)
+        truths.append(truth)
+        ests.append(est)
+        rep.add(f"({x:.2f}, {y:.2f})", pos_err <= POS_LIMIT_M and rot_err <= ROT_LIMIT_DEG,
+                true_x_m=truth[0], true_y_m=truth[1], true_rot_deg=math.degrees(truth[2]),
+                est_x_m=est[0], est_y_m=est[1], est_rot_deg=math.degrees(est[2]),
+                position_error_m=pos_err, rotation_error_deg=rot_err)
+    mean = float(np.mean(errors)) if errors else float("nan")
+    rep.add("mean position error", bool(errors) and mean < MEAN_LIMIT_M, mean_error_m=mean,
+            max_error_m=max(errors) if errors else None, limit_m=MEAN_LIMIT_M, points=len(errors),
+            calibration_offsets_deg=str(np.round(np.degrees(cal.wire_offset_rad), 3).tolist()))
+    if truths:
+        plt, fig, ax = figure(1, 1, (6.0, 6.0))
+        t, e = np.array(truths), np.array(ests)
+        a = ax[0, 0]
+        a.plot(t[:, 0], t[:, 1], "o", label="true")
+        a.plot(e[:, 0], e[:, 1], "x", label="estimated")
+        for ti, ei in zip(t, e):
+            a.annotate(f"{1000 * np.hypot(*(ei[:2] - ti[:2])):.0f} mm", ti[:2], fontsize=7)
+        a.set_aspect("equal")
+        a.set_xlabel("x, m")
+        a.set_ylabel("y, m")
+        a.set_title(f"pose estimation: mean error {1000 * mean:.1f} mm")
+        a.legend()
+        path = opts.plot_path("pose_estimation")
+        fig.savefig(path)
+        plt.close(fig)
+        rep.plots.append(path)
+    return rep

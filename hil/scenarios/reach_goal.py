@@ -1,0 +1,84 @@
+"""Reach goal: 12 moves between 4 points (every ordered pair once), each ending within 0.1 m and 7.5 deg.
+
+The planner is in the loop: IMU samples -> pose estimate -> MotionController ->
+force batches, re-planned at the rig's rate. The IMUs are calibrated at the
+surveyed start pose; the frame first moves to the first point (not counted).
+Each move ends when the controller holds at its goal (plus 2 s) or times out;
+the error is the frame's true pose against the goal (rotation against the
+planner's goal rotation). Pass: 12 of 12 within 0.1 m and 7.5 deg, median
+final position error < 0.02 m. Quick (pytest): 2 moves on a smaller square.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hil.scenarios import Options, Report
+from hil.scenarios._common import figure
+from hil.scenarios._loop import EULER_K4, ClosedLoop, Leg, run_sequence, square_points, truth_path
+from hil.plant import load_plant_params
+
+POS_LIMIT_M = 0.1
+ROT_LIMIT_DEG = 7.5
+MEDIAN_LIMIT_M = 0.02
+
+
+def surveyed_start(opts: Options) -> np.ndarray:
+    sec = load_plant_params(opts.rig_config).plant
+    return np.array([sec.start_m[0], sec.start_m[1], math.radians(sec.start_rotation_deg)])
+
+
+def drive(opts: Options, quick_order: tuple[int, ...]) -> tuple[list[Leg], np.ndarray, object]:
+    """Opens the rig, calibrates, runs the sequence; returns the legs, the points and the rig."""
+    rig = opts.open_rig(telemetry_every=10)
+    loop = ClosedLoop(rig)
+    loop.start(known_pose=surveyed_start(opts))
+    share = (0.06, 0.04) if opts.quick else (0.15, 0.1)
+    pts = square_points(loop.cfg, *share)
+    legs = run_sequence(rig, loop, pts, quick_order if opts.quick else EULER_K4)
+    return legs, pts, rig
+
+
+def plot_legs(opts: Options, name: str, rig: object, legs: list[Leg], pts: np.ndarray, title: str) -> None:
+    plt, fig, ax = figure(1, 1, (7.0, 6.0))
+    a = ax[0, 0]
+    for leg in legs:
+        p = truth_path(rig, leg.start_tick, leg.end_tick)  # type: ignore[arg-type]
+        if len(p):
+            a.plot(p[:, 0], p[:, 1], lw=1)
+        a.plot([leg.start[0], leg.goal[0]], [leg.start[1], leg.goal[1]], "k:", lw=0.5)
+    a.plot(pts[:, 0], pts[:, 1], "ks", mfc="none", ms=10, label="goals")
+    a.set_aspect("equal")
+    a.set_xlabel("x, m")
+    a.set_ylabel("y, m")
+    a.set_title(title)
+    a.legend()
+    path = opts.plot_path(name)
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def run(opts: Options) -> Report:
+    rep = Report("reach_goal")
+    legs, pts, rig = drive(opts, (0, 1, 0))
+    try:
+        errors = []
+        for i, leg in enumerate(legs):
+            truth = truth_path(rig, leg.end_tick - 1, leg.end_tick)  # type: ignore[arg-type]
+            final = truth[-1] if len(truth) else leg.result.final_estimate
+            pos_err = float(np.hypot(*(final[:2] - leg.goal[:2])))
+            rot_err = math.degrees(abs(final[2] - leg.goal[2]))
+            errors.append(pos_err)
+            rep.add(f"move {i + 1}: ({leg.start[0]:.2f}, {leg.start[1]:.2f}) -> ({leg.goal[0]:.2f}, {leg.goal[1]:.2f})",
+                    pos_err <= POS_LIMIT_M and rot_err <= ROT_LIMIT_DEG, position_error_m=pos_err,
+                    rotation_error_deg=rot_err, arrived=leg.result.reached, seconds=leg.result.ticks / 100.0,
+                    distance_m=float(np.hypot(*(leg.goal[:2] - leg.start[:2]))))
+        med = float(np.median(errors)) if errors else float("nan")
+        rep.add("median final error", bool(errors) and med < MEDIAN_LIMIT_M, median_error_m=med,
+                max_error_m=max(errors) if errors else None, limit_m=MEDIAN_LIMIT_M, moves=len(errors))
+        plot_legs(opts, "reach_goal", rig, legs, pts, f"reach goal: median final error {1000 * med:.1f} mm")
+        rep.plots.append(opts.plot_path("reach_goal"))
+    finally:
+        rig.close()  # type: ignore[attr-defined]
+    return rep

@@ -1,0 +1,62 @@
+"""Wire break mid-move: a wire snaps while the planner drives a move; detected, frame held.
+
+The planner drives the frame towards a goal; after 3 s the virtual rig breaks
+wire M2 (top centre; on the bench: a person releases its shackle, docs/scenarios.md).
+The planner keeps streaming, unaware. Checks the SLACK_WIRE bit of that motor and
+state FAULT (the brakes hold the other four wires), no drive afterwards, and
+that the frame moves < 0.02 m from the break on.
+
+Set-up: the slack threshold (`Param.SLACK_CURRENT_A`) must lie between the
+winch's no-load current (a free-running drum still draws its friction current,
+2-4 A here) and the current of the lowest allowed tension (stall + min / K_tau,
+8.5 A on the full-scale rig); the firmware's default (the 2 A stall current)
+sits below the no-load current and cannot trip. The scenario sets the midpoint.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from hil.link import FaultBit, Param
+from hil.scenarios import Options, Report
+from hil.scenarios._common import MOTOR_NAMES, fault_case, figure, stream
+from hil.scenarios._loop import ClosedLoop, square_points
+from hil.scenarios.reach_goal import surveyed_start
+
+MOTOR = 1
+
+
+def run(opts: Options) -> Report:
+    rep = Report("wire_break")
+    motor = int(opts.extra.get("motor", MOTOR))
+    with opts.open_rig() as rig:
+        loop = ClosedLoop(rig)
+        w = loop.cfg.winch
+        no_load_a = 2.0 * w.stall_current_a
+        min_load_a = w.stall_current_a + loop.cfg.tension.min_n / w.k_tau_n_per_a
+        slack_a = rig.config_set(Param.SLACK_CURRENT_A, 0.5 * (no_load_a + min_load_a))
+        loop.start(known_pose=surveyed_start(opts))
+        goal = square_points(loop.cfg, 0.15, 0.1)[2]
+        loop.controller.set_goal(loop.estimate(), float(goal[0]), float(goal[1]))
+        stream(loop, 3.0)
+        t0 = rig.next_tick()
+        fault_case(rep, rig, loop, "wire_break", motor, FaultBit.SLACK_WIRE_BASE, max_ticks=600)
+        rep.cases[0].metrics["slack_current_a"] = slack_a
+        if rig.virtual is not None:
+            tr = rig.virtual.trace.arrays()
+            sel = tr["tick"] >= t0 - 300
+            plt, fig, ax = figure(2, 1, (8.0, 6.0))
+            ticks = (tr["tick"][sel] - t0) / 100.0
+            p = tr["pose"][sel]
+            ax[0, 0].plot(ticks, 1000 * np.linalg.norm(p[:, :2] - p[np.argmax(ticks >= 0), :2], axis=1))
+            ax[0, 0].set_ylabel("frame moved from break, mm")
+            for m in range(5):
+                ax[1, 0].plot(ticks, tr["tension"][sel, m], label=MOTOR_NAMES[m])
+            ax[1, 0].set_ylabel("true tension, N")
+            ax[1, 0].set_xlabel("s from the break")
+            ax[1, 0].legend(ncol=5, fontsize=8)
+            path = opts.plot_path("wire_break")
+            fig.tight_layout()
+            fig.savefig(path)
+            plt.close(fig)
+            rep.plots.append(path)
+    return rep
