@@ -290,16 +290,29 @@ def test_imu_role_emits_samples_at_the_configured_rate(key_file: tuple[Path, byt
     assert np.allclose(last.v, steady[0].v, atol=1e-3)
 
 
+def plant_step(sim: SimProcess, adc: object) -> Outputs:
+    """One plant step in either mode: lock-step answers this record; in real time the next OUTP
+    record (one per tick, read in order) is taken while the sim ticks on its own clock."""
+    if sim.mode == "lockstep":
+        return sim.step(adc, LEVEL)  # type: ignore[arg-type]
+    sim.send_step(adc, LEVEL)  # type: ignore[arg-type]
+    return sim.recv_outputs()
+
+
+@pytest.mark.parametrize("sim_and_peer",
+                         [("lockstep", "pty"), pytest.param(("realtime", "pty"), marks=pytest.mark.slow)],
+                         indirect=True, ids=["lockstep", "realtime"])
 def test_ten_batches_apply_at_their_ticks_then_safe_hold(sim_and_peer: tuple[SimProcess, Peer]) -> None:
     # Invariant (issue bar): ten streamed batches each apply from exactly their stated tick, point i at
     # start + i (telemetry shows batch id, index and the set-point of that point), back to back with zero
     # underruns; when streaming stops (heartbeats go on) the controller holds the last point for the
     # documented HOLD_TIMEOUT_MS (read over the link), then enters safe-hold: no drive, flagged UNDERRUN.
+    # The same in real time (100 Hz on the sim's clock, ~12 s), where the harness streams as on the bench.
     sim, peer = sim_and_peer
     peer.send(ConfigGet(Param.HOLD_TIMEOUT_MS))
     hold_ticks = round(peer.wait_for(ConfigValue).value / 10)
     assert hold_ticks > 0
-    out = sim.step([2048] * 5, LEVEL)
+    out = plant_step(sim, [2048] * 5)
     first = out.tick + 30
     n_batches, lead = 10, 50  # each batch sent half a batch before it starts, as the planner streams
     starts = [first + 100 * k for k in range(n_batches)]
@@ -321,7 +334,7 @@ def test_ten_batches_apply_at_their_ticks_then_safe_hold(sim_and_peer: tuple[Sim
             ack = peer.wait_for(Ack, keep=telemetry)
             assert (ack.reason, ack.batch_id) == (Reason.OK, sent + 1)
             sent += 1
-        out = sim.step(resistive_adc(out), LEVEL)
+        out = plant_step(sim, resistive_adc(out))
         outputs.append(out)
         peer.drain(telemetry)
     time.sleep(0.1)
