@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 from hil.link.codec import (
-    Ack, Auth, Decoder, Encoder, ForceBatch, Frame, LinkError, MsgType, Ping, Pong, Reason,
+    Ack, Auth, Decoder, Encoder, ForceBatch, Frame, LinkError, Ping, Pong, Reason,
 )
 from hil.link.transport import CanTransport, Transport, TcpTransport, _StreamTransport, open_transport
 
