@@ -17,8 +17,8 @@ from typing import Iterator
 import numpy as np
 import pytest
 
-from hil.link import (Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, ImuSample, LinkError, Message,
-                      Param, Ping, Pong, Reason, SafeHold, State, Telemetry, open_transport)
+from hil.link import (Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, ImuSample,
+                      LinkError, Message, Param, Ping, Pong, Reason, SafeHold, State, Telemetry, open_transport)
 from hil.link.transport import Transport
 from hil.sim_process import (OUTP, STEP, Outputs, SimError, SimProcess, build_program, decode_outp, encode_step,
                              resistive_adc)
