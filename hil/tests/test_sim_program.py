@@ -6,7 +6,6 @@ The plant here is hil.sim_process.resistive_adc, the simplest one the current lo
 """
 from __future__ import annotations
 
-import os
 import secrets
 import subprocess
 import threading
