@@ -1,13 +1,153 @@
-"""python -m hil: the HIL harness command line (list, run, demo, bench)."""
+"""python -m hil: the HIL harness command line.
+
+    python -m hil list
+    python -m hil run SCENARIO --rig ADDRESS [--rig-config FILE] [--report FILE.json] [--seed N] [--quick]
+    python -m hil demo [--rig-config FILE] [--seed N] [--plot FILE.png]
+    python -m hil bench            # prints `rig.lockstep_realtime_factor X ratio`
+
+ADDRESS: sim (lock-step virtual rig), sim:realtime, serial:PORT_OR_URL, tcp:HOST:PORT,
+can:INTERFACE:CHANNEL. `run` exits 0 only when the scenario passed.
+"""
+from __future__ import annotations
+
+import argparse
+import math
 import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hil.scenarios import NAMES, Options, describe, scenario
+from hil.virtual_rig import DEFAULT_RIG
+
+TOP = Path(__file__).resolve().parent.parent
 
 
-def main() -> int:
-    print("hil: the virtual rig and scenarios have not landed yet (issue: virtual rig, HIL harness"
-          " and scenarios). `make demo` will start the virtual rig in lock-step, move the"
-          " full-scale frame between two points with the planner in the loop, print the final"
-          " error and timing, and write the trajectory plot.", file=sys.stderr)
-    return 2
+def _cmd_list(_: argparse.Namespace) -> int:
+    for name in NAMES:
+        print(f"{name:18s} {describe(name)}")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    report_path = Path(args.report) if args.report else None
+    out_dir = report_path.parent if report_path else TOP / "build" / "hil"
+    opts = Options(address=args.rig, rig_config=Path(args.rig_config), seed=args.seed, quick=args.quick,
+                   out_dir=out_dir)
+    t0 = time.monotonic()
+    try:
+        rep = scenario(args.scenario)(opts)
+    except KeyError as exc:
+        print(f"hil: {exc.args[0]}", file=sys.stderr)
+        return 2
+    for case in rep.cases:
+        print(f"{'PASS' if case.passed else 'FAIL'}  {case.name}  "
+              + " ".join(f"{k}={_fmt(v)}" for k, v in case.metrics.items()))
+    print(f"{rep.scenario}: {'PASSED' if rep.passed else 'FAILED'} "
+          f"({sum(c.passed for c in rep.cases)}/{len(rep.cases)} cases, {time.monotonic() - t0:.1f} s)")
+    if report_path:
+        rep.write(report_path)
+        print(f"report: {report_path}")
+    for p in rep.plots:
+        print(f"plot: {p}")
+    return 0 if rep.passed else 1
+
+
+def _fmt(v: object) -> str:
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    """Lock-step virtual rig, full-scale frame, the planner in the loop, one move between two points."""
+    from hil.rig import Rig
+    from hil.scenarios._common import figure
+    from hil.scenarios._loop import ClosedLoop, square_points, truth_path
+    from hil.scenarios.reach_goal import surveyed_start
+
+    opts = Options(rig_config=Path(args.rig_config), seed=args.seed)
+    t0 = time.monotonic()
+    with Rig("sim", rig_config=opts.rig_config, seed=args.seed, telemetry_every=10) as rig:
+        loop = ClosedLoop(rig)
+        loop.start(known_pose=surveyed_start(opts))
+        a, b = square_points(loop.cfg, 0.1, 0.07)[[0, 2]]
+        print(f"demo: {loop.cfg.name} frame, virtual rig (lock-step, seed {args.seed});"
+              f" moving ({a[0]:.3f}, {a[1]:.3f}) -> ({b[0]:.3f}, {b[1]:.3f}) m", flush=True)
+        first = loop.move_to(float(a[0]), float(a[1]), timeout_s=240.0)
+        start_tick = rig.next_tick()
+        res = loop.move_to(float(b[0]), float(b[1]), timeout_s=240.0)
+        path = truth_path(rig, 0, rig.next_tick())
+        truth = rig.truth().pose
+        wall = time.monotonic() - t0
+        sim_s = rig.next_tick() / 100.0
+    err = float(np.hypot(*(truth[:2] - res.goal[:2])))
+    rot_err = math.degrees(abs(truth[2] - res.goal[2]))
+    print(f"demo: first leg {'arrived' if first.reached else 'did NOT arrive'}; "
+          f"move {'arrived' if res.reached else 'did NOT arrive'} in {res.ticks / 100:.1f} s of controller time")
+    print(f"demo: final error {1000 * err:.1f} mm, rotation error {rot_err:.2f} deg"
+          f" (goal {res.goal[0]:.3f}, {res.goal[1]:.3f} m, {math.degrees(res.goal[2]):.2f} deg)")
+    print(f"demo: {sim_s:.1f} s simulated in {wall:.1f} s wall ({sim_s / wall:.1f}x real time),"
+          f" {loop.batches_sent} batches")
+    plt, fig, ax = figure(1, 1, (7.0, 6.0))
+    ax0 = ax[0, 0]
+    ax0.plot(path[:, 0], path[:, 1], lw=1, label="true path")
+    sel = (np.arange(len(path)) >= start_tick) if len(path) else slice(None)
+    ax0.plot(path[sel, 0], path[sel, 1], lw=2, label="measured move")
+    ax0.plot([a[0], b[0]], [a[1], b[1]], "k:", label="straight line")
+    ax0.plot(*a, "go", label="start point")
+    ax0.plot(*b, "rs", mfc="none", ms=10, label="goal")
+    ax0.set_aspect("equal")
+    ax0.set_xlabel("x, m")
+    ax0.set_ylabel("y, m")
+    ax0.set_title(f"demo: final error {1000 * err:.1f} mm")
+    ax0.legend()
+    out = Path(args.plot)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)
+    plt.close(fig)
+    print(f"demo: plot {out}")
+    ok = res.reached and err <= 0.1 and rot_err <= 7.5
+    if not ok:
+        print("demo: the move did not end within 0.1 m and 7.5 deg of its goal", file=sys.stderr)
+    return 0 if ok else 1
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    """Lock-step speed of the whole virtual rig (plant + sim + link, every telemetry frame read)."""
+    from hil.rig import Rig
+
+    with Rig("sim", rig_config=Path(args.rig_config), seed=args.seed) as rig:
+        from hil.scenarios._common import start_holding
+        loop = start_holding(rig, seconds=0.5)
+        ticks = int(args.seconds * 100)
+        t0 = time.perf_counter()
+        end = rig.next_tick() + ticks
+        while rig.next_tick() < end:
+            loop.step()                                   # hold batches at 10 Hz, as a scenario does
+        wall = time.perf_counter() - t0
+    print(f"rig.lockstep_realtime_factor {ticks / 100.0 / wall:.1f} ratio")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m hil", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("list", help="the scenarios")
+    run = sub.add_parser("run", help="run one scenario")
+    run.add_argument("scenario", help=", ".join(NAMES))
+    run.add_argument("--rig", required=True, help="sim | sim:realtime | serial:PORT | tcp:HOST:PORT | can:IF:CH")
+    run.add_argument("--report", help="write the JSON report here (the PNG goes beside it)")
+    run.add_argument("--quick", action="store_true", help="the short version pytest runs")
+    for p in (run, sub.add_parser("demo", help="move the full-scale frame between two points"),
+              sub.add_parser("bench", help="print rig.lockstep_realtime_factor")):
+        p.add_argument("--rig-config", default=str(DEFAULT_RIG), help="rig TOML (default: full scale)")
+        p.add_argument("--seed", type=int, default=1, help="plant seed (mismatch and noise)")
+    demo = sub.choices["demo"]  # type: ignore[attr-defined]
+    demo.add_argument("--plot", default=str(TOP / "build" / "demo_trajectory.png"))
+    bench = sub.choices["bench"]  # type: ignore[attr-defined]
+    bench.add_argument("--seconds", type=float, default=30.0, help="controller seconds to run")
+    args = ap.parse_args(argv)
+    return {"list": _cmd_list, "run": _cmd_run, "demo": _cmd_demo, "bench": _cmd_bench}[args.cmd](args)
 
 
 if __name__ == "__main__":
