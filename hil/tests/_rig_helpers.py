@@ -1,0 +1,49 @@
+"""Helpers shared by the rig and scenario tests (not a test module)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from hil.scenarios import Options, Report
+
+TOP = Path(__file__).resolve().parents[2]
+FULL = TOP / "host_tools" / "rigs" / "full_scale.toml"
+
+
+def check_report_shape(rep: Report) -> None:
+    """The JSON report contract: scenario, passed, cases with name/passed/metrics."""
+    d = rep.as_dict()
+    assert set(d) == {"scenario", "passed", "cases"}
+    assert d["cases"], "a scenario must report at least one case"
+    for c in d["cases"]:
+        assert set(c) == {"name", "passed", "metrics"}
+        assert isinstance(c["passed"], bool) and isinstance(c["metrics"], dict)
+    assert d["passed"] == all(c["passed"] for c in d["cases"])
+
+
+def other_rig(tmp_path: Path) -> Path:
+    """A rig file unlike the two that ship: a 4.2 x 3.6 m wall, the centre anchor raised 0.5 m
+    and moved off-centre, a 45 kg frame."""
+    text = FULL.read_text()
+    swaps = [
+        ('name = "full-scale"', 'name = "generated-other"'),
+        ("mass_kg = 59.49", "mass_kg = 45.0"),
+        ("inertia_zz_kg_m2 = 6.167", "inertia_zz_kg_m2 = 4.8"),
+        ("width_m = 3.35", "width_m = 4.2"),
+        ("height_m = 4.0", "height_m = 3.6"),
+        ("anchor_m = [0.0, 4.0, 0.0]", "anchor_m = [0.0, 3.6, 0.0]"),
+        ("anchor_m = [1.675, 4.0, 0.0]", "anchor_m = [2.3, 4.1, 0.0]"),
+        ("anchor_m = [3.35, 4.0, 0.0]", "anchor_m = [4.2, 3.6, 0.0]"),
+        ("anchor_m = [3.35, 0.0, 0.0]", "anchor_m = [4.2, 0.0, 0.0]"),
+        ("start_m = [1.675, 2.2]", "start_m = [2.1, 2.0]"),
+        ("start_rotation_deg = 0.0", "start_rotation_deg = 5.75"),   # the planner's choice there
+    ]
+    for old, new in swaps:
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    path = tmp_path / "other_rig.toml"
+    path.write_text(text)
+    return path
+
+
+def quick(address: str, tmp_path: Path, rig_config: Path = FULL, seed: int = 1) -> Options:
+    return Options(address=address, rig_config=rig_config, seed=seed, quick=True, out_dir=tmp_path)

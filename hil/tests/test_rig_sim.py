@@ -1,0 +1,116 @@
+"""The Rig against the virtual rig: the real link, lock-step determinism, real time, faults."""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from hil.link import Param, Reason, State
+from hil.rig import Rig, RigError
+from hil.virtual_rig import VirtualRig, VirtualRigError
+
+pytestmark = pytest.mark.sim
+
+
+def _hold(rig: Rig) -> np.ndarray:
+    return np.tile(rig.truth().tension_n.astype(np.float32), (100, 1))
+
+
+def test_batch_is_applied_from_its_start_tick_over_the_real_link():
+    # Invariant: a batch sent through the Rig is acknowledged OK and the firmware's telemetry shows
+    # it active from exactly its start tick, its set-points as target forces.
+    with Rig("sim") as rig:
+        forces = _hold(rig)
+        start = rig.next_tick() + 7
+        rec = rig.submit_batch(start, forces)
+        assert rec.ack is not None and rec.ack.reason == Reason.OK
+        rig.wait_until_tick(start + 3)
+        tel = {t.tick: t for t in rig.telemetry_since(start - 2)}
+        assert tel[start - 1].batch_id != rec.batch_id
+        assert tel[start].batch_id == rec.batch_id and tel[start].batch_index == 0
+        assert tel[start].state == State.RUNNING
+        np.testing.assert_allclose(tel[start + 1].target_force_n, forces[1], rtol=1e-6)
+        assert rec.applied_tick == start
+
+
+def test_bad_batch_is_rejected_with_its_reason_and_changes_nothing():
+    # Invariant: the controller validates before use: an out-of-range force is refused with its
+    # reason and the controller stays idle.
+    with Rig("sim") as rig:
+        forces = _hold(rig)
+        forces[5, 2] = 2999.0
+        ok = rig.submit_batch(rig.next_tick() + 50, forces)
+        assert ok.ack.reason == Reason.OK
+        with pytest.raises(Exception):
+            rig.send_batch(rig.next_tick() + 60, np.full((100, 5), 4000.0, np.float32))  # codec refuses
+        past = rig.submit_batch(1, _hold(rig))
+        assert past.ack.reason == Reason.START_TICK_PAST
+        rig.wait_ticks(20)
+        assert rig.latest_telemetry().state == State.IDLE
+
+
+def test_lockstep_is_reproducible_from_the_seed():
+    # Invariant: lock-step runs are deterministic for a seed (same truth trace) and differ across seeds.
+    def run(seed: int) -> np.ndarray:
+        with Rig("sim", seed=seed) as rig:
+            rig.submit_batch(rig.next_tick() + 5, _hold(rig) * 1.1)
+            rig.wait_ticks(150)
+            return rig.virtual.trace.arrays()["pose"]
+    a, b, c = run(3), run(3), run(4)
+    assert a.shape == b.shape
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a[: len(c)], c[: len(a)])
+
+
+def test_realtime_mode_ticks_with_the_clock():
+    # Invariant: sim:realtime follows the wall clock (100 Hz), and the firmware timestamps give a
+    # 10 ms tick period; the harness reports jitter from them.
+    with Rig("sim:realtime") as rig:
+        t0, k0 = time.monotonic(), rig.next_tick()
+        rig.wait_until_tick(k0 + 100, timeout_s=5.0)
+        wall = time.monotonic() - t0
+        tm = rig.timing(since_tick=k0)
+    assert 0.8 < wall < 1.6
+    assert abs(tm.tick_period_ms - 10.0) < 0.5
+    assert tm.tick_jitter_max_ms >= 0.0 and math.isfinite(tm.tick_jitter_p99_ms)
+
+
+def test_ping_answers_with_the_controller_session():
+    # Invariant: the heartbeat round trip carries the device's tick and the session the MAC uses.
+    with Rig("sim") as rig:
+        pong = rig.ping()
+        assert pong.session == rig._auth.session
+        assert pong.device_tick == rig.next_tick()
+
+
+def test_config_round_trip_and_refusal_while_driving():
+    # Invariant: configuration is read back as set, and refused (with its reason) while driving.
+    with Rig("sim") as rig:
+        assert rig.config_set(Param.HOLD_TIMEOUT_MS, 300.0) == pytest.approx(300.0)
+        rig.wait_ticks(2)                       # the core applies a new configuration at its next tick
+        assert rig.config_get(Param.HOLD_TIMEOUT_MS) == pytest.approx(300.0)
+        rig.submit_batch(rig.next_tick() + 2, _hold(rig))
+        rig.wait_ticks(5)
+        with pytest.raises(RigError, match="BUFFER_BUSY"):
+            rig.config_set(Param.HOLD_TIMEOUT_MS, 400.0)
+
+
+def test_unknown_fault_or_motor_is_refused():
+    # Invariant: fault injection takes only the faults and motors it knows, and changes nothing else.
+    with VirtualRig() as vr:
+        with pytest.raises(VirtualRigError, match="unknown fault"):
+            vr.inject("meteor", 0)
+        with pytest.raises(VirtualRigError, match="motor must be 0..4"):
+            vr.inject("wire_break", 5)
+        assert not any(vr.plant._broken)
+
+
+def test_adc_table_reaches_the_firmware():
+    # Invariant: the calibration table of the virtual loop-back sweep is what the firmware uses:
+    # with zero current the firmware reads ~0 A (the ideal line would read ~2 A off).
+    with Rig("sim") as rig:
+        rig.wait_ticks(120)                     # the 1 s moving average fills
+        cur = np.array(rig.latest_telemetry().current_a)
+    assert np.all(np.abs(cur) < 0.8), cur
