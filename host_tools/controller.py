@@ -27,7 +27,7 @@ from .estimation import PoseEstimate
 from .kinematics import wire_lengths
 from .planner import (InfeasibleMoveError, Move, Samples, best_rotation, describe_pose, plan_move,
                       sample_motion, solve_points)
-from .trajectory import Trajectory, plan_trajectory, rest_state
+from .trajectory import Trajectory, TrajectoryError, plan_trajectory, rest_state
 
 F64 = NDArray[np.float64]
 
@@ -43,6 +43,8 @@ class Batch:
     tensions: F64                    # (n_points, 5) planned tensions, N
     poses: F64                       # (n_points, 3) planned poses
     velocities: F64                  # (n_points, 3) planned velocities
+    accels: F64                      # (n_points, 3) planned accelerations
+    duration_s: float                # planned time to the goal from start_tick (0 when holding)
     payout_points: NDArray[np.int64]  # (5,) how many points of each wire carry pay-out
     message: str = ""
 
@@ -111,7 +113,7 @@ class MotionController:
         start_tick = now_tick + rig.planner.lead_ticks
         lead_s = (start_tick - estimate.tick) * rig.control.dt_s
         p0 = estimate.pose + estimate.velocity * lead_s
-        v0 = self._planned_velocity(start_tick, estimate.velocity)
+        v0, a0 = self._planned_state(start_tick, estimate.velocity)
         if self.goal is not None and not self.holding and self.at_goal(estimate):
             self.holding = True
         elif self.goal is not None and self.holding and not self._within(estimate, 2.0):
@@ -119,7 +121,7 @@ class MotionController:
         if self.goal is None or self.holding:
             batch = self._hold(start_tick, estimate.pose, "at goal" if self.goal is not None else "no goal")
         else:
-            batch = self._move(start_tick, p0, v0)
+            batch = self._move(start_tick, p0, v0, a0)
         self.last_batch = batch
         return batch
 
@@ -138,7 +140,7 @@ class MotionController:
                                       f"{'none' if np.isnan(rot[0]) else f'{np.degrees(rot[0]):+.2f} deg'}")
         t = np.repeat(sol.tensions, n, axis=0)
         return Batch(start_tick, t.astype(np.float32), "hold", t, np.repeat(pose[None], n, axis=0),
-                     np.zeros((n, 3)), np.zeros(5, dtype=np.int64), why)
+                     np.zeros((n, 3)), np.zeros((n, 3)), 0.0, np.zeros(5, dtype=np.int64), why)
 
     def _feedback_accel(self, pose: F64) -> F64:
         """Pose feedback as an acceleration (3,): a proportional pull back onto the checked path.
@@ -161,27 +163,35 @@ class MotionController:
         return np.array([force[0] / self.rig.frame.mass_kg, force[1] / self.rig.frame.mass_kg,
                          moment / self.rig.frame.inertia_zz_kg_m2])
 
-    def _planned_velocity(self, start_tick: int, measured: F64) -> F64:
-        """The last move batch's planned velocity at start_tick, else the measured one."""
+    def _planned_state(self, start_tick: int, measured_velocity: F64) -> tuple[F64, F64]:
+        """Velocity and acceleration of the last move batch's plan at start_tick (so a re-plan
+        continues the profile instead of restarting it from rest), else (measured, 0)."""
         b = self.last_batch
         if b is None or b.mode != "move" or not 0 <= start_tick - b.start_tick < len(b.velocities):
-            return measured
-        return b.velocities[start_tick - b.start_tick].copy()
+            return measured_velocity, np.zeros(3)
+        k = start_tick - b.start_tick
+        return b.velocities[k].copy(), b.accels[k].copy()
 
-    def _replan(self, p0: F64, v0: F64) -> Trajectory:
-        """Quintic from the estimated state to rest at the goal. It starts at zero acceleration
-        (a tension step of m * a, a few newtons, is harmless) and at the given velocity
-        clipped into the limits, so noise cannot make the limits unreachable."""
+    def _replan(self, start_tick: int, p0: F64, v0: F64, a0: F64) -> Trajectory:
+        """Quintic from the estimated pose, with the plan's velocity and acceleration, to rest at
+        the goal. The velocity is clipped into the limits; if the carried state makes the limits
+        unreachable the acceleration restarts at zero (a tension step of m * a, a few newtons)."""
         assert self.goal is not None
         pl = self.rig.planner
         a_max = np.array([pl.max_accel_m_s2, pl.max_accel_m_s2, pl.max_angular_accel_rad_s2])
         v_max = np.array([pl.max_speed_m_s, pl.max_speed_m_s, pl.max_angular_speed_rad_s])
         v = np.clip(v0, -0.98 * v_max, 0.98 * v_max)
-        return plan_trajectory(np.vstack([p0, v, np.zeros(3)]), rest_state(self.goal), a_max, v_max)
+        a = np.clip(a0, -0.98 * a_max, 0.98 * a_max)
+        b = self.last_batch
+        hint = None if b is None or b.mode != "move" else b.duration_s - (start_tick - b.start_tick) * self.rig.control.dt_s
+        try:
+            return plan_trajectory(np.vstack([p0, v, a]), rest_state(self.goal), a_max, v_max, hint_s=hint)
+        except TrajectoryError:
+            return plan_trajectory(np.vstack([p0, v, np.zeros(3)]), rest_state(self.goal), a_max, v_max)
 
-    def _move(self, start_tick: int, p0: F64, v0: F64) -> Batch:
+    def _move(self, start_tick: int, p0: F64, v0: F64, a0: F64) -> Batch:
         rig, n, dt = self.rig, self.rig.control.batch_points, self.rig.control.dt_s
-        traj = self._replan(p0, v0)
+        traj = self._replan(start_tick, p0, v0, a0)
         t = np.arange(n + 1) * dt
         profile = self.move.profile if self.move is not None else None
         smp = sample_motion(traj, t, profile, dt)
@@ -225,7 +235,7 @@ class MotionController:
         self._target_length = measured + owed + (lengths[w] - lengths[0])
         setpoints = np.where(pulses, -sol.tensions, sol.tensions).astype(np.float32)
         return Batch(start_tick, setpoints, "move", sol.tensions, smp.poses[:n], smp.velocities[:n],
-                     pulses.sum(axis=0).astype(np.int64), message)
+                     smp.accels[:n], traj.duration_s, pulses.sum(axis=0).astype(np.int64), message)
 
     @property
     def samples(self) -> Samples | None:

@@ -56,41 +56,37 @@ def _eval(coef: F64, t: F64, order: int) -> F64:
 
 
 _GRID = np.linspace(0.0, 1.0, 65)
-_VANDER = _GRID[:, None] ** np.arange(5)       # (65, 5): tau^0..tau^4
-_K = np.arange(6, dtype=np.float64)
+_POW = np.arange(6)
+_VANDER = _GRID[:, None] ** _POW               # (65, 6): tau^0..tau^5
+_DERIV = np.diag(np.arange(1.0, 6.0), 1)       # coefficients (rows) of d/dtau
+# tau-coefficients of the normalised quintic q(tau) = p(T tau), linear in
+# u = (x_s, x_e, T v_s, T v_e, T^2 a_s, T^2 a_e): q = _BASIS @ u.
+_BASIS = np.column_stack([quintic_coefficients(*np.split(np.eye(6)[k].reshape(6, 1)[[0, 2, 4, 1, 3, 5]], 2), 1.0)[0]
+                          for k in range(6)])
 
 
-def _tau_derivative(q: F64) -> F64:
-    """Derivative in tau of polynomials q (rows), padded back to q's width."""
-    d = q[:, 1:] * np.arange(1, q.shape[1])
-    return np.concatenate([d, np.zeros((q.shape[0], 1))], axis=1)
+def _ratio_tau(q: F64, duration: float, a_max: F64, v_max: F64) -> float:
+    """Largest of peak |vel| / v_max and peak |acc| / a_max over [0, T] for tau-coefficients
+    q (6, n_axes) of p(T tau).
 
-
-def _peaks(coef: F64, duration: float) -> tuple[F64, F64]:
-    """Max over [0, T] of |velocity| and |acceleration| per axis: ((n_axes,), (n_axes,)).
-
-    In normalised time tau = t / T both are quartics or lower. The largest sample
-    on a 65-point grid is refined by Newton steps on the next derivative to the
-    critical point itself, so the peaks are exact, not sampled.
+    The largest sample of each on a 65-point grid is refined by Newton steps on the
+    next derivative to the critical point itself, so the peaks are exact, not sampled.
     """
-    n = coef.shape[0]
-    q = coef * duration ** _K                         # p(T tau) coefficients in tau
-    dq = _tau_derivative(q)[:, :5]                     # T * velocity
-    f = np.concatenate([dq, _tau_derivative(dq)])      # rows: T*vel (n), T^2*acc (n)
-    f1 = _tau_derivative(f)
-    f2 = _tau_derivative(f1)
-    vals = np.abs(_VANDER @ f.T)                       # (65, 2n)
+    dq = _DERIV @ q
+    f = np.concatenate([dq / (duration * v_max), (_DERIV @ dq) / (duration ** 2 * a_max)], axis=1)
+    f1 = _DERIV @ f
+    f2 = _DERIV @ f1
+    vals = np.abs(_VANDER @ f)                         # (65, 2 n_axes)
     k = np.argmax(vals, axis=0)
-    best = vals[k, np.arange(2 * n)]
     tau = _GRID[k]
     for _ in range(3):
-        pw = tau[:, None] ** np.arange(5)
-        den = np.sum(f2 * pw, axis=1)
+        pw = tau[:, None] ** _POW
+        den = np.einsum("ij,ji->i", pw, f2)
         safe = np.abs(den) > 1e-300
-        tau = np.clip(tau - np.where(safe, np.sum(f1 * pw, axis=1) / np.where(safe, den, 1.0), 0.0),
-                      0.0, 1.0)
-    best = np.maximum(best, np.abs(np.sum(f * tau[:, None] ** np.arange(5), axis=1)))
-    return best[:n] / duration, best[n:] / duration ** 2
+        step = np.where(safe, np.einsum("ij,ji->i", pw, f1) / np.where(safe, den, 1.0), 0.0)
+        tau = np.clip(tau - step, 0.0, 1.0)
+    refined = np.abs(np.einsum("ij,ji->i", tau[:, None] ** _POW, f))
+    return float(max(vals.max(), refined.max()))
 
 
 @dataclass(frozen=True)
@@ -114,22 +110,21 @@ class Trajectory:
         return (t, *self.evaluate(t))
 
     def peak_ratio(self, accel_limit: ArrayLike, speed_limit: ArrayLike) -> float:
-        return _limit_ratio(self.coefficients, self.duration_s, np.asarray(accel_limit),
-                            np.asarray(speed_limit))
-
-
-def _limit_ratio(coef: F64, t: float, a_max: F64, v_max: F64) -> float:
-    vel, acc = _peaks(coef, t)
-    return float(max(np.max(acc / a_max), np.max(vel / v_max)))
+        """Largest of peak |acc| / accel_limit and peak |vel| / speed_limit over the move."""
+        q = (self.coefficients * self.duration_s ** _POW).T
+        return _ratio_tau(q, self.duration_s, np.asarray(accel_limit), np.asarray(speed_limit))
 
 
 def plan_trajectory(start: ArrayLike, end: ArrayLike, accel_limit: ArrayLike,
-                    speed_limit: ArrayLike, min_duration_s: float = 0.0) -> Trajectory:
+                    speed_limit: ArrayLike, min_duration_s: float = 0.0,
+                    hint_s: float | None = None) -> Trajectory:
     """Quintic through the boundary states with the shortest duration the limits allow.
 
     start, end: (3, 3) rows position, velocity, acceleration; columns x, y, rotation.
     accel_limit, speed_limit: (3,) per-axis limits (m/s^2, rad/s^2; m/s, rad/s).
-    The duration is at least min_duration_s (used to stretch a move).
+    The duration is at least min_duration_s (used to stretch a move). hint_s (e.g. the
+    time left on the previous plan when re-planning) is tried first and kept when it
+    already meets the 99 % rule; otherwise the search runs as usual.
     """
     s = np.asarray(start, dtype=np.float64)
     e = np.asarray(end, dtype=np.float64)
@@ -143,8 +138,13 @@ def plan_trajectory(start: ArrayLike, end: ArrayLike, accel_limit: ArrayLike,
         raise ValueError("limits must be > 0")
 
     def ratio(t: float) -> float:
-        return _limit_ratio(quintic_coefficients(s, e, t), t, a_max, v_max)
+        u = np.stack([s[0], e[0], t * s[1], t * e[1], t * t * s[2], t * t * e[2]])
+        return _ratio_tau(_BASIS @ u, t, a_max, v_max)
 
+    if hint_s is not None and hint_s > max(min_duration_s, 0.0):
+        r = ratio(hint_s)
+        if USE_FRACTION <= r <= 1.0:
+            return Trajectory(quintic_coefficients(s, e, hint_s), float(hint_s))
     # Start the doubling at half the rest-to-rest optimum (peak |acc| = 5.77 d / T^2,
     # peak |vel| = 1.875 d / T): one doubling then brackets typical moves.
     dist = np.abs(e[0] - s[0])

@@ -81,3 +81,14 @@ def test_unreachable_limits_raise() -> None:
         plan_trajectory(start, rest_state([1.5, 1.0, 0.0]), A_MAX, V_MAX)
     with pytest.raises(ValueError):
         plan_trajectory(rest_state([np.nan, 1.0, 0.0]), rest_state([1.5, 1.0, 0.0]), A_MAX, V_MAX)
+
+
+def test_duration_hint_is_kept_only_when_it_meets_the_rule() -> None:
+    # Invariant: a re-plan hint never bypasses the 99 % rule: a good hint is kept as is, a bad one
+    # (too short or too long) gives the same duration as no hint.
+    s, e = rest_state([1.0, 1.0, 0.0]), rest_state([1.02, 1.01, 0.0])
+    plain = plan_trajectory(s, e, A_MAX, V_MAX)
+    kept = plan_trajectory(s, e, A_MAX, V_MAX, hint_s=plain.duration_s)
+    assert kept.duration_s == plain.duration_s
+    for bad in (0.5 * plain.duration_s, 2.0 * plain.duration_s):
+        assert plan_trajectory(s, e, A_MAX, V_MAX, hint_s=bad).duration_s == pytest.approx(plain.duration_s)

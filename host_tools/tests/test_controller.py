@@ -1,0 +1,128 @@
+"""MotionController: batch format and timing, set-point convention, pay-out pulses, refusal,
+and a closed loop against a kinematic stand-in plant with noisy IMU fixes."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from host_tools.config import RigConfig
+from host_tools.controller import Batch, MotionController, payout_pulses
+from host_tools.estimation import PoseEstimate, PoseKalmanFilter, least_squares_pose, wire_plane_angles
+from host_tools.kinematics import wire_lengths
+from host_tools.planner import InfeasibleMoveError
+
+START = np.array([1.675, 2.2, 0.0])
+
+
+def _at(pose: np.ndarray, tick: int = 0) -> PoseEstimate:
+    return PoseEstimate(np.asarray(pose, dtype=float), np.zeros(3), tick)
+
+
+def test_batches_are_float32_tagged_and_paced(rig: RigConfig) -> None:
+    # Invariant: a batch is (batch_points, 5) float32 taking effect lead_ticks after the call,
+    # one per re-plan period (None in between), and 100 Hz re-planning is possible.
+    mc = MotionController(rig)
+    mc.set_goal(_at(START), 1.8, 2.1)
+    b = mc.update(_at(START, 40), 40)
+    assert isinstance(b, Batch) and b.setpoints.dtype == np.float32
+    assert b.setpoints.shape == (rig.control.batch_points, 5)
+    assert b.start_tick == 40 + rig.planner.lead_ticks
+    assert all(mc.update(_at(START, t), t) is None for t in range(41, 40 + mc.replan_ticks))
+    assert mc.update(_at(START, 40 + mc.replan_ticks), 40 + mc.replan_ticks) is not None
+    fast = MotionController(rig, replan_hz=100.0)
+    fast.set_goal(_at(START), 1.8, 2.1)
+    assert all(fast.update(_at(START, t), t) is not None for t in range(5))
+    with pytest.raises(ValueError):
+        MotionController(rig, replan_hz=1000.0)
+
+
+def test_setpoints_follow_the_convention(rig: RigConfig) -> None:
+    # Invariant (docs/force-setpoints.md): finite values; tension targets inside the limits;
+    # pay-out (negative) only on wires the plan lengthens, never below -max_n.
+    mc = MotionController(rig)
+    mc.set_goal(_at(START), 1.8, 2.1)
+    paid = 0
+    for t in range(0, 3000, mc.replan_ticks):
+        b = mc.update(_at(b.poses[mc.replan_ticks] if t else START, t), t)
+        assert b is not None and np.all(np.isfinite(b.setpoints))
+        pos = b.setpoints[b.setpoints > 0]
+        assert np.all(pos >= np.float32(rig.tension.min_n)) and np.all(pos <= np.float32(rig.tension.max_n))
+        assert np.all(b.setpoints >= -np.float32(rig.tension.max_n))
+        lengthening = wire_lengths(rig, b.poses)[-1] > wire_lengths(rig, b.poses)[0]
+        assert not np.any((b.setpoints < 0).any(axis=0) & ~lengthening)
+        paid += int(b.payout_points.sum())
+    assert b.mode == "move" and paid > 0
+
+
+def test_payout_pulses_set_the_rate_in_back_to_back_runs() -> None:
+    # Invariant: the share of pay-out points equals the lengthening rate over the pay-out speed,
+    # each window's pulses come first and together, and a shortening wire never pays out.
+    step = 0.0004
+    n = 100
+    lengths = np.zeros((n + 1, 5))
+    lengths[:, 0] = np.arange(n + 1) * 0.3 * step     # 30 % of the pay-out speed
+    lengths[:, 1] = -np.arange(n + 1) * step          # shortening
+    p = payout_pulses(lengths, np.zeros(5), step, 10)
+    assert p[:, 0].sum() == 30 and p[:, 1:].sum() == 0
+    for w in range(10):
+        assert p[10 * w:10 * w + 10, 0].tolist() == [True] * 3 + [False] * 7
+
+
+def test_goal_outside_the_workspace_is_refused_and_the_old_goal_kept(rig: RigConfig) -> None:
+    # Invariant: a refused goal changes nothing: the controller keeps driving the accepted one.
+    mc = MotionController(rig)
+    mc.set_goal(_at(START), 1.8, 2.1)
+    with pytest.raises(InfeasibleMoveError, match="outside the wrench-feasible workspace"):
+        mc.set_goal(_at(START), 0.2, 3.8)
+    assert mc.goal is not None and mc.goal[:2] == pytest.approx([1.8, 2.1])
+
+
+def test_feedback_pulls_back_onto_the_path(rig: RigConfig) -> None:
+    # Invariant: the pose feedback points from the estimate towards the checked path and is
+    # saturated by the configured limits.
+    mc = MotionController(rig)
+    mc.set_goal(_at(START), 1.8, 2.1)
+    off = START + np.array([0.0, -0.01, -0.02])       # below the path and rotated clockwise
+    fb = mc._feedback_accel(off)
+    assert fb[1] > 0 and fb[2] > 0
+    far = mc._feedback_accel(START + np.array([0.0, -1.0, -1.0]))
+    assert far[2] * rig.frame.inertia_zz_kg_m2 == pytest.approx(rig.planner.feedback_max_moment_nm)
+    assert np.hypot(*far[:2]) * rig.frame.mass_kg == pytest.approx(rig.planner.feedback_max_force_n)
+
+
+def test_closed_loop_reaches_the_goal_and_holds(rig: RigConfig) -> None:
+    # Invariant: with a plant that only achieves 60 % of each commanded step and noisy IMU fixes,
+    # re-planning from the estimate still brings the frame within the stop tolerance, then the
+    # controller holds (no pay-out) and stays there.
+    rng = np.random.default_rng(5)
+    have = np.array([w.name in rig.imu.wire_imus for w in rig.wires])
+    truth = START.copy()
+
+    def fix(p: np.ndarray):  # noqa: ANN202
+        th = np.where(have, wire_plane_angles(rig, p) + rng.normal(0, rig.imu.wire_angle_sigma_rad, 5), np.nan)
+        return least_squares_pose(rig, th, p[2] + rng.normal(0, rig.imu.frame_rotation_sigma_rad))
+
+    kf = PoseKalmanFilter(rig, fix(truth), 0)
+    mc = MotionController(rig)
+    mc.set_goal(kf.estimate, 1.75, 2.15)
+    batch: Batch | None = None
+    held_from = None
+    for tick in range(1, 8000):
+        if batch is not None:
+            k = tick - batch.start_tick
+            if 0 < k < len(batch.poses):
+                truth = truth + 0.6 * (batch.poses[k] - batch.poses[k - 1])
+        kf.predict(tick)
+        if tick % 10 == 0:
+            kf.update(fix(truth))
+        b = mc.update(kf.estimate, tick)
+        if b is not None:
+            batch = b
+            if b.mode == "hold":
+                held_from = held_from or tick
+                assert b.payout_points.sum() == 0
+        if held_from and tick - held_from > 300:
+            break
+    assert held_from is not None, "never reached the goal"
+    assert np.hypot(*(truth[:2] - mc.goal[:2])) < 2 * rig.planner.position_tolerance_m
+    assert mc.holding
