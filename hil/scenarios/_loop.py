@@ -16,6 +16,7 @@ from hil.link.codec import IMU_KIND_TILT, IMU_MAGNITUDE_OK
 from hil.rig import Rig, RigError
 from host_tools.config import RigConfig, load_rig_config
 from host_tools.controller import MotionController
+from host_tools.planner import InfeasibleMoveError
 from host_tools.estimation import (DegenerateGeometryError, PoseEstimate, PoseFix, PoseKalmanFilter,
                                    least_squares_pose, wire_plane_angles)
 
@@ -63,13 +64,20 @@ class PoseSource:
 
     def calibrate(self, known_pose: np.ndarray, n_samples: int = 10) -> ImuCalibration:
         """Averages n_samples IMU rounds at a known pose into angle offsets."""
-        rounds = self.collect(n_samples)
-        angles = np.nanmean(np.array([a for a, _ in rounds]), axis=0)
-        rotation = float(np.nanmean([r for _, r in rounds]))
+        angles, rotation = self.mean_angles(n_samples)
         model = wire_plane_angles(self.cfg, known_pose)
         off = np.where(np.isfinite(angles), angles - model, 0.0)
         self.cal = ImuCalibration(np.array([_wrap(a) for a in off]), _wrap(rotation - float(known_pose[2])))
         return self.cal
+
+    def mean_angles(self, n: int) -> tuple[np.ndarray, float]:
+        """Mean of n IMU rounds: wire angles (NaN where a wire has no IMU) and frame rotation."""
+        data = self.collect(n)
+        a = np.array([x for x, _ in data])
+        have = np.any(np.isfinite(a), axis=0)
+        angles = np.full(a.shape[1], np.nan)
+        angles[have] = np.nanmean(a[:, have], axis=0)
+        return angles, float(np.nanmean([r for _, r in data]))
 
     def collect(self, n: int) -> list[tuple[np.ndarray, float]]:
         """n rounds of IMU angles, one per IMU period (lets time pass)."""
@@ -148,16 +156,27 @@ class ClosedLoop:
 
     def move_to(self, x: float, y: float, rotation: float | None = None, timeout_s: float = 120.0,
                 settle_s: float = 2.0) -> MoveResult:
-        """Plans and drives a move, then holds for settle_s once the controller reports arrival."""
+        """Plans and drives a move, then holds for settle_s once the controller reports arrival.
+        A move the planner refuses (at the start or on a re-plan) ends unreached with its reason."""
         est = self.estimate()
-        move = self.controller.set_goal(est, x, y, rotation)
-        goal = np.asarray(move.goal, dtype=float)
         start_tick = self.rig.next_tick()
+        truth: list[np.ndarray] = []
+        ests: list[np.ndarray] = []
+        try:
+            move = self.controller.set_goal(est, x, y, rotation)
+        except InfeasibleMoveError as exc:
+            return MoveResult(np.array([x, y, np.nan if rotation is None else rotation]), False, 0,
+                              est.pose.copy(), truth, ests, f"refused: {exc}")
+        goal = np.asarray(move.goal, dtype=float)
         limit = start_tick + int(timeout_s * self.cfg.control.rate_hz)
-        truth, ests = [], []
         arrived_at: int | None = None
+        message = ""
         while self.rig.next_tick() < limit:
-            est = self.step()
+            try:
+                est = self.step()
+            except InfeasibleMoveError as exc:
+                message = f"re-plan refused: {exc}"
+                break
             ests.append(est.pose.copy())
             if self.rig.virtual is not None:
                 truth.append(self.rig.truth().pose)
@@ -166,8 +185,10 @@ class ClosedLoop:
             if arrived_at is not None and self.rig.next_tick() - arrived_at >= settle_s * self.cfg.control.rate_hz:
                 break
         reached = arrived_at is not None
+        if not reached and not message:
+            message = f"not at the goal after {timeout_s} s"
         return MoveResult(goal, reached, self.rig.next_tick() - start_tick, est.pose.copy(), truth, ests,
-                          "" if reached else f"not at the goal after {timeout_s} s")
+                          message)
 
 
 # ---- goal points for the acceptance scenarios, from the rig's own geometry ---------------------

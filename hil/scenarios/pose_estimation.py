@@ -18,6 +18,7 @@ from hil.scenarios._common import figure
 from hil.scenarios._loop import PoseSource, grid_points
 from hil.plant import load_plant_params
 from host_tools.config import load_rig_config
+from host_tools.estimation import least_squares_pose
 from host_tools.planner import best_rotation
 
 POS_LIMIT_M = 0.1
@@ -27,10 +28,7 @@ MEAN_LIMIT_M = 0.03
 
 def estimate_at(src: PoseSource, rounds: int) -> np.ndarray:
     """Least-squares pose from `rounds` IMU rounds averaged (angles averaged, then one fix)."""
-    data = src.collect(rounds)
-    angles = np.nanmean(np.array([a for a, _ in data]), axis=0)
-    rotation = float(np.nanmean([r for _, r in data]))
-    from host_tools.estimation import least_squares_pose
+    angles, rotation = src.mean_angles(rounds)
     return least_squares_pose(src.cfg, angles - src.cal.wire_offset_rad,
                               rotation - src.cal.rotation_offset_rad).pose
 

@@ -73,7 +73,7 @@ def run(opts: Options) -> Report:
             rep.add(f"move {i + 1}: ({leg.start[0]:.2f}, {leg.start[1]:.2f}) -> ({leg.goal[0]:.2f}, {leg.goal[1]:.2f})",
                     pos_err <= POS_LIMIT_M and rot_err <= ROT_LIMIT_DEG, position_error_m=pos_err,
                     rotation_error_deg=rot_err, arrived=leg.result.reached, seconds=leg.result.ticks / 100.0,
-                    distance_m=float(np.hypot(*(leg.goal[:2] - leg.start[:2]))))
+                    distance_m=float(np.hypot(*(leg.goal[:2] - leg.start[:2]))), note=leg.result.message)
         med = float(np.median(errors)) if errors else float("nan")
         rep.add("median final error", bool(errors) and med < MEDIAN_LIMIT_M, median_error_m=med,
                 max_error_m=max(errors) if errors else None, limit_m=MEDIAN_LIMIT_M, moves=len(errors))

@@ -1,0 +1,69 @@
+"""The report's acceptance tests with numbers, against the virtual rig (quick versions).
+
+pose_estimation must pass. reach_goal and follow_trajectory measure the whole
+closed loop (planner + firmware + plant); their pass assertions are marked
+xfail while the planner's controller does not move the frame
+(docs/virtual-rig.md: sparse pay-out pulses move the plant's winches ~0 mm);
+the harness-level checks around them must pass regardless.
+"""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from hil.scenarios import scenario
+from hil.tests._rig_helpers import check_report_shape, other_rig, quick
+
+pytestmark = pytest.mark.sim
+CLOSED_LOOP = pytest.mark.xfail(reason="host_tools MotionController does not yet move the plant's"
+                                " self-locking winches (docs/virtual-rig.md)", strict=False)
+
+
+def _pose_ok(rep) -> None:
+    check_report_shape(rep)
+    points = [c for c in rep.cases if c.name.startswith("(")]
+    assert len(points) == 4
+    for c in points:
+        assert math.isfinite(c.metrics["position_error_m"])
+    assert rep.passed, [(c.name, c.metrics) for c in rep.cases if not c.passed]
+
+
+def test_pose_estimation_meets_the_goal(rig_address, tmp_path):
+    # Invariant: the estimate from the IMUs (mounting error calibrated at the surveyed start) is
+    # within 0.1 m / 7.5 deg of the true pose at every point, mean < 0.03 m.
+    _pose_ok(scenario("pose_estimation")(quick(rig_address, tmp_path)))
+
+
+def test_pose_estimation_on_another_rig(tmp_path):
+    # Invariant: the same holds on a generated rig (other wall, anchor layout, mass).
+    _pose_ok(scenario("pose_estimation")(quick("sim", tmp_path, rig_config=other_rig(tmp_path))))
+
+
+@pytest.fixture(scope="module")
+def reach_report(tmp_path_factory):
+    return scenario("reach_goal")(quick("sim", tmp_path_factory.mktemp("reach")))
+
+
+def test_reach_goal_reports_every_move(reach_report):
+    # Invariant: the scenario ran its moves with the planner in the loop and measured each final
+    # error against the truth (finite numbers), and wrote its plot.
+    check_report_shape(reach_report)
+    moves = [c for c in reach_report.cases if c.name.startswith("move")]
+    assert len(moves) == 2
+    assert all(math.isfinite(c.metrics["position_error_m"]) for c in moves)
+    assert reach_report.plots and reach_report.plots[0].exists()
+
+
+@CLOSED_LOOP
+def test_reach_goal_meets_the_goal(reach_report):
+    # Invariant: each move ends within 0.1 m and 7.5 deg, median final error < 0.02 m.
+    assert reach_report.passed, [(c.name, c.metrics) for c in reach_report.cases if not c.passed]
+
+
+@CLOSED_LOOP
+def test_follow_trajectory_meets_the_goal(tmp_path):
+    # Invariant: each straight move keeps its maximum cross-track error under 0.05 m and arrives.
+    rep = scenario("follow_trajectory")(quick("sim", tmp_path))
+    check_report_shape(rep)
+    assert rep.passed, [(c.name, c.metrics) for c in rep.cases if not c.passed]
