@@ -38,7 +38,8 @@ def c_roundtrip_lines() -> list[str]:
 
 
 def batch() -> ForceBatch:
-    forces = (500.0 + np.arange(500, dtype=np.float32).reshape(100, 5) * 3.0).astype(np.float32)
+    k = np.arange(500).reshape(100, 5)
+    forces = (500.0 + 2400.0 * (k * 618 % 1000) / 1000.0 + 0.1 * (k % 5)).astype(np.float32)  # as bench_link.c
     return ForceBatch(1, 0, forces)
 
 

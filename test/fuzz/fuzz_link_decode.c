@@ -3,7 +3,9 @@
  * `make fuzz`). Byte 0 chooses the receive policy; the rest is fed one byte at
  * a time, and every accepted frame goes through its payload parser. Checks, on
  * top of ASan/UBSan: results are PENDING or a known reason, an accepted frame's
- * length fits its buffer, and a parsed batch holds only finite in-range forces.
+ * length fits its buffer, a parsed batch holds only finite in-range forces, and
+ * link_decoder_feed_buf (in chunks chosen by byte 0) gives exactly the results
+ * of the byte-at-a-time decoder.
  */
 #include <math.h>
 #include <stddef.h>
@@ -59,6 +61,23 @@ static void parse(const link_frame_t *f)
     check(r <= LINK_ERR_BAD_SEGMENT);
 }
 
+/* What a frame result leaves behind, for comparing the two decoders. */
+typedef struct {
+    link_reason_t r;
+    uint8_t type;
+    uint32_t seq, len, crc;
+} result_t;
+
+enum { MAX_RESULTS = 64 };
+static result_t by_byte[MAX_RESULTS];
+static link_decoder_t dec_buf;
+
+static result_t result_of(link_reason_t r, const link_frame_t *f)
+{
+    result_t x = {r, f->type, f->seq, f->len, link_crc32(f->payload, f->len)};
+    return x;
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     /* the test key and session of test/vectors/link_vectors.txt, so tagged seeds verify */
@@ -70,6 +89,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     link_auth_init(&auth, key, sizeof key, 0x5EED0001u);
     link_rx_config_t cfg = {(data[0] & 1u) ? &auth : NULL, (uint8_t)((data[0] >> 1) & 1u)};
     link_decoder_init(&dec, &cfg);
+    unsigned count = 0;
     for (size_t i = 1; i < size; i++) {
         link_reason_t r = link_decoder_feed(&dec, data[i], &frame);
         if (r == LINK_PENDING) continue;
@@ -78,6 +98,27 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             check(frame.len <= LINK_MAX_PAYLOAD && frame.type >= 1u && frame.type <= 10u);
             parse(&frame);
         }
+        if (count < MAX_RESULTS) by_byte[count] = result_of(r, &frame);
+        count++;
     }
+    /* the bulk decoder, in chunks chosen by byte 0, must give the same results */
+    size_t chunk = 1u + (size_t)(data[0] >> 2) * 37u;
+    unsigned k = 0;
+    link_decoder_init(&dec_buf, &cfg);
+    for (size_t at = 1; at < size;) {
+        size_t len = size - at < chunk ? size - at : chunk;
+        link_reason_t r;
+        size_t used = link_decoder_feed_buf(&dec_buf, data + at, len, &frame, &r);
+        check(used >= 1u && used <= len);
+        at += used;
+        if (r == LINK_PENDING) continue;
+        if (k < MAX_RESULTS) {
+            result_t x = result_of(r, &frame);
+            check(x.r == by_byte[k].r && x.type == by_byte[k].type && x.seq == by_byte[k].seq &&
+                  x.len == by_byte[k].len && x.crc == by_byte[k].crc);
+        }
+        k++;
+    }
+    check(k == count);
     return 0;
 }

@@ -270,6 +270,28 @@ static unsigned feed_all(link_decoder_t *d, const uint8_t *bytes, size_t n, link
     return count;
 }
 
+/* The same as feed_all through link_decoder_feed_buf, in chunks of `chunk` bytes. */
+static unsigned feed_all_buf(link_decoder_t *d, const uint8_t *bytes, size_t n, size_t chunk, link_reason_t *results,
+                             unsigned cap)
+{
+    unsigned count = 0;
+    for (size_t at = 0; at < n;) {
+        size_t len = n - at < chunk ? n - at : chunk;
+        while (len > 0u) {
+            link_reason_t r;
+            size_t used = link_decoder_feed_buf(d, bytes + at, len, &frame, &r);
+            TEST_ASSERT_TRUE(used >= 1u && used <= len);
+            at += used;
+            len -= used;
+            if (r == LINK_PENDING) continue;
+            if (r == LINK_OK) r = parse_message(&frame, &msg2);
+            if (count < cap) results[count] = r;
+            count++;
+        }
+    }
+    return count;
+}
+
 /* Invariant: for every message type, the C encoder produces exactly the bytes
  * in the shared vector file (the ones the Python codec produces); one changed
  * byte anywhere in the C framing, CRC, MAC or a serialiser fails this test. */
@@ -343,7 +365,8 @@ static void test_vectors_decode_and_reencode(void)
 }
 
 /* Invariant: each malformed or replayed stream in the vector file gives, frame
- * by frame, exactly the reasons listed (the same ones the Python codec gives). */
+ * by frame, exactly the reasons listed (the same ones the Python codec gives),
+ * fed byte by byte and through link_decoder_feed_buf in any chunk size. */
 static void test_vectors_streams_give_listed_reasons(void)
 {
     unsigned streams = 0;
@@ -373,6 +396,15 @@ static void test_vectors_streams_give_listed_reasons(void)
         TEST_ASSERT_EQUAL_UINT_MESSAGE(n_expected, n_got, name);
         for (unsigned k = 0; k < n_got; k++)
             TEST_ASSERT_EQUAL_STRING_MESSAGE(link_reason_name(expected[k]), link_reason_name(got[k]), name);
+        /* the bulk decoder gives the same results whatever the chunking */
+        static const size_t chunks[] = {1u, 3u, 64u, 255u, 4096u, sizeof wire};
+        for (unsigned ci = 0; ci < sizeof chunks / sizeof chunks[0]; ci++) {
+            link_decoder_init(&dec, &cfg);
+            n_got = feed_all_buf(&dec, wire, n, chunks[ci], got, 8);
+            TEST_ASSERT_EQUAL_UINT_MESSAGE(n_expected, n_got, name);
+            for (unsigned k = 0; k < n_got; k++)
+                TEST_ASSERT_EQUAL_STRING_MESSAGE(link_reason_name(expected[k]), link_reason_name(got[k]), name);
+        }
         streams++;
     }
     TEST_ASSERT_TRUE(streams >= 30u);

@@ -1,6 +1,7 @@
 /*
- * Benchmark producer (run by hil/link_bench.py): encode + decode + parse of a
- * tagged 100 x 5 force batch with lib/link, host build at -O2. Prints
+ * Benchmark producer (run by hil/link_bench.py): encode + decode (the frame
+ * arriving as one buffer, link_decoder_feed_buf) + parse of a tagged 100 x 5
+ * force batch with lib/link, host build at -O2. Prints
  * `link.c_batch_roundtrip_us VALUE us` (median of 51 runs of 200 round trips),
  * then the same without a MAC (`link.c_batch_roundtrip_nomac_us`) to show
  * what the software SHA-256 costs.
@@ -48,8 +49,8 @@ static double roundtrip_us(const link_auth_t *auth)
             batch.start_tick = (uint32_t)i;
             size_t n = link_encode_force_batch(&tx, &batch, 3000.0f, wire, sizeof wire);
             link_reason_t r = LINK_PENDING;
-            for (size_t k = 0; k < n; k++) r = link_decoder_feed(&dec, wire[k], &frame);
-            if (n == 0 || r != LINK_OK || link_parse_force_batch(&frame, 3000.0f, &parsed) != LINK_OK) {
+            size_t used = link_decoder_feed_buf(&dec, wire, n, &frame, &r);
+            if (n == 0 || used != n || r != LINK_OK || link_parse_force_batch(&frame, 3000.0f, &parsed) != LINK_OK) {
                 fprintf(stderr, "bench_link: round trip failed (n=%zu, %s)\n", n, link_reason_name(r));
                 exit(1);
             }
@@ -69,7 +70,12 @@ int main(void)
     batch.period_ms = LINK_BATCH_PERIOD_MS;
     batch.n_points = LINK_BATCH_MAX_POINTS;
     for (unsigned p = 0; p < LINK_BATCH_MAX_POINTS; p++)
-        for (unsigned m = 0; m < LINK_MOTORS; m++) batch.force_n[p][m] = 500.0f + (float)(p * 7u + m * 3u);
+        for (unsigned m = 0; m < LINK_MOTORS; m++) {
+            /* non-integer newtons, as the planner produces them (integers would make
+             * two of every four bytes zero and COBS blocks unrealistically short) */
+            float frac = (float)((p * LINK_MOTORS + m) * 618u % 1000u) / 1000.0f;
+            batch.force_n[p][m] = 500.0f + 2400.0f * frac + 0.1f * (float)m;
+        }
     printf("link.c_batch_roundtrip_us %.2f us\n", roundtrip_us(&auth));
     printf("link.c_batch_roundtrip_nomac_us %.2f us\n", roundtrip_us(NULL));
     return memcmp(&parsed.force_n, &batch.force_n, sizeof batch.force_n) != 0;

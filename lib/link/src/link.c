@@ -403,6 +403,32 @@ link_reason_t link_decoder_feed(link_decoder_t *d, uint8_t byte, link_frame_t *o
     return LINK_PENDING;
 }
 
+size_t link_decoder_feed_buf(link_decoder_t *d, const uint8_t *data, size_t n, link_frame_t *out,
+                             link_reason_t *result)
+{
+    size_t i = 0;
+    *result = LINK_PENDING;
+    while (i < n) {
+        if (d->remaining != 0u && data[i] != 0u) {
+            /* the data bytes of the current COBS block, up to a 0x00 or the block's end */
+            size_t max = n - i < d->remaining ? n - i : d->remaining;
+            size_t room = LINK_MAX_RAW - d->raw_len;
+            size_t k = 0;
+            if (max > room) max = room; /* the byte path below then flags the overflow */
+            for (; k < max && data[i + k] != 0u; k++) d->raw[d->raw_len + k] = data[i + k];
+            if (k > 0u) {
+                d->raw_len = (uint16_t)(d->raw_len + k);
+                d->remaining = (uint8_t)(d->remaining - k);
+                i += k;
+                continue;
+            }
+        }
+        *result = link_decoder_feed(d, data[i++], out);
+        if (*result != LINK_PENDING) break;
+    }
+    return i;
+}
+
 /* ---- payload parsing --------------------------------------------------- */
 static link_reason_t expect(const link_frame_t *f, uint8_t type, uint16_t len)
 {
@@ -623,32 +649,31 @@ void link_tx_init(link_tx_t *tx, const link_auth_t *auth, uint32_t first_seq)
 static size_t stage_offset(size_t raw_len) { return raw_len / 254u + 2u; }
 
 /* COBS-encodes raw[0..n) that sits at out + off (off = stage_offset(n)) into
- * out[0..] and appends the delimiter. Output index <= input index + off - 1
- * at every write, so no unread input byte is overwritten. Returns the length. */
+ * out[0..] and appends the delimiter; returns the length. Each block (a run of
+ * up to 254 non-zero bytes) is moved down in one memmove. Before block writes,
+ * pos <= i + i/254 + 1 < off + i, so no unread input byte is overwritten. */
 static size_t cobs_in_place(uint8_t *out, size_t off, size_t n)
 {
-    size_t pos = 0, code_pos = 0;
-    uint8_t code = 0; /* 0: no open block */
-    for (size_t i = 0; i < n; i++) {
-        uint8_t b = out[off + i];
-        if (code == 0u) {
-            code_pos = pos++;
-            code = 1;
-        }
-        if (b == 0u) {
-            out[code_pos] = code;
-            code_pos = pos++;
-            code = 1;
-        } else {
-            out[pos++] = b;
-            if (++code == 0xFFu) {
-                out[code_pos] = code;
-                code = 0;
+    const uint8_t *src = out + off;
+    size_t pos = 0, i = 0;
+    for (;;) {
+        size_t max = n - i < 254u ? n - i : 254u;
+        const uint8_t *zero = max ? (const uint8_t *)memchr(src + i, 0, max) : NULL;
+        size_t run = zero ? (size_t)(zero - (src + i)) : max;
+        memmove(out + pos + 1u, src + i, run);
+        out[pos] = (uint8_t)(run + 1u);
+        pos += run + 1u;
+        i += run;
+        if (zero) {
+            i++; /* the zero is the block's end; data ending in a zero needs one more (empty) block */
+            if (i == n) {
+                out[pos++] = 1u;
+                break;
             }
+        } else if (run < 254u || i == n) {
+            break; /* end of data (a full 0xFF block needs no trailing block) */
         }
     }
-    if (code != 0u) out[code_pos] = code;
-    else if (n == 0u) out[pos++] = 1u;
     out[pos++] = 0u;
     return pos;
 }

@@ -280,6 +280,16 @@ void link_decoder_init(link_decoder_t *d, const link_rx_config_t *cfg);
  */
 link_reason_t link_decoder_feed(link_decoder_t *d, uint8_t byte, link_frame_t *out);
 
+/*
+ * Feeds up to n received bytes (e.g. a UART DMA chunk): exactly the same
+ * results as link_decoder_feed byte by byte, but copies COBS data runs in
+ * bulk. Stops after the byte that completes a frame: returns the number of
+ * bytes consumed and stores LINK_PENDING (all consumed, no frame) or the
+ * frame's result in *result; call again with the rest.
+ */
+size_t link_decoder_feed_buf(link_decoder_t *d, const uint8_t *data, size_t n, link_frame_t *out,
+                             link_reason_t *result);
+
 /* 1 for the types that command the controller (need a MAC), else 0. */
 int link_type_is_command(uint8_t type);
 
