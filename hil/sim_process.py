@@ -271,7 +271,8 @@ def bench_realtime(seconds: float = 10.0) -> tuple[dict[str, str], list[float]]:
     """Real-time run: the sim's SIM STATS (tick lateness) and ping round trips (ms) over its pty."""
     from hil.link import Decoder, Encoder, LinkError, MsgType, Ping, open_transport
     rtts: list[float] = []
-    with SimProcess(mode="realtime", extra_args=["--unauthenticated", "--stats-s", str(seconds)]) as sim:
+    args = ["--unauthenticated", "--stats-s", str(seconds), "--rt-priority", "10"]  # SCHED_FIFO where permitted
+    with SimProcess(mode="realtime", extra_args=args) as sim:
         link = open_transport(sim.link_address)
         enc, dec = Encoder(first_seq=1), Decoder()
         t_end = time.monotonic() + seconds

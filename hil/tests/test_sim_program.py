@@ -192,7 +192,8 @@ def test_realtime_ticks_at_100_hz_and_reports_jitter() -> None:
     # Invariant (issue bar): real-time mode ticks from CLOCK_MONOTONIC at 100 Hz whatever the plant's pace
     # and reports its measured start lateness (p50/p99/max) in a SIM STATS line. Tolerances fit this
     # shared machine (p99 ~0.3 ms, spikes to 4 ms).
-    with SimProcess(mode="realtime", extra_args=["--unauthenticated", "--stats-s", "1"]) as sim:
+    args = ["--unauthenticated", "--stats-s", "1", "--rt-priority", "10"]  # SCHED_FIFO where permitted
+    with SimProcess(mode="realtime", extra_args=args) as sim:
         sim.send_step([2048] * 5, LEVEL)
         t0 = time.monotonic()
         ticks = []

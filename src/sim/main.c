@@ -5,7 +5,7 @@
  *
  *   sim --step PATH [--mode lockstep|realtime] [--link pty|tcp:PORT]
  *       (--key-file PATH | --unauthenticated) [--imu-hz HZ] [--storage PATH]
- *       [--telemetry-every N] [--stats-s S]
+ *       [--telemetry-every N] [--stats-s S] [--rt-priority P]
  *
  * stdout, first line: `LINK PTY /dev/pts/N` or `LINK TCP 127.0.0.1:PORT`.
  * stderr: `SIM STATS key=value ...` lines (tick jitter in real time,
@@ -14,6 +14,8 @@
 #define _GNU_SOURCE
 #include <errno.h>
 #include <poll.h>
+#include <sched.h>
+#include <sys/mman.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -42,6 +44,7 @@ typedef struct {
     const char *storage_path;
     unsigned telemetry_every;
     float stats_s;
+    int rt_priority;                 /* SCHED_FIFO priority in real time, 0 = normal scheduling */
 } sim_args_t;
 
 /* ---- simulated hardware: what mc_hal.h asks of a board ------------------- */
@@ -96,7 +99,7 @@ static void usage(void)
 {
     fprintf(stderr, "usage: sim --step PATH [--mode lockstep|realtime] [--link pty|tcp:PORT]\n"
                     "           (--key-file PATH | --unauthenticated) [--imu-hz HZ] [--storage PATH]\n"
-                    "           [--telemetry-every N] [--stats-s S]\n");
+                    "           [--telemetry-every N] [--stats-s S] [--rt-priority P]\n");
 }
 
 static int parse_float(const char *s, float lo, float hi, float *out)
@@ -146,6 +149,12 @@ static int parse_args(int argc, char **argv, sim_args_t *a)
                 return -1;
             }
             a->telemetry_every = (unsigned)f;
+        } else if (strcmp(o, "--rt-priority") == 0) {
+            if (parse_float(v, 0.0f, 99.0f, &f) != 0 || f != (float)(int)f) {
+                fprintf(stderr, "sim: --rt-priority must be a whole number 0 (off) .. 99, not '%s'\n", v);
+                return -1;
+            }
+            a->rt_priority = (int)f;
         } else if (strcmp(o, "--stats-s") == 0) {
             if (parse_float(v, 0.1f, 3600.0f, &a->stats_s) != 0) {
                 fprintf(stderr, "sim: --stats-s must be 0.1..3600 seconds, not '%s'\n", v);
@@ -289,7 +298,9 @@ static int wait_io(sim_t *s, int timeout_ms, int lockstep)
        leave it out then (or poll would spin) and look again every 10 ms. */
     int link_fd = s->port.kind == SIM_PORT_TCP ? (s->port.fd >= 0 ? s->port.fd : s->port.listen_fd)
                                                : (sim_port_connected(&s->port) ? s->port.fd : -1);
-    struct pollfd p[2] = {{s->step.fd, POLLIN, 0}, {link_fd, POLLIN, 0}};
+    /* Wake also when the kernel can take more of a queued backlog, or it would wait for the next input. */
+    short link_events = (short)(POLLIN | (s->port.tx_len > 0 && s->port.fd == link_fd ? POLLOUT : 0));
+    struct pollfd p[2] = {{s->step.fd, POLLIN, 0}, {link_fd, link_events, 0}};
     nfds_t nfds = link_fd >= 0 ? 2 : 1;
     if (link_fd < 0 && (timeout_ms < 0 || timeout_ms > 10)) timeout_ms = 10;
     if (poll(p, nfds, timeout_ms) < 0 && errno != EINTR) return -2;
@@ -375,6 +386,16 @@ static int run(sim_t *s, const sim_args_t *a)
     }
     if (r < 0 || g_stop) return r == -2 ? 1 : 0;
     g_in = rec;
+    if (!a->lockstep && a->rt_priority > 0) {
+        /* Like the board's tick task at the highest priority: a busy machine then delays a tick
+           by microseconds, not milliseconds. The sim needs ~4 us of CPU per tick. */
+        struct sched_param sp = {.sched_priority = a->rt_priority};
+        if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
+            fprintf(stderr, "sim: SCHED_FIFO %d not permitted (%s): normal scheduling\n", a->rt_priority,
+                    strerror(errno));
+        else if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) /* no page fault inside a tick */
+            fprintf(stderr, "sim: mlockall failed (%s)\n", strerror(errno));
+    }
     g_t0_ns = sim_clock_now_ns();
     r = a->lockstep ? run_lockstep(s, a, start_ns) : run_realtime(s, a, start_ns);
     return r == -2 ? 1 : 0;
