@@ -412,3 +412,28 @@ def test_adc_table_from_storage_is_used_and_a_corrupt_one_refused(tmp_path: Path
     proc = subprocess.run([str(build_program()), "--step", str(tmp_path / "none.sock"), "--unauthenticated",
                            "--storage", str(image)], capture_output=True, text=True, timeout=10)
     assert proc.returncode == 2 and "ADC table" in proc.stderr and "rejected" in proc.stderr
+
+
+def test_link_backlog_drains_while_the_plant_pauses(key_file: tuple[Path, bytes]) -> None:
+    # Invariant: telemetry queued faster than the pty takes it (a burst of lock-step ticks while the host
+    # is not reading) is delivered whole, in order and promptly once the host reads, although the plant
+    # has stopped stepping: the sim must not wait for new input (or its 100 ms poll timeout) to flush.
+    with SimProcess(mode="lockstep", imu_hz=0, extra_args=["--key-file", str(key_file[0])]) as sim:
+        sim.step([2048] * 5, LEVEL)
+        peer = Peer(sim.link_address, key_file[1])
+        try:
+            for _ in range(600):  # ~57 kB of telemetry: more than the pty buffers, less than the sim's 64 kB
+                last = sim.step([2048] * 5, LEVEL)
+            got: list[Message] = []
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 3.0 and not any(isinstance(m, Telemetry) and m.tick == last.tick
+                                                           for m in got[-5:]):
+                peer.drain(got)
+            took = time.monotonic() - t0
+        finally:
+            peer.close()
+    print(f"backlog of {len(got)} frames read in {took * 1e3:.0f} ms")
+    assert took < 0.2, took  # measured ~0.03 s; waiting for poll timeouts instead takes ~0.3 s here
+    ticks = [m.tick for m in got if isinstance(m, Telemetry)]
+    assert ticks and ticks[-1] == last.tick, (ticks[-3:], last.tick)
+    assert ticks == list(range(ticks[0], last.tick + 1))  # none lost, none reordered
