@@ -49,20 +49,23 @@ class Batch:
     message: str = ""
 
 
-def payout_pulses(lengths: F64, start_length: F64, step_m: float, window: int) -> NDArray[np.bool_]:
+def payout_pulses(lengths: F64, start_length: F64, step_m: float, window: int,
+                  max_share: float = 1.0) -> NDArray[np.bool_]:
     """Which points of each wire carry a pay-out command: (n, 5) bool.
 
     lengths: (n + 1, 5) planned wire lengths at the batch points and one beyond;
     start_length: (5,) lengths at the estimate; step_m: wire paid out per pay-out
     point (the planner's pay-out speed times 10 ms). The pulses due by the end of
     each window of `window` points (lengthening needed / step_m, rounded) are put
-    at the start of that window, back to back.
+    at the start of that window, back to back, at most max_share of the window (a
+    winch driven backwards without a break keeps speeding up).
     """
     n = lengths.shape[0] - 1
     need = np.maximum.accumulate(np.maximum(lengths[1:] - start_length[None, :], 0.0), axis=0)
     due = np.floor(need / step_m + 0.5)                       # pulses due by the end of each point
     ends = np.minimum(np.arange(window, n + window, window), n) - 1
     per_window = np.diff(np.vstack([np.zeros((1, lengths.shape[1])), due[ends]]), axis=0)
+    per_window = np.minimum(per_window, np.floor(max_share * window + 1e-9))
     pos = np.arange(n) % window                               # position inside its window
     return pos[:, None] < np.repeat(per_window, window, axis=0)[:n]
 
@@ -81,6 +84,7 @@ class MotionController:
         self.holding = True
         self._next_tick: int | None = None
         self._target_length: F64 | None = None   # (5,) m, pay-out reference of the move
+        self._move_tick = 0                       # tick the move's reference starts at
         self.last_batch: Batch | None = None
 
     # -- goals -------------------------------------------------------------------------------
@@ -93,6 +97,7 @@ class MotionController:
         move = plan_move(self.rig, start, x, y, rotation)
         self.move, self.goal, self.holding, self._next_tick = move, move.goal, False, None
         self._target_length = None
+        self._move_tick = estimate.tick
         return move
 
     def at_goal(self, estimate: PoseEstimate) -> bool:
@@ -142,17 +147,18 @@ class MotionController:
         return Batch(start_tick, t.astype(np.float32), "hold", t, np.repeat(pose[None], n, axis=0),
                      np.zeros((n, 3)), np.zeros((n, 3)), 0.0, np.zeros(5, dtype=np.int64), why)
 
-    def _feedback_accel(self, pose: F64) -> F64:
-        """Pose feedback as an acceleration (3,): a proportional pull back onto the checked path.
+    def _feedback_accel(self, pose: F64, tick: int) -> F64:
+        """Pose feedback as an acceleration (3,): a proportional pull towards where the checked
+        move (planned at set_goal) is at `tick`, its goal once it has ended.
 
-        The error is from the estimate to the nearest point of the move's reference path (so
-        re-planning from the estimate cannot reset it); it corrects what the feedforward model
-        gets wrong, such as a COM offset's moment. Saturated by the [planner] limits.
+        Re-planning from the estimate cannot reset this error, so it corrects what the
+        feedforward model gets wrong: a COM offset's moment, winch friction, a frame that
+        lags. Saturated by the [planner] limits.
         """
         if self.move is None:
             return np.zeros(3)
         pl, ref = self.rig.planner, self.move.samples.poses
-        k = int(np.argmin(np.sum((ref[:, :2] - pose[None, :2]) ** 2, axis=1)))
+        k = min(max(tick - self._move_tick, 0), len(ref) - 1)
         err = ref[k] - pose
         force = pl.feedback_force_n_per_m * err[:2]
         norm = float(np.hypot(*force))
@@ -199,7 +205,7 @@ class MotionController:
         # of the tolerance: the rotation never leaves the band the tool holder absorbs.
         tol = rig.frame.rotation_tolerance_rad
         np.clip(smp.poses[:, 2], -tol, tol, out=smp.poses[:, 2])
-        fb = self._feedback_accel(p0)
+        fb = self._feedback_accel(p0, start_tick)
         sol = solve_points(rig, smp.poses[:n], smp.accels[:n] + fb)
         message = ""
         if not np.all(sol.feasible) and np.any(fb != 0.0):
@@ -231,7 +237,8 @@ class MotionController:
         lengthening = lengths[w] > lengths[0]        # only a wire the plan lets out may owe pay-out
         owed = np.where(lengthening, np.clip(self._target_length - measured, 0.0, MAX_OWED_M), 0.0)
         pulses = payout_pulses(lengths + owed[None, :] - lengths[0][None, :] + measured[None, :],
-                               measured, rig.planner.payout_speed_m_s * dt, self.replan_ticks)
+                               measured, rig.planner.payout_speed_m_s * dt, self.replan_ticks,
+                               rig.planner.max_payout_share)
         self._target_length = measured + owed + (lengths[w] - lengths[0])
         setpoints = np.where(pulses, -sol.tensions, sol.tensions).astype(np.float32)
         return Batch(start_tick, setpoints, "move", sol.tensions, smp.poses[:n], smp.velocities[:n],

@@ -66,6 +66,8 @@ def test_payout_pulses_set_the_rate_in_back_to_back_runs() -> None:
     assert p[:, 0].sum() == 30 and p[:, 1:].sum() == 0
     for w in range(10):
         assert p[10 * w:10 * w + 10, 0].tolist() == [True] * 3 + [False] * 7
+    capped = payout_pulses(lengths * 3.0, np.zeros(5), step, 10, max_share=0.6)
+    assert capped[:10, 0].tolist() == [True] * 6 + [False] * 4   # 90 % asked, 60 % allowed
 
 
 def test_goal_outside_the_workspace_is_refused_and_the_old_goal_kept(rig: RigConfig) -> None:
@@ -77,15 +79,17 @@ def test_goal_outside_the_workspace_is_refused_and_the_old_goal_kept(rig: RigCon
     assert mc.goal is not None and mc.goal[:2] == pytest.approx([1.8, 2.1])
 
 
-def test_feedback_pulls_back_onto_the_path(rig: RigConfig) -> None:
-    # Invariant: the pose feedback points from the estimate towards the checked path and is
-    # saturated by the configured limits.
+def test_feedback_pulls_towards_the_reference(rig: RigConfig) -> None:
+    # Invariant: the pose feedback points from the estimate towards where the checked move is at
+    # that tick (its goal once it has ended) and is saturated by the configured limits.
     mc = MotionController(rig)
     mc.set_goal(_at(START), 1.8, 2.1)
-    off = START + np.array([0.0, -0.01, -0.02])       # below the path and rotated clockwise
-    fb = mc._feedback_accel(off)
+    off = START + np.array([0.0, -0.01, -0.02])       # below the start and rotated clockwise
+    fb = mc._feedback_accel(off, 0)
     assert fb[1] > 0 and fb[2] > 0
-    far = mc._feedback_accel(START + np.array([0.0, -1.0, -1.0]))
+    late = mc._feedback_accel(START, 10 ** 6)          # long after the plan ended: towards the goal
+    assert late[0] > 0 and late[1] < 0 and late[2] > 0
+    far = mc._feedback_accel(START + np.array([0.0, -1.0, -1.0]), 0)
     assert far[2] * rig.frame.inertia_zz_kg_m2 == pytest.approx(rig.planner.feedback_max_moment_nm)
     assert np.hypot(*far[:2]) * rig.frame.mass_kg == pytest.approx(rig.planner.feedback_max_force_n)
 
