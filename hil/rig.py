@@ -346,6 +346,10 @@ class Rig:
         want = tick - 1 - (tick - 1) % self.telemetry_every   # the last tick that sends telemetry
         if self.virtual is not None:
             self.virtual.run_until(tick, timeout_s, on_ticks=None if self._reader else lambda: self._pump(0.001))
+            if self._reader is None:
+                # Lock-step sync point: the pong comes after everything the sim sent before it,
+                # so every frame of the ticks just run has been read (deterministic runs).
+                self.ping()
 
         def got() -> Telemetry | None:
             tl = self._inbox.telemetry

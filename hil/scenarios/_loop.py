@@ -149,7 +149,9 @@ class ClosedLoop:
         now = self.rig.next_tick()
         batch = self.controller.update(est, now)
         if batch is not None:
-            self.rig.send_batch(batch.start_tick, batch.setpoints)
+            # Waiting for the ack also keeps lock-step runs deterministic: the batch is in the
+            # controller before the next tick runs, whatever the pty's scheduling.
+            self.rig.submit_batch(batch.start_tick, batch.setpoints)
             self.batches_sent += 1
         self.rig.wait_until_tick(now + self.controller.replan_ticks)
         return est
