@@ -337,7 +337,7 @@ class Plant:
 
     def sense(self) -> tuple[np.ndarray, np.ndarray]:
         """Raw ADC counts (5,) uint16 and accelerometer vectors (3, 3) float32 in g, now."""
-        raw = self.current_sensors.read(np.array(self._i))
+        raw = self.current_sensors.read(self._i)
         c, s = math.cos(self.theta), math.sin(self.theta)
         axes = []
         for w in self._imu_wires:

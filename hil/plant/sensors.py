@@ -14,8 +14,9 @@ import numpy as np
 from hil.plant.params import GRAVITY_M_S2, PlantParams
 
 
-def _softplus(x: np.ndarray) -> np.ndarray:
-    return np.logaddexp(0.0, x)
+def _softplus1(x: float) -> float:
+    """log(1 + e^x) without overflow."""
+    return x + math.log1p(math.exp(-x)) if x > 0.0 else math.log1p(math.exp(x))
 
 
 class CurrentSensors:
@@ -41,6 +42,18 @@ class CurrentSensors:
         self._offset = truth.sensor_offset_v
         self.noise_counts = section.adc_noise_counts
         self.stuck: dict[int, int] = {}   # channel -> raw count it is stuck at (fault injection)
+        # Per channel: counts per volt of V_eff, so full scale falls two widths above the upper knee.
+        self._scale = [1.0] * 5
+        for ch in range(5):
+            v_top = self._v_hi[ch] + 2.0 * self._w_hi
+            self._scale[ch] = self._full / (self._w_lo * _softplus1((v_top - self._v_lo[ch]) / self._w_lo)
+                                            - self._w_hi * _softplus1(2.0))
+
+    def _counts(self, v: float, ch: int) -> float:
+        """Noise-free ADC transfer of channel ch for a pin voltage v (V), float counts."""
+        v_lo, v_hi, w_lo, w_hi = self._v_lo[ch], self._v_hi[ch], self._w_lo, self._w_hi
+        c = self._scale[ch] * (w_lo * _softplus1((v - v_lo) / w_lo) - w_hi * _softplus1((v - v_hi) / w_hi))
+        return 0.0 if c < 0.0 else (self._full if c > self._full else c)
 
     def adc_counts_from_volts(self, volts: np.ndarray, channel: int | None = None) -> np.ndarray:
         """Noise-free ADC transfer (float counts) for pin voltages (V).
@@ -50,27 +63,21 @@ class CurrentSensors:
         reached two knee widths above the upper knee and held (saturation).
         """
         v = np.asarray(volts, dtype=float)
-        v_lo = self._v_lo if channel is None else self._v_lo[channel]
-        v_hi = self._v_hi if channel is None else self._v_hi[channel]
-        w_lo, w_hi = self._w_lo, self._w_hi
+        ch = np.broadcast_to(np.arange(5), v.shape) if channel is None else np.full(v.shape, channel)
+        return np.vectorize(self._counts, otypes=[float])(v, ch)
 
-        def v_eff(x: np.ndarray) -> np.ndarray:
-            return w_lo * _softplus((x - v_lo) / w_lo) - w_hi * _softplus((x - v_hi) / w_hi)
-        return np.clip(self._full * v_eff(v) / v_eff(v_hi + 2.0 * w_hi), 0.0, self._full)
+    def pin_volts(self, current_a: float, ch: int) -> float:
+        """Hall sensor output (V) for a motor current (A, + = reel in), clipped at its rails."""
+        v = 0.5 * self._supply + self._offset[ch] + self._v_per_a * current_a
+        return 0.0 if v < 0.0 else (self._supply if v > self._supply else v)
 
-    def pin_volts(self, current_a: np.ndarray) -> np.ndarray:
-        """Hall sensor output (V) for motor currents (A, + = reel in), clipped at its rails."""
-        v = 0.5 * self._supply + self._offset + self._v_per_a * np.asarray(current_a, dtype=float)
-        return np.clip(v, 0.0, self._supply)
-
-    def read(self, current_a: np.ndarray) -> np.ndarray:
-        """Raw 12-bit counts (uint16, (5,)) the firmware's ADC reads for these currents."""
-        counts = self.adc_counts_from_volts(self.pin_volts(current_a))
-        if self.noise_counts > 0.0:
-            counts = counts + self.rng.normal(0.0, self.noise_counts, counts.shape)
-        raw = np.clip(np.rint(counts), 0.0, self._full).astype(np.uint16)
-        for ch, value in self.stuck.items():
-            raw[ch] = value
+    def read(self, current_a: list[float]) -> np.ndarray:
+        """Raw 12-bit counts (uint16, (5,)) the firmware's ADC reads for these currents (A)."""
+        noise = self.rng.normal(0.0, self.noise_counts, 5) if self.noise_counts > 0.0 else np.zeros(5)
+        raw = np.empty(5, dtype=np.uint16)
+        for ch in range(5):
+            c = round(self._counts(self.pin_volts(float(current_a[ch]), ch), ch) + float(noise[ch]))
+            raw[ch] = self.stuck.get(ch, 0 if c < 0 else (int(self._full) if c > self._full else c))
         return raw
 
 
