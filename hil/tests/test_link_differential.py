@@ -28,9 +28,10 @@ def c_decoder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     if shutil.which("gcc") is None:
         pytest.skip("gcc not installed")
     exe = tmp_path_factory.mktemp("link") / "decode_stdin"
-    src = TOP / "lib" / "link" / "src"
+    dirs = [TOP / "lib" / name / "src" for name in ("link", "crc32")]
     subprocess.run(["gcc", "-std=c99", "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
-                    "-I", str(src), str(TOP / "tools" / "bench_link" / "decode_stdin.c"), *map(str, src.glob("*.c")),
+                    *(f"-I{d}" for d in dirs), str(TOP / "tools" / "bench_link" / "decode_stdin.c"),
+                    *(str(c) for d in dirs for c in sorted(d.glob("*.c"))),
                     "-o", str(exe), "-lmbedcrypto", "-lm"], check=True)
     return exe
 

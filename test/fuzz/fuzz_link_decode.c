@@ -12,6 +12,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 
+#include "crc32.h"
 #include "link.h"
 
 static link_decoder_t dec;
@@ -74,7 +75,7 @@ static link_decoder_t dec_buf;
 
 static result_t result_of(link_reason_t r, const link_frame_t *f)
 {
-    result_t x = {r, f->type, f->seq, f->len, link_crc32(f->payload, f->len)};
+    result_t x = {r, f->type, f->seq, f->len, crc32_ieee(f->payload, f->len)};
     return x;
 }
 

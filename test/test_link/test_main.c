@@ -587,34 +587,6 @@ static void test_rejection_names_the_frame(void)
     TEST_ASSERT_EQUAL_UINT32(0u, frame.seq);
 }
 
-static uint32_t crc32_bitwise(const uint8_t *p, size_t n)
-{
-    uint32_t c = 0xFFFFFFFFu;
-    for (size_t i = 0; i < n; i++) {
-        c ^= p[i];
-        for (int k = 0; k < 8; k++) c = (c & 1u) ? (0xEDB88320u ^ (c >> 1)) : (c >> 1);
-    }
-    return c ^ 0xFFFFFFFFu;
-}
-
-/* Invariant: the table-driven CRC-32 equals the bit-by-bit definition for every
- * byte value at every position of a 4-byte slice and every tail length, so
- * each of the 1024 table entries is checked (and "123456789" gives the
- * standard check value 0xCBF43926). */
-static void test_crc32_matches_bitwise_definition(void)
-{
-    uint8_t buf[11];
-    TEST_ASSERT_EQUAL_HEX32(0xCBF43926u, link_crc32((const uint8_t *)"123456789", 9));
-    for (unsigned v = 0; v < 256u; v++) {
-        for (unsigned pos = 0; pos < sizeof buf; pos++) {
-            memset(buf, 0x5A, sizeof buf);
-            buf[pos] = (uint8_t)v;
-            for (size_t n = pos + 1u; n <= sizeof buf; n++)
-                TEST_ASSERT_EQUAL_HEX32(crc32_bitwise(buf, n), link_crc32(buf, n));
-        }
-    }
-}
-
 int main(void)
 {
     UNITY_BEGIN();
@@ -628,6 +600,5 @@ int main(void)
     RUN_TEST(test_unauthenticated_only_when_configured);
     RUN_TEST(test_auth_key_bounds);
     RUN_TEST(test_rejection_names_the_frame);
-    RUN_TEST(test_crc32_matches_bitwise_definition);
     return UNITY_END();
 }

@@ -4,7 +4,9 @@
  * force batch with lib/link, host build at -O2. Prints
  * `link.c_batch_roundtrip_us VALUE us` (median of 51 runs of 200 round trips),
  * then the same without a MAC (`link.c_batch_roundtrip_nomac_us`) to show
- * what the software SHA-256 costs.
+ * what the software SHA-256 costs, then lib/crc32's cost per byte over a
+ * largest raw frame in both table choices (`link.crc32_slice4_ns_per_byte`,
+ * the host build; `link.crc32_byte_ns_per_byte`, the embedded default).
  */
 #define _POSIX_C_SOURCE 199309L /* clock_gettime */
 #include <stdio.h>
@@ -12,7 +14,18 @@
 #include <string.h>
 #include <time.h>
 
+#include "crc32.h"
 #include "link.h"
+
+/* lib/crc32 once more with the 1 KiB byte table (the embedded default), under
+ * other names; the library's own host build (slicing-by-4) links as usual. */
+#undef CRC32_TABLE_SLICE4
+#define CRC32_TABLE_SLICE4 0
+#define crc32_ieee crc32_ieee_bytewise
+#define crc32_ieee_update crc32_ieee_update_bytewise
+#include "crc32.c"
+#undef crc32_ieee
+#undef crc32_ieee_update
 
 static link_force_batch_t batch, parsed;
 static link_decoder_t dec;
@@ -61,6 +74,25 @@ static double roundtrip_us(const link_auth_t *auth)
     return per[RUNS / 2];
 }
 
+/* Median ns per byte of fn over one largest raw frame (LINK_MAX_RAW bytes). */
+static double crc_ns_per_byte(uint32_t (*fn)(const uint8_t *, size_t), uint32_t *sink)
+{
+    enum { REPS = 200, RUNS = 51 };
+    static uint8_t buf[LINK_MAX_RAW];
+    double per[RUNS];
+    for (size_t i = 0; i < sizeof buf; i++) buf[i] = (uint8_t)(i * 151u + 7u);
+    for (int run = 0; run < RUNS; run++) {
+        double t0 = now_us();
+        for (int i = 0; i < REPS; i++) {
+            buf[0] = (uint8_t)i;
+            *sink ^= fn(buf, sizeof buf);
+        }
+        per[run] = (now_us() - t0) * 1e3 / REPS / (double)sizeof buf;
+    }
+    qsort(per, RUNS, sizeof per[0], cmp);
+    return per[RUNS / 2];
+}
+
 int main(void)
 {
     static const uint8_t key[32] = "bench key, not a real secret...";
@@ -78,5 +110,9 @@ int main(void)
         }
     printf("link.c_batch_roundtrip_us %.2f us\n", roundtrip_us(&auth));
     printf("link.c_batch_roundtrip_nomac_us %.2f us\n", roundtrip_us(NULL));
+    uint32_t sink = 0u, sink_byte = 0u;
+    printf("link.crc32_slice4_ns_per_byte %.3f ns\n", crc_ns_per_byte(crc32_ieee, &sink));
+    printf("link.crc32_byte_ns_per_byte %.3f ns\n", crc_ns_per_byte(crc32_ieee_bytewise, &sink_byte));
+    if (sink != sink_byte) return 1; /* both tables must agree, also as a check of the figure's meaning */
     return memcmp(&parsed.force_n, &batch.force_n, sizeof batch.force_n) != 0;
 }

@@ -3,6 +3,8 @@
 
 #include <math.h>
 
+#include "crc32.h"
+
 #define UNITS_MAX 65535.0f
 
 static const uint8_t k_magic[4] = {'A', 'L', 'U', 'T'};
@@ -82,18 +84,6 @@ adc_lut_status_t adc_lut_build(adc_lut_t *lut, const float *volts, const uint16_
         lut->knot[i] = to_units(v);
     }
     return ADC_LUT_OK;
-}
-
-static uint32_t crc32_ieee(const uint8_t *p, size_t n)
-{
-    uint32_t crc = 0xFFFFFFFFu;
-    size_t i;
-    int b;
-    for (i = 0; i < n; i++) {
-        crc ^= p[i];
-        for (b = 0; b < 8; b++) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
-    }
-    return ~crc;
 }
 
 static void put_u16(uint8_t *p, uint32_t v)

@@ -13,7 +13,7 @@
  *   off 7  u16  payload length n (bytes)
  *   off 9  n    payload
  *          16   HMAC-SHA-256 tag truncated to 16 bytes (only if LINK_FLAG_MAC)
- *          u32  CRC-32 (IEEE 802.3, reflected, as zlib.crc32) over all bytes before it
+ *          u32  CRC-32 (lib/crc32: IEEE 802.3, as zlib.crc32) over all bytes before it
  * On the wire: COBS of the raw frame followed by one 0x00 delimiter.
  *
  * No heap; every buffer is bounded by the LINK_MAX_* constants; all state lives
@@ -343,10 +343,6 @@ size_t link_encode_safe_hold(link_tx_t *tx, const link_safe_hold_t *m, uint8_t *
  * known type). Used by the encoders above and by tests that build malformed
  * payloads on purpose. Returns the wire length or 0. */
 size_t link_encode_frame(link_tx_t *tx, uint8_t type, const uint8_t *payload, uint16_t len, uint8_t *out, size_t cap);
-
-/* CRC-32 of n bytes (IEEE 802.3, reflected, init and xorout 0xFFFFFFFF; the
- * same as zlib.crc32). The frame check of the protocol. */
-uint32_t link_crc32(const uint8_t *data, size_t n);
 
 /* Name of a reason code for logs ("BAD_CRC", ...), "?" if unknown. */
 const char *link_reason_name(link_reason_t r);

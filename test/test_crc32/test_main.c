@@ -1,0 +1,124 @@
+/*
+ * Unity tests of lib/crc32, in both table configurations: the host build of
+ * the library (CRC32_TABLE_SLICE4 = 1) and the same source built with the
+ * 1 KiB byte table (crc32_bytewise.c, the Cortex-M4F/ESP32 default).
+ */
+#include <string.h>
+
+#include "crc32.h"
+#include "unity.h"
+
+/* The byte-table build of the same source (crc32_bytewise.c). */
+uint32_t crc32_ieee_bytewise(const uint8_t *data, size_t n);
+uint32_t crc32_ieee_update_bytewise(uint32_t crc, const uint8_t *data, size_t n);
+
+void setUp(void) {}
+void tearDown(void) {}
+
+typedef uint32_t (*oneshot_fn)(const uint8_t *, size_t);
+typedef uint32_t (*update_fn)(uint32_t, const uint8_t *, size_t);
+
+static const oneshot_fn oneshot[2] = {crc32_ieee, crc32_ieee_bytewise};
+static const update_fn update[2] = {crc32_ieee_update, crc32_ieee_update_bytewise};
+
+static uint32_t crc32_bitwise(const uint8_t *p, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFu;
+    for (size_t i = 0; i < n; i++) {
+        c ^= p[i];
+        for (int k = 0; k < 8; k++) c = (c & 1u) ? (0xEDB88320u ^ (c >> 1)) : (c >> 1);
+    }
+    return c ^ 0xFFFFFFFFu;
+}
+
+/* Invariant: both builds give zlib.crc32's known answers (values computed
+ * with Python's zlib.crc32), so the link frame check and the ADC flash image
+ * check agree with the Python side. A wrong polynomial, init, xorout or
+ * reflection fails here. */
+static void test_known_answers_match_zlib(void)
+{
+    static const char fox[] = "The quick brown fox jumps over the lazy dog";
+    uint8_t seq[256], zeros[1000], ff[7];
+    for (unsigned i = 0; i < 256u; i++) seq[i] = (uint8_t)i;
+    memset(zeros, 0, sizeof zeros);
+    memset(ff, 0xFF, sizeof ff);
+    for (unsigned b = 0; b < 2u; b++) {
+        TEST_ASSERT_EQUAL_HEX32(0x00000000u, oneshot[b](NULL, 0));
+        TEST_ASSERT_EQUAL_HEX32(0xE8B7BE43u, oneshot[b]((const uint8_t *)"a", 1));
+        TEST_ASSERT_EQUAL_HEX32(0xCBF43926u, oneshot[b]((const uint8_t *)"123456789", 9));
+        TEST_ASSERT_EQUAL_HEX32(0x414FA339u, oneshot[b]((const uint8_t *)fox, sizeof fox - 1u));
+        TEST_ASSERT_EQUAL_HEX32(0x29058C73u, oneshot[b](seq, sizeof seq));
+        TEST_ASSERT_EQUAL_HEX32(0x060B1780u, oneshot[b](zeros, sizeof zeros));
+        TEST_ASSERT_EQUAL_HEX32(0xFF41D9EDu, oneshot[b](ff, sizeof ff));
+    }
+}
+
+/* Invariant: every table entry is right. Each byte value at each position of
+ * a 4-byte slice, with every tail length after it, equals the bit-by-bit
+ * definition in both builds (so all 4 x 256 slicing entries and the byte
+ * table are exercised). */
+static void test_every_table_entry_matches_bitwise_definition(void)
+{
+    uint8_t buf[11];
+    for (unsigned v = 0; v < 256u; v++) {
+        for (unsigned pos = 0; pos < sizeof buf; pos++) {
+            memset(buf, 0x5A, sizeof buf);
+            buf[pos] = (uint8_t)v;
+            for (size_t n = pos + 1u; n <= sizeof buf; n++) {
+                uint32_t want = crc32_bitwise(buf, n);
+                TEST_ASSERT_EQUAL_HEX32(want, crc32_ieee(buf, n));
+                TEST_ASSERT_EQUAL_HEX32(want, crc32_ieee_bytewise(buf, n));
+            }
+        }
+    }
+}
+
+/* Invariant: incremental == one-shot. Splitting a buffer at any point (also
+ * into empty pieces, and into three pieces at unaligned offsets) and
+ * continuing the CRC gives the one-shot CRC, as zlib.crc32(b, zlib.crc32(a)). */
+static void test_incremental_equals_one_shot(void)
+{
+    uint8_t buf[97];
+    for (unsigned i = 0; i < sizeof buf; i++) buf[i] = (uint8_t)(i * 151u + 7u);
+    for (unsigned b = 0; b < 2u; b++) {
+        uint32_t whole = oneshot[b](buf, sizeof buf);
+        TEST_ASSERT_EQUAL_HEX32(crc32_bitwise(buf, sizeof buf), whole);
+        for (size_t cut = 0; cut <= sizeof buf; cut++) {
+            uint32_t c = update[b](0u, buf, cut);
+            TEST_ASSERT_EQUAL_HEX32(whole, update[b](c, buf + cut, sizeof buf - cut));
+        }
+        for (size_t a = 0; a < 9u; a++) {
+            for (size_t m = a; m < a + 13u; m++) {
+                uint32_t c = update[b](update[b](update[b](0u, buf, a), buf + a, m - a), buf + m, sizeof buf - m);
+                TEST_ASSERT_EQUAL_HEX32(whole, c);
+            }
+        }
+        TEST_ASSERT_EQUAL_HEX32(whole, update[b](whole, NULL, 0)); /* an empty piece changes nothing */
+    }
+}
+
+/* Invariant: the check detects what it must: every single-bit error in a
+ * 64-byte buffer changes the CRC (CRC-32 detects all 1-bit errors). */
+static void test_single_bit_errors_detected(void)
+{
+    uint8_t buf[64];
+    for (unsigned i = 0; i < sizeof buf; i++) buf[i] = (uint8_t)(i ^ 0xA5u);
+    uint32_t good = crc32_ieee(buf, sizeof buf);
+    for (unsigned bit = 0; bit < 8u * sizeof buf; bit++) {
+        buf[bit / 8u] ^= (uint8_t)(1u << (bit % 8u));
+        TEST_ASSERT_NOT_EQUAL(good, crc32_ieee(buf, sizeof buf));
+        TEST_ASSERT_NOT_EQUAL(good, crc32_ieee_bytewise(buf, sizeof buf));
+        buf[bit / 8u] ^= (uint8_t)(1u << (bit % 8u));
+    }
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_known_answers_match_zlib);
+    RUN_TEST(test_every_table_entry_matches_bitwise_definition);
+    RUN_TEST(test_incremental_equals_one_shot);
+    RUN_TEST(test_single_bit_errors_detected);
+    UNITY_END();
+    return 0;
+}
