@@ -24,10 +24,11 @@ CAN_BITRATE = 500_000
 
 
 def c_roundtrip_lines() -> list[str]:
-    srcs = [str(p) for p in sorted((TOP / "lib" / "link" / "src").glob("*.c"))]
+    dirs = [TOP / "lib" / name / "src" for name in ("link", "crc32")]
+    srcs = [str(p) for d in dirs for p in sorted(d.glob("*.c"))]
     with tempfile.TemporaryDirectory() as tmp:
         exe = Path(tmp) / "bench_link"
-        subprocess.run(["gcc", "-std=c99", "-O2", "-I", str(TOP / "lib" / "link" / "src"),
+        subprocess.run(["gcc", "-std=c99", "-O2", *(f"-I{d}" for d in dirs),
                         str(TOP / "tools" / "bench_link" / "bench_link.c"), *srcs, "-o", str(exe),
                         "-lmbedcrypto", "-lm"], check=True)
         out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
