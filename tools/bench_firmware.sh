@@ -11,7 +11,7 @@ mkdir -p "$out"
 incs=()
 for d in "$top"/lib/*/src; do incs+=(-I "$d"); done
 srcs=()
-for lib in mc_core pi_ctrl moving_avg adc_lut current_sensor motor_model force_buffer; do
+for lib in mc_core pi_ctrl moving_avg adc_lut crc32 current_sensor motor_model force_buffer; do
     srcs+=("$top"/lib/$lib/src/*.c)
 done
 gcc -std=c99 -O2 -g -Wall -Wextra -Werror -Wdouble-promotion "${incs[@]}" \
