@@ -259,6 +259,37 @@ static void test_config_get_set(void)
     TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_PARAM, last_ack().reason);
 }
 
+/* Invariant: two CONFIG_SETs before the core's next tick both take effect: each starts from the
+ * change still pending (mc_core_get_config), not from the configuration in force, so the second
+ * does not put back the first one's old value. */
+static void test_two_config_sets_between_ticks_both_apply(void)
+{
+    link_config_set_t kp = {LINK_PARAM_KP, 0.02f}, ki = {LINK_PARAM_KI, 2.5f};
+    mc_link_feed(&ml, buf, link_encode_config_set(&host_tx, &kp, buf, sizeof buf));
+    mc_link_feed(&ml, buf, link_encode_config_set(&host_tx, &ki, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_CONFIG_VALUE, answer(0));
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_CONFIG_VALUE, answer(1));
+    tick(1);
+    TEST_ASSERT_EQUAL_FLOAT(0.02f, core.cfg.kp);
+    TEST_ASSERT_EQUAL_FLOAT(2.5f, core.cfg.ki);
+}
+
+/* Invariant: a CONFIG_GET right after a CONFIG_SET (before the tick that applies it) answers with
+ * the new value, the one the core will use, not the one it is about to replace. */
+static void test_config_get_after_set_reads_new_value(void)
+{
+    link_config_set_t s = {LINK_PARAM_SLACK_CURRENT_A, 3.25f}, v;
+    link_config_get_t g = {LINK_PARAM_SLACK_CURRENT_A};
+    mc_link_feed(&ml, buf, link_encode_config_set(&host_tx, &s, buf, sizeof buf));
+    mc_link_feed(&ml, buf, link_encode_config_get(&host_tx, &g, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_CONFIG_VALUE, answer(1));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_config_value(&frame, &v));
+    TEST_ASSERT_EQUAL_FLOAT(3.25f, v.value);
+    TEST_ASSERT_FALSE(core.cfg.slack_current_a == 3.25f); /* not applied yet: the GET read the pending one */
+    tick(1);
+    TEST_ASSERT_EQUAL_FLOAT(3.25f, core.cfg.slack_current_a);
+}
+
 /* Invariant: a setting inside the link's range that the core refuses (duty_max 0: the motor model needs
  * at least 1) is answered OUT_OF_RANGE and changes nothing. */
 static void test_config_refused_by_core(void)
@@ -358,6 +389,8 @@ int main(void)
     RUN_TEST(test_corrupt_frame_answered_and_resynced);
     RUN_TEST(test_config_get_set);
     RUN_TEST(test_config_refused_by_core);
+    RUN_TEST(test_two_config_sets_between_ticks_both_apply);
+    RUN_TEST(test_config_get_after_set_reads_new_value);
     RUN_TEST(test_safe_hold_command);
     RUN_TEST(test_foreign_type_refused);
     RUN_TEST(test_telemetry_matches_core);

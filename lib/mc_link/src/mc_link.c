@@ -113,23 +113,26 @@ static void param_set(mc_config_t *c, uint16_t id, float v)
     }
 }
 
+/* Answers with the value in force after the next tick (a SET not yet applied
+ * included, so a GET right after a SET reads the new value). */
 static void send_value(mc_link_t *ml, uint16_t id)
 {
+    mc_config_t c;
     link_config_set_t m = {id, 0.0f};
-    (void)param_get(&ml->core->cfg, id, &m.value);
+    mc_core_get_config(ml->core, &c);
+    (void)param_get(&c, id, &m.value);
     emit(ml, link_encode_config_value(&ml->tx, &m, ml->out, sizeof ml->out));
 }
 
 static link_reason_t config_set(mc_link_t *ml, const link_config_set_t *m)
 {
-    mc_config_t c = ml->core->cfg;
+    mc_config_t c;
+    /* Start from the pending change, if any: two SETs between ticks must not undo each other. */
+    mc_core_get_config(ml->core, &c);
     param_set(&c, m->param_id, m->value);
     mc_config_status_t s = mc_core_set_config(ml->core, &c);
     if (s == MC_CONFIG_OK) {
-        /* The core applies it at its next tick; answer with the value it will use. */
-        link_config_set_t v = {m->param_id, 0.0f};
-        (void)param_get(&c, m->param_id, &v.value);
-        emit(ml, link_encode_config_value(&ml->tx, &v, ml->out, sizeof ml->out));
+        send_value(ml, m->param_id); /* the core applies it at its next tick */
         return LINK_OK;
     }
     return s == MC_CONFIG_ERR_BUSY ? LINK_ERR_BUFFER_BUSY : LINK_ERR_OUT_OF_RANGE;

@@ -7,8 +7,9 @@
  * Per valid frame (lib/link checked COBS, CRC, version, MAC, sequence):
  *   FORCE_BATCH  -> link_parse_force_batch -> mc_core_submit_batch -> ACK (reason)
  *   PING         -> PONG (host time echoed, device time and tick, session)
- *   CONFIG_GET   -> CONFIG_VALUE, or ACK UNKNOWN_PARAM
- *   CONFIG_SET   -> mc_core_set_config -> CONFIG_VALUE (the value now set), or ACK (reason)
+ *   CONFIG_GET   -> CONFIG_VALUE (mc_core_get_config: a SET not yet applied included), or ACK UNKNOWN_PARAM
+ *   CONFIG_SET   -> mc_core_get_config, change one field, mc_core_set_config -> CONFIG_VALUE
+ *                   (the value in force from the next tick), or ACK (reason)
  *   SAFE_HOLD    -> mc_core_safe_hold -> ACK OK
  *   anything a controller does not take (ACK, TELEMETRY, ...) -> ACK UNKNOWN_TYPE
  * Every valid frame feeds the core's link watchdog. A rejected frame is
