@@ -76,6 +76,9 @@ class Reason(IntEnum):
     BAD_FLAGS = 16
     SAFE_HOLD_ACTIVE = 17
     BAD_SEGMENT = 18
+    FAULT_LATCHED = 19
+    STALE_BATCH_ID = 20
+    START_TICK_FAR = 21
 
 
 class LinkError(Exception):

@@ -59,7 +59,7 @@ static void parse(const link_frame_t *f)
     case LINK_MSG_SAFE_HOLD: r = link_parse_safe_hold(f, &m.hold); break;
     default: check(0);
     }
-    check(r <= LINK_ERR_BAD_SEGMENT);
+    check(r <= LINK_REASON_LAST);
 }
 
 /* What a frame result leaves behind, for comparing the two decoders. */
@@ -94,7 +94,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     for (size_t i = 1; i < size; i++) {
         link_reason_t r = link_decoder_feed(&dec, data[i], &frame);
         if (r == LINK_PENDING) continue;
-        check(r <= LINK_ERR_BAD_SEGMENT);
+        check(r <= LINK_REASON_LAST);
         if (r == LINK_OK) {
             check(frame.len <= LINK_MAX_PAYLOAD && frame.type >= 1u && frame.type <= 10u);
             parse(&frame);

@@ -243,7 +243,7 @@ static link_reason_t parse_message(const link_frame_t *f, any_msg_t *m)
 
 static link_reason_t reason_from_name(const char *name)
 {
-    for (int r = 0; r <= (int)LINK_ERR_BAD_SEGMENT; r++)
+    for (int r = 0; r <= (int)LINK_REASON_LAST; r++)
         if (strcmp(name, link_reason_name((link_reason_t)r)) == 0) return (link_reason_t)r;
     TEST_FAIL_MESSAGE(name);
     return LINK_PENDING;

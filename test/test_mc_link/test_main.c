@@ -192,7 +192,8 @@ static void test_core_rejection_named(void)
     TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.batches_accepted);
 }
 
-/* Invariant: every core submit status maps to a specific link reason; only OK maps to LINK_OK. */
+/* Invariant: every core submit status maps to a specific link reason, each of the core's own refusals
+ * (fault, commanded hold, stale id, start too far) to a code of its own; only OK maps to LINK_OK. */
 static void test_submit_reason_table(void)
 {
     TEST_ASSERT_EQUAL_INT(LINK_OK, mc_link_submit_reason(MC_SUBMIT_OK));
@@ -200,12 +201,42 @@ static void test_submit_reason_table(void)
     TEST_ASSERT_EQUAL_INT(LINK_ERR_NON_FINITE, mc_link_submit_reason(MC_SUBMIT_ERR_NON_FINITE));
     TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, mc_link_submit_reason(MC_SUBMIT_ERR_RANGE));
     TEST_ASSERT_EQUAL_INT(LINK_ERR_START_TICK_PAST, mc_link_submit_reason(MC_SUBMIT_ERR_START_PAST));
-    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, mc_link_submit_reason(MC_SUBMIT_ERR_START_FAR));
-    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, mc_link_submit_reason(MC_SUBMIT_ERR_STALE_ID));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_START_TICK_FAR, mc_link_submit_reason(MC_SUBMIT_ERR_START_FAR));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_BATCH_ID, mc_link_submit_reason(MC_SUBMIT_ERR_STALE_ID));
     TEST_ASSERT_EQUAL_INT(LINK_ERR_BUFFER_BUSY, mc_link_submit_reason(MC_SUBMIT_ERR_BUSY));
     TEST_ASSERT_EQUAL_INT(LINK_ERR_SAFE_HOLD_ACTIVE, mc_link_submit_reason(MC_SUBMIT_ERR_SAFE_HOLD));
-    TEST_ASSERT_EQUAL_INT(LINK_ERR_SAFE_HOLD_ACTIVE, mc_link_submit_reason(MC_SUBMIT_ERR_FAULT));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_FAULT_LATCHED, mc_link_submit_reason(MC_SUBMIT_ERR_FAULT));
     TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, mc_link_submit_reason(MC_SUBMIT_ERR_NULL));
+}
+
+/* Invariant: over the link, a batch refused for a latched fault, a stale batch id or a start tick too
+ * far ahead is answered with that reason (FAULT_LATCHED, STALE_BATCH_ID, START_TICK_FAR), not with a
+ * neighbouring code, and is not accepted. */
+static void test_core_refusals_named_over_the_link(void)
+{
+    fill_batch(5u, 2u, 800.0f);
+    send_batch(&host_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+    fill_batch(5u, 3u, 800.0f); /* same id again */
+    send_batch(&host_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_STALE_BATCH_ID, last_ack().reason);
+    fill_batch(6u, mc_core_next_tick(&core) + core.cfg.max_lead_ticks + 1u, 800.0f);
+    send_batch(&host_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_START_TICK_FAR, last_ack().reason);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.batches_accepted);
+
+    /* Latch a fault: every sensor at the low rail with no drive (stuck sensor) for stuck_ticks. */
+    start(false);
+    static const uint16_t rail[MC_NUM_MOTORS] = {0, 0, 0, 0, 0};
+    mc_outputs_t out;
+    for (unsigned i = 0; i <= core.cfg.stuck_ticks; i++) mc_core_tick(&core, rail, &out);
+    mc_telemetry_t t;
+    TEST_ASSERT_TRUE(mc_core_get_telemetry(&core, &t));
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, t.state);
+    fill_batch(7u, mc_core_next_tick(&core) + 1u, 800.0f);
+    send_batch(&host_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_FAULT_LATCHED, last_ack().reason);
+    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.batches_accepted);
 }
 
 /* Invariant: a corrupted frame is answered with BAD_CRC naming no type or seq (its header is untrusted),
@@ -386,6 +417,7 @@ int main(void)
     RUN_TEST(test_replay_refused);
     RUN_TEST(test_core_rejection_named);
     RUN_TEST(test_submit_reason_table);
+    RUN_TEST(test_core_refusals_named_over_the_link);
     RUN_TEST(test_corrupt_frame_answered_and_resynced);
     RUN_TEST(test_config_get_set);
     RUN_TEST(test_config_refused_by_core);

@@ -30,7 +30,7 @@ typedef struct {
     uint32_t passed;                               /* frames released */
     uint32_t dropped;                              /* frames refused */
     uint32_t bytes_in;                             /* bytes fed */
-    uint32_t by_reason[LINK_ERR_BAD_SEGMENT + 1u]; /* refusals per link_reason_t */
+    uint32_t by_reason[LINK_REASON_LAST + 1u]; /* refusals per link_reason_t */
 } frame_gate_stats_t;
 
 typedef struct {

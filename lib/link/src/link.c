@@ -77,12 +77,15 @@ const char *link_reason_name(link_reason_t r)
     case LINK_ERR_BAD_FLAGS: return "BAD_FLAGS";
     case LINK_ERR_SAFE_HOLD_ACTIVE: return "SAFE_HOLD_ACTIVE";
     case LINK_ERR_BAD_SEGMENT: return "BAD_SEGMENT";
+    case LINK_ERR_FAULT_LATCHED: return "FAULT_LATCHED";
+    case LINK_ERR_STALE_BATCH_ID: return "STALE_BATCH_ID";
+    case LINK_ERR_START_TICK_FAR: return "START_TICK_FAR";
     case LINK_PENDING: return "PENDING";
     }
     return "?";
 }
 
-static int reason_known(uint8_t r) { return r <= (uint8_t)LINK_ERR_BAD_SEGMENT; }
+static int reason_known(uint8_t r) { return r <= (uint8_t)LINK_REASON_LAST; }
 
 /* ---- authentication and replay window ------------------------------------ */
 link_reason_t link_auth_init(link_auth_t *auth, const uint8_t *key, size_t key_len, uint32_t session)

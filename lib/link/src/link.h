@@ -86,8 +86,13 @@ typedef enum {
     LINK_ERR_BAD_FLAGS        = 16, /* reserved flag bit set */
     LINK_ERR_SAFE_HOLD_ACTIVE = 17, /* batch refused while in safe-hold (firmware) */
     LINK_ERR_BAD_SEGMENT      = 18, /* CAN segment lost, repeated or out of order (transport) */
+    LINK_ERR_FAULT_LATCHED    = 19, /* batch refused while a fault is latched (firmware) */
+    LINK_ERR_STALE_BATCH_ID   = 20, /* batch id not above the last accepted one (firmware) */
+    LINK_ERR_START_TICK_FAR   = 21, /* batch would start too far ahead of the current tick (firmware) */
     LINK_PENDING              = 255 /* decoder only: no complete frame yet; never on the wire */
 } link_reason_t;
+/* Reason codes on the wire are 0..LINK_REASON_LAST (arrays per reason: LINK_REASON_LAST + 1). */
+#define LINK_REASON_LAST LINK_ERR_START_TICK_FAR
 
 /* ---- configuration parameters (CONFIG_GET / CONFIG_SET) ------------------ */
 typedef enum {

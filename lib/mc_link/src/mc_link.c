@@ -51,13 +51,13 @@ link_reason_t mc_link_submit_reason(mc_submit_status_t s)
     case MC_SUBMIT_ERR_LENGTH: return LINK_ERR_BAD_LENGTH;
     case MC_SUBMIT_ERR_NON_FINITE: return LINK_ERR_NON_FINITE;
     case MC_SUBMIT_ERR_START_PAST: return LINK_ERR_START_TICK_PAST;
-    case MC_SUBMIT_ERR_STALE_ID: return LINK_ERR_STALE_SEQUENCE;
+    case MC_SUBMIT_ERR_START_FAR: return LINK_ERR_START_TICK_FAR;
+    case MC_SUBMIT_ERR_STALE_ID: return LINK_ERR_STALE_BATCH_ID;
     case MC_SUBMIT_ERR_BUSY: return LINK_ERR_BUFFER_BUSY;
-    case MC_SUBMIT_ERR_SAFE_HOLD: /* fall through: no drive until released */
-    case MC_SUBMIT_ERR_FAULT: return LINK_ERR_SAFE_HOLD_ACTIVE;
-    case MC_SUBMIT_ERR_RANGE:     /* fall through */
-    case MC_SUBMIT_ERR_START_FAR: /* fall through */
-    case MC_SUBMIT_ERR_NULL:      /* fall through */
+    case MC_SUBMIT_ERR_SAFE_HOLD: return LINK_ERR_SAFE_HOLD_ACTIVE;
+    case MC_SUBMIT_ERR_FAULT: return LINK_ERR_FAULT_LATCHED;
+    case MC_SUBMIT_ERR_RANGE: /* fall through */
+    case MC_SUBMIT_ERR_NULL:  /* fall through */
     default: return LINK_ERR_OUT_OF_RANGE;
     }
 }

@@ -42,7 +42,7 @@ typedef struct {
     uint32_t frames_rejected;           /* frames answered with a rejection */
     uint32_t batches_accepted;          /* force batches the core took */
     uint32_t tx_frames;                 /* frames handed to the write function */
-    uint32_t rejects[LINK_ERR_BAD_SEGMENT + 1u]; /* rejections per link_reason_t */
+    uint32_t rejects[LINK_REASON_LAST + 1u]; /* rejections per link_reason_t */
 } mc_link_stats_t;
 
 typedef struct {
