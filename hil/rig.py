@@ -111,6 +111,7 @@ class Rig:
         self.telemetry_every = max(1, int(telemetry_every))   # the controller's telemetry period, ticks
         self.rig_config = Path(rig_config) if rig_config is not None else DEFAULT_RIG
         self.virtual: VirtualRig | None = None
+        self._imu_every = 0                   # ticks between the virtual rig's IMU samples
         kind, _, rest = address.partition(":")
         if kind == "sim":
             mode = rest or "lockstep"
@@ -120,6 +121,7 @@ class Rig:
                                       mismatch_scale=mismatch_scale, imu_hz=imu_hz,
                                       telemetry_every=telemetry_every)
             link_address, key = self.virtual.link_address, self.virtual.key
+            self._imu_every = int(round(100.0 / imu_hz)) if imu_hz > 0 else 0
         elif kind in ("serial", "tcp", "can") and rest:
             link_address = address
             key = key if key is not None else _bench_key()
@@ -346,13 +348,17 @@ class Rig:
         want = tick - 1 - (tick - 1) % self.telemetry_every   # the last tick that sends telemetry
         if self.virtual is not None:
             self.virtual.run_until(tick, timeout_s, on_ticks=None if self._reader else lambda: self._pump(0.001))
-            if self._reader is None:
-                # Lock-step sync point: the pong comes after everything the sim sent before it,
-                # so every frame of the ticks just run has been read (deterministic runs).
-                self.ping()
+
+        # Lock-step: also wait for the IMU samples of the last IMU tick (the sim sends them right
+        # after that tick's telemetry), so what the host reads does not depend on pty scheduling.
+        imu_due = -1
+        if self._reader is None and self._imu_every and self._inbox.imu:
+            imu_due = (tick - 1 - (tick - 1) % self._imu_every) * 10_000   # lock-step: 10 ms per tick
 
         def got() -> Telemetry | None:
             tl = self._inbox.telemetry
+            if imu_due >= 0 and max(s.timestamp_us for _, s in self._inbox.imu.values()) < imu_due:
+                return None
             return tl[-1][1] if tl and tl[-1][1].tick >= want else None
         try:
             return self._wait(got, timeout_s, f"telemetry of tick {want}")  # type: ignore[return-value]

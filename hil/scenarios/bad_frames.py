@@ -3,8 +3,8 @@
 While the planner streams hold batches (controller RUNNING), sends one bad frame
 of each kind: bit errors (CRC), broken COBS, an over-long frame, a wrong MAC, no
 MAC, a replay, NaN and out-of-range forces, a bad period, a start tick in the
-past, a wrong version, an unknown type, a length field that lies, and garbage
-followed by a good frame (resynchronisation). Each must be answered with its
+past, a wrong version, an unknown type, a length field that lies, and line noise
+then the stream going on (resynchronisation). Each must be answered with its
 reason code, and no bad batch may ever become active (telemetry batch id) while
 the good stream goes on without underruns.
 """
@@ -97,17 +97,20 @@ def run(opts: Options) -> Report:
             stream(loop, 0.1)
             rep.add(name, ack is not None and ack.reason == want, expected=want.name,
                     got=ack.reason.name if ack is not None else None)
-        # Garbage without a delimiter, then a good batch: the decoder resynchronises and takes it.
-        rig.send_raw(bytes(range(1, 200)))
+        # Line noise up to a delimiter, then the stream goes on: the decoder drops the noise as one
+        # bad frame and takes the next good batch whole.
+        n_before = rig.acks_received()
+        rig.send_raw(bytes(range(1, 200)) + b"\x00")
+        noise_ack = rig.wait_new_ack(n_before)
         stream(loop, 0.3)
         after_garbage = [r for r in rig.batches if r.ack is not None][-1]
         stream(loop, 0.5)
         tel = rig.telemetry_since(good.start_tick)
         applied_bad = sorted({t.batch_id for t in tel if t.batch_id >= BAD_ID})
         states = {t.state for t in tel}
-        rep.add("resynchronises after garbage", after_garbage.ack is not None
-                and after_garbage.ack.reason == Reason.OK, ack=after_garbage.ack.reason.name
-                if after_garbage.ack else None)
+        rep.add("resynchronises after line noise", noise_ack.reason != Reason.OK and after_garbage.ack is not None
+                and after_garbage.ack.reason == Reason.OK, noise=noise_ack.reason.name,
+                next_batch=after_garbage.ack.reason.name if after_garbage.ack else None)
         rep.add("nothing bad applied, good stream unbroken",
                 not applied_bad and states == {State.RUNNING} and tel[-1].underruns == tel[0].underruns,
                 bad_batches_applied=str(applied_bad), states=str(sorted(int(s) for s in states)),
