@@ -106,7 +106,8 @@ class Rig:
 
     def __init__(self, address: str, rig_config: str | Path | None = None, seed: int = 1,
                  key: bytes | None = None, start_pose: tuple[float, float, float] | None = None,
-                 mismatch_scale: float = 1.0, imu_hz: float = 10.0, telemetry_every: int = 1) -> None:
+                 mismatch_scale: float = 1.0, imu_hz: float = 10.0, telemetry_every: int = 1,
+                 sim_link: str = "pty") -> None:
         self.address = address
         self.telemetry_every = max(1, int(telemetry_every))   # the controller's telemetry period, ticks
         self.rig_config = Path(rig_config) if rig_config is not None else DEFAULT_RIG
@@ -119,7 +120,7 @@ class Rig:
                 raise RigError(f"bad address {address!r}: sim, sim:lockstep or sim:realtime")
             self.virtual = VirtualRig(self.rig_config, seed=seed, mode=mode, start_pose=start_pose,
                                       mismatch_scale=mismatch_scale, imu_hz=imu_hz,
-                                      telemetry_every=telemetry_every)
+                                      telemetry_every=telemetry_every, link=sim_link)
             link_address, key = self.virtual.link_address, self.virtual.key
             self._imu_every = int(round(100.0 / imu_hz)) if imu_hz > 0 else 0
         elif kind in ("serial", "tcp", "can") and rest:

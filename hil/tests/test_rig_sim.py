@@ -114,3 +114,14 @@ def test_adc_table_reaches_the_firmware():
         rig.wait_ticks(120)                     # the 1 s moving average fills
         cur = np.array(rig.latest_telemetry().current_a)
     assert np.all(np.abs(cur) < 0.8), cur
+
+
+def test_virtual_rig_link_over_tcp():
+    # Invariant: the virtual rig exposes the same link on a loopback TCP port (as the WiFi bridge
+    # does) and the Rig works over it unchanged.
+    with Rig("sim", sim_link="tcp:0") as rig:
+        assert rig.virtual.link_address.startswith("tcp:127.0.0.1:")
+        rec = rig.submit_batch(rig.next_tick() + 3, _hold(rig))
+        assert rec.ack.reason == Reason.OK
+        rig.wait_until_tick(rec.start_tick + 1)
+        assert rig.latest_telemetry().batch_id == rec.batch_id

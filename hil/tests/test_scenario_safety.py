@@ -48,3 +48,4 @@ def test_cli_run_writes_the_report_and_exits_by_result(tmp_path):
     data = json.loads(out.read_text())
     assert data["scenario"] == "underrun" and data["passed"] is True
     assert main(["run", "no_such", "--rig", "sim"]) == 2
+
