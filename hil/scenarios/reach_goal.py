@@ -36,7 +36,9 @@ def drive(opts: Options, quick_order: tuple[int, ...]) -> tuple[list[Leg], np.nd
     loop.start(known_pose=surveyed_start(opts))
     share = (0.06, 0.04) if opts.quick else (0.15, 0.1)
     pts = square_points(loop.cfg, *share)
-    legs = run_sequence(rig, loop, pts, quick_order if opts.quick else EULER_K4)
+    # Timeouts: a minute plus the distance at 4 mm/s (quick: 10 mm/s, to keep pytest short).
+    legs = run_sequence(rig, loop, pts, quick_order if opts.quick else EULER_K4,
+                        speed_floor_m_s=0.01 if opts.quick else 0.004)
     return legs, pts, rig
 
 
