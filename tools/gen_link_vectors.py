@@ -42,6 +42,10 @@ from hil.link.codec import (  # noqa: E402
 
 OUT = TOP / "test" / "vectors" / "link_vectors.txt"
 CORPUS = TOP / "test" / "fuzz" / "corpus" / "link_decode"  # seeds of test/fuzz/fuzz_link_decode.c
+MC_CORPUS = TOP / "test" / "fuzz" / "corpus" / "mc_link"  # seeds of test/fuzz/fuzz_mc_link.c: the commands
+MC_SEEDS = ("bad_crc", "config_get", "config_set", "force_batch_full", "force_batch_one_point", "mac_required_batch",
+            "ping", "replay_same_seq", "resync_after_garbage", "resync_glued_garbage", "safe_hold",
+            "unauth_batch_allowed")
 KEY = bytes(range(0x40, 0x60))  # test key only; real keys are provisioned, never committed
 SESSION = 0x5EED0001
 MAX_FORCE_N = 3000.0
@@ -130,7 +134,12 @@ def raw_frame(msg_type: int, seq: int, payload: bytes, *, tag: bytes | None = No
     if tag is not None:
         body += tag
     crc = zlib.crc32(body) if crc_fix else zlib.crc32(body) ^ 1
-    return cobs.encode(body + struct.pack("<I", crc)) + b"\x00"
+    return wire_of(body + struct.pack("<I", crc))
+
+
+def wire_of(raw: bytes) -> bytes:
+    """Wire bytes of a raw frame, delimited as every encoder writes them: 0x00 + COBS + 0x00."""
+    return b"\x00" + cobs.encode(raw) + b"\x00"
 
 
 def tagged(msg_type: int, seq: int, payload: bytes, auth: Auth = AUTH, **kw: object) -> bytes:
@@ -148,9 +157,9 @@ def streams() -> list[tuple[str, str, list[Reason], bytes]]:
     enc = lambda seq, msg, auth=AUTH: Encoder(auth, seq).encode(msg)  # noqa: E731
     ping = Ping(42)
     good = enc(10, ping)
-    flipped = bytearray(cobs.decode(good[:-1]))
+    flipped = bytearray(cobs.decode(good[1:-1]))
     flipped[10] ^= 0x01
-    bad_crc = cobs.encode(bytes(flipped)) + b"\x00"
+    bad_crc = wire_of(bytes(flipped))
     nan = batch_forces(2)
     nan[1, 3] = np.nan
     inf = batch_forces(2)
@@ -159,7 +168,7 @@ def streams() -> list[tuple[str, str, list[Reason], bytes]]:
     over[1, 4] = 3000.5
     under = batch_forces(2)
     under[0, 2] = -3001.0
-    bad_tag_body = bytearray(cobs.decode(enc(3, SafeHold(1, 0))[:-1]))
+    bad_tag_body = bytearray(cobs.decode(enc(3, SafeHold(1, 0))[1:-1]))
     bad_tag_body[-5] ^= 0x80  # last tag byte
     bad_tag_body[-4:] = struct.pack("<I", zlib.crc32(bytes(bad_tag_body[:-4])))
     ok = [Reason.OK]
@@ -169,9 +178,9 @@ def streams() -> list[tuple[str, str, list[Reason], bytes]]:
         ("bad_crc", "auth", [R.BAD_CRC], bad_crc),
         ("bad_crc_flag", "auth", [R.BAD_CRC], raw_frame(MsgType.PING, 1, b"\0" * 8, crc_fix=False)),
         ("bad_cobs_truncated_block", "auth", [R.BAD_COBS], b"\x09\x01\x05\x00"),
-        ("too_long", "auth", [R.TOO_LONG], cobs.encode(b"\x01" * (codec.MAX_RAW + 1)) + b"\x00"),
+        ("too_long", "auth", [R.TOO_LONG], wire_of(b"\x01" * (codec.MAX_RAW + 1))),
         ("too_long_garbage", "auth", [R.TOO_LONG], b"\x01" * 3000 + b"\x00"),
-        ("too_short", "auth", [R.BAD_LENGTH], cobs.encode(b"\x01\x05\x00\x01") + b"\x00"),
+        ("too_short", "auth", [R.BAD_LENGTH], wire_of(b"\x01\x05\x00\x01")),
         ("bad_version", "auth", [R.BAD_VERSION], raw_frame(MsgType.PING, 1, b"\0" * 8, version=2)),
         ("bad_flags", "auth", [R.BAD_FLAGS], raw_frame(MsgType.PING, 1, b"\0" * 8, flags=0x02)),
         ("unknown_type", "auth", [R.UNKNOWN_TYPE], raw_frame(0x42, 1, b"\0" * 8)),
@@ -186,7 +195,7 @@ def streams() -> list[tuple[str, str, list[Reason], bytes]]:
         ("unauth_batch_allowed", "unauth", ok, raw_frame(MsgType.FORCE_BATCH, 1, batch_payload(2))),
         ("bad_mac_wrong_key", "auth", [R.BAD_MAC], enc(1, SafeHold(1, 0), Auth(b"not the key", SESSION))),
         ("bad_mac_wrong_session", "auth", [R.BAD_MAC], enc(1, SafeHold(1, 0), Auth(KEY, SESSION + 1))),
-        ("bad_mac_flipped_tag", "auth", [R.BAD_MAC], cobs.encode(bytes(bad_tag_body)) + b"\x00"),
+        ("bad_mac_flipped_tag", "auth", [R.BAD_MAC], wire_of(bytes(bad_tag_body))),
         ("bad_mac_on_unauth_link", "unauth", [R.BAD_MAC], enc(1, Ping(1), Auth(b"other", 0))),
         ("replay_same_seq", "auth", [R.OK, R.STALE_SEQUENCE], enc(20, SafeHold(1, 0)) * 2),
         ("replay_older_in_window", "auth", [R.OK, R.OK, R.OK, R.STALE_SEQUENCE],
@@ -222,6 +231,10 @@ def streams() -> list[tuple[str, str, list[Reason], bytes]]:
         ("resync_after_lost_byte", "auth", [R.BAD_CRC, R.OK], good[:5] + good[6:] + enc(11, ping)),
         ("resync_midframe_start", "auth", [R.BAD_COBS, R.OK], good[len(good) // 2:] + enc(11, ping)),
         ("resync_after_too_long", "auth", [R.TOO_LONG, R.OK], b"\x01" * 3000 + b"\x00" + good),
+        # garbage with no delimiter of its own: the frame's leading 0x00 ends it
+        ("resync_glued_garbage", "auth", [R.BAD_COBS, R.OK], b"\x13\x37\xfe\x55" + good),
+        ("resync_glued_cobs_like", "auth", [R.BAD_LENGTH, R.OK], b"\x02\x11\x02\x22" + good),
+        ("resync_glued_long_garbage", "auth", [R.TOO_LONG, R.OK], b"\x01" * 3000 + good),
         ("idle_delimiters", "auth", [R.OK, R.OK], b"\x00\x00" + good + b"\x00\x00\x00" + enc(11, ping)),
     ]
 
@@ -271,6 +284,11 @@ def write_corpus(text: str) -> None:
         elif kw == "stream":
             sname, policy, _, hexdata = rest.split(" ")
             (CORPUS / f"v_{sname}").write_bytes((b"\x03" if policy == "unauth" else b"\x01") + bytes.fromhex(hexdata))
+    MC_CORPUS.mkdir(parents=True, exist_ok=True)
+    for old in MC_CORPUS.glob("v_*"):
+        old.unlink()
+    for seed in MC_SEEDS:
+        (MC_CORPUS / f"v_{seed}").write_bytes((CORPUS / f"v_{seed}").read_bytes())
 
 
 def main() -> int:
@@ -283,7 +301,7 @@ def main() -> int:
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(text)
     write_corpus(text)
-    print(f"wrote {OUT.relative_to(TOP)} and {CORPUS.relative_to(TOP)}/")
+    print(f"wrote {OUT.relative_to(TOP)}, {CORPUS.relative_to(TOP)}/ and {MC_CORPUS.relative_to(TOP)}/")
     return 0
 
 

@@ -1,6 +1,7 @@
 """Link frames over classic CAN: segmentation and reassembly, mapped by wallbot.dbc.
 
-Each link frame (its wire bytes: COBS + 0x00) is cut into 6-byte segments, one
+Each link frame (its wire bytes: COBS + 0x00; the leading 0x00 of the byte
+stream is not sent, segment 0 marks the start) is cut into 6-byte segments, one
 8-byte CAN frame each, sent under the CAN id the DBC gives its message type and
 sender. Bytes 0-1 (SegIndex 11 bits, Transfer 4 bits, Last 1 bit) let the
 receiver detect a lost, repeated or reordered segment (Reason.BAD_SEGMENT);
@@ -41,6 +42,7 @@ def decode_type(frame_id: int) -> tuple[str, MsgType] | None:
 def segment(node: str, msg_type: MsgType, wire: bytes, transfer: int) -> list[tuple[int, bytes]]:
     """(CAN id, 8 data bytes) for each segment of one link frame's wire bytes."""
     msg = message_for(node, msg_type)
+    wire = wire.lstrip(b"\x00")  # the leading delimiter (COBS data holds no 0x00)
     chunks = [wire[i:i + SEGMENT_DATA_BYTES] for i in range(0, len(wire), SEGMENT_DATA_BYTES)]
     out = []
     for idx, chunk in enumerate(chunks):

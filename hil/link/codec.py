@@ -28,7 +28,7 @@ KEY_MAX_BYTES = 64
 BATCH_HEADER_BYTES = 12
 MAX_PAYLOAD = BATCH_HEADER_BYTES + BATCH_MAX_POINTS * MOTORS * 4
 MAX_RAW = HEADER_BYTES + MAX_PAYLOAD + TAG_BYTES + CRC_BYTES
-MAX_ENCODED = MAX_RAW + MAX_RAW // 254 + 1 + 1
+MAX_ENCODED = MAX_RAW + MAX_RAW // 254 + 1 + 2  # COBS overhead, leading and trailing 0x00
 FLAG_MAC = 0x01
 FLAGS_KNOWN = 0x01
 _HEADER = struct.Struct("<BBBIH")
@@ -535,7 +535,8 @@ class Encoder:
         self.next_seq = first_seq
 
     def frame(self, msg_type: int, payload: bytes) -> bytes:
-        """Wire bytes (COBS + 0x00) of one frame around an already packed payload."""
+        """Wire bytes (0x00 + COBS + 0x00) of one frame around an already packed payload. The
+        leading delimiter ends any garbage before it, so the frame is never glued to it."""
         if msg_type not in MsgType._value2member_map_ or len(payload) > MAX_PAYLOAD:
             raise LinkError(Reason.UNKNOWN_TYPE if len(payload) <= MAX_PAYLOAD else Reason.TOO_LONG)
         flags = FLAG_MAC if self.auth else 0
@@ -544,7 +545,7 @@ class Encoder:
             body += self.auth.tag(body)
         raw = body + struct.pack("<I", zlib.crc32(body))
         self.next_seq += 1
-        return cobs.encode(raw) + b"\x00"
+        return b"\x00" + cobs.encode(raw) + b"\x00"
 
     def encode(self, msg: Message) -> bytes:
         return self.frame(msg.TYPE, msg.pack())
@@ -582,7 +583,9 @@ class Decoder:
         return out
 
     def decode(self, encoded: bytes) -> Frame:
-        """One frame (COBS bytes, with or without the trailing 0x00); raises LinkError."""
+        """One frame (COBS bytes, with or without its leading and trailing 0x00); raises LinkError."""
+        if encoded.startswith(b"\x00"):
+            encoded = encoded[1:]
         if encoded.endswith(b"\x00"):
             encoded = encoded[:-1]
         if b"\x00" in encoded or not encoded:

@@ -143,7 +143,7 @@ class CanTransport(Transport):
 
     def send_frame(self, frame: bytes) -> None:
         try:
-            msg_type = MsgType(cobs.decode(frame.rstrip(b"\x00"))[1])
+            msg_type = MsgType(cobs.decode(frame.strip(b"\x00"))[1])
         except (cobs.DecodeError, IndexError, ValueError):
             raise LinkError(Reason.UNKNOWN_TYPE, "can: cannot map a frame without a known type") from None
         transfer = self._transfer.get(msg_type, 0)

@@ -51,10 +51,22 @@ def test_round_trip(msg, seq, tagged):
     # Invariant: any valid message survives encode -> decode -> parse unchanged,
     # with its sequence number, and fits the documented maximum frame size.
     wire = Encoder(AUTH if tagged else None, seq).encode(msg)
-    assert len(wire) <= MAX_ENCODED and wire.endswith(b"\x00") and b"\x00" not in wire[:-1]
+    assert len(wire) <= MAX_ENCODED and wire[0] == 0 and wire[-1] == 0 and b"\x00" not in wire[1:-1]
     (frame,) = Decoder(AUTH, allow_unauthenticated=True).feed(wire)
     assert isinstance(frame, Frame) and frame.seq == seq and frame.authenticated == tagged
     assert frame.message() == msg
+
+
+@settings(max_examples=300, deadline=None)
+@given(messages, st.binary(min_size=1, max_size=3000).map(lambda b: b.replace(b"\x00", b"\x01")), st.booleans())
+def test_frame_after_undelimited_garbage_decodes(msg, garbage, tagged):
+    # Invariant: a frame sent right after garbage that has no 0x00 of its own (a torn frame, line
+    # noise) still decodes: the encoder's leading delimiter ends the garbage, which is reported as
+    # one rejection, and the frame is not glued to it and lost.
+    wire = Encoder(AUTH if tagged else None, 7).encode(msg)
+    items = Decoder(AUTH, allow_unauthenticated=True).feed(garbage + wire)
+    assert len(items) == 2 and isinstance(items[0], LinkError)
+    assert isinstance(items[1], Frame) and items[1].seq == 7 and items[1].message() == msg
 
 
 @settings(max_examples=500, deadline=None)
@@ -101,8 +113,10 @@ def test_batch_validation_rejects_and_names_reason():
 
 
 def _batch_segments(transfer: int = 0) -> tuple[bytes, list[tuple[int, bytes]]]:
+    """(the frame as a receiver gets it: COBS + 0x00, without the stream's leading 0x00; its segments)."""
     wire = Encoder(AUTH, 1).encode(ForceBatch(9, 0, np.ones((100, 5), np.float32)))
-    return wire, can_map.segment("HOST", ForceBatch.TYPE, wire, transfer)
+    assert wire[0] == 0
+    return wire[1:], can_map.segment("HOST", ForceBatch.TYPE, wire, transfer)
 
 
 def test_can_segments_reassemble_and_use_the_dbc_ids():

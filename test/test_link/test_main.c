@@ -442,6 +442,7 @@ static void test_full_batch_size_bound(void)
     size_t n = link_encode_force_batch(&tx, &b, 3000.0f, wire, LINK_MAX_ENCODED);
     TEST_ASSERT_TRUE(n > 0u && n <= LINK_MAX_ENCODED);
     TEST_ASSERT_EQUAL_UINT32(2041u, LINK_MAX_RAW);
+    TEST_ASSERT_EQUAL_UINT32(2052u, LINK_MAX_ENCODED); /* + 9 COBS code bytes + two delimiters */
     size_t need = n / 254u + 2u + LINK_MAX_RAW; /* staging room for in-place COBS */
     TEST_ASSERT_TRUE(need >= n);
     TEST_ASSERT_EQUAL_UINT(0u, link_encode_force_batch(&tx, &b, 3000.0f, wire, n - 1u));
@@ -478,7 +479,9 @@ static void test_rejected_batch_changes_nothing(void)
 }
 
 /* Invariant: losing any single byte of a frame costs that frame only: the
- * decoder rejects it (never accepts a damaged frame) and decodes the next. */
+ * decoder rejects it (never accepts a damaged frame) and decodes the next;
+ * losing one of its two delimiters costs nothing (the other one still
+ * separates it from its neighbours). */
 static void test_resync_after_any_lost_byte(void)
 {
     link_ping_t ping = {123456789u};
@@ -499,9 +502,60 @@ static void test_resync_after_any_lost_byte(void)
         link_decoder_init(&dec, &cfg);
         unsigned count = feed_all(&dec, wire, k + nb, got, 4);
         TEST_ASSERT_TRUE(count >= 1u);
-        /* the damaged frame is rejected (or merged into the next and rejected) */
-        for (unsigned j = 0; j + 1 < count; j++) TEST_ASSERT_NOT_EQUAL(LINK_OK, got[j]);
-        if (drop != na - 1u) TEST_ASSERT_EQUAL_INT(LINK_OK, got[count - 1u]);
+        TEST_ASSERT_EQUAL_INT(LINK_OK, got[count - 1u]); /* the next frame always survives */
+        if (drop == 0u || drop == na - 1u) {
+            TEST_ASSERT_EQUAL_UINT(2u, count); /* a lost delimiter: both frames decode */
+            TEST_ASSERT_EQUAL_INT(LINK_OK, got[0]);
+        } else {
+            TEST_ASSERT_EQUAL_UINT(2u, count); /* the damaged frame is rejected */
+            TEST_ASSERT_NOT_EQUAL(LINK_OK, got[0]);
+        }
+    }
+}
+
+/* Invariant: a frame sent right after garbage that has no 0x00 of its own (a
+ * torn frame, line noise, a peer that started mid-frame) decodes: the
+ * encoder's leading 0x00 ends the garbage, which costs one rejection, and the
+ * frame is not glued to it. Checked for short, COBS-like, full-block and
+ * over-long garbage, fed byte by byte and in bulk. */
+static void test_frame_after_undelimited_garbage_decodes(void)
+{
+    static link_force_batch_t b;
+    static uint8_t stream[3200 + LINK_MAX_ENCODED];
+    link_ping_t ping = {42u};
+    link_tx_t tx;
+    init_auth();
+    make_batch(&b, 100);
+    link_rx_config_t cfg = {&auth, 0};
+    uint32_t lcg = 12345u;
+    for (unsigned kind = 0; kind < 5u; kind++) {
+        size_t g = 0;
+        switch (kind) {
+        case 0: stream[g++] = 0x13u; stream[g++] = 0x37u; stream[g++] = 0xFEu; stream[g++] = 0x55u; break;
+        case 1: stream[g++] = 0x02u; stream[g++] = 0x11u; stream[g++] = 0x02u; stream[g++] = 0x22u; break;
+        case 2: for (; g < 600u; g++) stream[g] = 0xFFu; break;
+        case 3: for (; g < 3000u; g++) stream[g] = 0x01u; break; /* longer than any frame */
+        default:
+            for (; g < 777u; g++) {
+                lcg = lcg * 1103515245u + 12345u;
+                stream[g] = (uint8_t)((lcg >> 16) | 1u); /* never 0x00 */
+            }
+        }
+        for (unsigned which = 0; which < 2u; which++) {
+            link_tx_init(&tx, &auth, 100u * kind + which + 1u);
+            size_t n = which ? link_encode_force_batch(&tx, &b, 3000.0f, stream + g, LINK_MAX_ENCODED)
+                             : link_encode_ping(&tx, &ping, stream + g, LINK_MAX_ENCODED);
+            TEST_ASSERT_TRUE(n > 0u && stream[g] == 0u);
+            link_reason_t got[4];
+            link_decoder_init(&dec, &cfg);
+            TEST_ASSERT_EQUAL_UINT(2u, feed_all(&dec, stream, g + n, got, 4));
+            TEST_ASSERT_NOT_EQUAL(LINK_OK, got[0]);
+            TEST_ASSERT_EQUAL_INT(LINK_OK, got[1]);
+            TEST_ASSERT_EQUAL_UINT8(which ? LINK_MSG_FORCE_BATCH : LINK_MSG_PING, frame.type);
+            link_decoder_init(&dec, &cfg);
+            TEST_ASSERT_EQUAL_UINT(2u, feed_all_buf(&dec, stream, g + n, 512u, got, 4));
+            TEST_ASSERT_EQUAL_INT(LINK_OK, got[1]);
+        }
     }
 }
 
@@ -596,6 +650,7 @@ int main(void)
     RUN_TEST(test_full_batch_size_bound);
     RUN_TEST(test_rejected_batch_changes_nothing);
     RUN_TEST(test_resync_after_any_lost_byte);
+    RUN_TEST(test_frame_after_undelimited_garbage_decodes);
     RUN_TEST(test_replay_window);
     RUN_TEST(test_unauthenticated_only_when_configured);
     RUN_TEST(test_auth_key_bounds);

@@ -7,6 +7,7 @@ void frame_gate_init(frame_gate_t *g, const link_rx_config_t *cfg)
 {
     memset(g, 0, sizeof *g);
     link_decoder_init(&g->dec, cfg);
+    g->len = 1u; /* buf[0] stays 0x00: the leading delimiter of every released frame */
 }
 
 size_t frame_gate_feed(frame_gate_t *g, uint8_t byte, link_reason_t *reason)
@@ -23,7 +24,7 @@ size_t frame_gate_feed(frame_gate_t *g, uint8_t byte, link_reason_t *reason)
        delimiters) are neither. */
     size_t n = g->len;
     bool whole = !g->overflow && n + 1u <= sizeof g->buf;
-    g->len = 0;
+    g->len = 1u;
     g->overflow = false;
     if (r == LINK_PENDING) return 0;
     if (r == LINK_OK && whole) {

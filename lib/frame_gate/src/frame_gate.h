@@ -48,8 +48,10 @@ typedef struct {
 void frame_gate_init(frame_gate_t *g, const link_rx_config_t *cfg);
 
 /*
- * Feeds one byte. Returns the length of a whole encoded frame (ending in its
- * 0x00) now available at g->buf to forward unchanged, or 0. The decoded
+ * Feeds one byte. Returns the length of a whole encoded frame now available
+ * at g->buf to forward unchanged, or 0: as an encoder writes it, a leading
+ * 0x00, the COBS bytes, the trailing 0x00 (idle delimiters before it are not
+ * repeated). The decoded
  * frame is in g->frame until the next byte is fed. *reason (if not NULL)
  * gets LINK_OK, LINK_PENDING or the reason a frame was dropped.
  */

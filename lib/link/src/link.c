@@ -455,16 +455,19 @@ void link_tx_init(link_tx_t *tx, const link_auth_t *auth, uint32_t first_seq)
 
 /* Where the raw frame is staged inside out so that COBS can run in place:
  * the encoder never writes ahead of the byte it reads (see cobs_in_place). */
-static size_t stage_offset(size_t raw_len) { return raw_len / 254u + 2u; }
+static size_t stage_offset(size_t raw_len) { return raw_len / 254u + 3u; }
 
-/* COBS-encodes raw[0..n) that sits at out + off (off = stage_offset(n)) into
- * out[0..] and appends the delimiter; returns the length. Each block (a run of
- * up to 254 non-zero bytes) is moved down in one memmove. Before block writes,
- * pos <= i + i/254 + 1 < off + i, so no unread input byte is overwritten. */
+/* Writes the leading delimiter to out[0], COBS-encodes raw[0..n) that sits at
+ * out + off (off = stage_offset(n)) into out[1..] and appends the trailing
+ * delimiter; returns the length. The leading 0x00 ends any garbage before the
+ * frame, so the frame is not glued to it. Each block (a run of up to 254
+ * non-zero bytes) is moved down in one memmove. Before block writes,
+ * pos <= i + i/254 + 2 < off + i, so no unread input byte is overwritten. */
 static size_t cobs_in_place(uint8_t *out, size_t off, size_t n)
 {
     const uint8_t *src = out + off;
-    size_t pos = 0, i = 0;
+    size_t pos = 1, i = 0;
+    out[0] = 0u;
     for (;;) {
         size_t max = n - i < 254u ? n - i : 254u;
         const uint8_t *zero = max ? (const uint8_t *)memchr(src + i, 0, max) : NULL;

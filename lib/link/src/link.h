@@ -14,7 +14,8 @@
  *   off 9  n    payload
  *          16   HMAC-SHA-256 tag truncated to 16 bytes (only if LINK_FLAG_MAC)
  *          u32  CRC-32 (lib/crc32: IEEE 802.3, as zlib.crc32) over all bytes before it
- * On the wire: COBS of the raw frame followed by one 0x00 delimiter.
+ * On the wire: 0x00, COBS of the raw frame, 0x00. The leading delimiter ends
+ * any garbage before the frame (resync); decoders skip empty frames.
  *
  * No heap; every buffer is bounded by the LINK_MAX_* constants; all state lives
  * in caller-owned structs. Nothing here blocks: the decoder takes one byte per
@@ -44,8 +45,9 @@ extern "C" {
 #define LINK_MAX_PAYLOAD (LINK_BATCH_HEADER_BYTES + LINK_BATCH_MAX_POINTS * LINK_MOTORS * 4u)
 /* Largest raw frame: 9 + 2012 + 16 + 4 = 2041 bytes. */
 #define LINK_MAX_RAW (LINK_HEADER_BYTES + LINK_MAX_PAYLOAD + LINK_TAG_BYTES + LINK_CRC_BYTES)
-/* Largest frame on the wire: COBS adds one byte per started 254, plus the 0x00 delimiter (2051). */
-#define LINK_MAX_ENCODED (LINK_MAX_RAW + LINK_MAX_RAW / 254u + 1u + 1u)
+/* Largest frame on the wire: COBS adds one byte per started 254, plus the leading
+ * and trailing 0x00 delimiters (2052). */
+#define LINK_MAX_ENCODED (LINK_MAX_RAW + LINK_MAX_RAW / 254u + 1u + 2u)
 
 /* ---- flags -------------------------------------------------------------- */
 #define LINK_FLAG_MAC      0x01u  /* a 16-byte tag follows the payload */
@@ -328,7 +330,7 @@ typedef struct {
 void link_tx_init(link_tx_t *tx, const link_auth_t *auth, uint32_t first_seq);
 
 /*
- * Encoders: write one complete wire frame (COBS + 0x00) into out and return
+ * Encoders: write one complete wire frame (0x00 + COBS + 0x00) into out and return
  * its length in bytes, or 0 if the message is invalid (the same checks as the
  * parser, with max_force_n for batches) or cap is too small. tx->next_seq
  * advances only on success. cap >= LINK_MAX_ENCODED always suffices.
