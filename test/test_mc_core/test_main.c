@@ -267,7 +267,7 @@ static void test_submit_rejections_change_nothing(void)
 
 /* Guards: the batch starting a tick early or late, the index not following
  * the tick, and the docs/force-setpoints.md actions per motor: F > 0 pulls
- * forward, F == 0 no drive, F < 0 reverse at the unreel current. */
+ * forward, F == 0 no drive, F < 0 reverse at the duty of stall + |F| / K_tau. */
 static void test_batch_starts_on_its_tick_with_setpoint_actions(void)
 {
     mc_telemetry_t t;
@@ -292,10 +292,10 @@ static void test_batch_starts_on_its_tick_with_setpoint_actions(void)
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
     TEST_ASSERT_EQUAL_UINT8(0, out.duty[1]);
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[1]);
-    TEST_ASSERT_EQUAL_UINT8(31, out.duty[2]); /* 8 A / 0.2606 = 30.7 */
+    TEST_ASSERT_EQUAL_UINT8(18, out.duty[2]); /* (2 + 200 / 77) A / 0.2606 = 17.6 */
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[2]);
     TEST_ASSERT_EQUAL_UINT8(157, out.duty[3]); /* 40.96 A */
-    TEST_ASSERT_FLOAT_WITHIN(1e-3f, -8.0f, t.target_current_a[2]);
+    TEST_ASSERT_FLOAT_WITHIN(1e-3f, -(2.0f + 200.0f / 77.0f), t.target_current_a[2]);
     TEST_ASSERT_FLOAT_WITHIN(1e-3f, 2.0f + 1000.0f / 77.0f, t.target_current_a[4]);
     ticks(40);
     TEST_ASSERT_EQUAL_UINT16(40, telem().batch_index);
@@ -351,8 +351,9 @@ static void test_closed_loop_tracks_tension(void)
     }
 }
 
-/* Guards: a one-point pay-out pulse between tension points not driving
- * (a cold PI would give duty ~0 for one tick, so pay-out never happens). */
+/* Guards: a one-point pay-out point between tension points not driving at
+ * once at its feed-forward duty, or the tension point after it not taking
+ * over at the model's duty (a cold PI would give ~0 for a tick). */
 static void test_payout_pulse_drives_at_once(void)
 {
     start(NULL);
@@ -363,10 +364,39 @@ static void test_payout_pulse_drives_at_once(void)
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[1]);
     tick(); /* point 50 */
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[1]);
-    TEST_ASSERT_EQUAL_UINT8(31, out.duty[1]);
+    TEST_ASSERT_EQUAL_UINT8(8, out.duty[1]); /* (2 + 1 / 77) A / 0.2606 = 7.7 */
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
     tick();
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[1]);
+    TEST_ASSERT_EQUAL_UINT8(48, out.duty[1]); /* warm start: (2 + 800 / 77) A / 0.2606 = 47.5 */
+}
+
+/* Invariant: pay-out is open-loop voltage drive, duty = round((stall +
+ * |F| / K_tau) / K_PWM), whatever current the motor draws (a plant 30 %
+ * off the model, held for 3 s), proportional to |F| above the stall
+ * current, and never a slack-wire fault (its test is for tension only).
+ * Guards: a PI (or any current feedback) creeping into the pay-out path,
+ * which lets a winch the load does not resist run away. */
+static void test_payout_is_open_loop_duty(void)
+{
+    const float efforts[3] = {200.0f, 1000.0f, 2000.0f};
+    const uint8_t duties[3] = {18, 58, 107}; /* 4.60, 14.99, 27.97 A / 0.2606 */
+    int e, k;
+    for (e = 0; e < 3; e++) {
+        start(NULL);
+        plant.ratio = 1.3f;
+        fill(-efforts[e]);
+        for (k = 0; k < 3; k++) {
+            int j;
+            TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+            for (j = 0; j < 100; j++) {
+                tick();
+                TEST_ASSERT_EQUAL_UINT8(duties[e], out.duty[2]);
+                TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[2]);
+            }
+        }
+        TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    }
 }
 
 /* ------------------------------------------------------------ watchdog */
@@ -730,6 +760,7 @@ int main(void)
     RUN_TEST(test_batch_replaces_rest_at_start_tick);
     RUN_TEST(test_closed_loop_tracks_tension);
     RUN_TEST(test_payout_pulse_drives_at_once);
+    RUN_TEST(test_payout_is_open_loop_duty);
     RUN_TEST(test_underrun_holds_then_safe_hold_then_resumes);
     RUN_TEST(test_link_watchdog);
     RUN_TEST(test_commanded_safe_hold);

@@ -55,18 +55,24 @@ static void test_zero_is_hold(void)
     TEST_ASSERT_EQUAL_INT(MOTOR_MODE_HOLD, t.mode);
 }
 
-/* Guards: F < 0 scaling the pay-out current with |F| (it must be the fixed
- * unreel current, reverse, whatever the magnitude). */
-static void test_negative_is_fixed_payout(void)
+/* Guards: F < 0 not driving backwards at the feed-forward current of |F|
+ * (stall + |F| / K_tau, the duty that would stall at |F|), e.g. the old
+ * fixed unreel current, a sign error, or the max_current_a clamp missing. */
+static void test_negative_is_scaled_payout(void)
 {
     motor_target_t t;
     load();
     t = motor_model_target(&cfg, -1.0f);
     TEST_ASSERT_EQUAL_INT(MOTOR_MODE_PAYOUT, t.mode);
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, t.dir);
-    TEST_ASSERT_EQUAL_FLOAT(8.0f, t.current_a);
+    TEST_ASSERT_FLOAT_WITHIN(1e-5f, 2.0f + 1.0f / 77.0f, t.current_a);
+    t = motor_model_target(&cfg, -770.0f);
+    TEST_ASSERT_FLOAT_WITHIN(1e-4f, 12.0f, t.current_a);
+    TEST_ASSERT_EQUAL_UINT8(46, motor_model_duty(&cfg, t.current_a)); /* 12 / 0.2606 = 46.05 */
     t = motor_model_target(&cfg, -3000.0f);
-    TEST_ASSERT_EQUAL_FLOAT(8.0f, t.current_a);
+    TEST_ASSERT_FLOAT_WITHIN(1e-3f, 2.0f + 3000.0f / 77.0f, t.current_a);
+    cfg.max_current_a = 30.0f;
+    TEST_ASSERT_EQUAL_FLOAT(30.0f, motor_model_target(&cfg, -3000.0f).current_a);
 }
 
 /* Guards: NaN, infinities or |F| > max being accepted as set-points. */
@@ -138,7 +144,7 @@ int main(void)
     RUN_TEST(test_defaults_match_rig);
     RUN_TEST(test_tension_target);
     RUN_TEST(test_zero_is_hold);
-    RUN_TEST(test_negative_is_fixed_payout);
+    RUN_TEST(test_negative_is_scaled_payout);
     RUN_TEST(test_force_validity);
     RUN_TEST(test_duty_mapping_and_limits);
     RUN_TEST(test_target_limited_to_max_current);

@@ -293,8 +293,14 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
         int8_t dir = MOTOR_DIR_NONE;
         if (drive) {
             motor_target_t t = motor_model_target(&mc->model, point[m]);
-            if (t.mode != MOTOR_MODE_HOLD) {
-                float meas = (float)t.dir * filtered_a[m];
+            if (t.mode == MOTOR_MODE_PAYOUT) {
+                /* Open-loop voltage drive: a speed set by |F|, not a torque (a torque-driven
+                 * winch whose load does not resist runs away to no-load speed). */
+                duty = motor_model_duty(&mc->model, t.current_a);
+                dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
+                mc->slack_count[m] = 0u;
+            } else if (t.mode == MOTOR_MODE_TENSION) {
+                float meas = filtered_a[m];
                 float e = t.current_a - meas;
                 if (mc->mode[m] != (uint8_t)t.mode) {
                     pi_ctrl_hold_integral_f32(&mc->pi[m], true);
@@ -306,7 +312,7 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                 duty = motor_model_duty(&mc->model, pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas));
                 dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
                 if (persist(&mc->slack_count[m],
-                            t.mode == MOTOR_MODE_TENSION && meas < c->slack_current_a &&
+                            meas < c->slack_current_a &&
                                 point[m] >= c->slack_force_n && slack_duty_reached(mc, duty, t.current_a),
                             c->slack_ticks))
                     mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);

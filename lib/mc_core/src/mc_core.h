@@ -6,8 +6,9 @@
  *   raw ADC -> saturation check (stuck sensor) -> adc_lut (V) -> current A
  *   (over-current check on this unfiltered value) -> moving average ->
  *   filtered current -> set-point from the force buffer -> motor_model target
- *   -> PI on (target - filtered current in the drive direction) -> duty and
- *   direction (docs/force-setpoints.md).
+ *   -> tension (F > 0): PI on (target - filtered current) -> duty, reel in;
+ *      pay-out (F < 0): open-loop duty of the model's current for |F|, reverse
+ *   (docs/force-setpoints.md).
  *
  * Contexts: mc_core_tick / mc_core_run_tick run in the timer interrupt; all
  * other functions run in the main (link) context, which the interrupt may
@@ -33,19 +34,21 @@
  *     direction (beyond its range), for overcurrent_ticks ticks in a row;
  *   stuck sensor: raw at a rail that over-current does not explain (no
  *     drive, or the opposite rail) for stuck_ticks ticks in a row;
- *   slack or broken wire: a tension of at least slack_force_n commanded, duty
+ *   slack or broken wire (tension mode): at least slack_force_n commanded, duty
  *     at least min(duty_max, slack_duty_ratio x the model's duty for the
  *     target), yet the filtered current below slack_current_a, for
  *     slack_ticks ticks in a row (a free-spinning winch draws no current).
- * PI per motor: e = target current - filtered current in the drive direction
- * (A), output a current command in [0, duty_max * k_pwm] A. Whenever a motor
- * starts to drive or changes direction, its PI restarts bumplessly from the
- * model's current for the new target, so pay-out pulses (one 10 ms point)
- * drive at once, and its integral is held until the moving average holds
- * only samples of the new drive (filter_window ticks): integrating the
- * filter's stale lag is what overshoots. Then the integral corrects the
- * model's error.
- *
+ * PI per motor, tension mode only: e = target current - filtered current (A),
+ * output a current command in [0, duty_max * k_pwm] A. Whenever a motor
+ * enters tension mode (from no drive or from pay-out), its PI restarts
+ * bumplessly from the model's current for the new target, so a tension point
+ * after a pay-out drives at once, and its integral is held until the moving
+ * average holds only samples of the new drive (filter_window ticks):
+ * integrating the filter's stale lag is what overshoots. Then the integral
+ * corrects the model's error. Pay-out is open-loop voltage drive at the
+ * model's duty for |F| (speed ~ |F|, nearly independent of the load; a
+ * current loop would let the unresisted winch run away) and never steps the
+ * PI.
  * Units: N, A, V, duty steps 0..254, ticks of 10 ms (uint32, wrap-safe).
  * No heap; every buffer is fixed; mc_core_t is about 10 kB.
  */

@@ -4,7 +4,10 @@
  *
  *   0 < F <= max_force_n : TENSION, forward,  I = stall_current_a + F / k_tau_n_per_a
  *   F == 0               : HOLD, no drive (duty 0, the brake holds the length)
- *   -max_force_n <= F < 0: PAYOUT, reverse at the fixed unreel_current_a
+ *   -max_force_n <= F < 0: PAYOUT, reverse, open-loop voltage drive at the
+ *                          feed-forward current I = stall_current_a + |F| / k_tau_n_per_a
+ *                          (the duty that would stall at |F|: the pay-out speed grows
+ *                          with |F| and hardly depends on the wire's load)
  *   NaN, Inf, |F| > max  : invalid (motor_model_force_valid is false)
  * Target currents are limited to max_current_a. duty = round(I / k_pwm),
  * limited to 0..duty_max.
@@ -39,7 +42,8 @@ typedef struct {
     float stall_current_a;   /* 2 A */
     float k_pwm_a_per_step;  /* 0.2606 A per duty step */
     uint8_t duty_max;        /* 254 */
-    float unreel_current_a;  /* 8 A */
+    float unreel_current_a;  /* 8 A: the report's fixed pay-out current; validated and
+                              * reported, no longer used to drive (pay-out is |F|-scaled) */
     float max_current_a;     /* 145 A */
     float max_force_n;       /* 3000 N: largest |F| accepted */
 } motor_model_config_t;
@@ -47,7 +51,8 @@ typedef struct {
 typedef struct {
     motor_mode_t mode;
     int8_t dir;              /* MOTOR_DIR_* */
-    float current_a;         /* target current magnitude, A (0 in HOLD) */
+    float current_a;         /* target current magnitude, A (0 in HOLD); in PAYOUT the
+                              * feed-forward current the duty is computed from */
 } motor_target_t;
 
 /* The report's winch (full_scale.toml [winch], [tension] max). */
@@ -82,7 +87,7 @@ static inline motor_target_t motor_model_target(const motor_model_config_t *cfg,
     } else {
         t.mode = MOTOR_MODE_PAYOUT;
         t.dir = MOTOR_DIR_PAY_OUT;
-        t.current_a = cfg->unreel_current_a;
+        t.current_a = cfg->stall_current_a - force_n / cfg->k_tau_n_per_a;
     }
     if (t.current_a > cfg->max_current_a) t.current_a = cfg->max_current_a;
     return t;
