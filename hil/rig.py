@@ -107,7 +107,7 @@ class Rig:
     def __init__(self, address: str, rig_config: str | Path | None = None, seed: int = 1,
                  key: bytes | None = None, start_pose: tuple[float, float, float] | None = None,
                  mismatch_scale: float = 1.0, imu_hz: float = 10.0, telemetry_every: int = 1,
-                 sim_link: str = "pty") -> None:
+                 sim_link: str = "pty", configure: bool = True) -> None:
         self.address = address
         self.telemetry_every = max(1, int(telemetry_every))   # the controller's telemetry period, ticks
         self.rig_config = Path(rig_config) if rig_config is not None else DEFAULT_RIG
@@ -160,6 +160,8 @@ class Rig:
         self._auth.session = pong.session           # the MAC covers the controller's session id
         if self.virtual is not None:                # the sim ran ticks before this link was open
             self.wait_until_tick(self.next_tick() + self.telemetry_every)
+        if configure:
+            self.configure()
 
     @classmethod
     def open(cls, address: str, **kw: object) -> "Rig":
@@ -330,6 +332,25 @@ class Rig:
     def config_set(self, param: Param, value: float, timeout_s: float = 2.0) -> float:
         """Sets a parameter (only while not driving); returns the value now in force."""
         return self._config(ConfigSet(param, value), timeout_s)
+
+    def configure(self) -> dict[str, float]:
+        """Makes the controller's winch, limit and loop figures those of the rig file (config
+        set for each that differs; refused while driving). Returns what was changed."""
+        from host_tools.config import load_rig_config
+        cfg = load_rig_config(self.rig_config)
+        w, c = cfg.winch, cfg.control
+        want = {Param.K_TAU_N_PER_A: w.k_tau_n_per_a, Param.STALL_CURRENT_A: w.stall_current_a,
+                Param.K_PWM_A_PER_STEP: w.k_pwm_a_per_step, Param.DUTY_MAX: float(w.duty_max),
+                Param.UNREEL_CURRENT_A: w.unreel_current_a, Param.TENSION_MAX_N: cfg.tension.max_n,
+                Param.TENSION_MIN_N: cfg.tension.min_n, Param.KP: c.kp, Param.KI: c.ki,
+                Param.INTEGRAL_CLAMP: c.integral_clamp, Param.FILTER_WINDOW: float(c.filter_window)}
+        changed = {}
+        for param, value in want.items():
+            if abs(self.config_get(param) - float(np.float32(value))) > 1e-6 * max(1.0, abs(value)):
+                changed[param.name] = self.config_set(param, value)
+        if changed:
+            self.wait_ticks(1)                   # the core takes a new configuration at its next tick
+        return changed
 
     # ---- time -------------------------------------------------------------------------------
     def latest_telemetry(self) -> Telemetry | None:

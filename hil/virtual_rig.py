@@ -35,7 +35,7 @@ from hil.sim_process import Outputs, SimProcess
 
 TOP = Path(__file__).resolve().parent.parent
 DEFAULT_RIG = TOP / "host_tools" / "rigs" / "full_scale.toml"
-FAULTS = ("wire_break", "stuck_sensor", "short_winding")
+FAULTS = ("wire_break", "stuck_sensor", "short_leads")
 
 
 class VirtualRigError(RuntimeError):
@@ -188,7 +188,7 @@ class VirtualRig:
 
     def inject(self, fault: str, motor: int, value: float | None = None) -> None:
         """Injects a plant fault: wire_break, stuck_sensor (value = raw counts, default 4095)
-        or short_winding (value = resistance divisor, default 20)."""
+        or short_leads (value = short resistance in ohm, default 0.01)."""
         if fault not in FAULTS:
             raise VirtualRigError(f"unknown fault {fault!r}; one of {', '.join(FAULTS)}")
         if not 0 <= motor < 5:
@@ -199,7 +199,7 @@ class VirtualRig:
             elif fault == "stuck_sensor":
                 self.plant.stick_sensor(motor, int(4095 if value is None else value))
             else:
-                self.plant.short_winding(motor, 20.0 if value is None else float(value))
+                self.plant.short_leads(motor, 0.01 if value is None else float(value))
 
     def stats(self) -> dict[str, str]:
         """The sim's last `SIM STATS` fields (jitter in real time, speed in lock-step)."""

@@ -117,6 +117,8 @@ class Plant:
         self._update_electrical()
 
         self._broken = [False] * N_WIRES
+        self._short: list[float | None] = [None] * N_WIRES   # lead short resistance (ohm) per motor
+        self._volts = [0.0] * N_WIRES                          # bridge output of the last tick (V)
         self.tick = 0
         self.pc = [0.0, 0.0]
         self.theta = 0.0
@@ -187,12 +189,13 @@ class Plant:
         """Current sensor k's ADC reading freezes at `raw` counts (e.g. 0 or 4095: a rail)."""
         self.current_sensors.stuck[k] = int(raw)
 
-    def short_winding(self, k: int, factor: float) -> None:
-        """Motor k's armature resistance drops by `factor` (a shorted winding: over-current)."""
-        if not factor >= 1.0:
-            raise ValueError(f"short factor must be >= 1, got {factor}")
-        self._res[k] /= factor
-        self._update_electrical()
+    def short_leads(self, k: int, resistance_ohm: float) -> None:
+        """Motor k's leads short together through resistance_ohm (a crushed cable): the H-bridge
+        drives the short, the current sensor in its output sees V / R (up to the supply's limit),
+        the motor gets nothing and its brake holds."""
+        if not resistance_ohm > 0.0:
+            raise ValueError(f"short resistance must be > 0, got {resistance_ohm}")
+        self._short[k] = float(resistance_ohm)
 
     # ---- physics ------------------------------------------------------------------------
     def _substep(self, volts: list[float]) -> None:
@@ -224,7 +227,8 @@ class Plant:
             # Armature current, exact over h with the speed frozen.
             s = s_all[w]
             r_arm = self._res[w]
-            i_ss = (volts[w] - self._kt[w] * s * self._gr) / r_arm
+            v_motor = volts[w] if self._short[w] is None else 0.0      # a lead short bypasses it
+            i_ss = (v_motor - self._kt[w] * s * self._gr) / r_arm
             i = i_ss + (i_all[w] - i_ss) * self._decay[w]
             i = self._imax if i > self._imax else (-self._imax if i < -self._imax else i)
             i_all[w] = i
@@ -329,6 +333,7 @@ class Plant:
         dmax = self.duty_max
         volts = [scale * min(max(int(d), 0), dmax) * (1.0 if int(di) != 0 else -1.0)
                  for d, di in zip(duty, direction)]
+        self._volts = volts
         self._accel_sum = [0.0, 0.0]
         for _ in range(self.substeps):
             self._substep(volts)
@@ -337,7 +342,7 @@ class Plant:
 
     def sense(self) -> tuple[np.ndarray, np.ndarray]:
         """Raw ADC counts (5,) uint16 and accelerometer vectors (3, 3) float32 in g, now."""
-        raw = self.current_sensors.read(self._i)
+        raw = self.current_sensors.read(self.sensed_current())
         c, s = math.cos(self.theta), math.sin(self.theta)
         axes = []
         for w in self._imu_wires:
@@ -349,6 +354,15 @@ class Plant:
         accel = np.zeros((3, 3))
         accel[:, :2] = self._accel
         return raw, self.imus.read(np.array(axes), accel)
+
+    def sensed_current(self) -> list[float]:
+        """What each current sensor (in the H-bridge output) carries now, A: the armature current,
+        or for shorted leads the short's V / R, limited by the supply."""
+        out = list(self._i)
+        for k, r in enumerate(self._short):
+            if r is not None:
+                out[k] = max(-self._imax, min(self._imax, self._volts[k] / r))
+        return out
 
     def origin(self) -> np.ndarray:
         """Pose (x m, y m, theta rad) of the frame origin, the point the planner calls the COM."""

@@ -1,7 +1,8 @@
-"""Over-current: a winding shorts while the frame is held; detected, latched, no drive, frame held.
+"""Over-current: a motor cable shorts while the frame is held; detected, latched, no drive, frame held.
 
-The virtual rig divides motor M1's armature resistance by 20 (`short_winding`);
-on the bench a person shorts it through a power resistor (docs/scenarios.md).
+The virtual rig shorts motor M1's leads through 10 mOhm (`short_leads`: the
+bridge drives the short, its current sensor sees V / R, the motor's brake
+holds); on the bench a person shorts them through a power resistor (docs/scenarios.md).
 The planner keeps streaming. Checks the OVERCURRENT bit of that motor and state
 FAULT, duty 0 everywhere and batches refused afterwards, frame moves < 0.02 m.
 """
@@ -18,6 +19,6 @@ def run(opts: Options) -> Report:
     rep = Report("overcurrent")
     with opts.open_rig() as rig:
         loop = start_holding(rig, seconds=1.0)
-        fault_case(rep, rig, loop, "short_winding", int(opts.extra.get("motor", MOTOR)),
-                   FaultBit.OVERCURRENT_BASE, max_ticks=100, value=opts.extra.get("factor"))
+        fault_case(rep, rig, loop, "short_leads", int(opts.extra.get("motor", MOTOR)),
+                   FaultBit.OVERCURRENT_BASE, max_ticks=100, value=opts.extra.get("ohm"))
     return rep

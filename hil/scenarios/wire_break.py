@@ -6,11 +6,14 @@ The planner keeps streaming, unaware. Checks the SLACK_WIRE bit of that motor an
 state FAULT (the brakes hold the other four wires), no drive afterwards, and
 that the frame moves < 0.02 m from the break on.
 
-Set-up: the slack threshold (`Param.SLACK_CURRENT_A`) must lie between the
-winch's no-load current (a free-running drum still draws its friction current,
-2-4 A here) and the current of the lowest allowed tension (stall + min / K_tau,
-8.5 A on the full-scale rig); the firmware's default (the 2 A stall current)
-sits below the no-load current and cannot trip. The scenario sets the midpoint.
+Set-up: the slack threshold (`Param.SLACK_CURRENT_A`) must lie above the
+winch's no-load current (a free-running drum still draws its friction current
+and spins up: 2-4 A here, taken as 2.5 x stall) and should lie below the
+current of the lowest allowed tension (stall + min / K_tau: 8.5 A full scale,
+3.9 A on the mock-up, where the two overlap and the firmware's duty condition
+alone tells them apart). The firmware's default (the 2 A stall current) sits
+below the no-load current and cannot trip. The scenario sets the midpoint, or
+the no-load current where that is higher.
 """
 from __future__ import annotations
 
@@ -31,9 +34,9 @@ def run(opts: Options) -> Report:
     with opts.open_rig() as rig:
         loop = ClosedLoop(rig)
         w = loop.cfg.winch
-        no_load_a = 2.0 * w.stall_current_a
+        no_load_a = 2.5 * w.stall_current_a          # a free-running drum spinning up (plant: 2-4 A)
         min_load_a = w.stall_current_a + loop.cfg.tension.min_n / w.k_tau_n_per_a
-        slack_a = rig.config_set(Param.SLACK_CURRENT_A, 0.5 * (no_load_a + min_load_a))
+        slack_a = rig.config_set(Param.SLACK_CURRENT_A, max(no_load_a, 0.5 * (no_load_a + min_load_a)))
         loop.start(known_pose=surveyed_start(opts))
         goal = square_points(loop.cfg, 0.15, 0.1)[2]
         loop.controller.set_goal(loop.estimate(), float(goal[0]), float(goal[1]))

@@ -90,3 +90,20 @@ def test_no_load_speed_is_set_by_back_emf():
     limit = v_full / (pl._kt[k] * pl._gr)
     speed = pl.state().line_speed_m_s[k]
     assert 0.8 * limit < speed < limit
+
+
+def test_shorted_leads_show_in_the_sensor_not_the_motor():
+    # Invariant: a lead short puts V / R (up to the supply limit) through the bridge's current
+    # sensor while the motor gets nothing, so its brake holds the wire (over-current, no motion).
+    pl = plant(seed=2)
+    st = pl.state()
+    pl.short_leads(0, 0.01)
+    duty = np.zeros(5, dtype=np.uint8)
+    duty[0] = 20
+    run(pl, duty, np.ones(5, dtype=np.uint8), 50)
+    expected = min(pl.supply_v * 20 / pl.pwm_steps / 0.01, pl._imax)
+    assert pl.sensed_current()[0] == expected
+    assert abs(pl.state().current_a[0]) < 1e-9
+    assert pl.state().unstretched_m[0] == st.unstretched_m[0]
+    with np.testing.assert_raises(ValueError):
+        pl.short_leads(1, 0.0)

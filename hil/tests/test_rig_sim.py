@@ -125,3 +125,13 @@ def test_virtual_rig_link_over_tcp():
         assert rec.ack.reason == Reason.OK
         rig.wait_until_tick(rec.start_tick + 1)
         assert rig.latest_telemetry().batch_id == rec.batch_id
+
+
+def test_rig_file_configures_the_controller():
+    # Invariant: opening a rig makes the controller's winch and limit figures those of the rig file
+    # (the mock-up's 6 A unreel current and 1500 N limit, not the firmware's full-scale defaults).
+    from hil.tests._rig_helpers import TOP
+    with Rig("sim", rig_config=TOP / "host_tools" / "rigs" / "mockup.toml") as rig:
+        assert rig.config_get(Param.UNREEL_CURRENT_A) == pytest.approx(6.0)
+        assert rig.config_get(Param.TENSION_MAX_N) == pytest.approx(1500.0)
+        assert rig.configure() == {}            # already in force: nothing to change
