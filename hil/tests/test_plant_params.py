@@ -93,3 +93,16 @@ def test_unreadable_toml_is_a_plant_config_error(tmp_path):
     # Invariant: a syntax error surfaces as PlantConfigError with the path, not a bare TOMLDecodeError.
     with pytest.raises(PlantConfigError, match="rig.toml"):
         load_plant_params(_write(tmp_path, textwrap.dedent("name = [unterminated")))
+
+
+def test_plant_shares_no_code_with_planner_or_firmware():
+    # Invariant: the plant is written independently (shares only the rig file and the wire
+    # protocol), so a modelling error on one side shows up as error instead of cancelling out:
+    # no module of hil/plant imports host_tools or loads lib/ code.
+    import ast
+    from pathlib import Path
+    for src in (Path(__file__).resolve().parents[1] / "plant").glob("*.py"):
+        tree = ast.parse(src.read_text())
+        names = [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
+        names += [n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]
+        assert not any(m.startswith(("host_tools", "ctypes", "cffi")) for m in names), (src.name, names)
