@@ -13,11 +13,14 @@ static mc_core_t mc;
 static mc_outputs_t out;
 static float batch[MC_BATCH_POINTS][MC_NUM_MOTORS];
 
-/* Plant: current follows dir * duty * k_pwm * ratio with tau 50 ms; a broken
- * wire spins free (0.05 A); a forced reading overrides the sensor. */
+/* Plant: current follows dir * duty * k_pwm * ratio minus the back-EMF of a
+ * reeling drum (bemf_a, in amperes of the stall current it cancels) with the
+ * armature's tau (0.5 ms: settled within a tick); a broken wire spins free
+ * (0.05 A); a forced reading overrides the sensor. */
 typedef struct {
     float i_a[MC_NUM_MOTORS];
     float ratio;
+    float bemf_a[MC_NUM_MOTORS];
     bool broken[MC_NUM_MOTORS];
     int forced_raw[MC_NUM_MOTORS]; /* -1: none */
     float zero_v;
@@ -51,10 +54,10 @@ static void plant_read(uint16_t raw[MC_NUM_MOTORS])
 
 static void plant_step(const mc_outputs_t *o)
 {
-    const float alpha = 1.0f - expf(-0.01f / 0.05f);
+    const float alpha = 1.0f - expf(-0.01f / 0.0005f);
     int m;
     for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
-        float target = (float)o->direction[m] * (float)o->duty[m] * 0.2606f * plant.ratio;
+        float target = (float)o->direction[m] * (float)o->duty[m] * 0.2606f * plant.ratio - plant.bemf_a[m];
         if (plant.broken[m]) target = 0.05f * (float)o->direction[m];
         plant.i_a[m] += (target - plant.i_a[m]) * alpha;
     }
@@ -117,7 +120,7 @@ static void test_config_default_matches_rig(void)
     TEST_ASSERT_EQUAL_FLOAT(3000.0f, c.tension_max_n);
     TEST_ASSERT_EQUAL_FLOAT(500.0f, c.tension_min_n);
     TEST_ASSERT_EQUAL_FLOAT(0.0065f, c.kp);
-    TEST_ASSERT_EQUAL_FLOAT(1.3072f, c.ki);
+    TEST_ASSERT_EQUAL_FLOAT(50.0f, c.ki);
     TEST_ASSERT_EQUAL_FLOAT(100.0f, c.integral_clamp);
     TEST_ASSERT_EQUAL_UINT16(100, c.filter_window);
     TEST_ASSERT_EQUAL_FLOAT(0.040f, c.sensitivity_v_per_a);
@@ -321,34 +324,66 @@ static void test_batch_replaces_rest_at_start_tick(void)
     TEST_ASSERT_EQUAL_UINT32(0, telem().underruns);
 }
 
-/* Closed loop against the first-order plant with the 100-sample filter in
- * the feedback: 500 N for 10 s. Invariant: the filtered current settles
- * within 3 % of 8.49 A and the plant current overshoots by at most 5 %
- * (exact model) and 30 % (plant k_pwm 30 % above the model: the warm start
- * applies the model's duty, so its error shows until the loop corrects it).
- * Guards: the loop diverging, integrating the filter's lag, or a sign error. */
+/* Closed loop against the plant: 500 N for 3 s, plant k_pwm exact, 30 %
+ * above and 20 % below the model. Invariant: the warm start applies the
+ * model's duty (so the plant's error shows for the first ticks only, never
+ * more than that error plus one duty step), then the current is within one
+ * duty step (0.26 A x ratio: the output is quantised) of 8.49 A after 10
+ * ticks and stays there; the 1 s average is within 3 % at the end. Guards: the loop diverging, oscillating, lagging (a loop on the 1 s
+ * average takes seconds), or a sign error. */
 static void test_closed_loop_tracks_tension(void)
 {
-    const float ratios[2] = {1.0f, 1.3f}, bounds[2] = {0.05f, 0.30f};
+    const float ratios[3] = {1.0f, 1.3f, 0.8f};
     const float target = 2.0f + 500.0f / 77.0f;
     int r, k;
-    for (r = 0; r < 2; r++) {
-        float peak = 0.0f;
+    for (r = 0; r < 3; r++) {
+        float peak = 0.0f, bound = (ratios[r] > 1.0f ? ratios[r] : 1.0f) * target + 0.2606f * ratios[r];
         start(NULL);
         plant.ratio = ratios[r];
         fill(500.0f);
-        for (k = 0; k < 10; k++) {
+        for (k = 0; k < 3; k++) {
             int j;
             TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
             for (j = 0; j < 100; j++) {
                 tick();
                 if (plant.i_a[0] > peak) peak = plant.i_a[0];
+                if (k > 0 || j >= 10) TEST_ASSERT_FLOAT_WITHIN(0.2606f * ratios[r], target, plant.i_a[0]);
             }
         }
         TEST_ASSERT_FLOAT_WITHIN(0.03f * target, target, telem().current_a[0]);
-        TEST_ASSERT_LESS_OR_EQUAL_MESSAGE(0, (int)(1000.0f * (peak - (1.0f + bounds[r]) * target)), "overshoot");
+        TEST_ASSERT_LESS_OR_EQUAL_MESSAGE(0, (int)(1000.0f * (peak - bound)), "overshoot");
         TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
     }
+}
+
+/* A reeling drum's back-EMF cancels 10 A of the stall current, then the
+ * drum stops at once (the wire went taut) at 2500 N (34.5 A). Invariant: the
+ * loop restores the target within 10 ticks while reeling, and after the stop
+ * the excess current (at most the 10 A it had compensated) halves every tick
+ * or so, so it is within 2 % after 10 ticks and never trips the over-current
+ * (41 A for 3 ticks). Guards: a loop on the 1 s average, which keeps the
+ * compensation for seconds after the stop and faults (the virtual rig's
+ * over-current on M4 at a 1650 N target). */
+static void test_reel_in_back_emf_and_stop(void)
+{
+    const float target = 2.0f + 2500.0f / 77.0f;
+    int j;
+    start(NULL);
+    fill(2500.0f);
+    plant.bemf_a[0] = 10.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    for (j = 0; j < 50; j++) {
+        tick();
+        if (j >= 10) TEST_ASSERT_FLOAT_WITHIN(0.02f * target, target, plant.i_a[0]);
+    }
+    plant.bemf_a[0] = 0.0f;
+    for (j = 0; j < 40; j++) {
+        tick();
+        TEST_ASSERT_TRUE(plant.i_a[0] < target + 10.5f);
+        if (j >= 10) TEST_ASSERT_FLOAT_WITHIN(0.02f * target, target, plant.i_a[0]);
+    }
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
 }
 
 /* Guards: a one-point pay-out point between tension points not driving at
@@ -759,6 +794,7 @@ int main(void)
     RUN_TEST(test_batch_starts_on_its_tick_with_setpoint_actions);
     RUN_TEST(test_batch_replaces_rest_at_start_tick);
     RUN_TEST(test_closed_loop_tracks_tension);
+    RUN_TEST(test_reel_in_back_emf_and_stop);
     RUN_TEST(test_payout_pulse_drives_at_once);
     RUN_TEST(test_payout_is_open_loop_duty);
     RUN_TEST(test_underrun_holds_then_safe_hold_then_resumes);

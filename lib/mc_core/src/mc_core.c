@@ -10,6 +10,9 @@
 #define TELEMETRY_RETRIES 4
 #define REQ_HOLD 1u
 #define REQ_RELEASE 2u
+/* Ticks after a motor enters tension mode before its PI integrates: the first
+ * reading still shows the previous drive (measured before this tick's duty). */
+#define MC_FRESH_TICKS 2u
 
 mc_config_t mc_config_default(void)
 {
@@ -27,7 +30,7 @@ mc_config_t mc_config_default(void)
     c.tension_max_n = w.max_force_n;
     c.tension_min_n = 500.0f;
     c.kp = p.kp;
-    c.ki = p.ki;
+    c.ki = 50.0f; /* per tick the integral closes half the error (ki * ts = 0.5) */
     c.integral_clamp = p.integral_max;
     c.filter_window = 100u;
     c.sensitivity_v_per_a = s.sensitivity_v_per_a;
@@ -233,7 +236,7 @@ static bool slack_duty_reached(const mc_core_t *mc, uint8_t duty, float target_a
 void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outputs_t *out)
 {
     const mc_config_t *c;
-    float filtered_a[MC_NUM_MOTORS], point[MC_NUM_MOTORS];
+    float filtered_a[MC_NUM_MOTORS], now_amps[MC_NUM_MOTORS], point[MC_NUM_MOTORS];
     float target_i[MC_NUM_MOTORS];
     force_buffer_position_t pos;
     uint32_t tick = mc->tick, m;
@@ -254,6 +257,7 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
         bool high_rail = raw >= (uint16_t)(c->adc_max / 2u);
         bool rail_in_drive = sat && dir != MOTOR_DIR_NONE && (high_rail == (dir == MOTOR_DIR_REEL_IN));
         bool over = dir != MOTOR_DIR_NONE && ((float)dir * now_a >= c->overcurrent_a || rail_in_drive);
+        now_amps[m] = now_a;
         filtered_a[m] = current_sensor_amps(cs, moving_avg_step_u16(&mc->filter[m], units) * ADC_LUT_UNIT_V);
         if (persist(&mc->overcurrent_count[m], over, c->overcurrent_ticks)) mc->fault_flags |= MC_FAULT_OVERCURRENT(m);
         if (persist(&mc->stuck_count[m], sat && !rail_in_drive, c->stuck_ticks)) mc->fault_flags |= MC_FAULT_STUCK_SENSOR(m);
@@ -300,19 +304,23 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                 dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
                 mc->slack_count[m] = 0u;
             } else if (t.mode == MOTOR_MODE_TENSION) {
-                float meas = filtered_a[m];
+                /* The loop runs on this tick's unfiltered current: the armature settles
+                 * within a tick, and the back-EMF of a reeling drum changes within a few;
+                 * a loop on the 1 s average lags it into a limit cycle and, when the drum
+                 * stops, into over-current. */
+                float meas = now_amps[m];
                 float e = t.current_a - meas;
                 if (mc->mode[m] != (uint8_t)t.mode) {
                     pi_ctrl_hold_integral_f32(&mc->pi[m], true);
                     pi_ctrl_restart_f32(&mc->pi[m], t.current_a, e);
                     mc->drive_ticks[m] = 0u;
                 }
-                if (mc->drive_ticks[m] < c->filter_window && ++mc->drive_ticks[m] == c->filter_window)
+                if (mc->drive_ticks[m] < MC_FRESH_TICKS && ++mc->drive_ticks[m] == MC_FRESH_TICKS)
                     pi_ctrl_hold_integral_f32(&mc->pi[m], false);
                 duty = motor_model_duty(&mc->model, pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas));
                 dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
                 if (persist(&mc->slack_count[m],
-                            meas < c->slack_current_a &&
+                            filtered_a[m] < c->slack_current_a &&
                                 point[m] >= c->slack_force_n && slack_duty_reached(mc, duty, t.current_a),
                             c->slack_ticks))
                     mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);

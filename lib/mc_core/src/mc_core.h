@@ -4,10 +4,11 @@
  *
  * Per motor and tick (10 ms, MC_TICK_S):
  *   raw ADC -> saturation check (stuck sensor) -> adc_lut (V) -> current A
- *   (over-current check on this unfiltered value) -> moving average ->
- *   filtered current -> set-point from the force buffer -> motor_model target
- *   -> tension (F > 0): PI on (target - filtered current) -> duty, reel in;
- *      pay-out (F < 0): open-loop duty of the model's current for |F|, reverse
+ *   (over-current check and the tension loop on this unfiltered value) ->
+ *   moving average -> filtered current (telemetry, slack check) -> set-point
+ *   from the force buffer -> motor_model target ->
+ *   tension (F > 0): PI on (target - unfiltered current) -> duty, reel in;
+ *   pay-out (F < 0): open-loop duty of the model's current for |F|, reverse
  *   (docs/force-setpoints.md).
  *
  * Contexts: mc_core_tick / mc_core_run_tick run in the timer interrupt; all
@@ -38,17 +39,17 @@
  *     at least min(duty_max, slack_duty_ratio x the model's duty for the
  *     target), yet the filtered current below slack_current_a, for
  *     slack_ticks ticks in a row (a free-spinning winch draws no current).
- * PI per motor, tension mode only: e = target current - filtered current (A),
- * output a current command in [0, duty_max * k_pwm] A. Whenever a motor
- * enters tension mode (from no drive or from pay-out), its PI restarts
- * bumplessly from the model's current for the new target, so a tension point
- * after a pay-out drives at once, and its integral is held until the moving
- * average holds only samples of the new drive (filter_window ticks):
- * integrating the filter's stale lag is what overshoots. Then the integral
- * corrects the model's error. Pay-out is open-loop voltage drive at the
- * model's duty for |F| (speed ~ |F|, nearly independent of the load; a
- * current loop would let the unresisted winch run away) and never steps the
- * PI.
+ * PI per motor, tension mode only: e = target current - unfiltered current
+ * (A), output a current command in [0, duty_max * k_pwm] A; ki 50 /s closes
+ * half the error per tick: the armature settles within a tick, and a loop on
+ * the 1 s average lagged a reeling drum's back-EMF into a limit cycle and
+ * into over-current when the drum stopped. Whenever a motor enters tension
+ * mode (from no drive or from pay-out), its PI restarts bumplessly from the
+ * model's current for the new target and holds its integral for
+ * MC_FRESH_TICKS (the first reading still shows the previous drive). Pay-out
+ * is open-loop voltage drive at the model's duty for |F| (speed ~ |F|,
+ * nearly independent of the load; a current loop would let the unresisted
+ * winch run away) and never steps the PI.
  * Units: N, A, V, duty steps 0..254, ticks of 10 ms (uint32, wrap-safe).
  * No heap; every buffer is fixed; mc_core_t is about 10 kB.
  */
@@ -106,7 +107,7 @@ typedef struct {
     float tension_min_n;       /* 500: the planner's lower limit (informational) */
     /* control ([control]) */
     float kp;                  /* 0.0065 A per A of error */
-    float ki;                  /* 1.3072 A per (A s) */
+    float ki;                  /* 50 A per (A s), on the unfiltered current */
     float integral_clamp;      /* 100 (A) */
     uint16_t filter_window;    /* 100 samples (1..MOVING_AVG_MAX_WINDOW) */
     /* current sensor ([current_sensor]) */
@@ -192,7 +193,7 @@ typedef struct {
     uint16_t stuck_count[MC_NUM_MOTORS];
     uint16_t slack_count[MC_NUM_MOTORS];
     uint8_t mode[MC_NUM_MOTORS];          /* motor_mode_t of the last tick */
-    uint16_t drive_ticks[MC_NUM_MOTORS];  /* ticks since the drive (re)started, up to filter_window */
+    uint16_t drive_ticks[MC_NUM_MOTORS];  /* ticks since tension mode (re)started, up to MC_FRESH_TICKS */
     /* main-context state */
     uint32_t last_batch_id;
     bool have_batch_id;
