@@ -110,8 +110,11 @@ class PlannerConfig:
     position_tolerance_m: float
     rotation_tolerance_deg: float
     stop_speed_m_s: float
-    payout_speed_m_s: float
-    max_payout_share: float
+    payout_n_per_m_s: float
+    payout_breakaway_n: float
+    payout_gain_per_s: float
+    payout_max_error_m: float
+    payout_max_n: float
     feedback_force_n_per_m: float
     feedback_moment_nm_per_rad: float
     feedback_max_force_n: float
@@ -346,7 +349,9 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
         s.number("max_angular_speed_rad_s", positive=True), s.number("replan_hz", positive=True),
         s.integer("lead_ticks", minimum=0), s.number("position_tolerance_m", positive=True),
         s.number("rotation_tolerance_deg", positive=True), s.number("stop_speed_m_s", positive=True),
-        s.number("payout_speed_m_s", positive=True), s.number("max_payout_share", positive=True),
+        s.number("payout_n_per_m_s", positive=True), s.number("payout_breakaway_n", non_negative=True),
+        s.number("payout_gain_per_s", non_negative=True), s.number("payout_max_error_m", non_negative=True),
+        s.number("payout_max_n", positive=True),
         s.number("feedback_force_n_per_m", non_negative=True),
         s.number("feedback_moment_nm_per_rad", non_negative=True),
         s.number("feedback_max_force_n", non_negative=True),
@@ -356,9 +361,9 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
     if planner.replan_hz > control.rate_hz:
         raise RigConfigError(f"{path}: planner.replan_hz ({planner.replan_hz}) cannot exceed"
                              f" control.rate_hz ({control.rate_hz})")
-    if planner.max_payout_share > 1.0:
-        raise RigConfigError(f"{path}: planner.max_payout_share: must be <= 1, got"
-                             f" {planner.max_payout_share}")
+    if planner.payout_max_n > tension.max_n:
+        raise RigConfigError(f"{path}: planner.payout_max_n ({planner.payout_max_n}) cannot exceed"
+                             f" tension.max_n ({tension.max_n}): the firmware rejects such a set-point")
     if planner.lead_ticks >= control.batch_points:
         raise RigConfigError(f"{path}: planner.lead_ticks ({planner.lead_ticks}) must be below"
                              f" control.batch_points ({control.batch_points})")

@@ -5,15 +5,16 @@ Transport-free: `MotionController.update(estimate, now_tick)` returns a Batch
 batch is due; the caller encodes and sends it (hil/link). Set-points follow
 docs/force-setpoints.md: a wire that shortens gets its planned tension (the
 winch reels in while its pull exceeds the tension); a wire that lengthens
-needs pay-out commands (negative set-points) because the winch self-locks, and
-the share of its 10 ms points carrying pay-out sets its pay-out rate.
+needs pay-out commands (negative set-points) because the winch self-locks; the
+firmware pays out at a speed set by |F| (open-loop voltage drive), so |F| is the
+wire's "pay-out effort".
 
 Feedback: every batch is re-planned from the current estimate (its pose,
 extrapolated to the tick where the batch takes effect) to the goal, carrying
 the previous plan's velocity so a frame that lags is driven on rather than
-re-started from rest. Each wire's pay-out count is its planned length minus its
-length at the estimate; the pulses of each re-plan window are run back to back
-because a geared winch needs a sustained reverse drive to spin up.
+re-started from rest. Each lengthening wire's effort is its planned rate plus a
+gain times its length error against the move checked at set_goal (time-indexed,
+so re-planning cannot reset it), and pose feedback adds a wrench towards it.
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .config import RigConfig
+from .config import PlannerConfig, RigConfig
 from .estimation import PoseEstimate
 from .kinematics import wire_lengths
 from .planner import (InfeasibleMoveError, Move, Samples, best_rotation, describe_pose, plan_move,
@@ -31,7 +32,7 @@ from .trajectory import Trajectory, TrajectoryError, plan_trajectory, rest_state
 
 F64 = NDArray[np.float64]
 
-MAX_OWED_M = 0.002
+PAYOUT_MIN_SPEED_M_S = 2e-4   # below this a wire is held rather than crept out
 
 
 @dataclass(frozen=True)
@@ -49,25 +50,20 @@ class Batch:
     message: str = ""
 
 
-def payout_pulses(lengths: F64, start_length: F64, step_m: float, window: int,
-                  max_share: float = 1.0) -> NDArray[np.bool_]:
-    """Which points of each wire carry a pay-out command: (n, 5) bool.
+def payout_efforts(rates: F64, error: F64, planner: PlannerConfig) -> F64:
+    """Pay-out effort (N, >= 0; 0 means no pay-out) of each point and wire: (n, 5).
 
-    lengths: (n + 1, 5) planned wire lengths at the batch points and one beyond;
-    start_length: (5,) lengths at the estimate; step_m: wire paid out per pay-out
-    point (the planner's pay-out speed times 10 ms). The pulses due by the end of
-    each window of `window` points (lengthening needed / step_m, rounded) are put
-    at the start of that window, back to back, at most max_share of the window (a
-    winch driven backwards without a break keeps speeding up).
+    rates: (n, 5) planned lengthening rates (m/s) of the batch points; error: (5,) reference
+    length minus length at the estimate (m). The wanted wire speed is the rate plus
+    `payout_gain_per_s` times the error (capped at `payout_max_error_m`); where it is
+    positive the firmware drives backwards at a speed ~ |F| (docs/force-setpoints.md), so
+    the effort is `payout_breakaway_n` plus speed times `payout_n_per_m_s`, at most
+    `payout_max_n`. Elsewhere the wire keeps its tension (locked, or reeling in).
     """
-    n = lengths.shape[0] - 1
-    need = np.maximum.accumulate(np.maximum(lengths[1:] - start_length[None, :], 0.0), axis=0)
-    due = np.floor(need / step_m + 0.5)                       # pulses due by the end of each point
-    ends = np.minimum(np.arange(window, n + window, window), n) - 1
-    per_window = np.diff(np.vstack([np.zeros((1, lengths.shape[1])), due[ends]]), axis=0)
-    per_window = np.minimum(per_window, np.floor(max_share * window + 1e-9))
-    pos = np.arange(n) % window                               # position inside its window
-    return pos[:, None] < np.repeat(per_window, window, axis=0)[:n]
+    err = np.clip(error, -planner.payout_max_error_m, planner.payout_max_error_m)
+    speed = rates + planner.payout_gain_per_s * err[None, :]
+    effort = planner.payout_breakaway_n + speed * planner.payout_n_per_m_s
+    return np.where(speed > PAYOUT_MIN_SPEED_M_S, np.minimum(effort, planner.payout_max_n), 0.0)
 
 
 class MotionController:
@@ -83,7 +79,6 @@ class MotionController:
         self.goal: F64 | None = None
         self.holding = True
         self._next_tick: int | None = None
-        self._target_length: F64 | None = None   # (5,) m, pay-out reference of the move
         self._move_tick = 0                       # tick the move's reference starts at
         self.last_batch: Batch | None = None
 
@@ -96,7 +91,6 @@ class MotionController:
         start = np.vstack([estimate.pose, estimate.velocity, np.zeros(3)])
         move = plan_move(self.rig, start, x, y, rotation)
         self.move, self.goal, self.holding, self._next_tick = move, move.goal, False, None
-        self._target_length = None
         self._move_tick = estimate.tick
         return move
 
@@ -157,9 +151,8 @@ class MotionController:
         """
         if self.move is None:
             return np.zeros(3)
-        pl, ref = self.rig.planner, self.move.samples.poses
-        k = min(max(tick - self._move_tick, 0), len(ref) - 1)
-        err = ref[k] - pose
+        pl = self.rig.planner
+        err = self._reference_pose(tick) - pose
         force = pl.feedback_force_n_per_m * err[:2]
         norm = float(np.hypot(*force))
         if norm > pl.feedback_max_force_n:
@@ -168,6 +161,16 @@ class MotionController:
                                pl.feedback_max_moment_nm))
         return np.array([force[0] / self.rig.frame.mass_kg, force[1] / self.rig.frame.mass_kg,
                          moment / self.rig.frame.inertia_zz_kg_m2])
+
+    def _reference_pose(self, tick: int) -> F64:
+        """Where the move checked at set_goal is at `tick` (its goal once it has ended)."""
+        assert self.move is not None
+        ref = self.move.samples.poses
+        return ref[min(max(tick - self._move_tick, 0), len(ref) - 1)]
+
+    def _reference_lengths(self, tick: int) -> F64:
+        """(5,) wire lengths at the reference pose of `tick` (m)."""
+        return wire_lengths(self.rig, self._reference_pose(tick))
 
     def _planned_state(self, start_tick: int, measured_velocity: F64) -> tuple[F64, F64]:
         """Velocity and acceleration of the last move batch's plan at start_tick (so a re-plan
@@ -228,21 +231,13 @@ class MotionController:
                 raise InfeasibleMoveError(f"re-plan from {describe_pose(p0)}: {int((~sol.feasible).sum())}"
                                           " points stay infeasible after the rotation adjustment")
         lengths = wire_lengths(rig, smp.poses)
-        measured = wire_lengths(rig, p0)
-        # Integral action: each wire's target length advances by the planned lengthening of
-        # every executed window; pay-out that fell short (winch spin-up, drag) is owed next time.
-        if self._target_length is None:
-            self._target_length = measured.copy()
-        w = min(self.replan_ticks, n)
-        lengthening = lengths[w] > lengths[0]        # only a wire the plan lets out may owe pay-out
-        owed = np.where(lengthening, np.clip(self._target_length - measured, 0.0, MAX_OWED_M), 0.0)
-        pulses = payout_pulses(lengths + owed[None, :] - lengths[0][None, :] + measured[None, :],
-                               measured, rig.planner.payout_speed_m_s * dt, self.replan_ticks,
-                               rig.planner.max_payout_share)
-        self._target_length = measured + owed + (lengths[w] - lengths[0])
-        setpoints = np.where(pulses, -sol.tensions, sol.tensions).astype(np.float32)
+        rates = np.diff(lengths, axis=0) / dt
+        efforts = payout_efforts(rates, self._reference_lengths(start_tick) - wire_lengths(rig, p0),
+                                 rig.planner)
+        paying = efforts > 0.0
+        setpoints = np.where(paying, -efforts, sol.tensions).astype(np.float32)
         return Batch(start_tick, setpoints, "move", sol.tensions, smp.poses[:n], smp.velocities[:n],
-                     smp.accels[:n], traj.duration_s, pulses.sum(axis=0).astype(np.int64), message)
+                     smp.accels[:n], traj.duration_s, paying.sum(axis=0).astype(np.int64), message)
 
     @property
     def samples(self) -> Samples | None:

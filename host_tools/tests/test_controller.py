@@ -1,4 +1,4 @@
-"""MotionController: batch format and timing, set-point convention, pay-out pulses, refusal,
+"""MotionController: batch format and timing, set-point convention, pay-out efforts, refusal,
 and a closed loop against a kinematic stand-in plant with noisy IMU fixes."""
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from host_tools.config import RigConfig
-from host_tools.controller import Batch, MotionController, payout_pulses
+from host_tools.controller import PAYOUT_MIN_SPEED_M_S, Batch, MotionController, payout_efforts
 from host_tools.estimation import PoseEstimate, PoseKalmanFilter, least_squares_pose, wire_plane_angles
 from host_tools.kinematics import wire_lengths
 from host_tools.planner import InfeasibleMoveError
@@ -38,36 +38,40 @@ def test_batches_are_float32_tagged_and_paced(rig: RigConfig) -> None:
 
 def test_setpoints_follow_the_convention(rig: RigConfig) -> None:
     # Invariant (docs/force-setpoints.md): finite values; tension targets inside the limits;
-    # pay-out (negative) only on wires the plan lengthens, never below -max_n.
+    # pay-out (negative) only on wires the plan lengthens (the estimate here follows the plan
+    # exactly, so no length error), never beyond -payout_max_n.
     mc = MotionController(rig)
     mc.set_goal(_at(START), 1.8, 2.1)
     paid = 0
-    for t in range(0, 3000, mc.replan_ticks):
-        b = mc.update(_at(b.poses[mc.replan_ticks] if t else START, t), t)
+    for t in range(0, 6000, mc.replan_ticks):
+        b = mc.update(_at(mc._reference_pose(t + rig.planner.lead_ticks), t), t)
         assert b is not None and np.all(np.isfinite(b.setpoints))
         pos = b.setpoints[b.setpoints > 0]
         assert np.all(pos >= np.float32(rig.tension.min_n)) and np.all(pos <= np.float32(rig.tension.max_n))
-        assert np.all(b.setpoints >= -np.float32(rig.tension.max_n))
-        lengthening = wire_lengths(rig, b.poses)[-1] > wire_lengths(rig, b.poses)[0]
-        assert not np.any((b.setpoints < 0).any(axis=0) & ~lengthening)
+        assert np.all(b.setpoints >= -np.float32(rig.planner.payout_max_n))
+        lengthening = np.diff(wire_lengths(rig, b.poses), axis=0) > 0
+        assert not np.any((b.setpoints[:-1] < 0) & ~lengthening)
         paid += int(b.payout_points.sum())
-    assert b.mode == "move" and paid > 0
+    assert paid > 0
 
 
-def test_payout_pulses_set_the_rate_in_back_to_back_runs() -> None:
-    # Invariant: the share of pay-out points equals the lengthening rate over the pay-out speed,
-    # each window's pulses come first and together, and a shortening wire never pays out.
-    step = 0.0004
-    n = 100
-    lengths = np.zeros((n + 1, 5))
-    lengths[:, 0] = np.arange(n + 1) * 0.3 * step     # 30 % of the pay-out speed
-    lengths[:, 1] = -np.arange(n + 1) * step          # shortening
-    p = payout_pulses(lengths, np.zeros(5), step, 10)
-    assert p[:, 0].sum() == 30 and p[:, 1:].sum() == 0
-    for w in range(10):
-        assert p[10 * w:10 * w + 10, 0].tolist() == [True] * 3 + [False] * 7
-    capped = payout_pulses(lengths * 3.0, np.zeros(5), step, 10, max_share=0.6)
-    assert capped[:10, 0].tolist() == [True] * 6 + [False] * 4   # 90 % asked, 60 % allowed
+def test_payout_effort_follows_speed_and_length_error(rig: RigConfig) -> None:
+    # Invariant: effort = breakaway + (rate + gain * capped error) * payout_n_per_m_s, capped at
+    # payout_max_n; a wire that should not get longer (speed <= PAYOUT_MIN_SPEED_M_S) gets 0
+    # (it keeps its tension); a lagging wire pays out faster, one ahead slower.
+    pl = rig.planner
+    rates = np.array([[0.01, -0.01, 0.0, 0.0, 0.5]])
+    err = np.array([0.0, 0.0, 0.005, -0.005, 0.0])
+    e = payout_efforts(rates, err, pl)[0]
+    assert e[0] == pytest.approx(pl.payout_breakaway_n + 0.01 * pl.payout_n_per_m_s)
+    assert e[1] == 0.0 and e[3] == 0.0
+    assert e[2] == pytest.approx(pl.payout_breakaway_n + pl.payout_gain_per_s * 0.005 * pl.payout_n_per_m_s)
+    assert e[4] == pl.payout_max_n
+    capped = payout_efforts(np.zeros((1, 5)), np.full(5, 10.0), pl)[0]
+    assert capped == pytest.approx(np.full(5, min(pl.payout_max_n, pl.payout_breakaway_n + pl.payout_gain_per_s
+                                                  * pl.payout_max_error_m * pl.payout_n_per_m_s)))
+    tiny = payout_efforts(np.full((1, 5), 0.5 * PAYOUT_MIN_SPEED_M_S), np.zeros(5), pl)
+    assert np.all(tiny == 0.0)
 
 
 def test_goal_outside_the_workspace_is_refused_and_the_old_goal_kept(rig: RigConfig) -> None:
