@@ -134,7 +134,6 @@ class Rig:
         except Exception as exc:
             self._close_virtual()
             raise RigError(f"cannot open the link {link_address}: {exc}") from exc
-        self._key = key
         self._auth = Auth(key)
         # Sequence numbers only rise across host restarts on one controller session.
         self._encoder = Encoder(self._auth, first_seq=int(time.time() * 100) & 0x3FFFFFFF)
@@ -153,15 +152,14 @@ class Rig:
             self._reader = threading.Thread(target=self._read_loop, name="rig-reader", daemon=True)
             self._reader.start()
         try:
-            pong = self.ping()
+            self._auth.session = self.ping().session  # the MAC covers the controller's session id
+            if self.virtual is not None:              # the sim ran ticks before this link was open
+                self.wait_until_tick(self.next_tick() + self.telemetry_every)
+            if configure:
+                self.configure()
         except Exception:
             self.close()
             raise
-        self._auth.session = pong.session           # the MAC covers the controller's session id
-        if self.virtual is not None:                # the sim ran ticks before this link was open
-            self.wait_until_tick(self.next_tick() + self.telemetry_every)
-        if configure:
-            self.configure()
 
     @classmethod
     def open(cls, address: str, **kw: object) -> "Rig":
