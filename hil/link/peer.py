@@ -22,6 +22,7 @@ import os
 import select
 import socket
 import sys
+import threading
 import time
 
 import numpy as np
@@ -39,7 +40,7 @@ class FdTransport(_StreamTransport):
         super().__init__()
         self._fd = fd
 
-    def send_frame(self, frame: bytes) -> None:
+    def _send(self, frame: bytes) -> None:
         view = memoryview(frame)
         while view:
             view = view[os.write(self._fd, view):]
@@ -166,7 +167,56 @@ def exercise(transport: Transport, auth: Auth) -> dict:
     result["replay"] = _ack(_replies(transport, dec, 1))
     transport.send_frame(Encoder(None, first_seq=6000).encode(ForceBatch(667, 0, forces)))
     result["untagged"] = _ack(_replies(transport, dec, 1))
+    result["threads"] = exercise_threads(transport, auth)
     return result
+
+
+def exercise_threads(transport: Transport, auth: Auth, batches: int = 10, pings: int = 300,
+                     timeout_s: float = 60.0) -> dict:
+    """One writer thread sends batches and pings as fast as it can while one reader thread
+    receives every answer with short recv timeouts (the Rig's pattern). Returns what arrived
+    and any exception either thread raised; all answers arrive intact when the transport is
+    safe for one reader and one writer."""
+    enc, dec = Encoder(auth, first_seq=7000), Decoder(auth)
+    forces = np.linspace(-2500.0, 2500.0, 500, dtype=np.float32).reshape(100, 5)
+    sent = [ForceBatch(0xC000 + k, 1000 + k, forces) for k in range(batches)]
+    plan = [m for k in range(batches) for m in (sent[k], *(Ping(k * 1000 + j) for j in range(pings // batches)))]
+    expected = 2 * len(plan)  # ACK + echo per batch, ACK + PONG per ping
+    errors: list[str] = []
+    got: list = []
+    writer_done = threading.Event()
+
+    def writer() -> None:
+        try:
+            for msg in plan:
+                transport.send_frame(enc.encode(msg))
+        except Exception as e:  # noqa: BLE001 - reported to the caller
+            errors.append(f"writer: {e!r}")
+        finally:
+            writer_done.set()
+
+    def reader() -> None:
+        deadline = time.monotonic() + timeout_s
+        try:
+            while len(got) < expected and time.monotonic() < deadline:
+                wire = transport.recv_frame(timeout=0.002)
+                if wire is not None:
+                    got.extend(x.message() if isinstance(x, Frame) else x for x in dec.feed(wire))
+        except Exception as e:  # noqa: BLE001 - reported to the caller
+            errors.append(f"reader: {e!r}")
+
+    threads = [threading.Thread(target=reader), threading.Thread(target=writer)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout_s + 5.0)
+    echoes = [m for m in got if isinstance(m, ForceBatch)]
+    return {"errors": errors, "writer_done": writer_done.is_set(),
+            "acks_ok": sum(1 for m in got if isinstance(m, Ack) and m.reason == Reason.OK),
+            "rejections": sum(1 for m in got if not isinstance(m, (Ack, ForceBatch, Pong)))
+            + sum(1 for m in got if isinstance(m, Ack) and m.reason != Reason.OK),
+            "pongs": sum(1 for m in got if isinstance(m, Pong)),
+            "batch_echoes_equal": echoes == sent, "expected_acks": len(plan)}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -6,10 +6,18 @@
 
 Transports move whole link frames as wire bytes (COBS + 0x00); hil.link.codec
 encodes and validates them. Nothing here interprets a frame beyond its type byte.
+
+Threads: every transport may be used by one reader thread (recv_frame) and one
+writer thread (send_frame) at once. Each direction has its own lock, and no
+transport changes shared port or socket settings per call (no settimeout on a
+shared socket: TCP waits in select() on a blocking socket; a serial port's read
+timeout is set once).
 """
 from __future__ import annotations
 
+import select
 import socket
+import threading
 import time
 from abc import ABC, abstractmethod
 from types import TracebackType
@@ -23,13 +31,29 @@ _STREAM_CAP = 4 * MAX_ENCODED  # garbage without a delimiter is cut here
 
 
 class Transport(ABC):
-    """send_frame(wire bytes of one frame), recv_frame(timeout s) -> wire bytes or None, close()."""
+    """send_frame(wire bytes of one frame), recv_frame(timeout s) -> wire bytes or None, close().
+    Subclasses implement _send and _recv and call Transport.__init__; its locks let a reader
+    and a writer thread share the transport (and frames of two writers never interleave)."""
+
+    def __init__(self) -> None:
+        self._send_lock = threading.Lock()
+        self._recv_lock = threading.Lock()
+
+    def send_frame(self, frame: bytes) -> None:
+        """Sends one frame's wire bytes whole."""
+        with self._send_lock:
+            self._send(frame)
+
+    def recv_frame(self, timeout: float | None = None) -> bytes | None:
+        """The next frame (COBS bytes + 0x00), or None after timeout seconds (None: wait)."""
+        with self._recv_lock:
+            return self._recv(timeout)
 
     @abstractmethod
-    def send_frame(self, frame: bytes) -> None: ...
+    def _send(self, frame: bytes) -> None: ...
 
     @abstractmethod
-    def recv_frame(self, timeout: float | None = None) -> bytes | None: ...
+    def _recv(self, timeout: float | None) -> bytes | None: ...
 
     @abstractmethod
     def close(self) -> None: ...
@@ -45,12 +69,13 @@ class _StreamTransport(Transport):
     """Byte streams (serial, TCP): frames end at 0x00; idle delimiters are skipped."""
 
     def __init__(self) -> None:
+        super().__init__()
         self._buf = bytearray()
 
     @abstractmethod
     def _read(self, timeout: float) -> bytes: ...
 
-    def recv_frame(self, timeout: float | None = None) -> bytes | None:
+    def _recv(self, timeout: float | None) -> bytes | None:
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
             while self._buf[:1] == b"\x00":
@@ -71,20 +96,36 @@ class _StreamTransport(Transport):
 
 
 class SerialTransport(_StreamTransport):
+    # The port's read timeout is set once: changing it per call reconfigures the port
+    # (tcsetattr) under a concurrent write. Ports with a file descriptor (devices,
+    # socket://) wait in select() for exactly the time asked; others (loop://, ...)
+    # read in slices of this length, so their timeouts may overrun by up to it.
+    READ_SLICE_S = 0.02
+
     def __init__(self, url: str, baudrate: int = 921600) -> None:
         import serial  # pyserial
 
         super().__init__()
-        self._port = serial.serial_for_url(url, baudrate=baudrate, timeout=0.1)
+        self._port = serial.serial_for_url(url, baudrate=baudrate, timeout=self.READ_SLICE_S)
+        try:
+            self._fd: int | None = self._port.fileno()
+        except (AttributeError, OSError, ValueError, serial.SerialException):
+            self._fd = None
 
-    def send_frame(self, frame: bytes) -> None:
+    def _send(self, frame: bytes) -> None:
         self._port.write(frame)
         self._port.flush()
 
     def _read(self, timeout: float) -> bytes:
-        self._port.timeout = max(timeout, 0.001)
-        first = self._port.read(1)
-        return first + self._port.read(self._port.in_waiting) if first else b""
+        deadline = time.monotonic() + timeout
+        while True:
+            if self._fd is not None and not select.select([self._fd], [], [], max(timeout, 0.0))[0]:
+                return b""
+            first = self._port.read(1)  # readable: returns at once (else after READ_SLICE_S)
+            if first:
+                return first + self._port.read(self._port.in_waiting)
+            if self._fd is not None or time.monotonic() >= deadline:
+                return b""
 
     def close(self) -> None:
         self._port.close()
@@ -94,23 +135,26 @@ class TcpTransport(_StreamTransport):
     def __init__(self, host: str, port: int, connect_timeout: float = 5.0, sock: socket.socket | None = None) -> None:
         super().__init__()
         self._sock = sock or socket.create_connection((host, port), timeout=connect_timeout)
+        self._sock.settimeout(None)  # blocking, once: the reader waits in select(), never via settimeout
         self._sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 
-    def send_frame(self, frame: bytes) -> None:
-        self._sock.settimeout(None)
+    def _send(self, frame: bytes) -> None:
         self._sock.sendall(frame)
 
     def _read(self, timeout: float) -> bytes:
-        self._sock.settimeout(max(timeout, 0.001))
-        try:
-            data = self._sock.recv(65536)
-        except socket.timeout:
+        readable, _, _ = select.select([self._sock], [], [], max(timeout, 0.0))
+        if not readable:
             return b""
+        data = self._sock.recv(65536)  # readable: returns at once
         if not data:
             raise ConnectionError("tcp: peer closed the connection")
         return data
 
     def close(self) -> None:
+        try:
+            self._sock.shutdown(socket.SHUT_RDWR)  # wakes a reader waiting in select()
+        except OSError:
+            pass
         self._sock.close()
 
 
@@ -121,6 +165,7 @@ class CanTransport(Transport):
     def __init__(self, interface: str, channel: str, node: str = "HOST", bitrate: int = 500000) -> None:
         import can  # python-can
 
+        super().__init__()
         if node not in can_map.NODES:
             raise ValueError(f"can: node must be one of {can_map.NODES}, not {node!r}")
         self.node = node
@@ -141,7 +186,7 @@ class CanTransport(Transport):
         self._reasm = can_map.Reassembler()
         self._transfer: dict[MsgType, int] = {}
 
-    def send_frame(self, frame: bytes) -> None:
+    def _send(self, frame: bytes) -> None:
         try:
             msg_type = MsgType(cobs.decode(frame.strip(b"\x00"))[1])
         except (cobs.DecodeError, IndexError, ValueError):
@@ -156,7 +201,7 @@ class CanTransport(Transport):
                 if k % 16 == 15:
                     time.sleep(max(0.0, start + bits / self.bitrate - time.monotonic()))
 
-    def recv_frame(self, timeout: float | None = None) -> bytes | None:
+    def _recv(self, timeout: float | None) -> bytes | None:
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
             left = None if deadline is None else deadline - time.monotonic()

@@ -2,15 +2,19 @@
 
 A controller stand-in (`python -m hil.link.peer serve`) runs in its own process;
 this side drives it through hil.link.open_transport. Each transport must carry
-a full 100 x 5 batch both ways unchanged, and the peer must reject a wrong MAC
-and a replayed sequence number with their reason codes.
+a full 100 x 5 batch both ways unchanged, the peer must reject a wrong MAC
+and a replayed sequence number with their reason codes, and the transport must
+work with one reader and one writer thread at once.
 """
 from __future__ import annotations
 
 import json
 import os
+import socket
 import subprocess
 import sys
+import threading
+import time
 import uuid
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -18,7 +22,7 @@ from pathlib import Path
 
 import pytest
 
-from hil.link import Auth, open_transport
+from hil.link import Auth, Encoder, Ping, open_transport
 from hil.link.peer import exercise
 
 TOP = Path(__file__).resolve().parents[2]
@@ -51,6 +55,12 @@ def check(result: dict) -> None:
     assert result["wrong_mac"] == {"type": 1, "seq": 5000, "reason": "BAD_MAC", "batch_id": 0}
     assert result["replay"] == {"type": 1, "seq": 1001, "reason": "STALE_SEQUENCE", "batch_id": 0}
     assert result["untagged"] == {"type": 1, "seq": 6000, "reason": "MAC_REQUIRED", "batch_id": 0}
+    # One reader and one writer thread on the same transport: no exception in either (TCP used
+    # to raise BlockingIOError from a shared settimeout), every answer intact, none lost.
+    th = result["threads"]
+    assert th["errors"] == [] and th["writer_done"]
+    assert th["acks_ok"] == th["expected_acks"] and th["rejections"] == 0
+    assert th["pongs"] == th["expected_acks"] - 10 and th["batch_echoes_equal"]
 
 
 def test_tcp_loopback():
@@ -108,3 +118,69 @@ def test_bad_address_is_a_clear_error():
     for bad in ("usb:foo", "tcp:nohost", "can:udp_multicast", "serial:"):
         with pytest.raises(ValueError, match="serial:PORT_OR_URL, tcp:HOST:PORT or can:INTERFACE:CHANNEL"):
             open_transport(bad)
+
+
+@contextmanager
+def echo_server() -> Iterator[int]:
+    """A loopback TCP server (a thread of this process) that echoes every byte back; yields its port."""
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(1)
+
+    def serve() -> None:
+        conn, _ = srv.accept()
+        with conn:
+            while data := conn.recv(65536):
+                conn.sendall(data)
+
+    th = threading.Thread(target=serve, daemon=True)
+    th.start()
+    try:
+        yield srv.getsockname()[1]
+    finally:
+        srv.close()
+
+
+@pytest.mark.parametrize("kind", ["tcp", "serial-socket-url"])
+def test_one_reader_and_one_writer_thread_stress(kind):
+    # Invariant: one thread may send while another receives with short timeouts (the Rig's pattern):
+    # neither raises and every frame comes back intact and in order. The old TCP transport called
+    # settimeout on the shared socket from both threads and raised BlockingIOError here (a race; it
+    # failed 4 of 4 runs of this test: 2 s of small frames at full speed). Serial: the port's timeout
+    # is no longer reconfigured per read under a concurrent write.
+    with echo_server() as port, open_transport(f"tcp:127.0.0.1:{port}" if kind == "tcp"
+                                               else f"serial:socket://127.0.0.1:{port}") as t:
+        enc = Encoder(None, first_seq=1)
+        sent: list[bytes] = []
+        got: list[bytes] = []
+        errors: list[str] = []
+        stop = time.monotonic() + 2.0
+
+        def writer() -> None:
+            try:
+                while time.monotonic() < stop:
+                    if len(sent) - len(got) > 500:  # keep pace with the echo, so both threads run all along
+                        time.sleep(0.0005)
+                        continue
+                    wire = enc.encode(Ping(len(sent)))
+                    sent.append(wire[1:])  # recv_frame returns a frame without the leading delimiter
+                    t.send_frame(wire)
+            except Exception as e:  # noqa: BLE001 - the assertion below names it
+                errors.append(f"writer: {e!r}")
+
+        def reader() -> None:
+            try:
+                while time.monotonic() < stop + 2.0 and (len(got) < len(sent) or time.monotonic() < stop):
+                    frame = t.recv_frame(timeout=0.0001)
+                    if frame is not None:
+                        got.append(frame)
+            except Exception as e:  # noqa: BLE001
+                errors.append(f"reader: {e!r}")
+
+        threads = [threading.Thread(target=reader), threading.Thread(target=writer)]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join(10.0)
+    assert errors == []
+    assert len(sent) > 1000 and got == sent
