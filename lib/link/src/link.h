@@ -98,9 +98,10 @@ typedef enum {
 
 /* ---- configuration parameters (CONFIG_GET / CONFIG_SET) ------------------ */
 typedef enum {
-    LINK_PARAM_KP                 = 1,  /* PI proportional gain, duty steps per A: [0, 10] */
-    LINK_PARAM_KI                 = 2,  /* PI integral gain (discrete, 100 Hz): [0, 100] */
-    LINK_PARAM_INTEGRAL_CLAMP     = 3,  /* PI integral clamp, +-: [0, 1000] */
+    LINK_PARAM_KP                 = 1,  /* PI proportional gain, A of current command per A of error
+                                           (the PI output is a current; duty = output / K_PWM): [0, 10] */
+    LINK_PARAM_KI                 = 2,  /* PI integral gain, A per (A s) (discrete, I += ki ts e, ts 10 ms): [0, 100] */
+    LINK_PARAM_INTEGRAL_CLAMP     = 3,  /* PI integral clamp, +- A: [0, 1000] */
     LINK_PARAM_K_TAU_N_PER_A      = 4,  /* wire force per ampere above stall, N/A: [1, 1000] */
     LINK_PARAM_STALL_CURRENT_A    = 5,  /* winch stall current, A: [0, 50] */
     LINK_PARAM_K_PWM_A_PER_STEP   = 6,  /* current per duty step, A: [0.001, 10] */
