@@ -386,6 +386,37 @@ static void test_reel_in_back_emf_and_stop(void)
     TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
 }
 
+/* A slack wire at 500 N (8.49 A): the drum spins free (the plant draws
+ * 0.05 A), then the wire comes taut and the drum stops. Invariant: the loop
+ * never drives above the model's current + MC_REEL_HEADROOM_A (15 A: duty
+ * 90), so a slack wire is reeled in at a bounded speed and the current when it
+ * stops stays below 23.5 A (the over-current threshold is 41 A), and the slack
+ * test still counts the ceiling as "driving hard". Guards: the loop winding up
+ * to full duty (12 V, the drum's no-load speed: a 66 A stall and a tension
+ * shock when the wire comes taut, as on the virtual rig). */
+static void test_reel_in_headroom_bounds_slack_take_up(void)
+{
+    int j;
+    float peak = 0.0f;
+    start(NULL);
+    fill(500.0f);
+    plant.broken[0] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    for (j = 0; j < 60; j++) {
+        tick();
+        TEST_ASSERT_TRUE(out.duty[0] <= 90u); /* (8.49 + 15) A / 0.2606 = 90.1 */
+    }
+    TEST_ASSERT_EQUAL_UINT8(90, out.duty[0]);
+    plant.broken[0] = false;
+    for (j = 0; j < 30; j++) {
+        tick();
+        if (plant.i_a[0] > peak) peak = plant.i_a[0];
+    }
+    TEST_ASSERT_TRUE(peak < 2.0f + 500.0f / 77.0f + 15.0f);
+    TEST_ASSERT_FLOAT_WITHIN(0.2606f, 2.0f + 500.0f / 77.0f, plant.i_a[0]);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+}
+
 /* Guards: a one-point pay-out point between tension points not driving at
  * once at its feed-forward duty, or the tension point after it not taking
  * over at the model's duty (a cold PI would give ~0 for a tick). */
@@ -795,6 +826,7 @@ int main(void)
     RUN_TEST(test_batch_replaces_rest_at_start_tick);
     RUN_TEST(test_closed_loop_tracks_tension);
     RUN_TEST(test_reel_in_back_emf_and_stop);
+    RUN_TEST(test_reel_in_headroom_bounds_slack_take_up);
     RUN_TEST(test_payout_pulse_drives_at_once);
     RUN_TEST(test_payout_is_open_loop_duty);
     RUN_TEST(test_underrun_holds_then_safe_hold_then_resumes);

@@ -13,6 +13,9 @@
 /* Ticks after a motor enters tension mode before its PI integrates: the first
  * reading still shows the previous drive (measured before this tick's duty). */
 #define MC_FRESH_TICKS 2u
+/* Most a tension loop may drive above the model's current for its target, A
+ * (~2.7 V of back-EMF: reeling in at up to ~1.8 cm/s on the full-scale winch). */
+#define MC_REEL_HEADROOM_A 15.0f
 
 mc_config_t mc_config_default(void)
 {
@@ -224,12 +227,14 @@ static bool persist(uint16_t *count, bool cond, uint16_t limit)
     return *count >= limit;
 }
 
-/* Slack-wire duty test: duty >= min(duty_max, slack_duty_ratio x the
- * model's duty for the target current). Evaluated last: it is the dear one. */
+/* Slack-wire duty test: duty >= min(slack_duty_ratio x the model's duty for
+ * the target current, the loop's ceiling duty_max or MC_REEL_HEADROOM_A over
+ * the model). Evaluated last: it is the dear one. */
 static bool slack_duty_reached(const mc_core_t *mc, uint8_t duty, float target_a)
 {
     float limit = mc->cfg.slack_duty_ratio * (float)motor_model_duty(&mc->model, target_a);
-    if (limit > (float)mc->cfg.duty_max) limit = (float)mc->cfg.duty_max;
+    float ceiling = (float)motor_model_duty(&mc->model, target_a + MC_REEL_HEADROOM_A);
+    if (limit > ceiling) limit = ceiling;
     return (float)duty >= limit;
 }
 
@@ -241,9 +246,11 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
     force_buffer_position_t pos;
     uint32_t tick = mc->tick, m;
     bool drive;
+    float full_a;
 
     take_requests(mc);
     c = &mc->cfg;
+    full_a = (float)c->duty_max * c->k_pwm_a_per_step;
 
     /* Sensors and the faults they show, in every state. The last outputs
      * (still in telem) tell whether and which way each motor was driven. */
@@ -310,6 +317,13 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                  * stops, into over-current. */
                 float meas = now_amps[m];
                 float e = t.current_a - meas;
+                /* Headroom over the model for back-EMF and the motor's error, no more: it
+                 * bounds the speed a slack wire is reeled in at, and so the current and
+                 * tension spike when it comes taut and the drum stops. On the integral
+                 * (the output adds only kp * e, < 0.5 A): a clamped output would make
+                 * the PI's conditional integration stop short of the ceiling. */
+                mc->pi[m].cfg.integral_max =
+                    fminf(fminf(t.current_a + MC_REEL_HEADROOM_A, full_a), c->integral_clamp);
                 if (mc->mode[m] != (uint8_t)t.mode) {
                     pi_ctrl_hold_integral_f32(&mc->pi[m], true);
                     pi_ctrl_restart_f32(&mc->pi[m], t.current_a, e);
@@ -319,8 +333,10 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                     pi_ctrl_hold_integral_f32(&mc->pi[m], false);
                 duty = motor_model_duty(&mc->model, pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas));
                 dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
+                /* The unfiltered current, as the loop: the 1 s average still holds the
+                 * pay-out before it, which reads as a winch drawing nothing. */
                 if (persist(&mc->slack_count[m],
-                            filtered_a[m] < c->slack_current_a &&
+                            meas < c->slack_current_a && mc->drive_ticks[m] >= MC_FRESH_TICKS &&
                                 point[m] >= c->slack_force_n && slack_duty_reached(mc, duty, t.current_a),
                             c->slack_ticks))
                     mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);

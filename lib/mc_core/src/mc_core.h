@@ -5,7 +5,7 @@
  * Per motor and tick (10 ms, MC_TICK_S):
  *   raw ADC -> saturation check (stuck sensor) -> adc_lut (V) -> current A
  *   (over-current check and the tension loop on this unfiltered value) ->
- *   moving average -> filtered current (telemetry, slack check) -> set-point
+ *   moving average -> filtered current (telemetry, zero calibration) -> set-point
  *   from the force buffer -> motor_model target ->
  *   tension (F > 0): PI on (target - unfiltered current) -> duty, reel in;
  *   pay-out (F < 0): open-loop duty of the model's current for |F|, reverse
@@ -36,8 +36,8 @@
  *   stuck sensor: raw at a rail that over-current does not explain (no
  *     drive, or the opposite rail) for stuck_ticks ticks in a row;
  *   slack or broken wire (tension mode): at least slack_force_n commanded, duty
- *     at least min(duty_max, slack_duty_ratio x the model's duty for the
- *     target), yet the filtered current below slack_current_a, for
+ *     at least min(slack_duty_ratio x the model's duty for the target, the
+ *     loop's ceiling), yet the unfiltered current below slack_current_a, for
  *     slack_ticks ticks in a row (a free-spinning winch draws no current).
  * PI per motor, tension mode only: e = target current - unfiltered current
  * (A), output a current command in [0, duty_max * k_pwm] A; ki 50 /s closes
@@ -46,7 +46,10 @@
  * into over-current when the drum stopped. Whenever a motor enters tension
  * mode (from no drive or from pay-out), its PI restarts bumplessly from the
  * model's current for the new target and holds its integral for
- * MC_FRESH_TICKS (the first reading still shows the previous drive). Pay-out
+ * MC_FRESH_TICKS (the first reading still shows the previous drive). Its
+ * integral is capped at the model's current + MC_REEL_HEADROOM_A (15 A): a
+ * slack wire is reeled in at a bounded speed, so the stall current when it
+ * comes taut stays below target + 15 A. Pay-out
  * is open-loop voltage drive at the model's duty for |F| (speed ~ |F|,
  * nearly independent of the load; a current loop would let the unresisted
  * winch run away) and never steps the PI.
