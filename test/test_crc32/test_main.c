@@ -1,16 +1,19 @@
 /*
- * Unity tests of lib/crc32, in both table configurations: the host build of
- * the library (CRC32_TABLE_SLICE4 = 1) and the same source built with the
- * 1 KiB byte table (crc32_bytewise.c, the Cortex-M4F/ESP32 default).
+ * Unity tests of lib/crc32, in all three table configurations: the host build
+ * of the library (slicing-by-4) and the same source built with the 1 KiB byte
+ * table (crc32_byte.c) and with the 64-byte nibble table (crc32_nibble.c, the
+ * Cortex-M4F/ESP32 default).
  */
 #include <string.h>
 
 #include "crc32.h"
 #include "unity.h"
 
-/* The byte-table build of the same source (crc32_bytewise.c). */
-uint32_t crc32_ieee_bytewise(const uint8_t *data, size_t n);
-uint32_t crc32_ieee_update_bytewise(uint32_t crc, const uint8_t *data, size_t n);
+/* The other builds of the same source (crc32_byte.c, crc32_nibble.c). */
+uint32_t crc32_ieee_byte(const uint8_t *data, size_t n);
+uint32_t crc32_ieee_update_byte(uint32_t crc, const uint8_t *data, size_t n);
+uint32_t crc32_ieee_nibble(const uint8_t *data, size_t n);
+uint32_t crc32_ieee_update_nibble(uint32_t crc, const uint8_t *data, size_t n);
 
 void setUp(void) {}
 void tearDown(void) {}
@@ -18,8 +21,9 @@ void tearDown(void) {}
 typedef uint32_t (*oneshot_fn)(const uint8_t *, size_t);
 typedef uint32_t (*update_fn)(uint32_t, const uint8_t *, size_t);
 
-static const oneshot_fn oneshot[2] = {crc32_ieee, crc32_ieee_bytewise};
-static const update_fn update[2] = {crc32_ieee_update, crc32_ieee_update_bytewise};
+#define BUILDS 3u
+static const oneshot_fn oneshot[BUILDS] = {crc32_ieee, crc32_ieee_byte, crc32_ieee_nibble};
+static const update_fn update[BUILDS] = {crc32_ieee_update, crc32_ieee_update_byte, crc32_ieee_update_nibble};
 
 static uint32_t crc32_bitwise(const uint8_t *p, size_t n)
 {
@@ -31,7 +35,7 @@ static uint32_t crc32_bitwise(const uint8_t *p, size_t n)
     return c ^ 0xFFFFFFFFu;
 }
 
-/* Invariant: both builds give zlib.crc32's known answers (values computed
+/* Invariant: every build gives zlib.crc32's known answers (values computed
  * with Python's zlib.crc32), so the link frame check and the ADC flash image
  * check agree with the Python side. A wrong polynomial, init, xorout or
  * reflection fails here. */
@@ -42,7 +46,7 @@ static void test_known_answers_match_zlib(void)
     for (unsigned i = 0; i < 256u; i++) seq[i] = (uint8_t)i;
     memset(zeros, 0, sizeof zeros);
     memset(ff, 0xFF, sizeof ff);
-    for (unsigned b = 0; b < 2u; b++) {
+    for (unsigned b = 0; b < BUILDS; b++) {
         TEST_ASSERT_EQUAL_HEX32(0x00000000u, oneshot[b](NULL, 0));
         TEST_ASSERT_EQUAL_HEX32(0xE8B7BE43u, oneshot[b]((const uint8_t *)"a", 1));
         TEST_ASSERT_EQUAL_HEX32(0xCBF43926u, oneshot[b]((const uint8_t *)"123456789", 9));
@@ -55,8 +59,8 @@ static void test_known_answers_match_zlib(void)
 
 /* Invariant: every table entry is right. Each byte value at each position of
  * a 4-byte slice, with every tail length after it, equals the bit-by-bit
- * definition in both builds (so all 4 x 256 slicing entries and the byte
- * table are exercised). */
+ * definition in every build (so all 4 x 256 slicing entries, the byte table
+ * and the nibble table are exercised). */
 static void test_every_table_entry_matches_bitwise_definition(void)
 {
     uint8_t buf[11];
@@ -66,8 +70,7 @@ static void test_every_table_entry_matches_bitwise_definition(void)
             buf[pos] = (uint8_t)v;
             for (size_t n = pos + 1u; n <= sizeof buf; n++) {
                 uint32_t want = crc32_bitwise(buf, n);
-                TEST_ASSERT_EQUAL_HEX32(want, crc32_ieee(buf, n));
-                TEST_ASSERT_EQUAL_HEX32(want, crc32_ieee_bytewise(buf, n));
+                for (unsigned b = 0; b < BUILDS; b++) TEST_ASSERT_EQUAL_HEX32(want, oneshot[b](buf, n));
             }
         }
     }
@@ -80,7 +83,7 @@ static void test_incremental_equals_one_shot(void)
 {
     uint8_t buf[97];
     for (unsigned i = 0; i < sizeof buf; i++) buf[i] = (uint8_t)(i * 151u + 7u);
-    for (unsigned b = 0; b < 2u; b++) {
+    for (unsigned b = 0; b < BUILDS; b++) {
         uint32_t whole = oneshot[b](buf, sizeof buf);
         TEST_ASSERT_EQUAL_HEX32(crc32_bitwise(buf, sizeof buf), whole);
         for (size_t cut = 0; cut <= sizeof buf; cut++) {
@@ -106,8 +109,7 @@ static void test_single_bit_errors_detected(void)
     uint32_t good = crc32_ieee(buf, sizeof buf);
     for (unsigned bit = 0; bit < 8u * sizeof buf; bit++) {
         buf[bit / 8u] ^= (uint8_t)(1u << (bit % 8u));
-        TEST_ASSERT_NOT_EQUAL(good, crc32_ieee(buf, sizeof buf));
-        TEST_ASSERT_NOT_EQUAL(good, crc32_ieee_bytewise(buf, sizeof buf));
+        for (unsigned b = 0; b < BUILDS; b++) TEST_ASSERT_NOT_EQUAL(good, oneshot[b](buf, sizeof buf));
         buf[bit / 8u] ^= (uint8_t)(1u << (bit % 8u));
     }
 }

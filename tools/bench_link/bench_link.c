@@ -5,8 +5,9 @@
  * `link.c_batch_roundtrip_us VALUE us` (median of 51 runs of 200 round trips),
  * then the same without a MAC (`link.c_batch_roundtrip_nomac_us`) to show
  * what the software SHA-256 costs, then lib/crc32's cost per byte over a
- * largest raw frame in both table choices (`link.crc32_slice4_ns_per_byte`,
- * the host build; `link.crc32_byte_ns_per_byte`, the embedded default).
+ * largest raw frame for each table choice (`link.crc32_slice4_ns_per_byte`,
+ * the host build; `link.crc32_byte_ns_per_byte`; `link.crc32_nibble_ns_per_byte`,
+ * the embedded default).
  */
 #define _POSIX_C_SOURCE 199309L /* clock_gettime */
 #include <stdio.h>
@@ -17,12 +18,20 @@
 #include "crc32.h"
 #include "link.h"
 
-/* lib/crc32 once more with the 1 KiB byte table (the embedded default), under
- * other names; the library's own host build (slicing-by-4) links as usual. */
-#undef CRC32_TABLE_SLICE4
-#define CRC32_TABLE_SLICE4 0
-#define crc32_ieee crc32_ieee_bytewise
-#define crc32_ieee_update crc32_ieee_update_bytewise
+/* lib/crc32 twice more, with the byte and the nibble table, under other
+ * names; the library's own host build (slicing-by-4) links as usual. */
+#undef CRC32_TABLE
+#define CRC32_TABLE CRC32_TABLE_BYTE
+#define crc32_ieee crc32_ieee_byte
+#define crc32_ieee_update crc32_ieee_update_byte
+#include "crc32.c"
+#undef crc32_ieee
+#undef crc32_ieee_update
+#undef CRC32_ROWS
+#undef CRC32_TABLE
+#define CRC32_TABLE CRC32_TABLE_NIBBLE
+#define crc32_ieee crc32_ieee_nibble
+#define crc32_ieee_update crc32_ieee_update_nibble
 #include "crc32.c"
 #undef crc32_ieee
 #undef crc32_ieee_update
@@ -110,9 +119,10 @@ int main(void)
         }
     printf("link.c_batch_roundtrip_us %.2f us\n", roundtrip_us(&auth));
     printf("link.c_batch_roundtrip_nomac_us %.2f us\n", roundtrip_us(NULL));
-    uint32_t sink = 0u, sink_byte = 0u;
+    uint32_t sink = 0u, sink_byte = 0u, sink_nibble = 0u;
     printf("link.crc32_slice4_ns_per_byte %.3f ns\n", crc_ns_per_byte(crc32_ieee, &sink));
-    printf("link.crc32_byte_ns_per_byte %.3f ns\n", crc_ns_per_byte(crc32_ieee_bytewise, &sink_byte));
-    if (sink != sink_byte) return 1; /* both tables must agree, also as a check of the figure's meaning */
+    printf("link.crc32_byte_ns_per_byte %.3f ns\n", crc_ns_per_byte(crc32_ieee_byte, &sink_byte));
+    printf("link.crc32_nibble_ns_per_byte %.3f ns\n", crc_ns_per_byte(crc32_ieee_nibble, &sink_nibble));
+    if (sink != sink_byte || sink != sink_nibble) return 1; /* the tables must agree */
     return memcmp(&parsed.force_n, &batch.force_n, sizeof batch.force_n) != 0;
 }

@@ -1,15 +1,28 @@
 /* CRC-32 (IEEE 802.3); see crc32.h. */
 #include "crc32.h"
 
+#if CRC32_TABLE == CRC32_TABLE_NIBBLE
+/* CRC of each 4-bit value: two look-ups per byte, low nibble first. */
+static const uint32_t crc32_nibble[16] = {
+    0x00000000u, 0x1DB71064u, 0x3B6E20C8u, 0x26D930ACu, 0x76DC4190u, 0x6B6B51F4u, 0x4DB26158u, 0x5005713Cu,
+    0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu, 0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu};
+
+uint32_t crc32_ieee_update(uint32_t crc, const uint8_t *p, size_t n)
+{
+    uint32_t c = crc ^ 0xFFFFFFFFu;
+    for (; n > 0u; p++, n--) {
+        c ^= *p;
+        c = crc32_nibble[c & 0xFu] ^ (c >> 4);
+        c = crc32_nibble[c & 0xFu] ^ (c >> 4);
+    }
+    return c ^ 0xFFFFFFFFu;
+}
+
+#elif CRC32_TABLE == CRC32_TABLE_BYTE || CRC32_TABLE == CRC32_TABLE_SLICE4
 /* [0] is the byte table of the reflected polynomial; for slicing-by-4,
  * [k][i] = ([k-1][i] >> 8) ^ [0][[k-1][i] & 0xFF]. test_crc32 checks every
  * entry against the bit-by-bit definition. */
-#if CRC32_TABLE_SLICE4
-#define CRC32_ROWS 4
-#else
-#define CRC32_ROWS 1
-#endif
-
+#define CRC32_ROWS (CRC32_TABLE / 256)
 static const uint32_t crc32_table[CRC32_ROWS][256] = {
     {
      0x00000000u, 0x77073096u, 0xEE0E612Cu, 0x990951BAu, 0x076DC419u, 0x706AF48Fu,
@@ -55,7 +68,7 @@ static const uint32_t crc32_table[CRC32_ROWS][256] = {
      0xBDBDF21Cu, 0xCABAC28Au, 0x53B39330u, 0x24B4A3A6u, 0xBAD03605u, 0xCDD70693u,
      0x54DE5729u, 0x23D967BFu, 0xB3667A2Eu, 0xC4614AB8u, 0x5D681B02u, 0x2A6F2B94u,
      0xB40BBE37u, 0xC30C8EA1u, 0x5A05DF1Bu, 0x2D02EF8Du}
-#if CRC32_TABLE_SLICE4
+#if CRC32_ROWS == 4
     ,
     {
      0x00000000u, 0x191B3141u, 0x32366282u, 0x2B2D53C3u, 0x646CC504u, 0x7D77F445u,
@@ -195,7 +208,7 @@ static const uint32_t crc32_table[CRC32_ROWS][256] = {
 uint32_t crc32_ieee_update(uint32_t crc, const uint8_t *p, size_t n)
 {
     uint32_t c = crc ^ 0xFFFFFFFFu;
-#if CRC32_TABLE_SLICE4
+#if CRC32_ROWS == 4
     for (; n >= 4u; p += 4, n -= 4u) {
         c ^= (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
         c = crc32_table[3][c & 0xFFu] ^ crc32_table[2][(c >> 8) & 0xFFu] ^ crc32_table[1][(c >> 16) & 0xFFu] ^
@@ -205,5 +218,9 @@ uint32_t crc32_ieee_update(uint32_t crc, const uint8_t *p, size_t n)
     for (; n > 0u; p++, n--) c = crc32_table[0][(c ^ *p) & 0xFFu] ^ (c >> 8);
     return c ^ 0xFFFFFFFFu;
 }
+
+#else
+#error "CRC32_TABLE must be CRC32_TABLE_NIBBLE, CRC32_TABLE_BYTE or CRC32_TABLE_SLICE4"
+#endif
 
 uint32_t crc32_ieee(const uint8_t *data, size_t n) { return crc32_ieee_update(0u, data, n); }

@@ -6,14 +6,16 @@
  * The one CRC-32 of lib/: the link protocol's frame check (lib/link) and the
  * ADC table's flash image check (lib/adc_lut) both use it.
  *
- * Table choice (compile time, const tables live in flash):
- *   CRC32_TABLE_SLICE4 1  slicing-by-4, 4 KiB of tables, four independent
- *                         look-ups per 4 bytes (host default);
- *   CRC32_TABLE_SLICE4 0  one 1 KiB byte table, one look-up per byte
- *                         (default when __arm__ or __XTENSA__ is defined:
- *                         flash is scarce there and frames are short).
- * Define CRC32_TABLE_SLICE4 to 0 or 1 on the command line to override.
- * Both give identical results (test_crc32 checks both builds). Sizes and
+ * Table choice (compile time, CRC32_TABLE; const tables live in flash):
+ *   CRC32_TABLE_SLICE4  slicing-by-4, 4 KiB of tables, four independent
+ *                       look-ups per 4 bytes (host default);
+ *   CRC32_TABLE_BYTE    one 1 KiB byte table, one look-up per byte;
+ *   CRC32_TABLE_NIBBLE  one 64-byte table, two look-ups per byte (default
+ *                       when __arm__ or __XTENSA__ is defined: flash is
+ *                       scarce there, and a 2 kB frame a second costs
+ *                       microseconds whichever table).
+ * Define CRC32_TABLE to one of them on the command line to override. All
+ * give identical results (test_crc32 checks all three builds). Sizes and
  * speeds: docs/lib-crc32.md.
  *
  * No state, no heap, reentrant; safe in interrupt context (time is
@@ -29,11 +31,14 @@
 extern "C" {
 #endif
 
-#ifndef CRC32_TABLE_SLICE4
+#define CRC32_TABLE_NIBBLE 16
+#define CRC32_TABLE_BYTE   256
+#define CRC32_TABLE_SLICE4 1024 /* values: table entries (u32) */
+#ifndef CRC32_TABLE
 #if defined(__arm__) || defined(__XTENSA__)
-#define CRC32_TABLE_SLICE4 0
+#define CRC32_TABLE CRC32_TABLE_NIBBLE
 #else
-#define CRC32_TABLE_SLICE4 1
+#define CRC32_TABLE CRC32_TABLE_SLICE4
 #endif
 #endif
 

@@ -1,0 +1,10 @@
+/*
+ * lib/crc32 built once more with CRC32_TABLE_NIBBLE, under other names
+ * (crc32_ieee_nibble, crc32_ieee_update_nibble), so test_main.c can check every
+ * table choice in one host binary. The library's own host build
+ * (slicing-by-4) is linked as usual.
+ */
+#define CRC32_TABLE CRC32_TABLE_NIBBLE
+#define crc32_ieee crc32_ieee_nibble
+#define crc32_ieee_update crc32_ieee_update_nibble
+#include "../../lib/crc32/src/crc32.c"
