@@ -10,6 +10,7 @@
 
 #include "link.h"
 #include "unity.h"
+#include "../vectors/vector_text.h"
 
 void setUp(void) {}
 void tearDown(void) {}
@@ -19,44 +20,6 @@ static char vec_text[256 * 1024];
 static link_auth_t vec_auth;
 static float vec_max_force = 0.0f;
 
-static int load_vectors(void)
-{
-    static const char *const candidates[] = {"test/vectors/link_vectors.txt", "../test/vectors/link_vectors.txt",
-                                             "../../test/vectors/link_vectors.txt"};
-    const char *env = getenv("LINK_VECTORS");
-    FILE *f = env ? fopen(env, "rb") : NULL;
-    for (unsigned i = 0; f == NULL && i < sizeof candidates / sizeof candidates[0]; i++) f = fopen(candidates[i], "rb");
-    if (f == NULL) return 0;
-    size_t n = fread(vec_text, 1, sizeof vec_text - 1, f);
-    fclose(f);
-    vec_text[n] = '\0';
-    return n > 0 && n < sizeof vec_text - 1;
-}
-
-/* Next space-separated token of a line (NUL-terminated in place), or NULL. */
-static char *next_token(char **cursor)
-{
-    char *p = *cursor;
-    while (*p == ' ') p++;
-    if (*p == '\0') return NULL;
-    char *start = p;
-    while (*p != '\0' && *p != ' ') p++;
-    if (*p == ' ') *p++ = '\0';
-    *cursor = p;
-    return start;
-}
-
-static size_t parse_hex(const char *hex, uint8_t *out, size_t cap)
-{
-    size_t n = strlen(hex) / 2u;
-    TEST_ASSERT_TRUE_MESSAGE(n <= cap && strlen(hex) % 2u == 0u, "hex field too long or odd");
-    for (size_t i = 0; i < n; i++) {
-        char byte[3] = {hex[2 * i], hex[2 * i + 1], '\0'};
-        out[i] = (uint8_t)strtoul(byte, NULL, 16);
-    }
-    return n;
-}
-
 /* Splits vec_text into lines (in place, once) and returns them. */
 static char *vec_lines[512];
 static unsigned vec_nlines;
@@ -65,29 +28,23 @@ static void split_vectors(void)
 {
     static int done;
     if (done) return;
-    TEST_ASSERT_TRUE_MESSAGE(load_vectors(), "cannot read test/vectors/link_vectors.txt (set LINK_VECTORS)");
-    char *p = vec_text;
-    while (*p != '\0' && vec_nlines < sizeof vec_lines / sizeof vec_lines[0]) {
-        char *eol = strchr(p, '\n');
-        if (eol) *eol = '\0';
-        if (*p != '#' && *p != '\0') vec_lines[vec_nlines++] = p;
-        if (!eol) break;
-        p = eol + 1;
-    }
+    TEST_ASSERT_TRUE_MESSAGE(vector_file_load("link_vectors.txt", "LINK_VECTORS", vec_text, sizeof vec_text) > 0u,
+                             "cannot read test/vectors/link_vectors.txt (set LINK_VECTORS)");
+    vec_nlines = vector_split_lines(vec_text, vec_lines, sizeof vec_lines / sizeof vec_lines[0]);
     for (unsigned i = 0; i < vec_nlines; i++) {
         char line[160];
         strncpy(line, vec_lines[i], sizeof line - 1);
         line[sizeof line - 1] = '\0';
         char *c = line;
-        char *kw = next_token(&c);
+        char *kw = vector_next_token(&c);
         if (strcmp(kw, "key") == 0) {
             uint8_t key[LINK_KEY_MAX_BYTES];
-            size_t n = parse_hex(next_token(&c), key, sizeof key);
+            size_t n = vector_parse_hex(vector_next_token(&c), key, sizeof key);
             TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&vec_auth, key, n, vec_auth.session));
         } else if (strcmp(kw, "session") == 0) {
-            link_auth_set_session(&vec_auth, (uint32_t)strtoul(next_token(&c), NULL, 10));
+            link_auth_set_session(&vec_auth, (uint32_t)strtoul(vector_next_token(&c), NULL, 10));
         } else if (strcmp(kw, "max_force_n") == 0) {
-            vec_max_force = strtof(next_token(&c), NULL);
+            vec_max_force = strtof(vector_next_token(&c), NULL);
         }
     }
     TEST_ASSERT_TRUE_MESSAGE(vec_auth.has_key && vec_max_force > 0.0f, "vector file lacks key or max_force_n");
@@ -102,21 +59,21 @@ typedef struct {
 
 static double next_value(values_t *v)
 {
-    char *t = next_token(&v->cursor);
+    char *t = vector_next_token(&v->cursor);
     TEST_ASSERT_TRUE_MESSAGE(t != NULL, "vector has too few values");
     v->count++;
     return strtod(t, NULL);
 }
 static uint64_t next_u64(values_t *v)
 {
-    char *t = next_token(&v->cursor);
+    char *t = vector_next_token(&v->cursor);
     TEST_ASSERT_TRUE_MESSAGE(t != NULL, "vector has too few values");
     v->count++;
     return (uint64_t)strtoull(t, NULL, 10);
 }
 static float next_f32(values_t *v)
 {
-    char *t = next_token(&v->cursor);
+    char *t = vector_next_token(&v->cursor);
     TEST_ASSERT_TRUE_MESSAGE(t != NULL, "vector has too few values");
     v->count++;
     return strtof(t, NULL);
@@ -204,7 +161,7 @@ static void fill_message(uint8_t type, values_t *v, any_msg_t *m)
         break;
     default: TEST_FAIL_MESSAGE("unknown type in vector");
     }
-    TEST_ASSERT_TRUE_MESSAGE(next_token(&v->cursor) == NULL, "vector has more values than the message has fields");
+    TEST_ASSERT_TRUE_MESSAGE(vector_next_token(&v->cursor) == NULL, "vector has more values than the message has fields");
 }
 
 static size_t encode_message(link_tx_t *tx, uint8_t type, const any_msg_t *m, uint8_t *out, size_t cap)
@@ -305,15 +262,15 @@ static void test_vectors_encode_to_exact_bytes(void)
         static char line[16384];
         strncpy(line, vec_lines[i], sizeof line - 1);
         char *c = line;
-        (void)next_token(&c);
-        const char *name = next_token(&c);
-        uint8_t type = type_from_name(next_token(&c));
-        uint32_t seq = (uint32_t)strtoul(next_token(&c), NULL, 10);
-        int tagged = atoi(next_token(&c));
+        (void)vector_next_token(&c);
+        const char *name = vector_next_token(&c);
+        uint8_t type = type_from_name(vector_next_token(&c));
+        uint32_t seq = (uint32_t)strtoul(vector_next_token(&c), NULL, 10);
+        int tagged = atoi(vector_next_token(&c));
         values_t v = {c, 0};
         fill_message(type, &v, &msg);
         TEST_ASSERT_TRUE_MESSAGE(strncmp(vec_lines[i + 1], "bytes ", 6) == 0, name);
-        size_t n_expect = parse_hex(vec_lines[i + 1] + 6, expect_wire, sizeof expect_wire);
+        size_t n_expect = vector_parse_hex(vec_lines[i + 1] + 6, expect_wire, sizeof expect_wire);
         link_tx_t tx;
         link_tx_init(&tx, tagged ? &vec_auth : NULL, seq);
         size_t n = encode_message(&tx, type, &msg, wire, sizeof wire);
@@ -339,12 +296,12 @@ static void test_vectors_decode_and_reencode(void)
         strncpy(head, vec_lines[i], sizeof head - 1);
         head[sizeof head - 1] = '\0';
         char *c = head;
-        (void)next_token(&c);
-        const char *name = next_token(&c);
-        uint8_t type = type_from_name(next_token(&c));
-        uint32_t seq = (uint32_t)strtoul(next_token(&c), NULL, 10);
-        int tagged = atoi(next_token(&c));
-        size_t n = parse_hex(vec_lines[i + 1] + 6, expect_wire, sizeof expect_wire);
+        (void)vector_next_token(&c);
+        const char *name = vector_next_token(&c);
+        uint8_t type = type_from_name(vector_next_token(&c));
+        uint32_t seq = (uint32_t)strtoul(vector_next_token(&c), NULL, 10);
+        int tagged = atoi(vector_next_token(&c));
+        size_t n = vector_parse_hex(vec_lines[i + 1] + 6, expect_wire, sizeof expect_wire);
         link_rx_config_t cfg = {&vec_auth, (uint8_t)!tagged};
         link_decoder_init(&dec, &cfg);
         link_reason_t r = LINK_PENDING;
@@ -376,11 +333,11 @@ static void test_vectors_streams_give_listed_reasons(void)
         static char line[32768];
         strncpy(line, vec_lines[i], sizeof line - 1);
         char *c = line;
-        (void)next_token(&c);
-        const char *name = next_token(&c);
-        const char *policy = next_token(&c);
-        char *reasons = next_token(&c);
-        size_t n = parse_hex(next_token(&c), wire, sizeof wire);
+        (void)vector_next_token(&c);
+        const char *name = vector_next_token(&c);
+        const char *policy = vector_next_token(&c);
+        char *reasons = vector_next_token(&c);
+        size_t n = vector_parse_hex(vector_next_token(&c), wire, sizeof wire);
         link_reason_t expected[8];
         unsigned n_expected = 0;
         for (char *r = reasons; r != NULL && n_expected < 8u;) {

@@ -1,0 +1,228 @@
+/*
+ * Unity tests of lib/link's CAN mapping (link_can.h) against
+ * test/vectors/can_vectors.txt, which tools/gen_link_vectors.py writes from
+ * hil/link/can_map.py: the C segmenter writes exactly the CAN frames the
+ * Python one writes, and the C reassembler gives the Python one's results.
+ */
+#include <string.h>
+
+#include "link.h"
+#include "link_can.h"
+#include "unity.h"
+#include "../vectors/vector_text.h"
+
+void setUp(void) {}
+void tearDown(void) {}
+
+static char text[512 * 1024];
+static char *lines[64];
+static unsigned nlines;
+static link_can_tx_t tx;
+static link_can_rx_t rx;
+static uint8_t wire[LINK_MAX_ENCODED];
+static link_can_frame_t frames[1024];
+
+static void load(void)
+{
+    if (nlines > 0u) return;
+    TEST_ASSERT_TRUE_MESSAGE(vector_file_load("can_vectors.txt", "CAN_VECTORS", text, sizeof text) > 0u,
+                             "cannot read test/vectors/can_vectors.txt (set CAN_VECTORS)");
+    nlines = vector_split_lines(text, lines, sizeof lines / sizeof lines[0]);
+    TEST_ASSERT_TRUE(nlines > 10u);
+}
+
+static uint8_t node_of(const char *name)
+{
+    TEST_ASSERT_TRUE(strcmp(name, "HOST") == 0 || strcmp(name, "CONTROLLER") == 0);
+    return strcmp(name, "HOST") == 0 ? LINK_CAN_NODE_HOST : LINK_CAN_NODE_CONTROLLER;
+}
+
+/* Parses "id:hex;id:hex;..." (destroys the field) into frames; returns the count. */
+static unsigned parse_frames(char *field)
+{
+    unsigned n = 0;
+    char *f;
+    while ((f = vector_next_token_sep(&field, ';')) != NULL) {
+        TEST_ASSERT_TRUE(n < sizeof frames / sizeof frames[0]);
+        char *c = f;
+        frames[n].id = (uint16_t)strtoul(vector_next_token_sep(&c, ':'), NULL, 16);
+        TEST_ASSERT_EQUAL_UINT(8u, vector_parse_hex(vector_next_token_sep(&c, ':'), frames[n].data, 8));
+        n++;
+    }
+    return n;
+}
+
+/* A copy of line i to tokenize (the vector lines stay intact). */
+static char *line_copy(unsigned i)
+{
+    static char buf[200 * 1024];
+    TEST_ASSERT_TRUE(strlen(lines[i]) < sizeof buf);
+    strcpy(buf, lines[i]);
+    return buf;
+}
+
+/* Invariant: for every segment vector, link_can_tx sends exactly the CAN frames (ids, segment
+ * headers with index, transfer and last flag, data and padding) that can_map.segment writes, after
+ * the stated number of earlier frames of that type (so the per-type transfer counter, mod 16, agrees). */
+static void test_segments_equal_python(void)
+{
+    unsigned cases = 0;
+    load();
+    for (unsigned i = 0; i < nlines; i++) {
+        char *c = line_copy(i);
+        if (strcmp(vector_next_token(&c), "segment") != 0) continue;
+        const char *name = vector_next_token(&c);
+        uint8_t node = node_of(vector_next_token(&c));
+        unsigned nth = (unsigned)strtoul(vector_next_token(&c), NULL, 10);
+        size_t n = vector_parse_hex(vector_next_token(&c), wire, sizeof wire);
+        unsigned want = parse_frames(vector_next_token(&c));
+        TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_init(&tx, node));
+        for (unsigned k = 0; k < nth; k++) TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_start(&tx, wire, n));
+        TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_OK, link_can_tx_start(&tx, wire, n), name);
+        link_can_frame_t got;
+        unsigned k = 0;
+        while (link_can_tx_next(&tx, &got)) {
+            TEST_ASSERT_TRUE_MESSAGE(k < want, name);
+            TEST_ASSERT_EQUAL_UINT16_MESSAGE(frames[k].id, got.id, name);
+            TEST_ASSERT_EQUAL_MEMORY_MESSAGE(frames[k].data, got.data, 8, name);
+            k++;
+        }
+        TEST_ASSERT_EQUAL_UINT_MESSAGE(want, k, name);
+        cases++;
+    }
+    TEST_ASSERT_TRUE(cases >= 5u);
+}
+
+/* Invariant: for every reassembly vector (whole frames, interleaved ids, a lost, repeated, swapped
+ * or foreign-transfer segment, a transfer cut by a new one, a last segment without the delimiter,
+ * an endless transfer, own and unknown ids), link_can_rx_push gives exactly the Python results in
+ * order: each completed frame byte for byte, each refusal by its reason. */
+static void test_reassembly_equals_python(void)
+{
+    unsigned cases = 0;
+    load();
+    for (unsigned i = 0; i < nlines; i++) {
+        char *c = line_copy(i);
+        if (strcmp(vector_next_token(&c), "reassemble") != 0) continue;
+        const char *name = vector_next_token(&c);
+        uint8_t node = node_of(vector_next_token(&c));
+        unsigned n = parse_frames(vector_next_token(&c));
+        char *events = vector_next_token(&c);
+        if (strcmp(events, "-") == 0) events[0] = '\0'; /* no results expected */
+        TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, node));
+        for (unsigned k = 0; k < n; k++) {
+            const uint8_t *out = NULL;
+            size_t len = 0;
+            link_reason_t r = link_can_rx_push(&rx, frames[k].id, frames[k].data, 8, &out, &len);
+            if (r == LINK_PENDING) continue;
+            char *ev = vector_next_token_sep(&events, ',');
+            TEST_ASSERT_TRUE_MESSAGE(ev != NULL, name); /* more results than Python gave */
+            if (r == LINK_OK) {
+                TEST_ASSERT_TRUE_MESSAGE(strncmp(ev, "OK:", 3) == 0, name);
+                size_t m = vector_parse_hex(ev + 3, wire, sizeof wire);
+                TEST_ASSERT_EQUAL_UINT_MESSAGE(m, len, name);
+                TEST_ASSERT_EQUAL_MEMORY_MESSAGE(wire, out, m, name);
+            } else {
+                TEST_ASSERT_EQUAL_STRING_MESSAGE(ev, link_reason_name(r), name);
+            }
+        }
+        TEST_ASSERT_TRUE_MESSAGE(vector_next_token_sep(&events, ',') == NULL, name); /* fewer than Python */
+        cases++;
+    }
+    TEST_ASSERT_TRUE(cases >= 10u);
+}
+
+/* Invariant: a tagged full batch encoded by lib/link, sent as CAN frames and reassembled, decodes
+ * and parses to the same batch (the whole C path the motor controller's TWAI port would run), and
+ * the host's own frames on the bus are ignored by the host's receiver. */
+static void test_batch_round_trip_over_can(void)
+{
+    static link_force_batch_t b, back;
+    static const uint8_t key[16] = {9, 8, 7, 6, 5, 4, 3, 2, 1, 0, 1, 2, 3, 4, 5, 6};
+    static link_decoder_t dec;
+    static link_frame_t frame;
+    link_auth_t auth;
+    link_tx_t ltx;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&auth, key, sizeof key, 7u));
+    link_tx_init(&ltx, &auth, 1u);
+    b.batch_id = 3;
+    b.start_tick = 99;
+    b.period_ms = LINK_BATCH_PERIOD_MS;
+    b.n_points = LINK_BATCH_MAX_POINTS;
+    for (unsigned p = 0; p < LINK_BATCH_MAX_POINTS; p++)
+        for (unsigned m = 0; m < LINK_MOTORS; m++) b.force_n[p][m] = 500.0f + 4.75f * (float)(p * 5u + m);
+    size_t n = link_encode_force_batch(&ltx, &b, 3000.0f, wire, sizeof wire);
+    TEST_ASSERT_TRUE(n > 2000u);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_init(&tx, LINK_CAN_NODE_HOST));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    link_can_rx_t host_rx;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&host_rx, LINK_CAN_NODE_HOST));
+    link_rx_config_t cfg = {&auth, 0u};
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_start(&tx, wire, n));
+    link_can_frame_t f;
+    unsigned count = 0, done = 0;
+    while (link_can_tx_next(&tx, &f)) {
+        const uint8_t *out;
+        size_t len;
+        count++;
+        TEST_ASSERT_EQUAL_HEX16(link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_FORCE_BATCH), f.id);
+        TEST_ASSERT_EQUAL_INT(LINK_PENDING, link_can_rx_push(&host_rx, f.id, f.data, 8, &out, &len));
+        link_reason_t r = link_can_rx_push(&rx, f.id, f.data, 8, &out, &len);
+        if (r == LINK_PENDING) continue;
+        TEST_ASSERT_EQUAL_INT(LINK_OK, r);
+        link_reason_t d = LINK_PENDING;
+        TEST_ASSERT_EQUAL_UINT(len, link_decoder_feed_buf(&dec, out, len, &frame, &d));
+        TEST_ASSERT_EQUAL_INT(LINK_OK, d);
+        TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_force_batch(&frame, 3000.0f, &back));
+        done++;
+    }
+    TEST_ASSERT_EQUAL_UINT(1u, done);
+    TEST_ASSERT_EQUAL_UINT((unsigned)((n - 1u + 5u) / 6u), count); /* the leading 0x00 is not sent */
+    TEST_ASSERT_EQUAL_MEMORY(&b.force_n, &back.force_n, sizeof b.force_n);
+}
+
+/* Invariant: ids follow the DBC (HOST 0x100.., CONTROLLER 0x140.., ranked by priority, SAFE_HOLD
+ * first), decode back to their node and type, and anything else is refused: an unknown node or
+ * type gets id 0, a frame with no readable type or nothing but delimiters is not started, an id
+ * outside the DBC is not decoded. */
+static void test_ids_and_bad_input(void)
+{
+    uint8_t node, type;
+    TEST_ASSERT_EQUAL_HEX16(0x100u, link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_SAFE_HOLD));
+    TEST_ASSERT_EQUAL_HEX16(0x101u, link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_FORCE_BATCH));
+    TEST_ASSERT_EQUAL_HEX16(0x149u, link_can_id(LINK_CAN_NODE_CONTROLLER, LINK_MSG_IMU_SAMPLE));
+    TEST_ASSERT_EQUAL_HEX16(0x148u, link_can_id(LINK_CAN_NODE_CONTROLLER, LINK_MSG_TELEMETRY));
+    TEST_ASSERT_EQUAL_HEX16(0u, link_can_id(2u, LINK_MSG_PING));
+    TEST_ASSERT_EQUAL_HEX16(0u, link_can_id(LINK_CAN_NODE_HOST, 0u));
+    TEST_ASSERT_EQUAL_HEX16(0u, link_can_id(LINK_CAN_NODE_HOST, 11u));
+    for (uint8_t n = 0; n <= LINK_CAN_NODE_CONTROLLER; n++)
+        for (uint8_t t = 1; t <= LINK_CAN_TYPES; t++) {
+            TEST_ASSERT_TRUE(link_can_decode_id(link_can_id(n, t), &node, &type));
+            TEST_ASSERT_EQUAL_UINT8(n, node);
+            TEST_ASSERT_EQUAL_UINT8(t, type);
+        }
+    TEST_ASSERT_FALSE(link_can_decode_id(0x10Au, &node, &type));
+    TEST_ASSERT_FALSE(link_can_decode_id(0x7FFu, &node, &type));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_can_tx_init(&tx, 5u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_can_rx_init(&rx, 5u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_init(&tx, LINK_CAN_NODE_HOST));
+    static const uint8_t delims[3] = {0, 0, 0}, no_type[4] = {0, 2, 1, 0}, bad_type[5] = {0, 4, 1, 0x42, 0};
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_LENGTH, link_can_tx_start(&tx, delims, sizeof delims));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_UNKNOWN_TYPE, link_can_tx_start(&tx, no_type, sizeof no_type));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_UNKNOWN_TYPE, link_can_tx_start(&tx, bad_type, sizeof bad_type));
+    link_can_frame_t f;
+    TEST_ASSERT_FALSE(link_can_tx_next(&tx, &f)); /* nothing was started */
+    for (unsigned t = 0; t < LINK_CAN_TYPES; t++) TEST_ASSERT_EQUAL_UINT8(0u, tx.transfer[t]);
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_segments_equal_python);
+    RUN_TEST(test_reassembly_equals_python);
+    RUN_TEST(test_batch_round_trip_over_can);
+    RUN_TEST(test_ids_and_bad_input);
+    UNITY_END();
+    return 0;
+}
