@@ -55,6 +55,7 @@ OUT = TOP / "test" / "vectors" / "link_vectors.txt"
 CAN_OUT = TOP / "test" / "vectors" / "can_vectors.txt"
 CORPUS = TOP / "test" / "fuzz" / "corpus" / "link_decode"  # seeds of test/fuzz/fuzz_link_decode.c
 MC_CORPUS = TOP / "test" / "fuzz" / "corpus" / "mc_link"  # seeds of test/fuzz/fuzz_mc_link.c: the commands
+CAN_CORPUS = TOP / "test" / "fuzz" / "corpus" / "link_can"  # seeds of test/fuzz/fuzz_link_can.c
 MC_SEEDS = ("bad_crc", "config_get", "config_set", "force_batch_full", "force_batch_one_point", "mac_required_batch",
             "ping", "replay_same_seq", "resync_after_garbage", "resync_glued_garbage", "safe_hold",
             "unauth_batch_allowed")
@@ -375,6 +376,12 @@ def write_corpus(text: str) -> None:
         old.unlink()
     for seed in MC_SEEDS:
         (MC_CORPUS / f"v_{seed}").write_bytes((CORPUS / f"v_{seed}").read_bytes())
+    CAN_CORPUS.mkdir(parents=True, exist_ok=True)
+    for old in CAN_CORPUS.glob("v_*"):
+        old.unlink()
+    for name, node, frames in can_reassemble_cases():  # byte 0: receiving node; frames: id, DLC 8, data
+        body = b"".join(struct.pack("<HB", fid, 8) + data for fid, data in frames)
+        (CAN_CORPUS / f"v_{name}").write_bytes(bytes([node == "CONTROLLER"]) + body[:2047])
 
 
 def main() -> int:
@@ -389,8 +396,8 @@ def main() -> int:
     OUT.write_text(text)
     CAN_OUT.write_text(can_text)
     write_corpus(text)
-    print(f"wrote {OUT.relative_to(TOP)}, {CAN_OUT.relative_to(TOP)}, {CORPUS.relative_to(TOP)}/ and "
-          f"{MC_CORPUS.relative_to(TOP)}/")
+    print(f"wrote {OUT.relative_to(TOP)}, {CAN_OUT.relative_to(TOP)} and the fuzz seeds in "
+          f"{CORPUS.parent.relative_to(TOP)}/")
     return 0
 
 
