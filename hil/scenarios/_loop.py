@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hil.link import ImuSample
+from hil.link import ImuSample, State
 from hil.link.codec import IMU_KIND_TILT, IMU_MAGNITUDE_OK
 from hil.rig import Rig, RigError
 from host_tools.config import RigConfig, load_rig_config
@@ -182,6 +182,10 @@ class ClosedLoop:
             ests.append(est.pose.copy())
             if self.rig.virtual is not None:
                 truth.append(self.rig.truth().pose)
+            tel = self.rig.latest_telemetry()
+            if tel is not None and tel.state == State.FAULT:
+                message = f"controller in FAULT (flags {tel.fault_flags:#x}): nothing drives any more"
+                break
             if self.controller.holding and arrived_at is None:
                 arrived_at = self.rig.next_tick()
             if arrived_at is not None and self.rig.next_tick() - arrived_at >= settle_s * self.cfg.control.rate_hz:
