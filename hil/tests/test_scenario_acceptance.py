@@ -1,10 +1,8 @@
 """The report's acceptance tests with numbers, against the virtual rig (quick versions).
 
-pose_estimation must pass. reach_goal and follow_trajectory measure the whole
-closed loop (planner + firmware + plant); their pass assertions are marked
-xfail while the planner's controller does not move the frame
-(docs/virtual-rig.md: sparse pay-out pulses move the plant's winches ~0 mm);
-the harness-level checks around them must pass regardless.
+Each must pass: pose_estimation measures the estimator alone, reach_goal and
+follow_trajectory the whole closed loop (planner + firmware + plant). The
+quick versions run 2 moves on a smaller square; the CLI runs the full 12.
 """
 from __future__ import annotations
 
@@ -16,8 +14,6 @@ from hil.scenarios import scenario
 from hil.tests._rig_helpers import check_report_shape, other_rig, quick
 
 pytestmark = pytest.mark.sim
-CLOSED_LOOP = pytest.mark.xfail(reason="host_tools MotionController does not yet move the plant's"
-                                " self-locking winches (docs/virtual-rig.md)", strict=False)
 
 
 def _pose_ok(rep) -> None:
@@ -55,15 +51,21 @@ def test_reach_goal_reports_every_move(reach_report):
     assert reach_report.plots and reach_report.plots[0].exists()
 
 
-@CLOSED_LOOP
 def test_reach_goal_meets_the_goal(reach_report):
     # Invariant: each move ends within 0.1 m and 7.5 deg, median final error < 0.02 m.
     assert reach_report.passed, [(c.name, c.metrics) for c in reach_report.cases if not c.passed]
 
 
-@CLOSED_LOOP
 def test_follow_trajectory_meets_the_goal(tmp_path):
     # Invariant: each straight move keeps its maximum cross-track error under 0.05 m and arrives.
     rep = scenario("follow_trajectory")(quick("sim", tmp_path))
+    check_report_shape(rep)
+    assert rep.passed, [(c.name, c.metrics) for c in rep.cases if not c.passed]
+
+
+def test_reach_goal_on_another_rig(tmp_path):
+    # Invariant: the closed loop takes everything from the rig file, so it also reaches its goals
+    # on a generated rig (other wall size, anchor layout and mass).
+    rep = scenario("reach_goal")(quick("sim", tmp_path, rig_config=other_rig(tmp_path)))
     check_report_shape(rep)
     assert rep.passed, [(c.name, c.metrics) for c in rep.cases if not c.passed]
