@@ -216,7 +216,8 @@ def exercise_threads(transport: Transport, auth: Auth, batches: int = 10, pings:
             "rejections": sum(1 for m in got if not isinstance(m, (Ack, ForceBatch, Pong)))
             + sum(1 for m in got if isinstance(m, Ack) and m.reason != Reason.OK),
             "pongs": sum(1 for m in got if isinstance(m, Pong)),
-            "batch_echoes_equal": echoes == sent, "expected_acks": len(plan)}
+            "batch_echoes_equal": echoes == sent, "expected_acks": len(plan),
+            "expected_pongs": sum(1 for m in plan if isinstance(m, Ping))}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -60,7 +60,7 @@ def check(result: dict) -> None:
     th = result["threads"]
     assert th["errors"] == [] and th["writer_done"]
     assert th["acks_ok"] == th["expected_acks"] and th["rejections"] == 0
-    assert th["pongs"] == th["expected_acks"] - 10 and th["batch_echoes_equal"]
+    assert th["pongs"] == th["expected_pongs"] > 0 and th["batch_echoes_equal"]
 
 
 def test_tcp_loopback():
