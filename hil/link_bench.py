@@ -12,6 +12,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -23,14 +24,20 @@ TOP = Path(__file__).resolve().parent.parent
 CAN_BITRATE = 500_000
 
 
-def c_roundtrip_lines() -> list[str]:
-    dirs = [TOP / "lib" / name / "src" for name in ("link", "crc32")]
+def build_link_tool(name: str, exe: Path, cflags: Sequence[str]) -> Path:
+    """Compiles tools/bench_link/NAME.c with lib/link and lib/crc32 (gcc, mbedTLS) into exe.
+    Also builds the differential test's decode_stdin."""
+    dirs = [TOP / "lib" / lib / "src" for lib in ("link", "crc32")]
     srcs = [str(p) for d in dirs for p in sorted(d.glob("*.c"))]
+    subprocess.run(["gcc", "-std=c99", *cflags, *(f"-I{d}" for d in dirs),
+                    str(TOP / "tools" / "bench_link" / f"{name}.c"), *srcs, "-o", str(exe),
+                    "-lmbedcrypto", "-lm"], check=True)
+    return exe
+
+
+def c_roundtrip_lines() -> list[str]:
     with tempfile.TemporaryDirectory() as tmp:
-        exe = Path(tmp) / "bench_link"
-        subprocess.run(["gcc", "-std=c99", "-O2", *(f"-I{d}" for d in dirs),
-                        str(TOP / "tools" / "bench_link" / "bench_link.c"), *srcs, "-o", str(exe),
-                        "-lmbedcrypto", "-lm"], check=True)
+        exe = build_link_tool("bench_link", Path(tmp) / "bench_link", ["-O2"])
         out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
     lines = out.splitlines()
     if not lines or not lines[0].startswith("link.c_batch_roundtrip_us "):

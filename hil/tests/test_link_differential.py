@@ -13,6 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from hil.link.codec import Auth, Decoder, Encoder
+from hil.link_bench import build_link_tool
 from hil.tests.test_link_codec import messages
 
 TOP = Path(__file__).resolve().parents[2]
@@ -27,13 +28,8 @@ MAX_FORCE_N = 2500.0  # below some generated forces, so OUT_OF_RANGE occurs too
 def c_decoder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     if shutil.which("gcc") is None:
         pytest.skip("gcc not installed")
-    exe = tmp_path_factory.mktemp("link") / "decode_stdin"
-    dirs = [TOP / "lib" / name / "src" for name in ("link", "crc32")]
-    subprocess.run(["gcc", "-std=c99", "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
-                    *(f"-I{d}" for d in dirs), str(TOP / "tools" / "bench_link" / "decode_stdin.c"),
-                    *(str(c) for d in dirs for c in sorted(d.glob("*.c"))),
-                    "-o", str(exe), "-lmbedcrypto", "-lm"], check=True)
-    return exe
+    return build_link_tool("decode_stdin", tmp_path_factory.mktemp("link") / "decode_stdin",
+                           ["-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
 
 
 @st.composite

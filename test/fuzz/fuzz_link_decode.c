@@ -17,7 +17,7 @@
 
 static link_decoder_t dec;
 static link_frame_t frame;
-static link_force_batch_t batch;
+static link_message_t msg;
 
 static void check(int ok)
 {
@@ -26,40 +26,16 @@ static void check(int ok)
 
 static void parse(const link_frame_t *f)
 {
-    union {
-        link_ack_t ack;
-        link_telemetry_t telemetry;
-        link_imu_sample_t imu;
-        link_ping_t ping;
-        link_pong_t pong;
-        link_config_get_t get;
-        link_config_set_t set;
-        link_safe_hold_t hold;
-    } m;
-    link_reason_t r = LINK_OK;
-    switch (f->type) {
-    case LINK_MSG_FORCE_BATCH:
-        r = link_parse_force_batch(f, 3000.0f, &batch);
-        if (r == LINK_OK) {
-            check(batch.n_points >= 1u && batch.n_points <= LINK_BATCH_MAX_POINTS && batch.period_ms == 10u);
-            for (unsigned i = 0; i < batch.n_points * LINK_MOTORS; i++) {
-                float v = (&batch.force_n[0][0])[i];
-                check(isfinite(v) && fabsf(v) <= 3000.0f);
-            }
+    link_reason_t r = link_parse_message(f, 3000.0f, &msg);
+    check(r <= LINK_REASON_LAST && r != LINK_ERR_UNKNOWN_TYPE); /* the decoder passes known types only */
+    if (r == LINK_OK && f->type == LINK_MSG_FORCE_BATCH) {
+        const link_force_batch_t *b = &msg.force_batch;
+        check(b->n_points >= 1u && b->n_points <= LINK_BATCH_MAX_POINTS && b->period_ms == 10u);
+        for (unsigned i = 0; i < b->n_points * LINK_MOTORS; i++) {
+            float v = (&b->force_n[0][0])[i];
+            check(isfinite(v) && fabsf(v) <= 3000.0f);
         }
-        break;
-    case LINK_MSG_ACK: r = link_parse_ack(f, &m.ack); break;
-    case LINK_MSG_TELEMETRY: r = link_parse_telemetry(f, &m.telemetry); break;
-    case LINK_MSG_IMU_SAMPLE: r = link_parse_imu_sample(f, &m.imu); break;
-    case LINK_MSG_PING: r = link_parse_ping(f, &m.ping); break;
-    case LINK_MSG_PONG: r = link_parse_pong(f, &m.pong); break;
-    case LINK_MSG_CONFIG_GET: r = link_parse_config_get(f, &m.get); break;
-    case LINK_MSG_CONFIG_SET: r = link_parse_config_set(f, &m.set); break;
-    case LINK_MSG_CONFIG_VALUE: r = link_parse_config_value(f, &m.set); break;
-    case LINK_MSG_SAFE_HOLD: r = link_parse_safe_hold(f, &m.hold); break;
-    default: check(0);
     }
-    check(r <= LINK_REASON_LAST);
 }
 
 /* What a frame result leaves behind, for comparing the two decoders. */

@@ -79,17 +79,6 @@ static float next_f32(values_t *v)
     return strtof(t, NULL);
 }
 
-typedef union {
-    link_force_batch_t batch;
-    link_ack_t ack;
-    link_telemetry_t telemetry;
-    link_imu_sample_t imu;
-    link_ping_t ping;
-    link_pong_t pong;
-    link_config_get_t config_get;
-    link_config_set_t config_set;
-    link_safe_hold_t safe_hold;
-} any_msg_t;
 
 static uint8_t type_from_name(const char *name)
 {
@@ -101,17 +90,17 @@ static uint8_t type_from_name(const char *name)
     return 0;
 }
 
-static void fill_message(uint8_t type, values_t *v, any_msg_t *m)
+static void fill_message(uint8_t type, values_t *v, link_message_t *m)
 {
     memset(m, 0, sizeof *m);
     switch (type) {
     case LINK_MSG_FORCE_BATCH:
-        m->batch.batch_id = (uint32_t)next_u64(v);
-        m->batch.start_tick = (uint32_t)next_u64(v);
-        m->batch.period_ms = (uint16_t)next_u64(v);
-        m->batch.n_points = (uint16_t)next_u64(v);
-        TEST_ASSERT_TRUE(m->batch.n_points <= LINK_BATCH_MAX_POINTS);
-        for (unsigned i = 0; i < m->batch.n_points * LINK_MOTORS; i++) (&m->batch.force_n[0][0])[i] = next_f32(v);
+        m->force_batch.batch_id = (uint32_t)next_u64(v);
+        m->force_batch.start_tick = (uint32_t)next_u64(v);
+        m->force_batch.period_ms = (uint16_t)next_u64(v);
+        m->force_batch.n_points = (uint16_t)next_u64(v);
+        TEST_ASSERT_TRUE(m->force_batch.n_points <= LINK_BATCH_MAX_POINTS);
+        for (unsigned i = 0; i < m->force_batch.n_points * LINK_MOTORS; i++) (&m->force_batch.force_n[0][0])[i] = next_f32(v);
         break;
     case LINK_MSG_ACK:
         m->ack.acked_type = (uint8_t)next_u64(v);
@@ -134,13 +123,13 @@ static void fill_message(uint8_t type, values_t *v, any_msg_t *m)
         m->telemetry.link_flags = (uint8_t)next_u64(v);
         break;
     case LINK_MSG_IMU_SAMPLE:
-        m->imu.node_id = (uint8_t)next_u64(v);
-        m->imu.sample_seq = (uint32_t)next_u64(v);
-        m->imu.timestamp_us = next_u64(v);
-        m->imu.kind = (uint8_t)next_u64(v);
-        for (unsigned i = 0; i < 3u; i++) m->imu.v[i] = next_f32(v);
-        m->imu.magnitude_g = next_f32(v);
-        m->imu.flags = (uint8_t)next_u64(v);
+        m->imu_sample.node_id = (uint8_t)next_u64(v);
+        m->imu_sample.sample_seq = (uint32_t)next_u64(v);
+        m->imu_sample.timestamp_us = next_u64(v);
+        m->imu_sample.kind = (uint8_t)next_u64(v);
+        for (unsigned i = 0; i < 3u; i++) m->imu_sample.v[i] = next_f32(v);
+        m->imu_sample.magnitude_g = next_f32(v);
+        m->imu_sample.flags = (uint8_t)next_u64(v);
         break;
     case LINK_MSG_PING: m->ping.host_time_us = next_u64(v); break;
     case LINK_MSG_PONG:
@@ -164,13 +153,13 @@ static void fill_message(uint8_t type, values_t *v, any_msg_t *m)
     TEST_ASSERT_TRUE_MESSAGE(vector_next_token(&v->cursor) == NULL, "vector has more values than the message has fields");
 }
 
-static size_t encode_message(link_tx_t *tx, uint8_t type, const any_msg_t *m, uint8_t *out, size_t cap)
+static size_t encode_message(link_tx_t *tx, uint8_t type, const link_message_t *m, uint8_t *out, size_t cap)
 {
     switch (type) {
-    case LINK_MSG_FORCE_BATCH: return link_encode_force_batch(tx, &m->batch, vec_max_force, out, cap);
+    case LINK_MSG_FORCE_BATCH: return link_encode_force_batch(tx, &m->force_batch, vec_max_force, out, cap);
     case LINK_MSG_ACK: return link_encode_ack(tx, &m->ack, out, cap);
     case LINK_MSG_TELEMETRY: return link_encode_telemetry(tx, &m->telemetry, out, cap);
-    case LINK_MSG_IMU_SAMPLE: return link_encode_imu_sample(tx, &m->imu, out, cap);
+    case LINK_MSG_IMU_SAMPLE: return link_encode_imu_sample(tx, &m->imu_sample, out, cap);
     case LINK_MSG_PING: return link_encode_ping(tx, &m->ping, out, cap);
     case LINK_MSG_PONG: return link_encode_pong(tx, &m->pong, out, cap);
     case LINK_MSG_CONFIG_GET: return link_encode_config_get(tx, &m->config_get, out, cap);
@@ -178,23 +167,6 @@ static size_t encode_message(link_tx_t *tx, uint8_t type, const any_msg_t *m, ui
     case LINK_MSG_CONFIG_VALUE: return link_encode_config_value(tx, &m->config_set, out, cap);
     case LINK_MSG_SAFE_HOLD: return link_encode_safe_hold(tx, &m->safe_hold, out, cap);
     default: return 0;
-    }
-}
-
-static link_reason_t parse_message(const link_frame_t *f, any_msg_t *m)
-{
-    switch (f->type) {
-    case LINK_MSG_FORCE_BATCH: return link_parse_force_batch(f, vec_max_force, &m->batch);
-    case LINK_MSG_ACK: return link_parse_ack(f, &m->ack);
-    case LINK_MSG_TELEMETRY: return link_parse_telemetry(f, &m->telemetry);
-    case LINK_MSG_IMU_SAMPLE: return link_parse_imu_sample(f, &m->imu);
-    case LINK_MSG_PING: return link_parse_ping(f, &m->ping);
-    case LINK_MSG_PONG: return link_parse_pong(f, &m->pong);
-    case LINK_MSG_CONFIG_GET: return link_parse_config_get(f, &m->config_get);
-    case LINK_MSG_CONFIG_SET: return link_parse_config_set(f, &m->config_set);
-    case LINK_MSG_CONFIG_VALUE: return link_parse_config_value(f, &m->config_set);
-    case LINK_MSG_SAFE_HOLD: return link_parse_safe_hold(f, &m->safe_hold);
-    default: return LINK_ERR_UNKNOWN_TYPE;
     }
 }
 
@@ -210,7 +182,7 @@ static uint8_t wire[LINK_MAX_ENCODED * 8];
 static uint8_t expect_wire[LINK_MAX_ENCODED];
 static link_frame_t frame;
 static link_decoder_t dec;
-static any_msg_t msg, msg2;
+static link_message_t msg, msg2;
 
 /* Feeds n bytes into d; stores each frame's result (decoder reason, or the
  * payload parse reason for accepted frames) and returns how many there were. */
@@ -220,7 +192,7 @@ static unsigned feed_all(link_decoder_t *d, const uint8_t *bytes, size_t n, link
     for (size_t i = 0; i < n; i++) {
         link_reason_t r = link_decoder_feed(d, bytes[i], &frame);
         if (r == LINK_PENDING) continue;
-        if (r == LINK_OK) r = parse_message(&frame, &msg2);
+        if (r == LINK_OK) r = link_parse_message(&frame, vec_max_force, &msg2);
         if (count < cap) results[count] = r;
         count++;
     }
@@ -241,7 +213,7 @@ static unsigned feed_all_buf(link_decoder_t *d, const uint8_t *bytes, size_t n, 
             at += used;
             len -= used;
             if (r == LINK_PENDING) continue;
-            if (r == LINK_OK) r = parse_message(&frame, &msg2);
+            if (r == LINK_OK) r = link_parse_message(&frame, vec_max_force, &msg2);
             if (count < cap) results[count] = r;
             count++;
         }
@@ -312,7 +284,7 @@ static void test_vectors_decode_and_reencode(void)
         TEST_ASSERT_EQUAL_STRING_MESSAGE("OK", link_reason_name(r), name);
         TEST_ASSERT_EQUAL_UINT8(type, frame.type);
         TEST_ASSERT_EQUAL_UINT32(seq, frame.seq);
-        TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_OK, parse_message(&frame, &msg), name);
+        TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_OK, link_parse_message(&frame, vec_max_force, &msg), name);
         link_tx_t tx;
         link_tx_init(&tx, tagged ? &vec_auth : NULL, seq);
         size_t n2 = encode_message(&tx, type, &msg, wire, sizeof wire);
@@ -598,6 +570,22 @@ static void test_rejection_names_the_frame(void)
     TEST_ASSERT_EQUAL_UINT32(0u, frame.seq);
 }
 
+/* Invariant: link_parse_message refuses a type outside the table (a frame a
+ * caller built, never one the decoder passed) and leaves *out untouched; the
+ * vector tests above check that it picks each type's own parser. */
+static void test_parse_message_unknown_type(void)
+{
+    static const uint8_t types[] = {0u, LINK_MSG_SAFE_HOLD + 1u, 0xFFu};
+    memset(&frame, 0, sizeof frame);
+    memset(&msg, 0xA5, sizeof msg);
+    memcpy(&msg2, &msg, sizeof msg);
+    for (unsigned i = 0; i < sizeof types; i++) {
+        frame.type = types[i];
+        TEST_ASSERT_EQUAL_INT(LINK_ERR_UNKNOWN_TYPE, link_parse_message(&frame, vec_max_force, &msg));
+        TEST_ASSERT_EQUAL_MEMORY(&msg2, &msg, sizeof msg);
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -612,5 +600,6 @@ int main(void)
     RUN_TEST(test_unauthenticated_only_when_configured);
     RUN_TEST(test_auth_key_bounds);
     RUN_TEST(test_rejection_names_the_frame);
+    RUN_TEST(test_parse_message_unknown_type);
     return UNITY_END();
 }

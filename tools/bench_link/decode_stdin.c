@@ -15,34 +15,7 @@
 static char line[4 * LINK_MAX_ENCODED * 2 + 16];
 static link_decoder_t dec;
 static link_frame_t frame;
-
-static link_reason_t parse(const link_frame_t *f, float max_force_n)
-{
-    static union {
-        link_force_batch_t batch;
-        link_ack_t ack;
-        link_telemetry_t telemetry;
-        link_imu_sample_t imu;
-        link_ping_t ping;
-        link_pong_t pong;
-        link_config_get_t get;
-        link_config_set_t set;
-        link_safe_hold_t hold;
-    } m;
-    switch (f->type) {
-    case LINK_MSG_FORCE_BATCH: return link_parse_force_batch(f, max_force_n, &m.batch);
-    case LINK_MSG_ACK: return link_parse_ack(f, &m.ack);
-    case LINK_MSG_TELEMETRY: return link_parse_telemetry(f, &m.telemetry);
-    case LINK_MSG_IMU_SAMPLE: return link_parse_imu_sample(f, &m.imu);
-    case LINK_MSG_PING: return link_parse_ping(f, &m.ping);
-    case LINK_MSG_PONG: return link_parse_pong(f, &m.pong);
-    case LINK_MSG_CONFIG_GET: return link_parse_config_get(f, &m.get);
-    case LINK_MSG_CONFIG_SET: return link_parse_config_set(f, &m.set);
-    case LINK_MSG_CONFIG_VALUE: return link_parse_config_value(f, &m.set);
-    case LINK_MSG_SAFE_HOLD: return link_parse_safe_hold(f, &m.hold);
-    default: return LINK_ERR_UNKNOWN_TYPE;
-    }
-}
+static link_message_t msg;
 
 static int hexval(char c)
 {
@@ -71,7 +44,7 @@ int main(int argc, char **argv)
         for (const char *h = line; hexval(h[0]) >= 0 && hexval(h[1]) >= 0; h += 2) {
             link_reason_t r = link_decoder_feed(&dec, (uint8_t)(hexval(h[0]) * 16 + hexval(h[1])), &frame);
             if (r == LINK_PENDING) continue;
-            if (r == LINK_OK) r = parse(&frame, max_force_n);
+            if (r == LINK_OK) r = link_parse_message(&frame, max_force_n, &msg);
             printf("%s%s", printed++ ? "," : "", link_reason_name(r));
         }
         printf("%s\n", printed ? "" : "-");

@@ -446,6 +446,23 @@ link_reason_t link_parse_safe_hold(const link_frame_t *f, link_safe_hold_t *out)
     return LINK_OK;
 }
 
+link_reason_t link_parse_message(const link_frame_t *f, float max_force_n, link_message_t *out)
+{
+    switch (f->type) {
+    case LINK_MSG_FORCE_BATCH: return link_parse_force_batch(f, max_force_n, &out->force_batch);
+    case LINK_MSG_ACK: return link_parse_ack(f, &out->ack);
+    case LINK_MSG_TELEMETRY: return link_parse_telemetry(f, &out->telemetry);
+    case LINK_MSG_IMU_SAMPLE: return link_parse_imu_sample(f, &out->imu_sample);
+    case LINK_MSG_PING: return link_parse_ping(f, &out->ping);
+    case LINK_MSG_PONG: return link_parse_pong(f, &out->pong);
+    case LINK_MSG_CONFIG_GET: return link_parse_config_get(f, &out->config_get);
+    case LINK_MSG_CONFIG_SET: return link_parse_config_set(f, &out->config_set);
+    case LINK_MSG_CONFIG_VALUE: return link_parse_config_value(f, &out->config_set);
+    case LINK_MSG_SAFE_HOLD: return link_parse_safe_hold(f, &out->safe_hold);
+    default: return LINK_ERR_UNKNOWN_TYPE;
+    }
+}
+
 /* ---- sending ----------------------------------------------------------- */
 void link_tx_init(link_tx_t *tx, const link_auth_t *auth, uint32_t first_seq)
 {

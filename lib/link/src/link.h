@@ -317,6 +317,25 @@ link_reason_t link_parse_config_set(const link_frame_t *f, link_config_set_t *ou
 link_reason_t link_parse_config_value(const link_frame_t *f, link_config_set_t *out);
 link_reason_t link_parse_safe_hold(const link_frame_t *f, link_safe_hold_t *out);
 
+/* Any decoded payload; which member holds it is the frame's type. */
+typedef union {
+    link_force_batch_t force_batch;
+    link_ack_t ack;
+    link_telemetry_t telemetry;
+    link_imu_sample_t imu_sample;
+    link_ping_t ping;
+    link_pong_t pong;
+    link_config_get_t config_get;
+    link_config_set_t config_set;   /* CONFIG_SET and CONFIG_VALUE */
+    link_safe_hold_t safe_hold;
+} link_message_t;
+
+/* Parses f's payload with the link_parse_* of its type (max_force_n: the
+ * force batch limit, N). Returns that parser's result, or
+ * LINK_ERR_UNKNOWN_TYPE for a type outside the table; *out is written only
+ * on LINK_OK. */
+link_reason_t link_parse_message(const link_frame_t *f, float max_force_n, link_message_t *out);
+
 /* Range of a configuration parameter in its unit. Returns LINK_OK or
  * LINK_ERR_UNKNOWN_PARAM. */
 link_reason_t link_param_range(uint16_t param_id, float *min_out, float *max_out);
