@@ -133,7 +133,8 @@ static void test_reassembly_equals_python(void)
 }
 
 /* Invariant: a tagged full batch encoded by lib/link, sent as CAN frames and reassembled, decodes
- * and parses to the same batch (the whole C path the motor controller's TWAI port would run), and
+ * and parses to the same batch (the whole C path the motor controller's TWAI port runs), the
+ * sender's remaining-frame count is exact (the firmware checks its TX queue against it), and
  * the host's own frames on the bus are ignored by the host's receiver. */
 static void test_batch_round_trip_over_can(void)
 {
@@ -160,12 +161,14 @@ static void test_batch_round_trip_over_can(void)
     link_rx_config_t cfg = {&auth, 0u};
     link_decoder_init(&dec, &cfg);
     TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_start(&tx, wire, n));
+    const size_t segments = link_can_tx_remaining(&tx);
     link_can_frame_t f;
     unsigned count = 0, done = 0;
     while (link_can_tx_next(&tx, &f)) {
         const uint8_t *out;
         size_t len;
         count++;
+        TEST_ASSERT_EQUAL_UINT(segments - count, link_can_tx_remaining(&tx)); /* counts down to 0 */
         TEST_ASSERT_EQUAL_HEX16(link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_FORCE_BATCH), f.id);
         TEST_ASSERT_EQUAL_INT(LINK_PENDING, link_can_rx_push(&host_rx, f.id, f.data, 8, &out, &len));
         link_reason_t r = link_can_rx_push(&rx, f.id, f.data, 8, &out, &len);
@@ -179,13 +182,14 @@ static void test_batch_round_trip_over_can(void)
     }
     TEST_ASSERT_EQUAL_UINT(1u, done);
     TEST_ASSERT_EQUAL_UINT((unsigned)((n - 1u + 5u) / 6u), count); /* the leading 0x00 is not sent */
+    TEST_ASSERT_EQUAL_UINT(count, segments);
     TEST_ASSERT_EQUAL_MEMORY(&b.force_n, &back.force_n, sizeof b.force_n);
 }
 
 /* Invariant: ids follow the DBC (HOST 0x100.., CONTROLLER 0x140.., ranked by priority, SAFE_HOLD
  * first), decode back to their node and type, and anything else is refused: an unknown node or
- * type gets id 0, a frame with no readable type or nothing but delimiters is not started, an id
- * outside the DBC is not decoded. */
+ * type gets id 0, a frame with no readable type or nothing but delimiters is not started (and
+ * has no frames remaining), an id outside the DBC is not decoded. */
 static void test_ids_and_bad_input(void)
 {
     uint8_t node, type;
@@ -213,6 +217,7 @@ static void test_ids_and_bad_input(void)
     TEST_ASSERT_EQUAL_INT(LINK_ERR_UNKNOWN_TYPE, link_can_tx_start(&tx, bad_type, sizeof bad_type));
     link_can_frame_t f;
     TEST_ASSERT_FALSE(link_can_tx_next(&tx, &f)); /* nothing was started */
+    TEST_ASSERT_EQUAL_UINT(0u, link_can_tx_remaining(&tx));
     for (unsigned t = 0; t < LINK_CAN_TYPES; t++) TEST_ASSERT_EQUAL_UINT8(0u, tx.transfer[t]);
 }
 

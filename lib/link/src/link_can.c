@@ -91,6 +91,11 @@ bool link_can_tx_next(link_can_tx_t *tx, link_can_frame_t *out)
     return true;
 }
 
+size_t link_can_tx_remaining(const link_can_tx_t *tx)
+{
+    return (tx->len - tx->pos + LINK_CAN_SEGMENT_BYTES - 1u) / LINK_CAN_SEGMENT_BYTES;
+}
+
 /* ---- receiving -------------------------------------------------------- */
 link_reason_t link_can_rx_init(link_can_rx_t *rx, uint8_t node)
 {

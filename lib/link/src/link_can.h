@@ -83,6 +83,11 @@ link_reason_t link_can_tx_start(link_can_tx_t *tx, const uint8_t *wire, size_t l
  * true, or returns false when all its segments were given out. O(1). */
 bool link_can_tx_next(link_can_tx_t *tx, link_can_frame_t *out);
 
+/* CAN frames link_can_tx_next will still give out for the started frame
+ * (0 when none is started), so a caller can check its transmit queue has
+ * room for all of them before sending any. O(1). */
+size_t link_can_tx_remaining(const link_can_tx_t *tx);
+
 /* ---- receiving -------------------------------------------------------- */
 typedef struct {
     uint8_t open;                        /* a transfer is in progress */
