@@ -115,6 +115,8 @@ class PlannerConfig:
     payout_gain_per_s: float
     payout_max_error_m: float
     payout_max_n: float
+    payout_period_ticks: int
+    payout_take_up_ticks: int
     feedback_force_n_per_m: float
     feedback_moment_nm_per_rad: float
     feedback_max_force_n: float
@@ -351,7 +353,8 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
         s.number("rotation_tolerance_deg", positive=True), s.number("stop_speed_m_s", positive=True),
         s.number("payout_n_per_m_s", positive=True), s.number("payout_breakaway_n", non_negative=True),
         s.number("payout_gain_per_s", non_negative=True), s.number("payout_max_error_m", non_negative=True),
-        s.number("payout_max_n", positive=True),
+        s.number("payout_max_n", positive=True), s.integer("payout_period_ticks", minimum=1),
+        s.integer("payout_take_up_ticks", minimum=0),
         s.number("feedback_force_n_per_m", non_negative=True),
         s.number("feedback_moment_nm_per_rad", non_negative=True),
         s.number("feedback_max_force_n", non_negative=True),
@@ -364,6 +367,9 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
     if planner.payout_max_n > tension.max_n:
         raise RigConfigError(f"{path}: planner.payout_max_n ({planner.payout_max_n}) cannot exceed"
                              f" tension.max_n ({tension.max_n}): the firmware rejects such a set-point")
+    if planner.payout_take_up_ticks >= planner.payout_period_ticks:
+        raise RigConfigError(f"{path}: planner.payout_take_up_ticks ({planner.payout_take_up_ticks}) must be"
+                             f" below planner.payout_period_ticks ({planner.payout_period_ticks})")
     if planner.lead_ticks >= control.batch_points:
         raise RigConfigError(f"{path}: planner.lead_ticks ({planner.lead_ticks}) must be below"
                              f" control.batch_points ({control.batch_points})")

@@ -50,20 +50,26 @@ class Batch:
     message: str = ""
 
 
-def payout_efforts(rates: F64, error: F64, planner: PlannerConfig) -> F64:
+def payout_efforts(rates: F64, error: F64, planner: PlannerConfig, ticks: NDArray[np.int64]) -> F64:
     """Pay-out effort (N, >= 0; 0 means no pay-out) of each point and wire: (n, 5).
 
     rates: (n, 5) planned lengthening rates (m/s) of the batch points; error: (5,) reference
-    length minus length at the estimate (m). The wanted wire speed is the rate plus
-    `payout_gain_per_s` times the error (capped at `payout_max_error_m`); where it is
-    positive the firmware drives backwards at a speed ~ |F| (docs/force-setpoints.md), so
-    the effort is `payout_breakaway_n` plus speed times `payout_n_per_m_s`, at most
-    `payout_max_n`. Elsewhere the wire keeps its tension (locked, or reeling in).
+    length minus length at the estimate (m); ticks: (n,) controller ticks of the points. The
+    wanted wire speed is the rate plus `payout_gain_per_s` times the error (capped at
+    `payout_max_error_m`); where it is positive the firmware drives backwards at a speed ~ |F|
+    (docs/force-setpoints.md), so the effort is `payout_breakaway_n` plus speed times
+    `payout_n_per_m_s`, at most `payout_max_n`. Elsewhere the wire keeps its tension (locked,
+    or reeling in). The last `payout_take_up_ticks` of every `payout_period_ticks` carry
+    tension on every wire: a wire paid out faster than the frame moves went slack, which the
+    pose cannot show; its tension reels the slack in while a taut wire just locks.
     """
     err = np.clip(error, -planner.payout_max_error_m, planner.payout_max_error_m)
     speed = rates + planner.payout_gain_per_s * err[None, :]
     effort = planner.payout_breakaway_n + speed * planner.payout_n_per_m_s
-    return np.where(speed > PAYOUT_MIN_SPEED_M_S, np.minimum(effort, planner.payout_max_n), 0.0)
+    phase = np.asarray(ticks) % planner.payout_period_ticks
+    paying = (speed > PAYOUT_MIN_SPEED_M_S) & (phase < planner.payout_period_ticks
+                                                 - planner.payout_take_up_ticks)[:, None]
+    return np.where(paying, np.minimum(effort, planner.payout_max_n), 0.0)
 
 
 class MotionController:
@@ -233,7 +239,7 @@ class MotionController:
         lengths = wire_lengths(rig, smp.poses)
         rates = np.diff(lengths, axis=0) / dt
         efforts = payout_efforts(rates, self._reference_lengths(start_tick) - wire_lengths(rig, p0),
-                                 rig.planner)
+                                 rig.planner, start_tick + np.arange(n))
         paying = efforts > 0.0
         setpoints = np.where(paying, -efforts, sol.tensions).astype(np.float32)
         return Batch(start_tick, setpoints, "move", sol.tensions, smp.poses[:n], smp.velocities[:n],

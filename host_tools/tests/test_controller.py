@@ -60,18 +60,31 @@ def test_payout_effort_follows_speed_and_length_error(rig: RigConfig) -> None:
     # payout_max_n; a wire that should not get longer (speed <= PAYOUT_MIN_SPEED_M_S) gets 0
     # (it keeps its tension); a lagging wire pays out faster, one ahead slower.
     pl = rig.planner
+    at = np.zeros(1, dtype=np.int64)                   # tick 0: a pay-out phase
     rates = np.array([[0.01, -0.01, 0.0, 0.0, 0.5]])
     err = np.array([0.0, 0.0, 0.005, -0.005, 0.0])
-    e = payout_efforts(rates, err, pl)[0]
+    e = payout_efforts(rates, err, pl, at)[0]
     assert e[0] == pytest.approx(pl.payout_breakaway_n + 0.01 * pl.payout_n_per_m_s)
     assert e[1] == 0.0 and e[3] == 0.0
     assert e[2] == pytest.approx(pl.payout_breakaway_n + pl.payout_gain_per_s * 0.005 * pl.payout_n_per_m_s)
     assert e[4] == pl.payout_max_n
-    capped = payout_efforts(np.zeros((1, 5)), np.full(5, 10.0), pl)[0]
+    capped = payout_efforts(np.zeros((1, 5)), np.full(5, 10.0), pl, at)[0]
     assert capped == pytest.approx(np.full(5, min(pl.payout_max_n, pl.payout_breakaway_n + pl.payout_gain_per_s
                                                   * pl.payout_max_error_m * pl.payout_n_per_m_s)))
-    tiny = payout_efforts(np.full((1, 5), 0.5 * PAYOUT_MIN_SPEED_M_S), np.zeros(5), pl)
+    tiny = payout_efforts(np.full((1, 5), 0.5 * PAYOUT_MIN_SPEED_M_S), np.zeros(5), pl, at)
     assert np.all(tiny == 0.0)
+
+
+def test_payout_pauses_for_slack_take_up_on_absolute_ticks(rig: RigConfig) -> None:
+    # Invariant: the last payout_take_up_ticks of every payout_period_ticks (counted from tick 0,
+    # so every re-plan agrees) carry no pay-out on any wire; every other point pays out.
+    pl = rig.planner
+    n = 3 * pl.payout_period_ticks
+    ticks = 1234 + np.arange(n, dtype=np.int64)
+    e = payout_efforts(np.full((n, 5), 0.01), np.zeros(5), pl, ticks)
+    pause = (ticks % pl.payout_period_ticks) >= pl.payout_period_ticks - pl.payout_take_up_ticks
+    assert np.all(e[pause] == 0.0) and np.all(e[~pause] > 0.0)
+    assert pause.sum() == 3 * pl.payout_take_up_ticks
 
 
 def test_goal_outside_the_workspace_is_refused_and_the_old_goal_kept(rig: RigConfig) -> None:
