@@ -377,7 +377,7 @@ class Rig:
 
         def got() -> Telemetry | None:
             tl = self._inbox.telemetry
-            if imu_due >= 0 and max(s.timestamp_us for _, s in self._inbox.imu.values()) < imu_due:
+            if imu_due >= 0 and min(s.timestamp_us for _, s in self._inbox.imu.values()) < imu_due:
                 return None
             return tl[-1][1] if tl and tl[-1][1].tick >= want else None
         try:

@@ -52,15 +52,22 @@ def test_bad_batch_is_rejected_with_its_reason_and_changes_nothing():
 
 
 def test_lockstep_is_reproducible_from_the_seed():
-    # Invariant: lock-step runs are deterministic for a seed (same truth trace) and differ across seeds.
-    def run(seed: int) -> np.ndarray:
-        with Rig("sim", seed=seed) as rig:
-            rig.submit_batch(rig.next_tick() + 5, _hold(rig) * 1.1)
-            rig.wait_ticks(150)
-            return rig.virtual.trace.arrays()["pose"]
-    a, b, c = run(3), run(3), run(4)
-    assert a.shape == b.shape
+    # Invariant: lock-step runs are deterministic for a seed, with the planner in the loop reading
+    # IMU samples (what the host reads never depends on pty scheduling), and differ across seeds.
+    from hil.scenarios._loop import ClosedLoop
+
+    def run(seed: int) -> tuple[np.ndarray, np.ndarray]:
+        with Rig("sim", seed=seed, telemetry_every=10) as rig:
+            loop = ClosedLoop(rig)
+            loop.start()
+            goal = loop.estimate().pose[:2] + np.array([-0.1, -0.1])
+            loop.controller.set_goal(loop.estimate(), float(goal[0]), float(goal[1]))
+            est = np.array([loop.step().pose for _ in range(40)])
+            return est, rig.virtual.trace.arrays()["pose"]
+    (ea, a), (eb, b), (_, c) = run(3), run(3), run(4)
+    np.testing.assert_array_equal(ea, eb)
     np.testing.assert_array_equal(a, b)
+    assert np.max(np.abs(a[-1, :2] - a[0, :2])) > 1e-3, "the frame must move for this to mean much"
     assert not np.array_equal(a[: len(c)], c[: len(a)])
 
 
