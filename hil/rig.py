@@ -246,12 +246,22 @@ class Rig:
             self.transport.send_frame(wire)
         return seq
 
+    @property
+    def auth(self) -> Auth:
+        """The link key and the controller's session id this rig signs commands with."""
+        return self._auth
+
+    def take_seq(self) -> int:
+        """Reserves the next sequence number (for frames built by hand, as bad_frames does)."""
+        with self._tx_lock:
+            seq = self._encoder.next_seq
+            self._encoder.next_seq += 1
+        return seq
+
     def encode(self, msg: object, auth: Auth | None = None, seq: int | None = None) -> bytes:
         """Wire bytes of msg with this rig's key (or `auth`) and its next (or a given) sequence number."""
-        with self._tx_lock:
-            if seq is None:
-                seq = self._encoder.next_seq
-                self._encoder.next_seq += 1
+        if seq is None:
+            seq = self.take_seq()
         return Encoder(self._auth if auth is None else auth, first_seq=seq).encode(msg)  # type: ignore[arg-type]
 
     def ping(self, timeout_s: float = 2.0) -> Pong:

@@ -113,7 +113,7 @@ class VirtualRig:
         tr = self.trace
         tr.tick.append(out.tick)
         tr.pose.append((float(p[0]), float(p[1]), float(p[2])))
-        tr.tension.append(tuple(self.plant._tension_list))
+        tr.tension.append(self.plant.tensions())
         tr.duty.append(out.duty.tobytes())
         tr.direction.append(out.dir.tobytes())
         tr.state.append(out.state)

@@ -355,6 +355,10 @@ class Plant:
         accel[:, :2] = self._accel
         return raw, self.imus.read(np.array(axes), accel)
 
+    def tensions(self) -> tuple[float, ...]:
+        """True wire tensions (N) after the last step."""
+        return tuple(self._tension_list)
+
     def sensed_current(self) -> list[float]:
         """What each current sensor (in the H-bridge output) carries now, A: the armature current,
         or for shorted leads the short's V / R, limited by the supply."""

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import struct
+from typing import Callable
 import zlib
 
 import numpy as np
@@ -29,9 +30,8 @@ BAD_ID = 900_000          # bad batches carry ids from here, so telemetry would 
 def _raw(rig: Rig, payload: bytes, msg_type: int = MsgType.FORCE_BATCH, version: int = VERSION,
          length: int | None = None, auth: Auth | None = None, flip: int | None = None) -> bytes:
     """A frame built by hand (the codec refuses to build bad ones): header, payload, tag, CRC, COBS."""
-    seq = rig._encoder.next_seq
-    rig._encoder.next_seq += 1
-    key = auth if auth is not None else rig._auth
+    seq = rig.take_seq()
+    key = auth if auth is not None else rig.auth
     body = _HEADER.pack(version, msg_type, FLAG_MAC, seq, len(payload) if length is None else length) + payload
     raw = bytearray(body + key.tag(body))
     raw += struct.pack("<I", zlib.crc32(raw))
@@ -51,44 +51,45 @@ def run(opts: Options) -> Report:
         loop = start_holding(rig, seconds=0.5)
         good = rig.batches[-1]
         hold = np.tile(np.asarray(rig.latest_telemetry().target_force_n, dtype=np.float32), (100, 1))  # type: ignore[union-attr]
-        start = rig.next_tick() + 20
-        ok_payload = _batch_payload(BAD_ID, start, hold)
+
+        def ahead() -> int:
+            return rig.next_tick() + 20
         nan = hold.copy()
         nan[3, 2] = math.nan
         over = hold.copy()
         over[7, 0] = 5000.0
-        valid = Encoder(rig._auth, first_seq=0)            # the seq is replaced per frame below
         accepted_wire = None
         for r in rig.batches:
             if r.ack is not None and r.ack.reason == Reason.OK:
                 accepted_wire = r
-        kinds: list[tuple[str, bytes, Reason]] = []
-        kinds.append(("bit error (CRC)", _raw(rig, ok_payload, flip=12), Reason.BAD_CRC))
-        kinds.append(("broken COBS", b"\x05\x01\x02\x00", Reason.BAD_COBS))
-        kinds.append(("over-long frame", b"\x01" * 3000 + b"\x00", Reason.TOO_LONG))
-        kinds.append(("wrong MAC", _raw(rig, _batch_payload(BAD_ID + 1, start, hold),
-                                        auth=Auth(b"not the key" * 2, rig._auth.session)), Reason.BAD_MAC))
-        valid.auth = None
-        valid.next_seq = rig._encoder.next_seq
-        rig._encoder.next_seq += 1
-        kinds.append(("no MAC", valid.encode(ForceBatch(BAD_ID + 2, start, hold)), Reason.MAC_REQUIRED))
-        kinds.append(("NaN force", _raw(rig, _batch_payload(BAD_ID + 3, start, nan)), Reason.NON_FINITE))
-        kinds.append(("force out of range", _raw(rig, _batch_payload(BAD_ID + 4, start, over)), Reason.OUT_OF_RANGE))
-        kinds.append(("bad period", _raw(rig, _batch_payload(BAD_ID + 5, start, hold, period=20)), Reason.BAD_PERIOD))
-        kinds.append(("start tick in the past", _raw(rig, _batch_payload(BAD_ID + 6, 1, hold)),
-                      Reason.START_TICK_PAST))
-        kinds.append(("wrong version", _raw(rig, _batch_payload(BAD_ID + 7, start, hold), version=VERSION + 1),
-                      Reason.BAD_VERSION))
-        kinds.append(("unknown type", _raw(rig, b"\x00" * 4, msg_type=0x7E), Reason.UNKNOWN_TYPE))
-        kinds.append(("length field lies", _raw(rig, _batch_payload(BAD_ID + 8, start, hold[:50], n=100)),
-                      Reason.BAD_LENGTH))
         replay_seq = accepted_wire.seq if accepted_wire is not None else 0
-        kinds.append(("replayed frame", Encoder(rig._auth, first_seq=replay_seq).encode(
-            ForceBatch(BAD_ID + 9, start, hold)), Reason.STALE_SEQUENCE))
+        # Each frame is built just before it is sent, so its sequence number is fresh (only the
+        # replay reuses an old one) and every rejection is for the reason under test.
+        kinds: list[tuple[str, Callable[[], bytes], Reason]] = [
+            ("bit error (CRC)", lambda: _raw(rig, _batch_payload(BAD_ID, ahead(), hold), flip=12), Reason.BAD_CRC),
+            ("broken COBS", lambda: b"\x05\x01\x02\x00", Reason.BAD_COBS),
+            ("over-long frame", lambda: b"\x01" * 3000 + b"\x00", Reason.TOO_LONG),
+            ("wrong MAC", lambda: _raw(rig, _batch_payload(BAD_ID + 1, ahead(), hold),
+                                       auth=Auth(b"not the key" * 2, rig.auth.session)), Reason.BAD_MAC),
+            ("no MAC", lambda: Encoder(None, first_seq=rig.take_seq()).encode(ForceBatch(BAD_ID + 2, ahead(), hold)),
+             Reason.MAC_REQUIRED),
+            ("NaN force", lambda: _raw(rig, _batch_payload(BAD_ID + 3, ahead(), nan)), Reason.NON_FINITE),
+            ("force out of range", lambda: _raw(rig, _batch_payload(BAD_ID + 4, ahead(), over)), Reason.OUT_OF_RANGE),
+            ("bad period", lambda: _raw(rig, _batch_payload(BAD_ID + 5, ahead(), hold, period=20)), Reason.BAD_PERIOD),
+            ("start tick in the past", lambda: _raw(rig, _batch_payload(BAD_ID + 6, 1, hold)),
+             Reason.START_TICK_PAST),
+            ("wrong version", lambda: _raw(rig, _batch_payload(BAD_ID + 7, ahead(), hold), version=VERSION + 1),
+             Reason.BAD_VERSION),
+            ("unknown type", lambda: _raw(rig, b"\x00" * 4, msg_type=0x7E), Reason.UNKNOWN_TYPE),
+            ("length field lies", lambda: _raw(rig, _batch_payload(BAD_ID + 8, ahead(), hold[:50], n=100)),
+             Reason.BAD_LENGTH),
+            ("replayed frame", lambda: rig.encode(ForceBatch(BAD_ID + 9, ahead(), hold), seq=replay_seq),
+             Reason.STALE_SEQUENCE),
+        ]
         rejected = 0
-        for name, wire, want in kinds:
+        for name, build, want in kinds:
             n_before = rig.acks_received()
-            rig.send_raw(wire)
+            rig.send_raw(build())
             try:
                 ack: Ack | None = rig.wait_new_ack(n_before)
             except RigError:
