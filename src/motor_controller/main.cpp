@@ -7,15 +7,21 @@
 // runs loop(), so loop() (the link, the main context of mc_core.h) never
 // preempts a tick.
 // Link: UART2 to the force_receiver bridge (authenticated); optionally the
-// USB serial port (setting usb_link = 1; bench). Telemetry every tick.
+// USB serial port (setting usb_link = 1) and the TWAI (CAN) port (can_link = 1),
+// both bench options. Telemetry every tick on every port. CAN frames are
+// reassembled by lib/link's link_can and fed to their mc_link exactly as UART
+// bytes are; answers and telemetry go back segmented the same way.
 // Calibration: the console command `cal` sweeps the DAC (GPIO25) looped to
 // GPIO33 and stores the lib/adc_lut table in NVS. See docs/bench.md.
 #include <Arduino.h>
 #include <Preferences.h>
+#include <driver/twai.h>
 #include <esp_system.h>
 #include <esp_timer.h>
+#include <stdio.h>
 
 #include "adc_lut.h"
+#include "link_can.h"
 #include "mc_core.h"
 #include "mc_hal.h"
 #include "mc_link.h"
@@ -25,7 +31,12 @@
 static mc_core_t g_core;
 static mc_link_t g_bridge;
 static mc_link_t g_usb;
+static mc_link_t g_can;
 static bool g_usb_link;
+static bool g_can_link;
+static link_can_tx_t g_can_tx;
+static link_can_rx_t g_can_rx;     // one reassembly buffer per host id, about 20.6 kB
+static uint32_t g_can_rx_errors;   // transfers lost to BAD_SEGMENT / TOO_LONG (the host resends on no ACK)
 static TaskHandle_t g_tick_task;
 static hw_timer_t *g_timer;
 // Start time of the last ticks, by tick & 3: loop() stamps each telemetry frame with its own tick's time.
@@ -178,6 +189,90 @@ static void pump(HardwareSerial &port, mc_link_t &link)
     }
 }
 
+// ---- TWAI (CAN) port: 500 kbit/s classic frames, segmented as hil/link/wallbot.dbc maps them -------
+#if CAN_BITRATE_KBPS != 500
+#error "can_start() uses TWAI_TIMING_CONFIG_500KBITS(): change both together"
+#endif
+// TX: a telemetry frame is 16 segments, a full-size answer (PONG, ACK) 5..7: room for three ticks' worth.
+// RX: a 100 x 5 batch is 341 segments arriving about 4 per ms; loop() drains the queue every ~1 ms.
+static const uint32_t CAN_TX_QUEUE = 64;
+static const uint32_t CAN_RX_QUEUE = 128;
+static_assert((LINK_CAN_ID_HOST_BASE & 0xFu) == 0 && LINK_CAN_TYPES <= 16, "host ids fit one 16-id filter");
+
+static bool can_start()
+{
+    link_can_tx_init(&g_can_tx, LINK_CAN_NODE_CONTROLLER);
+    link_can_rx_init(&g_can_rx, LINK_CAN_NODE_CONTROLLER);  // takes the host's ids
+    twai_general_config_t g =
+        TWAI_GENERAL_CONFIG_DEFAULT((gpio_num_t)PIN_CAN_TX, (gpio_num_t)PIN_CAN_RX, TWAI_MODE_NORMAL);
+    g.tx_queue_len = CAN_TX_QUEUE;
+    g.rx_queue_len = CAN_RX_QUEUE;
+    twai_timing_config_t t = TWAI_TIMING_CONFIG_500KBITS();
+    // Single filter, standard frames: bits 31..21 id, 20 RTR, 19..0 data bytes; mask bit 1 = don't care.
+    // Passes data frames with ids HOST_BASE..HOST_BASE+15 only (link_can ignores the unused ones).
+    twai_filter_config_t f;
+    f.acceptance_code = (uint32_t)LINK_CAN_ID_HOST_BASE << 21;
+    f.acceptance_mask = (0xFu << 21) | 0xFFFFFu;
+    f.single_filter = true;
+    return twai_driver_install(&g, &t, &f) == ESP_OK && twai_start() == ESP_OK;
+}
+
+// mc_link write function: queues one frame's segments, all of them or none (a frame cut short would
+// only reach the host as BAD_SEGMENT). Never blocks: twai_transmit with 0 ticks.
+static void can_write(void *, const uint8_t *bytes, size_t len)
+{
+    twai_status_info_t st;
+    if (link_can_tx_start(&g_can_tx, bytes, len) != LINK_OK || twai_get_status_info(&st) != ESP_OK ||
+        st.state != TWAI_STATE_RUNNING || st.msgs_to_tx + link_can_tx_remaining(&g_can_tx) > CAN_TX_QUEUE) {
+        g_dropped_tx++;
+        return;
+    }
+    twai_message_t m = {};  // 11-bit id, data frame
+    m.data_length_code = LINK_CAN_DATA_BYTES;
+    link_can_frame_t f;
+    while (link_can_tx_next(&g_can_tx, &f)) {
+        m.identifier = f.id;
+        memcpy(m.data, f.data, LINK_CAN_DATA_BYTES);
+        if (twai_transmit(&m, 0) != ESP_OK) {  // only if the bus failed meanwhile
+            g_dropped_tx++;
+            return;
+        }
+    }
+}
+
+// Drains the RX queue (bounded per call) into the reassembler; a completed frame goes to mc_link.
+// Restarts the controller after bus-off (cable pulled, no termination), as the driver requires.
+static void can_pump()
+{
+    twai_message_t m;
+    for (uint32_t k = 0; k < CAN_RX_QUEUE && twai_receive(&m, 0) == ESP_OK; k++) {
+        if (m.extd || m.rtr) continue;  // the filter passes neither; belt and braces
+        const uint8_t *wire;
+        size_t len;
+        link_reason_t r = link_can_rx_push(&g_can_rx, (uint16_t)m.identifier, m.data, m.data_length_code, &wire, &len);
+        if (r == LINK_OK) mc_link_feed(&g_can, wire, len);
+        else if (r != LINK_PENDING) g_can_rx_errors++;
+    }
+    twai_status_info_t st;
+    if (twai_get_status_info(&st) != ESP_OK) return;
+    if (st.state == TWAI_STATE_BUS_OFF) twai_initiate_recovery();  // ends in STOPPED after 128 x 11 recessive bits
+    else if (st.state == TWAI_STATE_STOPPED) twai_start();
+}
+
+// An optional bench port: setting `<name>_link 1` opens it; `<name>_unauth 1` lets it take unsigned
+// commands (bench only: said on the console and flagged in every telemetry frame). True if opened.
+static bool open_bench_port(const char *name, mc_link_t &ml, const uint8_t *key, size_t key_len, uint32_t session,
+                            mc_link_write_fn write, void *ctx)
+{
+    char setting[16];
+    snprintf(setting, sizeof setting, "%s_link", name);
+    if (provision::get_long(setting, 0, 0, 1) != 1) return false;
+    snprintf(setting, sizeof setting, "%s_unauth", name);
+    const bool unauth = provision::get_long(setting, 0, 0, 1) == 1;
+    if (unauth) Serial.printf("WARNING: %s link accepts UNAUTHENTICATED commands (bench mode)\n", name);
+    return mc_link_init(&ml, &g_core, key, key_len, session, unauth, write, ctx) == LINK_OK;
+}
+
 void setup()
 {
     Serial.begin(USB_BAUD);
@@ -204,22 +299,24 @@ void setup()
     else Serial.printf("WARNING: no valid ADC table in NVS (status %d): ideal line; run `cal`\n", (int)st);
 
     const uint32_t session = esp_random();
+    const uint8_t *key = have_key ? secrets.key : nullptr;
+    const size_t key_len = have_key ? secrets.key_len : 0;
     Serial2.setRxBufferSize(4096);  // a whole 2 kB batch frame fits
     Serial2.begin(BRIDGE_BAUD, SERIAL_8N1, PIN_BRIDGE_RX, PIN_BRIDGE_TX);
-    mc_link_init(&g_bridge, &g_core, have_key ? secrets.key : nullptr, have_key ? secrets.key_len : 0, session,
-                 false, uart_write, &Serial2);
-    g_usb_link = provision::get_long("usb_link", 0, 0, 1) == 1;
+    mc_link_init(&g_bridge, &g_core, key, key_len, session, false, uart_write, &Serial2);
+    g_can_link = open_bench_port("can", g_can, key, key_len, session, can_write, nullptr);
+    if (g_can_link) {
+        g_can_link = can_start();
+        if (g_can_link) Serial.printf("CAN link: TWAI TX GPIO%d RX GPIO%d, %u kbit/s\n", PIN_CAN_TX, PIN_CAN_RX,
+                                      CAN_BITRATE_KBPS);
+        else Serial.println("ERROR: TWAI driver did not start: CAN link off");
+    }
+    g_usb_link = open_bench_port("usb", g_usb, key, key_len, session, uart_write, &Serial);
     if (g_usb_link) {
-        const bool unauth = provision::get_long("usb_unauth", 0, 0, 1) == 1;
-        if (unauth) Serial.println("WARNING: USB link accepts UNAUTHENTICATED commands (bench mode)");
         Serial.println("USB serial is now a link port (binary frames from here on)");
         Serial.flush();
-        mc_link_init(&g_usb, &g_core, have_key ? secrets.key : nullptr, have_key ? secrets.key_len : 0, session,
-                     unauth, uart_write, &Serial);
     }
     memset(secrets.key, 0, sizeof secrets.key);
-    // TWAI (CAN) link: not built yet, lib/link has no C segmentation of frames into CAN segments
-    // (docs/firmware-images.md).
 
     xTaskCreatePinnedToCore(tick_task, "mc_tick", 4096, nullptr, configMAX_PRIORITIES - 1, &g_tick_task,
                             ARDUINO_RUNNING_CORE);
@@ -232,6 +329,7 @@ void loop()
     static bool zeroed = false;
     pump(Serial2, g_bridge);
     if (g_usb_link) pump(Serial, g_usb);
+    if (g_can_link) can_pump();
 
     mc_telemetry_t t;
     if (!mc_core_get_telemetry(&g_core, &t)) return;
@@ -239,6 +337,7 @@ void loop()
         const uint64_t us = g_tick_us[t.tick & 3u];
         mc_link_send_snapshot(&g_bridge, &t, us);
         if (g_usb_link) mc_link_send_snapshot(&g_usb, &t, us);
+        if (g_can_link) mc_link_send_snapshot(&g_can, &t, us);
         last_sent = t.tick;
     }
     // Once the filters are full (1 s) with no drive, take each sensor's zero-current offset.

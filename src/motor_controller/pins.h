@@ -31,7 +31,8 @@ static const uint8_t PIN_DIR[MC_PIN_MOTORS] = {4, 13, 14, 21, 22};
 #define PIN_BRIDGE_RX 16
 #define PIN_BRIDGE_TX 17
 
-/* TWAI (CAN) to an SN65HVD230-class 3.3 V transceiver (bench option). */
+/* TWAI (CAN) to an SN65HVD230-class 3.3 V transceiver (bench option `can_link`). 5 and 15 are
+ * strapping pins whose boot level (high) is CAN's recessive idle: the transceiver keeps them there. */
 #define PIN_CAN_TX 5
 #define PIN_CAN_RX 15
 
@@ -45,6 +46,6 @@ static const uint8_t PIN_DIR[MC_PIN_MOTORS] = {4, 13, 14, 21, 22};
 /* Link baud rates: a full 100 x 5 batch (about 2.1 kB) plus 100 Hz telemetry fit easily in 921600 baud. */
 #define BRIDGE_BAUD 921600u
 #define USB_BAUD 921600u
-#define CAN_BITRATE_KBPS 500u
+#define CAN_BITRATE_KBPS 500u /* main.cpp's TWAI timing matches it (checked at compile time) */
 
 #endif
