@@ -56,12 +56,13 @@ def run(opts: Options) -> Report:
             realtime = rig.virtual is None or rig.virtual.mode == "realtime"
             ok_timing = abs(tm.tick_period_ms - 10.0) <= MAX_PERIOD_ERROR_MS and (
                 not realtime or tm.tick_jitter_p99_ms <= MAX_JITTER_P99_MS)
-            rep.add(f"{rate:g} Hz", checked >= 2 and exact == checked and tm.underruns == 0
-                    and tm.missing_telemetry == 0 and nacks == 0 and ok_timing and max(apply_ticks) == 0,
+            rep.add(f"{rate:g} Hz splices", checked >= 2 and exact == checked and tm.underruns == 0
+                    and tm.missing_telemetry == 0 and nacks == 0 and max(apply_ticks) == 0,
                     rate_hz=rate, batches=len(rig.batches), splices_checked=checked, splices_exact=exact,
                     first_miss_tick=misses[0] if misses else None, rejected=nacks,
                     apply_minus_start_ticks_max=max(apply_ticks) if apply_ticks else None,
-                    lead_ticks_min=min(lead), underruns=tm.underruns, missing_telemetry=tm.missing_telemetry,
+                    lead_ticks_min=min(lead), underruns=tm.underruns, missing_telemetry=tm.missing_telemetry)
+            rep.add(f"{rate:g} Hz timing", ok_timing, limit_jitter_p99_ms=MAX_JITTER_P99_MS,
                     tick_period_ms=tm.tick_period_ms, tick_jitter_p99_ms=tm.tick_jitter_p99_ms,
                     tick_jitter_max_ms=tm.tick_jitter_max_ms, batch_period_ms=tm.batch_period_ms,
                     batch_period_ticks=tm.batch_period_ticks,
