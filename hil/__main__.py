@@ -113,18 +113,25 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    """Lock-step speed of the whole virtual rig (plant + sim + link, every telemetry frame read)."""
+    """Lock-step speed of the virtual rig itself: plant + sim + link, every telemetry frame and IMU
+    sample read and decoded, a 100-point batch submitted (and acked) every 10 ticks. The batch is
+    the planner's hold at the start, computed once, so the planner's own cost is not counted."""
     from hil.rig import Rig
+    from hil.scenarios._common import start_holding
 
     with Rig("sim", rig_config=Path(args.rig_config), seed=args.seed) as rig:
-        from hil.scenarios._common import start_holding
-        loop = start_holding(rig, seconds=0.5)
+        loop = start_holding(rig, seconds=0.2)
+        hold = loop.controller.update(loop.estimate(), rig.next_tick() + 1000)
+        assert hold is not None
         ticks = int(args.seconds * 100)
         t0 = time.perf_counter()
         end = rig.next_tick() + ticks
         while rig.next_tick() < end:
-            loop.step()                                   # hold batches at 10 Hz, as a scenario does
+            now = rig.next_tick()
+            rig.submit_batch(now + 5, hold.setpoints)
+            rig.wait_until_tick(now + 10)
         wall = time.perf_counter() - t0
+        assert rig.latest_telemetry().underruns == 0    # type: ignore[union-attr]
     print(f"rig.lockstep_realtime_factor {ticks / 100.0 / wall:.1f} ratio")
     return 0
 
