@@ -10,7 +10,6 @@ firmware clock is virtual and the jitter is zero by construction.
 """
 from __future__ import annotations
 
-import numpy as np
 
 from hil.rig import Rig
 from hil.scenarios import Options, Report
