@@ -49,7 +49,7 @@ mc_config_t mc_config_default(void)
     c.slack_force_n = 400.0f;
     c.slack_current_a = 2.0f;
     c.slack_duty_ratio = 2.0f;
-    c.slack_ticks = 100u;
+    c.slack_ticks = 300u; /* 3 s: longer than reeling in the few cm of slack a move may leave */
     return c;
 }
 

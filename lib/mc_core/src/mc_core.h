@@ -130,7 +130,7 @@ typedef struct {
     float slack_force_n;          /* 400 */
     float slack_current_a;        /* 2.0 (the stall current) */
     float slack_duty_ratio;       /* 2.0 */
-    uint16_t slack_ticks;         /* 100 */
+    uint16_t slack_ticks;         /* 300 (3 s: a slack wire reeled in is not a broken one) */
 } mc_config_t;
 
 typedef enum {
