@@ -10,7 +10,7 @@ from hil.rig import Rig
 from hil.scenarios._loop import ClosedLoop
 
 if TYPE_CHECKING:
-    from hil.scenarios import Report
+    from hil.scenarios import Options, Report
 
 MOTOR_NAMES = ("M1", "M2", "M3", "M4", "M5")
 
@@ -72,6 +72,14 @@ def figure(rows: int = 1, cols: int = 1, size: tuple[float, float] = (8.0, 6.0))
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(rows, cols, figsize=size, squeeze=False)
     return plt, fig, axes
+
+
+def save_figure(rep: "Report", opts: "Options", plt, fig, name: str) -> None:  # type: ignore[no-untyped-def]
+    """Write `fig` as the scenario's PNG, free it, and list it in the report."""
+    path = opts.plot_path(name)
+    fig.savefig(path)
+    plt.close(fig)
+    rep.plots.append(path)
 
 
 def fault_case(rep: "Report", rig: Rig, loop: ClosedLoop, fault: str, motor: int, bit_base: int,

@@ -33,9 +33,8 @@ def run(opts: Options) -> Report:
                     max_cross_track_m=float(ct.max()), rms_cross_track_m=float(np.sqrt(np.mean(ct ** 2))),
                     arrived=leg.result.reached, final_error_m=float(np.hypot(*(path[-1, :2] - leg.goal[:2]))),
                     seconds=leg.result.ticks / 100.0)
-        plot_legs(opts, "follow_trajectory", rig, legs, pts,
+        plot_legs(rep, opts, "follow_trajectory", rig, legs, pts,
                   f"follow trajectory: worst cross-track {1000 * max(worst, default=float('nan')):.1f} mm")
-        rep.plots.append(opts.plot_path("follow_trajectory"))
     finally:
         rig.close()  # type: ignore[attr-defined]
     return rep

@@ -14,7 +14,7 @@ import numpy as np
 
 from hil.rig import RigError
 from hil.scenarios import Options, Report
-from hil.scenarios._common import figure
+from hil.scenarios._common import figure, save_figure
 from hil.scenarios._loop import PoseSource, grid_points
 from hil.plant import load_plant_params
 from host_tools.config import load_rig_config
@@ -81,8 +81,5 @@ def run(opts: Options) -> Report:
         a.set_ylabel("y, m")
         a.set_title(f"pose estimation: mean error {1000 * mean:.1f} mm")
         a.legend()
-        path = opts.plot_path("pose_estimation")
-        fig.savefig(path)
-        plt.close(fig)
-        rep.plots.append(path)
+        save_figure(rep, opts, plt, fig, "pose_estimation")
     return rep

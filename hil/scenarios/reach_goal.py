@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from hil.scenarios import Options, Report
-from hil.scenarios._common import figure
+from hil.scenarios._common import figure, save_figure
 from hil.scenarios._loop import EULER_K4, ClosedLoop, Leg, run_sequence, square_points, truth_path
 from hil.plant import load_plant_params
 
@@ -42,7 +42,7 @@ def drive(opts: Options, quick_order: tuple[int, ...]) -> tuple[list[Leg], np.nd
     return legs, pts, rig
 
 
-def plot_legs(opts: Options, name: str, rig: object, legs: list[Leg], pts: np.ndarray, title: str) -> None:
+def plot_legs(rep: Report, opts: Options, name: str, rig: object, legs: list[Leg], pts: np.ndarray, title: str) -> None:
     plt, fig, ax = figure(1, 1, (7.0, 6.0))
     a = ax[0, 0]
     for leg in legs:
@@ -56,9 +56,7 @@ def plot_legs(opts: Options, name: str, rig: object, legs: list[Leg], pts: np.nd
     a.set_ylabel("y, m")
     a.set_title(title)
     a.legend()
-    path = opts.plot_path(name)
-    fig.savefig(path)
-    plt.close(fig)
+    save_figure(rep, opts, plt, fig, name)
 
 
 def run(opts: Options) -> Report:
@@ -79,8 +77,7 @@ def run(opts: Options) -> Report:
         med = float(np.median(errors)) if errors else float("nan")
         rep.add("median final error", bool(errors) and med < MEDIAN_LIMIT_M, median_error_m=med,
                 max_error_m=max(errors) if errors else None, limit_m=MEDIAN_LIMIT_M, moves=len(errors))
-        plot_legs(opts, "reach_goal", rig, legs, pts, f"reach goal: median final error {1000 * med:.1f} mm")
-        rep.plots.append(opts.plot_path("reach_goal"))
+        plot_legs(rep, opts, "reach_goal", rig, legs, pts, f"reach goal: median final error {1000 * med:.1f} mm")
     finally:
         rig.close()  # type: ignore[attr-defined]
     return rep

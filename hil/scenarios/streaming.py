@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from hil.rig import Rig
 from hil.scenarios import Options, Report
-from hil.scenarios._common import figure, start_holding, stream
+from hil.scenarios._common import figure, save_figure, start_holding, stream
 
 MAX_JITTER_P99_MS = 5.0     # this machine: ~0.3 ms p99 with 4 ms spikes (docs/scenarios.md)
 MAX_PERIOD_ERROR_MS = 0.5
@@ -75,9 +75,6 @@ def run(opts: Options) -> Report:
     ax[0, 0].set_xlabel("send to first telemetry of the batch, ms (includes the lead ticks)")
     ax[0, 0].set_ylabel("batches")
     ax[0, 0].legend()
-    path = opts.plot_path("streaming")
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    rep.plots.append(path)
+    save_figure(rep, opts, plt, fig, "streaming")
     return rep

@@ -21,7 +21,7 @@ import numpy as np
 
 from hil.link import FaultBit, Param
 from hil.scenarios import Options, Report
-from hil.scenarios._common import MOTOR_NAMES, fault_case, figure, stream
+from hil.scenarios._common import MOTOR_NAMES, fault_case, figure, save_figure, stream
 from hil.scenarios._loop import ClosedLoop, square_points
 from hil.scenarios.reach_goal import surveyed_start
 
@@ -57,9 +57,6 @@ def run(opts: Options) -> Report:
             ax[1, 0].set_ylabel("true tension, N")
             ax[1, 0].set_xlabel("s from the break")
             ax[1, 0].legend(ncol=5, fontsize=8)
-            path = opts.plot_path("wire_break")
             fig.tight_layout()
-            fig.savefig(path)
-            plt.close(fig)
-            rep.plots.append(path)
+            save_figure(rep, opts, plt, fig, "wire_break")
     return rep
