@@ -34,6 +34,7 @@ from hil.virtual_rig import DEFAULT_RIG, VirtualRig
 
 KEY_ENV = "WALLBOT_LINK_KEY"          # hex link key for a bench (never committed; docs/bench.md)
 TELEMETRY_KEEP = 200_000              # ticks of telemetry kept (~33 min at 100 Hz)
+TICK_S = 0.01                         # the controller's tick period, s
 
 
 class RigError(RuntimeError):
@@ -88,6 +89,7 @@ class _Inbox:
     ack_log: list[Ack] = field(default_factory=list)         # every ack in arrival order
     pongs: collections.deque[tuple[float, Pong]] = field(default_factory=lambda: collections.deque(maxlen=64))
     config: dict[int, ConfigValue] = field(default_factory=dict)
+    imu_clock_offset: dict[int, float] = field(default_factory=dict)  # node -> controller ticks - node ticks
     rx_errors: collections.Counter[str] = field(default_factory=collections.Counter)
 
 
@@ -201,6 +203,10 @@ class Rig:
         elif isinstance(msg, ImuSample):
             box.imu[msg.node_id] = (now, msg)
             box.imu_log.append((now, msg))
+            if box.telemetry:           # the controller's tick at arrival, for sample_tick
+                t_now, t = box.telemetry[-1]
+                seen = t.tick + (now - t_now) / TICK_S - msg.timestamp_us / 10_000.0
+                box.imu_clock_offset[msg.node_id] = min(box.imu_clock_offset.get(msg.node_id, seen), seen)
         elif isinstance(msg, Ack):
             box.acks[msg.acked_seq] = (now, msg)
             box.ack_log.append(msg)
@@ -408,6 +414,18 @@ class Rig:
     def imu_latest(self) -> dict[int, ImuSample]:
         with self._cv:
             return {k: v[1] for k, v in self._inbox.imu.items()}
+
+    def sample_tick(self, sample: ImuSample) -> float | None:
+        """The controller tick (fractional) at which an IMU sample was taken, None before any
+        telemetry arrived. Each IMU node runs its own clock; its offset to the controller's ticks
+        is learnt from arrivals: the controller's tick when a sample arrives (the newest
+        telemetry's tick plus the time since it came) minus the sample's own time exceeds the
+        offset by the transport delay, so the least such figure is the offset plus the least
+        delay (as NTP filters its samples). On the lock-step virtual rig a sample arrives right
+        after the telemetry of its tick, so the offset comes out exact."""
+        with self._cv:
+            off = self._inbox.imu_clock_offset.get(sample.node_id)
+        return None if off is None else sample.timestamp_us / 10_000.0 + off
 
     def imu_since(self, timestamp_us: int) -> list[ImuSample]:
         with self._cv:

@@ -97,6 +97,7 @@ class ImuConfig:
     frame_imu: bool
     wire_angle_sigma_rad: float
     frame_rotation_sigma_rad: float
+    filter_window: int             # readings (100 Hz) each IMU node averages per sample
 
 
 @dataclass(frozen=True)
@@ -338,7 +339,8 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
     s = section("imu")
     imu = ImuConfig(s.strings("wire_imus"), s.boolean("frame_imu"),
                     s.number("wire_angle_sigma_rad", positive=True, default=0.005),
-                    s.number("frame_rotation_sigma_rad", positive=True, default=0.005))
+                    s.number("frame_rotation_sigma_rad", positive=True, default=0.005),
+                    s.integer("filter_window", default=10))
     s.done()
     for n in imu.wire_imus:
         if n not in names:

@@ -95,10 +95,22 @@ class PoseSource:
         raise RigError(f"fewer than {n} IMU rounds arrived")
 
     def fix(self, initial: np.ndarray | None = None) -> PoseFix:
-        angles, rotation = self.raw_angles(self.rig.imu_latest())
+        return self.fix_from(self.rig.imu_latest(), initial)
+
+    def fix_from(self, samples: dict[int, ImuSample], initial: np.ndarray | None = None) -> PoseFix:
+        angles, rotation = self.raw_angles(samples)
         angles = angles - self.cal.wire_offset_rad
         rotation = rotation - self.cal.rotation_offset_rad
         return least_squares_pose(self.cfg, angles, rotation, initial=initial)
+
+    def measured_tick(self, samples: dict[int, ImuSample]) -> int | None:
+        """The controller tick the samples describe: when they were taken (Rig.sample_tick) less
+        the group delay of the nodes' moving average, (window - 1) / 2 samples at 100 Hz."""
+        ticks = [self.rig.sample_tick(s) for s in samples.values()]
+        if not ticks or any(t is None for t in ticks):
+            return None
+        delay = (self.cfg.imu.filter_window - 1) / 2.0
+        return int(round(float(np.mean(ticks)) - delay))  # type: ignore[arg-type]
 
 
 @dataclass
@@ -129,18 +141,29 @@ class ClosedLoop:
             self.pose.calibrate(np.asarray(known_pose, dtype=float))
         else:
             self.pose.collect(2)
-        tick = self.rig.next_tick()
-        self.kf = PoseKalmanFilter(self.cfg, self.pose.fix(), tick)
+        samples = self.rig.imu_latest()
+        tick = self.pose.measured_tick(samples)
+        self.kf = PoseKalmanFilter(self.cfg, self.pose.fix_from(samples),
+                                   self.rig.next_tick() if tick is None else tick)
         return self.kf.estimate
 
     def estimate(self) -> PoseEstimate:
+        """The filter's estimate at the tick of the newest IMU round (its `tick` says which; the
+        controller extrapolates from there), after updating it with that round if it is new.
+        A fix is taken as of when the IMUs measured it, not when it is read: at cruise speed
+        the ~0.1 s between the two is 1-2 mm, which the pay-out feedback would turn into
+        pay-out faster than the frame moves."""
         assert self.kf is not None, "call start() first"
-        tick = self.rig.next_tick()
-        self.kf.predict(tick)
-        try:
-            self.kf.update(self.pose.fix(initial=self.kf.x[:3]))
-        except DegenerateGeometryError:
-            pass                                   # keep predicting; the caller sees the covariance grow
+        samples = self.rig.imu_latest()
+        tick = self.pose.measured_tick(samples)
+        if tick is None:                          # no clock mapping yet: as of now
+            tick = self.rig.next_tick()
+        if tick > self.kf.tick:
+            self.kf.predict(tick)
+            try:
+                self.kf.update(self.pose.fix_from(samples, initial=self.kf.x[:3]))
+            except DegenerateGeometryError:
+                pass                               # keep predicting; the caller sees the covariance grow
         return self.kf.estimate
 
     def step(self) -> PoseEstimate:

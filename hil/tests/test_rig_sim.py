@@ -142,3 +142,18 @@ def test_rig_file_configures_the_controller():
         assert rig.config_get(Param.UNREEL_CURRENT_A) == pytest.approx(6.0)
         assert rig.config_get(Param.TENSION_MAX_N) == pytest.approx(1500.0)
         assert rig.configure() == {}            # already in force: nothing to change
+
+
+def test_imu_samples_map_to_the_tick_they_were_taken_at():
+    # Invariant: Rig.sample_tick maps each IMU node's own timestamps onto the controller's ticks;
+    # on the lock-step rig (one clock, IMU rounds every 10 ticks) it lands on the round's tick
+    # within half a millisecond (the host's reading delay), however long after that tick the sample is read. The pose
+    # estimator dates its fixes by it, so an error here shows as a lag at cruise speed.
+    with Rig("sim", telemetry_every=10) as rig:
+        rig.wait_until_tick(rig.next_tick() + 25)
+        latest = rig.imu_latest()
+        assert len(latest) == 3
+        for s in latest.values():
+            t = rig.sample_tick(s)
+            assert t is not None and abs(t - round(t)) < 0.05 and round(t) % 10 == 0
+            assert rig.next_tick() - 10 <= round(t) < rig.next_tick()
