@@ -135,6 +135,8 @@ def valid_messages() -> list[tuple[str, Message, bool]]:
         ("config_get", ConfigGet(codec.Param.KI), True),
         ("config_set", ConfigSet(codec.Param.KP, 0.0065), True),
         ("config_value", ConfigValue(codec.Param.KI, 1.3072), False),
+        ("config_set_slack_force", ConfigSet(codec.Param.SLACK_FORCE_N, 120.0), True),
+        ("config_set_slack_time", ConfigSet(codec.Param.SLACK_TIME_MS, 3000.0), True),
         ("safe_hold", SafeHold(1, 2), True),
     ]
 
@@ -226,6 +228,14 @@ def streams() -> list[tuple[str, str, list[Reason], bytes]]:
          tagged(MsgType.FORCE_BATCH, 1, batch_payload(100, n_field=101))),
         ("batch_bad_period", "auth", [R.BAD_PERIOD], tagged(MsgType.FORCE_BATCH, 1, batch_payload(2, period=20))),
         ("config_unknown_param", "auth", [R.UNKNOWN_PARAM], tagged(MsgType.CONFIG_GET, 1, struct.pack("<H", 99))),
+        # 8 (the retired UNREEL_CURRENT_A) stays reserved: refused like an unknown id, both ways.
+        ("config_get_reserved_8", "auth", [R.UNKNOWN_PARAM], tagged(MsgType.CONFIG_GET, 1, struct.pack("<H", 8))),
+        ("config_set_reserved_8", "auth", [R.UNKNOWN_PARAM],
+         tagged(MsgType.CONFIG_SET, 1, struct.pack("<Hf", 8, 8.0))),
+        ("config_get_first_unused", "auth", [R.UNKNOWN_PARAM],
+         tagged(MsgType.CONFIG_GET, 1, struct.pack("<H", max(codec.Param) + 1))),
+        ("config_set_slack_time_short", "auth", [R.OUT_OF_RANGE],
+         tagged(MsgType.CONFIG_SET, 1, struct.pack("<Hf", codec.Param.SLACK_TIME_MS, 5.0))),
         ("config_set_out_of_range", "auth", [R.OUT_OF_RANGE],
          tagged(MsgType.CONFIG_SET, 1, struct.pack("<Hf", codec.Param.KP, 20.0))),
         ("config_set_nan", "auth", [R.NON_FINITE],

@@ -100,7 +100,7 @@ class Param(IntEnum):
     STALL_CURRENT_A = 5
     K_PWM_A_PER_STEP = 6
     DUTY_MAX = 7
-    UNREEL_CURRENT_A = 8
+    # 8 is reserved (the retired UNREEL_CURRENT_A): never reused, refused as UNKNOWN_PARAM.
     TENSION_MAX_N = 9
     TENSION_MIN_N = 10
     OVERCURRENT_A = 11
@@ -108,6 +108,8 @@ class Param(IntEnum):
     LINK_TIMEOUT_MS = 13
     SLACK_CURRENT_A = 14
     FILTER_WINDOW = 15
+    SLACK_FORCE_N = 16
+    SLACK_TIME_MS = 17
 
 
 # (min, max) per parameter in its unit, float32 as on the wire; same table as link.c.
@@ -119,7 +121,6 @@ PARAM_RANGES: dict[Param, tuple[float, float]] = {
     Param.STALL_CURRENT_A: (0.0, 50.0),
     Param.K_PWM_A_PER_STEP: (float(np.float32(0.001)), 10.0),
     Param.DUTY_MAX: (0.0, 254.0),
-    Param.UNREEL_CURRENT_A: (0.0, 145.0),
     Param.TENSION_MAX_N: (0.0, 10000.0),
     Param.TENSION_MIN_N: (0.0, 10000.0),
     Param.OVERCURRENT_A: (0.0, 200.0),
@@ -127,6 +128,8 @@ PARAM_RANGES: dict[Param, tuple[float, float]] = {
     Param.LINK_TIMEOUT_MS: (10.0, 60000.0),
     Param.SLACK_CURRENT_A: (0.0, 50.0),
     Param.FILTER_WINDOW: (1.0, 100.0),
+    Param.SLACK_FORCE_N: (0.0, 10000.0),
+    Param.SLACK_TIME_MS: (10.0, 60000.0),
 }
 
 

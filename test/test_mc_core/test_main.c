@@ -107,7 +107,7 @@ static mc_submit_status_t submit(uint32_t start_tick, uint16_t n)
 /* ---------------------------------------------------------------- config */
 
 /* Guards: firmware defaults drifting from host_tools/rigs/full_scale.toml
- * ([winch], [tension], [control], [current_sensor]). */
+ * ([winch], [tension], [control], [current_sensor], [faults]). */
 static void test_config_default_matches_rig(void)
 {
     mc_config_t c = mc_config_default();
@@ -115,7 +115,6 @@ static void test_config_default_matches_rig(void)
     TEST_ASSERT_EQUAL_FLOAT(2.0f, c.stall_current_a);
     TEST_ASSERT_EQUAL_FLOAT(0.2606f, c.k_pwm_a_per_step);
     TEST_ASSERT_EQUAL_UINT8(254, c.duty_max);
-    TEST_ASSERT_EQUAL_FLOAT(8.0f, c.unreel_current_a);
     TEST_ASSERT_EQUAL_FLOAT(145.0f, c.max_current_a);
     TEST_ASSERT_EQUAL_FLOAT(3000.0f, c.tension_max_n);
     TEST_ASSERT_EQUAL_FLOAT(500.0f, c.tension_min_n);
@@ -126,6 +125,10 @@ static void test_config_default_matches_rig(void)
     TEST_ASSERT_EQUAL_FLOAT(0.040f, c.sensitivity_v_per_a);
     TEST_ASSERT_EQUAL_FLOAT(3.3f, c.sensor_supply_v);
     TEST_ASSERT_EQUAL_UINT16(4095, c.adc_max);
+    TEST_ASSERT_EQUAL_FLOAT(41.0f, c.overcurrent_a);
+    TEST_ASSERT_EQUAL_FLOAT(6.75f, c.slack_current_a);
+    TEST_ASSERT_EQUAL_FLOAT(400.0f, c.slack_force_n);
+    TEST_ASSERT_EQUAL_UINT16(300, c.slack_ticks); /* slack_time_s 3.0 */
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
 }
 
@@ -154,6 +157,19 @@ static void test_config_validation_reasons(void)
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
     c = mc_config_default(); c.slack_duty_ratio = 0.0f;
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
+    /* Slack thresholds that would switch the broken-wire check off unnoticed. */
+    c = mc_config_default(); c.slack_force_n = 3001.0f; /* above tension_max_n: never armed */
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
+    c = mc_config_default(); c.slack_force_n = -1.0f;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
+    c = mc_config_default(); c.slack_current_a = c.stall_current_a; /* a free drum draws more */
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
+    c = mc_config_default(); c.slack_force_n = NAN;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_config_validate(&c));
+    c = mc_config_default(); c.slack_ticks = 0;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_TIMING, mc_config_validate(&c));
+    c = mc_config_default(); c.slack_force_n = 3000.0f; c.slack_current_a = 2.01f; /* the edges are valid */
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NULL, mc_config_validate(NULL));
 }
 
@@ -647,6 +663,55 @@ static void test_slack_wire_detected_and_not_false(void)
     TEST_ASSERT_EQUAL_UINT8(0, out.duty[4]);
 }
 
+/* Runs every motor at force_n with motor 4's wire broken from the start, slack_force_n and
+ * slack_ticks as given, resubmitting each second; returns the tick count after which the
+ * slack bit of motor 4 first shows (-1: not within max_ticks). Fails on any other fault. */
+static int slack_trip_ticks(float force_n, float slack_force_n, uint16_t slack_ticks, int max_ticks)
+{
+    mc_config_t c = mc_config_default();
+    int n;
+    c.slack_force_n = slack_force_n;
+    c.slack_ticks = slack_ticks;
+    start(&c);
+    fill(force_n);
+    plant.broken[4] = true;
+    for (n = 0; n < max_ticks; n++) {
+        uint32_t f;
+        if (n % 100 == 0) TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+        tick();
+        f = telem().fault_flags;
+        if (f != 0u) {
+            TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(4), f); /* the healthy four: duty below 2x */
+            return n + 1;
+        }
+    }
+    return -1;
+}
+
+/* Invariant: the slack check arms at the configured slack_force_n, not a fixed figure: a break
+ * at 150 N commanded (the mock-up's range) is found with slack_force_n 120 and never with 400.
+ * Guards: the 400 N arming threshold coming back as a constant (the mock-up's break unseen). */
+static void test_slack_check_arms_at_configured_force(void)
+{
+    TEST_ASSERT_TRUE(slack_trip_ticks(150.0f, 120.0f, 300u, 1000) > 0);
+    TEST_ASSERT_EQUAL_INT(-1, slack_trip_ticks(150.0f, 400.0f, 300u, 1000));
+    TEST_ASSERT_EQUAL_INT(-1, slack_trip_ticks(150.0f, 150.5f, 300u, 1000)); /* at >=, not > */
+    TEST_ASSERT_TRUE(slack_trip_ticks(150.0f, 150.0f, 300u, 1000) > 0);
+}
+
+/* Invariant: the slack fault latches exactly slack_ticks after its condition starts, never
+ * sooner: the trip moves by exactly the change in slack_ticks, and comes no earlier than
+ * slack_ticks after the batch started. Guards: the persistence count ignoring the
+ * configuration (a fixed 300) or being off by more than a tick. */
+static void test_slack_check_trips_after_configured_time(void)
+{
+    int short_trip = slack_trip_ticks(150.0f, 120.0f, 50u, 1000);
+    int long_trip = slack_trip_ticks(150.0f, 120.0f, 250u, 1000);
+    TEST_ASSERT_TRUE(short_trip >= 50 && short_trip <= 50 + 10); /* arms within 10 ticks of the break */
+    TEST_ASSERT_EQUAL_INT(200, long_trip - short_trip);
+    TEST_ASSERT_EQUAL_INT(short_trip + 5949, slack_trip_ticks(150.0f, 120.0f, 5999u, 7000));
+}
+
 /* Guards: clear_faults not returning to IDLE, or hiding a fault that is
  * still present (it must latch again). */
 static void test_clear_faults(void)
@@ -837,6 +902,8 @@ int main(void)
     RUN_TEST(test_stuck_sensor_when_idle);
     RUN_TEST(test_stuck_at_opposite_rail_while_driving);
     RUN_TEST(test_slack_wire_detected_and_not_false);
+    RUN_TEST(test_slack_check_arms_at_configured_force);
+    RUN_TEST(test_slack_check_trips_after_configured_time);
     RUN_TEST(test_clear_faults);
     RUN_TEST(test_zero_calibration);
     RUN_TEST(test_adc_table_load);

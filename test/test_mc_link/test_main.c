@@ -333,6 +333,99 @@ static void test_config_refused_by_core(void)
     TEST_ASSERT_EQUAL_UINT8(before, core.cfg.duty_max);
 }
 
+/* Sends a CONFIG_SET of (id, value) as a raw signed frame (the encoder refuses ids and values the
+ * link does not take; a controller must refuse them too). */
+static void send_raw_config_set(uint16_t id, float value)
+{
+    uint8_t payload[6] = {(uint8_t)(id & 0xFFu), (uint8_t)(id >> 8)};
+    memcpy(payload + 2, &value, 4);
+    mc_link_feed(&ml, buf, link_encode_frame(&host_tx, LINK_MSG_CONFIG_SET, payload, 6, buf, sizeof buf));
+}
+
+static void send_raw_config_get(uint16_t id)
+{
+    uint8_t payload[2] = {(uint8_t)(id & 0xFFu), (uint8_t)(id >> 8)};
+    mc_link_feed(&ml, buf, link_encode_frame(&host_tx, LINK_MSG_CONFIG_GET, payload, 2, buf, sizeof buf));
+}
+
+/* Invariant: id 8 (the retired UNREEL_CURRENT_A) is reserved: GET and SET answer UNKNOWN_PARAM like
+ * any unknown id, and the configuration stays byte for byte the same. Guards: the id coming back
+ * (an old host's SET of 8 changing some other figure). */
+static void test_reserved_param_8_refused(void)
+{
+    mc_config_t before, after;
+    float lo, hi;
+    mc_core_get_config(&core, &before);
+    send_raw_config_get(8u);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_PARAM, last_ack().reason);
+    send_raw_config_set(8u, 8.0f);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_PARAM, last_ack().reason);
+    send_raw_config_set(8u, 0.0f);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_PARAM, last_ack().reason);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_UNKNOWN_PARAM, link_param_range(8u, &lo, &hi));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_UNKNOWN_PARAM, link_param_range(LINK_PARAM_LAST + 1u, &lo, &hi));
+    tick(1);
+    mc_core_get_config(&core, &after);
+    TEST_ASSERT_EQUAL_MEMORY(&before, &after, sizeof before);
+    TEST_ASSERT_EQUAL_UINT8(0u, core.config_pending);
+}
+
+/* Invariant: SLACK_FORCE_N (16) and SLACK_TIME_MS (17) round-trip: a SET answers with the value in
+ * force, a GET reads it back, and the core uses it (slack_ticks = ms / 10, rounded) from the next
+ * tick; both ends of the link ranges are taken. */
+static void test_slack_params_round_trip(void)
+{
+    static const struct { uint16_t id; float value, back; } cases[] = {
+        {LINK_PARAM_SLACK_FORCE_N, 120.0f, 120.0f},  {LINK_PARAM_SLACK_FORCE_N, 0.0f, 0.0f},
+        {LINK_PARAM_SLACK_TIME_MS, 3000.0f, 3000.0f}, {LINK_PARAM_SLACK_TIME_MS, 1234.0f, 1230.0f},
+        {LINK_PARAM_SLACK_TIME_MS, 10.0f, 10.0f},     {LINK_PARAM_SLACK_TIME_MS, 60000.0f, 60000.0f},
+    };
+    for (unsigned k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        link_config_set_t s = {cases[k].id, cases[k].value}, v;
+        link_config_get_t g = {cases[k].id};
+        unsigned n0 = answers_count();
+        mc_link_feed(&ml, buf, link_encode_config_set(&host_tx, &s, buf, sizeof buf));
+        TEST_ASSERT_EQUAL_UINT8(LINK_MSG_CONFIG_VALUE, answer(n0));
+        TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_config_value(&frame, &v));
+        TEST_ASSERT_EQUAL_FLOAT(cases[k].back, v.value);
+        tick(1);
+        mc_link_feed(&ml, buf, link_encode_config_get(&host_tx, &g, buf, sizeof buf));
+        TEST_ASSERT_EQUAL_UINT8(LINK_MSG_CONFIG_VALUE, answer(n0 + 1u));
+        TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_config_value(&frame, &v));
+        TEST_ASSERT_EQUAL_UINT16(cases[k].id, v.param_id);
+        TEST_ASSERT_EQUAL_FLOAT(cases[k].back, v.value);
+        if (cases[k].id == LINK_PARAM_SLACK_FORCE_N) TEST_ASSERT_EQUAL_FLOAT(cases[k].back, core.cfg.slack_force_n);
+        else TEST_ASSERT_EQUAL_UINT16((uint16_t)(cases[k].back / 10.0f), core.cfg.slack_ticks);
+    }
+}
+
+/* Invariant: a slack setting outside the link range (time below 10 ms or above 60 s: 6000 ticks, so
+ * the uint16 tick count cannot wrap; force above 10000 N), NaN, or inside it but refused by the core
+ * (force above tension_max_n: the check would never arm) is answered with its reason and changes
+ * nothing. */
+static void test_slack_params_out_of_range_change_nothing(void)
+{
+    static const struct { uint16_t id; float value; uint8_t reason; } cases[] = {
+        {LINK_PARAM_SLACK_TIME_MS, 9.9f, LINK_ERR_OUT_OF_RANGE},
+        {LINK_PARAM_SLACK_TIME_MS, 60010.0f, LINK_ERR_OUT_OF_RANGE},
+        {LINK_PARAM_SLACK_TIME_MS, 655370.0f, LINK_ERR_OUT_OF_RANGE}, /* would wrap to 1 tick */
+        {LINK_PARAM_SLACK_TIME_MS, -10.0f, LINK_ERR_OUT_OF_RANGE},
+        {LINK_PARAM_SLACK_FORCE_N, 10001.0f, LINK_ERR_OUT_OF_RANGE},
+        {LINK_PARAM_SLACK_FORCE_N, -1.0f, LINK_ERR_OUT_OF_RANGE},
+        {LINK_PARAM_SLACK_FORCE_N, 3500.0f, LINK_ERR_OUT_OF_RANGE},   /* core: > tension_max_n 3000 */
+        {LINK_PARAM_SLACK_FORCE_N, NAN, LINK_ERR_NON_FINITE},
+    };
+    mc_config_t before, after;
+    mc_core_get_config(&core, &before);
+    for (unsigned k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        send_raw_config_set(cases[k].id, cases[k].value);
+        TEST_ASSERT_EQUAL_UINT8(cases[k].reason, last_ack().reason);
+    }
+    tick(1);
+    mc_core_get_config(&core, &after);
+    TEST_ASSERT_EQUAL_MEMORY(&before, &after, sizeof before);
+}
+
 /* Invariant: SAFE_HOLD is acknowledged, stops the drive at the next tick and refuses later batches. */
 static void test_safe_hold_command(void)
 {
@@ -423,6 +516,9 @@ int main(void)
     RUN_TEST(test_config_refused_by_core);
     RUN_TEST(test_two_config_sets_between_ticks_both_apply);
     RUN_TEST(test_config_get_after_set_reads_new_value);
+    RUN_TEST(test_reserved_param_8_refused);
+    RUN_TEST(test_slack_params_round_trip);
+    RUN_TEST(test_slack_params_out_of_range_change_nothing);
     RUN_TEST(test_safe_hold_command);
     RUN_TEST(test_foreign_type_refused);
     RUN_TEST(test_telemetry_matches_core);

@@ -21,7 +21,6 @@ static void test_defaults_match_rig(void)
     TEST_ASSERT_EQUAL_FLOAT(2.0f, cfg.stall_current_a);
     TEST_ASSERT_EQUAL_FLOAT(0.2606f, cfg.k_pwm_a_per_step);
     TEST_ASSERT_EQUAL_UINT8(254, cfg.duty_max);
-    TEST_ASSERT_EQUAL_FLOAT(8.0f, cfg.unreel_current_a);
     TEST_ASSERT_EQUAL_FLOAT(145.0f, cfg.max_current_a);
     TEST_ASSERT_EQUAL_FLOAT(3000.0f, cfg.max_force_n);
     TEST_ASSERT_TRUE(motor_model_config_valid(&cfg));
@@ -113,7 +112,6 @@ static void test_target_limited_to_max_current(void)
     motor_target_t t;
     load();
     cfg.max_current_a = 50.0f;
-    cfg.unreel_current_a = 8.0f;
     cfg.max_force_n = 3700.0f;
     TEST_ASSERT_FALSE(motor_model_config_valid(&cfg)); /* 2 + 3700/77 = 50.05 > 50 */
     cfg.max_force_n = 3696.0f;                         /* 2 + 48 = 50: fits */
@@ -132,7 +130,7 @@ static void test_config_validation(void)
     c = cfg; c.k_pwm_a_per_step = -0.1f; TEST_ASSERT_FALSE(motor_model_config_valid(&c));
     c = cfg; c.duty_max = 255; TEST_ASSERT_FALSE(motor_model_config_valid(&c));
     c = cfg; c.duty_max = 0; TEST_ASSERT_FALSE(motor_model_config_valid(&c));
-    c = cfg; c.unreel_current_a = 146.0f; TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+    c = cfg; c.max_current_a = 0.0f; TEST_ASSERT_FALSE(motor_model_config_valid(&c));
     c = cfg; c.stall_current_a = NAN; TEST_ASSERT_FALSE(motor_model_config_valid(&c));
     c = cfg; c.max_force_n = 20000.0f; TEST_ASSERT_FALSE(motor_model_config_valid(&c));
     TEST_ASSERT_FALSE(motor_model_config_valid(NULL));

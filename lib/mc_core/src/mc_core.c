@@ -28,7 +28,6 @@ mc_config_t mc_config_default(void)
     c.stall_current_a = w.stall_current_a;
     c.k_pwm_a_per_step = w.k_pwm_a_per_step;
     c.duty_max = w.duty_max;
-    c.unreel_current_a = w.unreel_current_a;
     c.max_current_a = w.max_current_a;
     c.tension_max_n = w.max_force_n;
     c.tension_min_n = 500.0f;
@@ -47,7 +46,9 @@ mc_config_t mc_config_default(void)
     c.overcurrent_ticks = 3u;
     c.stuck_ticks = 20u;
     c.slack_force_n = 400.0f;
-    c.slack_current_a = 2.0f;
+    /* Above what a free-running drum draws (its friction, 2.5 x stall = 5 A) and below the 500 N
+     * minimum's 8.49 A: the midpoint (full_scale.toml [faults]). At the stall current it never tripped. */
+    c.slack_current_a = 6.75f;
     c.slack_duty_ratio = 2.0f;
     c.slack_ticks = 300u; /* 3 s: longer than reeling in the few cm of slack a move may leave */
     return c;
@@ -60,7 +61,6 @@ static motor_model_config_t model_of(const mc_config_t *c)
     m.stall_current_a = c->stall_current_a;
     m.k_pwm_a_per_step = c->k_pwm_a_per_step;
     m.duty_max = c->duty_max;
-    m.unreel_current_a = c->unreel_current_a;
     m.max_current_a = c->max_current_a;
     m.max_force_n = c->tension_max_n;
     return m;
@@ -97,8 +97,8 @@ mc_config_status_t mc_config_validate(const mc_config_t *cfg)
     pi_ctrl_config_f32_t p;
     if (cfg == NULL) return MC_CONFIG_ERR_NULL;
     {
-        const float f[] = {cfg->k_tau_n_per_a, cfg->stall_current_a, cfg->k_pwm_a_per_step, cfg->unreel_current_a,
-                           cfg->max_current_a, cfg->tension_max_n, cfg->tension_min_n, cfg->kp, cfg->ki,
+        const float f[] = {cfg->k_tau_n_per_a, cfg->stall_current_a, cfg->k_pwm_a_per_step, cfg->max_current_a,
+                           cfg->tension_max_n, cfg->tension_min_n, cfg->kp, cfg->ki,
                            cfg->integral_clamp, cfg->sensitivity_v_per_a, cfg->sensor_supply_v,
                            cfg->overcurrent_a, cfg->slack_force_n, cfg->slack_current_a, cfg->slack_duty_ratio};
         size_t i;
@@ -116,8 +116,11 @@ mc_config_status_t mc_config_validate(const mc_config_t *cfg)
     if (cfg->link_timeout_ticks == 0u || cfg->max_lead_ticks == 0u || cfg->overcurrent_ticks == 0u ||
         cfg->stuck_ticks == 0u || cfg->slack_ticks == 0u)
         return MC_CONFIG_ERR_TIMING;
+    /* A slack force above tension_max_n or a slack current at or below the stall current (a free
+     * drum draws more) would leave the broken-wire check silently off. */
     if (!(cfg->overcurrent_a > cfg->stall_current_a + cfg->tension_max_n / cfg->k_tau_n_per_a) ||
-        cfg->slack_force_n < 0.0f || cfg->slack_current_a < 0.0f || !(cfg->slack_duty_ratio > 0.0f))
+        cfg->slack_force_n < 0.0f || cfg->slack_force_n > cfg->tension_max_n ||
+        !(cfg->slack_current_a > cfg->stall_current_a) || !(cfg->slack_duty_ratio > 0.0f))
         return MC_CONFIG_ERR_FAULTS;
     return MC_CONFIG_OK;
 }

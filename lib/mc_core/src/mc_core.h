@@ -103,7 +103,6 @@ typedef struct {
     float stall_current_a;     /* 2.0 */
     float k_pwm_a_per_step;    /* 0.2606 */
     uint8_t duty_max;          /* 254 */
-    float unreel_current_a;    /* 8.0 */
     float max_current_a;       /* 145 */
     /* tension ([tension]) */
     float tension_max_n;       /* 3000: largest |set-point| accepted */
@@ -122,13 +121,15 @@ typedef struct {
     uint32_t link_timeout_ticks;  /* 100 (1 s) without mc_core_feed_watchdog while driving */
     uint32_t hold_ticks;          /* 50 (0.5 s) of holding the last point on underrun */
     uint32_t max_lead_ticks;      /* 1000 (10 s): furthest start tick accepted ahead */
+    /* faults ([faults]; the rig file sets the first four, docs/rig-config.md) */
     float overcurrent_a;          /* 41: above the largest target (3000 N -> 40.96 A), about
                                      the sensor's full scale (41.25 A); must exceed
                                      stall_current_a + tension_max_n / k_tau_n_per_a */
     uint16_t overcurrent_ticks;   /* 3 */
     uint16_t stuck_ticks;         /* 20 */
-    float slack_force_n;          /* 400 */
-    float slack_current_a;        /* 2.0 (the stall current) */
+    float slack_force_n;          /* 400: the check arms at this commanded tension; 0..tension_max_n */
+    float slack_current_a;        /* 6.75: above a free drum's friction current (2.5 x stall) and
+                                     below the 500 N minimum's 8.49 A; must exceed stall_current_a */
     float slack_duty_ratio;       /* 2.0 */
     uint16_t slack_ticks;         /* 300 (3 s: a slack wire reeled in is not a broken one) */
 } mc_config_t;
@@ -141,7 +142,9 @@ typedef enum {
     MC_CONFIG_ERR_CONTROL,     /* gains or clamp negative, or window out of 1..128 */
     MC_CONFIG_ERR_SENSOR,      /* sensor fields fail current_sensor_config_valid */
     MC_CONFIG_ERR_TIMING,      /* a tick count of 0 where >= 1 is needed */
-    MC_CONFIG_ERR_FAULTS,      /* fault thresholds negative or zero */
+    MC_CONFIG_ERR_FAULTS,      /* over-current not above the largest target current, slack
+                                  force outside 0..tension_max_n, slack current not above the
+                                  stall current, duty ratio not positive */
     MC_CONFIG_ERR_BUSY         /* refused while RUNNING or HOLDING (set it when not driving) */
 } mc_config_status_t;
 

@@ -77,7 +77,6 @@ static bool param_get(const mc_config_t *c, uint16_t id, float *v)
     case LINK_PARAM_STALL_CURRENT_A: *v = c->stall_current_a; break;
     case LINK_PARAM_K_PWM_A_PER_STEP: *v = c->k_pwm_a_per_step; break;
     case LINK_PARAM_DUTY_MAX: *v = (float)c->duty_max; break;
-    case LINK_PARAM_UNREEL_CURRENT_A: *v = c->unreel_current_a; break;
     case LINK_PARAM_TENSION_MAX_N: *v = c->tension_max_n; break;
     case LINK_PARAM_TENSION_MIN_N: *v = c->tension_min_n; break;
     case LINK_PARAM_OVERCURRENT_A: *v = c->overcurrent_a; break;
@@ -85,13 +84,16 @@ static bool param_get(const mc_config_t *c, uint16_t id, float *v)
     case LINK_PARAM_LINK_TIMEOUT_MS: *v = ticks_to_ms(c->link_timeout_ticks); break;
     case LINK_PARAM_SLACK_CURRENT_A: *v = c->slack_current_a; break;
     case LINK_PARAM_FILTER_WINDOW: *v = (float)c->filter_window; break;
+    case LINK_PARAM_SLACK_FORCE_N: *v = c->slack_force_n; break;
+    case LINK_PARAM_SLACK_TIME_MS: *v = ticks_to_ms(c->slack_ticks); break;
     default: return false;
     }
     return true;
 }
 
-/* v is already inside the parameter's link range (link_parse_config_set). */
-static void param_set(mc_config_t *c, uint16_t id, float v)
+/* v is already inside the parameter's link range (link_parse_config_set). False if it does not
+ * fit the field (nothing written): a range widened in link.c must not wrap a narrow one. */
+static bool param_set(mc_config_t *c, uint16_t id, float v)
 {
     switch (id) {
     case LINK_PARAM_KP: c->kp = v; break;
@@ -101,7 +103,6 @@ static void param_set(mc_config_t *c, uint16_t id, float v)
     case LINK_PARAM_STALL_CURRENT_A: c->stall_current_a = v; break;
     case LINK_PARAM_K_PWM_A_PER_STEP: c->k_pwm_a_per_step = v; break;
     case LINK_PARAM_DUTY_MAX: c->duty_max = (uint8_t)(v + 0.5f); break;
-    case LINK_PARAM_UNREEL_CURRENT_A: c->unreel_current_a = v; break;
     case LINK_PARAM_TENSION_MAX_N: c->tension_max_n = v; break;
     case LINK_PARAM_TENSION_MIN_N: c->tension_min_n = v; break;
     case LINK_PARAM_OVERCURRENT_A: c->overcurrent_a = v; break;
@@ -109,8 +110,16 @@ static void param_set(mc_config_t *c, uint16_t id, float v)
     case LINK_PARAM_LINK_TIMEOUT_MS: c->link_timeout_ticks = ms_to_ticks(v); break;
     case LINK_PARAM_SLACK_CURRENT_A: c->slack_current_a = v; break;
     case LINK_PARAM_FILTER_WINDOW: c->filter_window = (uint16_t)(v + 0.5f); break;
-    default: break;
+    case LINK_PARAM_SLACK_FORCE_N: c->slack_force_n = v; break;
+    case LINK_PARAM_SLACK_TIME_MS: {
+        uint32_t t = ms_to_ticks(v);
+        if (t > UINT16_MAX) return false;
+        c->slack_ticks = (uint16_t)t;
+        break;
     }
+    default: return false;
+    }
+    return true;
 }
 
 /* Answers with the value in force after the next tick (a SET not yet applied
@@ -129,7 +138,7 @@ static link_reason_t config_set(mc_link_t *ml, const link_config_set_t *m)
     mc_config_t c;
     /* Start from the pending change, if any: two SETs between ticks must not undo each other. */
     mc_core_get_config(ml->core, &c);
-    param_set(&c, m->param_id, m->value);
+    if (!param_set(&c, m->param_id, m->value)) return LINK_ERR_OUT_OF_RANGE;
     mc_config_status_t s = mc_core_set_config(ml->core, &c);
     if (s == MC_CONFIG_OK) {
         send_value(ml, m->param_id); /* the core applies it at its next tick */

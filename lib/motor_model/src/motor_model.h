@@ -42,8 +42,6 @@ typedef struct {
     float stall_current_a;   /* 2 A */
     float k_pwm_a_per_step;  /* 0.2606 A per duty step */
     uint8_t duty_max;        /* 254 */
-    float unreel_current_a;  /* 8 A: the report's fixed pay-out current; validated and
-                              * reported, no longer used to drive (pay-out is |F|-scaled) */
     float max_current_a;     /* 145 A */
     float max_force_n;       /* 3000 N: largest |F| accepted */
 } motor_model_config_t;
@@ -59,7 +57,7 @@ typedef struct {
 motor_model_config_t motor_model_config_default(void);
 
 /* True if all fields are finite, k_tau > 0, stall >= 0, k_pwm > 0,
- * 1 <= duty_max <= 254, 0 <= unreel <= max_current, max_current > 0,
+ * 1 <= duty_max <= 254, max_current > 0,
  * max_force > 0 and stall + max_force / k_tau <= max_current. */
 bool motor_model_config_valid(const motor_model_config_t *cfg);
 
