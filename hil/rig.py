@@ -40,6 +40,14 @@ class RigError(RuntimeError):
     """The rig cannot do what was asked (bad address, no answer, needs a person...)."""
 
 
+class ConfigRefused(RigError):
+    """The controller answered a config get/set with a refusal (reason: hil.link.Reason)."""
+
+    def __init__(self, message: str, reason: Reason) -> None:
+        super().__init__(message)
+        self.reason = reason
+
+
 @dataclass
 class BatchRecord:
     """One force batch the harness sent, and what became of it."""
@@ -330,7 +338,7 @@ class Rig:
         got = self._wait(lambda: self._inbox.config.get(param) or self._inbox.acks.get(seq, (0, None))[1],
                          timeout_s, f"the answer to config {Param(param).name}")
         if isinstance(got, Ack):
-            raise RigError(f"config {Param(param).name} refused: {got.reason.name}")
+            raise ConfigRefused(f"config {Param(param).name} refused: {got.reason.name}", got.reason)
         return float(got.value)  # type: ignore[union-attr]
 
     def config_get(self, param: Param, timeout_s: float = 2.0) -> float:
@@ -342,20 +350,36 @@ class Rig:
         return self._config(ConfigSet(param, value), timeout_s)
 
     def configure(self) -> dict[str, float]:
-        """Makes the controller's winch, limit and loop figures those of the rig file (config
+        """Makes the controller's winch, limit, loop and fault figures those of the rig file (config
         set for each that differs; refused while driving). Returns what was changed."""
         from host_tools.config import load_rig_config
         cfg = load_rig_config(self.rig_config)
-        w, c = cfg.winch, cfg.control
+        w, c, f = cfg.winch, cfg.control, cfg.faults
         want = {Param.K_TAU_N_PER_A: w.k_tau_n_per_a, Param.STALL_CURRENT_A: w.stall_current_a,
                 Param.K_PWM_A_PER_STEP: w.k_pwm_a_per_step, Param.DUTY_MAX: float(w.duty_max),
-                Param.UNREEL_CURRENT_A: w.unreel_current_a, Param.TENSION_MAX_N: cfg.tension.max_n,
+                Param.TENSION_MAX_N: cfg.tension.max_n,
                 Param.TENSION_MIN_N: cfg.tension.min_n, Param.KP: c.kp, Param.KI: c.ki,
-                Param.INTEGRAL_CLAMP: c.integral_clamp, Param.FILTER_WINDOW: float(c.filter_window)}
-        changed = {}
-        for param, value in want.items():
-            if abs(self.config_get(param) - float(np.float32(value))) > 1e-6 * max(1.0, abs(value)):
-                changed[param.name] = self.config_set(param, value)
+                Param.INTEGRAL_CLAMP: c.integral_clamp, Param.FILTER_WINDOW: float(c.filter_window),
+                Param.OVERCURRENT_A: f.overcurrent_a, Param.SLACK_CURRENT_A: f.slack_current_a,
+                Param.SLACK_FORCE_N: f.slack_force_n, Param.SLACK_TIME_MS: 1000.0 * f.slack_time_s}
+        todo = {p: v for p, v in want.items()
+                if abs(self.config_get(p) - float(np.float32(v))) > 1e-6 * max(1.0, abs(v))}
+        changed: dict[str, float] = {}
+        # The controller checks the whole configuration on each SET (e.g. over-current above
+        # stall + tension_max / k_tau), so one change may have to wait for another: repeat the
+        # refused ones while any SET goes through. The file's set is valid (load_rig_config
+        # checks the same rules), so what is left at the end is a real refusal.
+        while todo:
+            refused: dict[Param, tuple[float, ConfigRefused]] = {}
+            for param, value in todo.items():
+                try:
+                    changed[param.name] = self.config_set(param, value)
+                except ConfigRefused as exc:
+                    refused[param] = (value, exc)
+            if len(refused) == len(todo):
+                raise ConfigRefused("; ".join(f"{e} (rig file: {v})" for v, e in refused.values()),
+                                    next(iter(refused.values()))[1].reason)
+            todo = {p: v for p, (v, _) in refused.items()}
         if changed:
             self.wait_ticks(1)                   # the core takes a new configuration at its next tick
         return changed

@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from hil.link.codec import PARAM_RANGES, Param
+
 N_WIRES = 5
 DEFAULT_RIG = Path(__file__).resolve().parent / "rigs" / "full_scale.toml"
 
@@ -67,7 +69,15 @@ class WinchConfig:
     stall_current_a: float
     k_pwm_a_per_step: float
     duty_max: int
-    unreel_current_a: float
+
+
+@dataclass(frozen=True)
+class FaultsConfig:
+    """The controller's fault thresholds (link parameters 11, 14, 16, 17; lib/mc_core)."""
+    overcurrent_a: float    # drive-direction current that latches over-current
+    slack_current_a: float  # below this while pulling hard: slack or broken wire
+    slack_force_n: float    # least commanded tension at which the slack check arms
+    slack_time_s: float     # how long the slack condition must hold
 
 
 @dataclass(frozen=True)
@@ -133,6 +143,7 @@ class RigConfig:
     tension: TensionLimits
     wires: tuple[WireConfig, ...]
     winch: WinchConfig
+    faults: FaultsConfig
     current_sensor: CurrentSensorConfig
     control: ControlConfig
     imu: ImuConfig
@@ -226,7 +237,7 @@ class _Section:
 
 
 _REQUIRED = object()
-_TOP_LEVEL = {"name", "frame", "wall", "tension", "wire", "winch", "current_sensor", "control",
+_TOP_LEVEL = {"name", "frame", "wall", "tension", "wire", "winch", "faults", "current_sensor", "control",
               "imu", "planner", "plant"}
 
 
@@ -319,9 +330,14 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
                         s.number("max_current_a", positive=True),
                         s.number("k_tau_n_per_a", positive=True),
                         s.number("stall_current_a", non_negative=True),
-                        s.number("k_pwm_a_per_step", positive=True), s.integer("duty_max"),
-                        s.number("unreel_current_a", positive=True))
+                        s.number("k_pwm_a_per_step", positive=True), s.integer("duty_max"))
     s.done()
+
+    s = section("faults")
+    faults = FaultsConfig(s.number("overcurrent_a", positive=True), s.number("slack_current_a", positive=True),
+                          s.number("slack_force_n", non_negative=True), s.number("slack_time_s", positive=True))
+    s.done()
+    _check_faults(path, faults, winch, tension)
 
     s = section("current_sensor")
     sensor = CurrentSensorConfig(s.number("sensitivity_v_per_a", positive=True),
@@ -374,5 +390,32 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
         raise RigConfigError(f"{path}: planner.lead_ticks ({planner.lead_ticks}) must be below"
                              f" control.batch_points ({control.batch_points})")
 
-    return RigConfig(data["name"], path, frame, wall, tension, tuple(wires), winch, sensor, control,
+    return RigConfig(data["name"], path, frame, wall, tension, tuple(wires), winch, faults, sensor, control,
                      imu, planner, anchors, np.array([w.attachment_m for w in wires]))
+
+
+def _check_faults(path: Path, f: FaultsConfig, w: WinchConfig, t: TensionLimits) -> None:
+    """What the thresholds must satisfy to mean anything (the firmware's rules, lib/mc_core, and the
+    link's ranges): otherwise a check is silently off or trips on a valid set-point."""
+    largest_a = w.stall_current_a + t.max_n / w.k_tau_n_per_a
+    if not f.overcurrent_a > largest_a:
+        raise RigConfigError(f"{path}: faults.overcurrent_a ({f.overcurrent_a}) must exceed the largest target"
+                             f" current, winch.stall_current_a + tension.max_n / winch.k_tau_n_per_a ="
+                             f" {largest_a:.2f} A: a valid set-point would trip it")
+    if not f.slack_current_a > w.stall_current_a:
+        raise RigConfigError(f"{path}: faults.slack_current_a ({f.slack_current_a}) must be above"
+                             f" winch.stall_current_a ({w.stall_current_a}): a free-running drum draws at least"
+                             f" that, so the broken-wire check could never trip")
+    if not f.slack_current_a < f.overcurrent_a:
+        raise RigConfigError(f"{path}: faults.slack_current_a ({f.slack_current_a}) must be below"
+                             f" faults.overcurrent_a ({f.overcurrent_a})")
+    if f.slack_force_n > t.max_n:
+        raise RigConfigError(f"{path}: faults.slack_force_n ({f.slack_force_n}) must not exceed tension.max_n"
+                             f" ({t.max_n}): the broken-wire check would never arm")
+    for key, value, param, scale in (("overcurrent_a", f.overcurrent_a, Param.OVERCURRENT_A, 1.0),
+                                     ("slack_current_a", f.slack_current_a, Param.SLACK_CURRENT_A, 1.0),
+                                     ("slack_time_s", f.slack_time_s, Param.SLACK_TIME_MS, 1000.0)):
+        lo, hi = (v / scale for v in PARAM_RANGES[param])
+        if not lo <= value <= hi:
+            raise RigConfigError(f"{path}: faults.{key} ({value}) must be within {lo:g}..{hi:g}, the range of"
+                                 f" link parameter {param.name}")

@@ -6,14 +6,15 @@ The planner keeps streaming, unaware. Checks the SLACK_WIRE bit of that motor an
 state FAULT (the brakes hold the other four wires), no drive afterwards, and
 that the frame moves < 0.02 m from the break on.
 
-Set-up: the slack threshold (`Param.SLACK_CURRENT_A`) must lie above the
-winch's no-load current (a free-running drum still draws its friction current
-and spins up: 2-4 A here, taken as 2.5 x stall) and should lie below the
-current of the lowest allowed tension (stall + min / K_tau: 8.5 A full scale,
-3.9 A on the mock-up, where the two overlap and the firmware's duty condition
-alone tells them apart). The firmware's default (the 2 A stall current) sits
-below the no-load current and cannot trip. The scenario sets the midpoint, or
-the no-load current where that is higher.
+Set-up: none; the controller runs with the fault thresholds of the rig file's
+`[faults]` (Rig.configure pushes them on every open), reported as metrics. They
+must suit a break: `slack_current_a` above the winch's no-load current (a
+free-running drum still draws its friction current and spins up: 2-4 A here,
+2.5 x stall) and preferably below the current of the lowest allowed tension
+(stall + min / K_tau: 8.5 A full scale, 3.9 A on the mock-up, where the two
+overlap and the firmware's duty condition alone tells them apart), hence
+6.75 A full scale and 5.0 A on the mock-up; `slack_force_n` at or below
+tension.min_n so every commanded tension is watched (400 N, 120 N).
 """
 from __future__ import annotations
 
@@ -33,17 +34,17 @@ def run(opts: Options) -> Report:
     motor = int(opts.extra.get("motor", MOTOR))
     with opts.open_rig() as rig:
         loop = ClosedLoop(rig)
-        w = loop.cfg.winch
-        no_load_a = 2.5 * w.stall_current_a          # a free-running drum spinning up (plant: 2-4 A)
-        min_load_a = w.stall_current_a + loop.cfg.tension.min_n / w.k_tau_n_per_a
-        slack_a = rig.config_set(Param.SLACK_CURRENT_A, max(no_load_a, 0.5 * (no_load_a + min_load_a)))
+        # What the controller runs with (the rig file's [faults], set when the rig opened).
+        configured = {"slack_current_a": rig.config_get(Param.SLACK_CURRENT_A),
+                      "slack_force_n": rig.config_get(Param.SLACK_FORCE_N),
+                      "slack_time_s": rig.config_get(Param.SLACK_TIME_MS) / 1000.0}
         loop.start(known_pose=surveyed_start(opts))
         goal = square_points(loop.cfg, 0.15, 0.1)[2]
         loop.controller.set_goal(loop.estimate(), float(goal[0]), float(goal[1]))
         stream(loop, 3.0)
         t0 = rig.next_tick()
         fault_case(rep, rig, loop, "wire_break", motor, FaultBit.SLACK_WIRE_BASE, max_ticks=600)
-        rep.cases[0].metrics["slack_current_a"] = slack_a
+        rep.cases[0].metrics.update(configured)
         if rig.virtual is not None:
             tr = rig.virtual.trace.arrays()
             sel = tr["tick"] >= t0 - 300

@@ -135,10 +135,29 @@ def test_virtual_rig_link_over_tcp():
 
 
 def test_rig_file_configures_the_controller():
-    # Invariant: opening a rig makes the controller's winch and limit figures those of the rig file
-    # (the mock-up's 6 A unreel current and 1500 N limit, not the firmware's full-scale defaults).
+    # Invariant: opening a rig makes the controller's winch, limit and fault figures those of the rig
+    # file (the mock-up's 1500 N limit, 26 A over-current and slack check armed from 120 N at 5 A
+    # for 3 s, not the firmware's full-scale defaults).
     from hil.tests._rig_helpers import TOP
     with Rig("sim", rig_config=TOP / "host_tools" / "rigs" / "mockup.toml") as rig:
-        assert rig.config_get(Param.UNREEL_CURRENT_A) == pytest.approx(6.0)
         assert rig.config_get(Param.TENSION_MAX_N) == pytest.approx(1500.0)
+        assert rig.config_get(Param.OVERCURRENT_A) == pytest.approx(26.0)
+        assert rig.config_get(Param.SLACK_CURRENT_A) == pytest.approx(5.0)
+        assert rig.config_get(Param.SLACK_FORCE_N) == pytest.approx(120.0)
+        assert rig.config_get(Param.SLACK_TIME_MS) == pytest.approx(3000.0)
         assert rig.configure() == {}            # already in force: nothing to change
+
+
+def test_configure_orders_dependent_changes():
+    # Invariant: configure() reaches the rig file's figures even when one SET is refused until
+    # another went through: from the mock-up to full scale, TENSION_MAX_N 3000 needs over-current
+    # above 2 + 3000 / 77 = 40.96 A, but the mock-up's 26 A is in force until OVERCURRENT_A is set.
+    from hil.tests._rig_helpers import FULL, TOP
+    with Rig("sim", rig_config=TOP / "host_tools" / "rigs" / "mockup.toml") as rig:
+        rig.rig_config = FULL
+        changed = rig.configure()
+        assert changed["TENSION_MAX_N"] == pytest.approx(3000.0)
+        assert changed["OVERCURRENT_A"] == pytest.approx(41.0)
+        assert rig.config_get(Param.SLACK_FORCE_N) == pytest.approx(400.0)
+        assert rig.config_get(Param.SLACK_CURRENT_A) == pytest.approx(6.75)
+        assert rig.configure() == {}

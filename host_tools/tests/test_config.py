@@ -106,6 +106,63 @@ def test_bad_values_are_refused(section: str, key: str, value: Any, fragment: st
     _fails(data, fragment)
 
 
+def test_fault_thresholds_load(rig: RigConfig, mockup: RigConfig) -> None:
+    # Invariant: both shipped rigs carry their own fault thresholds (the mock-up's slack check arms
+    # below its 150 N minimum, unlike the firmware's 400 N default).
+    assert (rig.faults.overcurrent_a, rig.faults.slack_current_a, rig.faults.slack_force_n,
+            rig.faults.slack_time_s) == (41.0, 6.75, 400.0, 3.0)
+    assert (mockup.faults.overcurrent_a, mockup.faults.slack_current_a, mockup.faults.slack_force_n,
+            mockup.faults.slack_time_s) == (26.0, 5.0, 120.0, 3.0)
+    for r in (rig, mockup):
+        assert r.faults.slack_force_n <= r.tension.min_n
+
+
+@pytest.mark.parametrize("key,value,fragments", [
+    # over-current at or below the largest target current (2 + 3000 / 77 = 40.96 A)
+    ("overcurrent_a", 40.9, ("faults.overcurrent_a (40.9) must exceed the largest target current", "40.96 A")),
+    ("overcurrent_a", 201.0, ("faults.overcurrent_a (201.0) must be within 0..200", "OVERCURRENT_A")),
+    ("overcurrent_a", 0.0, ("faults.overcurrent_a", "must be > 0")),
+    # slack current at the stall current (2 A): a free drum draws more, the check never trips
+    ("slack_current_a", 2.0, ("faults.slack_current_a (2.0) must be above winch.stall_current_a (2.0)",)),
+    ("slack_current_a", 45.0, ("faults.slack_current_a (45.0) must be below faults.overcurrent_a (41.0)",)),
+    ("slack_current_a", "6", ("faults.slack_current_a", "must be a finite number")),
+    ("slack_force_n", 3000.5, ("faults.slack_force_n (3000.5) must not exceed tension.max_n (3000.0)",)),
+    ("slack_force_n", -1.0, ("faults.slack_force_n", "must be >= 0")),
+    ("slack_time_s", 0.005, ("faults.slack_time_s (0.005) must be within 0.01..60", "SLACK_TIME_MS")),
+    ("slack_time_s", 61.0, ("faults.slack_time_s (61.0) must be within 0.01..60",)),
+    ("slack_time_s", 0.0, ("faults.slack_time_s", "must be > 0")),
+])
+def test_bad_fault_thresholds_are_refused(key: str, value: Any, fragments: tuple[str, ...]) -> None:
+    # Invariant: a threshold that would trip on a valid set-point, leave a check silently off or fall
+    # outside the link's range is refused at load, naming the key and the rule.
+    data = _raw()
+    data["faults"][key] = value
+    _fails(data, *fragments)
+
+
+def test_faults_section_is_required_and_closed() -> None:
+    # Invariant: a rig file without [faults], or missing one of its keys, is refused (the
+    # thresholds are never left to the firmware's defaults); unknown keys there are typos.
+    data = _raw()
+    del data["faults"]
+    _fails(data, "[faults] section missing")
+    for key in ("overcurrent_a", "slack_current_a", "slack_force_n", "slack_time_s"):
+        data = _raw()
+        del data["faults"][key]
+        _fails(data, f"faults.{key}", "missing")
+    data = _raw()
+    data["faults"]["slack_ticks"] = 300
+    _fails(data, "[faults]", "unknown key(s) slack_ticks")
+
+
+def test_retired_unreel_current_is_an_unknown_key() -> None:
+    # Invariant: an old file that still sets winch.unreel_current_a (retired: pay-out is open-loop
+    # voltage drive) gets the usual unknown-key error, not a silent pass.
+    data = _raw()
+    data["winch"]["unreel_current_a"] = 8.0
+    _fails(data, "[winch]", "unknown key(s) unreel_current_a")
+
+
 def test_unknown_keys_and_sections_are_refused() -> None:
     # Invariant: typos do not pass silently (outside [plant]).
     data = _raw()
