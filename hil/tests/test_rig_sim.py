@@ -136,28 +136,35 @@ def test_virtual_rig_link_over_tcp():
 
 def test_rig_file_configures_the_controller():
     # Invariant: opening a rig makes the controller's winch, limit and fault figures those of the rig
-    # file (the mock-up's 1500 N limit, 26 A over-current and slack check armed from 120 N at 5 A
-    # for 3 s, not the firmware's full-scale defaults).
+    # file (the mock-up's 1500 N limit and slack check armed from 120 N at 5 A for 3 s, not the
+    # firmware's full-scale defaults).
     from hil.tests._rig_helpers import TOP
     with Rig("sim", rig_config=TOP / "host_tools" / "rigs" / "mockup.toml") as rig:
         assert rig.config_get(Param.TENSION_MAX_N) == pytest.approx(1500.0)
-        assert rig.config_get(Param.OVERCURRENT_A) == pytest.approx(26.0)
+        assert rig.config_get(Param.OVERCURRENT_A) == pytest.approx(41.0)
         assert rig.config_get(Param.SLACK_CURRENT_A) == pytest.approx(5.0)
         assert rig.config_get(Param.SLACK_FORCE_N) == pytest.approx(120.0)
         assert rig.config_get(Param.SLACK_TIME_MS) == pytest.approx(3000.0)
         assert rig.configure() == {}            # already in force: nothing to change
 
 
-def test_configure_orders_dependent_changes():
+def test_configure_orders_dependent_changes(tmp_path):
     # Invariant: configure() reaches the rig file's figures even when one SET is refused until
-    # another went through: from the mock-up to full scale, TENSION_MAX_N 3000 needs over-current
-    # above 2 + 3000 / 77 = 40.96 A, but the mock-up's 26 A is in force until OVERCURRENT_A is set.
-    from hil.tests._rig_helpers import FULL, TOP
-    with Rig("sim", rig_config=TOP / "host_tools" / "rigs" / "mockup.toml") as rig:
-        rig.rig_config = FULL
+    # another went through: for a light rig (tension.max_n 300 N, slack check from 150 N), the
+    # controller refuses TENSION_MAX_N 300 while its 400 N default SLACK_FORCE_N is in force (the
+    # check would never arm), so SLACK_FORCE_N must go first although it comes later in the list.
+    from hil.tests._rig_helpers import FULL
+    text = FULL.read_text()
+    for old, new in [("min_n = 500.0", "min_n = 200.0"), ("max_n = 3000.0", "max_n = 300.0"),
+                     ("payout_max_n = 2000.0", "payout_max_n = 300.0"), ("slack_force_n = 400.0", "slack_force_n = 150.0")]:
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    light = tmp_path / "light.toml"
+    light.write_text(text)
+    with Rig("sim", configure=False) as rig:
+        rig.rig_config = light
         changed = rig.configure()
-        assert changed["TENSION_MAX_N"] == pytest.approx(3000.0)
-        assert changed["OVERCURRENT_A"] == pytest.approx(41.0)
-        assert rig.config_get(Param.SLACK_FORCE_N) == pytest.approx(400.0)
-        assert rig.config_get(Param.SLACK_CURRENT_A) == pytest.approx(6.75)
+        assert changed["TENSION_MAX_N"] == pytest.approx(300.0)
+        assert changed["SLACK_FORCE_N"] == pytest.approx(150.0)
+        assert rig.config_get(Param.TENSION_MIN_N) == pytest.approx(200.0)
         assert rig.configure() == {}

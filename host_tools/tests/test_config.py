@@ -112,7 +112,7 @@ def test_fault_thresholds_load(rig: RigConfig, mockup: RigConfig) -> None:
     assert (rig.faults.overcurrent_a, rig.faults.slack_current_a, rig.faults.slack_force_n,
             rig.faults.slack_time_s) == (41.0, 6.75, 400.0, 3.0)
     assert (mockup.faults.overcurrent_a, mockup.faults.slack_current_a, mockup.faults.slack_force_n,
-            mockup.faults.slack_time_s) == (26.0, 5.0, 120.0, 3.0)
+            mockup.faults.slack_time_s) == (41.0, 5.0, 120.0, 3.0)
     for r in (rig, mockup):
         assert r.faults.slack_force_n <= r.tension.min_n
 
