@@ -404,11 +404,12 @@ static void test_reel_in_back_emf_and_stop(void)
 
 /* A slack wire at 500 N (8.49 A): the drum spins free (the plant draws
  * 0.05 A), then the wire comes taut and the drum stops. Invariant: the loop
- * never drives above the model's current + MC_REEL_HEADROOM_A (15 A: duty
- * 90), so a slack wire is reeled in at a bounded speed and the current when it
- * stops stays below 23.5 A (the over-current threshold is 41 A), and the slack
- * test still counts the ceiling as "driving hard". Guards: the loop winding up
- * to full duty (12 V, the drum's no-load speed: a 66 A stall and a tension
+ * drives at most 80 % of the 41 A over-current threshold (32.8 A: duty 126;
+ * the headroom over the model is 24.3 A here, between MC_REEL_HEADROOM_A and
+ * MC_REEL_HEADROOM_MAX_A), so a slack wire is reeled in at a bounded speed
+ * and the current when it stops stays below the threshold, and the slack
+ * test still counts the ceiling as "driving hard". Guards: the loop winding
+ * up to full duty (12 V, the drum's no-load speed: a 66 A stall and a tension
  * shock when the wire comes taut, as on the virtual rig). */
 static void test_reel_in_headroom_bounds_slack_take_up(void)
 {
@@ -420,17 +421,41 @@ static void test_reel_in_headroom_bounds_slack_take_up(void)
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
     for (j = 0; j < 60; j++) {
         tick();
-        TEST_ASSERT_TRUE(out.duty[0] <= 90u); /* (8.49 + 15) A / 0.2606 = 90.1 */
+        TEST_ASSERT_TRUE(out.duty[0] <= 126u); /* 0.8 x 41 A / 0.2606 = 125.9 */
     }
-    TEST_ASSERT_EQUAL_UINT8(90, out.duty[0]);
+    TEST_ASSERT_EQUAL_UINT8(126, out.duty[0]);
     plant.broken[0] = false;
     for (j = 0; j < 30; j++) {
         tick();
         if (plant.i_a[0] > peak) peak = plant.i_a[0];
     }
-    TEST_ASSERT_TRUE(peak < 2.0f + 500.0f / 77.0f + 15.0f);
+    TEST_ASSERT_TRUE(peak < 0.8f * 41.0f + 0.5f);
     TEST_ASSERT_FLOAT_WITHIN(0.2606f, 2.0f + 500.0f / 77.0f, plant.i_a[0]);
     TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+}
+
+/* Slack wires at 20 N (2.26 A) and 1500 N (21.5 A). Invariant: the headroom
+ * over the model is at most 30 A (duty 124 at 20 N) and at least 15 A even
+ * where that passes 80 % of the over-current threshold (duty 140 at 1500 N):
+ * a loop at a high target keeps the room it needs against a reeling drum's
+ * back-EMF. Guards: an uncapped headroom at low tension (reeling in at full
+ * speed) and a cap that starves high targets. */
+static void test_reel_in_headroom_between_its_bounds(void)
+{
+    int j;
+    start(NULL);
+    fill(20.0f);
+    plant.broken[0] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    for (j = 0; j < 60; j++) tick();
+    TEST_ASSERT_EQUAL_UINT8(124, out.duty[0]);  /* (2 + 20/77 + 30) A / 0.2606 = 123.8 */
+    start(NULL);
+    fill(1500.0f);
+    plant.broken[0] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    for (j = 0; j < 60; j++) tick();
+    /* (2 + 1500/77 + 15) A / 0.2606 = 140.0, plus kp * e (< 0.5 A, 2 steps) */
+    TEST_ASSERT_TRUE(out.duty[0] >= 140u && out.duty[0] <= 142u);
 }
 
 /* Guards: a one-point pay-out point between tension points not driving at
@@ -892,6 +917,7 @@ int main(void)
     RUN_TEST(test_closed_loop_tracks_tension);
     RUN_TEST(test_reel_in_back_emf_and_stop);
     RUN_TEST(test_reel_in_headroom_bounds_slack_take_up);
+    RUN_TEST(test_reel_in_headroom_between_its_bounds);
     RUN_TEST(test_payout_pulse_drives_at_once);
     RUN_TEST(test_payout_is_open_loop_duty);
     RUN_TEST(test_underrun_holds_then_safe_hold_then_resumes);

@@ -13,9 +13,16 @@
 /* Ticks after a motor enters tension mode before its PI integrates: the first
  * reading still shows the previous drive (measured before this tick's duty). */
 #define MC_FRESH_TICKS 2u
-/* Most a tension loop may drive above the model's current for its target, A
- * (~2.7 V of back-EMF: reeling in at up to ~1.8 cm/s on the full-scale winch). */
+/* How far a tension loop may drive above the model's current for its target,
+ * A: MC_REEL_HEADROOM_A always (~2.7 V of back-EMF, ~1.8 cm/s reeling in on
+ * the full-scale winch), and up to MC_REEL_HEADROOM_MAX_A (~3.6 cm/s) while
+ * that stays below MC_REEL_CEILING_SHARE of the over-current threshold. At
+ * 15 A alone a wire the frame shortened fell behind at low tension and went
+ * slack (the virtual rig's mock-up); the share keeps the stall current when a
+ * slack wire comes taut from tripping over-current. */
 #define MC_REEL_HEADROOM_A 15.0f
+#define MC_REEL_HEADROOM_MAX_A 30.0f
+#define MC_REEL_CEILING_SHARE 0.8f
 
 mc_config_t mc_config_default(void)
 {
@@ -230,13 +237,24 @@ static bool persist(uint16_t *count, bool cond, uint16_t limit)
     return *count >= limit;
 }
 
+/* The most a tension loop drives for a target current, A (see
+ * MC_REEL_HEADROOM_A): it bounds the speed a slack wire is reeled in at, and so
+ * the current and tension spike when it comes taut and the drum stops. */
+static float reel_ceiling_a(const mc_core_t *mc, float target_a)
+{
+    float room = MC_REEL_CEILING_SHARE * mc->cfg.overcurrent_a - target_a;
+    if (room < MC_REEL_HEADROOM_A) room = MC_REEL_HEADROOM_A;      /* compares: fminf is a call here */
+    if (room > MC_REEL_HEADROOM_MAX_A) room = MC_REEL_HEADROOM_MAX_A;
+    return target_a + room;
+}
+
 /* Slack-wire duty test: duty >= min(slack_duty_ratio x the model's duty for
- * the target current, the loop's ceiling duty_max or MC_REEL_HEADROOM_A over
- * the model). Evaluated last: it is the dear one. */
+ * the target current, the loop's ceiling duty_max or reel_ceiling_a). Evaluated
+ * last: it is the dear one. */
 static bool slack_duty_reached(const mc_core_t *mc, uint8_t duty, float target_a)
 {
     float limit = mc->cfg.slack_duty_ratio * (float)motor_model_duty(&mc->model, target_a);
-    float ceiling = (float)motor_model_duty(&mc->model, target_a + MC_REEL_HEADROOM_A);
+    float ceiling = (float)motor_model_duty(&mc->model, reel_ceiling_a(mc, target_a));
     if (limit > ceiling) limit = ceiling;
     return (float)duty >= limit;
 }
@@ -320,13 +338,12 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                  * stops, into over-current. */
                 float meas = now_amps[m];
                 float e = t.current_a - meas;
-                /* Headroom over the model for back-EMF and the motor's error, no more: it
-                 * bounds the speed a slack wire is reeled in at, and so the current and
-                 * tension spike when it comes taut and the drum stops. On the integral
-                 * (the output adds only kp * e, < 0.5 A): a clamped output would make
-                 * the PI's conditional integration stop short of the ceiling. */
-                mc->pi[m].cfg.integral_max =
-                    fminf(fminf(t.current_a + MC_REEL_HEADROOM_A, full_a), c->integral_clamp);
+                /* The ceiling on the integral (the output adds only kp * e, < 0.5 A): a
+                 * clamped output would make the PI's conditional integration stop short. */
+                float cap = reel_ceiling_a(mc, t.current_a);
+                if (cap > full_a) cap = full_a;
+                if (cap > c->integral_clamp) cap = c->integral_clamp;
+                mc->pi[m].cfg.integral_max = cap;
                 if (mc->mode[m] != (uint8_t)t.mode) {
                     pi_ctrl_hold_integral_f32(&mc->pi[m], true);
                     pi_ctrl_restart_f32(&mc->pi[m], t.current_a, e);

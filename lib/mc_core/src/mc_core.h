@@ -47,9 +47,11 @@
  * mode (from no drive or from pay-out), its PI restarts bumplessly from the
  * model's current for the new target and holds its integral for
  * MC_FRESH_TICKS (the first reading still shows the previous drive). Its
- * integral is capped at the model's current + MC_REEL_HEADROOM_A (15 A): a
- * slack wire is reeled in at a bounded speed, so the stall current when it
- * comes taut stays below target + 15 A. Pay-out
+ * integral is capped at the model's current + 15..30 A (more where 80 % of
+ * overcurrent_a leaves room; mc_core.c reel_ceiling_a): a slack wire is
+ * reeled in at a bounded speed, so the stall current when it comes taut stays
+ * below the over-current threshold at low targets, below target + 15 A at
+ * high ones. Pay-out
  * is open-loop voltage drive at the model's duty for |F| (speed ~ |F|,
  * nearly independent of the load; a current loop would let the unresisted
  * winch run away) and never steps the PI.
