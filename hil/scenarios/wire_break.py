@@ -43,7 +43,10 @@ def run(opts: Options) -> Report:
         loop.controller.set_goal(loop.estimate(), float(goal[0]), float(goal[1]))
         stream(loop, 3.0)
         t0 = rig.next_tick()
-        fault_case(rep, rig, loop, "wire_break", motor, FaultBit.SLACK_WIRE_BASE, max_ticks=600)
+        # Detection must come within the configured slack time plus 3 s (the spin-up before the
+        # drum's current falls below the threshold).
+        wait = int(round((configured["slack_time_s"] + 3.0) * loop.cfg.control.rate_hz))
+        fault_case(rep, rig, loop, "wire_break", motor, FaultBit.SLACK_WIRE_BASE, max_ticks=wait)
         rep.cases[0].metrics.update(configured)
         if rig.virtual is not None:
             tr = rig.virtual.trace.arrays()

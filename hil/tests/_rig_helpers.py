@@ -7,6 +7,7 @@ from hil.scenarios import Options, Report
 
 TOP = Path(__file__).resolve().parents[2]
 FULL = TOP / "host_tools" / "rigs" / "full_scale.toml"
+MOCKUP = TOP / "host_tools" / "rigs" / "mockup.toml"
 
 
 def check_report_shape(rep: Report) -> None:

@@ -40,7 +40,7 @@ def test_bad_batch_is_rejected_with_its_reason_and_changes_nothing():
     # reason and the controller stays idle.
     with Rig("sim") as rig:
         forces = _hold(rig)
-        forces[5, 2] = 2999.0
+        forces[5, 2] = 2299.0                     # just inside the rig file's 2300 N
         ok = rig.submit_batch(rig.next_tick() + 50, forces)
         assert ok.ack.reason == Reason.OK
         with pytest.raises(Exception):
@@ -136,14 +136,14 @@ def test_virtual_rig_link_over_tcp():
 
 def test_rig_file_configures_the_controller():
     # Invariant: opening a rig makes the controller's winch, limit and fault figures those of the rig
-    # file (the mock-up's 1500 N limit and slack check armed from 120 N at 5 A for 3 s, not the
+    # file (the mock-up's 1500 N limit and slack check armed from 200 N at 4.3 A for 3 s, not the
     # firmware's full-scale defaults).
     from hil.tests._rig_helpers import TOP
     with Rig("sim", rig_config=TOP / "host_tools" / "rigs" / "mockup.toml") as rig:
         assert rig.config_get(Param.TENSION_MAX_N) == pytest.approx(1500.0)
         assert rig.config_get(Param.OVERCURRENT_A) == pytest.approx(41.0)
-        assert rig.config_get(Param.SLACK_CURRENT_A) == pytest.approx(5.0)
-        assert rig.config_get(Param.SLACK_FORCE_N) == pytest.approx(120.0)
+        assert rig.config_get(Param.SLACK_CURRENT_A) == pytest.approx(4.3)
+        assert rig.config_get(Param.SLACK_FORCE_N) == pytest.approx(200.0)
         assert rig.config_get(Param.SLACK_TIME_MS) == pytest.approx(3000.0)
         assert rig.configure() == {}            # already in force: nothing to change
 
@@ -155,7 +155,7 @@ def test_configure_orders_dependent_changes(tmp_path):
     # check would never arm), so SLACK_FORCE_N must go first although it comes later in the list.
     from hil.tests._rig_helpers import FULL
     text = FULL.read_text()
-    for old, new in [("min_n = 500.0", "min_n = 200.0"), ("max_n = 3000.0", "max_n = 300.0"),
+    for old, new in [("min_n = 500.0", "min_n = 200.0"), ("max_n = 2300.0", "max_n = 300.0"),
                      ("payout_max_n = 2000.0", "payout_max_n = 300.0"), ("slack_force_n = 400.0", "slack_force_n = 150.0")]:
         assert old in text, old
         text = text.replace(old, new, 1)

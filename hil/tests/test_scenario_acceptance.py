@@ -69,3 +69,12 @@ def test_reach_goal_on_another_rig(tmp_path):
     rep = scenario("reach_goal")(quick("sim", tmp_path, rig_config=other_rig(tmp_path)))
     check_report_shape(rep)
     assert rep.passed, [(c.name, c.metrics) for c in rep.cases if not c.passed]
+
+
+def test_follow_trajectory_on_another_rig(tmp_path):
+    # Invariant: the straight moves keep their cross-track error under 0.05 m and arrive on a
+    # generated rig too (other wall size, anchor layout and mass), with the rig file's fault
+    # thresholds armed (a wire the planner let go slack for 3 s would stop the run).
+    rep = scenario("follow_trajectory")(quick("sim", tmp_path, rig_config=other_rig(tmp_path)))
+    check_report_shape(rep)
+    assert rep.passed, [(c.name, c.metrics) for c in rep.cases if not c.passed]

@@ -6,7 +6,7 @@ import json
 import pytest
 
 from hil.scenarios import scenario
-from hil.tests._rig_helpers import check_report_shape, other_rig, quick
+from hil.tests._rig_helpers import MOCKUP, check_report_shape, other_rig, quick
 
 pytestmark = pytest.mark.sim
 
@@ -41,11 +41,14 @@ def test_streaming_splices_exactly_in_real_time(tmp_path):
     assert rep.plots and rep.plots[0].stat().st_size > 1000
 
 
-@pytest.mark.parametrize("name", ["underrun", "wire_break"])
-def test_fault_scenarios_pass_on_another_rig(name, tmp_path):
-    # Invariant: the scenarios take their geometry from the rig file, so they hold on a rig that
+@pytest.mark.parametrize("rig", ["generated", "mockup"])
+@pytest.mark.parametrize("name", ["underrun", "link_loss", "wire_break"])
+def test_fault_scenarios_pass_on_other_rigs(name, rig, tmp_path):
+    # Invariant: the scenarios and the fault thresholds come from the rig file, so they hold on
+    # the mock-up (150-1500 N: a break at 150 N commanded must still be seen) and on a rig that
     # ships with neither file (other wall, anchors, mass).
-    rep = scenario(name)(quick("sim", tmp_path, rig_config=other_rig(tmp_path)))
+    cfg = other_rig(tmp_path) if rig == "generated" else MOCKUP
+    rep = scenario(name)(quick("sim", tmp_path, rig_config=cfg))
     assert rep.passed, [(c.name, c.metrics) for c in rep.cases if not c.passed]
 
 

@@ -34,9 +34,16 @@ def test_bad_config_exits_2(capsys: pytest.CaptureFixture[str], tmp_path: Path) 
 
 
 def test_workspace_writes_png_and_data(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    # Invariant: the map command writes a PNG and loadable data for both anchor layouts.
+    # Invariant: the map command writes a PNG and loadable data for both anchor layouts, and with
+    # the report's 500-3000 N limits it finds the reference's 39 % at rotation 0 (the shipped
+    # rig caps tensions at 2300 N, the sensor's range: docs/planner.md).
+    rig = tmp_path / "report_limits.toml"
+    text = DEFAULT_RIG.read_text()
+    assert "\nmax_n = 2300.0" in text
+    rig.write_text(text.replace("\nmax_n = 2300.0", "\nmax_n = 3000.0", 1))
     png, npz = tmp_path / "map.png", tmp_path / "map.npz"
-    assert main(["workspace", "--out", str(png), "--data", str(npz), "--step", "0.25", "--json"]) == 0
+    assert main(["workspace", "--rig-config", str(rig), "--out", str(png), "--data", str(npz), "--step", "0.25",
+                 "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20000
     data = np.load(npz)

@@ -33,7 +33,9 @@ def test_full_scale_carries_the_report_figures(rig: RigConfig) -> None:
     assert [w.name for w in rig.wires] == ["M1", "M2", "M3", "M4", "M5"]
     assert rig.attachments[2] == pytest.approx([0.4199, 0.16827, -0.00996])
     assert rig.anchors[:, :2].tolist() == [[0, 4], [1.675, 4], [3.35, 4], [3.35, 0], [0, 0]]
-    assert (rig.tension.min_n, rig.tension.max_n) == (500.0, 3000.0)
+    # One deliberate departure: DESIGN.md's 3000 N needs 41 A, beyond what the 40 mV/A sensor on
+    # the ESP32 ADC measures (~32.5 A); the file caps at 2300 N (docs/rig-config.md).
+    assert (rig.tension.min_n, rig.tension.max_n) == (500.0, 2300.0)
 
 
 def test_mockup_loads(mockup: RigConfig) -> None:
@@ -112,21 +114,21 @@ def test_fault_thresholds_load(rig: RigConfig, mockup: RigConfig) -> None:
     assert (rig.faults.overcurrent_a, rig.faults.slack_current_a, rig.faults.slack_force_n,
             rig.faults.slack_time_s) == (41.0, 6.75, 400.0, 3.0)
     assert (mockup.faults.overcurrent_a, mockup.faults.slack_current_a, mockup.faults.slack_force_n,
-            mockup.faults.slack_time_s) == (41.0, 5.0, 120.0, 3.0)
+            mockup.faults.slack_time_s) == (41.0, 4.3, 200.0, 3.0)
     for r in (rig, mockup):
         assert r.faults.slack_force_n <= r.tension.min_n
 
 
 @pytest.mark.parametrize("key,value,fragments", [
-    # over-current at or below the largest target current (2 + 3000 / 77 = 40.96 A)
-    ("overcurrent_a", 40.9, ("faults.overcurrent_a (40.9) must exceed the largest target current", "40.96 A")),
+    # over-current at or below the largest target current (2 + 2300 / 77 = 31.87 A)
+    ("overcurrent_a", 31.8, ("faults.overcurrent_a (31.8) must exceed the largest target current", "31.87 A")),
     ("overcurrent_a", 201.0, ("faults.overcurrent_a (201.0) must be within 0..200", "OVERCURRENT_A")),
     ("overcurrent_a", 0.0, ("faults.overcurrent_a", "must be > 0")),
     # slack current at the stall current (2 A): a free drum draws more, the check never trips
     ("slack_current_a", 2.0, ("faults.slack_current_a (2.0) must be above winch.stall_current_a (2.0)",)),
     ("slack_current_a", 45.0, ("faults.slack_current_a (45.0) must be below faults.overcurrent_a (41.0)",)),
     ("slack_current_a", "6", ("faults.slack_current_a", "must be a finite number")),
-    ("slack_force_n", 3000.5, ("faults.slack_force_n (3000.5) must not exceed tension.max_n (3000.0)",)),
+    ("slack_force_n", 2300.5, ("faults.slack_force_n (2300.5) must not exceed tension.max_n (2300.0)",)),
     ("slack_force_n", -1.0, ("faults.slack_force_n", "must be >= 0")),
     ("slack_time_s", 0.005, ("faults.slack_time_s (0.005) must be within 0.01..60", "SLACK_TIME_MS")),
     ("slack_time_s", 61.0, ("faults.slack_time_s (61.0) must be within 0.01..60",)),

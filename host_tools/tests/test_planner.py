@@ -1,16 +1,25 @@
 """Rotation as a resource, goal validation, and wrench-feasible move planning."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from host_tools.config import RigConfig
+from host_tools.config import RigConfig, TensionLimits
 from host_tools.kinematics import required_wrench, structure_matrix
 from host_tools.planner import (InfeasibleMoveError, best_rotation, goal_rotation, plan_move,
                                 rotation_candidates, solve_points)
 from host_tools.tension import distribute_tensions
 from host_tools.workspace import inner_grid, raised_centre_anchor, tension_map
 
+
+
+@pytest.fixture
+def rig(rig: RigConfig) -> RigConfig:
+    """The full-scale rig at the report's 500-3000 N: the geometry these tests probe (bands,
+    reference coverage, refusals) is the report's; the shipped file caps at 2300 N."""
+    return dataclasses.replace(rig, tension=TensionLimits(500.0, 3000.0))
 
 def test_best_rotation_has_the_lowest_peak_tension(rig: RigConfig) -> None:
     # Invariant: the chosen rotation's peak tension is the minimum over all candidates (brute force).
@@ -37,7 +46,8 @@ def test_level_frame_feasible_only_on_a_diagonal_band(rig: RigConfig) -> None:
 
 def test_inner_grid_coverage_matches_the_independent_reference(rig: RigConfig) -> None:
     # Invariant: the design brief's independent measurement (39 % at rotation 0, 76 % with the
-    # rotation free, 500-3000 N) is reproduced within a few points on the inner grid.
+    # rotation free, 500-3000 N: the report's limits, above the shipped file's 2300 N) is
+    # reproduced within a few points on the inner grid.
     m = tension_map(rig, *inner_grid(rig))
     assert m.coverage_rot0 == pytest.approx(0.39, abs=0.02)
     assert m.coverage_free == pytest.approx(0.76, abs=0.04)
