@@ -250,8 +250,12 @@ static void can_pump()
         const uint8_t *wire;
         size_t len;
         link_reason_t r = link_can_rx_push(&g_can_rx, (uint16_t)m.identifier, m.data, m.data_length_code, &wire, &len);
-        if (r == LINK_OK) mc_link_feed(&g_can, wire, len);
-        else if (r != LINK_PENDING) g_can_rx_errors++;
+        if (r == LINK_OK) {
+            mc_link_feed(&g_can, wire, len);
+        } else if (r != LINK_PENDING) {
+            g_can_rx_errors++;
+            mc_link_reject(&g_can, r);  // the host learns why its transfer went nowhere
+        }
     }
     twai_status_info_t st;
     if (twai_get_status_info(&st) != ESP_OK) return;

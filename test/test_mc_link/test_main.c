@@ -256,6 +256,24 @@ static void test_corrupt_frame_answered_and_resynced(void)
     TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(1));
 }
 
+/* Invariant: input that never became a frame (a CAN transfer with a lost segment) is answered with
+ * an untrusted-header ACK naming the reason and counted; LINK_OK and LINK_PENDING send nothing and
+ * nothing reaches the core. Guards: a CAN host waiting out its timeout with no reason given. */
+static void test_reject_names_the_reason(void)
+{
+    mc_link_reject(&ml, LINK_PENDING);
+    mc_link_reject(&ml, LINK_OK);
+    TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
+    mc_link_reject(&ml, LINK_ERR_BAD_SEGMENT);
+    link_ack_t a = last_ack();
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_BAD_SEGMENT, a.reason);
+    TEST_ASSERT_EQUAL_UINT8(0u, a.acked_type);
+    TEST_ASSERT_EQUAL_UINT32(0u, a.acked_seq);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.frames_rejected);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.rejects[LINK_ERR_BAD_SEGMENT]);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, core.state);
+}
+
 /* Invariant: CONFIG_GET reads the value in force; CONFIG_SET of a valid value answers with it and the
  * core uses it from the next tick; a value outside the link's range is refused and changes nothing. */
 static void test_config_get_set(void)
@@ -512,6 +530,7 @@ int main(void)
     RUN_TEST(test_submit_reason_table);
     RUN_TEST(test_core_refusals_named_over_the_link);
     RUN_TEST(test_corrupt_frame_answered_and_resynced);
+    RUN_TEST(test_reject_names_the_reason);
     RUN_TEST(test_config_get_set);
     RUN_TEST(test_config_refused_by_core);
     RUN_TEST(test_two_config_sets_between_ticks_both_apply);

@@ -219,6 +219,12 @@ void mc_link_feed(mc_link_t *ml, const uint8_t *bytes, size_t len)
     }
 }
 
+void mc_link_reject(mc_link_t *ml, link_reason_t reason)
+{
+    if (ml == NULL || ml->core == NULL || reason == LINK_OK || reason == LINK_PENDING) return;
+    send_ack(ml, 0u, 0u, 0u, reason);
+}
+
 bool mc_link_send_telemetry(mc_link_t *ml, uint64_t timestamp_us)
 {
     mc_telemetry_t t;

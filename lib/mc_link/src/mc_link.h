@@ -75,6 +75,13 @@ link_reason_t mc_link_init(mc_link_t *ml, mc_core_t *core, const uint8_t *key, s
  * Bounded work per byte (one frame's validation on a delimiter). */
 void mc_link_feed(mc_link_t *ml, const uint8_t *bytes, size_t len);
 
+/* Answers input that never became a frame (e.g. a CAN transfer whose segments
+ * were lost or reordered, LINK_ERR_BAD_SEGMENT / LINK_ERR_TOO_LONG from
+ * link_can_rx_push): an ACK with acked_type 0 and seq 0 naming the reason, and
+ * counted as a rejection, like a frame whose header cannot be trusted. So the
+ * host learns why instead of timing out. LINK_OK and LINK_PENDING send nothing. */
+void mc_link_reject(mc_link_t *ml, link_reason_t reason);
+
 /* Sends one TELEMETRY frame from the core's latest snapshot, stamped
  * timestamp_us (the device time of that tick, us). Returns false if no
  * consistent snapshot could be taken (nothing sent). */
