@@ -351,6 +351,15 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                 }
                 if (mc->drive_ticks[m] < MC_FRESH_TICKS && ++mc->drive_ticks[m] == MC_FRESH_TICKS)
                     pi_ctrl_hold_integral_f32(&mc->pi[m], false);
+                /* A wire drawing less than the slack threshold under a target above it is not
+                 * pulling anything: reel it in at the ceiling now rather than after the
+                 * integral's ramp (~10 ticks at ki 50), or a take-up pause ends before the
+                 * drum is up to speed and the slack a pay-out left is never taken up. When
+                 * it comes taut the current rises past the threshold and the loop unwinds
+                 * from the ceiling, as after a ramp. */
+                if (mc->drive_ticks[m] >= MC_FRESH_TICKS && meas < c->slack_current_a &&
+                    t.current_a > c->slack_current_a && point[m] >= c->slack_force_n)
+                    pi_ctrl_restart_f32(&mc->pi[m], cap, e);
                 duty = motor_model_duty(&mc->model, pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas));
                 dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
                 /* The unfiltered current, as the loop: the 1 s average still holds the
