@@ -202,6 +202,8 @@ typedef struct {
     uint16_t slack_count[MC_NUM_MOTORS];
     uint8_t mode[MC_NUM_MOTORS];          /* motor_mode_t of the last tick */
     uint16_t drive_ticks[MC_NUM_MOTORS];  /* ticks since tension mode (re)started, up to MC_FRESH_TICKS */
+    uint8_t reeling[MC_NUM_MOTORS];       /* last tick: tension loop driving well above the model (drum turning) */
+    uint8_t reverse_wait[MC_NUM_MOTORS];  /* no-drive ticks left before a pay-out after reeling */
     /* main-context state */
     uint32_t last_batch_id;
     bool have_batch_id;
