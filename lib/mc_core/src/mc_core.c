@@ -257,10 +257,10 @@ static float reel_ceiling_a(const mc_core_t *mc, float target_a)
 /* Slack-wire duty test: duty >= min(slack_duty_ratio x the model's duty for
  * the target current, the loop's ceiling duty_max or reel_ceiling_a). Evaluated
  * last: it is the dear one. */
-static bool slack_duty_reached(const mc_core_t *mc, uint8_t duty, float target_a)
+static bool slack_duty_reached(const mc_core_t *mc, uint8_t duty, float target_a, float ceiling_a)
 {
     float limit = mc->cfg.slack_duty_ratio * (float)motor_model_duty(&mc->model, target_a);
-    float ceiling = (float)motor_model_duty(&mc->model, reel_ceiling_a(mc, target_a));
+    float ceiling = (float)motor_model_duty(&mc->model, ceiling_a);
     if (limit > ceiling) limit = ceiling;
     return (float)duty >= limit;
 }
@@ -381,7 +381,7 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                  * pay-out before it, which reads as a winch drawing nothing. */
                 if (persist(&mc->slack_count[m],
                             meas < c->slack_current_a && mc->drive_ticks[m] >= MC_FRESH_TICKS &&
-                                point[m] >= c->slack_force_n && slack_duty_reached(mc, duty, t.current_a),
+                                point[m] >= c->slack_force_n && slack_duty_reached(mc, duty, t.current_a, cap),
                             c->slack_ticks))
                     mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);
             } else {

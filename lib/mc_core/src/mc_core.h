@@ -51,10 +51,13 @@
  * overcurrent_a leaves room; mc_core.c reel_ceiling_a): a slack wire is
  * reeled in at a bounded speed, so the stall current when it comes taut stays
  * below the over-current threshold at low targets, below target + 15 A at
- * high ones. Pay-out
+ * high ones; a wire drawing less than slack_current_a under a target above it
+ * is driven at that ceiling at once. Pay-out
  * is open-loop voltage drive at the model's duty for |F| (speed ~ |F|,
  * nearly independent of the load; a current loop would let the unresisted
- * winch run away) and never steps the PI.
+ * winch run away) and never steps the PI; after reeling in fast it waits
+ * MC_REVERSAL_TICKS without drive (the turning drum's back-EMF would add to
+ * the reverse drive).
  * Units: N, A, V, duty steps 0..254, ticks of 10 ms (uint32, wrap-safe).
  * No heap; every buffer is fixed; mc_core_t is about 10 kB.
  */
