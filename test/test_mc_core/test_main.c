@@ -460,31 +460,19 @@ static void test_reel_in_headroom_between_its_bounds(void)
 
 /* A slack wire at 500 N (the drum spins free). Invariant: once the first
  * readings after the mode change are in (MC_FRESH_TICKS), the loop drives at
- * its ceiling at once, not after the integral's ramp; and a pay-out right after
- * reeling in that fast starts with MC_REVERSAL_TICKS (3) ticks of no drive, then
- * drives at its model duty. Guards: a take-up pause ending before the drum is
- * up to speed (slack never taken up), and reversing a drum that still turns
- * forwards (its back-EMF adds to the supply: 35 A, near over-current). */
-static void test_slack_wire_reeled_at_once_and_reversal_waits(void)
+ * its ceiling at once, not after the integral's ramp; a taut wire at the same
+ * target is not boosted (its duty stays the model's). Guards: a take-up pause
+ * ending before the drum is up to speed, so the slack a pay-out left is never
+ * taken up (full-scale seed 3 on the virtual rig: 45 cm, a broken-wire fault). */
+static void test_slack_wire_reeled_at_once(void)
 {
-    int j;
     start(NULL);
     fill(500.0f);
-    for (j = 40; j < 100; j++) batch[j][0] = -1000.0f;
     plant.broken[0] = true;
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
     ticks(4);
     TEST_ASSERT_EQUAL_UINT8(126, out.duty[0]);   /* 0.8 x 41 A / 0.2606 */
-    ticks(36);                                   /* to point 39, still reeling */
-    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
-    for (j = 0; j < 3; j++) {
-        tick();
-        TEST_ASSERT_EQUAL_UINT8(0, out.duty[0]);
-        TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[0]);
-    }
-    tick();
-    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[0]);
-    TEST_ASSERT_EQUAL_UINT8(58, out.duty[0]);    /* (2 + 1000 / 77) A / 0.2606 = 57.5 */
+    TEST_ASSERT_TRUE(out.duty[1] <= 34u);        /* taut: (2 + 500 / 77) A / 0.2606 = 32.6, plus kp * e */
 }
 
 /* Guards: a one-point pay-out point between tension points not driving at
@@ -947,7 +935,7 @@ int main(void)
     RUN_TEST(test_reel_in_back_emf_and_stop);
     RUN_TEST(test_reel_in_headroom_bounds_slack_take_up);
     RUN_TEST(test_reel_in_headroom_between_its_bounds);
-    RUN_TEST(test_slack_wire_reeled_at_once_and_reversal_waits);
+    RUN_TEST(test_slack_wire_reeled_at_once);
     RUN_TEST(test_payout_pulse_drives_at_once);
     RUN_TEST(test_payout_is_open_loop_duty);
     RUN_TEST(test_underrun_holds_then_safe_hold_then_resumes);

@@ -23,12 +23,6 @@
 #define MC_REEL_HEADROOM_A 15.0f
 #define MC_REEL_HEADROOM_MAX_A 30.0f
 #define MC_REEL_CEILING_SHARE 0.8f
-/* No-drive ticks between reeling in fast and paying out: driven backwards while
- * still turning forwards, the drum's back-EMF adds to the supply (35 A measured
- * on the virtual rig right after such a reversal; over-current is 41 A for 3
- * ticks). "Fast": the loop drove more than half of MC_REEL_HEADROOM_A above the
- * model, which a stalled (taut, locked) winch never needs. */
-#define MC_REVERSAL_TICKS 3u
 
 mc_config_t mc_config_default(void)
 {
@@ -334,14 +328,8 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
             if (t.mode == MOTOR_MODE_PAYOUT) {
                 /* Open-loop voltage drive: a speed set by |F|, not a torque (a torque-driven
                  * winch whose load does not resist runs away to no-load speed). */
-                if (mc->reeling[m]) mc->reverse_wait[m] = MC_REVERSAL_TICKS;
-                mc->reeling[m] = 0u;
-                if (mc->reverse_wait[m] > 0u) {
-                    mc->reverse_wait[m]--;         /* duty 0: the drum runs down first */
-                } else {
-                    duty = motor_model_duty(&mc->model, t.current_a);
-                    dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
-                }
+                duty = motor_model_duty(&mc->model, t.current_a);
+                dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
                 mc->slack_count[m] = 0u;
             } else if (t.mode == MOTOR_MODE_TENSION) {
                 /* The loop runs on this tick's unfiltered current: the armature settles
@@ -372,10 +360,7 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                 if (mc->drive_ticks[m] >= MC_FRESH_TICKS && meas < c->slack_current_a &&
                     t.current_a > c->slack_current_a && point[m] >= c->slack_force_n)
                     pi_ctrl_restart_f32(&mc->pi[m], cap, e);
-                float u = pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas);
-                mc->reeling[m] = u > t.current_a + 0.5f * MC_REEL_HEADROOM_A;
-                mc->reverse_wait[m] = 0u;
-                duty = motor_model_duty(&mc->model, u);
+                duty = motor_model_duty(&mc->model, pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas));
                 dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
                 /* The unfiltered current, as the loop: the 1 s average still holds the
                  * pay-out before it, which reads as a winch drawing nothing. */
@@ -386,12 +371,9 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                     mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);
             } else {
                 mc->slack_count[m] = 0u;
-                mc->reeling[m] = 0u;               /* no drive: the drum runs down */
             }
             mc->mode[m] = (uint8_t)t.mode;
             target_i[m] = (float)t.dir * t.current_a;
-        } else {
-            mc->reeling[m] = 0u;
         }
         out->duty[m] = duty;
         out->direction[m] = dir;

@@ -55,9 +55,7 @@
  * is driven at that ceiling at once. Pay-out
  * is open-loop voltage drive at the model's duty for |F| (speed ~ |F|,
  * nearly independent of the load; a current loop would let the unresisted
- * winch run away) and never steps the PI; after reeling in fast it waits
- * MC_REVERSAL_TICKS without drive (the turning drum's back-EMF would add to
- * the reverse drive).
+ * winch run away) and never steps the PI.
  * Units: N, A, V, duty steps 0..254, ticks of 10 ms (uint32, wrap-safe).
  * No heap; every buffer is fixed; mc_core_t is about 10 kB.
  */
@@ -205,8 +203,6 @@ typedef struct {
     uint16_t slack_count[MC_NUM_MOTORS];
     uint8_t mode[MC_NUM_MOTORS];          /* motor_mode_t of the last tick */
     uint16_t drive_ticks[MC_NUM_MOTORS];  /* ticks since tension mode (re)started, up to MC_FRESH_TICKS */
-    uint8_t reeling[MC_NUM_MOTORS];       /* last tick: tension loop driving well above the model (drum turning) */
-    uint8_t reverse_wait[MC_NUM_MOTORS];  /* no-drive ticks left before a pay-out after reeling */
     /* main-context state */
     uint32_t last_batch_id;
     bool have_batch_id;
