@@ -30,11 +30,11 @@ from hil.link import (Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Enc
                       LinkError, MsgType, Param, Ping, Pong, Reason, SafeHold, Telemetry, is_command,
                       open_transport)
 from hil.plant import PlantState
+from hil.sim_process import TICK_US
 from hil.virtual_rig import DEFAULT_RIG, VirtualRig
 
 KEY_ENV = "WALLBOT_LINK_KEY"          # hex link key for a bench (never committed; docs/bench.md)
 TELEMETRY_KEEP = 200_000              # ticks of telemetry kept (~33 min at 100 Hz)
-TICK_S = 0.01                         # the controller's tick period, s
 
 
 class RigError(RuntimeError):
@@ -213,7 +213,7 @@ class Rig:
             box.imu_log.append((now, msg))
             if box.telemetry:           # the controller's tick at arrival, for sample_tick
                 t_now, t = box.telemetry[-1]
-                seen = t.tick + (now - t_now) / TICK_S - msg.timestamp_us / 10_000.0
+                seen = t.tick + (now - t_now) * 1e6 / TICK_US - msg.timestamp_us / TICK_US
                 box.imu_clock_offset[msg.node_id] = min(box.imu_clock_offset.get(msg.node_id, seen), seen)
         elif isinstance(msg, Ack):
             box.acks[msg.acked_seq] = (now, msg)
@@ -413,7 +413,7 @@ class Rig:
         # after that tick's telemetry), so what the host reads does not depend on pty scheduling.
         imu_due = -1
         if self._reader is None and self._imu_every and self._inbox.imu:
-            imu_due = (tick - 1 - (tick - 1) % self._imu_every) * 10_000   # lock-step: 10 ms per tick
+            imu_due = (tick - 1 - (tick - 1) % self._imu_every) * TICK_US   # lock-step: one clock
 
         def got() -> Telemetry | None:
             tl = self._inbox.telemetry
@@ -449,7 +449,7 @@ class Rig:
         after the telemetry of its tick, so the offset comes out exact."""
         with self._cv:
             off = self._inbox.imu_clock_offset.get(sample.node_id)
-        return None if off is None else sample.timestamp_us / 10_000.0 + off
+        return None if off is None else sample.timestamp_us / TICK_US + off
 
     def imu_since(self, timestamp_us: int) -> list[ImuSample]:
         with self._cv:

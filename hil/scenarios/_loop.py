@@ -94,21 +94,19 @@ class PoseSource:
             self.rig.wait_ticks(2)
         raise RigError(f"fewer than {n} IMU rounds arrived")
 
-    def fix(self, initial: np.ndarray | None = None) -> PoseFix:
-        return self.fix_from(self.rig.imu_latest(), initial)
-
-    def fix_from(self, samples: dict[int, ImuSample], initial: np.ndarray | None = None) -> PoseFix:
+    def fix(self, samples: dict[int, ImuSample], initial: np.ndarray | None = None) -> PoseFix:
         angles, rotation = self.raw_angles(samples)
         angles = angles - self.cal.wire_offset_rad
         rotation = rotation - self.cal.rotation_offset_rad
         return least_squares_pose(self.cfg, angles, rotation, initial=initial)
 
-    def measured_tick(self, samples: dict[int, ImuSample]) -> int | None:
+    def measured_tick(self, samples: dict[int, ImuSample]) -> int:
         """The controller tick the samples describe: when they were taken (Rig.sample_tick) less
-        the group delay of the nodes' moving average, (window - 1) / 2 samples at 100 Hz."""
+        the group delay of the nodes' moving average, (window - 1) / 2 samples at 100 Hz; the
+        next tick while a node's clock is not mapped yet."""
         ticks = [self.rig.sample_tick(s) for s in samples.values()]
         if not ticks or any(t is None for t in ticks):
-            return None
+            return self.rig.next_tick()
         delay = (self.cfg.imu.filter_window - 1) / 2.0
         return int(round(float(np.mean(ticks)) - delay))  # type: ignore[arg-type]
 
@@ -142,9 +140,7 @@ class ClosedLoop:
         else:
             self.pose.collect(2)
         samples = self.rig.imu_latest()
-        tick = self.pose.measured_tick(samples)
-        self.kf = PoseKalmanFilter(self.cfg, self.pose.fix_from(samples),
-                                   self.rig.next_tick() if tick is None else tick)
+        self.kf = PoseKalmanFilter(self.cfg, self.pose.fix(samples), self.pose.measured_tick(samples))
         return self.kf.estimate
 
     def estimate(self) -> PoseEstimate:
@@ -156,12 +152,10 @@ class ClosedLoop:
         assert self.kf is not None, "call start() first"
         samples = self.rig.imu_latest()
         tick = self.pose.measured_tick(samples)
-        if tick is None:                          # no clock mapping yet: as of now
-            tick = self.rig.next_tick()
         if tick > self.kf.tick:
             self.kf.predict(tick)
             try:
-                self.kf.update(self.pose.fix_from(samples, initial=self.kf.x[:3]))
+                self.kf.update(self.pose.fix(samples, initial=self.kf.x[:3]))
             except DegenerateGeometryError:
                 pass                               # keep predicting; the caller sees the covariance grow
         return self.kf.estimate

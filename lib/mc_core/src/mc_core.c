@@ -53,8 +53,8 @@ mc_config_t mc_config_default(void)
     c.overcurrent_ticks = 3u;
     c.stuck_ticks = 20u;
     c.slack_force_n = 400.0f;
-    /* Above what a free-running drum draws (its friction, 2.5 x stall = 5 A) and below the 500 N
-     * minimum's 8.49 A: the midpoint (full_scale.toml [faults]). At the stall current it never tripped. */
+    /* Above what a free-running drum draws (~3.4 A on the virtual rig, at most ~2.5 x stall) and
+     * below the 500 N minimum's 8.49 A (full_scale.toml [faults]). At the stall current it never tripped. */
     c.slack_current_a = 6.75f;
     c.slack_duty_ratio = 2.0f;
     c.slack_ticks = 300u; /* 3 s: longer than reeling in the few cm of slack a move may leave */
@@ -357,17 +357,15 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                  * drum is up to speed and the slack a pay-out left is never taken up. When
                  * it comes taut the current rises past the threshold and the loop unwinds
                  * from the ceiling, as after a ramp. */
-                if (mc->drive_ticks[m] >= MC_FRESH_TICKS && meas < c->slack_current_a &&
-                    t.current_a > c->slack_current_a && point[m] >= c->slack_force_n)
-                    pi_ctrl_restart_f32(&mc->pi[m], cap, e);
-                duty = motor_model_duty(&mc->model, pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas));
-                dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
                 /* The unfiltered current, as the loop: the 1 s average still holds the
                  * pay-out before it, which reads as a winch drawing nothing. */
+                bool pulls_nothing = mc->drive_ticks[m] >= MC_FRESH_TICKS && meas < c->slack_current_a &&
+                                     point[m] >= c->slack_force_n;
+                if (pulls_nothing && t.current_a > c->slack_current_a) pi_ctrl_restart_f32(&mc->pi[m], cap, e);
+                duty = motor_model_duty(&mc->model, pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas));
+                dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
                 if (persist(&mc->slack_count[m],
-                            meas < c->slack_current_a && mc->drive_ticks[m] >= MC_FRESH_TICKS &&
-                                point[m] >= c->slack_force_n && slack_duty_reached(mc, duty, t.current_a, cap),
-                            c->slack_ticks))
+                            pulls_nothing && slack_duty_reached(mc, duty, t.current_a, cap), c->slack_ticks))
                     mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);
             } else {
                 mc->slack_count[m] = 0u;
