@@ -8,11 +8,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hil.link.codec import Auth, Decoder, Encoder
+from hil.link.codec import BATCH_MAX_POINTS, MAX_ENCODED, MOTORS, Auth, Decoder, Encoder, ForceBatch
 from hil.link_bench import build_link_tool
 from hil.tests.test_link_codec import messages
 
@@ -72,3 +73,15 @@ def test_c_and_python_agree_on_every_frame(c_decoder: Path, cases: list[bytes], 
     assert len(c_lines) == len(cases)
     for data, c_line in zip(cases, c_lines):
         assert c_line == _python(data, unauth), data.hex()
+
+
+def test_c_decoder_reads_a_stream_of_any_length_as_one_case(c_decoder: Path):
+    # Invariant: one input line is one case however long it is. The C side once read lines
+    # into a 4-frame buffer and split a duplicated 3-frame stream into two outputs.
+    full = ForceBatch(1, 0, np.full((BATCH_MAX_POINTS, MOTORS), 100.0, dtype=np.float32))
+    stream = b"".join(Encoder(AUTH, seq).encode(full) for seq in range(8)) + bytes(300)
+    assert len(stream) > 4 * MAX_ENCODED
+    proc = subprocess.run([str(c_decoder), AUTH.key.hex(), str(AUTH.session), repr(MAX_FORCE_N), "0"],
+                          input=stream.hex() + "\n" + "\n", capture_output=True, text=True, check=True)
+    assert proc.stdout.splitlines() == [_python(stream, False), "-"]
+    assert _python(stream, False) == ",".join(["OK"] * 8)

@@ -12,7 +12,6 @@
 
 #include "link.h"
 
-static char line[4 * LINK_MAX_ENCODED * 2 + 16];
 static link_decoder_t dec;
 static link_frame_t frame;
 static link_message_t msg;
@@ -38,16 +37,23 @@ int main(int argc, char **argv)
     if (link_auth_init(&auth, key, key_len, (uint32_t)strtoul(argv[2], NULL, 10)) != LINK_OK) return 2;
     float max_force_n = strtof(argv[3], NULL);
     link_rx_config_t cfg = {&auth, (uint8_t)atoi(argv[4])};
-    while (fgets(line, sizeof line, stdin) != NULL) {
-        int printed = 0;
+    /* Streams are read a character at a time (no line buffer) so a line of any
+     * length is one case: a fixed buffer split long lines into two outputs. */
+    int c;
+    do {
+        int printed = 0, high = -1;
         link_decoder_init(&dec, &cfg);
-        for (const char *h = line; hexval(h[0]) >= 0 && hexval(h[1]) >= 0; h += 2) {
-            link_reason_t r = link_decoder_feed(&dec, (uint8_t)(hexval(h[0]) * 16 + hexval(h[1])), &frame);
+        while ((c = getchar()) != EOF && c != '\n') {
+            int v = hexval((char)c);
+            if (v < 0) continue;
+            if (high < 0) { high = v; continue; }
+            link_reason_t r = link_decoder_feed(&dec, (uint8_t)(high * 16 + v), &frame);
+            high = -1;
             if (r == LINK_PENDING) continue;
             if (r == LINK_OK) r = link_parse_message(&frame, max_force_n, &msg);
             printf("%s%s", printed++ ? "," : "", link_reason_name(r));
         }
-        printf("%s\n", printed ? "" : "-");
-    }
+        if (c == '\n') printf("%s\n", printed ? "" : "-");
+    } while (c != EOF);
     return 0;
 }
