@@ -56,15 +56,19 @@ def test_setpoints_follow_the_convention(rig: RigConfig) -> None:
 
 
 def test_payout_effort_follows_speed_and_length_error(rig: RigConfig) -> None:
-    # Invariant: effort = breakaway + (rate + gain * capped error) * payout_n_per_m_s, capped at
-    # payout_max_n; a wire that should not get longer (speed <= PAYOUT_MIN_SPEED_M_S) gets 0
-    # (it keeps its tension); a lagging wire pays out faster, one ahead slower.
+    # Invariant: effort = breakaway + (rate * P / (P - U) + gain * capped error) *
+    # payout_n_per_m_s, capped at payout_max_n (P, U: the pay-out period and its take-up pause,
+    # so the rate holds on average); a wire that should not get longer (speed <=
+    # PAYOUT_MIN_SPEED_M_S) gets 0 (it keeps its tension); a lagging wire pays out faster, one
+    # ahead slower.
     pl = rig.planner
     at = np.zeros(1, dtype=np.int64)                   # tick 0: a pay-out phase
     rates = np.array([[0.01, -0.01, 0.0, 0.0, 0.5]])
     err = np.array([0.0, 0.0, 0.005, -0.005, 0.0])
     e = payout_efforts(rates, err, pl, at)[0]
-    assert e[0] == pytest.approx(pl.payout_breakaway_n + 0.01 * pl.payout_n_per_m_s)
+    share = (pl.payout_period_ticks - pl.payout_take_up_ticks) / pl.payout_period_ticks
+    assert share < 1.0
+    assert e[0] == pytest.approx(pl.payout_breakaway_n + 0.01 / share * pl.payout_n_per_m_s)
     assert e[1] == 0.0 and e[3] == 0.0
     assert e[2] == pytest.approx(pl.payout_breakaway_n + pl.payout_gain_per_s * 0.005 * pl.payout_n_per_m_s)
     assert e[4] == pl.payout_max_n

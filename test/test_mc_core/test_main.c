@@ -475,6 +475,106 @@ static void test_slack_wire_reeled_at_once(void)
     TEST_ASSERT_TRUE(out.duty[1] <= 34u);        /* taut: (2 + 500 / 77) A / 0.2606 = 32.6, plus kp * e */
 }
 
+/* The planner's pay-out pattern: every 50 points, 15 of tension (800 N) then 35 of pay-out
+ * (1000 N of effort). */
+static void fill_take_up_pattern(void)
+{
+    int i, m;
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = (i % 50) < 15 ? 800.0f : -1000.0f;
+}
+
+/* Invariant: a wire still reeling (slack) at the end of a tension stretch is held (no drive)
+ * through the pay-out stretch after it, while a taut wire pays out at its open-loop duty; once a tension
+ * stretch finds it taut again it pays out again. Guards: a slack lengthening wire being paid
+ * out on and on (the pose cannot show its slack, so the planner keeps asking): 42 cm of slack
+ * and a broken-wire fault on the virtual rig (full-scale, seed 2). */
+static void test_slack_wire_not_paid_out(void)
+{
+    int k;
+    start(NULL);
+    fill_take_up_pattern();
+    plant.broken[0] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(15);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
+    for (k = 15; k < 50; k++) {
+        tick();
+        TEST_ASSERT_EQUAL_UINT8(0, out.duty[0]);
+        TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[0]);
+        TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[1]);
+        TEST_ASSERT_EQUAL_UINT8(58, out.duty[1]); /* (2 + 1000 / 77) A / 0.2606 = 57.5 */
+    }
+    plant.broken[0] = false; /* the frame's motion took the slack up */
+    ticks(15);
+    tick();
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[0]);
+    TEST_ASSERT_EQUAL_UINT8(58, out.duty[0]);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+}
+
+/* Invariant: a wire found slack is held for MC_SLACK_HOLD_TICKS pay-out ticks, not longer,
+ * then pays out at its duty (the next take-up pause decides again). Guards: a hold through
+ * a whole long pay-out stretch, in which a wire that came taut again brakes the frame. */
+static void test_slack_hold_is_bounded(void)
+{
+    int i, m, k;
+    start(NULL);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 ? 800.0f : -1000.0f;
+    plant.broken[1] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(15);
+    plant.broken[1] = false;
+    fill(-1000.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(100, 100));
+    for (k = 0; k < (int)MC_SLACK_HOLD_TICKS; k++) {
+        tick();
+        TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[1]);
+        TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[0]);
+    }
+    tick();
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[1]);
+    TEST_ASSERT_EQUAL_UINT8(58, out.duty[1]);
+}
+
+/* Invariant: a taut wire that reels in only at the start of a tension stretch (a little below
+ * its target, it comes up to it and the drum stalls) is paid out after it, not held: only a
+ * wire still reeling at the stretch's end is slack. Guards: holds on a brief reel-in, which
+ * bent the frame's path by up to 0.15 m where three wires lengthen at once (virtual rig). */
+static void test_brief_reel_in_still_pays_out(void)
+{
+    start(NULL);
+    fill_take_up_pattern();
+    plant.broken[2] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(6);
+    TEST_ASSERT_TRUE(out.duty[2] >= 2u * 48u); /* reeling: twice the model's duty for 800 N */
+    plant.broken[2] = false;                   /* taut again */
+    ticks(9);
+    tick();
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[2]);
+    TEST_ASSERT_EQUAL_UINT8(58, out.duty[2]);
+}
+
+/* Invariant: a wire that breaks while the frame moves is still found: its slack count carries
+ * across the held pay-out stretches (14 + 14 counted tension ticks pass a 25-tick limit). Guards: the
+ * pay-out path resetting the count, so that a break during a move is never flagged. */
+static void test_slack_count_carries_across_held_payout(void)
+{
+    mc_config_t c = mc_config_default();
+    c.slack_ticks = 25u;
+    start(&c);
+    fill_take_up_pattern();
+    plant.broken[3] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(50);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    ticks(50);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(3), telem().fault_flags);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+}
+
 /* Guards: a one-point pay-out point between tension points not driving at
  * once at its feed-forward duty, or the tension point after it not taking
  * over at the model's duty (a cold PI would give ~0 for a tick). */
@@ -936,6 +1036,10 @@ int main(void)
     RUN_TEST(test_reel_in_headroom_bounds_slack_take_up);
     RUN_TEST(test_reel_in_headroom_between_its_bounds);
     RUN_TEST(test_slack_wire_reeled_at_once);
+    RUN_TEST(test_slack_wire_not_paid_out);
+    RUN_TEST(test_slack_hold_is_bounded);
+    RUN_TEST(test_brief_reel_in_still_pays_out);
+    RUN_TEST(test_slack_count_carries_across_held_payout);
     RUN_TEST(test_payout_pulse_drives_at_once);
     RUN_TEST(test_payout_is_open_loop_duty);
     RUN_TEST(test_underrun_holds_then_safe_hold_then_resumes);

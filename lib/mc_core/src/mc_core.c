@@ -182,6 +182,7 @@ static void stop_drive(mc_core_t *mc, uint8_t new_state, uint32_t flag)
     for (m = 0; m < MC_NUM_MOTORS; m++) {
         pi_ctrl_reset_f32(&mc->pi[m]);
         mc->mode[m] = MOTOR_MODE_HOLD;
+        mc->slack_hold_ticks[m] = 0u;
     }
     mc->hold_count = 0u;
     mc->fault_flags |= flag;
@@ -246,17 +247,6 @@ static float reel_ceiling_a(const mc_core_t *mc, float target_a)
     if (room < MC_REEL_HEADROOM_A) room = MC_REEL_HEADROOM_A;      /* compares: fminf is a call here */
     if (room > MC_REEL_HEADROOM_MAX_A) room = MC_REEL_HEADROOM_MAX_A;
     return target_a + room;
-}
-
-/* Slack-wire duty test: duty >= min(slack_duty_ratio x the model's duty for
- * the target current, the loop's ceiling duty_max or reel_ceiling_a). Evaluated
- * last: it is the dear one. */
-static bool slack_duty_reached(const mc_core_t *mc, uint8_t duty, float target_a, float ceiling_a)
-{
-    float limit = mc->cfg.slack_duty_ratio * (float)motor_model_duty(&mc->model, target_a);
-    float ceiling = (float)motor_model_duty(&mc->model, ceiling_a);
-    if (limit > ceiling) limit = ceiling;
-    return (float)duty >= limit;
 }
 
 void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outputs_t *out)
@@ -327,10 +317,18 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
             motor_target_t t = motor_model_target(&mc->model, point[m]);
             if (t.mode == MOTOR_MODE_PAYOUT) {
                 /* Open-loop voltage drive: a speed set by |F|, not a torque (a torque-driven
-                 * winch whose load does not resist runs away to no-load speed). */
-                duty = motor_model_duty(&mc->model, t.current_a);
-                dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
-                mc->slack_count[m] = 0u;
+                 * winch whose load does not resist runs away to no-load speed). A wire the
+                 * tension stretch before found slack is held instead: the frame's motion takes
+                 * its slack up, and paying it out more would only add to it (the pose cannot
+                 * show a slack wire, so the planner's length feedback keeps asking). Its slack
+                 * count stands still: holding is no evidence either way. */
+                if (mc->slack_hold_ticks[m] != 0u) {
+                    mc->slack_hold_ticks[m]--;
+                } else {
+                    duty = motor_model_duty(&mc->model, t.current_a);
+                    dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
+                    mc->slack_count[m] = 0u;
+                }
             } else if (t.mode == MOTOR_MODE_TENSION) {
                 /* The loop runs on this tick's unfiltered current: the armature settles
                  * within a tick, and the back-EMF of a reeling drum changes within a few;
@@ -348,6 +346,7 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                     pi_ctrl_hold_integral_f32(&mc->pi[m], true);
                     pi_ctrl_restart_f32(&mc->pi[m], t.current_a, e);
                     mc->drive_ticks[m] = 0u;
+                    mc->slack_hold_ticks[m] = 0u;
                 }
                 if (mc->drive_ticks[m] < MC_FRESH_TICKS && ++mc->drive_ticks[m] == MC_FRESH_TICKS)
                     pi_ctrl_hold_integral_f32(&mc->pi[m], false);
@@ -359,14 +358,23 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                  * from the ceiling, as after a ramp. */
                 /* The unfiltered current, as the loop: the 1 s average still holds the
                  * pay-out before it, which reads as a winch drawing nothing. */
-                bool pulls_nothing = mc->drive_ticks[m] >= MC_FRESH_TICKS && meas < c->slack_current_a &&
-                                     point[m] >= c->slack_force_n;
+                bool settled = mc->drive_ticks[m] >= MC_FRESH_TICKS;
+                bool pulls_nothing = settled && meas < c->slack_current_a && point[m] >= c->slack_force_n;
                 if (pulls_nothing && t.current_a > c->slack_current_a) pi_ctrl_restart_f32(&mc->pi[m], cap, e);
-                duty = motor_model_duty(&mc->model, pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas));
+                float drive_a = pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas);
+                duty = motor_model_duty(&mc->model, drive_a);
                 dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
-                if (persist(&mc->slack_count[m],
-                            pulls_nothing && slack_duty_reached(mc, duty, t.current_a, cap), c->slack_ticks))
-                    mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);
+                /* The fresh ticks show the drive before: no evidence, the count stands still.
+                 * Driving at slack_duty_ratio x the target's current (or at the ceiling, if
+                 * lower) means the drum is reeling in at speed against its back-EMF: the wire
+                 * is not holding the frame. Compared in amperes, as the duty is linear in them. */
+                if (settled) {
+                    float reel_a = c->slack_duty_ratio * t.current_a;
+                    bool reeling = drive_a >= (reel_a < cap ? reel_a : cap);
+                    mc->slack_hold_ticks[m] = reeling ? MC_SLACK_HOLD_TICKS : 0u;
+                    if (persist(&mc->slack_count[m], pulls_nothing && reeling, c->slack_ticks))
+                        mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);
+                }
             } else {
                 mc->slack_count[m] = 0u;
             }

@@ -35,10 +35,12 @@
  *     direction (beyond its range), for overcurrent_ticks ticks in a row;
  *   stuck sensor: raw at a rail that over-current does not explain (no
  *     drive, or the opposite rail) for stuck_ticks ticks in a row;
- *   slack or broken wire (tension mode): at least slack_force_n commanded, duty
- *     at least min(slack_duty_ratio x the model's duty for the target, the
- *     loop's ceiling), yet the unfiltered current below slack_current_a, for
- *     slack_ticks ticks in a row (a free-spinning winch draws no current).
+ *   slack or broken wire (tension mode): at least slack_force_n commanded, the
+ *     loop reeling (driving at least min(slack_duty_ratio x the target's
+ *     current, the loop's ceiling)), yet the unfiltered current below
+ *     slack_current_a, for slack_ticks counted ticks (a free-spinning winch
+ *     draws no current); the fresh ticks of a tension stretch and a held
+ *     pay-out neither count nor reset.
  * PI per motor, tension mode only: e = target current - unfiltered current
  * (A), output a current command in [0, duty_max * k_pwm] A; ki 50 /s closes
  * half the error per tick: the armature settles within a tick, and a loop on
@@ -55,7 +57,9 @@
  * is driven at that ceiling at once. Pay-out
  * is open-loop voltage drive at the model's duty for |F| (speed ~ |F|,
  * nearly independent of the load; a current loop would let the unresisted
- * winch run away) and never steps the PI.
+ * winch run away) and never steps the PI; a wire whose loop was still
+ * reeling at the end of the tension stretch before is held instead (slack:
+ * the frame's motion takes it up, more pay-out would only add to it).
  * Units: N, A, V, duty steps 0..254, ticks of 10 ms (uint32, wrap-safe).
  * No heap; every buffer is fixed; mc_core_t is about 10 kB.
  */
@@ -81,6 +85,11 @@ extern "C" {
 #define MC_BATCH_POINTS 100u
 #define MC_TICK_S       0.01f   /* control period, s */
 #define MC_NO_INDEX     0xFFFFu /* telemetry batch_index when no batch is active */
+/* Pay-out ticks a wire found slack is held for, at most, before it pays out again: the
+ * frame's motion takes up a few cm meanwhile; held longer, a wire that came taut brakes
+ * the frame off its path (0.15 m measured holding whole 1.5 s stretches; 41 mm at 50,
+ * 32 mm at 100 ticks, full-scale seed 3, docs/lib-mc_core.md). */
+#define MC_SLACK_HOLD_TICKS 100u
 
 typedef enum {
     MC_STATE_IDLE = 0,
@@ -203,6 +212,8 @@ typedef struct {
     uint16_t slack_count[MC_NUM_MOTORS];
     uint8_t mode[MC_NUM_MOTORS];          /* motor_mode_t of the last tick */
     uint16_t drive_ticks[MC_NUM_MOTORS];  /* ticks since tension mode (re)started, up to MC_FRESH_TICKS */
+    uint8_t slack_hold_ticks[MC_NUM_MOTORS];    /* pay-out ticks still to hold: MC_SLACK_HOLD_TICKS when the
+                                             loop was reeling at the last settled tick of tension */
     /* main-context state */
     uint32_t last_batch_id;
     bool have_batch_id;
