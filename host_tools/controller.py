@@ -56,20 +56,21 @@ def payout_efforts(rates: F64, error: F64, planner: PlannerConfig, ticks: NDArra
     rates: (n, 5) planned lengthening rates (m/s) of the batch points; error: (5,) reference
     length minus length at the estimate (m); ticks: (n,) controller ticks of the points. The
     wanted wire speed is the rate, scaled up for the take-up pause below, plus
-    `payout_gain_per_s` times the error (capped at `payout_max_error_m`); where it is positive the firmware drives backwards at a speed ~ |F|
-    (docs/force-setpoints.md), so the effort is `payout_breakaway_n` plus speed times
+    `payout_gain_per_s` times the error (capped at `payout_max_error_m`); where it is positive
+    the firmware drives backwards at a speed ~ |F| (docs/force-setpoints.md), so the effort is
+    `payout_breakaway_n` plus speed times
     `payout_n_per_m_s`, at most `payout_max_n`. Elsewhere the wire keeps its tension (locked,
     or reeling in). The last `payout_take_up_ticks` of every `payout_period_ticks` carry
     tension on every wire: a wire paid out faster than the frame moves went slack, which the
     pose cannot show; its tension reels the slack in while a taut wire just locks, and the
-    firmware holds a wire still reeling at the pause's end through the next pay-out
+    firmware holds a wire still reeling at the pause's end for up to 1 s of the next pay-out
     (docs/lib-mc_core.md).
     """
     err = np.clip(error, -planner.payout_max_error_m, planner.payout_max_error_m)
     # Paid out only outside the take-up pause, a wire must run faster while it is, to keep
     # its planned rate on average: period / (period - take-up) times the rate.
-    duty = planner.payout_period_ticks / (planner.payout_period_ticks - planner.payout_take_up_ticks)
-    speed = rates * duty + planner.payout_gain_per_s * err[None, :]
+    pause_factor = planner.payout_period_ticks / (planner.payout_period_ticks - planner.payout_take_up_ticks)
+    speed = rates * pause_factor + planner.payout_gain_per_s * err[None, :]
     effort = planner.payout_breakaway_n + speed * planner.payout_n_per_m_s
     phase = np.asarray(ticks) % planner.payout_period_ticks
     paying = (speed > PAYOUT_MIN_SPEED_M_S) & (phase < planner.payout_period_ticks

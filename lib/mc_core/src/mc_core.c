@@ -318,10 +318,11 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
             if (t.mode == MOTOR_MODE_PAYOUT) {
                 /* Open-loop voltage drive: a speed set by |F|, not a torque (a torque-driven
                  * winch whose load does not resist runs away to no-load speed). A wire the
-                 * tension stretch before found slack is held instead: the frame's motion takes
-                 * its slack up, and paying it out more would only add to it (the pose cannot
-                 * show a slack wire, so the planner's length feedback keeps asking). Its slack
-                 * count stands still: holding is no evidence either way. */
+                 * tension stretch before found slack is held instead, for up to
+                 * MC_SLACK_HOLD_TICKS: the frame's motion takes its slack up, and paying it out
+                 * more would only add to it (the pose cannot show a slack wire, so the
+                 * planner's length feedback keeps asking). Its slack count stands still:
+                 * holding is no evidence either way. */
                 if (mc->slack_hold_ticks[m] != 0u) {
                     mc->slack_hold_ticks[m]--;
                 } else {
@@ -355,9 +356,9 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
                  * integral's ramp (~10 ticks at ki 50), or a take-up pause ends before the
                  * drum is up to speed and the slack a pay-out left is never taken up. When
                  * it comes taut the current rises past the threshold and the loop unwinds
-                 * from the ceiling, as after a ramp. */
-                /* The unfiltered current, as the loop: the 1 s average still holds the
-                 * pay-out before it, which reads as a winch drawing nothing. */
+                 * from the ceiling, as after a ramp. Judged on the unfiltered current, as the
+                 * loop: the 1 s average still holds the pay-out before it, which reads as a
+                 * winch drawing nothing. */
                 bool settled = mc->drive_ticks[m] >= MC_FRESH_TICKS;
                 bool pulls_nothing = settled && meas < c->slack_current_a && point[m] >= c->slack_force_n;
                 if (pulls_nothing && t.current_a > c->slack_current_a) pi_ctrl_restart_f32(&mc->pi[m], cap, e);

@@ -212,8 +212,9 @@ typedef struct {
     uint16_t slack_count[MC_NUM_MOTORS];
     uint8_t mode[MC_NUM_MOTORS];          /* motor_mode_t of the last tick */
     uint16_t drive_ticks[MC_NUM_MOTORS];  /* ticks since tension mode (re)started, up to MC_FRESH_TICKS */
-    uint8_t slack_hold_ticks[MC_NUM_MOTORS];    /* pay-out ticks still to hold: MC_SLACK_HOLD_TICKS when the
-                                             loop was reeling at the last settled tick of tension */
+    uint8_t slack_hold_ticks[MC_NUM_MOTORS]; /* pay-out ticks still to hold: MC_SLACK_HOLD_TICKS when
+                                                the loop was reeling at the last settled tick of
+                                                tension mode */
     /* main-context state */
     uint32_t last_batch_id;
     bool have_batch_id;
