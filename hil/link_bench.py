@@ -1,7 +1,7 @@
 """Benchmark producer of the link protocol (listed in tools/bench.py). Prints:
 
     link.c_batch_roundtrip_us     C encode + decode + parse of a tagged 100 x 5 batch (tools/bench_link, -O2)
-    link.py_batch_roundtrip_us    the same with hil.link.codec
+    link.py_batch_roundtrip_us    the same with host_tools.link.codec
     link.can_bus_load_pct         one such batch a second on 500 kbit/s classic CAN, from its actual
                                   segments with exact bit stuffing (worst case printed too)
 """
@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hil.link import can_map
-from hil.link.codec import Auth, Decoder, Encoder, ForceBatch, MsgType
+from host_tools.link import can_map
+from host_tools.link.codec import Auth, Decoder, Encoder, ForceBatch, MsgType
 
 TOP = Path(__file__).resolve().parent.parent
 CAN_BITRATE = 500_000

@@ -6,7 +6,7 @@
     can:INTERFACE:CHANNEL               the bench over CAN
 
 Everything after opening is the same for all of them: the real link protocol
-(hil.link) with an authenticated command stream, a reader thread collecting
+(host_tools.link) with an authenticated command stream, a reader thread collecting
 telemetry, IMU samples, acknowledgements and pongs, and timing measured from
 the firmware's own timestamps. Time is controller ticks: `wait_until_tick`
 is the one way a script lets time pass, so the same script runs in real time
@@ -26,7 +26,7 @@ from typing import Callable
 
 import numpy as np
 
-from hil.link import (Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, ImuSample,
+from host_tools.link import (Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, ImuSample,
                       LinkError, MsgType, Param, Ping, Pong, Reason, SafeHold, Telemetry, is_command,
                       open_transport)
 from hil.plant import PlantState
@@ -42,7 +42,7 @@ class RigError(RuntimeError):
 
 
 class ConfigRefused(RigError):
-    """The controller answered a config get/set with a refusal (reason: hil.link.Reason)."""
+    """The controller answered a config get/set with a refusal (reason: host_tools.link.Reason)."""
 
     def __init__(self, message: str, reason: Reason) -> None:
         super().__init__(message)

@@ -270,7 +270,7 @@ def bench_lockstep(ticks: int = 20000) -> float:
 
 def bench_realtime(seconds: float = 10.0) -> tuple[dict[str, str], list[float]]:
     """Real-time run: the sim's SIM STATS (tick lateness) and ping round trips (ms) over its pty."""
-    from hil.link import Decoder, Encoder, LinkError, MsgType, Ping, open_transport
+    from host_tools.link import Decoder, Encoder, LinkError, MsgType, Ping, open_transport
     rtts: list[float] = []
     args = ["--unauthenticated", "--stats-s", str(seconds), "--rt-priority", "10"]  # SCHED_FIFO where permitted
     with SimProcess(mode="realtime", extra_args=args) as sim:

@@ -5,17 +5,14 @@ Each returns {name: (value, unit)}; the CLI prints them as `name value unit` lin
 """
 from __future__ import annotations
 
-import hashlib
-import hmac
-import struct
 import time
-import zlib
 from collections.abc import Callable
 
 import numpy as np
 
 from .config import RigConfig
 from .controller import Batch, MotionController
+from .link import Auth, Encoder, ForceBatch
 from .estimation import PoseKalmanFilter, least_squares_pose, wire_plane_angles
 from .kinematics import required_wrench, structure_matrix
 from .tension import distribute_tensions, gradient_descent_tensions
@@ -64,19 +61,8 @@ def bench_tension(rig: RigConfig, repeats: int = 30) -> Figures:
 
 
 def _packer() -> Callable[[Batch, int], bytes]:
-    """Encode a batch as a link frame: hil.link when it is importable, else the same layout
-    (header, float32 forces, HMAC-SHA-256 tag, CRC-32) packed here."""
-    key = bytes(range(32))
-    try:
-        from hil.link import Auth, Encoder, ForceBatch
-    except ImportError:
-        def pack(batch: Batch, seq: int) -> bytes:
-            body = struct.pack("<BBBIH", 1, 1, 1, seq, 0) + struct.pack(
-                "<IIHH", seq, batch.start_tick, 10, len(batch.setpoints)) + batch.setpoints.tobytes()
-            body += hmac.new(key, body, hashlib.sha256).digest()[:16]
-            return body + struct.pack("<I", zlib.crc32(body))
-        return pack
-    enc = Encoder(Auth(key))
+    """Encode a batch as an authenticated link frame, as the operator's session does."""
+    enc = Encoder(Auth(bytes(range(32))))
     return lambda batch, seq: enc.encode(ForceBatch(seq, batch.start_tick, batch.setpoints))
 
 

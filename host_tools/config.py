@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hil.link.codec import PARAM_RANGES, Param
+from host_tools.link.codec import PARAM_RANGES, Param
 
 N_WIRES = 5
 DEFAULT_RIG = Path(__file__).resolve().parent / "rigs" / "full_scale.toml"

@@ -2,7 +2,7 @@
 
 Transport-free: `MotionController.update(estimate, now_tick)` returns a Batch
 (start_tick, float32 (n_points, 5) set-points in newtons) or None when no new
-batch is due; the caller encodes and sends it (hil/link). Set-points follow
+batch is due; the caller encodes and sends it (host_tools/link). Set-points follow
 docs/force-setpoints.md: a wire that shortens gets its planned tension (the
 winch reels in while its pull exceeds the tension); a wire that lengthens
 needs pay-out commands (negative set-points) because the winch self-locks; the

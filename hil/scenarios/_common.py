@@ -5,7 +5,7 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from hil.link import Telemetry
+from host_tools.link import Telemetry
 from hil.rig import Rig
 from hil.scenarios._loop import ClosedLoop
 
@@ -86,7 +86,7 @@ def fault_case(rep: "Report", rig: Rig, loop: ClosedLoop, fault: str, motor: int
                max_ticks: int, value: float | None = None, max_motion_m: float = 0.02) -> None:
     """Injects a plant fault while the loop streams, then checks it is detected and latched for
     that motor (fault bit, state FAULT), that nothing drives afterwards and the frame is held."""
-    from hil.link import State
+    from host_tools.link import State
     from hil.rig import RigError
 
     bit = fault_bit(bit_base, motor)

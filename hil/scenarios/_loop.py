@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hil.link import ImuSample, State
-from hil.link.codec import IMU_KIND_TILT, IMU_MAGNITUDE_OK
+from host_tools.link import ImuSample, State
+from host_tools.link.codec import IMU_KIND_TILT, IMU_MAGNITUDE_OK
 from hil.rig import Rig, RigError
 from host_tools.config import RigConfig, load_rig_config
 from host_tools.controller import MotionController

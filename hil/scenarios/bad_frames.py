@@ -18,8 +18,8 @@ import zlib
 import numpy as np
 from cobs import cobs
 
-from hil.link import Ack, Auth, Encoder, ForceBatch, MsgType, Reason, State
-from hil.link.codec import FLAG_MAC, VERSION, _HEADER
+from host_tools.link import Ack, Auth, Encoder, ForceBatch, MsgType, Reason, State
+from host_tools.link.codec import FLAG_MAC, VERSION, _HEADER
 from hil.rig import Rig, RigError
 from hil.scenarios import Options, Report
 from hil.scenarios._common import start_holding, stream

@@ -8,7 +8,7 @@ loss on, and that a batch after the link returns resumes RUNNING.
 """
 from __future__ import annotations
 
-from hil.link import FaultBit, Param, State
+from host_tools.link import FaultBit, Param, State
 from hil.scenarios import Options, Report
 from hil.scenarios._common import max_motion_since, start_holding, wait_for
 

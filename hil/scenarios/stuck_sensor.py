@@ -7,7 +7,7 @@ FAULT, duty 0 everywhere and batches refused afterwards, frame moves < 0.02 m.
 """
 from __future__ import annotations
 
-from hil.link import FaultBit
+from host_tools.link import FaultBit
 from hil.scenarios import Options, Report
 from hil.scenarios._common import fault_case, start_holding
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hil.link import FaultBit, Param
+from host_tools.link import FaultBit, Param
 from hil.scenarios import Options, Report
 from hil.scenarios._common import MOTOR_NAMES, fault_case, figure, save_figure, stream
 from hil.scenarios._loop import ClosedLoop, square_points

@@ -1,4 +1,4 @@
-"""Differential test: lib/link (C, built here with gcc) and hil.link.codec decode
+"""Differential test: lib/link (C, built here with gcc) and host_tools.link.codec decode
 the same hypothesis-generated streams (valid frames, damaged frames, garbage,
 replays) and must give the same result for every frame."""
 from __future__ import annotations
@@ -13,9 +13,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hil.link.codec import BATCH_MAX_POINTS, MAX_ENCODED, MOTORS, Auth, Decoder, Encoder, ForceBatch
+from host_tools.link.codec import BATCH_MAX_POINTS, MAX_ENCODED, MOTORS, Auth, Decoder, Encoder, ForceBatch
 from hil.link_bench import build_link_tool
-from hil.tests.test_link_codec import messages
+from host_tools.tests.test_link_codec import messages
 
 TOP = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(TOP / "tools"))

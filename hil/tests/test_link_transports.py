@@ -1,7 +1,7 @@
 """End-to-end link tests over each transport, between two processes.
 
-A controller stand-in (`python -m hil.link.peer serve`) runs in its own process;
-this side drives it through hil.link.open_transport. Each transport must carry
+A controller stand-in (`python -m hil.link_peer serve`) runs in its own process;
+this side drives it through host_tools.link.open_transport. Each transport must carry
 a full 100 x 5 batch both ways unchanged, the peer must reject a wrong MAC
 and a replayed sequence number with their reason codes, and the transport must
 work with one reader and one writer thread at once.
@@ -22,8 +22,8 @@ from pathlib import Path
 
 import pytest
 
-from hil.link import Auth, Encoder, Ping, open_transport
-from hil.link.peer import exercise
+from host_tools.link import Auth, Encoder, Ping, open_transport
+from hil.link_peer import exercise
 
 TOP = Path(__file__).resolve().parents[2]
 KEY_HEX = "c0ffee" * 10  # test key only
@@ -33,7 +33,7 @@ AUTH = Auth(bytes.fromhex(KEY_HEX))
 @contextmanager
 def peer(address: str, prefix: tuple[str, ...] = ()) -> Iterator[str]:
     """Starts the stand-in serving address; yields the address the host should open."""
-    proc = subprocess.Popen([*prefix, sys.executable, "-m", "hil.link.peer", "serve", address,
+    proc = subprocess.Popen([*prefix, sys.executable, "-m", "hil.link_peer", "serve", address,
                              "--key-hex", KEY_HEX, "--idle", "20"],
                             cwd=TOP, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -104,7 +104,7 @@ def test_can_udp_multicast_in_private_netns():
     with private_netns() as ns:
         prefix = ("ip", "netns", "exec", ns)
         with peer(address, prefix) as host_address:
-            out = subprocess.run([*prefix, sys.executable, "-m", "hil.link.peer", "exercise", host_address,
+            out = subprocess.run([*prefix, sys.executable, "-m", "hil.link_peer", "exercise", host_address,
                                   "--key-hex", KEY_HEX], cwd=TOP, capture_output=True, text=True, timeout=120)
             assert out.returncode == 0, out.stderr
             check(json.loads(out.stdout))

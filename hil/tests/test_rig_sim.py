@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from hil.link import Param, Reason, State
+from host_tools.link import Param, Reason, State
 from hil.rig import Rig, RigError
 from hil.virtual_rig import VirtualRig, VirtualRigError
 

@@ -1,5 +1,5 @@
 """End-to-end tests of the `sim` firmware program (src/sim) through its two real interfaces:
-the link on a pty / TCP port (spoken with hil.link) and the step interface (hil.sim_process).
+the link on a pty / TCP port (spoken with host_tools.link) and the step interface (hil.sim_process).
 
 The program is built by `pio run -e sim` on first use (hil.sim_process.build_program).
 The plant here is hil.sim_process.resistive_adc, the simplest one the current loops close on.
@@ -16,9 +16,9 @@ from typing import Iterator
 import numpy as np
 import pytest
 
-from hil.link import (Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, ImuSample,
+from host_tools.link import (Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, ImuSample,
                       LinkError, Message, Param, Ping, Pong, Reason, SafeHold, State, Telemetry, open_transport)
-from hil.link.transport import Transport
+from host_tools.link.transport import Transport
 from hil.sim_process import (OUTP, STEP, Outputs, SimError, SimProcess, build_program, decode_outp, encode_step,
                              resistive_adc)
 

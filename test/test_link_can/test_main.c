@@ -1,7 +1,7 @@
 /*
  * Unity tests of lib/link's CAN mapping (link_can.h) against
  * test/vectors/can_vectors.txt, which tools/gen_link_vectors.py writes from
- * hil/link/can_map.py: the C segmenter writes exactly the CAN frames the
+ * host_tools/link/can_map.py: the C segmenter writes exactly the CAN frames the
  * Python one writes, and the C reassembler gives the Python one's results.
  */
 #include <string.h>

@@ -2,7 +2,7 @@
  * Wallbot link protocol: framing, messages, validation, authentication.
  *
  * The one binary protocol between the host (planner, HIL harness) and the
- * controllers. Byte-identical twin of hil/link (Python); both are checked
+ * controllers. Byte-identical twin of host_tools/link (Python); both are checked
  * against test/vectors/link_vectors.txt. Specification: docs/link-protocol.md.
  *
  * Raw frame (little-endian), before COBS:
@@ -67,7 +67,7 @@ typedef enum {
     LINK_MSG_SAFE_HOLD    = 0x0A  /* host -> controller, command */
 } link_type_t;
 
-/* ---- reason codes: one enum for both languages (hil/link.Reason) ---------- */
+/* ---- reason codes: one enum for both languages (host_tools/link.Reason) ---------- */
 typedef enum {
     LINK_OK                   = 0,  /* frame or message accepted */
     LINK_ERR_BAD_CRC          = 1,  /* CRC-32 mismatch */

@@ -1,4 +1,4 @@
-/* Link frames over classic CAN; see link_can.h and hil/link/can_map.py. */
+/* Link frames over classic CAN; see link_can.h and host_tools/link/can_map.py. */
 #include "link_can.h"
 
 #include <string.h>

@@ -1,6 +1,6 @@
 /*
  * Link frames over classic CAN (the motor controller's TWAI port): the C twin
- * of hil/link/can_map.py, mapped by hil/link/wallbot.dbc, checked against
+ * of host_tools/link/can_map.py, mapped by host_tools/link/wallbot.dbc, checked against
  * test/vectors/can_vectors.txt (generated from the Python implementation).
  *
  * A frame's wire bytes (link_encode_*: 0x00 + COBS + 0x00) go out without the
@@ -114,7 +114,7 @@ link_reason_t link_can_rx_init(link_can_rx_t *rx, uint8_t node);
  * 0x00, for link_decoder_feed_buf; valid until the next push), or the
  * rejection: LINK_ERR_BAD_SEGMENT (segment lost, repeated, out of order, of
  * another transfer, or a last segment without the delimiter) or
- * LINK_ERR_TOO_LONG. Same results as hil/link/can_map.Reassembler.push.
+ * LINK_ERR_TOO_LONG. Same results as host_tools/link/can_map.Reassembler.push.
  */
 link_reason_t link_can_rx_push(link_can_rx_t *rx, uint16_t id, const uint8_t *data, uint8_t dlc,
                                const uint8_t **wire, size_t *len);

@@ -2,9 +2,9 @@
 
 codec:      frame encode/decode (COBS, CRC-32, HMAC-SHA-256), message classes, Reason, LinkError
 transport:  open_transport("serial:PORT_OR_URL" | "tcp:HOST:PORT" | "can:INTERFACE:CHANNEL") -> Transport
-can_map:    CAN segmentation of frames, mapped by hil/link/wallbot.dbc (cantools)
+can_map:    CAN segmentation of frames, mapped by host_tools/link/wallbot.dbc (cantools)
 """
-from hil.link.codec import (
+from host_tools.link.codec import (
     FLAG_MAC,
     IMU_KIND_TILT,
     IMU_KIND_WIRE_DIRECTION,
@@ -42,6 +42,6 @@ from hil.link.codec import (
     Telemetry,
     is_command,
 )
-from hil.link.transport import Transport, open_transport
+from host_tools.link.transport import Transport, open_transport
 
 __all__ = [name for name in dir() if not name.startswith("_")]

@@ -1,4 +1,4 @@
-"""Property tests of hil.link.codec and the CAN segmentation (hypothesis)."""
+"""Property tests of host_tools.link.codec and the CAN segmentation (hypothesis)."""
 from __future__ import annotations
 
 import numpy as np
@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from hil.link import can_map
-from hil.link.codec import (
+from host_tools.link import can_map
+from host_tools.link.codec import (
     MAX_ENCODED, Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, Frame, ImuSample,
     LinkError, Param, PARAM_RANGES, Ping, Pong, Reason, SafeHold, State, Telemetry,
 )

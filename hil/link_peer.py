@@ -2,8 +2,8 @@
 and the host-side exercise that drives it. Used by the transport tests, and by
 hand to check a cable or bridge:
 
-    python -m hil.link.peer serve ADDRESS --key-hex HEX [--session N]
-    python -m hil.link.peer exercise ADDRESS --key-hex HEX    # prints a JSON result
+    python -m hil.link_peer serve ADDRESS --key-hex HEX [--session N]
+    python -m hil.link_peer exercise ADDRESS --key-hex HEX    # prints a JSON result
 
 serve ADDRESS: tcp-listen:HOST:PORT (PORT 0 picks one), pty (creates a pty pair
 and serves its master side), or can:INTERFACE:CHANNEL (as node CONTROLLER).
@@ -27,10 +27,10 @@ import time
 
 import numpy as np
 
-from hil.link.codec import (
+from host_tools.link.codec import (
     Ack, Auth, Decoder, Encoder, ForceBatch, Frame, LinkError, Ping, Pong, Reason,
 )
-from hil.link.transport import CanTransport, Transport, TcpTransport, _StreamTransport, open_transport
+from host_tools.link.transport import CanTransport, Transport, TcpTransport, _StreamTransport, open_transport
 
 
 class FdTransport(_StreamTransport):
@@ -221,7 +221,7 @@ def exercise_threads(transport: Transport, auth: Auth, batches: int = 10, pings:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m hil.link.peer", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m hil.link_peer", description=__doc__.split("\n\n")[0])
     ap.add_argument("mode", choices=["serve", "exercise"])
     ap.add_argument("address")
     ap.add_argument("--key-hex", required=True, help="pre-shared key (test keys only; never commit real ones)")

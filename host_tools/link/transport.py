@@ -4,7 +4,7 @@
     tcp:HOST:PORT            a TCP connection (as to the WiFi bridge)
     can:INTERFACE:CHANNEL    python-can bus; frames segmented as wallbot.dbc maps them
 
-Transports move whole link frames as wire bytes (COBS + 0x00); hil.link.codec
+Transports move whole link frames as wire bytes (COBS + 0x00); host_tools.link.codec
 encodes and validates them. Nothing here interprets a frame beyond its type byte.
 
 Threads: every transport may be used by one reader thread (recv_frame) and one
@@ -24,8 +24,8 @@ from types import TracebackType
 
 from cobs import cobs
 
-from hil.link import can_map
-from hil.link.codec import MAX_ENCODED, LinkError, MsgType, Reason
+from host_tools.link import can_map
+from host_tools.link.codec import MAX_ENCODED, LinkError, MsgType, Reason
 
 _STREAM_CAP = 4 * MAX_ENCODED  # garbage without a delimiter is cut here
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import cantools
 
-from hil.link.codec import MAX_ENCODED, LinkError, MsgType, Reason
+from host_tools.link.codec import MAX_ENCODED, LinkError, MsgType, Reason
 
 DBC_PATH = Path(__file__).with_name("wallbot.dbc")
 SEGMENT_DATA_BYTES = 6

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from hil.link.codec import Auth, Decoder, Encoder, MsgType, Reason
+from host_tools.link.codec import Auth, Decoder, Encoder, MsgType, Reason
 
 TOP = Path(__file__).resolve().parents[2]
 VECTORS = TOP / "test" / "vectors" / "link_vectors.txt"
