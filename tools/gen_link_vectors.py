@@ -58,7 +58,8 @@ MC_CORPUS = TOP / "test" / "fuzz" / "corpus" / "mc_link"  # seeds of test/fuzz/f
 CAN_CORPUS = TOP / "test" / "fuzz" / "corpus" / "link_can"  # seeds of test/fuzz/fuzz_link_can.c
 MC_SEEDS = ("bad_crc", "config_get", "config_set", "force_batch_full", "force_batch_one_point", "mac_required_batch",
             "ping", "replay_same_seq", "resync_after_garbage", "resync_glued_garbage", "safe_hold",
-            "unauth_batch_allowed")
+            "unauth_batch_allowed", "ordered_release_after_hold", "sequence_jump_then_normal",
+            "untagged_ping_any_seq")
 KEY = bytes(range(0x40, 0x60))  # test key only; real keys are provisioned, never committed
 SESSION = 0x5EED0001
 MAX_FORCE_N = 3000.0
@@ -85,7 +86,7 @@ def values(msg: Message) -> list[object]:
     if isinstance(msg, Ping):
         return [msg.host_time_us]
     if isinstance(msg, Pong):
-        return [msg.host_time_us, msg.device_time_us, msg.device_tick, msg.session]
+        return [msg.host_time_us, msg.device_time_us, msg.device_tick, msg.session, msg.seq_top]
     if isinstance(msg, ConfigGet):
         return [msg.param_id]
     if isinstance(msg, ConfigSet):  # and ConfigValue
@@ -131,7 +132,7 @@ def valid_messages() -> list[tuple[str, Message, bool]]:
         ("imu_wire", ImuSample(2, 77, 5_000_000, 0, (0.6, 0.0, -0.8), 1.0, 1), False),
         ("imu_tilt", ImuSample(3, 78, 5_000_100, 1, (0.125, -0.0625, 0.0), 0.98, 0), True),
         ("ping", Ping(1_700_000_000_000_123), False),
-        ("pong", Pong(1_700_000_000_000_123, 987_654_321, 98765, SESSION), True),
+        ("pong", Pong(1_700_000_000_000_123, 987_654_321, 98765, SESSION, 0xFEDC_BA98), True),
         ("config_get", ConfigGet(codec.Param.KI), True),
         ("config_set", ConfigSet(codec.Param.KP, 0.0065), True),
         ("config_value", ConfigValue(codec.Param.KI, 1.3072), False),
@@ -141,7 +142,7 @@ def valid_messages() -> list[tuple[str, Message, bool]]:
     ]
 
 
-def raw_frame(msg_type: int, seq: int, payload: bytes, *, tag: bytes | None = None, version: int = 1,
+def raw_frame(msg_type: int, seq: int, payload: bytes, *, tag: bytes | None = None, version: int = codec.VERSION,
               flags: int | None = None, length: int | None = None, crc_fix: bool = True) -> bytes:
     """Wire bytes of a hand-built (possibly malformed) frame; CRC correct unless crc_fix is False."""
     fl = (codec.FLAG_MAC if tag is not None else 0) if flags is None else flags
@@ -158,7 +159,7 @@ def wire_of(raw: bytes) -> bytes:
 
 
 def tagged(msg_type: int, seq: int, payload: bytes, auth: Auth = AUTH, **kw: object) -> bytes:
-    body = struct.pack("<BBBIH", 1, msg_type, codec.FLAG_MAC, seq, len(payload)) + payload
+    body = struct.pack("<BBBIH", codec.VERSION, msg_type, codec.FLAG_MAC, seq, len(payload)) + payload
     return raw_frame(msg_type, seq, payload, tag=auth.tag(body), **kw)  # type: ignore[arg-type]
 
 
@@ -196,7 +197,8 @@ def streams() -> list[tuple[str, str, list[Reason], bytes]]:
         ("too_long", "auth", [R.TOO_LONG], wire_of(b"\x01" * (codec.MAX_RAW + 1))),
         ("too_long_garbage", "auth", [R.TOO_LONG], b"\x01" * 3000 + b"\x00"),
         ("too_short", "auth", [R.BAD_LENGTH], wire_of(b"\x01\x05\x00\x01")),
-        ("bad_version", "auth", [R.BAD_VERSION], raw_frame(MsgType.PING, 1, b"\0" * 8, version=2)),
+        ("bad_version", "auth", [R.BAD_VERSION], raw_frame(MsgType.PING, 1, b"\0" * 8, version=codec.VERSION + 1)),
+        ("old_version", "auth", [R.BAD_VERSION], raw_frame(MsgType.PING, 1, b"\0" * 8, version=codec.VERSION - 1)),
         ("bad_flags", "auth", [R.BAD_FLAGS], raw_frame(MsgType.PING, 1, b"\0" * 8, flags=0x02)),
         ("unknown_type", "auth", [R.UNKNOWN_TYPE], raw_frame(0x42, 1, b"\0" * 8)),
         ("length_field_short", "auth", [R.BAD_LENGTH], raw_frame(MsgType.PING, 1, b"\0" * 8, length=7)),
@@ -208,16 +210,40 @@ def streams() -> list[tuple[str, str, list[Reason], bytes]]:
         ("mac_required_safe_hold", "auth", [R.MAC_REQUIRED], enc(1, SafeHold(1, 0), None)),
         ("mac_required_config_set", "auth", [R.MAC_REQUIRED], enc(1, ConfigSet(codec.Param.KP, 0.01), None)),
         ("unauth_batch_allowed", "unauth", ok, raw_frame(MsgType.FORCE_BATCH, 1, batch_payload(2))),
-        ("bad_mac_wrong_key", "auth", [R.BAD_MAC], enc(1, SafeHold(1, 0), Auth(b"not the key", SESSION))),
+        ("bad_mac_wrong_key", "auth", [R.BAD_MAC], enc(1, SafeHold(1, 0), Auth(b"not the key, another one", SESSION))),
         ("bad_mac_wrong_session", "auth", [R.BAD_MAC], enc(1, SafeHold(1, 0), Auth(KEY, SESSION + 1))),
         ("bad_mac_flipped_tag", "auth", [R.BAD_MAC], wire_of(bytes(bad_tag_body))),
-        ("bad_mac_on_unauth_link", "unauth", [R.BAD_MAC], enc(1, Ping(1), Auth(b"other", 0))),
+        ("bad_mac_on_unauth_link", "unauth", [R.BAD_MAC], enc(1, Ping(1), Auth(b"some other key, 16+ bytes", 0))),
         ("replay_same_seq", "auth", [R.OK, R.STALE_SEQUENCE], enc(20, SafeHold(1, 0)) * 2),
         ("replay_older_in_window", "auth", [R.OK, R.OK, R.OK, R.STALE_SEQUENCE],
          enc(20, ping) + enc(25, ping) + enc(22, ping) + enc(22, ping)),
         ("stale_beyond_window", "auth", [R.OK, R.STALE_SEQUENCE], enc(100, ping) + enc(67, ping)),
         ("edge_of_window", "auth", [R.OK, R.OK], enc(100, ping) + enc(68, ping)),
         ("untagged_does_not_advance", "auth", [R.OK, R.OK], enc(900, ping, None) + enc(5, ping)),
+        # untagged frames change nothing, so their numbers are not checked (a discovery PING works
+        # whatever the window holds)
+        ("untagged_ping_any_seq", "auth", [R.OK, R.OK, R.OK, R.OK],
+         enc(100, ping) + enc(3, ping, None) + enc(100, ping, None) + enc(0xFFFFFFFF, ping, None)),
+        # state-changing commands only in strictly increasing order: a release n held back and
+        # delivered after the hold n+1 is refused; an order-insensitive PING fills the gap
+        ("ordered_release_after_hold", "auth", [R.OK, R.STALE_SEQUENCE],
+         enc(11, SafeHold(1, 0)) + enc(10, SafeHold(0, 0))),
+        ("ordered_batch_after_config_set", "auth", [R.OK, R.STALE_SEQUENCE],
+         enc(11, ConfigSet(codec.Param.KP, 0.01)) + tagged(MsgType.FORCE_BATCH, 10, batch_payload(2))),
+        ("ordered_config_set_after_batch", "auth", [R.OK, R.STALE_SEQUENCE],
+         tagged(MsgType.FORCE_BATCH, 11, batch_payload(2)) + enc(10, ConfigSet(codec.Param.KP, 0.01))),
+        ("unordered_fill_gap", "auth", [R.OK, R.OK, R.OK, R.OK],
+         enc(11, SafeHold(1, 0)) + enc(10, ping) + enc(9, ConfigGet(codec.Param.KI)) + enc(12, SafeHold(0, 0))),
+        ("ordered_after_later_ping", "auth", [R.OK, R.OK, R.OK],
+         enc(10, SafeHold(1, 0)) + enc(14, ping) + enc(12, SafeHold(0, 0))),
+        # one frame cannot use up the sequence space: at most SEQ_MAX_JUMP above the highest accepted
+        ("sequence_jump_first_frame", "auth", [R.SEQUENCE_JUMP], enc(codec.SEQ_MAX_JUMP + 1, ping)),
+        ("sequence_max_jump_edge", "auth", [R.OK, R.OK],
+         enc(codec.SEQ_MAX_JUMP, ping) + enc(2 * codec.SEQ_MAX_JUMP, ping)),
+        ("sequence_jump_then_normal", "auth", [R.OK, R.SEQUENCE_JUMP, R.OK],
+         enc(100, SafeHold(1, 0)) + enc(0xFFFFFFFF, SafeHold(0, 0)) + enc(101, SafeHold(0, 0))),
+        ("unauth_link_sequence_rules", "unauth", [R.OK, R.STALE_SEQUENCE, R.SEQUENCE_JUMP],
+         enc(11, SafeHold(1, 0), None) + enc(10, SafeHold(0, 0), None) + enc(0xFFFFFFFF, ping, None)),
         ("batch_nan", "auth", [R.NON_FINITE], tagged(MsgType.FORCE_BATCH, 1, batch_payload(2, forces=nan))),
         ("batch_inf", "auth", [R.NON_FINITE], tagged(MsgType.FORCE_BATCH, 1, batch_payload(2, forces=inf))),
         ("batch_over_max", "auth", [R.OUT_OF_RANGE], tagged(MsgType.FORCE_BATCH, 1, batch_payload(2, forces=over))),

@@ -17,7 +17,7 @@ from typing import ClassVar, Iterable
 import numpy as np
 from cobs import cobs
 
-VERSION = 1
+VERSION = 2  # 2: PONG carries seq_top; ordered commands; bounded sequence jump
 MOTORS = 5
 BATCH_MAX_POINTS = 100
 BATCH_PERIOD_MS = 10
@@ -25,6 +25,8 @@ HEADER_BYTES = 9
 TAG_BYTES = 16
 CRC_BYTES = 4
 KEY_MAX_BYTES = 64
+KEY_MIN_BYTES = 16  # 128 bits; a shorter key can be guessed over the link
+SEQ_MAX_JUMP = 65536  # largest step above the highest accepted sequence (above 0 while empty)
 BATCH_HEADER_BYTES = 12
 MAX_PAYLOAD = BATCH_HEADER_BYTES + BATCH_MAX_POINTS * MOTORS * 4
 MAX_RAW = HEADER_BYTES + MAX_PAYLOAD + TAG_BYTES + CRC_BYTES
@@ -50,9 +52,18 @@ class MsgType(IntEnum):
 COMMAND_TYPES = frozenset({MsgType.FORCE_BATCH, MsgType.CONFIG_GET, MsgType.CONFIG_SET, MsgType.SAFE_HOLD})
 
 
+# Commands that change state: accepted only in strictly increasing sequence order (link_type_is_ordered).
+ORDERED_TYPES = frozenset({MsgType.FORCE_BATCH, MsgType.CONFIG_SET, MsgType.SAFE_HOLD})
+
+
 def is_command(msg_type: int) -> bool:
     """True for the types that command the controller (they need a MAC)."""
     return msg_type in COMMAND_TYPES
+
+
+def is_ordered(msg_type: int) -> bool:
+    """True for the commands that change state (strictly increasing sequence numbers only)."""
+    return msg_type in ORDERED_TYPES
 
 
 class Reason(IntEnum):
@@ -79,6 +90,7 @@ class Reason(IntEnum):
     FAULT_LATCHED = 19
     STALE_BATCH_ID = 20
     START_TICK_FAR = 21
+    SEQUENCE_JUMP = 22
 
 
 class LinkError(Exception):
@@ -371,15 +383,18 @@ class Ping(Message):
 
 @dataclass
 class Pong(Message):
+    """seq_top: the highest sequence number the device accepted from its host this session
+    (0 if none); a new host numbers its frames from seq_top + 1."""
     TYPE: ClassVar[MsgType] = MsgType.PONG
     host_time_us: int
     device_time_us: int
     device_tick: int
     session: int
-    _S: ClassVar[struct.Struct] = struct.Struct("<QQII")
+    seq_top: int = 0
+    _S: ClassVar[struct.Struct] = struct.Struct("<QQIII")
 
     def pack(self) -> bytes:
-        return self._S.pack(self.host_time_us, self.device_time_us, self.device_tick, self.session)
+        return self._S.pack(self.host_time_us, self.device_time_us, self.device_tick, self.session, self.seq_top)
 
     @classmethod
     def unpack(cls, payload: bytes) -> "Pong":
@@ -470,14 +485,15 @@ MESSAGE_CLASSES: dict[MsgType, type[Message]] = {
 # ---- authentication and replay ---------------------------------------------
 @dataclass
 class Auth:
-    """Pre-shared key (1..64 bytes) and the controller's session id (announced in PONG).
+    """Pre-shared key (16..64 bytes) and the controller's session id (announced in PONG).
     tag = HMAC-SHA-256(key, session u32 LE || raw frame before the tag)[:16]."""
     key: bytes
     session: int = 0
 
     def __post_init__(self) -> None:
-        if not 1 <= len(self.key) <= KEY_MAX_BYTES:
-            raise LinkError(Reason.OUT_OF_RANGE, "key must be 1..64 bytes")
+        if not KEY_MIN_BYTES <= len(self.key) <= KEY_MAX_BYTES:
+            raise LinkError(Reason.OUT_OF_RANGE,
+                            f"link key is {len(self.key)} bytes; it must be {KEY_MIN_BYTES}..{KEY_MAX_BYTES}")
 
     def tag(self, body: bytes) -> bytes:
         return hmac.new(self.key, struct.pack("<I", self.session) + body, hashlib.sha256).digest()[:TAG_BYTES]
@@ -485,18 +501,29 @@ class Auth:
 
 @dataclass
 class ReplayWindow:
-    """Highest accepted sequence plus a 32-frame bitmap below it (as link_replay_t)."""
+    """The sequence rules for authenticated frames, as link_replay_t: each number accepted once,
+    at most 32 behind the highest (a bitmap) and at most SEQ_MAX_JUMP above it (above 0 while
+    empty); ordered types also strictly above the last ordered one accepted."""
     top: int = 0
     seen: int = 0
     started: bool = False
+    cmd_top: int = 0
+    cmd_started: bool = False
 
-    def check(self, seq: int) -> bool:
+    def check(self, msg_type: int, seq: int) -> Reason:
+        top = self.top if self.started else 0
+        if seq - top > SEQ_MAX_JUMP:
+            return Reason.SEQUENCE_JUMP
+        if is_ordered(msg_type) and self.cmd_started and seq <= self.cmd_top:
+            return Reason.STALE_SEQUENCE
         if not self.started or seq > self.top:
-            return True
+            return Reason.OK
         back = self.top - seq - 1
-        return 0 <= back < 32 and not (self.seen >> back) & 1
+        return Reason.OK if 0 <= back < 32 and not (self.seen >> back) & 1 else Reason.STALE_SEQUENCE
 
-    def accept(self, seq: int) -> None:
+    def accept(self, msg_type: int, seq: int) -> None:
+        if is_ordered(msg_type):
+            self.cmd_started, self.cmd_top = True, seq
         if not self.started:
             self.started, self.top, self.seen = True, seq, 0
         elif seq > self.top:
@@ -505,6 +532,11 @@ class ReplayWindow:
             self.top = seq
         else:
             self.seen |= 1 << (self.top - seq - 1)
+
+    @property
+    def reported_top(self) -> int:
+        """What a PONG reports as seq_top: the highest accepted, 0 while empty."""
+        return self.top if self.started else 0
 
 
 # ---- frames ----------------------------------------------------------------
@@ -515,10 +547,7 @@ class Frame:
     seq: int
     payload: bytes
     flags: int = 0
-
-    @property
-    def authenticated(self) -> bool:
-        return bool(self.flags & FLAG_MAC)
+    authenticated: bool = False  # tag verified (or bench mode): only such frames may change anything
 
     def message(self, max_force_n: float = 3000.0) -> Message:
         """Parses and validates the payload; raises LinkError with the frame's type and seq."""
@@ -626,11 +655,15 @@ class Decoder:
                 raise reject(Reason.BAD_MAC)
         elif is_command(msg_type) and not self.allow_unauthenticated:
             raise reject(Reason.MAC_REQUIRED, MsgType(msg_type).name)
-        if not self.replay.check(seq):
-            raise reject(Reason.STALE_SEQUENCE, f"seq {seq}")
-        if tagged or self.allow_unauthenticated:
-            self.replay.accept(seq)
-        return Frame(MsgType(msg_type), seq, bytes(raw[HEADER_BYTES:body]), flags)
+        # Only authenticated frames are held to the sequence rules and move the window: an
+        # untagged frame can change nothing, so its number is not checked.
+        authenticated = tagged or self.allow_unauthenticated
+        if authenticated:
+            seq_ok = self.replay.check(msg_type, seq)
+            if seq_ok != Reason.OK:
+                raise reject(seq_ok, f"seq {seq}")
+            self.replay.accept(msg_type, seq)
+        return Frame(MsgType(msg_type), seq, bytes(raw[HEADER_BYTES:body]), flags, authenticated)
 
 
 # Garbage longer than this before a delimiter is dropped unread (any frame this

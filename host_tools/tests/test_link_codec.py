@@ -9,7 +9,7 @@ from hypothesis.extra import numpy as hnp
 
 from host_tools.link import can_map
 from host_tools.link.codec import (
-    MAX_ENCODED, Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, Frame, ImuSample,
+    FLAG_MAC, MAX_ENCODED, Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, Frame, ImuSample,
     LinkError, Param, PARAM_RANGES, Ping, Pong, Reason, SafeHold, State, Telemetry,
 )
 
@@ -37,7 +37,7 @@ messages = st.one_of(
     st.builds(ImuSample, st.integers(0, 254), u32, u64, st.just(1),
               st.tuples(*[st.floats(-3.0, 3.0, width=32)] * 3), st.floats(0, 16, width=32), st.integers(0, 255)),
     st.builds(Ping, u64),
-    st.builds(Pong, u64, u64, u32, u32),
+    st.builds(Pong, u64, u64, u32, u32, u32),
     st.builds(ConfigGet, params),
     params.flatmap(lambda p: st.builds(ConfigSet, st.just(p), _param_value(p))),
     params.flatmap(lambda p: st.builds(ConfigValue, st.just(p), _param_value(p))),
@@ -52,8 +52,12 @@ def test_round_trip(msg, seq, tagged):
     # with its sequence number, and fits the documented maximum frame size.
     wire = Encoder(AUTH if tagged else None, seq).encode(msg)
     assert len(wire) <= MAX_ENCODED and wire[0] == 0 and wire[-1] == 0 and b"\x00" not in wire[1:-1]
-    (frame,) = Decoder(AUTH, allow_unauthenticated=True).feed(wire)
-    assert isinstance(frame, Frame) and frame.seq == seq and frame.authenticated == tagged
+    dec = Decoder(AUTH, allow_unauthenticated=True)
+    if seq:  # a window just below seq, so any u32 is within the bounded jump
+        dec.replay.accept(0, seq - 1)
+    (frame,) = dec.feed(wire)
+    assert isinstance(frame, Frame) and frame.seq == seq and frame.authenticated
+    assert bool(frame.flags & FLAG_MAC) == tagged
     assert frame.message() == msg
 
 

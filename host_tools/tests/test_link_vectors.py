@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from host_tools.link.codec import Auth, Decoder, Encoder, MsgType, Reason
+from host_tools.link.codec import FLAG_MAC, Auth, Decoder, Encoder, MsgType, Reason
 
 TOP = Path(__file__).resolve().parents[2]
 VECTORS = TOP / "test" / "vectors" / "link_vectors.txt"
@@ -60,7 +60,7 @@ def test_encode_gives_the_vector_bytes(rec: list[str], wire: bytes):
     assert [gen.fmt(v) for v in gen.values(msg)] == values
     assert Encoder(AUTH if is_tagged else None, int(seq)).encode(msg) == wire
     frame = Decoder(AUTH, allow_unauthenticated=not is_tagged).decode(wire)
-    assert frame.seq == int(seq) and frame.authenticated == is_tagged
+    assert frame.seq == int(seq) and frame.authenticated and bool(frame.flags & FLAG_MAC) == is_tagged
     assert frame.message(float(HEAD["max_force_n"])) == msg
 
 

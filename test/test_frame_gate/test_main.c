@@ -5,7 +5,7 @@
 #include "link.h"
 #include "unity.h"
 
-static const uint8_t KEY[8] = {9, 8, 7, 6, 5, 4, 3, 2};
+static const uint8_t KEY[16] = {9, 8, 7, 6, 5, 4, 3, 2, 1, 2, 3, 4, 5, 6, 7, 8};
 static link_auth_t auth;
 static frame_gate_t g;
 static link_tx_t signed_tx, plain_tx;
@@ -131,20 +131,35 @@ static void test_idle_delimiters_ignored(void)
     TEST_ASSERT_EQUAL_UINT32(0u, g.stats.dropped);
 }
 
-/* Invariant: a PONG that announces a new session re-keys the gate's auth (once); other frames do not. */
-static void test_learns_session_from_pong(void)
+/* Invariant: a PONG that announces a new session re-keys the gate's auth (once) and restarts the
+ * host-to-controller gate's window; its seq_top raises that window (the gate then refuses what the
+ * controller would); other frames change nothing. */
+static void test_follows_pong(void)
 {
-    link_auth_t seen;
-    TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&seen, KEY, sizeof KEY, 1u));
-    link_pong_t p = {1u, 2u, 3u, 0xABCDu};
-    size_t n = link_encode_pong(&plain_tx, &p, buf, sizeof buf);
+    static frame_gate_t down;
+    link_rx_config_t down_cfg = {NULL, 0u};
+    frame_gate_init(&down, &down_cfg);
+    link_tx_init(&signed_tx, &auth, 5u);
+    size_t n = safe_hold(&signed_tx);                 /* the up gate has seen seq 5 in session 77 */
     TEST_ASSERT_EQUAL_INT(LINK_OK, feed(buf, n));
-    TEST_ASSERT_TRUE(frame_gate_learn_session(&g, &seen));
-    TEST_ASSERT_EQUAL_UINT32(0xABCDu, seen.session);
-    TEST_ASSERT_FALSE(frame_gate_learn_session(&g, &seen)); /* same session: nothing to do */
+    link_pong_t p = {1u, 2u, 3u, 0xABCDu, 40000u};
+    n = link_encode_pong(&plain_tx, &p, buf, sizeof buf);
+    size_t k = 0;
+    for (size_t i = 0; i < n; i++) k = frame_gate_feed(&down, buf[i], NULL);
+    TEST_ASSERT_TRUE(k > 0u);
+    TEST_ASSERT_TRUE(frame_gate_follow_pong(&down, &auth, &g));
+    TEST_ASSERT_EQUAL_UINT32(0xABCDu, auth.session);
+    TEST_ASSERT_EQUAL_UINT32(40000u, link_replay_top(&g.dec.replay));
+    TEST_ASSERT_FALSE(frame_gate_follow_pong(&down, &auth, &g)); /* same session: nothing new */
+    link_tx_init(&signed_tx, &auth, 40000u);
+    n = safe_hold(&signed_tx);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, feed(buf, n)); /* the controller has it already */
+    n = safe_hold(&signed_tx);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, feed(buf, n));
     n = ping(&plain_tx, 9u);
-    TEST_ASSERT_EQUAL_INT(LINK_OK, feed(buf, n));
-    TEST_ASSERT_FALSE(frame_gate_learn_session(&g, &seen));
+    for (size_t i = 0; i < n; i++) frame_gate_feed(&down, buf[i], NULL);
+    TEST_ASSERT_FALSE(frame_gate_follow_pong(&down, &auth, &g));
+    TEST_ASSERT_EQUAL_UINT32(40001u, link_replay_top(&g.dec.replay));
 }
 
 /* Invariant: after a new session the replay window restarts, so a host that restarts its numbering is
@@ -169,7 +184,7 @@ int main(void)
     RUN_TEST(test_commands_need_mac_and_fresh_seq);
     RUN_TEST(test_overlong_dropped_whole);
     RUN_TEST(test_idle_delimiters_ignored);
-    RUN_TEST(test_learns_session_from_pong);
+    RUN_TEST(test_follows_pong);
     RUN_TEST(test_new_session_restarts_replay);
     UNITY_END();
     return 0;

@@ -137,6 +137,7 @@ static void fill_message(uint8_t type, values_t *v, link_message_t *m)
         m->pong.device_time_us = next_u64(v);
         m->pong.device_tick = (uint32_t)next_u64(v);
         m->pong.session = (uint32_t)next_u64(v);
+        m->pong.seq_top = (uint32_t)next_u64(v);
         break;
     case LINK_MSG_CONFIG_GET: m->config_get.param_id = (uint16_t)next_u64(v); break;
     case LINK_MSG_CONFIG_SET:
@@ -489,25 +490,79 @@ static void test_frame_after_undelimited_garbage_decodes(void)
 }
 
 /* Invariant: the replay window accepts each sequence once, in or out of order
- * up to 32 behind the newest, and rejects everything older. */
+ * up to 32 behind the newest, and rejects everything older. (PING: an
+ * order-insensitive type, so only the window applies.) */
 static void test_replay_window(void)
+{
+    const uint8_t t = LINK_MSG_PING;
+    link_replay_t w;
+    link_replay_init(&w);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, t, 0));
+    link_replay_accept(&w, t, 0);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, t, 0));
+    link_replay_accept(&w, t, 40);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, t, 8));   /* 32 behind: still inside */
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, t, 7));
+    link_replay_accept(&w, t, 8);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, t, 8));
+    link_replay_accept(&w, t, 72); /* shift of exactly 32: old top 40 becomes the oldest bit */
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, t, 40));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, t, 41));
+    link_replay_accept(&w, t, 1000);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, t, 999));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, t, 72));
+}
+
+/* Invariant: the commands that change state are accepted only strictly above the last one
+ * accepted, even inside the window (a SAFE_HOLD release n delivered after the hold n+1 is
+ * refused), while order-insensitive frames still fill the window's gaps. */
+static void test_ordered_commands_strictly_increasing(void)
 {
     link_replay_t w;
     link_replay_init(&w);
-    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, 0));
-    link_replay_accept(&w, 0);
-    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, 0));
-    link_replay_accept(&w, 40);
-    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, 8));   /* 32 behind: still inside */
-    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, 7));
-    link_replay_accept(&w, 8);
-    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, 8));
-    link_replay_accept(&w, 72); /* shift of exactly 32: old top 40 becomes the oldest bit */
-    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, 40));
-    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, 41));
-    link_replay_accept(&w, 1000);
-    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, 999));
-    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, 72));
+    link_replay_accept(&w, LINK_MSG_SAFE_HOLD, 11);   /* the hold n+1 arrives first */
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 10));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_FORCE_BATCH, 10));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_CONFIG_SET, 10));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_PING, 10));     /* order does not matter */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_CONFIG_GET, 10));
+    link_replay_accept(&w, LINK_MSG_PING, 14);        /* a later PING, then a command between */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_FORCE_BATCH, 12));
+    link_replay_accept(&w, LINK_MSG_FORCE_BATCH, 12);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 12));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 13));
+}
+
+/* Invariant: one frame cannot use up the sequence space: a step of more than
+ * LINK_SEQ_MAX_JUMP above the highest accepted (above 0 while empty) is refused, so
+ * 0xFFFFFFFF is out of reach of a single frame and the window is unchanged by it. */
+static void test_sequence_jump_bounded(void)
+{
+    link_replay_t w;
+    link_replay_init(&w);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_SEQUENCE_JUMP, link_replay_check(&w, LINK_MSG_FORCE_BATCH, 0xFFFFFFFFu));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_SEQUENCE_JUMP, link_replay_check(&w, LINK_MSG_PING, LINK_SEQ_MAX_JUMP + 1u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_PING, LINK_SEQ_MAX_JUMP));
+    link_replay_accept(&w, LINK_MSG_FORCE_BATCH, 100);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_SEQUENCE_JUMP,
+                          link_replay_check(&w, LINK_MSG_FORCE_BATCH, 100u + LINK_SEQ_MAX_JUMP + 1u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_FORCE_BATCH, 100u + LINK_SEQ_MAX_JUMP));
+    TEST_ASSERT_EQUAL_UINT32(100u, link_replay_top(&w));
+}
+
+/* Invariant: raising the window to a learned top refuses everything up to it (ordered or
+ * not), accepts the next number, and never lowers a window already above it. */
+static void test_replay_raise(void)
+{
+    link_replay_t w;
+    link_replay_init(&w);
+    TEST_ASSERT_EQUAL_UINT32(0u, link_replay_top(&w));
+    link_replay_raise(&w, 500000u);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_PING, 499990u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 500000u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 500001u));
+    link_replay_raise(&w, 10u);
+    TEST_ASSERT_EQUAL_UINT32(500000u, link_replay_top(&w));
 }
 
 /* Invariant: authentication is on unless explicitly switched off: an untagged
@@ -532,7 +587,8 @@ static void test_unauthenticated_only_when_configured(void)
     TEST_ASSERT_TRUE(dec.replay.started);
 }
 
-/* Invariant: keys outside 1..64 bytes are refused and leave no usable key. */
+/* Invariant: keys outside 16..64 bytes are refused and leave no usable key (a short key
+ * can be guessed over the link: a 1-byte key in 168 tries). */
 static void test_auth_key_bounds(void)
 {
     uint8_t key[LINK_KEY_MAX_BYTES + 1] = {0};
@@ -541,7 +597,11 @@ static void test_auth_key_bounds(void)
     TEST_ASSERT_FALSE(a.has_key);
     TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_auth_init(&a, key, sizeof key, 1));
     TEST_ASSERT_FALSE(a.has_key);
-    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_auth_init(&a, NULL, 4, 1));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_auth_init(&a, NULL, 16, 1));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_auth_init(&a, key, 1, 1));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_auth_init(&a, key, LINK_KEY_MIN_BYTES - 1u, 1));
+    TEST_ASSERT_FALSE(a.has_key);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&a, key, LINK_KEY_MIN_BYTES, 1));
     TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&a, key, LINK_KEY_MAX_BYTES, 1));
     TEST_ASSERT_TRUE(a.has_key);
 }
@@ -597,6 +657,9 @@ int main(void)
     RUN_TEST(test_resync_after_any_lost_byte);
     RUN_TEST(test_frame_after_undelimited_garbage_decodes);
     RUN_TEST(test_replay_window);
+    RUN_TEST(test_ordered_commands_strictly_increasing);
+    RUN_TEST(test_sequence_jump_bounded);
+    RUN_TEST(test_replay_raise);
     RUN_TEST(test_unauthenticated_only_when_configured);
     RUN_TEST(test_auth_key_bounds);
     RUN_TEST(test_rejection_names_the_frame);

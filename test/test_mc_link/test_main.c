@@ -244,8 +244,9 @@ static void test_core_refusals_named_over_the_link(void)
 static void test_corrupt_frame_answered_and_resynced(void)
 {
     link_ping_t p = {5u};
-    size_t n = link_encode_ping(&plain_tx, &p, buf, sizeof buf);
-    buf[3] ^= 0x01u;
+    fill_batch(1u, 1u, 800.0f);
+    size_t n = link_encode_force_batch(&host_tx, &batch, 3000.0f, buf, sizeof buf);
+    buf[30] ^= 0x01u;
     mc_link_feed(&ml, buf, n);
     link_ack_t a = last_ack();
     TEST_ASSERT_EQUAL_UINT8(LINK_ERR_BAD_CRC, a.reason);
@@ -254,6 +255,179 @@ static void test_corrupt_frame_answered_and_resynced(void)
     n = link_encode_ping(&plain_tx, &p, buf, sizeof buf);
     mc_link_feed(&ml, buf, n);
     TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(1));
+}
+
+/* ---- the sequence and watchdog rules (docs/link-protocol.md, "Sequence rules") ---------------- */
+
+static void send_hold(link_tx_t *tx, uint8_t hold)
+{
+    link_safe_hold_t h = {hold, 0u};
+    mc_link_feed(&ml, buf, link_encode_safe_hold(tx, &h, buf, sizeof buf));
+}
+
+static void send_ping(link_tx_t *tx, uint64_t t)
+{
+    link_ping_t p = {t};
+    mc_link_feed(&ml, buf, link_encode_ping(tx, &p, buf, sizeof buf));
+}
+
+/* Drives a full batch from tick 1 with a 300 ms link timeout (30 ticks), then, for 60 ticks, sends
+ * a PING every 10 ticks with tx (signed or not). Returns the state at the end. */
+static uint8_t drive_with_pings(link_tx_t *tx)
+{
+    mc_telemetry_t t;
+    link_config_set_t s = {LINK_PARAM_LINK_TIMEOUT_MS, 300.0f};
+    mc_link_feed(&ml, buf, link_encode_config_set(&host_tx, &s, buf, sizeof buf));
+    tick(1);
+    TEST_ASSERT_EQUAL_UINT32(30u, core.cfg.link_timeout_ticks);
+    fill_batch(2u, 2u, 800.0f);
+    send_batch(&host_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+    for (unsigned k = 0; k < 6u; k++) {
+        tick(10);
+        send_ping(tx, 100u + k);
+    }
+    TEST_ASSERT_TRUE(mc_core_get_telemetry(&core, &t));
+    TEST_ASSERT_TRUE(t.batch_index != MC_NO_INDEX || t.state != MC_STATE_RUNNING);
+    return t.state;
+}
+
+/* Invariant: untagged PINGs (no key needed, the same bytes each time) do not feed the link
+ * watchdog: with only those after the last signed frame the drive ends in safe-hold flagged
+ * LINK_LOSS at the configured timeout, though the batch has points left. Signed PINGs, the
+ * host's heartbeat, keep it running. Guards: an attacker on the path keeping the motors driving. */
+static void test_only_authenticated_frames_feed_watchdog(void)
+{
+    mc_telemetry_t t;
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, drive_with_pings(&plain_tx));
+    TEST_ASSERT_TRUE(mc_core_get_telemetry(&core, &t));
+    TEST_ASSERT_TRUE((t.fault_flags & LINK_FAULT_LINK_LOSS) != 0u);
+    TEST_ASSERT_EQUAL_UINT32(6u, ml.stats.untagged_pings);
+    TEST_ASSERT_FALSE(ml.dec.replay.top > 3u);          /* nor did they move the window */
+
+    start(false);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, drive_with_pings(&host_tx));
+}
+
+/* Invariant: a SAFE_HOLD release held back by someone on the path and delivered after a newer hold
+ * is refused (STALE_SEQUENCE) although inside the replay window: the hold stays. The same for a
+ * batch and a CONFIG_SET delivered late; an order-insensitive signed PING delivered late is fine. */
+static void test_reordered_release_refused(void)
+{
+    static uint8_t late[LINK_MAX_ENCODED], late_batch[LINK_MAX_ENCODED];
+    link_safe_hold_t release = {0u, 0u};
+    size_t n_release = link_encode_safe_hold(&host_tx, &release, late, sizeof late);   /* seq n */
+    fill_batch(4u, 5u, 800.0f);
+    size_t n_batch = link_encode_force_batch(&host_tx, &batch, 3000.0f, late_batch, sizeof late_batch);
+    link_ping_t p = {1u};
+    static uint8_t late_ping[64];
+    size_t n_ping = link_encode_ping(&host_tx, &p, late_ping, sizeof late_ping);
+    send_hold(&host_tx, 1u);                                                           /* seq n+3 first */
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+    mc_link_feed(&ml, late, n_release);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_STALE_SEQUENCE, last_ack().reason);
+    mc_link_feed(&ml, late_batch, n_batch);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_STALE_SEQUENCE, last_ack().reason);
+    unsigned before = answers_count();
+    mc_link_feed(&ml, late_ping, n_ping);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(before));
+    tick(2);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, core.state);
+    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.batches_accepted);
+    send_hold(&host_tx, 0u);                                                           /* in order: taken */
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+}
+
+/* Invariant: one frame signed with the real key at sequence 0xFFFFFFFF is refused (SEQUENCE_JUMP)
+ * and leaves the window where it was, so the host's normal numbers go on being accepted. */
+static void test_sequence_space_not_exhausted_by_one_frame(void)
+{
+    link_tx_t far;
+    link_tx_init(&far, &host_auth, 0xFFFFFFFFu);
+    send_hold(&host_tx, 1u);
+    send_hold(&far, 1u);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_SEQUENCE_JUMP, last_ack().reason);
+    send_hold(&host_tx, 0u);
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+    TEST_ASSERT_EQUAL_UINT32(host_tx.next_seq - 1u, link_replay_top(&ml.dec.replay));
+}
+
+/* Invariant: an untagged PING is answered for discovery with the session and the top of the window
+ * (seq_top), so a new host numbering from seq_top + 1 is accepted at once; it changes nothing else. */
+static void test_pong_tells_a_new_host_where_to_start(void)
+{
+    link_pong_t o;
+    link_tx_init(&host_tx, &host_auth, 5000u);
+    send_hold(&host_tx, 1u);
+    send_hold(&host_tx, 0u);                                     /* the old host got to 5001 */
+    unsigned before = answers_count();
+    send_ping(&plain_tx, 77u);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(before));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_pong(&frame, &o));
+    TEST_ASSERT_EQUAL_UINT32(SESSION, o.session);
+    TEST_ASSERT_EQUAL_UINT32(5001u, o.seq_top);
+    link_tx_t next_host;
+    link_tx_init(&next_host, &host_auth, o.seq_top + 1u);
+    send_hold(&next_host, 1u);
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+}
+
+/* Invariant: a flood of untagged PINGs in one tick gets at most MC_LINK_UNTAGGED_PONGS_PER_TICK
+ * PONGs, the next tick one more; they never move the window or count as host frames. */
+static void test_untagged_pings_rate_limited(void)
+{
+    for (unsigned k = 0; k < 100u; k++) send_ping(&plain_tx, k);
+    TEST_ASSERT_EQUAL_UINT(MC_LINK_UNTAGGED_PONGS_PER_TICK, answers_count());
+    tick(1);
+    send_ping(&plain_tx, 1000u);
+    TEST_ASSERT_EQUAL_UINT(2u * MC_LINK_UNTAGGED_PONGS_PER_TICK, answers_count());
+    TEST_ASSERT_EQUAL_UINT32(101u, ml.stats.untagged_pings);
+    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.frames_ok);
+    TEST_ASSERT_FALSE(ml.dec.replay.started);
+}
+
+/* Invariant: rejections are answered with no more bytes than provoked them: 20 kB of minimal invalid
+ * frames get no answer at all, and 1,000 rejected 40-byte frames in one tick get at most
+ * MC_LINK_REJECTS_PER_TICK ACKs, each no larger than the frame it answers. The rest are counted. */
+static void test_reject_answers_bounded_by_input(void)
+{
+    static uint8_t flood[20000];
+    for (size_t i = 0; i < sizeof flood; i += 2) {
+        flood[i] = 0x01u;   /* an empty COBS block: a frame shorter than a header */
+        flood[i + 1] = 0x00u;
+    }
+    mc_link_feed(&ml, flood, sizeof flood);
+    TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
+    TEST_ASSERT_EQUAL_UINT32(10000u, ml.stats.rejects_unanswered);
+    TEST_ASSERT_EQUAL_UINT32(10000u, ml.stats.rejects[LINK_ERR_BAD_LENGTH]);
+    size_t in = 0;
+    for (unsigned k = 0; k < 1000u; k++) {
+        uint8_t junk[40];
+        memset(junk, 0x27, sizeof junk);
+        junk[0] = 0x00u;
+        junk[1] = 38u;      /* a COBS block claiming 37 bytes where 37 follow: decodes; bad CRC */
+        junk[39] = 0x00u;
+        mc_link_feed(&ml, junk, sizeof junk);
+        in += sizeof junk;
+    }
+    TEST_ASSERT_EQUAL_UINT(MC_LINK_REJECTS_PER_TICK, answers_count());
+    TEST_ASSERT_TRUE(wire_len <= (size_t)MC_LINK_REJECTS_PER_TICK * 40u);
+    TEST_ASSERT_TRUE(wire_len < in);
+    TEST_ASSERT_EQUAL_UINT32(1000u, ml.stats.rejects[LINK_ERR_BAD_CRC]);
+}
+
+/* Invariant: after mc_link_restart_input (a new client on the port) the half frame the previous
+ * client left is dropped without an answer: the next client's first answer is its own. */
+static void test_restart_input_drops_torn_frame_silently(void)
+{
+    fill_batch(1u, 1u, 800.0f);
+    size_t n = link_encode_force_batch(&host_tx, &batch, 3000.0f, buf, sizeof buf);
+    mc_link_feed(&ml, buf, n / 2u);          /* torn: the old client went away mid-frame */
+    mc_link_restart_input(&ml);
+    send_ping(&plain_tx, 9u);
+    TEST_ASSERT_EQUAL_UINT(1u, answers_count());
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(0));
+    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.frames_rejected);
 }
 
 /* Invariant: input that never became a frame (a CAN transfer with a lost segment) is answered with
@@ -531,6 +705,13 @@ int main(void)
     RUN_TEST(test_core_refusals_named_over_the_link);
     RUN_TEST(test_corrupt_frame_answered_and_resynced);
     RUN_TEST(test_reject_names_the_reason);
+    RUN_TEST(test_only_authenticated_frames_feed_watchdog);
+    RUN_TEST(test_reordered_release_refused);
+    RUN_TEST(test_sequence_space_not_exhausted_by_one_frame);
+    RUN_TEST(test_pong_tells_a_new_host_where_to_start);
+    RUN_TEST(test_untagged_pings_rate_limited);
+    RUN_TEST(test_reject_answers_bounded_by_input);
+    RUN_TEST(test_restart_input_drops_torn_frame_silently);
     RUN_TEST(test_config_get_set);
     RUN_TEST(test_config_refused_by_core);
     RUN_TEST(test_two_config_sets_between_ticks_both_apply);

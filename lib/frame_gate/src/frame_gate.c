@@ -39,13 +39,18 @@ size_t frame_gate_feed(frame_gate_t *g, uint8_t byte, link_reason_t *reason)
     return 0;
 }
 
-bool frame_gate_learn_session(const frame_gate_t *g, link_auth_t *auth)
+bool frame_gate_follow_pong(const frame_gate_t *down, link_auth_t *auth, frame_gate_t *up)
 {
     link_pong_t p;
-    if (g->frame.type != LINK_MSG_PONG || link_parse_pong(&g->frame, &p) != LINK_OK) return false;
-    if (auth->session == p.session) return false;
-    link_auth_set_session(auth, p.session);
-    return true;
+    bool new_session;
+    if (down->frame.type != LINK_MSG_PONG || link_parse_pong(&down->frame, &p) != LINK_OK) return false;
+    new_session = auth->session != p.session;
+    if (new_session) {
+        link_auth_set_session(auth, p.session);
+        frame_gate_new_session(up);
+    }
+    link_replay_raise(&up->dec.replay, p.seq_top);
+    return new_session;
 }
 
 void frame_gate_new_session(frame_gate_t *g) { link_replay_init(&g->dec.replay); }

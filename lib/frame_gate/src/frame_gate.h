@@ -9,8 +9,9 @@
  * length, type, MAC, sequence) and into a buffer of the encoded frame; on the
  * 0x00 delimiter the buffered frame is released if the decoder accepted it,
  * else dropped and counted by reason. A frame longer than LINK_MAX_ENCODED
- * is dropped whole. The gate learns the controller's session from PONG
- * frames (frame_gate_learn_session), since the MAC covers it.
+ * is dropped whole. The gate learns the controller's session and the top of
+ * its replay window from PONG frames (frame_gate_follow_pong), since the MAC
+ * covers the session and the sequence rules start from that top.
  * No heap; about 4.4 kB per gate; O(1) per byte except one validation per frame.
  */
 #ifndef FRAME_GATE_H
@@ -57,10 +58,11 @@ void frame_gate_init(frame_gate_t *g, const link_rx_config_t *cfg);
  */
 size_t frame_gate_feed(frame_gate_t *g, uint8_t byte, link_reason_t *reason);
 
-/* If g->frame (just released) is a valid PONG, sets auth's session to the
- * one it announces and returns true (the caller then restarts the opposite
- * gate's replay window: the controller has rebooted). */
-bool frame_gate_learn_session(const frame_gate_t *g, link_auth_t *auth);
+/* If down->frame (just released by the controller-to-host gate) is a valid PONG:
+ * takes the session it announces into auth (a new one restarts up's replay window:
+ * the controller rebooted) and raises up's window to its seq_top, so the gate
+ * refuses what the controller would. Returns true on a new session. */
+bool frame_gate_follow_pong(const frame_gate_t *down, link_auth_t *auth, frame_gate_t *up);
 
 /* Empties the replay window (new controller session). */
 void frame_gate_new_session(frame_gate_t *g);

@@ -28,7 +28,7 @@ static float get_f32(const uint8_t *p) { uint32_t u = get_u32(p); float v; memcp
 #define TELEMETRY_BYTES 78u
 #define IMU_BYTES 31u
 #define PING_BYTES 8u
-#define PONG_BYTES 24u
+#define PONG_BYTES 28u
 #define CONFIG_GET_BYTES 2u
 #define CONFIG_SET_BYTES 6u
 #define SAFE_HOLD_BYTES 2u
@@ -39,6 +39,11 @@ int link_type_is_command(uint8_t type)
 {
     return type == LINK_MSG_FORCE_BATCH || type == LINK_MSG_CONFIG_GET || type == LINK_MSG_CONFIG_SET ||
            type == LINK_MSG_SAFE_HOLD;
+}
+
+int link_type_is_ordered(uint8_t type)
+{
+    return type == LINK_MSG_FORCE_BATCH || type == LINK_MSG_CONFIG_SET || type == LINK_MSG_SAFE_HOLD;
 }
 
 /* Indexed by id; 0 and the reserved ids (LINK_PARAM_RESERVED_MASK) are never read. */
@@ -83,6 +88,7 @@ const char *link_reason_name(link_reason_t r)
     case LINK_ERR_FAULT_LATCHED: return "FAULT_LATCHED";
     case LINK_ERR_STALE_BATCH_ID: return "STALE_BATCH_ID";
     case LINK_ERR_START_TICK_FAR: return "START_TICK_FAR";
+    case LINK_ERR_SEQUENCE_JUMP: return "SEQUENCE_JUMP";
     case LINK_PENDING: return "PENDING";
     }
     return "?";
@@ -94,7 +100,7 @@ static int reason_known(uint8_t r) { return r <= (uint8_t)LINK_REASON_LAST; }
 link_reason_t link_auth_init(link_auth_t *auth, const uint8_t *key, size_t key_len, uint32_t session)
 {
     memset(auth, 0, sizeof *auth);
-    if (key == NULL || key_len == 0u || key_len > LINK_KEY_MAX_BYTES) return LINK_ERR_OUT_OF_RANGE;
+    if (key == NULL || key_len < LINK_KEY_MIN_BYTES || key_len > LINK_KEY_MAX_BYTES) return LINK_ERR_OUT_OF_RANGE;
     memcpy(auth->key_block, key, key_len);
     auth->session = session;
     auth->has_key = 1;
@@ -105,8 +111,11 @@ void link_auth_set_session(link_auth_t *auth, uint32_t session) { auth->session 
 
 void link_replay_init(link_replay_t *w) { memset(w, 0, sizeof *w); }
 
-link_reason_t link_replay_check(const link_replay_t *w, uint32_t seq)
+link_reason_t link_replay_check(const link_replay_t *w, uint8_t type, uint32_t seq)
 {
+    uint32_t top = w->started ? w->top : 0u;
+    if (seq > top && seq - top > LINK_SEQ_MAX_JUMP) return LINK_ERR_SEQUENCE_JUMP;
+    if (link_type_is_ordered(type) && w->cmd_started && seq <= w->cmd_top) return LINK_ERR_STALE_SEQUENCE;
     if (!w->started || seq > w->top) return LINK_OK;
     if (seq == w->top) return LINK_ERR_STALE_SEQUENCE;
     uint32_t back = w->top - seq - 1u; /* 0 = just below top */
@@ -114,8 +123,12 @@ link_reason_t link_replay_check(const link_replay_t *w, uint32_t seq)
     return (w->seen & (1ul << back)) ? LINK_ERR_STALE_SEQUENCE : LINK_OK;
 }
 
-void link_replay_accept(link_replay_t *w, uint32_t seq)
+void link_replay_accept(link_replay_t *w, uint8_t type, uint32_t seq)
 {
+    if (link_type_is_ordered(type)) {
+        w->cmd_started = 1;
+        w->cmd_top = seq;
+    }
     if (!w->started) {
         w->started = 1;
         w->top = seq;
@@ -130,6 +143,20 @@ void link_replay_accept(link_replay_t *w, uint32_t seq)
         w->seen |= 1ul << (w->top - seq - 1u);
     }
 }
+
+void link_replay_raise(link_replay_t *w, uint32_t top)
+{
+    if (w->started && w->top >= top) return;
+    w->started = 1;
+    w->top = top;
+    w->seen = 0xFFFFFFFFu; /* unknown which were seen: refuse them all */
+    if (!w->cmd_started || w->cmd_top < top) {
+        w->cmd_started = 1;
+        w->cmd_top = top;
+    }
+}
+
+uint32_t link_replay_top(const link_replay_t *w) { return w->started ? w->top : 0u; }
 
 /* ---- receiving ------------------------------------------------------- */
 static void decoder_restart(link_decoder_t *d)
@@ -180,9 +207,14 @@ static link_reason_t frame_check(link_decoder_t *d, link_frame_t *out)
     } else if (link_type_is_command(r[1]) && !d->cfg.allow_unauthenticated) {
         return LINK_ERR_MAC_REQUIRED;
     }
-    link_reason_t seq_ok = link_replay_check(&d->replay, out->seq);
-    if (seq_ok != LINK_OK) return seq_ok;
-    if (tagged || d->cfg.allow_unauthenticated) link_replay_accept(&d->replay, out->seq);
+    /* Only authenticated frames are held to the sequence rules and move the window: an
+     * untagged frame (a PING, an answer) can change nothing, so its number is not checked. */
+    out->authenticated = (uint8_t)(tagged || d->cfg.allow_unauthenticated);
+    if (out->authenticated) {
+        link_reason_t seq_ok = link_replay_check(&d->replay, r[1], out->seq);
+        if (seq_ok != LINK_OK) return seq_ok;
+        link_replay_accept(&d->replay, r[1], out->seq);
+    }
     out->len = len;
     memcpy(out->payload, r + LINK_HEADER_BYTES, len);
     return LINK_OK;
@@ -195,6 +227,7 @@ link_reason_t link_decoder_feed(link_decoder_t *d, uint8_t byte, link_frame_t *o
         if (d->code == 0u) return LINK_PENDING; /* idle delimiters between frames */
         out->type = 0;
         out->flags = 0;
+        out->authenticated = 0;
         out->seq = 0;
         out->len = 0;
         if (d->overflow) r = LINK_ERR_TOO_LONG;
@@ -392,6 +425,7 @@ link_reason_t link_parse_pong(const link_frame_t *f, link_pong_t *out)
     out->device_time_us = get_u64(f->payload + 8);
     out->device_tick = get_u32(f->payload + 16);
     out->session = get_u32(f->payload + 20);
+    out->seq_top = get_u32(f->payload + 24);
     return LINK_OK;
 }
 
@@ -649,6 +683,7 @@ static void ser_pong(uint8_t *p, const void *m)
     put_u64(p + 8, g->device_time_us);
     put_u32(p + 16, g->device_tick);
     put_u32(p + 20, g->session);
+    put_u32(p + 24, g->seq_top);
 }
 
 size_t link_encode_pong(link_tx_t *tx, const link_pong_t *m, uint8_t *out, size_t cap)

@@ -9,7 +9,7 @@
  *   off 0  u8   version (LINK_VERSION)
  *   off 1  u8   message type (link_type_t)
  *   off 2  u8   flags (LINK_FLAG_*)
- *   off 3  u32  sequence number (per sender, strictly increasing)
+ *   off 3  u32  sequence number (per sender and session, rising; rules: link_replay_t)
  *   off 7  u16  payload length n (bytes)
  *   off 9  n    payload
  *          16   HMAC-SHA-256 tag truncated to 16 bytes (only if LINK_FLAG_MAC)
@@ -32,7 +32,7 @@ extern "C" {
 #endif
 
 /* ---- sizes (bytes) ------------------------------------------------------ */
-#define LINK_VERSION            1u
+#define LINK_VERSION            2u   /* 2: PONG carries seq_top; ordered commands, bounded jump */
 #define LINK_MOTORS             5u
 #define LINK_BATCH_MAX_POINTS   100u
 #define LINK_BATCH_PERIOD_MS    10u
@@ -40,6 +40,10 @@ extern "C" {
 #define LINK_TAG_BYTES          16u
 #define LINK_CRC_BYTES          4u
 #define LINK_KEY_MAX_BYTES      64u   /* one SHA-256 block; longer keys are not accepted */
+#define LINK_KEY_MIN_BYTES      16u   /* 128 bits: a shorter key is refused (guessable over the link) */
+/* Largest step of an authenticated sequence number above the highest one accepted (or
+ * above 0 in an empty window): one frame cannot use up the u32 space (LINK_ERR_SEQUENCE_JUMP). */
+#define LINK_SEQ_MAX_JUMP       65536u
 #define LINK_BATCH_HEADER_BYTES 12u   /* batch id, start tick, period, n_points */
 /* Largest payload: a full force batch, 12 + 100 x 5 x 4 = 2012 bytes. */
 #define LINK_MAX_PAYLOAD (LINK_BATCH_HEADER_BYTES + LINK_BATCH_MAX_POINTS * LINK_MOTORS * 4u)
@@ -91,10 +95,11 @@ typedef enum {
     LINK_ERR_FAULT_LATCHED    = 19, /* batch refused while a fault is latched (firmware) */
     LINK_ERR_STALE_BATCH_ID   = 20, /* batch id not above the last accepted one (firmware) */
     LINK_ERR_START_TICK_FAR   = 21, /* batch would start too far ahead of the current tick (firmware) */
+    LINK_ERR_SEQUENCE_JUMP    = 22, /* sequence more than LINK_SEQ_MAX_JUMP above the highest accepted */
     LINK_PENDING              = 255 /* decoder only: no complete frame yet; never on the wire */
 } link_reason_t;
 /* Reason codes on the wire are 0..LINK_REASON_LAST (arrays per reason: LINK_REASON_LAST + 1). */
-#define LINK_REASON_LAST LINK_ERR_START_TICK_FAR
+#define LINK_REASON_LAST LINK_ERR_SEQUENCE_JUMP
 
 /* ---- configuration parameters (CONFIG_GET / CONFIG_SET) ------------------ */
 typedef enum {
@@ -201,6 +206,8 @@ typedef struct {
     uint64_t device_time_us;  /* device clock when answered, us */
     uint32_t device_tick;     /* controller tick when answered */
     uint32_t session;         /* the device's session id (mixed into every MAC) */
+    uint32_t seq_top;         /* highest sequence number accepted from the host this session, 0 if none:
+                                 a new host numbers its frames from seq_top + 1 */
 } link_pong_t;
 
 typedef struct {
@@ -231,28 +238,39 @@ typedef struct {
     uint8_t has_key;          /* 0 until link_auth_init succeeded */
 } link_auth_t;
 
-/* Sets the key (1..LINK_KEY_MAX_BYTES bytes) and session. Returns LINK_OK, or
- * LINK_ERR_OUT_OF_RANGE for a NULL/empty/too-long key (then has_key = 0). */
+/* Sets the key (LINK_KEY_MIN_BYTES..LINK_KEY_MAX_BYTES bytes) and session. Returns LINK_OK,
+ * or LINK_ERR_OUT_OF_RANGE for a NULL, too short or too long key (then has_key = 0). */
 link_reason_t link_auth_init(link_auth_t *auth, const uint8_t *key, size_t key_len, uint32_t session);
 
 /* Changes the session id (e.g. after the controller announced a new one). */
 void link_auth_set_session(link_auth_t *auth, uint32_t session);
 
-/* ---- replay window ----------------------------------------------------- */
-/* Highest accepted sequence plus a 32-frame bitmap below it: a sequence
- * number is accepted once, and at most 32 behind the highest seen. */
+/* ---- replay window and ordering ------------------------------------------ */
+/* Sequence rules for authenticated frames (docs/link-protocol.md, "Sequence rules"):
+ * - every frame: accepted once, at most 32 behind the highest accepted (a 32-frame
+ *   bitmap), and at most LINK_SEQ_MAX_JUMP above it (above 0 while the window is empty);
+ * - ordered frames (link_type_is_ordered: the commands that change state) in addition
+ *   strictly above the last ordered frame accepted, so none can be delivered late. */
 typedef struct {
     uint32_t top;      /* highest accepted sequence */
     uint32_t seen;     /* bit i: top - 1 - i was accepted */
+    uint32_t cmd_top;  /* highest accepted sequence of an ordered frame */
     uint8_t started;   /* 0 until the first frame */
+    uint8_t cmd_started; /* 0 until the first ordered frame */
 } link_replay_t;
 
 /* Empties the window (new session). */
 void link_replay_init(link_replay_t *w);
-/* LINK_OK if seq would be accepted, LINK_ERR_STALE_SEQUENCE if not; no change. */
-link_reason_t link_replay_check(const link_replay_t *w, uint32_t seq);
+/* LINK_OK if a frame of this type and seq would be accepted, else LINK_ERR_STALE_SEQUENCE
+ * (seen, too old, or an ordered type not above cmd_top) or LINK_ERR_SEQUENCE_JUMP; no change. */
+link_reason_t link_replay_check(const link_replay_t *w, uint8_t type, uint32_t seq);
 /* Records seq as accepted (call only after link_replay_check said LINK_OK). */
-void link_replay_accept(link_replay_t *w, uint32_t seq);
+void link_replay_accept(link_replay_t *w, uint8_t type, uint32_t seq);
+/* Treats every sequence up to and including top as seen (e.g. a bridge learning the
+ * controller's seq_top from a PONG); never lowers the window. */
+void link_replay_raise(link_replay_t *w, uint32_t top);
+/* The seq_top a PONG reports: the highest sequence accepted, 0 while empty. */
+uint32_t link_replay_top(const link_replay_t *w);
 
 /* ---- receiving ------------------------------------------------------- */
 typedef struct {
@@ -266,6 +284,8 @@ typedef struct {
 typedef struct {
     uint8_t type;
     uint8_t flags;
+    uint8_t authenticated;  /* 1: tag verified, or taken under allow_unauthenticated (bench);
+                               only such frames advance the window or may change anything */
     uint32_t seq;
     uint16_t len;
     uint8_t payload[LINK_MAX_PAYLOAD];
@@ -288,9 +308,9 @@ void link_decoder_init(link_decoder_t *d, const link_rx_config_t *cfg);
  * Feeds one received byte. Returns LINK_PENDING until a 0x00 delimiter ends a
  * non-empty frame; then LINK_OK with the frame in *out, or the reason it was
  * rejected. Checks, in order: size, COBS, CRC, version, flags, length, type,
- * MAC (required for command types unless allow_unauthenticated), sequence.
- * The replay window advances only for frames that are authenticated or come
- * over a link configured unauthenticated. Payload contents are checked by
+ * MAC (required for command types unless allow_unauthenticated), sequence
+ * (link_replay_t's rules). The replay window advances only for frames that are
+ * authenticated or come over a link configured unauthenticated. Payload contents are checked by
  * link_parse_*. Any garbage is dropped at the next delimiter (resync).
  */
 link_reason_t link_decoder_feed(link_decoder_t *d, uint8_t byte, link_frame_t *out);
@@ -307,6 +327,9 @@ size_t link_decoder_feed_buf(link_decoder_t *d, const uint8_t *data, size_t n, l
 
 /* 1 for the types that command the controller (need a MAC), else 0. */
 int link_type_is_command(uint8_t type);
+/* 1 for the commands that change state (FORCE_BATCH, CONFIG_SET, SAFE_HOLD): accepted
+ * only in strictly increasing sequence order; else 0. */
+int link_type_is_ordered(uint8_t type);
 
 /* ---- payload parsing (validates every field) ------------------------------ */
 /* Force batch: exact length for n_points, period, 1..100 points, every force

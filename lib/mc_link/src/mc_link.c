@@ -5,6 +5,9 @@
 #include <math.h>
 #include <string.h>
 
+/* Wire size of an ACK: header, 10-byte payload, CRC, one COBS code byte, two delimiters. */
+#define ACK_WIRE_BYTES (LINK_HEADER_BYTES + 10u + LINK_CRC_BYTES + 1u + 2u)
+
 link_reason_t mc_link_init(mc_link_t *ml, mc_core_t *core, const uint8_t *key, size_t key_len, uint32_t session,
                            bool allow_unauthenticated, mc_link_write_fn write, void *write_ctx)
 {
@@ -23,6 +26,7 @@ link_reason_t mc_link_init(mc_link_t *ml, mc_core_t *core, const uint8_t *key, s
     ml->unauth_allowed = cfg.allow_unauthenticated;
     ml->write = write;
     ml->write_ctx = write_ctx;
+    ml->reply_tick = UINT32_MAX;
     ml->core = core;
     return LINK_OK;
 }
@@ -34,14 +38,45 @@ static void emit(mc_link_t *ml, size_t n)
     ml->stats.tx_frames++;
 }
 
+static void count_reject(mc_link_t *ml, link_reason_t reason)
+{
+    ml->stats.frames_rejected++;
+    if ((unsigned)reason < sizeof ml->stats.rejects / sizeof ml->stats.rejects[0]) ml->stats.rejects[reason]++;
+}
+
 static void send_ack(mc_link_t *ml, uint8_t type, uint32_t seq, uint32_t batch_id, link_reason_t reason)
 {
     link_ack_t a = {type, (uint8_t)reason, seq, batch_id};
-    if (reason != LINK_OK) {
-        ml->stats.frames_rejected++;
-        if ((unsigned)reason < sizeof ml->stats.rejects / sizeof ml->stats.rejects[0]) ml->stats.rejects[reason]++;
-    }
+    if (reason != LINK_OK) count_reject(ml, reason);
     emit(ml, link_encode_ack(&ml->tx, &a, ml->out, sizeof ml->out));
+}
+
+/* Answers to input that proved nothing (a rejected or untagged frame) have a budget per
+ * tick, so a flood cannot keep the port busy or turn the answers into a flood of their own.
+ * Takes one from *used (a per-tick count) if it is below per_tick. */
+static bool take_reply_budget(mc_link_t *ml, uint8_t *used, unsigned per_tick)
+{
+    uint32_t tick = mc_core_next_tick(ml->core);
+    if (tick != ml->reply_tick) {
+        ml->reply_tick = tick;
+        ml->rejects_this_tick = 0u;
+        ml->pongs_this_tick = 0u;
+    }
+    if (*used >= per_tick) return false;
+    (*used)++;
+    return true;
+}
+
+/* A frame that never became an authenticated one: answered only if the ACK is no larger
+ * than the bytes that provoked it (frame_bytes) and the tick's budget allows; else counted. */
+static void reject(mc_link_t *ml, uint8_t type, uint32_t seq, link_reason_t reason, size_t frame_bytes)
+{
+    if (frame_bytes < ACK_WIRE_BYTES || !take_reply_budget(ml, &ml->rejects_this_tick, MC_LINK_REJECTS_PER_TICK)) {
+        count_reject(ml, reason);
+        ml->stats.rejects_unanswered++;
+        return;
+    }
+    send_ack(ml, type, seq, 0u, reason);
 }
 
 link_reason_t mc_link_submit_reason(mc_submit_status_t s)
@@ -148,10 +183,36 @@ static link_reason_t config_set(mc_link_t *ml, const link_config_set_t *m)
 }
 
 /* ---- one valid frame ---------------------------------------------------- */
+static void send_pong(mc_link_t *ml, uint64_t host_time_us)
+{
+    link_pong_t o = {host_time_us, mc_hal_micros(), mc_core_next_tick(ml->core), ml->auth.session,
+                     link_replay_top(&ml->dec.replay)};
+    emit(ml, link_encode_pong(&ml->tx, &o, ml->out, sizeof ml->out));
+}
+
+/* A valid frame that proved nothing (no tag, authenticated link): a PING is answered, for
+ * discovery (session, seq_top), within its budget; anything else is refused. Neither feeds
+ * the watchdog nor changes any state. */
+static void handle_unauthenticated(mc_link_t *ml, const link_frame_t *f, size_t frame_bytes)
+{
+    link_ping_t p;
+    if (f->type != LINK_MSG_PING) {
+        reject(ml, f->type, f->seq, LINK_ERR_UNKNOWN_TYPE, frame_bytes);
+        return;
+    }
+    if (link_parse_ping(f, &p) != LINK_OK) {
+        reject(ml, f->type, f->seq, LINK_ERR_BAD_LENGTH, frame_bytes);
+        return;
+    }
+    ml->stats.untagged_pings++;
+    if (take_reply_budget(ml, &ml->pongs_this_tick, MC_LINK_UNTAGGED_PONGS_PER_TICK)) send_pong(ml, p.host_time_us);
+}
+
 static void handle(mc_link_t *ml, const link_frame_t *f)
 {
     link_reason_t r = LINK_OK;
     uint32_t batch_id = 0u;
+    /* Only here, for authenticated frames: an untagged PING must not keep a drive alive. */
     mc_core_feed_watchdog(ml->core);
     ml->stats.frames_ok++;
     switch (f->type) {
@@ -170,8 +231,7 @@ static void handle(mc_link_t *ml, const link_frame_t *f)
         link_ping_t p;
         r = link_parse_ping(f, &p);
         if (r != LINK_OK) break;
-        link_pong_t o = {p.host_time_us, mc_hal_micros(), mc_core_next_tick(ml->core), ml->auth.session};
-        emit(ml, link_encode_pong(&ml->tx, &o, ml->out, sizeof ml->out));
+        send_pong(ml, p.host_time_us);
         return;
     }
     case LINK_MSG_CONFIG_GET: {
@@ -208,21 +268,34 @@ void mc_link_feed(mc_link_t *ml, const uint8_t *bytes, size_t len)
     if (ml == NULL || ml->core == NULL || bytes == NULL) return;
     for (size_t i = 0; i < len; i++) {
         link_reason_t r = link_decoder_feed(&ml->dec, bytes[i], &ml->frame);
+        ml->frame_bytes++;
         if (r == LINK_PENDING) continue;
-        if (r == LINK_OK) {
+        size_t frame_bytes = ml->frame_bytes; /* what provoked any answer: garbage and delimiters included */
+        ml->frame_bytes = 0u;
+        if (r == LINK_OK && ml->frame.authenticated) {
             handle(ml, &ml->frame);
+        } else if (r == LINK_OK) {
+            handle_unauthenticated(ml, &ml->frame, frame_bytes);
         } else {
             /* Before the CRC passed nothing in the header can be trusted. */
             bool trusted = r != LINK_ERR_BAD_COBS && r != LINK_ERR_TOO_LONG && r != LINK_ERR_BAD_CRC;
-            send_ack(ml, trusted ? ml->frame.type : 0u, trusted ? ml->frame.seq : 0u, 0u, r);
+            reject(ml, trusted ? ml->frame.type : 0u, trusted ? ml->frame.seq : 0u, r, frame_bytes);
         }
     }
+}
+
+void mc_link_restart_input(mc_link_t *ml)
+{
+    if (ml == NULL || ml->core == NULL) return;
+    (void)link_decoder_feed(&ml->dec, 0u, &ml->frame); /* ends a torn frame; its result is dropped */
+    ml->frame_bytes = 0u;
 }
 
 void mc_link_reject(mc_link_t *ml, link_reason_t reason)
 {
     if (ml == NULL || ml->core == NULL || reason == LINK_OK || reason == LINK_PENDING) return;
-    send_ack(ml, 0u, 0u, 0u, reason);
+    /* The dropped transfer's size is not known here: only the tick budget applies. */
+    reject(ml, 0u, 0u, reason, ACK_WIRE_BYTES);
 }
 
 bool mc_link_send_telemetry(mc_link_t *ml, uint64_t timestamp_us)
