@@ -99,12 +99,12 @@ def serve(address: str, auth: Auth, idle_s: float) -> int:
                 continue
             last = time.monotonic()
             for item in dec.feed(wire):
-                for reply in _answer(item, auth.session):
+                for reply in _answer(item, auth.session, dec.replay.reported_top):
                     transport.send_frame(enc.encode(reply))
     return 0
 
 
-def _answer(item: Frame | LinkError, session: int) -> list:
+def _answer(item: Frame | LinkError, session: int, seq_top: int) -> list:
     if isinstance(item, LinkError):
         return [Ack(item.msg_type, item.reason, item.seq)]
     try:
@@ -114,7 +114,7 @@ def _answer(item: Frame | LinkError, session: int) -> list:
     if isinstance(msg, ForceBatch):
         return [Ack(item.msg_type, Reason.OK, item.seq, msg.batch_id), msg]
     if isinstance(msg, Ping):
-        pong = Pong(msg.host_time_us, time.monotonic_ns() // 1000, 0, session)
+        pong = Pong(msg.host_time_us, time.monotonic_ns() // 1000, 0, session, seq_top)
         return [Ack(item.msg_type, Reason.OK, item.seq), pong]
     return [Ack(item.msg_type, Reason.OK, item.seq)]
 

@@ -26,9 +26,9 @@ from typing import Callable
 
 import numpy as np
 
-from host_tools.link import (Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, ImuSample,
-                      LinkError, MsgType, Param, Ping, Pong, Reason, SafeHold, Telemetry, is_command,
-                      open_transport)
+from host_tools.link import (KEY_MAX_BYTES, KEY_MIN_BYTES, Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder,
+                      Encoder, ForceBatch, ImuSample, LinkError, MsgType, Param, Ping, Pong, Reason, SafeHold,
+                      Telemetry, open_transport)
 from hil.plant import PlantState
 from hil.sim_process import TICK_US
 from hil.virtual_rig import DEFAULT_RIG, VirtualRig
@@ -106,9 +106,13 @@ def _bench_key() -> bytes:
     if not text:
         raise RigError(f"a bench link needs its key: set {KEY_ENV} to the provisioned hex key (docs/bench.md)")
     try:
-        return bytes.fromhex(text.strip())
+        key = bytes.fromhex(text.strip())
     except ValueError as exc:
         raise RigError(f"{KEY_ENV} is not hex") from exc
+    if not KEY_MIN_BYTES <= len(key) <= KEY_MAX_BYTES:
+        raise RigError(f"{KEY_ENV} holds a {len(key)}-byte key: a link key must be {KEY_MIN_BYTES}..{KEY_MAX_BYTES}"
+                       " bytes (a shorter one can be guessed over the link)")
+    return key
 
 
 class Rig:
@@ -144,9 +148,15 @@ class Rig:
         except Exception as exc:
             self._close_virtual()
             raise RigError(f"cannot open the link {link_address}: {exc}") from exc
-        self._auth = Auth(key)
-        # Sequence numbers only rise across host restarts on one controller session.
-        self._encoder = Encoder(self._auth, first_seq=int(time.time() * 100) & 0x3FFFFFFF)
+        try:
+            self._auth = Auth(key)
+        except LinkError as exc:
+            self.transport.close()
+            self._close_virtual()
+            raise RigError(f"bad link key: {exc}") from exc
+        # Numbered from what the controller reports (the discovery PONG's seq_top), never the clock.
+        self._encoder = Encoder(self._auth)
+        self._discovered = False              # until then frames go out untagged (only the discovery PING)
         self._decoder = Decoder(None)
         self._inbox = _Inbox()
         self._cv = threading.Condition()
@@ -162,7 +172,7 @@ class Rig:
             self._reader = threading.Thread(target=self._read_loop, name="rig-reader", daemon=True)
             self._reader.start()
         try:
-            self._auth.session = self.ping().session  # the MAC covers the controller's session id
+            self._discover()
             if self.virtual is not None:              # the sim ran ticks before this link was open
                 self.wait_until_tick(self.next_tick() + self.telemetry_every)
             if configure:
@@ -247,16 +257,29 @@ class Rig:
         with self._tx_lock:
             self.transport.send_frame(wire)
 
+    def _discover(self, timeout_s: float = 2.0) -> Pong:
+        """The untagged discovery PING: its PONG names the controller's session (the MAC covers
+        it) and the highest sequence number it accepted, so this session numbers its frames from
+        the one after and a new session opens at once after any earlier one or a reboot."""
+        pong = self.ping(timeout_s)
+        with self._tx_lock:
+            self._auth.session = pong.session
+            self._encoder.next_seq = pong.seq_top + 1
+            self._discovered = True
+        return pong
+
     def _send(self, msg: object) -> int:
-        """Sends msg with the next sequence number: commands carry the MAC, other frames
-        (ping) go untagged, so the first ping works before the session id is known."""
+        """Sends msg with the next sequence number, signed (the heartbeat PING too: only
+        authenticated frames keep the controller's link watchdog fed); before discovery
+        (session unknown) only the untagged discovery PING goes out."""
         with self._tx_lock:
             seq = self._encoder.next_seq
-            if is_command(msg.TYPE):  # type: ignore[attr-defined]
+            if self._discovered:
                 wire = self._encoder.encode(msg)  # type: ignore[arg-type]
+            elif isinstance(msg, Ping):
+                wire = Encoder(None, first_seq=seq).encode(msg)
             else:
-                wire = Encoder(None, first_seq=seq).encode(msg)  # type: ignore[arg-type]
-                self._encoder.next_seq += 1
+                raise RigError("the controller's session is not known yet: nothing can be signed")
             self.transport.send_frame(wire)
         return seq
 

@@ -38,7 +38,7 @@ def streams(draw: st.DrawFn) -> bytes:
     """A few frames (tagged or not, random sequence numbers), then damage of one kind."""
     out = bytearray()
     for _ in range(draw(st.integers(1, 3))):
-        auth = draw(st.sampled_from([AUTH, None, Auth(b"wrong key", 77), Auth(b"differential key", 78)]))
+        auth = draw(st.sampled_from([AUTH, None, Auth(b"wrong key, sixteen+", 77), Auth(b"differential key", 78)]))
         out += Encoder(auth, draw(st.sampled_from([0, 1, 5, 40, 41, 1000]))).encode(draw(messages))
     kind = draw(st.sampled_from(["none", "flip", "drop", "insert", "truncate", "garbage", "duplicate"]))
     if kind == "flip":

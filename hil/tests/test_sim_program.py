@@ -38,8 +38,9 @@ class Peer:
         self.enc = Encoder(first_seq=1)
         self.pending: list[Message | LinkError] = []
         if key:  # learn the session (mixed into every MAC) the way a host does: from a PONG
-            session = self.ping().session
-            self.enc = Encoder(Auth(key, session), first_seq=1)
+            pong = self.ping()
+            session = pong.session
+            self.enc = Encoder(Auth(key, session), first_seq=pong.seq_top + 1)
             self.dec.auth = Auth(key, session)
 
     def _next(self, timeout: float) -> Message | LinkError | None:
@@ -231,7 +232,7 @@ def test_commands_need_a_valid_mac(sim_and_peer: tuple[SimProcess, Peer], key_fi
     forces = np.full((100, 5), 800.0, np.float32)
     start = sim.step([2048] * 5, LEVEL).tick + 10
     for enc, reason in ((Encoder(first_seq=100), Reason.MAC_REQUIRED),
-                        (Encoder(Auth(b"wrong key", peer.enc.auth.session), first_seq=200), Reason.BAD_MAC)):
+                        (Encoder(Auth(b"wrong key, sixteen+", peer.enc.auth.session), first_seq=200), Reason.BAD_MAC)):
         peer.t.send_frame(enc.encode(ForceBatch(5, start, forces)))
         ack = peer.wait_for(Ack)
         assert ack.reason == reason

@@ -9,6 +9,9 @@ from host_tools.link.codec import (
     IMU_KIND_TILT,
     IMU_KIND_WIRE_DIRECTION,
     IMU_MAGNITUDE_OK,
+    KEY_MAX_BYTES,
+    KEY_MIN_BYTES,
+    SEQ_MAX_JUMP,
     TELEM_UNAUTH_ALLOWED,
     MAX_ENCODED,
     MAX_PAYLOAD,
@@ -41,6 +44,7 @@ from host_tools.link.codec import (
     State,
     Telemetry,
     is_command,
+    is_ordered,
 )
 from host_tools.link.transport import Transport, open_transport
 

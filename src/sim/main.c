@@ -22,6 +22,7 @@
 #include <string.h>
 #include <sys/random.h>
 
+#include "frame_gate.h"
 #include "imu_sampler.h"
 #include "mc_core.h"
 #include "mc_hal.h"
@@ -32,6 +33,11 @@
 
 #define TICK_NS 10000000LL /* 100 Hz */
 #define FIRST_STEP_TIMEOUT_MS 30000
+/* Link bytes handled per call between tick deadlines (per client): two full frames. The
+   real-time loop checks its deadline between calls, so a flood cannot delay a tick. */
+#define LINK_BYTES_PER_CALL 4096u
+/* A TCP client that has not sent an authenticated frame this long after connecting is closed. */
+#define CLAIM_TIMEOUT_NS (5LL * 1000000000LL)
 
 typedef struct {
     const char *step_path;
@@ -173,7 +179,7 @@ static int parse_args(int argc, char **argv, sim_args_t *a)
     return 0;
 }
 
-/* Reads a hex key (2..128 hex digits, surrounding whitespace ignored). */
+/* Reads a hex key (32..128 hex digits: 16..64 bytes, surrounding whitespace ignored). */
 static int read_key(const char *path, uint8_t key[LINK_KEY_MAX_BYTES], size_t *len)
 {
     char text[2 * LINK_KEY_MAX_BYTES + 8];
@@ -183,9 +189,10 @@ static int read_key(const char *path, uint8_t key[LINK_KEY_MAX_BYTES], size_t *l
     fclose(f);
     text[n] = '\0';
     while (n > 0 && (text[n - 1] == '\n' || text[n - 1] == '\r' || text[n - 1] == ' ')) text[--n] = '\0';
-    if (n == 0 || n % 2 != 0 || n > 2 * LINK_KEY_MAX_BYTES) {
-        fprintf(stderr, "sim: key file %s must hold 2..%u hex digits (an even count)\n", path,
-                2u * LINK_KEY_MAX_BYTES);
+    if (n % 2 != 0 || n < 2 * LINK_KEY_MIN_BYTES || n > 2 * LINK_KEY_MAX_BYTES) {
+        fprintf(stderr, "sim: key file %s holds %zu hex digits: a link key must be %u..%u hex digits "
+                        "(%u..%u bytes, an even count); a shorter key can be guessed over the link\n",
+                path, n, 2u * LINK_KEY_MIN_BYTES, 2u * LINK_KEY_MAX_BYTES, LINK_KEY_MIN_BYTES, LINK_KEY_MAX_BYTES);
         return -1;
     }
     for (size_t i = 0; i < n / 2; i++) {
@@ -206,6 +213,9 @@ typedef struct {
     mc_link_t link;
     sim_port_t port;
     sim_step_link_t step;
+    frame_gate_t pending_gate;       /* TCP: frames of a client waiting to prove it holds the key */
+    link_rx_config_t pending_cfg;    /* the link's own key and mode */
+    uint32_t host_frames_ok;         /* link.stats.frames_ok when the current host connected */
     imu_sampler_t imu[SIM_IMUS];
     unsigned imu_every;              /* ticks between IMU samples, 0 = off */
     unsigned telemetry_every;
@@ -222,15 +232,75 @@ static void on_signal(int sig)
 
 static void port_write(void *ctx, const uint8_t *bytes, size_t len) { sim_port_write((sim_port_t *)ctx, bytes, len); }
 
+/* A new host on the port: what the previous one left half-sent is dropped unanswered. */
+static void new_host(sim_t *s)
+{
+    mc_link_restart_input(&s->link);
+    s->host_frames_ok = s->link.stats.frames_ok;
+}
+
+static int host_proven(const sim_t *s) { return s->link.stats.frames_ok != s->host_frames_ok; }
+
+/* One released frame of the pending client: an authenticated one the controller would accept
+   makes it the host (the frame is then handled as the host's); an untagged PING is answered
+   (discovery: session and seq_top); anything else is dropped. Returns 1 on promotion. */
+static int pending_frame(sim_t *s, const uint8_t *wire, size_t len)
+{
+    const link_frame_t *f = &s->pending_gate.frame;
+    if (f->authenticated && link_replay_check(&s->link.dec.replay, f->type, f->seq) == LINK_OK) {
+        sim_port_promote(&s->port);
+        new_host(s);
+        mc_link_feed(&s->link, wire, len);
+        return 1;
+    }
+    uint8_t out[LINK_MAX_ENCODED];
+    size_t n = f->authenticated ? 0u : mc_link_discovery_pong(&s->link, f, out, sizeof out);
+    if (n > 0u) sim_port_write_pending(&s->port, out, n);
+    return 0;
+}
+
+/* Serves the pending client: at most LINK_BYTES_PER_CALL bytes; the rest of a chunk that
+   promoted it goes to the link as the host's. */
+static void service_pending(sim_t *s)
+{
+    uint8_t buf[LINK_BYTES_PER_CALL];
+    long n = sim_port_read_pending(&s->port, buf, sizeof buf);
+    s->pending_gate.dec.replay = s->link.dec.replay; /* judged by the controller's own window */
+    for (long i = 0; i < n; i++) {
+        size_t len = frame_gate_feed(&s->pending_gate, buf[i], NULL);
+        if (len > 0u && pending_frame(s, s->pending_gate.buf, len)) {
+            mc_link_feed(&s->link, buf + i + 1, (size_t)(n - i - 1));
+            return;
+        }
+    }
+}
+
+/* Closes a TCP client that has not proved it holds the key within CLAIM_TIMEOUT_NS. */
+static void drop_idle_claims(sim_t *s)
+{
+    int64_t now = sim_clock_now_ns();
+    if (s->port.pending_fd >= 0 && now - s->port.pending_since_ns > CLAIM_TIMEOUT_NS) sim_port_drop_pending(&s->port);
+    if (s->port.kind == SIM_PORT_TCP && s->port.fd >= 0 && !host_proven(s) &&
+        now - s->port.host_since_ns > CLAIM_TIMEOUT_NS) {
+        sim_port_drop_host(&s->port);
+        if (s->port.fd >= 0) new_host(s); /* the pending client took its place */
+    }
+}
+
+/* Bounded link work: at most LINK_BYTES_PER_CALL bytes from the host and as many from a
+   pending client per call, so the caller can keep its tick deadline under any flood. */
 static void service_link(sim_t *s)
 {
-    uint8_t buf[4096];
-    sim_port_accept(&s->port);
-    for (;;) {
-        long n = sim_port_read(&s->port, buf, sizeof buf);
-        if (n <= 0) break;
-        mc_link_feed(&s->link, buf, (size_t)n);
-    }
+    uint8_t buf[LINK_BYTES_PER_CALL];
+    int had_host = s->port.fd >= 0;
+    sim_accept_t a = sim_port_accept(&s->port);
+    if (a == SIM_ACCEPT_HOST) new_host(s);
+    else if (a == SIM_ACCEPT_PENDING) frame_gate_init(&s->pending_gate, &s->pending_cfg);
+    long n = sim_port_read(&s->port, buf, sizeof buf);
+    if (n > 0) mc_link_feed(&s->link, buf, (size_t)n);
+    else if (n < 0 && had_host && s->port.fd >= 0) new_host(s); /* the host left; the pending one took over */
+    if (s->port.pending_fd >= 0) service_pending(s);
+    drop_idle_claims(s);
     sim_port_flush(&s->port);
 }
 
@@ -296,13 +366,15 @@ static int wait_io(sim_t *s, int timeout_ms, int lockstep)
 {
     /* A pty master reports POLLHUP at once while no client has the slave open:
        leave it out then (or poll would spin) and look again every 10 ms. */
-    int link_fd = s->port.kind == SIM_PORT_TCP ? (s->port.fd >= 0 ? s->port.fd : s->port.listen_fd)
-                                               : (sim_port_connected(&s->port) ? s->port.fd : -1);
+    int host_fd = s->port.kind == SIM_PORT_TCP || sim_port_connected(&s->port) ? s->port.fd : -1;
     /* Wake also when the kernel can take more of a queued backlog, or it would wait for the next input. */
-    short link_events = (short)(POLLIN | (s->port.tx_len > 0 && s->port.fd == link_fd ? POLLOUT : 0));
-    struct pollfd p[2] = {{s->step.fd, POLLIN, 0}, {link_fd, link_events, 0}};
-    nfds_t nfds = link_fd >= 0 ? 2 : 1;
-    if (link_fd < 0 && (timeout_ms < 0 || timeout_ms > 10)) timeout_ms = 10;
+    struct pollfd p[4] = {{s->step.fd, POLLIN, 0}};
+    nfds_t nfds = 1;
+    if (host_fd >= 0) p[nfds++] = (struct pollfd){host_fd, (short)(POLLIN | (s->port.tx_len > 0 ? POLLOUT : 0)), 0};
+    if (s->port.listen_fd >= 0) p[nfds++] = (struct pollfd){s->port.listen_fd, POLLIN, 0};
+    if (s->port.pending_fd >= 0) p[nfds++] = (struct pollfd){s->port.pending_fd, POLLIN, 0};
+    if (host_fd < 0 && (timeout_ms < 0 || timeout_ms > 10)) timeout_ms = 10;
+    if (s->port.kind == SIM_PORT_TCP && (timeout_ms < 0 || timeout_ms > 100)) timeout_ms = 100; /* claim timeouts */
     if (poll(p, nfds, timeout_ms) < 0 && errno != EINTR) return -2;
     service_link(s);
     if (!lockstep || (p[0].revents & (POLLIN | POLLHUP | POLLERR)) == 0) return 0;
@@ -432,6 +504,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "sim: link setup failed (key length %zu)\n", key_len);
         return 2;
     }
+    s.pending_cfg = (link_rx_config_t){&s.link.auth, s.link.unauth_allowed};
     for (unsigned i = 0; i < SIM_IMUS; i++) {
         uint8_t kind = i == SIM_IMUS - 1 ? LINK_IMU_KIND_TILT : LINK_IMU_KIND_WIRE_DIRECTION;
         if (!imu_sampler_init(&s.imu[i], (uint8_t)i, kind, 10)) return 1;

@@ -2,6 +2,7 @@
 #define _DEFAULT_SOURCE
 #define _XOPEN_SOURCE 700
 #include "sim_port.h"
+#include "sim_clock.h"
 
 #include <arpa/inet.h>
 #include <errno.h>
@@ -97,20 +98,64 @@ int sim_port_open(sim_port_t *p, sim_port_kind_t kind, uint16_t port)
     p->kind = kind;
     p->fd = -1;
     p->listen_fd = -1;
+    p->pending_fd = -1;
     return kind == SIM_PORT_PTY ? open_pty(p) : open_tcp(p, port);
 }
 
-void sim_port_accept(sim_port_t *p)
+sim_accept_t sim_port_accept(sim_port_t *p)
 {
-    if (p->kind != SIM_PORT_TCP) return;
+    if (p->kind != SIM_PORT_TCP) return SIM_ACCEPT_NONE;
     int c = accept(p->listen_fd, NULL, NULL);
-    if (c < 0) return;
+    if (c < 0) return SIM_ACCEPT_NONE;
     int one = 1;
     setsockopt(c, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
     set_nonblock(c);
-    if (p->fd >= 0) close(p->fd); /* one client: the newest wins, as on the bridge */
-    p->fd = c;
+    if (p->fd < 0) {
+        p->fd = c;
+        p->host_since_ns = sim_clock_now_ns();
+        p->tx_len = 0;
+        return SIM_ACCEPT_HOST;
+    }
+    /* Anyone who can connect must not be able to drop the host: the newcomer waits. */
+    if (p->pending_fd >= 0) close(p->pending_fd);
+    p->pending_fd = c;
+    p->pending_since_ns = sim_clock_now_ns();
+    return SIM_ACCEPT_PENDING;
+}
+
+void sim_port_promote(sim_port_t *p)
+{
+    if (p->pending_fd < 0) return;
+    if (p->fd >= 0) close(p->fd);
+    p->fd = p->pending_fd;
+    p->host_since_ns = p->pending_since_ns;
+    p->pending_fd = -1;
     p->tx_len = 0;
+}
+
+void sim_port_drop_pending(sim_port_t *p)
+{
+    if (p->pending_fd >= 0) close(p->pending_fd);
+    p->pending_fd = -1;
+}
+
+long sim_port_read_pending(sim_port_t *p, uint8_t *buf, size_t cap)
+{
+    if (p->pending_fd < 0) return 0;
+    ssize_t n = read(p->pending_fd, buf, cap);
+    if (n > 0) return (long)n;
+    if (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) {
+        sim_port_drop_pending(p);
+        return -1;
+    }
+    return 0;
+}
+
+void sim_port_write_pending(sim_port_t *p, const uint8_t *buf, size_t len)
+{
+    if (p->pending_fd < 0) return;
+    ssize_t n = send(p->pending_fd, buf, len, MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (n >= 0 && (size_t)n != len) sim_port_drop_pending(p); /* half a frame: it cannot resync cleanly */
 }
 
 int sim_port_connected(const sim_port_t *p)
@@ -122,11 +167,12 @@ int sim_port_connected(const sim_port_t *p)
     return poll(&q, 1, 0) >= 0 && (q.revents & POLLHUP) == 0;
 }
 
-static void drop_client(sim_port_t *p)
+void sim_port_drop_host(sim_port_t *p)
 {
     if (p->kind == SIM_PORT_TCP && p->fd >= 0) {
         close(p->fd);
         p->fd = -1;
+        sim_port_promote(p); /* the pending client, if any, is the host now */
     }
     p->tx_len = 0;
 }
@@ -137,12 +183,12 @@ long sim_port_read(sim_port_t *p, uint8_t *buf, size_t cap)
     ssize_t n = read(p->fd, buf, cap);
     if (n > 0) return (long)n;
     if (n == 0 && p->kind == SIM_PORT_TCP) {
-        drop_client(p);
+        sim_port_drop_host(p);
         return -1;
     }
     if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
         if (p->kind == SIM_PORT_TCP) {
-            drop_client(p);
+            sim_port_drop_host(p);
             return -1;
         }
         return 0; /* pty: EIO while no client has the slave open */
@@ -160,7 +206,7 @@ void sim_port_flush(sim_port_t *p)
     }
     ssize_t n = write(p->fd, p->tx, p->tx_len);
     if (n < 0) {
-        if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) drop_client(p);
+        if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) sim_port_drop_host(p);
         return;
     }
     memmove(p->tx, p->tx + n, p->tx_len - (size_t)n);
@@ -180,6 +226,7 @@ void sim_port_write(sim_port_t *p, const uint8_t *buf, size_t len)
 
 void sim_port_close(sim_port_t *p)
 {
+    sim_port_drop_pending(p);
     if (p->fd >= 0) close(p->fd);
     if (p->listen_fd >= 0) close(p->listen_fd);
     p->fd = p->listen_fd = -1;

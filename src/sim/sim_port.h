@@ -14,10 +14,16 @@
 
 typedef enum { SIM_PORT_PTY, SIM_PORT_TCP } sim_port_kind_t;
 
+/** What sim_port_accept did with a waiting TCP client. */
+typedef enum { SIM_ACCEPT_NONE, SIM_ACCEPT_HOST, SIM_ACCEPT_PENDING } sim_accept_t;
+
 typedef struct {
     sim_port_kind_t kind;
-    int fd;          /**< pty master, or the connected TCP client (-1 if none) */
+    int fd;          /**< pty master, or the current TCP host (-1 if none) */
     int listen_fd;   /**< TCP listening socket (-1 for a pty) */
+    int pending_fd;  /**< TCP: a newer client that has not yet proved it holds the key (-1 if none) */
+    int64_t host_since_ns;    /**< when the current TCP host connected (CLOCK_MONOTONIC) */
+    int64_t pending_since_ns; /**< when the pending client connected */
     char name[128];  /**< slave path (/dev/pts/N) or "127.0.0.1:PORT" */
     uint32_t dropped_tx_bytes; /**< bytes not sent because no reader or a full buffer */
     uint8_t tx[SIM_PORT_TX_BYTES]; /**< bytes accepted but not yet taken by the kernel */
@@ -37,15 +43,34 @@ int sim_port_parse(const char *addr, sim_port_kind_t *kind, uint16_t *port);
 int sim_port_open(sim_port_t *p, sim_port_kind_t kind, uint16_t port);
 
 /**
- * Accepts a waiting TCP client (replacing the current one: one client, like
- * the WiFi bridge). No effect on a pty. Call when listen_fd is readable.
+ * Accepts a waiting TCP client. With no host it becomes the host at once;
+ * otherwise it waits in the pending slot (a newer one replaces an older pending
+ * client, never the host) until the caller promotes it (it sent an
+ * authenticated frame) or drops it. No effect on a pty.
  */
-void sim_port_accept(sim_port_t *p);
+sim_accept_t sim_port_accept(sim_port_t *p);
+
+/** Makes the pending client the host; the old host is closed and its unsent bytes dropped. */
+void sim_port_promote(sim_port_t *p);
+
+/** Closes the pending client (if any). */
+void sim_port_drop_pending(sim_port_t *p);
+
+/** Closes the current host (if any; TCP only); a pending client then takes its place. */
+void sim_port_drop_host(sim_port_t *p);
+
+/** Reads up to cap bytes from the pending client without blocking: bytes read,
+ * 0 if none, -1 when it went away (slot emptied). */
+long sim_port_read_pending(sim_port_t *p, uint8_t *buf, size_t cap);
+
+/** Sends one frame to the pending client, whole or not at all (never blocks;
+ * a client that does not read loses it). */
+void sim_port_write_pending(sim_port_t *p, const uint8_t *buf, size_t len);
 
 /**
  * Reads up to cap bytes without blocking.
- * @return bytes read (0 if none), or -1 when a TCP client went away (the
- *         port then waits for the next one)
+ * @return bytes read (0 if none), or -1 when the TCP host went away (a
+ *         pending client, if any, becomes the host; else the port waits)
  */
 long sim_port_read(sim_port_t *p, uint8_t *buf, size_t cap);
 

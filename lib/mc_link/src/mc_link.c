@@ -183,11 +183,20 @@ static link_reason_t config_set(mc_link_t *ml, const link_config_set_t *m)
 }
 
 /* ---- one valid frame ---------------------------------------------------- */
-static void send_pong(mc_link_t *ml, uint64_t host_time_us)
+static size_t encode_pong(mc_link_t *ml, uint64_t host_time_us, uint8_t *out, size_t cap)
 {
     link_pong_t o = {host_time_us, mc_hal_micros(), mc_core_next_tick(ml->core), ml->auth.session,
                      link_replay_top(&ml->dec.replay)};
-    emit(ml, link_encode_pong(&ml->tx, &o, ml->out, sizeof ml->out));
+    return link_encode_pong(&ml->tx, &o, out, cap);
+}
+
+size_t mc_link_discovery_pong(mc_link_t *ml, const link_frame_t *f, uint8_t *out, size_t cap)
+{
+    link_ping_t p;
+    if (ml == NULL || ml->core == NULL || f == NULL || link_parse_ping(f, &p) != LINK_OK) return 0;
+    ml->stats.untagged_pings++;
+    if (!take_reply_budget(ml, &ml->pongs_this_tick, MC_LINK_UNTAGGED_PONGS_PER_TICK)) return 0;
+    return encode_pong(ml, p.host_time_us, out, cap);
 }
 
 /* A valid frame that proved nothing (no tag, authenticated link): a PING is answered, for
@@ -195,17 +204,13 @@ static void send_pong(mc_link_t *ml, uint64_t host_time_us)
  * the watchdog nor changes any state. */
 static void handle_unauthenticated(mc_link_t *ml, const link_frame_t *f, size_t frame_bytes)
 {
-    link_ping_t p;
     if (f->type != LINK_MSG_PING) {
         reject(ml, f->type, f->seq, LINK_ERR_UNKNOWN_TYPE, frame_bytes);
         return;
     }
-    if (link_parse_ping(f, &p) != LINK_OK) {
-        reject(ml, f->type, f->seq, LINK_ERR_BAD_LENGTH, frame_bytes);
-        return;
-    }
-    ml->stats.untagged_pings++;
-    if (take_reply_budget(ml, &ml->pongs_this_tick, MC_LINK_UNTAGGED_PONGS_PER_TICK)) send_pong(ml, p.host_time_us);
+    size_t n = mc_link_discovery_pong(ml, f, ml->out, sizeof ml->out);
+    if (n > 0u) emit(ml, n);
+    else if (f->len != 8u) reject(ml, f->type, f->seq, LINK_ERR_BAD_LENGTH, frame_bytes);
 }
 
 static void handle(mc_link_t *ml, const link_frame_t *f)
@@ -231,7 +236,7 @@ static void handle(mc_link_t *ml, const link_frame_t *f)
         link_ping_t p;
         r = link_parse_ping(f, &p);
         if (r != LINK_OK) break;
-        send_pong(ml, p.host_time_us);
+        emit(ml, encode_pong(ml, p.host_time_us, ml->out, sizeof ml->out));
         return;
     }
     case LINK_MSG_CONFIG_GET: {

@@ -95,6 +95,12 @@ link_reason_t mc_link_init(mc_link_t *ml, mc_core_t *core, const uint8_t *key, s
  * Bounded work per byte (one frame's validation on a delimiter). */
 void mc_link_feed(mc_link_t *ml, const uint8_t *bytes, size_t len);
 
+/* The PONG answering an untagged (discovery) PING frame f, e.g. from a client that
+ * has not yet proved it holds the key: encoded into out; its length, or 0 when f is
+ * not a valid PING or this tick's budget (MC_LINK_UNTAGGED_PONGS_PER_TICK, shared
+ * with the port's own untagged PINGs) is spent. Changes nothing else. */
+size_t mc_link_discovery_pong(mc_link_t *ml, const link_frame_t *f, uint8_t *out, size_t cap);
+
 /* Ends a frame the previous peer left half-sent, without answering it: call when
  * the port's peer changes (a new TCP client), so the next one never gets a reject
  * for bytes it did not send. */
