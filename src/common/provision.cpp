@@ -3,6 +3,8 @@
 
 #include <Preferences.h>
 
+#include "link.h"  // LINK_KEY_MIN_BYTES, LINK_KEY_MAX_BYTES
+
 namespace provision {
 
 static const char *NS = "wallbot";
@@ -15,11 +17,11 @@ static int hex_digit(char c)
     return -1;
 }
 
-// Parses 2..128 hex digits into key; false (key untouched) on anything else.
-static bool parse_key(const String &hex, uint8_t key[64], size_t *len)
+// Parses 32..128 hex digits (16..64 bytes) into key; false (key untouched) on anything else.
+static bool parse_key(const String &hex, uint8_t key[LINK_KEY_MAX_BYTES], size_t *len)
 {
     size_t n = hex.length();
-    if (n < 2 || n > 128 || n % 2 != 0) return false;
+    if (n < 2 * LINK_KEY_MIN_BYTES || n > 2 * LINK_KEY_MAX_BYTES || n % 2 != 0) return false;
     uint8_t tmp[64];
     for (size_t i = 0; i < n / 2; i++) {
         int hi = hex_digit(hex[2 * i]), lo = hex_digit(hex[2 * i + 1]);
@@ -44,7 +46,9 @@ bool load(Secrets &s)
     Preferences p;
     p.begin(NS, true);
     s.key_len = p.getBytesLength("key");
-    if (s.key_len < 1 || s.key_len > sizeof s.key || p.getBytes("key", s.key, s.key_len) != s.key_len) s.key_len = 0;
+    // A key stored before keys under 16 bytes were refused counts as none: provision a new one.
+    if (s.key_len < LINK_KEY_MIN_BYTES || s.key_len > sizeof s.key || p.getBytes("key", s.key, s.key_len) != s.key_len)
+        s.key_len = 0;
     s.ssid = p.getString("ssid", "");
     s.pass = p.getString("pass", "");
     p.end();
@@ -118,10 +122,12 @@ void console(Stream &io, Extra extra, const char *image_name)
         arg.trim();
         Preferences p;
         if (cmd == "key") {
-            uint8_t key[64];
+            uint8_t key[LINK_KEY_MAX_BYTES];
             size_t len = 0;
             if (!parse_key(arg, key, &len)) {
-                io.println("error: key must be 2..128 hex digits (an even count); nothing stored");
+                io.printf("error: key is %u hex digits: it must be %u..%u (%u..%u bytes, an even count; a shorter "
+                          "key can be guessed over the link); nothing stored\n", (unsigned)arg.length(),
+                          2u * LINK_KEY_MIN_BYTES, 2u * LINK_KEY_MAX_BYTES, LINK_KEY_MIN_BYTES, LINK_KEY_MAX_BYTES);
                 continue;
             }
             p.begin(NS, false);

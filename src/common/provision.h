@@ -8,7 +8,7 @@
 // The console starts when the BOOT button (GPIO0) is held at reset, or when
 // "provision" is typed within 3 s of reset, or when the image has no link key
 // yet. Commands, one per line (115200 baud, `pio device monitor`):
-//   key <hex>            link key, 2..128 hex digits (1..64 bytes)
+//   key <hex>            link key, 32..128 hex digits (16..64 bytes; shorter ones are refused)
 //   wifi <ssid> <pass>   WiFi credentials (force_receiver, imu_node)
 //   set <name> <value>   a setting (names per image, see docs/bench.md)
 //   show                 what is stored
@@ -23,7 +23,7 @@ namespace provision {
 
 struct Secrets {
     uint8_t key[64];
-    size_t key_len;  // 0: no key provisioned
+    size_t key_len;  // 0: no key provisioned (or a stored one shorter than LINK_KEY_MIN_BYTES)
     String ssid;
     String pass;
 };

@@ -7,8 +7,12 @@
 //                the controller's UART.
 //   UART -> TCP: the controller's answers and telemetry, whole frames only; a
 //                PONG teaches the bridge the controller's session (the MAC covers it).
-// One TCP client at a time: a new connection replaces the old one (a host that
-// reconnects after a WiFi drop need not wait for the dead socket to time out).
+// One host at a time. A new connection does not replace the host until it has sent an
+// authenticated frame the controller would accept (then it does at once, so a host that
+// reconnects after a WiFi drop need not wait for the dead socket to time out); meanwhile its
+// untagged PINGs (discovery: at most 10 a second) reach the controller and PONGs come back to
+// it. A connection that sends no authenticated frame within 5 s is closed. Link work per
+// loop() is bounded (LOOP_BYTES per direction and client).
 // WiFi reconnects by itself; link statistics go to the USB serial port every
 // 10 s. Pins and settings: docs/bench.md.
 #include <Arduino.h>
@@ -24,12 +28,20 @@
 #define UART_BAUD 921600u  // the motor controller's BRIDGE_BAUD
 #define STATS_PERIOD_MS 10000u
 #define WIFI_RETRY_MS 10000u
+#define CLAIM_TIMEOUT_MS 5000u     // a connection that has not authenticated by then is closed
+#define DISCOVERY_PING_MS 100u     // at most one untagged PING forwarded per 100 ms for a pending client
+#define LOOP_BYTES 1024u           // bytes per direction and client handled per loop()
 
 static link_auth_t g_auth;
 static frame_gate_t g_up;    // TCP -> UART
 static frame_gate_t g_down;  // UART -> TCP
+static frame_gate_t g_claim; // TCP -> judged, for the pending client
+static link_rx_config_t g_up_cfg;
 static WiFiServer g_server;  // port set at begin()
-static WiFiClient g_client;
+static WiFiClient g_client;  // the host
+static WiFiClient g_pending; // a newer connection that has not yet authenticated
+static uint32_t g_client_since, g_pending_since, g_last_discovery;
+static bool g_client_proven;
 static provision::Secrets g_secrets;
 static uint32_t g_clients, g_wifi_reconnects, g_uart_full, g_tcp_short;
 
@@ -64,17 +76,92 @@ static void keep_wifi()
     }
 }
 
-static void accept_client()
+static void uart_forward(const uint8_t *frame, size_t len)
 {
-    if (!g_server.hasClient()) return;
-    WiFiClient c = g_server.available();
-    if (g_client) g_client.stop();
+    if ((size_t)Serial2.availableForWrite() >= len) Serial2.write(frame, len);
+    else g_uart_full++;  // never half a frame
+}
+
+// One byte from the host through the up gate; a whole valid frame goes to the UART.
+static void up_byte(uint8_t b)
+{
+    size_t len = frame_gate_feed(&g_up, b, nullptr);
+    if (len == 0) return;
+    if (g_up.frame.authenticated) g_client_proven = true;
+    uart_forward(g_up.buf, len);
+}
+
+static void new_host(WiFiClient &c, uint32_t since)
+{
     g_client = c;
     g_client.setNoDelay(true);
+    g_client_since = since;
+    g_client_proven = false;
     g_clients++;
     // A frame the old client left half-sent is dropped; the replay window stays (a new
     // client must not be able to replay what an earlier one sent in this session).
     frame_gate_feed(&g_up, 0u, nullptr);
+}
+
+static void accept_client()
+{
+    if (!g_server.hasClient()) return;
+    WiFiClient c = g_server.available();
+    if (!g_client.connected()) {
+        new_host(c, millis());
+        return;
+    }
+    // Anyone who can connect must not be able to drop the host: the newcomer waits.
+    if (g_pending) g_pending.stop();
+    g_pending = c;
+    g_pending.setNoDelay(true);
+    g_pending_since = millis();
+    frame_gate_init(&g_claim, &g_up_cfg);
+}
+
+// The pending client: an authenticated frame the controller would accept makes it the host
+// (the frame then goes through the up gate like any of the host's); an untagged PING is
+// forwarded (rate-limited) so it can learn the session and seq_top; the rest is dropped.
+static void serve_pending()
+{
+    uint8_t buf[256];
+    size_t budget = LOOP_BYTES;
+    g_claim.dec.replay = g_up.dec.replay;  // judged by the window the host's frames passed
+    while (budget > 0 && g_pending.connected() && g_pending.available() > 0) {
+        int n = g_pending.read(buf, budget < sizeof buf ? budget : sizeof buf);
+        if (n <= 0) break;
+        budget -= (size_t)n;
+        for (int i = 0; i < n; i++) {
+            size_t len = frame_gate_feed(&g_claim, buf[i], nullptr);
+            if (len == 0) continue;
+            const link_frame_t &f = g_claim.frame;
+            if (f.authenticated && link_replay_check(&g_up.dec.replay, f.type, f.seq) == LINK_OK) {
+                g_client.stop();
+                new_host(g_pending, g_pending_since);
+                g_pending = WiFiClient();
+                for (size_t k = 0; k < len; k++) up_byte(g_claim.buf[k]);
+                for (int k = i + 1; k < n; k++) up_byte(buf[k]);
+                return;
+            }
+            if (!f.authenticated && f.type == LINK_MSG_PING && millis() - g_last_discovery >= DISCOVERY_PING_MS) {
+                g_last_discovery = millis();
+                uart_forward(g_claim.buf, len);
+            }
+        }
+    }
+}
+
+// Closes connections that have not authenticated within CLAIM_TIMEOUT_MS; a pending client
+// takes the place of a host that left.
+static void drop_idle_claims()
+{
+    if (g_pending && millis() - g_pending_since > CLAIM_TIMEOUT_MS) g_pending.stop();
+    if (g_client && !g_client_proven && millis() - g_client_since > CLAIM_TIMEOUT_MS) g_client.stop();
+    if (!g_client.connected() && g_pending.connected()) {
+        WiFiClient c = g_pending;
+        g_pending = WiFiClient();
+        new_host(c, g_pending_since);
+    }
 }
 
 void setup()
@@ -92,9 +179,10 @@ void setup()
         for (;;) delay(1000);
     }
     memset(g_secrets.key, 0, sizeof g_secrets.key);
-    const link_rx_config_t up_cfg = {&g_auth, 0u};   // commands need the MAC
+    g_up_cfg = {&g_auth, 0u};                        // commands need the MAC
     const link_rx_config_t down_cfg = {nullptr, 0u}; // controller frames are not commands
-    frame_gate_init(&g_up, &up_cfg);
+    frame_gate_init(&g_up, &g_up_cfg);
+    frame_gate_init(&g_claim, &g_up_cfg);
     frame_gate_init(&g_down, &down_cfg);
 
     Serial2.setRxBufferSize(4096);
@@ -116,24 +204,27 @@ void loop()
     keep_wifi();
     accept_client();
 
-    // TCP -> UART
-    while (g_client && g_client.available() > 0) {
-        int n = g_client.read(buf, sizeof buf);
-        for (int i = 0; i < n; i++) {
-            size_t len = frame_gate_feed(&g_up, buf[i], nullptr);
-            if (len == 0) continue;
-            if ((size_t)Serial2.availableForWrite() >= len) Serial2.write(g_up.buf, len);
-            else g_uart_full++;  // never half a frame
-        }
+    // TCP -> UART, at most LOOP_BYTES per loop() and client
+    for (size_t budget = LOOP_BYTES; budget > 0 && g_client && g_client.available() > 0;) {
+        int n = g_client.read(buf, budget < sizeof buf ? budget : sizeof buf);
+        if (n <= 0) break;
+        budget -= (size_t)n;
+        for (int i = 0; i < n; i++) up_byte(buf[i]);
     }
-    // UART -> TCP
-    while (Serial2.available() > 0) {
-        size_t n = Serial2.readBytes(buf, min((size_t)Serial2.available(), sizeof buf));
+    serve_pending();
+    drop_idle_claims();
+    // UART -> TCP: everything to the host; PONGs also to a pending client (its discovery)
+    for (size_t budget = LOOP_BYTES; budget > 0 && Serial2.available() > 0;) {
+        size_t want = min((size_t)Serial2.available(), min(budget, sizeof buf));
+        size_t n = Serial2.readBytes(buf, want);
+        if (n == 0) break;
+        budget -= n;
         for (size_t i = 0; i < n; i++) {
             size_t len = frame_gate_feed(&g_down, buf[i], nullptr);
             if (len == 0) continue;
-            if (frame_gate_learn_session(&g_down, &g_auth)) frame_gate_new_session(&g_up);  // controller rebooted
+            frame_gate_follow_pong(&g_down, &g_auth, &g_up);  // a new session restarts g_up's window
             if (g_client.connected() && g_client.write(g_down.buf, len) != len) g_tcp_short++;
+            if (g_down.frame.type == LINK_MSG_PONG && g_pending.connected()) g_pending.write(g_down.buf, len);
         }
     }
     if (millis() - last_stats >= STATS_PERIOD_MS) {

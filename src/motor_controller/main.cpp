@@ -15,7 +15,9 @@
 // GPIO33 and stores the lib/adc_lut table in NVS. See docs/bench.md.
 #include <Arduino.h>
 #include <Preferences.h>
+#include <bootloader_random.h>
 #include <driver/twai.h>
+#include <esp_random.h>
 #include <esp_system.h>
 #include <esp_timer.h>
 #include <stdio.h>
@@ -179,14 +181,34 @@ static void uart_write(void *ctx, const uint8_t *bytes, size_t len)
     else g_dropped_tx++;  // a frame that does not fit is dropped whole, never sent in part
 }
 
+// At most PUMP_BYTES per loop() and port: the tick runs in its own task anyway, but bounded
+// link work keeps telemetry and the other ports going under a flood (as in the sim).
+static const size_t PUMP_BYTES = 1024;
+
 static void pump(HardwareSerial &port, mc_link_t &link)
 {
     uint8_t buf[256];
     int n;
-    while ((n = port.available()) > 0) {
-        size_t got = port.readBytes(buf, n < (int)sizeof buf ? (size_t)n : sizeof buf);
+    for (size_t budget = PUMP_BYTES; budget > 0 && (n = port.available()) > 0;) {
+        size_t want = (size_t)n < sizeof buf ? (size_t)n : sizeof buf;
+        size_t got = port.readBytes(buf, want < budget ? want : budget);
+        if (got == 0) break;
+        budget -= got;
         mc_link_feed(&link, buf, got);
     }
+}
+
+// This boot's session id from the hardware RNG with an entropy source on. Before WiFi or
+// Bluetooth starts (this image never starts either) esp_random() gives only pseudo-random
+// numbers; bootloader_random_enable() feeds the RNG from the SAR ADC's noise. It must be off
+// again before the ADC is used (analogRead), so this runs first in setup().
+static uint32_t draw_session()
+{
+    uint32_t session;
+    bootloader_random_enable();
+    esp_fill_random(&session, sizeof session);
+    bootloader_random_disable();
+    return session;
 }
 
 // ---- TWAI (CAN) port: 500 kbit/s classic frames, segmented as hil/link/wallbot.dbc maps them -------
@@ -279,6 +301,7 @@ static bool open_bench_port(const char *name, mc_link_t &ml, const uint8_t *key,
 
 void setup()
 {
+    const uint32_t session = draw_session();  // before any analogRead: the entropy source is the ADC
     Serial.begin(USB_BAUD);
     for (unsigned m = 0; m < MC_NUM_MOTORS; m++) {
         pinMode(PIN_DIR[m], OUTPUT);
@@ -302,7 +325,6 @@ void setup()
     if (st == ADC_LUT_OK) Serial.println("ADC table loaded from NVS");
     else Serial.printf("WARNING: no valid ADC table in NVS (status %d): ideal line; run `cal`\n", (int)st);
 
-    const uint32_t session = esp_random();
     const uint8_t *key = have_key ? secrets.key : nullptr;
     const size_t key_len = have_key ? secrets.key_len : 0;
     Serial2.setRxBufferSize(4096);  // a whole 2 kB batch frame fits
