@@ -144,16 +144,15 @@ class Rig:
             raise RigError(f"bad rig address {address!r}: use sim, serial:PORT_OR_URL, tcp:HOST:PORT"
                            " or can:INTERFACE:CHANNEL")
         try:
+            self._auth = Auth(key)
+        except LinkError as exc:
+            self._close_virtual()
+            raise RigError(f"bad link key: {exc}") from exc
+        try:
             self.transport = open_transport(link_address)
         except Exception as exc:
             self._close_virtual()
             raise RigError(f"cannot open the link {link_address}: {exc}") from exc
-        try:
-            self._auth = Auth(key)
-        except LinkError as exc:
-            self.transport.close()
-            self._close_virtual()
-            raise RigError(f"bad link key: {exc}") from exc
         # Numbered from what the controller reports (the discovery PONG's seq_top), never the clock.
         self._encoder = Encoder(self._auth)
         self._discovered = False              # until then frames go out untagged (only the discovery PING)
