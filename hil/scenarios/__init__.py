@@ -17,7 +17,7 @@ from typing import Any, Callable
 from hil.rig import Rig
 from hil.virtual_rig import DEFAULT_RIG
 
-NAMES = ("streaming", "underrun", "link_loss", "bad_frames", "overcurrent", "stuck_sensor", "wire_break",
+NAMES = ("streaming", "underrun", "link_loss", "bad_frames", "link_attacks", "overcurrent", "stuck_sensor", "wire_break",
          "pose_estimation", "reach_goal", "follow_trajectory")
 
 Metric = float | int | str | bool | None

@@ -67,7 +67,8 @@ def run(opts: Options) -> Report:
         # replay reuses an old one) and every rejection is for the reason under test.
         kinds: list[tuple[str, Callable[[], bytes], Reason]] = [
             ("bit error (CRC)", lambda: _raw(rig, _batch_payload(BAD_ID, ahead(), hold), flip=12), Reason.BAD_CRC),
-            ("broken COBS", lambda: b"\x05\x01\x02\x00", Reason.BAD_COBS),
+            # (as long as its answer: a shorter bad frame gets none, so no reply outgrows its input)
+            ("broken COBS", lambda: b"\xfe" + b"\x01" * 40 + b"\x00", Reason.BAD_COBS),
             ("over-long frame", lambda: b"\x01" * 3000 + b"\x00", Reason.TOO_LONG),
             ("wrong MAC", lambda: _raw(rig, _batch_payload(BAD_ID + 1, ahead(), hold),
                                        auth=Auth(b"not the key" * 2, rig.auth.session)), Reason.BAD_MAC),

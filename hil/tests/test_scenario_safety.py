@@ -22,6 +22,18 @@ def test_fault_scenario_passes(name, rig_address, tmp_path):
     assert rep.passed, failed
 
 
+def test_link_attacks_refused(tmp_path):
+    # Invariant (issue 16): every attack on the TCP link is refused and changes nothing: unsigned
+    # PINGs do not keep a drive alive, a reordered release does not end a hold, one frame cannot
+    # exhaust the sequence space, floods do not delay ticks beyond their normal lateness or get a
+    # larger answer, a 1-byte key is refused, a second connection cannot drop the host, a torn
+    # frame's reject never reaches the next host.
+    rep = scenario("link_attacks")(quick("sim", tmp_path))
+    check_report_shape(rep)
+    assert len(rep.cases) == 11
+    assert rep.passed, [(c.name, c.metrics) for c in rep.cases if not c.passed]
+
+
 def test_streaming_splices_exactly_in_real_time(tmp_path):
     # Invariant: at 1 Hz and 10 Hz every batch takes effect at exactly its stated tick with no
     # underrun, with the wall clock running (the timing figures mean something only in real time);
