@@ -8,9 +8,13 @@
  * every byte the controller sends decodes, on a host-side decoder, into valid
  * frames only (never a torn or malformed answer); outputs stay in range
  * (duty <= duty_max, direction -1/0/+1, no drive outside RUNNING/HOLDING).
+ * With no key and no bench mode nothing can authenticate, so nothing may change:
+ * the core stays IDLE with no batch, and the answers to a chunk (one tick) are no
+ * more bytes than the chunk plus the tick's one discovery PONG.
  * Seeds (test/fuzz/corpus/mc_link/): copies of the link_decode seeds that carry
  * commands, pings and resync cases (generated from test/vectors, see there).
  */
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -23,6 +27,7 @@ static mc_core_t core;
 static mc_link_t ml;
 static link_decoder_t host;
 static link_frame_t frame;
+static size_t sent_bytes;
 
 static void check(int ok)
 {
@@ -33,6 +38,7 @@ static void check(int ok)
 static void host_sink(void *ctx, const uint8_t *bytes, size_t len)
 {
     (void)ctx;
+    sent_bytes += len;
     check(len > 0 && bytes[len - 1] == 0u);
     for (size_t i = 0; i < len; i++) {
         link_reason_t r = link_decoder_feed(&host, bytes[i], &frame);
@@ -56,13 +62,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     while (i < size) {
         size_t chunk = 1u + (size_t)(data[i] % 64u) * 8u; /* 1..505 bytes between ticks */
         if (chunk > size - i) chunk = size - i;
+        sent_bytes = 0;
         mc_link_feed(&ml, data + i, chunk);
+        const bool nothing_authenticates = (data[0] & 3u) == 0u;
+        if (nothing_authenticates) check(sent_bytes <= chunk + MC_LINK_UNTAGGED_PONGS_PER_TICK * 64u);
         uint16_t adc[MC_NUM_MOTORS];
         for (unsigned m = 0; m < MC_NUM_MOTORS; m++) adc[m] = (uint16_t)(2048u + 16u * (data[i] & 0x0Fu) * m);
         mc_outputs_t out;
         mc_core_tick(&core, adc, &out);
         mc_telemetry_t t;
         check(mc_core_get_telemetry(&core, &t));
+        if (nothing_authenticates) check(t.state == MC_STATE_IDLE && ml.stats.frames_ok == 0u && t.batch_id == 0u);
         for (unsigned m = 0; m < MC_NUM_MOTORS; m++) {
             check(out.duty[m] <= core.cfg.duty_max);
             check(out.direction[m] >= -1 && out.direction[m] <= 1);
