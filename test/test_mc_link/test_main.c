@@ -416,6 +416,27 @@ static void test_reject_answers_bounded_by_input(void)
     TEST_ASSERT_EQUAL_UINT32(1000u, ml.stats.rejects[LINK_ERR_BAD_CRC]);
 }
 
+/* Invariant: the boundary of that rule: a rejected frame of exactly an ACK's wire size (26 bytes,
+ * delimiters included) is answered with an ACK of that size; one byte shorter gets no answer. */
+static void test_reject_answered_only_when_no_larger(void)
+{
+    uint8_t junk[26];
+    memset(junk, 0x31, sizeof junk);
+    junk[0] = 0x00u;
+    junk[1] = 23u;                       /* 22 data bytes: decodes, fails its CRC; 25 bytes in all */
+    junk[24] = 0x00u;
+    mc_link_feed(&ml, junk, 25u);
+    TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.rejects_unanswered);
+    junk[1] = 24u;                       /* 23 data bytes: 26 bytes in all */
+    junk[24] = 0x31u;
+    junk[25] = 0x00u;
+    mc_link_feed(&ml, junk, sizeof junk);
+    TEST_ASSERT_EQUAL_UINT(1u, answers_count());
+    TEST_ASSERT_EQUAL_UINT32((uint32_t)sizeof junk, (uint32_t)wire_len);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_BAD_CRC, last_ack().reason);
+}
+
 /* Invariant: after mc_link_restart_input (a new client on the port) the half frame the previous
  * client left is dropped without an answer: the next client's first answer is its own. */
 static void test_restart_input_drops_torn_frame_silently(void)
@@ -711,6 +732,7 @@ int main(void)
     RUN_TEST(test_pong_tells_a_new_host_where_to_start);
     RUN_TEST(test_untagged_pings_rate_limited);
     RUN_TEST(test_reject_answers_bounded_by_input);
+    RUN_TEST(test_reject_answered_only_when_no_larger);
     RUN_TEST(test_restart_input_drops_torn_frame_silently);
     RUN_TEST(test_config_get_set);
     RUN_TEST(test_config_refused_by_core);
