@@ -17,7 +17,8 @@ export PLATFORMIO_SETTING_ENABLE_TELEMETRY := no
 export PLATFORMIO_SETTING_CHECK_PLATFORMIO_INTERVAL := 3650
 export PLATFORMIO_SETTING_CHECK_PRUNE_SYSTEM_THRESHOLD := 0
 
-.PHONY: setup test test-native test-arm test-fuzz test-py demo bench fuzz clean
+.PHONY: setup test test-native test-portability test-qemu test-qemu-m4f test-qemu-rv32 test-glue \
+        test-fuzz test-py demo bench fuzz clean
 
 build/.apt-stamp: tools/apt-packages.txt tools/setup_apt.sh
 	@bash tools/setup_apt.sh
@@ -32,7 +33,9 @@ setup: build/.apt-stamp $(VENV)/.stamp
 
 test: setup
 	@$(MAKE) --no-print-directory test-native
-	@$(MAKE) --no-print-directory test-arm
+	@$(MAKE) --no-print-directory test-portability
+	@$(MAKE) --no-print-directory test-qemu
+	@$(MAKE) --no-print-directory test-glue
 	@$(MAKE) --no-print-directory test-fuzz
 	@$(MAKE) --no-print-directory test-py
 
@@ -41,8 +44,25 @@ NONET := $(shell unshare -n true 2>/dev/null && echo "unshare -n")
 test-native:
 	$(NONET) $(PIO) test -e native $(PIOFLAGS)
 
-test-arm:
+# lib/ compiled for Cortex-M4F, RV32IMC and the ESP32's Xtensa, with size tables.
+test-portability:
 	bash tools/portability_gate.sh
+
+# The Unity suites on emulated MCUs (QEMU); the M4F run also prints each
+# suite's stack high-water mark (full output in build/qemu-m4f.log).
+test-qemu: test-qemu-m4f test-qemu-rv32
+
+test-qemu-m4f:
+	@mkdir -p build
+	$(NONET) $(PIO) test -v -e qemu-m4f $(PIOFLAGS) | tee build/qemu-m4f.log
+	@awk '/^Processing test_/ { s = $$2 } /^m4f stack high-water:/ { printf "m4f stack high-water %-22s %6s of %s bytes\n", s, $$4, $$6 }' build/qemu-m4f.log
+
+test-qemu-rv32:
+	$(NONET) $(PIO) test -e qemu-rv32 $(PIOFLAGS)
+
+# The ESP32 glue (src/) against declaration-only Arduino-ESP32/ESP-IDF headers.
+test-glue:
+	bash tools/glue_check.sh
 
 test-fuzz:
 	FUZZ_RUNS=$(TEST_FUZZ_RUNS) bash tools/fuzz.sh

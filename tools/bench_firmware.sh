@@ -2,7 +2,9 @@
 # Firmware cost figures (a bench producer for tools/bench.py):
 #   firmware.tick_instructions           callgrind, one 5-motor mc_core_tick (x86-64, gcc -O2)
 #   firmware.batch_publish_instructions  callgrind, one 100-point mc_core_submit_batch
-#   firmware.text_bytes_cortex_m4        arm-none-eabi-size text of all of lib/ (portability gate build)
+#   firmware.text_bytes_cortex_m4        text of all of lib/ for the Cortex-M4F  } portability gate
+#   firmware.text_bytes_rv32             text of all of lib/ for RV32IMC         } builds (-Os),
+#   firmware.text_bytes_xtensa           text of all of lib/ for the ESP32       } where built
 # Only `name value unit` lines go to stdout.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
@@ -32,5 +34,12 @@ echo "firmware.batch_publish_instructions $publish instructions"
 
 bash "$top/tools/portability_gate.sh" >"$out/portability_gate.log" 2>&1 \
     || { cat "$out/portability_gate.log" >&2; exit 1; }
-text=$(arm-none-eabi-size -t "$top/build/arm/libcore.a" | awk '/\(TOTALS\)/ { print $1 }')
-echo "firmware.text_bytes_cortex_m4 $text bytes"
+total_text() { "$1" -t "$2" | awk '/\(TOTALS\)/ { print $1 }'; }
+echo "firmware.text_bytes_cortex_m4 $(total_text arm-none-eabi-size "$top/build/arm/libcore.a") bytes"
+echo "firmware.text_bytes_rv32 $(total_text riscv64-unknown-elf-size "$top/build/rv32/libcore.a") bytes"
+# The Xtensa build is skipped (with its reason in the log) where clang-22 is missing.
+if [ -f "$top/build/xtensa/libcore.a" ]; then
+    echo "firmware.text_bytes_xtensa $(total_text llvm-size-22 "$top/build/xtensa/libcore.a") bytes"
+else
+    grep -m1 SKIPPED "$out/portability_gate.log" >&2 || true
+fi
