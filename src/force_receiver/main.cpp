@@ -67,7 +67,7 @@ static void keep_wifi()
 static void accept_client()
 {
     if (!g_server.hasClient()) return;
-    WiFiClient c = g_server.available();
+    WiFiClient c = g_server.accept();  // accept(): 2.x and 3.x (3.x deprecates available())
     if (g_client) g_client.stop();
     g_client = c;
     g_client.setNoDelay(true);

@@ -1,8 +1,9 @@
 /* QEMU mps2-an386 (Cortex-M4F): code and constants in SSRAM1 at 0, data in
  * SSRAM2 at 0x20000000. RAM: .data, .bss, the newlib heap (up to the stack
- * guard), then the test's stack (PSP) with a 32-byte MPU no-access guard below
+ * guard), then the test's stack (PSP) with an 8 KB MPU no-access guard below
  * it, and on top the exception handlers' own stack (MSP), so a fault from a
- * stack overflow can still be reported. */
+ * stack overflow can still be reported. An overflow is caught when it writes
+ * into the guard: a single frame larger than the guard could jump it. */
 MEMORY
 {
     CODE (rx)  : ORIGIN = 0x00000000, LENGTH = 4M
@@ -11,8 +12,8 @@ MEMORY
 ENTRY(Reset_Handler)
 
 STACK_BYTES = 64K;          /* thread stack the tests run on */
-HANDLER_STACK_BYTES = 2K;
-GUARD_BYTES = 32;           /* smallest MPU region */
+HANDLER_STACK_BYTES = 8K;   /* also keeps the guard aligned to its size */
+GUARD_BYTES = 8K;           /* an MPU region: a power of two, aligned to its size */
 
 SECTIONS
 {
@@ -38,4 +39,5 @@ SECTIONS
         __stack_bottom = .; . += STACK_BYTES;          __stack_top = .;
         . += HANDLER_STACK_BYTES;                      __handler_stack_top = .;
     } > RAM
+    ASSERT((__stack_guard & (GUARD_BYTES - 1)) == 0, "stack guard must be aligned to its size (MPU region)")
 }

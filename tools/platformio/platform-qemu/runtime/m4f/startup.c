@@ -4,11 +4,13 @@
  * QEMU's -semihosting).
  *
  * - Reset: FPU on, the test's stack moved to PSP (handlers keep MSP), the
- *   test stack painted, .data/.bss set up, an MPU no-access guard put below
- *   the stack: an overflow faults instead of silently overwriting the heap.
+ *   test stack painted, .data/.bss set up, an MPU no-access guard (8 KB, see
+ *   mps2_an386.ld) put below the stack: an overflow faults instead of
+ *   silently overwriting the heap.
  * - Any fault prints its status registers and exits QEMU with code 1, so
  *   PlatformIO reports the suite ERRORED instead of waiting for a hung CPU.
- * - At exit: the stack high-water mark (deepest byte that lost its paint).
+ * - At exit: the stack high-water mark, the deepest word that lost its paint:
+ *   a lower bound (a local array never written keeps its paint).
  */
 #include <stdint.h>
 #include <stdio.h>
@@ -116,9 +118,11 @@ __attribute__((naked)) void Reset_Handler(void)
 
 static void stack_guard_on(void)
 {
+    const uint32_t guard_bytes = (uint32_t)__stack_bottom - (uint32_t)__stack_guard; /* a power of two */
     REG(MPU_RNR) = 0u;
     REG(MPU_RBAR) = (uint32_t)__stack_guard;
-    REG(MPU_RASR) = (4u << 1) | 1u; /* AP = no access, SIZE = 2^(4+1) = 32 bytes, enabled */
+    /* AP = no access, SIZE field n for 2^(n+1) bytes, enabled */
+    REG(MPU_RASR) = ((uint32_t)(__builtin_ctz(guard_bytes) - 1) << 1) | 1u;
     REG(SCB_SHCSR) |= 1u << 16;     /* MemManage faults on (not escalated) */
     REG(MPU_CTRL) = 5u;             /* enabled, default map for everything else */
     __asm volatile("dsb\nisb" ::: "memory");
