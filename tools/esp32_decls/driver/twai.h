@@ -37,28 +37,26 @@ typedef struct {
      .bus_off_io = TWAI_IO_UNUSED, .tx_queue_len = 5, .rx_queue_len = 5, .alerts_enabled = TWAI_ALERT_NONE, \
      .clkout_divider = 0, .intr_flags = ESP_INTR_FLAG_LEVEL1}
 
+/* 3.x (ESP-IDF 5) adds the clock source and quanta resolution in front. */
 #if ESP_ARDUINO_VERSION_MAJOR >= 3
 typedef enum { TWAI_CLK_SRC_APB = 4, TWAI_CLK_SRC_DEFAULT = 4 } twai_clock_source_t;
+#endif
 typedef struct {
+#if ESP_ARDUINO_VERSION_MAJOR >= 3
     twai_clock_source_t clk_src;
     uint32_t quanta_resolution_hz;
+#endif
     uint32_t brp;
     uint8_t tseg_1;
     uint8_t tseg_2;
     uint8_t sjw;
     bool triple_sampling;
 } twai_timing_config_t;
-#define TWAI_TIMING_CONFIG_500KBITS()                                                                   \
+#if ESP_ARDUINO_VERSION_MAJOR >= 3
+#define TWAI_TIMING_CONFIG_500KBITS()                                                                        \
     {.clk_src = TWAI_CLK_SRC_DEFAULT, .quanta_resolution_hz = 10000000, .brp = 0, .tseg_1 = 15, .tseg_2 = 4, \
      .sjw = 3, .triple_sampling = false}
 #else
-typedef struct {
-    uint32_t brp;
-    uint8_t tseg_1;
-    uint8_t tseg_2;
-    uint8_t sjw;
-    bool triple_sampling;
-} twai_timing_config_t;
 #define TWAI_TIMING_CONFIG_500KBITS() {.brp = 8, .tseg_1 = 15, .tseg_2 = 4, .sjw = 3, .triple_sampling = false}
 #endif
 
