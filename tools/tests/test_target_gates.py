@@ -135,3 +135,30 @@ def test_portability_gate_fails_on_a_double_promotion(tmp_path: Path, target: st
     out = proc.stdout + proc.stderr
     assert proc.returncode != 0, out
     assert "double-promotion" in out, out
+
+
+@pytest.mark.skipif(not (shutil.which("clang-22") and shutil.which("llc-22")), reason="needs clang-22 and llc-22")
+def test_xtensa_features_make_the_backends_esp32_code(tmp_path: Path) -> None:
+    """Invariant: the gate's XTENSA_FEATURES make the same code as LLVM's own `-mcpu=esp32`
+    (which the clang driver rejects): lib/ optimised to IR with the features, then compiled by
+    llc once with them and once with them stripped and -mcpu=esp32, gives identical assembly.
+    Catches a wrong feature that this code exercises (a missing +fp, say); one it never uses
+    cannot show."""
+    script = (TOP / "tools" / "portability_gate.sh").read_text()
+    features = re.search(r"XTENSA_FEATURES=\(([^)]*)\)", script).group(1).split()
+    cc = ["clang-22", "--target=xtensa", "-nostdlibinc", "-isystem", "/usr/lib/arm-none-eabi/include", "-Os"]
+    for f in features:
+        cc += ["-Xclang", "-target-feature", "-Xclang", f"+{f}"]
+    for inc in sorted((TOP / "lib").glob("*/src")):
+        cc += ["-I", str(inc)]
+    for lib in ("mc_core", "pi_ctrl", "adc_lut", "moving_avg"):
+        src = TOP / "lib" / lib / "src" / f"{lib}.c"
+        ir = tmp_path / f"{lib}.ll"
+        subprocess.run(cc + ["-S", "-emit-llvm", str(src), "-o", str(ir)], check=True, capture_output=True, text=True)
+        stripped = tmp_path / f"{lib}.nofeat.ll"
+        stripped.write_text(re.sub(r'"target-features"="[^"]*"', "", ir.read_text()))
+        ours, backends = tmp_path / f"{lib}.a.s", tmp_path / f"{lib}.b.s"
+        subprocess.run(["llc-22", "-mtriple=xtensa", "-O2", str(ir), "-o", str(ours)], check=True)
+        subprocess.run(["llc-22", "-mtriple=xtensa", "-mcpu=esp32", "-O2", str(stripped), "-o", str(backends)],
+                       check=True)
+        assert ours.read_text() == backends.read_text(), lib
