@@ -2,11 +2,10 @@
 #pragma once
 #include <stdint.h>
 #include "esp_err.h"
+#include "esp_random.h" /* esp_random(), which esp_system.h declared before esp_random.h existed */
 #ifdef __cplusplus
 extern "C" {
 #endif
-/* Hardware RNG: 32 random bits (true random while the radio is on). */
-uint32_t esp_random(void);
 void esp_restart(void) __attribute__((noreturn));
 #ifdef __cplusplus
 }
