@@ -106,7 +106,7 @@ static void new_host(WiFiClient &c, uint32_t since)
 static void accept_client()
 {
     if (!g_server.hasClient()) return;
-    WiFiClient c = g_server.available();
+    WiFiClient c = g_server.accept();  // accept(): 2.x and 3.x (3.x deprecates available())
     if (!g_client.connected()) {
         new_host(c, millis());
         return;
