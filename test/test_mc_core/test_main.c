@@ -155,7 +155,7 @@ static void test_config_validation_reasons(void)
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_TIMING, mc_config_validate(&c));
     c = mc_config_default(); c.overcurrent_a = 40.0f; /* below the 40.96 A a 3000 N set-point needs */
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
-    c = mc_config_default(); c.slack_duty_ratio = 0.0f;
+    c = mc_config_default(); c.slack_reel_current_ratio = 0.0f;
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
     /* Slack thresholds that would switch the broken-wire check off unnoticed. */
     c = mc_config_default(); c.slack_force_n = 3001.0f; /* above tension_max_n: never armed */
@@ -195,7 +195,7 @@ static void test_set_config(void)
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_set_config(&mc, &c));
     tick();
     TEST_ASSERT_EQUAL_UINT16(10, mc.cfg.filter_window);
-    TEST_ASSERT_EQUAL_UINT16(10, mc.filter[4].window);
+    TEST_ASSERT_EQUAL_UINT16(10, mc.motor[4].filter.window);
     c.kp = INFINITY;
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_core_set_config(&mc, &c));
     tick();

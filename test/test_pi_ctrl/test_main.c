@@ -192,6 +192,41 @@ static void test_step_response_first_order_motor(void)
     }
 }
 
+/* Guards: the integral ceiling setter (mc_core moves it every tick). A new
+ * limit must bind from the next advancing step on (a step below the old clamp
+ * stopping at the new one), a raised one must let the integral grow again, a
+ * held step must keep the integral as it is, and a NaN, infinite or negative
+ * limit must be refused without touching the controller. */
+static void test_set_integral_max(void)
+{
+    pi_ctrl_f32_t pi = make(-1000.0f, 1000.0f); /* the output never saturates: only the clamp binds */
+    pi_ctrl_f32_t before;
+    int k;
+    for (k = 0; k < 1000; k++) (void)pi_ctrl_step_f32(&pi, 10.0f, 0.0f); /* wound up to the +100 clamp */
+    TEST_ASSERT_EQUAL_FLOAT(100.0f, pi.integral);
+    TEST_ASSERT_TRUE(pi_ctrl_set_integral_max_f32(&pi, 20.0f));
+    TEST_ASSERT_EQUAL_FLOAT(100.0f, pi.integral);          /* not touched until a step */
+    pi_ctrl_hold_integral_f32(&pi, true);
+    (void)pi_ctrl_step_f32(&pi, 10.0f, 0.0f);
+    TEST_ASSERT_EQUAL_FLOAT(100.0f, pi.integral);          /* a held step keeps it */
+    pi_ctrl_hold_integral_f32(&pi, false);
+    TEST_ASSERT_FLOAT_WITHIN(1e-5f, 20.0f + 0.0065f * 10.0f, pi_ctrl_step_f32(&pi, 10.0f, 0.0f));
+    TEST_ASSERT_EQUAL_FLOAT(20.0f, pi.integral);           /* clamped to the new limit */
+    TEST_ASSERT_TRUE(pi_ctrl_set_integral_max_f32(&pi, 30.0f));
+    (void)pi_ctrl_step_f32(&pi, 10.0f, 0.0f);
+    TEST_ASSERT_FLOAT_WITHIN(1e-5f, 20.0f + 1.3072f * 0.01f * 10.0f, pi.integral); /* grows again */
+    TEST_ASSERT_TRUE(pi_ctrl_set_integral_max_f32(&pi, 0.0f)); /* the edge: still valid */
+    TEST_ASSERT_TRUE(pi_ctrl_set_integral_max_f32(&pi, 30.0f));
+    before = pi;
+    TEST_ASSERT_FALSE(pi_ctrl_set_integral_max_f32(&pi, NAN));
+    TEST_ASSERT_FALSE(pi_ctrl_set_integral_max_f32(&pi, INFINITY));
+    TEST_ASSERT_FALSE(pi_ctrl_set_integral_max_f32(&pi, -1.0f));
+    TEST_ASSERT_EQUAL_FLOAT(before.cfg.integral_max, pi.cfg.integral_max);
+    TEST_ASSERT_EQUAL_FLOAT(before.integral, pi.integral);
+    TEST_ASSERT_EQUAL_FLOAT(before.out, pi.out);
+    TEST_ASSERT_TRUE(pi_ctrl_config_valid_f32(&pi.cfg));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -207,6 +242,7 @@ int main(void)
     RUN_TEST(test_non_finite_input_changes_nothing);
     RUN_TEST(test_hold_integral);
     RUN_TEST(test_step_response_first_order_motor);
+    RUN_TEST(test_set_integral_max);
     UNITY_END();
     return 0;
 }

@@ -1,6 +1,6 @@
 /*
  * Force set-point buffer between the link (producer, main context) and the
- * 100 Hz control interrupt (consumer).
+ * 100 Hz control tick (consumer; mc_core.h's tick context).
  *
  * Three slots of up to FORCE_BUFFER_POINTS points x FORCE_BUFFER_MOTORS
  * forces: one the consumer reads (active), one published and waiting for its
@@ -18,8 +18,8 @@
  * FORCE_BUFFER_UNDERRUN, and the underrun counter counts that tick. O(1).
  * Tick comparisons are wrap-safe (uint32 ticks, signed difference).
  * Concurrency model: the consumer runs to completion with respect to the
- * producer (an interrupt on the producer's core), as on the ESP32 with the
- * link task and the timer interrupt pinned to one core.
+ * producer (it preempts the producer and is never preempted by it), as on the
+ * ESP32 with loop()'s link and the highest-priority tick task pinned to one core.
  */
 #ifndef FORCE_BUFFER_H
 #define FORCE_BUFFER_H
@@ -92,7 +92,7 @@ force_buffer_status_t force_buffer_publish(force_buffer_t *fb, uint32_t batch_id
 /* Start tick of a published batch not yet taken; false if none. */
 bool force_buffer_pending(const force_buffer_t *fb, uint32_t *start_tick);
 
-/* ---- consumer (interrupt context) ---- */
+/* ---- consumer (tick context) ---- */
 
 /* Point for tick t into force_n (5 forces, N) and its position; see above. */
 force_buffer_read_t force_buffer_read(force_buffer_t *fb, uint32_t tick, float force_n[FORCE_BUFFER_MOTORS], force_buffer_position_t *pos);

@@ -56,7 +56,7 @@ mc_config_t mc_config_default(void)
     /* Above what a free-running drum draws (~3.4 A on the virtual rig, at most ~2.5 x stall) and
      * below the 500 N minimum's 8.49 A (full_scale.toml [faults]). At the stall current it never tripped. */
     c.slack_current_a = 6.75f;
-    c.slack_duty_ratio = 2.0f;
+    c.slack_reel_current_ratio = 2.0f;
     c.slack_ticks = 300u; /* 3 s: longer than reeling in the few cm of slack a move may leave */
     return c;
 }
@@ -107,7 +107,7 @@ mc_config_status_t mc_config_validate(const mc_config_t *cfg)
         const float f[] = {cfg->k_tau_n_per_a, cfg->stall_current_a, cfg->k_pwm_a_per_step, cfg->max_current_a,
                            cfg->tension_max_n, cfg->tension_min_n, cfg->kp, cfg->ki,
                            cfg->integral_clamp, cfg->sensitivity_v_per_a, cfg->sensor_supply_v,
-                           cfg->overcurrent_a, cfg->slack_force_n, cfg->slack_current_a, cfg->slack_duty_ratio};
+                           cfg->overcurrent_a, cfg->slack_force_n, cfg->slack_current_a, cfg->slack_reel_current_ratio};
         size_t i;
         for (i = 0; i < sizeof f / sizeof f[0]; i++)
             if (!isfinite(f[i])) return MC_CONFIG_ERR_NON_FINITE;
@@ -127,7 +127,7 @@ mc_config_status_t mc_config_validate(const mc_config_t *cfg)
      * drum draws more) would leave the broken-wire check silently off. */
     if (!(cfg->overcurrent_a > cfg->stall_current_a + cfg->tension_max_n / cfg->k_tau_n_per_a) ||
         cfg->slack_force_n < 0.0f || cfg->slack_force_n > cfg->tension_max_n ||
-        !(cfg->slack_current_a > cfg->stall_current_a) || !(cfg->slack_duty_ratio > 0.0f))
+        !(cfg->slack_current_a > cfg->stall_current_a) || !(cfg->slack_reel_current_ratio > 0.0f))
         return MC_CONFIG_ERR_FAULTS;
     return MC_CONFIG_OK;
 }
@@ -142,13 +142,14 @@ static void apply_config(mc_core_t *mc, const mc_config_t *cfg)
     mc->cfg = *cfg;
     mc->model = model_of(cfg);
     for (m = 0; m < MC_NUM_MOTORS; m++) {
-        float zero = mc->sensor[m].zero_v;
-        bool had_sensor = mc->sensor[m].cfg.sensitivity_v_per_a > 0.0f;
-        (void)current_sensor_init(&mc->sensor[m], &s);
-        if (had_sensor) (void)current_sensor_calibrate_zero(&mc->sensor[m], zero);
-        (void)moving_avg_init_u16(&mc->filter[m], cfg->filter_window);
-        (void)pi_ctrl_init_f32(&mc->pi[m], &p);
-        mc->mode[m] = MOTOR_MODE_HOLD;
+        mc_motor_t *mo = &mc->motor[m];
+        float zero = mo->sensor.zero_v;
+        bool had_sensor = mo->sensor.cfg.sensitivity_v_per_a > 0.0f;
+        (void)current_sensor_init(&mo->sensor, &s);
+        if (had_sensor) (void)current_sensor_calibrate_zero(&mo->sensor, zero);
+        (void)moving_avg_init_u16(&mo->filter, cfg->filter_window);
+        (void)pi_ctrl_init_f32(&mo->pi, &p);
+        mo->mode = MOTOR_MODE_HOLD;
     }
 }
 
@@ -180,9 +181,9 @@ static void stop_drive(mc_core_t *mc, uint8_t new_state, uint32_t flag)
     uint32_t m;
     force_buffer_drop(&mc->buffer);
     for (m = 0; m < MC_NUM_MOTORS; m++) {
-        pi_ctrl_reset_f32(&mc->pi[m]);
-        mc->mode[m] = MOTOR_MODE_HOLD;
-        mc->slack_hold_ticks[m] = 0u;
+        pi_ctrl_reset_f32(&mc->motor[m].pi);
+        mc->motor[m].mode = MOTOR_MODE_HOLD;
+        mc->motor[m].slack_hold_ticks = 0u;
     }
     mc->hold_count = 0u;
     mc->fault_flags |= flag;
@@ -209,9 +210,9 @@ static void take_requests(mc_core_t *mc)
         mc->clear_request = 0u;
         mc->fault_flags = mc->hold_commanded ? MC_FLAG_COMMANDED_HOLD : 0u;
         for (m = 0; m < MC_NUM_MOTORS; m++) {
-            mc->overcurrent_count[m] = 0u;
-            mc->stuck_count[m] = 0u;
-            mc->slack_count[m] = 0u;
+            mc->motor[m].overcurrent_count = 0u;
+            mc->motor[m].stuck_count = 0u;
+            mc->motor[m].slack_count = 0u;
         }
         if (mc->state == MC_STATE_FAULT) mc->state = mc->hold_commanded ? MC_STATE_SAFE_HOLD : MC_STATE_IDLE;
     }
@@ -249,53 +250,84 @@ static float reel_ceiling_a(const mc_core_t *mc, float target_a)
     return target_a + room;
 }
 
-void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outputs_t *out)
+/* ---- the tick's stages (mc_core.h): sense, faults, set-point, drive, telemetry ---- */
+
+/* The sense stage's readings, one tick, per motor. */
+typedef struct {
+    float now_a[MC_NUM_MOTORS];      /* unfiltered current, A (+ reel in): faults and the loop */
+    float filtered_a[MC_NUM_MOTORS]; /* moving average, A: telemetry */
+    int8_t rail[MC_NUM_MOTORS];      /* sensor at a rail: MOTOR_DIR_REEL_IN high, MOTOR_DIR_PAY_OUT low, 0 none */
+} mc_sense_t;
+
+/* The set-point stage's result. */
+typedef struct {
+    float force_n[MC_NUM_MOTORS];    /* this tick's point, N (0 without one) */
+    force_buffer_position_t pos;     /* its batch and index (0, MC_NO_INDEX without one) */
+    bool drive;                      /* RUNNING or HOLDING: the drive stage drives */
+} mc_setpoint_t;
+
+/* The drive stage's result (the outputs go to the caller's mc_outputs_t). */
+typedef struct {
+    float target_a[MC_NUM_MOTORS];   /* signed target current, A (- pay out, 0 without drive) */
+} mc_drive_t;
+
+/* Sense: raw counts -> table -> amperes, the moving average, which rail a
+ * sensor sits at; then a requested zero calibration (no drive, full filters). */
+static void stage_sense(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_sense_t *s)
 {
-    const mc_config_t *c;
-    float filtered_a[MC_NUM_MOTORS], now_amps[MC_NUM_MOTORS], point[MC_NUM_MOTORS];
-    float target_i[MC_NUM_MOTORS];
-    force_buffer_position_t pos;
-    uint32_t tick = mc->tick, m;
-    bool drive;
-    float full_a;
-
-    take_requests(mc);
-    c = &mc->cfg;
-    full_a = (float)c->duty_max * c->k_pwm_a_per_step;
-
-    /* Sensors and the faults they show, in every state. The last outputs
-     * (still in telem) tell whether and which way each motor was driven. */
+    const uint16_t mid = (uint16_t)(mc->cfg.adc_max / 2u);
+    uint32_t m;
     for (m = 0; m < MC_NUM_MOTORS; m++) {
-        const current_sensor_t *cs = &mc->sensor[m];
+        mc_motor_t *mo = &mc->motor[m];
         uint16_t raw = adc_raw[m];
         uint16_t units = adc_lut_apply(&mc->lut, raw);
-        float now_a = current_sensor_amps(cs, (float)units * ADC_LUT_UNIT_V);
-        int8_t dir = mc->telem.duty[m] > 0u ? mc->telem.direction[m] : MOTOR_DIR_NONE;
-        bool sat = current_sensor_saturated(cs, raw);
-        bool high_rail = raw >= (uint16_t)(c->adc_max / 2u);
-        bool rail_in_drive = sat && dir != MOTOR_DIR_NONE && (high_rail == (dir == MOTOR_DIR_REEL_IN));
-        bool over = dir != MOTOR_DIR_NONE && ((float)dir * now_a >= c->overcurrent_a || rail_in_drive);
-        now_amps[m] = now_a;
-        filtered_a[m] = current_sensor_amps(cs, moving_avg_step_u16(&mc->filter[m], units) * ADC_LUT_UNIT_V);
-        if (persist(&mc->overcurrent_count[m], over, c->overcurrent_ticks)) mc->fault_flags |= MC_FAULT_OVERCURRENT(m);
-        if (persist(&mc->stuck_count[m], sat && !rail_in_drive, c->stuck_ticks)) mc->fault_flags |= MC_FAULT_STUCK_SENSOR(m);
-        point[m] = 0.0f;
-        target_i[m] = 0.0f;
+        s->now_a[m] = current_sensor_amps(&mo->sensor, (float)units * ADC_LUT_UNIT_V);
+        s->filtered_a[m] = current_sensor_amps(&mo->sensor, moving_avg_step_u16(&mo->filter, units) * ADC_LUT_UNIT_V);
+        s->rail[m] = !current_sensor_saturated(&mo->sensor, raw) ? MOTOR_DIR_NONE
+                     : raw >= mid                                 ? MOTOR_DIR_REEL_IN
+                                                                  : MOTOR_DIR_PAY_OUT;
     }
-    if (mc->zero_request && !driving(mc->state) && moving_avg_full_u16(&mc->filter[0])) {
+    if (mc->zero_request && !driving(mc->state) && moving_avg_full_u16(&mc->motor[0].filter)) {
         for (m = 0; m < MC_NUM_MOTORS; m++)
-            (void)current_sensor_calibrate_zero(&mc->sensor[m],
-                                                moving_avg_mean_u16(&mc->filter[m]) * ADC_LUT_UNIT_V);
+            (void)current_sensor_calibrate_zero(&mc->motor[m].sensor,
+                                                moving_avg_mean_u16(&mc->motor[m].filter) * ADC_LUT_UNIT_V);
         mc->zero_request = 0u;
+    }
+}
+
+/* Faults the readings show, in every state: over-current (in the drive
+ * direction, or the sensor at that direction's rail) and a stuck sensor (a
+ * rail the drive does not explain). The last outputs (still in telem) say
+ * whether and which way each motor was driven. A latched fault stops the drive. */
+static void stage_faults(mc_core_t *mc, const mc_sense_t *s)
+{
+    const mc_config_t *c = &mc->cfg;
+    uint32_t m;
+    for (m = 0; m < MC_NUM_MOTORS; m++) {
+        mc_motor_t *mo = &mc->motor[m];
+        int8_t dir = mc->telem.duty[m] > 0u ? mc->telem.direction[m] : MOTOR_DIR_NONE;
+        bool rail_in_drive = s->rail[m] != MOTOR_DIR_NONE && s->rail[m] == dir;
+        bool over = dir != MOTOR_DIR_NONE && ((float)dir * s->now_a[m] >= c->overcurrent_a || rail_in_drive);
+        bool stuck = s->rail[m] != MOTOR_DIR_NONE && !rail_in_drive;
+        if (persist(&mo->overcurrent_count, over, c->overcurrent_ticks)) mc->fault_flags |= MC_FAULT_OVERCURRENT(m);
+        if (persist(&mo->stuck_count, stuck, c->stuck_ticks)) mc->fault_flags |= MC_FAULT_STUCK_SENSOR(m);
     }
     if ((mc->fault_flags & MC_FAULT_LATCHED_MASK) != 0u && mc->state != MC_STATE_FAULT)
         stop_drive(mc, MC_STATE_FAULT, 0u);
+}
 
-    /* Set-point and state. */
-    pos.batch_id = 0u;
-    pos.index = MC_NO_INDEX;
+/* Set-point and state: the force buffer's point for this tick (a new batch
+ * starts or resumes RUNNING, an underrun holds, then safe-holds), and the link
+ * watchdog while driving. */
+static void stage_setpoint(mc_core_t *mc, uint32_t tick, mc_setpoint_t *sp)
+{
+    const mc_config_t *c = &mc->cfg;
+    uint32_t m;
+    for (m = 0; m < MC_NUM_MOTORS; m++) sp->force_n[m] = 0.0f;
+    sp->pos.batch_id = 0u;
+    sp->pos.index = MC_NO_INDEX;
     if (mc->state == MC_STATE_IDLE || mc->state == MC_STATE_SAFE_HOLD || driving(mc->state)) {
-        force_buffer_read_t r = force_buffer_read(&mc->buffer, tick, point, &pos);
+        force_buffer_read_t r = force_buffer_read(&mc->buffer, tick, sp->force_n, &sp->pos);
         if (r == FORCE_BUFFER_POINT) {
             if (!driving(mc->state)) mc->fault_flags &= ~(MC_FLAG_LINK_LOSS | MC_FLAG_UNDERRUN);
             mc->state = MC_STATE_RUNNING;
@@ -307,113 +339,161 @@ void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outpu
         if (driving(mc->state) && (uint32_t)(tick - mc->feed_tick) > c->link_timeout_ticks)
             stop_drive(mc, MC_STATE_SAFE_HOLD, MC_FLAG_LINK_LOSS);
     }
-    drive = driving(mc->state);
+    sp->drive = driving(mc->state);
+}
 
-    /* Current loops. */
+/* Pay-out: open-loop voltage drive, a speed set by |F|, not a torque (a
+ * torque-driven winch whose load does not resist runs away to no-load speed).
+ * A wire the tension stretch before found slack is held instead, for up to
+ * MC_SLACK_HOLD_TICKS: the frame's motion takes its slack up, and paying it
+ * out more would only add to it (the pose cannot show a slack wire, so the
+ * planner's length feedback keeps asking). Its slack count stands still:
+ * holding is no evidence either way. Returns the duty; *dir the direction. */
+static uint8_t drive_payout(mc_core_t *mc, mc_motor_t *mo, const motor_target_t *t, int8_t *dir)
+{
+    uint8_t duty;
+    if (mo->slack_hold_ticks != 0u) {
+        mo->slack_hold_ticks--;
+        return 0u;
+    }
+    duty = motor_model_duty(&mc->model, t->current_a);
+    *dir = duty > 0u ? t->dir : MOTOR_DIR_NONE;
+    mo->slack_count = 0u;
+    return duty;
+}
+
+/* Tension: the PI on this tick's unfiltered current (the armature settles
+ * within a tick, and the back-EMF of a reeling drum changes within a few; a
+ * loop on the 1 s average lags it into a limit cycle and, when the drum stops,
+ * into over-current), its integral capped at the reel-in ceiling; then the
+ * slack check on what the loop did. Returns the duty; *dir the direction. */
+static uint8_t drive_tension(mc_core_t *mc, mc_motor_t *mo, uint32_t m, const motor_target_t *t, float meas,
+                             float force_n, float cap_max)
+{
+    const mc_config_t *c = &mc->cfg;
+    float e = t->current_a - meas;
+    /* The ceiling on the integral (the output adds only kp * e, < 0.5 A): a clamped
+     * output would make the PI's conditional integration stop short. */
+    float cap = reel_ceiling_a(mc, t->current_a);
+    float drive_a;
+    bool settled, pulls_nothing;
+    uint8_t duty;
+    if (cap > cap_max) cap = cap_max;
+    (void)pi_ctrl_set_integral_max_f32(&mo->pi, cap); /* finite and > 0: a valid config's target + headroom */
+    if (mo->mode != (uint8_t)MOTOR_MODE_TENSION) {
+        pi_ctrl_hold_integral_f32(&mo->pi, true);
+        pi_ctrl_restart_f32(&mo->pi, t->current_a, e);
+        mo->drive_ticks = 0u;
+        mo->slack_hold_ticks = 0u;
+    }
+    if (mo->drive_ticks < MC_FRESH_TICKS && ++mo->drive_ticks == MC_FRESH_TICKS)
+        pi_ctrl_hold_integral_f32(&mo->pi, false);
+    /* A wire drawing less than the slack threshold under a target above it is not
+     * pulling anything: reel it in at the ceiling now rather than after the
+     * integral's ramp (~10 ticks at ki 50), or a take-up pause ends before the drum
+     * is up to speed and the slack a pay-out left is never taken up. When it comes
+     * taut the current rises past the threshold and the loop unwinds from the
+     * ceiling, as after a ramp. Judged on the unfiltered current, as the loop: the
+     * 1 s average still holds the pay-out before it, which reads as a winch drawing
+     * nothing. */
+    settled = mo->drive_ticks >= MC_FRESH_TICKS;
+    pulls_nothing = settled && meas < c->slack_current_a && force_n >= c->slack_force_n;
+    if (pulls_nothing && t->current_a > c->slack_current_a) pi_ctrl_restart_f32(&mo->pi, cap, e);
+    drive_a = pi_ctrl_step_f32(&mo->pi, t->current_a, meas);
+    duty = motor_model_duty(&mc->model, drive_a);
+    /* The fresh ticks show the drive before: no evidence, the count stands still.
+     * Driving at slack_reel_current_ratio x the target's current (or at the ceiling,
+     * if lower) means the drum is reeling in at speed against its back-EMF: the wire
+     * is not holding the frame. Compared in amperes, as the duty is linear in them. */
+    if (settled) {
+        float reel_a = c->slack_reel_current_ratio * t->current_a;
+        bool reeling = drive_a >= (reel_a < cap ? reel_a : cap);
+        mo->slack_hold_ticks = reeling ? MC_SLACK_HOLD_TICKS : 0u;
+        if (persist(&mo->slack_count, pulls_nothing && reeling, c->slack_ticks))
+            mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);
+    }
+    return duty;
+}
+
+/* Drive: per motor, the model's target for the set-point and the tension loop,
+ * the pay-out drive or no drive. A slack wire found here stops every drive from
+ * this tick on. */
+static void stage_drive(mc_core_t *mc, const mc_sense_t *s, const mc_setpoint_t *sp, mc_outputs_t *out,
+                        mc_drive_t *d)
+{
+    /* No integral above what full duty delivers or the configured clamp. */
+    const float full_a = (float)mc->cfg.duty_max * mc->cfg.k_pwm_a_per_step;
+    const float cap_max = full_a < mc->cfg.integral_clamp ? full_a : mc->cfg.integral_clamp;
+    uint32_t m;
     for (m = 0; m < MC_NUM_MOTORS; m++) {
+        mc_motor_t *mo = &mc->motor[m];
         uint8_t duty = 0u;
         int8_t dir = MOTOR_DIR_NONE;
-        if (drive) {
-            motor_target_t t = motor_model_target(&mc->model, point[m]);
+        d->target_a[m] = 0.0f;
+        if (sp->drive) {
+            motor_target_t t = motor_model_target(&mc->model, sp->force_n[m]);
             if (t.mode == MOTOR_MODE_PAYOUT) {
-                /* Open-loop voltage drive: a speed set by |F|, not a torque (a torque-driven
-                 * winch whose load does not resist runs away to no-load speed). A wire the
-                 * tension stretch before found slack is held instead, for up to
-                 * MC_SLACK_HOLD_TICKS: the frame's motion takes its slack up, and paying it out
-                 * more would only add to it (the pose cannot show a slack wire, so the
-                 * planner's length feedback keeps asking). Its slack count stands still:
-                 * holding is no evidence either way. */
-                if (mc->slack_hold_ticks[m] != 0u) {
-                    mc->slack_hold_ticks[m]--;
-                } else {
-                    duty = motor_model_duty(&mc->model, t.current_a);
-                    dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
-                    mc->slack_count[m] = 0u;
-                }
+                duty = drive_payout(mc, mo, &t, &dir);
             } else if (t.mode == MOTOR_MODE_TENSION) {
-                /* The loop runs on this tick's unfiltered current: the armature settles
-                 * within a tick, and the back-EMF of a reeling drum changes within a few;
-                 * a loop on the 1 s average lags it into a limit cycle and, when the drum
-                 * stops, into over-current. */
-                float meas = now_amps[m];
-                float e = t.current_a - meas;
-                /* The ceiling on the integral (the output adds only kp * e, < 0.5 A): a
-                 * clamped output would make the PI's conditional integration stop short. */
-                float cap = reel_ceiling_a(mc, t.current_a);
-                if (cap > full_a) cap = full_a;
-                if (cap > c->integral_clamp) cap = c->integral_clamp;
-                mc->pi[m].cfg.integral_max = cap;
-                if (mc->mode[m] != (uint8_t)t.mode) {
-                    pi_ctrl_hold_integral_f32(&mc->pi[m], true);
-                    pi_ctrl_restart_f32(&mc->pi[m], t.current_a, e);
-                    mc->drive_ticks[m] = 0u;
-                    mc->slack_hold_ticks[m] = 0u;
-                }
-                if (mc->drive_ticks[m] < MC_FRESH_TICKS && ++mc->drive_ticks[m] == MC_FRESH_TICKS)
-                    pi_ctrl_hold_integral_f32(&mc->pi[m], false);
-                /* A wire drawing less than the slack threshold under a target above it is not
-                 * pulling anything: reel it in at the ceiling now rather than after the
-                 * integral's ramp (~10 ticks at ki 50), or a take-up pause ends before the
-                 * drum is up to speed and the slack a pay-out left is never taken up. When
-                 * it comes taut the current rises past the threshold and the loop unwinds
-                 * from the ceiling, as after a ramp. Judged on the unfiltered current, as the
-                 * loop: the 1 s average still holds the pay-out before it, which reads as a
-                 * winch drawing nothing. */
-                bool settled = mc->drive_ticks[m] >= MC_FRESH_TICKS;
-                bool pulls_nothing = settled && meas < c->slack_current_a && point[m] >= c->slack_force_n;
-                if (pulls_nothing && t.current_a > c->slack_current_a) pi_ctrl_restart_f32(&mc->pi[m], cap, e);
-                float drive_a = pi_ctrl_step_f32(&mc->pi[m], t.current_a, meas);
-                duty = motor_model_duty(&mc->model, drive_a);
+                duty = drive_tension(mc, mo, m, &t, s->now_a[m], sp->force_n[m], cap_max);
                 dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
-                /* The fresh ticks show the drive before: no evidence, the count stands still.
-                 * Driving at slack_duty_ratio x the target's current (or at the ceiling, if
-                 * lower) means the drum is reeling in at speed against its back-EMF: the wire
-                 * is not holding the frame. Compared in amperes, as the duty is linear in them. */
-                if (settled) {
-                    float reel_a = c->slack_duty_ratio * t.current_a;
-                    bool reeling = drive_a >= (reel_a < cap ? reel_a : cap);
-                    mc->slack_hold_ticks[m] = reeling ? MC_SLACK_HOLD_TICKS : 0u;
-                    if (persist(&mc->slack_count[m], pulls_nothing && reeling, c->slack_ticks))
-                        mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);
-                }
             } else {
-                mc->slack_count[m] = 0u;
+                mo->slack_count = 0u;
             }
-            mc->mode[m] = (uint8_t)t.mode;
-            target_i[m] = (float)t.dir * t.current_a;
+            mo->mode = (uint8_t)t.mode;
+            d->target_a[m] = (float)t.dir * t.current_a;
         }
         out->duty[m] = duty;
         out->direction[m] = dir;
     }
-    if (drive && (mc->fault_flags & MC_FAULT_LATCHED_MASK) != 0u) {
-        /* A slack wire found just now: no drive from this tick on. */
+    if (sp->drive && (mc->fault_flags & MC_FAULT_LATCHED_MASK) != 0u) {
         stop_drive(mc, MC_STATE_FAULT, 0u);
         for (m = 0; m < MC_NUM_MOTORS; m++) {
             out->duty[m] = 0u;
             out->direction[m] = MOTOR_DIR_NONE;
         }
     }
+}
 
-    /* Telemetry, published under a sequence counter (odd while writing). */
+/* Telemetry: one snapshot under the sequence counter (odd while writing). */
+static void stage_telemetry(mc_core_t *mc, uint32_t tick, const mc_sense_t *s, const mc_setpoint_t *sp,
+                            const mc_drive_t *d, const mc_outputs_t *out)
+{
+    bool drive;
+    uint32_t m;
     mc->telem_seq++;
     BARRIER();
-    drive = driving(mc->state);
+    drive = driving(mc->state); /* after the drive stage: a slack fault found there stopped it */
     mc->telem.tick = tick;
     mc->telem.state = mc->state;
     mc->telem.fault_flags = mc->fault_flags;
     for (m = 0; m < MC_NUM_MOTORS; m++) {
-        mc->telem.current_a[m] = filtered_a[m];
-        mc->telem.target_current_a[m] = target_i[m];
+        mc->telem.current_a[m] = s->filtered_a[m];
+        mc->telem.target_current_a[m] = d->target_a[m];
         mc->telem.duty[m] = out->duty[m];
         mc->telem.direction[m] = out->direction[m];
-        mc->telem.target_force_n[m] = drive ? point[m] : 0.0f;
+        mc->telem.target_force_n[m] = drive ? sp->force_n[m] : 0.0f;
     }
-    mc->telem.batch_id = drive ? pos.batch_id : 0u;
-    mc->telem.batch_index = drive ? pos.index : MC_NO_INDEX;
+    mc->telem.batch_id = drive ? sp->pos.batch_id : 0u;
+    mc->telem.batch_index = drive ? sp->pos.index : MC_NO_INDEX;
     mc->telem.underruns = force_buffer_underruns(&mc->buffer);
     mc->telem.rejected_batches = mc->rejected_batches;
     BARRIER();
     mc->telem_seq++;
+}
+
+void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outputs_t *out)
+{
+    const uint32_t tick = mc->tick;
+    mc_sense_t sense;
+    mc_setpoint_t sp;
+    mc_drive_t drive;
+    take_requests(mc);
+    stage_sense(mc, adc_raw, &sense);
+    stage_faults(mc, &sense);
+    stage_setpoint(mc, tick, &sp);
+    stage_drive(mc, &sense, &sp, out, &drive);
+    stage_telemetry(mc, tick, &sense, &sp, &drive, out);
     mc->tick = tick + 1u;
 }
 
@@ -488,7 +568,7 @@ mc_config_status_t mc_core_set_config(mc_core_t *mc, const mc_config_t *cfg)
     st = mc_config_validate(cfg);
     if (st != MC_CONFIG_OK) return st;
     if (driving(mc->state)) return MC_CONFIG_ERR_BUSY;
-    mc->config_pending = 0u; /* the interrupt must not copy a half-written one */
+    mc->config_pending = 0u; /* the tick must not copy a half-written one */
     BARRIER();
     mc->pending_cfg = *cfg;
     BARRIER();
@@ -499,7 +579,7 @@ mc_config_status_t mc_core_set_config(mc_core_t *mc, const mc_config_t *cfg)
 void mc_core_get_config(const mc_core_t *mc, mc_config_t *out)
 {
     /* pending_cfg is written only here in the main context; cfg only changes
-     * when the interrupt applies a pending one, so neither read can tear. */
+     * when the tick applies a pending one, so neither read can tear. */
     *out = mc->config_pending ? mc->pending_cfg : mc->cfg;
 }
 

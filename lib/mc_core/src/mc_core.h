@@ -11,13 +11,26 @@
  *   pay-out (F < 0): open-loop duty of the model's current for |F|, reverse
  *   (docs/force-setpoints.md).
  *
- * Contexts: mc_core_tick / mc_core_run_tick run in the timer interrupt; all
- * other functions run in the main (link) context, which the interrupt may
- * preempt (the interrupt is never preempted by the main context: on an ESP32
- * pin both to one core). Requests from the main context (safe-hold, config,
- * zero calibration) are handed over through volatile words and take effect
- * at the next tick. Telemetry is published with a sequence counter so a
- * snapshot is never torn.
+ * Stages of a tick, in order (each a function in mc_core.c, state in the
+ * structs below, as SimpleFOC splits CurrentSense, loopFOC and move):
+ *   sense      ADC -> amperes (unfiltered and filtered), sensor rails, zero
+ *              calibration (mc_motor_t: sensor, filter)
+ *   faults     over-current and stuck sensor from the readings and the last
+ *              drive; a latched fault stops the drive (mc_motor_t counters)
+ *   set-point  force buffer, state machine, underrun hold, link watchdog
+ *   drive      per motor: tension loop (PI), pay-out drive or none; the slack
+ *              check, which needs the loop's own output (mc_motor_t: pi, mode)
+ *   telemetry  one snapshot under the sequence counter
+ *
+ * Contexts: mc_core_tick / mc_core_run_tick run in the tick context: every
+ * 10 ms, run to completion, never preempted by the main context. On the ESP32
+ * it is the highest-priority task a timer interrupt wakes, pinned to the
+ * core that runs the link (src/motor_controller: analogRead is not ISR-safe);
+ * in the sim build, the one thread between two link reads. All other functions
+ * run in the main (link) context, which the tick may preempt. Requests from
+ * the main context (safe-hold, config, zero calibration) are handed over
+ * through volatile words and take effect at the next tick. Telemetry is
+ * published with a sequence counter so a snapshot is never torn.
  *
  * States (values equal to the link's LINK_STATE_*):
  *   IDLE      no batch yet; no drive.
@@ -36,8 +49,8 @@
  *   stuck sensor: raw at a rail that over-current does not explain (no
  *     drive, or the opposite rail) for stuck_ticks ticks in a row;
  *   slack or broken wire (tension mode): at least slack_force_n commanded, the
- *     loop reeling (driving at least min(slack_duty_ratio x the target's
- *     current, the loop's ceiling)), yet the unfiltered current below
+ *     loop reeling (driving at least min(slack_reel_current_ratio x the
+ *     target's current, the loop's ceiling)), yet the unfiltered current below
  *     slack_current_a, for slack_ticks counted ticks (a free-spinning winch
  *     draws no current); the fresh ticks of a tension stretch and a held
  *     pay-out neither count nor reset.
@@ -142,7 +155,8 @@ typedef struct {
     float slack_force_n;          /* 400: the check arms at this commanded tension; 0..tension_max_n */
     float slack_current_a;        /* 6.75: above a free drum's friction current (2.5 x stall) and
                                      below the 500 N minimum's 8.49 A; must exceed stall_current_a */
-    float slack_duty_ratio;       /* 2.0 */
+    float slack_reel_current_ratio; /* 2.0: a settled loop driving at least this x its target's
+                                       current (or at its ceiling) is reeling the drum in */
     uint16_t slack_ticks;         /* 300 (3 s: a slack wire reeled in is not a broken one) */
 } mc_config_t;
 
@@ -194,42 +208,48 @@ typedef struct {
     uint32_t rejected_batches;            /* submissions refused, since init */
 } mc_telemetry_t;
 
+/* One winch's loop state, owned by the tick (sense: sensor, filter; faults:
+ * the counters; drive: pi, mode, drive_ticks, slack_hold_ticks). */
+typedef struct {
+    current_sensor_t sensor;
+    moving_avg_u16_t filter;
+    pi_ctrl_f32_t pi;
+    uint16_t overcurrent_count;           /* consecutive over-current ticks, up to overcurrent_ticks */
+    uint16_t stuck_count;                 /* consecutive unexplained-rail ticks, up to stuck_ticks */
+    uint16_t slack_count;                 /* counted slack ticks, up to slack_ticks */
+    uint16_t drive_ticks;                 /* ticks since tension mode (re)started, up to MC_FRESH_TICKS */
+    uint8_t mode;                         /* motor_mode_t of the last tick */
+    uint8_t slack_hold_ticks;             /* pay-out ticks still to hold: MC_SLACK_HOLD_TICKS when
+                                             the loop was reeling at the last settled tick of
+                                             tension mode */
+} mc_motor_t;
+
 typedef struct {
     mc_config_t cfg;
     motor_model_config_t model;
     adc_lut_t lut;
-    current_sensor_t sensor[MC_NUM_MOTORS];
-    moving_avg_u16_t filter[MC_NUM_MOTORS];
-    pi_ctrl_f32_t pi[MC_NUM_MOTORS];
+    mc_motor_t motor[MC_NUM_MOTORS];
     force_buffer_t buffer;
-    /* interrupt-owned state */
+    /* tick-owned state */
     volatile uint32_t tick;               /* index of the next tick to run */
     volatile uint8_t state;
     uint32_t fault_flags;
     uint32_t hold_count;                  /* ticks spent HOLDING */
-    uint16_t overcurrent_count[MC_NUM_MOTORS];
-    uint16_t stuck_count[MC_NUM_MOTORS];
-    uint16_t slack_count[MC_NUM_MOTORS];
-    uint8_t mode[MC_NUM_MOTORS];          /* motor_mode_t of the last tick */
-    uint16_t drive_ticks[MC_NUM_MOTORS];  /* ticks since tension mode (re)started, up to MC_FRESH_TICKS */
-    uint8_t slack_hold_ticks[MC_NUM_MOTORS]; /* pay-out ticks still to hold: MC_SLACK_HOLD_TICKS when
-                                                the loop was reeling at the last settled tick of
-                                                tension mode */
     /* main-context state */
     uint32_t last_batch_id;
     bool have_batch_id;
     uint32_t rejected_batches;
-    /* hand-over words, main -> interrupt */
+    /* hand-over words, main -> tick */
     volatile uint32_t feed_tick;          /* tick at the last valid frame */
     volatile uint8_t hold_request;        /* 1 enter commanded hold, 2 release, 0 none */
-    volatile uint8_t hold_commanded;      /* interrupt: a commanded hold is in force */
+    volatile uint8_t hold_commanded;      /* tick: a commanded hold is in force */
     volatile uint8_t clear_request;
     volatile uint8_t zero_request;
     volatile uint8_t config_pending;
     mc_config_t pending_cfg;
     volatile uint8_t lut_pending;
     adc_lut_t pending_lut;
-    /* telemetry, interrupt -> main */
+    /* telemetry, tick -> main */
     volatile uint32_t telem_seq;          /* odd while being written */
     mc_telemetry_t telem;
 } mc_core_t;
@@ -245,11 +265,12 @@ mc_config_status_t mc_config_validate(const mc_config_t *cfg);
  * unchanged. */
 mc_config_status_t mc_core_init(mc_core_t *mc, const mc_config_t *cfg);
 
-/* INTERRUPT, every 10 ms: five raw readings (counts) in, five duty and
- * direction outputs out. Bounded time, no blocking. */
+/* Tick context, every 10 ms: five raw readings (counts) in, five duty and
+ * direction outputs out; runs the stages sense, faults, set-point, drive,
+ * telemetry. Bounded time, no blocking. */
 void mc_core_tick(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_outputs_t *out);
 
-/* INTERRUPT: mc_hal_read_adc -> mc_core_tick -> mc_hal_write_outputs. */
+/* Tick context: mc_hal_read_adc -> mc_core_tick -> mc_hal_write_outputs. */
 void mc_core_run_tick(mc_core_t *mc);
 
 /* Validates a whole batch (n_points x 5 set-points, N; docs/force-setpoints.md)
@@ -272,7 +293,7 @@ void mc_core_safe_hold(mc_core_t *mc, bool hold);
 /* Clears latched faults and flags; FAULT -> IDLE at the next tick. */
 void mc_core_clear_faults(mc_core_t *mc);
 
-/* Validates cfg and hands it to the interrupt, which applies it at the next
+/* Validates cfg and hands it to the tick, which applies it at the next
  * tick (filters and PI states restart). Refused while RUNNING or HOLDING. */
 mc_config_status_t mc_core_set_config(mc_core_t *mc, const mc_config_t *cfg);
 
@@ -288,7 +309,7 @@ void mc_core_get_config(const mc_core_t *mc, mc_config_t *out);
 void mc_core_calibrate_zero(mc_core_t *mc);
 
 /* Validates an ADC table image (adc_lut_deserialise) and hands it to the
- * interrupt, which installs it at the next tick without drive (a table never
+ * tick, which installs it at the next tick without drive (a table never
  * changes under a running loop). Returns the validation result; a rejected
  * image changes nothing. Main context only. */
 adc_lut_status_t mc_core_load_adc_table(mc_core_t *mc, const uint8_t *image, size_t len);
@@ -298,7 +319,7 @@ adc_lut_status_t mc_core_load_adc_table(mc_core_t *mc, const uint8_t *image, siz
 adc_lut_status_t mc_core_load_adc_table_from_storage(mc_core_t *mc);
 
 /* Consistent telemetry snapshot of the last tick. Returns false if the
- * interrupt kept rewriting it (after a few retries; *out then unchanged). */
+ * tick kept rewriting it (after a few retries; *out then unchanged). */
 bool mc_core_get_telemetry(const mc_core_t *mc, mc_telemetry_t *out);
 
 /* Index of the next tick to run (the tick a batch submitted now could start at). */

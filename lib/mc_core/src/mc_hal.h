@@ -18,10 +18,10 @@
 extern "C" {
 #endif
 
-/* INTERRUPT: the five current-sensor raw ADC readings, counts 0..4095, motor order M1..M5. */
+/* Tick context (mc_core.h): the five current-sensor raw ADC readings, counts 0..4095, motor order M1..M5. */
 void mc_hal_read_adc(uint16_t raw[MC_NUM_MOTORS]);
 
-/* INTERRUPT: applies five duty steps (0..254) and direction pins (MOTOR_DIR_*). */
+/* Tick context: applies five duty steps (0..254) and direction pins (MOTOR_DIR_*). */
 void mc_hal_write_outputs(const mc_outputs_t *out);
 
 /* Monotonic time since power-up, microseconds. */

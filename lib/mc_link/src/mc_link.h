@@ -16,7 +16,7 @@
  * answered with an ACK naming the reason (acked_type 0 and seq 0 when the
  * header could not be trusted: bad COBS, size or CRC) and changes nothing.
  *
- * Context: main (link) context only, never the tick interrupt. No heap:
+ * Context: main (link) context only, never the tick. No heap:
  * mc_link_t holds the decoder, one frame and one batch (about 6.5 kB).
  */
 #ifndef MC_LINK_H

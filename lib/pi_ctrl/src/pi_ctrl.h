@@ -16,6 +16,7 @@
 #ifndef PI_CTRL_H
 #define PI_CTRL_H
 
+#include <float.h>
 #include <math.h>
 #include <stdbool.h>
 
@@ -80,6 +81,20 @@ static inline float pi_ctrl_step_f32(pi_ctrl_f32_t *pi, float setpoint, float me
     pi->integral = integral;
     pi->out = pi_ctrl_clamp_f32(u_free, c->out_min, c->out_max);
     return pi->out;
+}
+
+/* Moves the integral's upper clamp (output units) between steps, e.g. a
+ * ceiling that follows the set-point (mc_core caps a winch loop's integral at
+ * its target current plus a headroom). integral_max must be finite and >= 0
+ * (integral_min <= 0 always holds); otherwise returns false and changes nothing. The
+ * integral itself is not touched: the next step that advances it clamps it to
+ * the new limit (a held step keeps it as it is). Inline: called per motor
+ * every tick. */
+static inline bool pi_ctrl_set_integral_max_f32(pi_ctrl_f32_t *pi, float integral_max)
+{
+    if (!(integral_max >= 0.0f && integral_max <= FLT_MAX)) return false; /* NaN fails both */
+    pi->cfg.integral_max = integral_max;
+    return true;
 }
 
 /* While hold is true, steps use but do not advance the integral (P plus the
