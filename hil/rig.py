@@ -357,17 +357,10 @@ class Rig:
 
     def configure(self) -> dict[str, float]:
         """Makes the controller's winch, limit, loop and fault figures those of the rig file (config
-        set for each that differs; refused while driving). Returns what was changed."""
-        from host_tools.config import load_rig_config
-        cfg = load_rig_config(self.rig_config)
-        w, c, f = cfg.winch, cfg.control, cfg.faults
-        want = {Param.K_TAU_N_PER_A: w.k_tau_n_per_a, Param.STALL_CURRENT_A: w.stall_current_a,
-                Param.K_PWM_A_PER_STEP: w.k_pwm_a_per_step, Param.DUTY_MAX: float(w.duty_max),
-                Param.TENSION_MAX_N: cfg.tension.max_n,
-                Param.TENSION_MIN_N: cfg.tension.min_n, Param.KP: c.kp, Param.KI: c.ki,
-                Param.INTEGRAL_CLAMP: c.integral_clamp, Param.FILTER_WINDOW: float(c.filter_window),
-                Param.OVERCURRENT_A: f.overcurrent_a, Param.SLACK_CURRENT_A: f.slack_current_a,
-                Param.SLACK_FORCE_N: f.slack_force_n, Param.SLACK_TIME_MS: 1000.0 * f.slack_time_s}
+        set for each that differs; refused while driving; the keys: docs/rig-config.md "What the
+        controller gets"). Returns what was changed."""
+        from host_tools.config import load_rig_config, rig_param_values
+        want = rig_param_values(load_rig_config(self.rig_config))  # the map: lib/link/params.toml
         todo = {p: v for p, v in want.items()
                 if abs(self.config_get(p) - float(np.float32(v))) > 1e-6 * max(1.0, abs(v))}
         changed: dict[str, float] = {}

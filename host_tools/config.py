@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from host_tools.link.codec import PARAM_RANGES, Param
+from host_tools.link.params import PARAM_RANGES, PARAM_UNITS, RIG_KEYS, Param
 
 N_WIRES = 5
 DEFAULT_RIG = Path(__file__).resolve().parent / "rigs" / "full_scale.toml"
@@ -392,13 +392,37 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
         raise RigConfigError(f"{path}: planner.lead_ticks ({planner.lead_ticks}) must be below"
                              f" control.batch_points ({control.batch_points})")
 
-    return RigConfig(data["name"], path, frame, wall, tension, tuple(wires), winch, faults, sensor, control,
-                     imu, planner, anchors, np.array([w.attachment_m for w in wires]))
+    rig = RigConfig(data["name"], path, frame, wall, tension, tuple(wires), winch, faults, sensor, control,
+                    imu, planner, anchors, np.array([w.attachment_m for w in wires]))
+    _check_link_ranges(rig)
+    return rig
+
+
+def _rig_value(rig: RigConfig, key: str) -> float:
+    section, name = key.split(".")
+    return float(getattr(getattr(rig, section), name))
+
+
+def rig_param_values(rig: RigConfig) -> dict[Param, float]:
+    """The controller parameters the rig file sets, in the link's units: each rig-file key of
+    RIG_KEYS (generated from lib/link/params.toml) times its scale. What configure() sends."""
+    return {param: _rig_value(rig, key) * scale for param, (key, scale) in RIG_KEYS.items()}
+
+
+def _check_link_ranges(rig: RigConfig) -> None:
+    """Every value the controller gets must lie in its link parameter's range (float32, as on the
+    wire), or configure() would fail half-way through on the rig."""
+    for param, (key, scale) in RIG_KEYS.items():
+        value = _rig_value(rig, key)
+        lo, hi = PARAM_RANGES[param]
+        if not lo <= float(np.float32(value * scale)) <= hi:
+            raise RigConfigError(f"{rig.path}: {key} ({value}) must be within {lo / scale:g}..{hi / scale:g},"
+                                 f" the range of link parameter {param.name} ({lo:g}..{hi:g} {PARAM_UNITS[param]})")
 
 
 def _check_faults(path: Path, f: FaultsConfig, w: WinchConfig, t: TensionLimits) -> None:
-    """What the thresholds must satisfy to mean anything (the firmware's rules, lib/mc_core, and the
-    link's ranges): otherwise a check is silently off or trips on a valid set-point."""
+    """What the thresholds must satisfy to mean anything (the firmware's rules, lib/mc_core; the link's
+    ranges: _check_link_ranges): otherwise a check is silently off or trips on a valid set-point."""
     largest_a = w.stall_current_a + t.max_n / w.k_tau_n_per_a
     if not f.overcurrent_a > largest_a:
         raise RigConfigError(f"{path}: faults.overcurrent_a ({f.overcurrent_a}) must exceed the largest target"
@@ -414,10 +438,3 @@ def _check_faults(path: Path, f: FaultsConfig, w: WinchConfig, t: TensionLimits)
     if f.slack_force_n > t.max_n:
         raise RigConfigError(f"{path}: faults.slack_force_n ({f.slack_force_n}) must not exceed tension.max_n"
                              f" ({t.max_n}): the broken-wire check would never arm")
-    for key, value, param, scale in (("overcurrent_a", f.overcurrent_a, Param.OVERCURRENT_A, 1.0),
-                                     ("slack_current_a", f.slack_current_a, Param.SLACK_CURRENT_A, 1.0),
-                                     ("slack_time_s", f.slack_time_s, Param.SLACK_TIME_MS, 1000.0)):
-        lo, hi = (v / scale for v in PARAM_RANGES[param])
-        if not lo <= value <= hi:
-            raise RigConfigError(f"{path}: faults.{key} ({value}) must be within {lo:g}..{hi:g}, the range of"
-                                 f" link parameter {param.name}")

@@ -166,7 +166,6 @@ def test_configure_orders_dependent_changes(tmp_path):
         changed = rig.configure()
         assert changed["TENSION_MAX_N"] == pytest.approx(300.0)
         assert changed["SLACK_FORCE_N"] == pytest.approx(150.0)
-        assert rig.config_get(Param.TENSION_MIN_N) == pytest.approx(200.0)
         assert rig.configure() == {}
 
 

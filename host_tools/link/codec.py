@@ -17,6 +17,8 @@ from typing import ClassVar, Iterable
 import numpy as np
 from cobs import cobs
 
+from host_tools.link.params import PARAM_RANGES, Param
+
 VERSION = 1
 MOTORS = 5
 BATCH_MAX_POINTS = 100
@@ -92,45 +94,8 @@ class LinkError(Exception):
         super().__init__(f"{self.reason.name}: {detail}" if detail else self.reason.name)
 
 
-class Param(IntEnum):
-    KP = 1
-    KI = 2
-    INTEGRAL_CLAMP = 3
-    K_TAU_N_PER_A = 4
-    STALL_CURRENT_A = 5
-    K_PWM_A_PER_STEP = 6
-    DUTY_MAX = 7
-    # 8 is reserved (the retired UNREEL_CURRENT_A): never reused, refused as UNKNOWN_PARAM.
-    TENSION_MAX_N = 9
-    TENSION_MIN_N = 10
-    OVERCURRENT_A = 11
-    HOLD_TIMEOUT_MS = 12
-    LINK_TIMEOUT_MS = 13
-    SLACK_CURRENT_A = 14
-    FILTER_WINDOW = 15
-    SLACK_FORCE_N = 16
-    SLACK_TIME_MS = 17
-
-
-# (min, max) per parameter in its unit, float32 as on the wire; same table as link.c.
-PARAM_RANGES: dict[Param, tuple[float, float]] = {
-    Param.KP: (0.0, 10.0),
-    Param.KI: (0.0, 100.0),
-    Param.INTEGRAL_CLAMP: (0.0, 1000.0),
-    Param.K_TAU_N_PER_A: (1.0, 1000.0),
-    Param.STALL_CURRENT_A: (0.0, 50.0),
-    Param.K_PWM_A_PER_STEP: (float(np.float32(0.001)), 10.0),
-    Param.DUTY_MAX: (0.0, 254.0),
-    Param.TENSION_MAX_N: (0.0, 10000.0),
-    Param.TENSION_MIN_N: (0.0, 10000.0),
-    Param.OVERCURRENT_A: (0.0, 200.0),
-    Param.HOLD_TIMEOUT_MS: (0.0, 10000.0),
-    Param.LINK_TIMEOUT_MS: (10.0, 60000.0),
-    Param.SLACK_CURRENT_A: (0.0, 50.0),
-    Param.FILTER_WINDOW: (1.0, 100.0),
-    Param.SLACK_FORCE_N: (0.0, 10000.0),
-    Param.SLACK_TIME_MS: (10.0, 60000.0),
-}
+# Param and PARAM_RANGES come from host_tools/link/params.py, generated from lib/link/params.toml
+# (tools/gen_link_params.py).
 
 
 class State(IntEnum):

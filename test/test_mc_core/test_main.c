@@ -117,7 +117,6 @@ static void test_config_default_matches_rig(void)
     TEST_ASSERT_EQUAL_UINT8(254, c.duty_max);
     TEST_ASSERT_EQUAL_FLOAT(145.0f, c.max_current_a);
     TEST_ASSERT_EQUAL_FLOAT(3000.0f, c.tension_max_n);
-    TEST_ASSERT_EQUAL_FLOAT(500.0f, c.tension_min_n);
     TEST_ASSERT_EQUAL_FLOAT(0.0065f, c.kp);
     TEST_ASSERT_EQUAL_FLOAT(50.0f, c.ki);
     TEST_ASSERT_EQUAL_FLOAT(100.0f, c.integral_clamp);
@@ -141,7 +140,7 @@ static void test_config_validation_reasons(void)
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_config_validate(&c));
     c = mc_config_default(); c.k_tau_n_per_a = 0.0f;
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
-    c = mc_config_default(); c.tension_min_n = 4000.0f;
+    c = mc_config_default(); c.tension_max_n = -1.0f;
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
     c = mc_config_default(); c.filter_window = 0;
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_CONTROL, mc_config_validate(&c));

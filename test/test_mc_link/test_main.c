@@ -5,6 +5,7 @@
 #include "link.h"
 #include "mc_core.h"
 #include "mc_link.h"
+#include "mc_link_params.h"
 #include "unity.h"
 
 static const uint8_t KEY[16] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
@@ -366,26 +367,79 @@ static void send_raw_config_get(uint16_t id)
     mc_link_feed(&ml, buf, link_encode_frame(&host_tx, LINK_MSG_CONFIG_GET, payload, 2, buf, sizeof buf));
 }
 
-/* Invariant: id 8 (the retired UNREEL_CURRENT_A) is reserved: GET and SET answer UNKNOWN_PARAM like
- * any unknown id, and the configuration stays byte for byte the same. Guards: the id coming back
- * (an old host's SET of 8 changing some other figure). */
-static void test_reserved_param_8_refused(void)
+/* Invariant: the retired ids 8 (UNREEL_CURRENT_A) and 10 (TENSION_MIN_N) are reserved: GET and SET
+ * answer UNKNOWN_PARAM like any unknown id, and the configuration stays byte for byte the same.
+ * Guards: a retired id coming back (an old host's SET of it changing some other figure), or
+ * dropping out of the generated reserved mask. */
+static void test_retired_params_refused(void)
 {
+    static const uint16_t retired[] = {8u, 10u};
     mc_config_t before, after;
     float lo, hi;
+    unsigned k;
     mc_core_get_config(&core, &before);
-    send_raw_config_get(8u);
-    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_PARAM, last_ack().reason);
-    send_raw_config_set(8u, 8.0f);
-    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_PARAM, last_ack().reason);
-    send_raw_config_set(8u, 0.0f);
-    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_PARAM, last_ack().reason);
-    TEST_ASSERT_EQUAL_INT(LINK_ERR_UNKNOWN_PARAM, link_param_range(8u, &lo, &hi));
+    for (k = 0; k < sizeof retired / sizeof retired[0]; k++) {
+        uint16_t id = retired[k];
+        TEST_ASSERT_TRUE((LINK_PARAM_RESERVED_MASK >> id) & 1u);
+        send_raw_config_get(id);
+        TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_PARAM, last_ack().reason);
+        send_raw_config_set(id, 8.0f);
+        TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_PARAM, last_ack().reason);
+        send_raw_config_set(id, 0.0f);
+        TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_PARAM, last_ack().reason);
+        TEST_ASSERT_EQUAL_INT(LINK_ERR_UNKNOWN_PARAM, link_param_range(id, &lo, &hi));
+    }
     TEST_ASSERT_EQUAL_INT(LINK_ERR_UNKNOWN_PARAM, link_param_range(LINK_PARAM_LAST + 1u, &lo, &hi));
     tick(1);
     mc_core_get_config(&core, &after);
     TEST_ASSERT_EQUAL_MEMORY(&before, &after, sizeof before);
     TEST_ASSERT_EQUAL_UINT8(0u, core.config_pending);
+}
+
+/* Invariant: every id the link knows (FIRST..LAST outside the reserved mask) has a field behind it:
+ * the generated map reads it, the default configuration lies inside the link's range (a host can
+ * always write back what it read), writing the value read changes nothing (the ms <-> ticks and
+ * integer roundings are each other's inverse), and a SET to the range's bounds lands in the field
+ * (read back within the tick rounding). Guards: a parameter added to lib/link/params.toml without a
+ * field, a wrong store kind, or a map that swaps two fields. */
+static void test_every_param_maps_to_a_field(void)
+{
+    const mc_config_t def = mc_config_default();
+    unsigned count = 0;
+    uint16_t id;
+    for (id = LINK_PARAM_FIRST; id <= LINK_PARAM_LAST; id++) {
+        mc_config_t c = def;
+        float lo, hi, v = -1.0f, back = -1.0f, other;
+        uint16_t j;
+        if ((LINK_PARAM_RESERVED_MASK >> id) & 1u) continue;
+        count++;
+        TEST_ASSERT_EQUAL_INT(LINK_OK, link_param_range(id, &lo, &hi));
+        TEST_ASSERT_TRUE_MESSAGE(mc_link_param_get(&def, id, &v), "a known id without a field");
+        TEST_ASSERT_TRUE(v >= lo && v <= hi);
+        TEST_ASSERT_TRUE(mc_link_param_set(&c, id, v));
+        TEST_ASSERT_EQUAL_MEMORY(&def, &c, sizeof c);
+        TEST_ASSERT_TRUE(mc_link_param_set(&c, id, hi));
+        TEST_ASSERT_TRUE(mc_link_param_get(&c, id, &back));
+        TEST_ASSERT_FLOAT_WITHIN(5.0f, hi, back);
+        for (j = LINK_PARAM_FIRST; j <= LINK_PARAM_LAST; j++) { /* the others untouched */
+            float a, b;
+            if (j == id || ((LINK_PARAM_RESERVED_MASK >> j) & 1u)) continue;
+            TEST_ASSERT_TRUE(mc_link_param_get(&def, j, &a));
+            TEST_ASSERT_TRUE(mc_link_param_get(&c, j, &b));
+            TEST_ASSERT_EQUAL_FLOAT(a, b);
+        }
+        TEST_ASSERT_TRUE(mc_link_param_set(&c, id, lo));
+        TEST_ASSERT_TRUE(mc_link_param_get(&c, id, &other));
+        TEST_ASSERT_FLOAT_WITHIN(5.0f, lo, other);
+    }
+    TEST_ASSERT_EQUAL_UINT(LINK_PARAM_COUNT, count);
+    {
+        mc_config_t c = def;
+        float v = 0.0f;
+        TEST_ASSERT_FALSE(mc_link_param_get(&def, 8u, &v));   /* retired: no field */
+        TEST_ASSERT_FALSE(mc_link_param_set(&c, 10u, 1.0f));
+        TEST_ASSERT_EQUAL_MEMORY(&def, &c, sizeof c);
+    }
 }
 
 /* Invariant: SLACK_FORCE_N (16) and SLACK_TIME_MS (17) round-trip: a SET answers with the value in
@@ -535,7 +589,8 @@ int main(void)
     RUN_TEST(test_config_refused_by_core);
     RUN_TEST(test_two_config_sets_between_ticks_both_apply);
     RUN_TEST(test_config_get_after_set_reads_new_value);
-    RUN_TEST(test_reserved_param_8_refused);
+    RUN_TEST(test_retired_params_refused);
+    RUN_TEST(test_every_param_maps_to_a_field);
     RUN_TEST(test_slack_params_round_trip);
     RUN_TEST(test_slack_params_out_of_range_change_nothing);
     RUN_TEST(test_safe_hold_command);

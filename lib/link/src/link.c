@@ -41,22 +41,7 @@ int link_type_is_command(uint8_t type)
            type == LINK_MSG_SAFE_HOLD;
 }
 
-/* Indexed by id; 0 and the reserved ids (LINK_PARAM_RESERVED_MASK) are never read. */
-static const float param_min[LINK_PARAM_LAST + 1u] = {
-    0.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.001f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 10.0f, 0.0f, 1.0f,
-    0.0f, 10.0f};
-static const float param_max[LINK_PARAM_LAST + 1u] = {
-    0.0f, 10.0f, 100.0f, 1000.0f, 1000.0f, 50.0f, 10.0f, 254.0f, 0.0f, 10000.0f, 10000.0f, 200.0f,
-    10000.0f, 60000.0f, 50.0f, 100.0f, 10000.0f, 60000.0f};
-
-link_reason_t link_param_range(uint16_t param_id, float *min_out, float *max_out)
-{
-    if (param_id < LINK_PARAM_FIRST || param_id > LINK_PARAM_LAST || ((LINK_PARAM_RESERVED_MASK >> param_id) & 1u))
-        return LINK_ERR_UNKNOWN_PARAM;
-    *min_out = param_min[param_id];
-    *max_out = param_max[param_id];
-    return LINK_OK;
-}
+/* link_param_range: lib/link/src/link_params.c (generated from lib/link/params.toml). */
 
 const char *link_reason_name(link_reason_t r)
 {

@@ -97,33 +97,9 @@ typedef enum {
 #define LINK_REASON_LAST LINK_ERR_START_TICK_FAR
 
 /* ---- configuration parameters (CONFIG_GET / CONFIG_SET) ------------------ */
-typedef enum {
-    LINK_PARAM_KP                 = 1,  /* PI proportional gain, A of current command per A of error
-                                           (the PI output is a current; duty = output / K_PWM): [0, 10] */
-    LINK_PARAM_KI                 = 2,  /* PI integral gain, A per (A s) (discrete, I += ki ts e, ts 10 ms): [0, 100] */
-    LINK_PARAM_INTEGRAL_CLAMP     = 3,  /* PI integral clamp, +- A: [0, 1000] */
-    LINK_PARAM_K_TAU_N_PER_A      = 4,  /* wire force per ampere above stall, N/A: [1, 1000] */
-    LINK_PARAM_STALL_CURRENT_A    = 5,  /* winch stall current, A: [0, 50] */
-    LINK_PARAM_K_PWM_A_PER_STEP   = 6,  /* current per duty step, A: [0.001, 10] */
-    LINK_PARAM_DUTY_MAX           = 7,  /* largest duty step: [0, 254] */
-    /* 8: reserved (was UNREEL_CURRENT_A, retired: pay-out is open-loop voltage drive). Never
-     * reused, so an old host's SET of 8 cannot change another figure: GET/SET answer
-     * LINK_ERR_UNKNOWN_PARAM like any unknown id (LINK_PARAM_RESERVED_MASK). */
-    LINK_PARAM_TENSION_MAX_N      = 9,  /* largest |set-point| accepted, N: [0, 10000] */
-    LINK_PARAM_TENSION_MIN_N      = 10, /* planner's lower tension limit, N: [0, 10000] */
-    LINK_PARAM_OVERCURRENT_A      = 11, /* over-current fault threshold, A: [0, 200] */
-    LINK_PARAM_HOLD_TIMEOUT_MS    = 12, /* underrun hold before safe-hold, ms: [0, 10000] */
-    LINK_PARAM_LINK_TIMEOUT_MS    = 13, /* silence before link-loss safe-hold, ms: [10, 60000] */
-    LINK_PARAM_SLACK_CURRENT_A    = 14, /* below this while pulling: slack/broken wire, A: [0, 50] */
-    LINK_PARAM_FILTER_WINDOW      = 15, /* moving-average window, samples: [1, 100] */
-    LINK_PARAM_SLACK_FORCE_N      = 16, /* least commanded tension at which the slack check arms, N: [0, 10000] */
-    LINK_PARAM_SLACK_TIME_MS      = 17  /* how long the slack condition must hold, ms: [10, 60000]
-                                           (1..6000 ticks: fits the core's uint16 slack_ticks) */
-} link_param_t;
-#define LINK_PARAM_FIRST 1u
-#define LINK_PARAM_LAST  17u
-/* Ids in FIRST..LAST that are not parameters (bit = id): retired ids stay unknown for good. */
-#define LINK_PARAM_RESERVED_MASK (1ul << 8)
+/* link_param_t, LINK_PARAM_FIRST/LAST/COUNT, LINK_PARAM_RESERVED_MASK: generated from
+ * lib/link/params.toml (tools/gen_link_params.py), as is link_param_range's table. */
+#include "link_params.h"
 
 /* ---- telemetry state and fault bits ---------------------------------------- */
 typedef enum {

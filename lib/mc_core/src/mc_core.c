@@ -37,7 +37,6 @@ mc_config_t mc_config_default(void)
     c.duty_max = w.duty_max;
     c.max_current_a = w.max_current_a;
     c.tension_max_n = w.max_force_n;
-    c.tension_min_n = 500.0f;
     c.kp = p.kp;
     c.ki = 50.0f; /* per tick the integral closes half the error (ki * ts = 0.5) */
     c.integral_clamp = p.integral_max;
@@ -105,7 +104,7 @@ mc_config_status_t mc_config_validate(const mc_config_t *cfg)
     if (cfg == NULL) return MC_CONFIG_ERR_NULL;
     {
         const float f[] = {cfg->k_tau_n_per_a, cfg->stall_current_a, cfg->k_pwm_a_per_step, cfg->max_current_a,
-                           cfg->tension_max_n, cfg->tension_min_n, cfg->kp, cfg->ki,
+                           cfg->tension_max_n, cfg->kp, cfg->ki,
                            cfg->integral_clamp, cfg->sensitivity_v_per_a, cfg->sensor_supply_v,
                            cfg->overcurrent_a, cfg->slack_force_n, cfg->slack_current_a, cfg->slack_reel_current_ratio};
         size_t i;
@@ -113,8 +112,7 @@ mc_config_status_t mc_config_validate(const mc_config_t *cfg)
             if (!isfinite(f[i])) return MC_CONFIG_ERR_NON_FINITE;
     }
     m = model_of(cfg);
-    if (!motor_model_config_valid(&m) || cfg->tension_min_n < 0.0f || cfg->tension_min_n > cfg->tension_max_n)
-        return MC_CONFIG_ERR_WINCH;
+    if (!motor_model_config_valid(&m)) return MC_CONFIG_ERR_WINCH;
     p = pi_of(cfg);
     if (!pi_ctrl_config_valid_f32(&p) || cfg->filter_window == 0u || cfg->filter_window > MOVING_AVG_MAX_WINDOW)
         return MC_CONFIG_ERR_CONTROL;

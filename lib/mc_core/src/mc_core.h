@@ -130,8 +130,9 @@ typedef struct {
     uint8_t duty_max;          /* 254 */
     float max_current_a;       /* 145 */
     /* tension ([tension]) */
-    float tension_max_n;       /* 3000: largest |set-point| accepted */
-    float tension_min_n;       /* 500: the planner's lower limit (informational) */
+    float tension_max_n;       /* 3000 (the report's sensor limit; full_scale.toml's 2300 comes over
+                                  the link): largest |set-point| accepted. No lower limit: the
+                                  planner keeps its own, the slack check arms at slack_force_n */
     /* control ([control]) */
     float kp;                  /* 0.0065 A per A of error */
     float ki;                  /* 50 A per (A s), on the unfiltered current */

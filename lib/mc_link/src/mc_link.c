@@ -1,6 +1,7 @@
 /* The motor controller's end of the link (see mc_link.h). */
 #include "mc_link.h"
 #include "mc_hal.h"
+#include "mc_link_params.h"
 
 #include <math.h>
 #include <string.h>
@@ -62,65 +63,7 @@ link_reason_t mc_link_submit_reason(mc_submit_status_t s)
     }
 }
 
-/* ---- configuration parameters <-> mc_config_t fields -------------------- */
-static float ticks_to_ms(uint32_t ticks) { return (float)ticks * (MC_TICK_S * 1000.0f); }
-
-static uint32_t ms_to_ticks(float ms) { return (uint32_t)(ms / (MC_TICK_S * 1000.0f) + 0.5f); }
-
-static bool param_get(const mc_config_t *c, uint16_t id, float *v)
-{
-    switch (id) {
-    case LINK_PARAM_KP: *v = c->kp; break;
-    case LINK_PARAM_KI: *v = c->ki; break;
-    case LINK_PARAM_INTEGRAL_CLAMP: *v = c->integral_clamp; break;
-    case LINK_PARAM_K_TAU_N_PER_A: *v = c->k_tau_n_per_a; break;
-    case LINK_PARAM_STALL_CURRENT_A: *v = c->stall_current_a; break;
-    case LINK_PARAM_K_PWM_A_PER_STEP: *v = c->k_pwm_a_per_step; break;
-    case LINK_PARAM_DUTY_MAX: *v = (float)c->duty_max; break;
-    case LINK_PARAM_TENSION_MAX_N: *v = c->tension_max_n; break;
-    case LINK_PARAM_TENSION_MIN_N: *v = c->tension_min_n; break;
-    case LINK_PARAM_OVERCURRENT_A: *v = c->overcurrent_a; break;
-    case LINK_PARAM_HOLD_TIMEOUT_MS: *v = ticks_to_ms(c->hold_ticks); break;
-    case LINK_PARAM_LINK_TIMEOUT_MS: *v = ticks_to_ms(c->link_timeout_ticks); break;
-    case LINK_PARAM_SLACK_CURRENT_A: *v = c->slack_current_a; break;
-    case LINK_PARAM_FILTER_WINDOW: *v = (float)c->filter_window; break;
-    case LINK_PARAM_SLACK_FORCE_N: *v = c->slack_force_n; break;
-    case LINK_PARAM_SLACK_TIME_MS: *v = ticks_to_ms(c->slack_ticks); break;
-    default: return false;
-    }
-    return true;
-}
-
-/* v is already inside the parameter's link range (link_parse_config_set). False if it does not
- * fit the field (nothing written): a range widened in link.c must not wrap a narrow one. */
-static bool param_set(mc_config_t *c, uint16_t id, float v)
-{
-    switch (id) {
-    case LINK_PARAM_KP: c->kp = v; break;
-    case LINK_PARAM_KI: c->ki = v; break;
-    case LINK_PARAM_INTEGRAL_CLAMP: c->integral_clamp = v; break;
-    case LINK_PARAM_K_TAU_N_PER_A: c->k_tau_n_per_a = v; break;
-    case LINK_PARAM_STALL_CURRENT_A: c->stall_current_a = v; break;
-    case LINK_PARAM_K_PWM_A_PER_STEP: c->k_pwm_a_per_step = v; break;
-    case LINK_PARAM_DUTY_MAX: c->duty_max = (uint8_t)(v + 0.5f); break;
-    case LINK_PARAM_TENSION_MAX_N: c->tension_max_n = v; break;
-    case LINK_PARAM_TENSION_MIN_N: c->tension_min_n = v; break;
-    case LINK_PARAM_OVERCURRENT_A: c->overcurrent_a = v; break;
-    case LINK_PARAM_HOLD_TIMEOUT_MS: c->hold_ticks = ms_to_ticks(v); break;
-    case LINK_PARAM_LINK_TIMEOUT_MS: c->link_timeout_ticks = ms_to_ticks(v); break;
-    case LINK_PARAM_SLACK_CURRENT_A: c->slack_current_a = v; break;
-    case LINK_PARAM_FILTER_WINDOW: c->filter_window = (uint16_t)(v + 0.5f); break;
-    case LINK_PARAM_SLACK_FORCE_N: c->slack_force_n = v; break;
-    case LINK_PARAM_SLACK_TIME_MS: {
-        uint32_t t = ms_to_ticks(v);
-        if (t > UINT16_MAX) return false;
-        c->slack_ticks = (uint16_t)t;
-        break;
-    }
-    default: return false;
-    }
-    return true;
-}
+/* ---- configuration parameters <-> mc_config_t fields: mc_link_params.c (generated) ---- */
 
 /* Answers with the value in force after the next tick (a SET not yet applied
  * included, so a GET right after a SET reads the new value). */
@@ -129,7 +72,7 @@ static void send_value(mc_link_t *ml, uint16_t id)
     mc_config_t c;
     link_config_set_t m = {id, 0.0f};
     mc_core_get_config(ml->core, &c);
-    (void)param_get(&c, id, &m.value);
+    (void)mc_link_param_get(&c, id, &m.value);
     emit(ml, link_encode_config_value(&ml->tx, &m, ml->out, sizeof ml->out));
 }
 
@@ -138,7 +81,7 @@ static link_reason_t config_set(mc_link_t *ml, const link_config_set_t *m)
     mc_config_t c;
     /* Start from the pending change, if any: two SETs between ticks must not undo each other. */
     mc_core_get_config(ml->core, &c);
-    if (!param_set(&c, m->param_id, m->value)) return LINK_ERR_OUT_OF_RANGE;
+    if (!mc_link_param_set(&c, m->param_id, m->value)) return LINK_ERR_OUT_OF_RANGE;
     mc_config_status_t s = mc_core_set_config(ml->core, &c);
     if (s == MC_CONFIG_OK) {
         send_value(ml, m->param_id); /* the core applies it at its next tick */
@@ -178,7 +121,7 @@ static void handle(mc_link_t *ml, const link_frame_t *f)
         link_config_get_t g;
         float v;
         r = link_parse_config_get(f, &g);
-        if (r == LINK_OK && !param_get(&ml->core->cfg, g.param_id, &v)) r = LINK_ERR_UNKNOWN_PARAM;
+        if (r == LINK_OK && !mc_link_param_get(&ml->core->cfg, g.param_id, &v)) r = LINK_ERR_UNKNOWN_PARAM;
         if (r != LINK_OK) break;
         send_value(ml, g.param_id);
         return;
