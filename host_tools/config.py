@@ -163,7 +163,10 @@ class RigConfig:
         return self.frame.mass_kg * GRAVITY_M_S2
 
 
-GRAVITY_M_S2 = 9.81
+# Standard gravity (exact by definition; the g the IMUs report in). The plant keeps its own copy
+# (hil/plant/params.py: it shares no code with host_tools); hil/tests/test_plant_params.py holds
+# the two equal.
+GRAVITY_M_S2 = 9.80665
 
 
 class _Section:

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-GRAVITY_M_S2 = 9.80665
+GRAVITY_M_S2 = 9.80665  # standard gravity; equal to host_tools.config's (test_plant_params.py)
 N_WIRES = 5
 N_IMUS = 3
 

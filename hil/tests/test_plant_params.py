@@ -106,3 +106,12 @@ def test_plant_shares_no_code_with_planner_or_firmware():
         names = [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
         names += [n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]
         assert not any(m.startswith(("host_tools", "ctypes", "cffi")) for m in names), (src.name, names)
+
+
+def test_plant_and_planner_use_the_same_gravity():
+    # Invariant: gravity is a constant of nature, not a modelling choice: the plant's copy (kept
+    # because the plant imports nothing from host_tools) equals the planner's. Guards the two
+    # drifting apart again (they were 9.80665 and 9.81: a 0.26 N bias on the frame's weight).
+    from hil.plant.params import GRAVITY_M_S2 as plant_g
+    from host_tools.config import GRAVITY_M_S2 as planner_g
+    assert plant_g == planner_g == 9.80665

@@ -106,8 +106,8 @@ static mc_submit_status_t submit(uint32_t start_tick, uint16_t n)
 
 /* ---------------------------------------------------------------- config */
 
-/* Guards: firmware defaults drifting from host_tools/rigs/full_scale.toml
- * ([winch], [tension], [control], [current_sensor], [faults]). */
+/* Guards: firmware defaults drifting from host_tools/rigs/full_scale.toml ([winch], [control],
+ * [current_sensor], [faults]) and from the report's 3000 N tension limit (the file's is 2300 N). */
 static void test_config_default_matches_rig(void)
 {
     mc_config_t c = mc_config_default();

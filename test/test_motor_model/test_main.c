@@ -13,7 +13,7 @@ static void load(void)
     cfg = motor_model_config_default();
 }
 
-/* Guards: defaults drifting from full_scale.toml [winch] and [tension] max. */
+/* Guards: defaults drifting from full_scale.toml [winch] and the report's 3000 N limit. */
 static void test_defaults_match_rig(void)
 {
     load();

@@ -255,7 +255,9 @@ typedef struct {
     mc_telemetry_t telem;
 } mc_core_t;
 
-/* The report's figures: the same as host_tools/rigs/full_scale.toml. */
+/* The report's figures. The same as host_tools/rigs/full_scale.toml's [winch], [control],
+ * [current_sensor] and [faults], except tension_max_n: the report's 3000 N (the sensor's range),
+ * where the rig file says 2300 N; the host sends the file's figures over the link (configure()). */
 mc_config_t mc_config_default(void);
 
 /* Checks every field; MC_CONFIG_OK or the first reason found. */

@@ -53,7 +53,8 @@ typedef struct {
                               * feed-forward current the duty is computed from */
 } motor_target_t;
 
-/* The report's winch (full_scale.toml [winch], [tension] max). */
+/* The report's winch (full_scale.toml [winch]) and its 3000 N sensor limit as max_force_n:
+ * full_scale.toml caps tension at 2300 N, which the host sets over the link (TENSION_MAX_N). */
 motor_model_config_t motor_model_config_default(void);
 
 /* True if all fields are finite, k_tau > 0, stall >= 0, k_pwm > 0,
