@@ -106,8 +106,8 @@ static mc_submit_status_t submit(uint32_t start_tick, uint16_t n)
 
 /* ---------------------------------------------------------------- config */
 
-/* Guards: firmware defaults drifting from host_tools/rigs/full_scale.toml
- * ([winch], [tension], [control], [current_sensor], [faults]). */
+/* Guards: firmware defaults drifting from host_tools/rigs/full_scale.toml ([winch], [control],
+ * [current_sensor], [faults]) and from the report's 3000 N tension limit (the file's is 2300 N). */
 static void test_config_default_matches_rig(void)
 {
     mc_config_t c = mc_config_default();
@@ -117,7 +117,6 @@ static void test_config_default_matches_rig(void)
     TEST_ASSERT_EQUAL_UINT8(254, c.duty_max);
     TEST_ASSERT_EQUAL_FLOAT(145.0f, c.max_current_a);
     TEST_ASSERT_EQUAL_FLOAT(3000.0f, c.tension_max_n);
-    TEST_ASSERT_EQUAL_FLOAT(500.0f, c.tension_min_n);
     TEST_ASSERT_EQUAL_FLOAT(0.0065f, c.kp);
     TEST_ASSERT_EQUAL_FLOAT(50.0f, c.ki);
     TEST_ASSERT_EQUAL_FLOAT(100.0f, c.integral_clamp);
@@ -141,7 +140,7 @@ static void test_config_validation_reasons(void)
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_config_validate(&c));
     c = mc_config_default(); c.k_tau_n_per_a = 0.0f;
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
-    c = mc_config_default(); c.tension_min_n = 4000.0f;
+    c = mc_config_default(); c.tension_max_n = -1.0f;
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
     c = mc_config_default(); c.filter_window = 0;
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_CONTROL, mc_config_validate(&c));
@@ -155,7 +154,7 @@ static void test_config_validation_reasons(void)
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_TIMING, mc_config_validate(&c));
     c = mc_config_default(); c.overcurrent_a = 40.0f; /* below the 40.96 A a 3000 N set-point needs */
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
-    c = mc_config_default(); c.slack_duty_ratio = 0.0f;
+    c = mc_config_default(); c.slack_reel_current_ratio = 0.0f;
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
     /* Slack thresholds that would switch the broken-wire check off unnoticed. */
     c = mc_config_default(); c.slack_force_n = 3001.0f; /* above tension_max_n: never armed */
@@ -195,7 +194,7 @@ static void test_set_config(void)
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_set_config(&mc, &c));
     tick();
     TEST_ASSERT_EQUAL_UINT16(10, mc.cfg.filter_window);
-    TEST_ASSERT_EQUAL_UINT16(10, mc.filter[4].window);
+    TEST_ASSERT_EQUAL_UINT16(10, mc.motor[4].filter.window);
     c.kp = INFINITY;
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_core_set_config(&mc, &c));
     tick();

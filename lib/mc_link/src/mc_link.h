@@ -26,7 +26,7 @@
  * it; the rest are counted (stats.rejects_unanswered). Answers to
  * authenticated frames are never limited.
  *
- * Context: main (link) context only, never the tick interrupt. No heap:
+ * Context: main (link) context only, never the tick. No heap:
  * mc_link_t holds the decoder, one frame and one batch (about 6.5 kB).
  */
 #ifndef MC_LINK_H
