@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from hil.scenarios import NAMES, Options, describe, scenario
-from hil.virtual_rig import DEFAULT_RIG
+from host_tools.config import DEFAULT_RIG
 
 TOP = Path(__file__).resolve().parent.parent
 
@@ -60,24 +60,26 @@ def _fmt(v: object) -> str:
 
 def _cmd_demo(args: argparse.Namespace) -> int:
     """Lock-step virtual rig, full-scale frame, the planner in the loop, one move between two points."""
-    from hil.rig import Rig
+    from host_tools.loop import ClosedLoop
+    from hil.rig import open_rig
     from hil.scenarios._common import figure
-    from hil.scenarios._loop import ClosedLoop, square_points, truth_path
-    from hil.scenarios.reach_goal import surveyed_start
+    from hil.scenarios._goals import square_points, surveyed_start, truth_path
 
-    opts = Options(rig_config=Path(args.rig_config), seed=args.seed)
+    rig_config = Path(args.rig_config)
     t0 = time.monotonic()
-    with Rig("sim", rig_config=opts.rig_config, seed=args.seed, telemetry_every=10) as rig:
+    rig, vrig = open_rig("sim", rig_config=rig_config, seed=args.seed, telemetry_every=10)
+    assert vrig is not None
+    with rig:
         loop = ClosedLoop(rig)
-        loop.start(known_pose=surveyed_start(opts))
+        loop.start(known_pose=surveyed_start(rig_config))
         a, b = square_points(loop.cfg, 0.1, 0.07)[[0, 2]]
         print(f"demo: {loop.cfg.name} frame, virtual rig (lock-step, seed {args.seed});"
               f" moving ({a[0]:.3f}, {a[1]:.3f}) -> ({b[0]:.3f}, {b[1]:.3f}) m", flush=True)
         first = loop.move_to(float(a[0]), float(a[1]), timeout_s=240.0)
         start_tick = rig.next_tick()
         res = loop.move_to(float(b[0]), float(b[1]), timeout_s=240.0)
-        path = truth_path(rig, 0, rig.next_tick())
-        truth = rig.truth().pose
+        path = truth_path(vrig, 0, rig.next_tick())
+        truth = vrig.truth().pose
         wall = time.monotonic() - t0
         sim_s = rig.next_tick() / 100.0
     err = float(np.hypot(*(truth[:2] - res.goal[:2])))
@@ -116,10 +118,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     """Lock-step speed of the virtual rig itself: plant + sim + link, every telemetry frame and IMU
     sample read and decoded, a 100-point batch submitted (and acked) every 10 ticks. The batch is
     the planner's hold at the start, computed once, so the planner's own cost is not counted."""
-    from hil.rig import Rig
+    from hil.rig import open_rig
     from hil.scenarios._common import start_holding
 
-    with Rig("sim", rig_config=Path(args.rig_config), seed=args.seed) as rig:
+    rig, _ = open_rig("sim", rig_config=Path(args.rig_config), seed=args.seed)
+    with rig:
         loop = start_holding(rig, seconds=0.2)
         hold = loop.controller.update(loop.estimate(), rig.next_tick() + 1000)
         assert hold is not None

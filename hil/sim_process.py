@@ -39,6 +39,8 @@ from typing import Sequence
 import numpy as np
 import numpy.typing as npt
 
+from host_tools.session import TICK_US   # the controller's tick, us (device timestamps are us)
+
 TOP = Path(__file__).resolve().parent.parent
 MOTORS = 5
 IMUS = 3
@@ -48,7 +50,6 @@ OUTP_MAGIC = 0x5054554F  # "OUTP"
 STEP = struct.Struct("<II5HH9f")
 OUTP = struct.Struct("<III5s5sBBII")
 assert STEP.size == 56 and OUTP.size == 32, "record sizes are part of the interface (docs/sim.md)"
-TICK_US = 10_000                      # the controller's tick, us (device timestamps are us)
 TICK_S = TICK_US / 1e6
 # What the sim prints on stderr: `SIM STATS mode=... ticks=N late_p50_us=.. late_p99_us=.. late_max_us=..`.
 STATS_LINE = re.compile(r"^SIM STATS (.*)$")

@@ -29,12 +29,11 @@ from typing import Callable
 
 import numpy as np
 
+from host_tools.config import DEFAULT_RIG
 from hil.plant import Plant, PlantState, load_plant_params
 from hil.plant.adc_calibration import calibration_image
 from hil.sim_process import Outputs, SimProcess
 
-TOP = Path(__file__).resolve().parent.parent
-DEFAULT_RIG = TOP / "host_tools" / "rigs" / "full_scale.toml"
 FAULTS = ("wire_break", "stuck_sensor", "short_leads")
 
 
@@ -63,7 +62,8 @@ class Trace:
 
 
 class VirtualRig:
-    """Plant + sim program. `link_address` and `key` are what a Rig connects with."""
+    """Plant + sim program. `link_address` and `key` are what a Session connects with; in
+    lock-step the VirtualRig is that session's Ticker (host_tools.session)."""
 
     def __init__(self, rig_config: str | Path = DEFAULT_RIG, seed: int = 1, mode: str = "lockstep",
                  link: str = "pty", imu_hz: float = 10.0, telemetry_every: int = 1,
@@ -72,6 +72,7 @@ class VirtualRig:
         if mode not in ("lockstep", "realtime"):
             raise VirtualRigError(f"mode must be 'lockstep' or 'realtime', got {mode!r}")
         self.mode = mode
+        self.imu_hz = imu_hz
         self.rig_config = Path(rig_config)
         self.params = load_plant_params(self.rig_config, seed=seed, mismatch_scale=mismatch_scale)
         self.plant = Plant(self.params, start_pose=start_pose)
@@ -145,6 +146,11 @@ class VirtualRig:
                 self._tick_cv.notify_all()
 
     @property
+    def imu_period_ticks(self) -> int:
+        """Ticks between the IMU nodes' samples (0: no IMUs)."""
+        return int(round(100.0 / self.imu_hz)) if self.imu_hz > 0 else 0
+
+    @property
     def next_tick(self) -> int:
         """The controller tick the sim runs next."""
         out = self.last_outputs
@@ -200,6 +206,13 @@ class VirtualRig:
                 self.plant.stick_sensor(motor, int(4095 if value is None else value))
             else:
                 self.plant.short_leads(motor, 0.01 if value is None else float(value))
+
+    def repair(self, fault: str, motor: int) -> None:
+        """Undoes a fault a person can put right on the bench: stuck_sensor (the sensor reads again)."""
+        if fault != "stuck_sensor":
+            raise VirtualRigError(f"only stuck_sensor can be repaired, not {fault!r}")
+        with self._lock:
+            self.plant.unstick_sensor(motor)
 
     def stats(self) -> dict[str, str]:
         """The sim's last `SIM STATS` fields (jitter in real time, speed in lock-step)."""

@@ -1,7 +1,11 @@
-"""python -m host_tools: plan a move, map the workspace, run the planner benchmarks.
+"""python -m host_tools: plan a move, map the workspace, run the planner benchmarks, and drive a rig.
 
 Every subcommand takes --rig-config FILE (default host_tools/rigs/full_scale.toml)
 and --json. Exit status: 0 done, 1 refused (infeasible goal or move), 2 bad input.
+
+The operator's commands talk to a controller at --rig ADDRESS (serial:PORT_OR_URL,
+tcp:HOST:PORT, can:INTERFACE:CHANNEL) with the link key from WALLBOT_LINK_KEY or
+--key-file: move, status, hold, clear-faults (docs/operator.md).
 """
 from __future__ import annotations
 
@@ -79,6 +83,76 @@ def _bench(rig: RigConfig, args: argparse.Namespace) -> tuple[int, dict[str, Any
     return 0, out, text
 
 
+MOVE_EPILOG = """\
+The IMUs' mounting error must be calibrated out before the pose is trusted: give the
+surveyed pose the frame hangs at (--start-pose X Y DEG) and, with --calibration FILE,
+the offsets found there are written to FILE; later moves take --calibration FILE alone.
+
+A progress line comes at least every 2 s of controller time: pose estimate, distance to
+go, estimated time left, wire currents, controller state. At the goal the stream stops:
+the controller holds the last point, then safe-holds (the brakes hold the wires).
+
+exit status:
+  0    arrived (within the rig file's position and rotation tolerance)
+  1    refused or faulted: the planner refused the goal or a re-plan, the controller
+       refused a batch or latched a fault, the link failed, or the time ran out
+       (the reason is printed)
+  2    bad input: no key, a malformed address, a non-finite number, a bad rig or
+       calibration file (one line; nothing is sent)
+  130  interrupted (Ctrl-C): safe-hold sent and acknowledged by the controller
+"""
+
+
+def _operator_parsers(sub: Any, common: argparse.ArgumentParser) -> None:
+    link = argparse.ArgumentParser(add_help=False)
+    link.add_argument("--rig", required=True, metavar="ADDRESS",
+                      help="serial:PORT_OR_URL | tcp:HOST:PORT | can:INTERFACE:CHANNEL")
+    link.add_argument("--key-file", help="the link key as hex text (default: $WALLBOT_LINK_KEY)")
+    p = sub.add_parser("move", parents=[common, link], help="move the frame to a goal on a rig",
+                       epilog=MOVE_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--to", dest="goal", type=float, nargs=2, required=True, metavar=("X", "Y"), help="goal, m")
+    p.add_argument("--rotation", type=float, default=None, metavar="DEG",
+                   help="fix the goal rotation (default: the planner picks it)")
+    p.add_argument("--start-pose", type=float, nargs=3, metavar=("X", "Y", "DEG"),
+                   help="surveyed pose the frame hangs at now: calibrate the IMUs there")
+    p.add_argument("--calibration", metavar="FILE",
+                   help="IMU calibration: written here after --start-pose, else read from here")
+    p.add_argument("--timeout", type=float, default=600.0, metavar="S", help="give up after S s of controller time")
+    p.set_defaults(operate="move")
+    p = sub.add_parser("status", parents=[common, link], help="state, faults, pose, currents, batch of a rig")
+    p.add_argument("--watch", action="store_true", help="repeat until Ctrl-C")
+    p.add_argument("--interval", type=float, default=1.0, metavar="S", help="seconds between --watch lines")
+    p.add_argument("--calibration", metavar="FILE", help="IMU calibration for the pose estimate")
+    p.set_defaults(operate="status")
+    sub.add_parser("hold", parents=[common, link], help="safe-hold: no drive, the brakes hold the wires"
+                   ).set_defaults(operate="hold")
+    sub.add_parser("clear-faults", parents=[common, link],
+                   help="clear latched faults (refused while a cause persists)").set_defaults(operate="clear-faults")
+
+
+def _operate(args: argparse.Namespace) -> int:
+    from .operator import (EXIT_BAD_INPUT, EXIT_REFUSED, OPERATOR_CAUSE, BadInput, command, move, prepare,
+                           status)
+    from .session import RigError
+    try:
+        cfg = load_rig_config(args.rig_config)
+        conn = prepare(args.rig, args.key_file, Path(args.rig_config), cfg)
+        if args.operate == "move":
+            return move(conn, args.goal[0], args.goal[1], args.rotation, args.start_pose, args.calibration,
+                        args.timeout, args.json)
+        if args.operate == "status":
+            return status(conn, args.watch, args.interval, args.calibration, args.json)
+        if args.operate == "hold":
+            return command(conn, "hold", lambda s: s.safe_hold(True, cause=OPERATOR_CAUSE), args.json)
+        return command(conn, "clear-faults", lambda s: s.clear_faults(), args.json)
+    except (RigConfigError, BadInput) as e:
+        print(f"{args.operate}: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except RigError as e:
+        print(f"{args.operate}: {e}", file=sys.stderr)
+        return EXIT_REFUSED
+
+
 def main(argv: list[str] | None = None) -> int:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--rig-config", default=str(DEFAULT_RIG), help="rig TOML file")
@@ -103,7 +177,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("which", choices=["tension", "cycle", "all"])
     p.add_argument("--lines", action="store_true", help="`name value unit` lines (default)")
     p.set_defaults(run=_bench)
+    _operator_parsers(sub, common)
     args = ap.parse_args(argv)
+    if getattr(args, "operate", None) is not None:
+        return _operate(args)
     try:
         rig = load_rig_config(args.rig_config)
         status, out, text = args.run(rig, args)

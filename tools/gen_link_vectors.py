@@ -47,7 +47,7 @@ sys.path.insert(0, str(TOP))
 
 from host_tools.link import can_map, codec  # noqa: E402
 from host_tools.link.codec import (  # noqa: E402
-    Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, ImuSample, LinkError,
+    Ack, Auth, ClearFaults, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, ImuSample, LinkError,
     Message, MsgType, Ping, Pong, Reason, SafeHold, State, Telemetry,
 )
 
@@ -57,7 +57,7 @@ CORPUS = TOP / "test" / "fuzz" / "corpus" / "link_decode"  # seeds of test/fuzz/
 MC_CORPUS = TOP / "test" / "fuzz" / "corpus" / "mc_link"  # seeds of test/fuzz/fuzz_mc_link.c: the commands
 CAN_CORPUS = TOP / "test" / "fuzz" / "corpus" / "link_can"  # seeds of test/fuzz/fuzz_link_can.c
 MC_SEEDS = ("bad_crc", "config_get", "config_set", "force_batch_full", "force_batch_one_point", "mac_required_batch",
-            "ping", "replay_same_seq", "resync_after_garbage", "resync_glued_garbage", "safe_hold",
+            "ping", "replay_same_seq", "resync_after_garbage", "resync_glued_garbage", "safe_hold", "clear_faults",
             "unauth_batch_allowed")
 KEY = bytes(range(0x40, 0x60))  # test key only; real keys are provisioned, never committed
 SESSION = 0x5EED0001
@@ -92,6 +92,8 @@ def values(msg: Message) -> list[object]:
         return [msg.param_id, msg.value]
     if isinstance(msg, SafeHold):
         return [msg.hold, msg.cause]
+    if isinstance(msg, ClearFaults):
+        return []
     raise TypeError(msg)
 
 
@@ -138,6 +140,8 @@ def valid_messages() -> list[tuple[str, Message, bool]]:
         ("config_set_slack_force", ConfigSet(codec.Param.SLACK_FORCE_N, 120.0), True),
         ("config_set_slack_time", ConfigSet(codec.Param.SLACK_TIME_MS, 3000.0), True),
         ("safe_hold", SafeHold(1, 2), True),
+        ("clear_faults", ClearFaults(), True),
+        ("ack_fault_persists", Ack(MsgType.CLEAR_FAULTS, Reason.FAULT_PERSISTS, 46, 0), False),
     ]
 
 
@@ -241,6 +245,8 @@ def streams() -> list[tuple[str, str, list[Reason], bytes]]:
         ("config_set_nan", "auth", [R.NON_FINITE],
          tagged(MsgType.CONFIG_SET, 1, struct.pack("<Hf", codec.Param.KI, float("nan")))),
         ("safe_hold_bad_value", "auth", [R.OUT_OF_RANGE], tagged(MsgType.SAFE_HOLD, 1, b"\x02\x00")),
+        ("clear_faults_with_payload", "auth", [R.BAD_LENGTH], tagged(MsgType.CLEAR_FAULTS, 1, b"\x00")),
+        ("mac_required_clear_faults", "auth", [R.MAC_REQUIRED], enc(1, ClearFaults(), None)),
         ("ack_unknown_reason", "auth", [R.OUT_OF_RANGE], raw_frame(MsgType.ACK, 1, struct.pack("<BBII", 1, 200, 1, 0))),
         ("ack_first_unused_reason", "auth", [R.OUT_OF_RANGE],
          raw_frame(MsgType.ACK, 1, struct.pack("<BBII", 1, max(Reason) + 1, 1, 0))),

@@ -189,6 +189,10 @@ class Plant:
         """Current sensor k's ADC reading freezes at `raw` counts (e.g. 0 or 4095: a rail)."""
         self.current_sensors.stuck[k] = int(raw)
 
+    def unstick_sensor(self, k: int) -> None:
+        """Current sensor k reads the current again (the loose connector pushed home)."""
+        self.current_sensors.stuck.pop(k, None)
+
     def short_leads(self, k: int, resistance_ohm: float) -> None:
         """Motor k's leads short together through resistance_ohm (a crushed cable): the H-bridge
         drives the short, the current sensor in its output sees V / R (up to the supply's limit),

@@ -14,8 +14,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from hil.rig import Rig
-from hil.virtual_rig import DEFAULT_RIG
+from host_tools.config import DEFAULT_RIG
+from host_tools.session import Session
+from hil.rig import open_rig
+from hil.virtual_rig import VirtualRig
 
 NAMES = ("streaming", "underrun", "link_loss", "bad_frames", "overcurrent", "stuck_sensor", "wire_break",
          "pose_estimation", "reach_goal", "follow_trajectory")
@@ -74,8 +76,9 @@ class Options:
     out_dir: Path = Path("build/hil")
     extra: dict[str, Any] = field(default_factory=dict)
 
-    def open_rig(self, **kw: Any) -> Rig:
-        return Rig(self.address, rig_config=self.rig_config, seed=self.seed, **kw)
+    def open_rig(self, **kw: Any) -> tuple[Session, VirtualRig | None]:
+        """The session and, on the virtual rig, its handle (hil.rig.open_rig)."""
+        return open_rig(self.address, rig_config=self.rig_config, seed=self.seed, **kw)
 
     def plot_path(self, scenario: str) -> Path:
         self.out_dir.mkdir(parents=True, exist_ok=True)

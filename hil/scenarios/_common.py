@@ -6,8 +6,10 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from host_tools.link import Telemetry
-from hil.rig import Rig
-from hil.scenarios._loop import ClosedLoop
+from host_tools.loop import ClosedLoop
+from host_tools.session import RigError, Session as Rig
+from hil.rig import need_virtual
+from hil.virtual_rig import VirtualRig
 
 if TYPE_CHECKING:
     from hil.scenarios import Options, Report
@@ -49,11 +51,11 @@ def wait_for(rig: Rig, pred: Callable[[Telemetry], bool], max_ticks: int, step: 
     return None
 
 
-def max_motion_since(rig: Rig, tick: int) -> float | None:
+def max_motion_since(vrig: VirtualRig | None, tick: int) -> float | None:
     """Largest distance (m) the frame origin moved from where it was at `tick` (virtual rig only)."""
-    if rig.virtual is None:
+    if vrig is None:
         return None
-    tr = rig.virtual.trace.arrays()
+    tr = vrig.trace.arrays()
     sel = tr["tick"] >= tick
     if not np.any(sel):
         return 0.0
@@ -82,17 +84,16 @@ def save_figure(rep: "Report", opts: "Options", plt, fig, name: str) -> None:  #
     rep.plots.append(path)
 
 
-def fault_case(rep: "Report", rig: Rig, loop: ClosedLoop, fault: str, motor: int, bit_base: int,
+def fault_case(rep: "Report", rig: Rig, vrig: VirtualRig | None, loop: ClosedLoop, fault: str, motor: int, bit_base: int,
                max_ticks: int, value: float | None = None, max_motion_m: float = 0.02) -> None:
     """Injects a plant fault while the loop streams, then checks it is detected and latched for
     that motor (fault bit, state FAULT), that nothing drives afterwards and the frame is held."""
     from host_tools.link import State
-    from hil.rig import RigError
 
     bit = fault_bit(bit_base, motor)
     at = rig.next_tick()
     try:
-        rig.inject(fault, motor, value)
+        need_virtual(vrig, f"fault {fault!r}").inject(fault, motor, value)
     except RigError as exc:
         rep.add(f"{fault} on {MOTOR_NAMES[motor]} detected", False, error=str(exc))
         return
@@ -106,8 +107,8 @@ def fault_case(rep: "Report", rig: Rig, loop: ClosedLoop, fault: str, motor: int
     rig.wait_ticks(300)
     after = rig.latest_telemetry()
     assert after is not None
-    motion_after_fault = max_motion_since(rig, at)
-    motion_after_detect = max_motion_since(rig, detected.tick) if detected is not None else None
+    motion_after_fault = max_motion_since(vrig, at)
+    motion_after_detect = max_motion_since(vrig, detected.tick) if detected is not None else None
     refused = [r for r in rig.batches if r.start_tick > (detected.tick if detected else end)
                and r.ack is not None and r.ack.reason != 0]
     others = after.fault_flags & 0x7FFF & ~bit

@@ -20,11 +20,11 @@ from cobs import cobs
 
 from host_tools.link import Ack, Auth, Encoder, ForceBatch, MsgType, Reason, State
 from host_tools.link.codec import FLAG_MAC, VERSION, _HEADER
-from hil.rig import Rig, RigError
+from host_tools.session import RigError, Session as Rig
 from hil.scenarios import Options, Report
 from hil.scenarios._common import start_holding, stream
 
-BAD_ID = 900_000          # bad batches carry ids from here, so telemetry would show one applied
+BAD_ID_OFFSET = 900_000   # bad batches carry ids this far above the good ones, so telemetry would show one applied
 
 
 def _raw(rig: Rig, payload: bytes, msg_type: int = MsgType.FORCE_BATCH, version: int = VERSION,
@@ -47,9 +47,11 @@ def _batch_payload(batch_id: int, start_tick: int, forces: np.ndarray, period: i
 
 def run(opts: Options) -> Report:
     rep = Report("bad_frames")
-    with opts.open_rig() as rig:
+    rig, _ = opts.open_rig()
+    with rig:
         loop = start_holding(rig, seconds=0.5)
         good = rig.batches[-1]
+        bad_id = good.batch_id + BAD_ID_OFFSET
         hold = np.tile(np.asarray(rig.latest_telemetry().target_force_n, dtype=np.float32), (100, 1))  # type: ignore[union-attr]
 
         def ahead() -> int:
@@ -66,24 +68,24 @@ def run(opts: Options) -> Report:
         # Each frame is built just before it is sent, so its sequence number is fresh (only the
         # replay reuses an old one) and every rejection is for the reason under test.
         kinds: list[tuple[str, Callable[[], bytes], Reason]] = [
-            ("bit error (CRC)", lambda: _raw(rig, _batch_payload(BAD_ID, ahead(), hold), flip=12), Reason.BAD_CRC),
+            ("bit error (CRC)", lambda: _raw(rig, _batch_payload(bad_id, ahead(), hold), flip=12), Reason.BAD_CRC),
             ("broken COBS", lambda: b"\x05\x01\x02\x00", Reason.BAD_COBS),
             ("over-long frame", lambda: b"\x01" * 3000 + b"\x00", Reason.TOO_LONG),
-            ("wrong MAC", lambda: _raw(rig, _batch_payload(BAD_ID + 1, ahead(), hold),
+            ("wrong MAC", lambda: _raw(rig, _batch_payload(bad_id + 1, ahead(), hold),
                                        auth=Auth(b"not the key" * 2, rig.auth.session)), Reason.BAD_MAC),
-            ("no MAC", lambda: Encoder(None, first_seq=rig.take_seq()).encode(ForceBatch(BAD_ID + 2, ahead(), hold)),
+            ("no MAC", lambda: Encoder(None, first_seq=rig.take_seq()).encode(ForceBatch(bad_id + 2, ahead(), hold)),
              Reason.MAC_REQUIRED),
-            ("NaN force", lambda: _raw(rig, _batch_payload(BAD_ID + 3, ahead(), nan)), Reason.NON_FINITE),
-            ("force out of range", lambda: _raw(rig, _batch_payload(BAD_ID + 4, ahead(), over)), Reason.OUT_OF_RANGE),
-            ("bad period", lambda: _raw(rig, _batch_payload(BAD_ID + 5, ahead(), hold, period=20)), Reason.BAD_PERIOD),
-            ("start tick in the past", lambda: _raw(rig, _batch_payload(BAD_ID + 6, 1, hold)),
+            ("NaN force", lambda: _raw(rig, _batch_payload(bad_id + 3, ahead(), nan)), Reason.NON_FINITE),
+            ("force out of range", lambda: _raw(rig, _batch_payload(bad_id + 4, ahead(), over)), Reason.OUT_OF_RANGE),
+            ("bad period", lambda: _raw(rig, _batch_payload(bad_id + 5, ahead(), hold, period=20)), Reason.BAD_PERIOD),
+            ("start tick in the past", lambda: _raw(rig, _batch_payload(bad_id + 6, 1, hold)),
              Reason.START_TICK_PAST),
-            ("wrong version", lambda: _raw(rig, _batch_payload(BAD_ID + 7, ahead(), hold), version=VERSION + 1),
+            ("wrong version", lambda: _raw(rig, _batch_payload(bad_id + 7, ahead(), hold), version=VERSION + 1),
              Reason.BAD_VERSION),
             ("unknown type", lambda: _raw(rig, b"\x00" * 4, msg_type=0x7E), Reason.UNKNOWN_TYPE),
-            ("length field lies", lambda: _raw(rig, _batch_payload(BAD_ID + 8, ahead(), hold[:50], n=100)),
+            ("length field lies", lambda: _raw(rig, _batch_payload(bad_id + 8, ahead(), hold[:50], n=100)),
              Reason.BAD_LENGTH),
-            ("replayed frame", lambda: rig.encode(ForceBatch(BAD_ID + 9, ahead(), hold), seq=replay_seq),
+            ("replayed frame", lambda: rig.encode(ForceBatch(bad_id + 9, ahead(), hold), seq=replay_seq),
              Reason.STALE_SEQUENCE),
         ]
         rejected = 0
@@ -107,7 +109,7 @@ def run(opts: Options) -> Report:
         after_garbage = [r for r in rig.batches if r.ack is not None][-1]
         stream(loop, 0.5)
         tel = rig.telemetry_since(good.start_tick)
-        applied_bad = sorted({t.batch_id for t in tel if t.batch_id >= BAD_ID})
+        applied_bad = sorted({t.batch_id for t in tel if t.batch_id >= bad_id})
         states = {t.state for t in tel}
         rep.add("resynchronises after line noise", noise_ack.reason != Reason.OK and after_garbage.ack is not None
                 and after_garbage.ack.reason == Reason.OK, noise=noise_ack.reason.name,

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from hil.scenarios import Options, Report
-from hil.scenarios._loop import cross_track, truth_path
+from hil.scenarios._goals import cross_track, truth_path
 from hil.scenarios.reach_goal import drive, plot_legs
 
 MAX_CROSS_TRACK_M = 0.05
@@ -18,11 +18,11 @@ MAX_CROSS_TRACK_M = 0.05
 
 def run(opts: Options) -> Report:
     rep = Report("follow_trajectory")
-    legs, pts, rig = drive(opts, (0, 1, 0))
+    legs, pts, rig, vrig = drive(opts, (0, 1, 0))
     try:
         worst = []
         for i, leg in enumerate(legs):
-            path = truth_path(rig, leg.start_tick, leg.end_tick)  # type: ignore[arg-type]
+            path = truth_path(vrig, leg.start_tick, leg.end_tick)
             if len(path) == 0:
                 rep.add(f"move {i + 1}", False, error="no ground truth (bench): measure the path by hand")
                 continue
@@ -33,8 +33,8 @@ def run(opts: Options) -> Report:
                     max_cross_track_m=float(ct.max()), rms_cross_track_m=float(np.sqrt(np.mean(ct ** 2))),
                     arrived=leg.result.reached, final_error_m=float(np.hypot(*(path[-1, :2] - leg.goal[:2]))),
                     seconds=leg.result.ticks / 100.0)
-        plot_legs(rep, opts, "follow_trajectory", rig, legs, pts,
+        plot_legs(rep, opts, "follow_trajectory", vrig, legs, pts,
                   f"follow trajectory: worst cross-track {1000 * max(worst, default=float('nan')):.1f} mm")
     finally:
-        rig.close()  # type: ignore[attr-defined]
+        rig.close()
     return rep

@@ -18,7 +18,8 @@ TIMEOUT_MS = 300.0
 
 def run(opts: Options) -> Report:
     rep = Report("link_loss")
-    with opts.open_rig() as rig:
+    rig, vrig = opts.open_rig()
+    with rig:
         old = rig.config_get(Param.LINK_TIMEOUT_MS)
         timeout_ticks = int(round(rig.config_set(Param.LINK_TIMEOUT_MS, TIMEOUT_MS) / 10.0))
         try:
@@ -29,7 +30,7 @@ def run(opts: Options) -> Report:
             rig.wait_ticks(300 if opts.quick else 800)
             after = rig.latest_telemetry()
             assert after is not None
-            motion = max_motion_since(rig, silent_from)
+            motion = max_motion_since(vrig, silent_from)
             batch_left = rig.batches[-1].start_tick + rig.batches[-1].n_points - (safe.tick if safe else 0)
             rep.add("safe-hold on link loss",
                     safe is not None and bool(safe.fault_flags & FaultBit.LINK_LOSS)

@@ -17,8 +17,9 @@ MOTOR = 0
 
 def run(opts: Options) -> Report:
     rep = Report("overcurrent")
-    with opts.open_rig() as rig:
+    rig, vrig = opts.open_rig()
+    with rig:
         loop = start_holding(rig, seconds=1.0)
-        fault_case(rep, rig, loop, "short_leads", int(opts.extra.get("motor", MOTOR)),
+        fault_case(rep, rig, vrig, loop, "short_leads", int(opts.extra.get("motor", MOTOR)),
                    FaultBit.OVERCURRENT_BASE, max_ticks=100, value=opts.extra.get("ohm"))
     return rep

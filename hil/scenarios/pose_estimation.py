@@ -12,11 +12,12 @@ import math
 
 import numpy as np
 
-from hil.rig import RigError
+from hil.rig import need_virtual
+from host_tools.session import RigError
 from hil.scenarios import Options, Report
 from hil.scenarios._common import figure, save_figure
-from hil.scenarios._loop import PoseSource, grid_points
-from hil.plant import load_plant_params
+from host_tools.loop import PoseSource
+from hil.scenarios._goals import grid_points, surveyed_start
 from host_tools.config import load_rig_config
 from host_tools.estimation import least_squares_pose
 from host_tools.planner import best_rotation
@@ -36,22 +37,23 @@ def estimate_at(src: PoseSource, rounds: int) -> np.ndarray:
 def run(opts: Options) -> Report:
     rep = Report("pose_estimation")
     cfg = load_rig_config(opts.rig_config)
-    section = load_plant_params(opts.rig_config).plant
-    surveyed = np.array([section.start_m[0], section.start_m[1], math.radians(section.start_rotation_deg)])
+    surveyed = surveyed_start(opts.rig_config)
     n = 4 if opts.quick else 10
     rounds = 5 if opts.quick else 10
-    with opts.open_rig() as rig:
+    rig, _ = opts.open_rig()
+    with rig:
         src = PoseSource(rig, cfg)
         cal = src.calibrate(surveyed, rounds)
     pts = grid_points(cfg, n)
     rots, _ = best_rotation(cfg, pts)
     errors, truths, ests = [], [], []
     for (x, y), rot in zip(pts, rots):
-        with opts.open_rig(start_pose=(float(x), float(y), float(rot))) as rig:
+        rig, vrig = opts.open_rig(start_pose=(float(x), float(y), float(rot)))
+        with rig:
             src = PoseSource(rig, cfg, cal)
             est = estimate_at(src, rounds)
             try:
-                truth = rig.truth().pose
+                truth = need_virtual(vrig, "ground truth").truth().pose
             except RigError as exc:
                 rep.add(f"({x:.2f}, {y:.2f})", False, error=str(exc))
                 continue

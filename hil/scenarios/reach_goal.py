@@ -16,37 +16,36 @@ import numpy as np
 
 from hil.scenarios import Options, Report
 from hil.scenarios._common import figure, save_figure
-from hil.scenarios._loop import EULER_K4, ClosedLoop, Leg, run_sequence, square_points, truth_path
-from hil.plant import load_plant_params
+from host_tools.loop import ClosedLoop
+from host_tools.session import Session
+from hil.scenarios._goals import EULER_K4, Leg, run_sequence, square_points, surveyed_start, truth_path
+from hil.virtual_rig import VirtualRig
 
 POS_LIMIT_M = 0.1
 ROT_LIMIT_DEG = 7.5
 MEDIAN_LIMIT_M = 0.02
 
 
-def surveyed_start(opts: Options) -> np.ndarray:
-    sec = load_plant_params(opts.rig_config).plant
-    return np.array([sec.start_m[0], sec.start_m[1], math.radians(sec.start_rotation_deg)])
-
-
-def drive(opts: Options, quick_order: tuple[int, ...]) -> tuple[list[Leg], np.ndarray, object]:
-    """Opens the rig, calibrates, runs the sequence; returns the legs, the points and the rig."""
-    rig = opts.open_rig(telemetry_every=10)
+def drive(opts: Options, quick_order: tuple[int, ...]) -> tuple[list[Leg], np.ndarray, Session, VirtualRig | None]:
+    """Opens the rig, calibrates, runs the sequence; returns the legs, the points, the session
+    (the caller closes it) and the virtual rig (None on a bench)."""
+    rig, vrig = opts.open_rig(telemetry_every=10)
     loop = ClosedLoop(rig)
-    loop.start(known_pose=surveyed_start(opts))
+    loop.start(known_pose=surveyed_start(opts.rig_config))
     share = (0.06, 0.04) if opts.quick else (0.15, 0.1)
     pts = square_points(loop.cfg, *share)
     # Timeouts: a minute plus the distance at 4 mm/s (quick: 10 mm/s, to keep pytest short).
-    legs = run_sequence(rig, loop, pts, quick_order if opts.quick else EULER_K4,
+    legs = run_sequence(rig, vrig, loop, pts, quick_order if opts.quick else EULER_K4,
                         speed_floor_m_s=0.01 if opts.quick else 0.004)
-    return legs, pts, rig
+    return legs, pts, rig, vrig
 
 
-def plot_legs(rep: Report, opts: Options, name: str, rig: object, legs: list[Leg], pts: np.ndarray, title: str) -> None:
+def plot_legs(rep: Report, opts: Options, name: str, vrig: VirtualRig | None, legs: list[Leg], pts: np.ndarray,
+              title: str) -> None:
     plt, fig, ax = figure(1, 1, (7.0, 6.0))
     a = ax[0, 0]
     for leg in legs:
-        p = truth_path(rig, leg.start_tick, leg.end_tick)  # type: ignore[arg-type]
+        p = truth_path(vrig, leg.start_tick, leg.end_tick)
         if len(p):
             a.plot(p[:, 0], p[:, 1], lw=1)
         a.plot([leg.start[0], leg.goal[0]], [leg.start[1], leg.goal[1]], "k:", lw=0.5)
@@ -61,11 +60,11 @@ def plot_legs(rep: Report, opts: Options, name: str, rig: object, legs: list[Leg
 
 def run(opts: Options) -> Report:
     rep = Report("reach_goal")
-    legs, pts, rig = drive(opts, (0, 1, 0))
+    legs, pts, rig, vrig = drive(opts, (0, 1, 0))
     try:
         errors = []
         for i, leg in enumerate(legs):
-            truth = truth_path(rig, leg.end_tick - 1, leg.end_tick)  # type: ignore[arg-type]
+            truth = truth_path(vrig, leg.end_tick - 1, leg.end_tick)
             final = truth[-1] if len(truth) else leg.result.final_estimate
             pos_err = float(np.hypot(*(final[:2] - leg.goal[:2])))
             rot_err = math.degrees(abs(final[2] - leg.goal[2]))
@@ -77,7 +76,7 @@ def run(opts: Options) -> Report:
         med = float(np.median(errors)) if errors else float("nan")
         rep.add("median final error", bool(errors) and med < MEDIAN_LIMIT_M, median_error_m=med,
                 max_error_m=max(errors) if errors else None, limit_m=MEDIAN_LIMIT_M, moves=len(errors))
-        plot_legs(rep, opts, "reach_goal", rig, legs, pts, f"reach goal: median final error {1000 * med:.1f} mm")
+        plot_legs(rep, opts, "reach_goal", vrig, legs, pts, f"reach goal: median final error {1000 * med:.1f} mm")
     finally:
-        rig.close()  # type: ignore[attr-defined]
+        rig.close()
     return rep

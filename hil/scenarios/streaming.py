@@ -11,7 +11,7 @@ firmware clock is virtual and the jitter is zero by construction.
 from __future__ import annotations
 
 
-from hil.rig import Rig
+from host_tools.session import Session as Rig
 from hil.scenarios import Options, Report
 from hil.scenarios._common import figure, save_figure, start_holding, stream
 
@@ -40,7 +40,8 @@ def run(opts: Options) -> Report:
     rep = Report("streaming")
     lat: dict[float, list[float]] = {}
     for rate, seconds in ((1.0, 3.0 if opts.quick else 6.0), (10.0, 1.5 if opts.quick else 5.0)):
-        with opts.open_rig() as rig:
+        rig, vrig = opts.open_rig()
+        with rig:
             loop = start_holding(rig, replan_hz=rate, seconds=0.0)
             first = rig.next_tick()
             stream(loop, seconds)
@@ -52,7 +53,7 @@ def run(opts: Options) -> Report:
             lat[rate] = [(r.applied_wall_s - r.sent_wall_s) * 1e3 for r in rig.batches
                          if r.applied_wall_s is not None]
             nacks = sum(1 for r in rig.batches if r.ack is not None and r.ack.reason != 0)
-            realtime = rig.virtual is None or rig.virtual.mode == "realtime"
+            realtime = vrig is None or vrig.mode == "realtime"
             ok_timing = abs(tm.tick_period_ms - 10.0) <= MAX_PERIOD_ERROR_MS and (
                 not realtime or tm.tick_jitter_p99_ms <= MAX_JITTER_P99_MS)
             rep.add(f"{rate:g} Hz splices", checked >= 2 and exact == checked and tm.underruns == 0

@@ -16,8 +16,9 @@ MOTOR = 2
 
 def run(opts: Options) -> Report:
     rep = Report("stuck_sensor")
-    with opts.open_rig() as rig:
+    rig, vrig = opts.open_rig()
+    with rig:
         loop = start_holding(rig, seconds=1.0)
-        fault_case(rep, rig, loop, "stuck_sensor", int(opts.extra.get("motor", MOTOR)),
+        fault_case(rep, rig, vrig, loop, "stuck_sensor", int(opts.extra.get("motor", MOTOR)),
                    FaultBit.STUCK_SENSOR_BASE, max_ticks=100, value=opts.extra.get("raw", 0))
     return rep

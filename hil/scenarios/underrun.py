@@ -17,7 +17,8 @@ MAX_MOTION_M = 0.02
 
 def run(opts: Options) -> Report:
     rep = Report("underrun")
-    with opts.open_rig() as rig:
+    rig, vrig = opts.open_rig()
+    with rig:
         hold_ticks = int(round(rig.config_get(Param.HOLD_TIMEOUT_MS) / 10.0))
         loop = start_holding(rig, seconds=1.0)
         last = rig.batches[-1]
@@ -30,7 +31,7 @@ def run(opts: Options) -> Report:
         rig.wait_ticks(200 if opts.quick else 500)
         after = rig.latest_telemetry()
         assert after is not None
-        motion = max_motion_since(rig, end_tick)
+        motion = max_motion_since(vrig, end_tick)
         rep.add("holds the last point, then safe-holds",
                 holding is not None and safe is not None and holding.tick == end_tick
                 and safe.tick - holding.tick == hold_ticks and bool(safe.fault_flags & FaultBit.UNDERRUN)

@@ -7,7 +7,7 @@ state FAULT (the brakes hold the other four wires), no drive afterwards, and
 that the frame moves < 0.02 m from the break on.
 
 Set-up: none; the controller runs with the fault thresholds of the rig file's
-`[faults]` (Rig.configure pushes them on every open), reported as metrics. They
+`[faults]` (Session.configure pushes them on every open), reported as metrics. They
 must suit a break: `slack_current_a` above the winch's no-load current (a
 free-running drum still draws its friction current and spins up: 2-4 A here,
 2.5 x stall) and preferably below the current of the lowest allowed tension
@@ -23,8 +23,8 @@ import numpy as np
 from host_tools.link import FaultBit, Param
 from hil.scenarios import Options, Report
 from hil.scenarios._common import MOTOR_NAMES, fault_case, figure, save_figure, stream
-from hil.scenarios._loop import ClosedLoop, square_points
-from hil.scenarios.reach_goal import surveyed_start
+from host_tools.loop import ClosedLoop
+from hil.scenarios._goals import square_points, surveyed_start
 
 MOTOR = 1
 
@@ -32,13 +32,14 @@ MOTOR = 1
 def run(opts: Options) -> Report:
     rep = Report("wire_break")
     motor = int(opts.extra.get("motor", MOTOR))
-    with opts.open_rig() as rig:
+    rig, vrig = opts.open_rig()
+    with rig:
         loop = ClosedLoop(rig)
         # What the controller runs with (the rig file's [faults], set when the rig opened).
         configured = {"slack_current_a": rig.config_get(Param.SLACK_CURRENT_A),
                       "slack_force_n": rig.config_get(Param.SLACK_FORCE_N),
                       "slack_time_s": rig.config_get(Param.SLACK_TIME_MS) / 1000.0}
-        loop.start(known_pose=surveyed_start(opts))
+        loop.start(known_pose=surveyed_start(opts.rig_config))
         goal = square_points(loop.cfg, 0.15, 0.1)[2]
         loop.controller.set_goal(loop.estimate(), float(goal[0]), float(goal[1]))
         stream(loop, 3.0)
@@ -46,10 +47,10 @@ def run(opts: Options) -> Report:
         # Detection must come within the configured slack time plus 3 s (the spin-up before the
         # drum's current falls below the threshold).
         wait = int(round((configured["slack_time_s"] + 3.0) * loop.cfg.control.rate_hz))
-        fault_case(rep, rig, loop, "wire_break", motor, FaultBit.SLACK_WIRE_BASE, max_ticks=wait)
+        fault_case(rep, rig, vrig, loop, "wire_break", motor, FaultBit.SLACK_WIRE_BASE, max_ticks=wait)
         rep.cases[0].metrics.update(configured)
-        if rig.virtual is not None:
-            tr = rig.virtual.trace.arrays()
+        if vrig is not None:
+            tr = vrig.trace.arrays()
             sel = tr["tick"] >= t0 - 300
             plt, fig, ax = figure(2, 1, (8.0, 6.0))
             ticks = (tr["tick"][sel] - t0) / 100.0

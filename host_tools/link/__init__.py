@@ -20,6 +20,7 @@ from host_tools.link.codec import (
     VERSION,
     Ack,
     Auth,
+    ClearFaults,
     ConfigGet,
     ConfigSet,
     ConfigValue,

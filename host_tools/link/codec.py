@@ -45,9 +45,11 @@ class MsgType(IntEnum):
     CONFIG_SET = 0x08
     CONFIG_VALUE = 0x09
     SAFE_HOLD = 0x0A
+    CLEAR_FAULTS = 0x0B
 
 
-COMMAND_TYPES = frozenset({MsgType.FORCE_BATCH, MsgType.CONFIG_GET, MsgType.CONFIG_SET, MsgType.SAFE_HOLD})
+COMMAND_TYPES = frozenset({MsgType.FORCE_BATCH, MsgType.CONFIG_GET, MsgType.CONFIG_SET, MsgType.SAFE_HOLD,
+                           MsgType.CLEAR_FAULTS})
 
 
 def is_command(msg_type: int) -> bool:
@@ -79,6 +81,7 @@ class Reason(IntEnum):
     FAULT_LATCHED = 19
     STALE_BATCH_ID = 20
     START_TICK_FAR = 21
+    FAULT_PERSISTS = 22
 
 
 class LinkError(Exception):
@@ -461,9 +464,23 @@ class SafeHold(Message):
         return m
 
 
+@dataclass
+class ClearFaults(Message):
+    """Clears the controller's latched faults (no payload); refused while a fault's cause persists."""
+    TYPE: ClassVar[MsgType] = MsgType.CLEAR_FAULTS
+
+    def pack(self) -> bytes:
+        return b""
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "ClearFaults":
+        _check_len(payload, 0)
+        return cls()
+
+
 MESSAGE_CLASSES: dict[MsgType, type[Message]] = {
     cls.TYPE: cls for cls in (ForceBatch, Ack, Telemetry, ImuSample, Ping, Pong, ConfigGet, ConfigSet,
-                              ConfigValue, SafeHold)
+                              ConfigValue, SafeHold, ClearFaults)
 }
 
 

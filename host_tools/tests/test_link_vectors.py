@@ -77,5 +77,6 @@ def test_streams_cover_every_frame_level_reason():
     # Invariant: each reason the decoder or a parser can produce has at least one vector.
     seen = {r for rec in STREAMS for r in rec[2].split(",")}
     producible = set(Reason.__members__) - {"START_TICK_PAST", "BUFFER_BUSY", "SAFE_HOLD_ACTIVE", "BAD_SEGMENT",
-                                            "FAULT_LATCHED", "STALE_BATCH_ID", "START_TICK_FAR"}
+                                            "FAULT_LATCHED", "STALE_BATCH_ID", "START_TICK_FAR",
+                                            "FAULT_PERSISTS"}
     assert producible <= seen

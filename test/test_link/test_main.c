@@ -83,7 +83,7 @@ static float next_f32(values_t *v)
 static uint8_t type_from_name(const char *name)
 {
     static const char *const names[] = {"", "FORCE_BATCH", "ACK", "TELEMETRY", "IMU_SAMPLE", "PING", "PONG",
-                                        "CONFIG_GET", "CONFIG_SET", "CONFIG_VALUE", "SAFE_HOLD"};
+                                        "CONFIG_GET", "CONFIG_SET", "CONFIG_VALUE", "SAFE_HOLD", "CLEAR_FAULTS"};
     for (uint8_t i = 1; i < sizeof names / sizeof names[0]; i++)
         if (strcmp(name, names[i]) == 0) return i;
     TEST_FAIL_MESSAGE(name);
@@ -148,6 +148,7 @@ static void fill_message(uint8_t type, values_t *v, link_message_t *m)
         m->safe_hold.hold = (uint8_t)next_u64(v);
         m->safe_hold.cause = (uint8_t)next_u64(v);
         break;
+    case LINK_MSG_CLEAR_FAULTS: break; /* no fields */
     default: TEST_FAIL_MESSAGE("unknown type in vector");
     }
     TEST_ASSERT_TRUE_MESSAGE(vector_next_token(&v->cursor) == NULL, "vector has more values than the message has fields");
@@ -166,6 +167,7 @@ static size_t encode_message(link_tx_t *tx, uint8_t type, const link_message_t *
     case LINK_MSG_CONFIG_SET: return link_encode_config_set(tx, &m->config_set, out, cap);
     case LINK_MSG_CONFIG_VALUE: return link_encode_config_value(tx, &m->config_set, out, cap);
     case LINK_MSG_SAFE_HOLD: return link_encode_safe_hold(tx, &m->safe_hold, out, cap);
+    case LINK_MSG_CLEAR_FAULTS: return link_encode_clear_faults(tx, out, cap);
     default: return 0;
     }
 }
@@ -252,7 +254,7 @@ static void test_vectors_encode_to_exact_bytes(void)
         types_seen[type] = 1;
         checked++;
     }
-    for (uint8_t t = LINK_MSG_FORCE_BATCH; t <= LINK_MSG_SAFE_HOLD; t++)
+    for (uint8_t t = LINK_MSG_FORCE_BATCH; t <= LINK_MSG_CLEAR_FAULTS; t++)
         TEST_ASSERT_TRUE_MESSAGE(types_seen[t], "a message type has no encode vector");
     TEST_ASSERT_TRUE(checked >= 10u);
 }
@@ -575,7 +577,7 @@ static void test_rejection_names_the_frame(void)
  * vector tests above check that it picks each type's own parser. */
 static void test_parse_message_unknown_type(void)
 {
-    static const uint8_t types[] = {0u, LINK_MSG_SAFE_HOLD + 1u, 0xFFu};
+    static const uint8_t types[] = {0u, LINK_MSG_CLEAR_FAULTS + 1u, 0xFFu};
     memset(&frame, 0, sizeof frame);
     memset(&msg, 0xA5, sizeof msg);
     memcpy(&msg2, &msg, sizeof msg);

@@ -199,14 +199,15 @@ static void test_ids_and_bad_input(void)
     TEST_ASSERT_EQUAL_HEX16(0x148u, link_can_id(LINK_CAN_NODE_CONTROLLER, LINK_MSG_TELEMETRY));
     TEST_ASSERT_EQUAL_HEX16(0u, link_can_id(2u, LINK_MSG_PING));
     TEST_ASSERT_EQUAL_HEX16(0u, link_can_id(LINK_CAN_NODE_HOST, 0u));
-    TEST_ASSERT_EQUAL_HEX16(0u, link_can_id(LINK_CAN_NODE_HOST, 11u));
+    TEST_ASSERT_EQUAL_HEX16(0x10Au, link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_CLEAR_FAULTS));
+    TEST_ASSERT_EQUAL_HEX16(0u, link_can_id(LINK_CAN_NODE_HOST, 12u));
     for (uint8_t n = 0; n <= LINK_CAN_NODE_CONTROLLER; n++)
         for (uint8_t t = 1; t <= LINK_CAN_TYPES; t++) {
             TEST_ASSERT_TRUE(link_can_decode_id(link_can_id(n, t), &node, &type));
             TEST_ASSERT_EQUAL_UINT8(n, node);
             TEST_ASSERT_EQUAL_UINT8(t, type);
         }
-    TEST_ASSERT_FALSE(link_can_decode_id(0x10Au, &node, &type));
+    TEST_ASSERT_FALSE(link_can_decode_id(0x10Bu, &node, &type));
     TEST_ASSERT_FALSE(link_can_decode_id(0x7FFu, &node, &type));
     TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_can_tx_init(&tx, 5u));
     TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_can_rx_init(&rx, 5u));

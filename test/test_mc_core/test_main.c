@@ -874,6 +874,84 @@ static void test_clear_faults(void)
     TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
 }
 
+/* Invariant: the operator's clear is refused while a stuck sensor still reads its rail
+ * (nothing cleared, still FAULT), and accepted once the reading is back in range.
+ * Guards: a clear that hides a fault whose cause is present (the core would leave FAULT
+ * for at least stuck_ticks with a dead sensor), or one that is never accepted. */
+static void test_request_clear_refused_while_sensor_at_rail(void)
+{
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    plant.forced_raw[2] = 4095;
+    ticks((int)c.stuck_ticks);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(2), mc_core_fault_causes(&mc));
+    TEST_ASSERT_EQUAL_INT(MC_CLEAR_ERR_PERSISTS, mc_core_request_clear_faults(&mc));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(2), telem().fault_flags);
+    plant.forced_raw[2] = -1;
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(0, mc_core_fault_causes(&mc));
+    TEST_ASSERT_EQUAL_INT(MC_CLEAR_OK, mc_core_request_clear_faults(&mc));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+}
+
+/* Invariant: an over-current's cause persists while current still flows with nothing
+ * driving (a bridge still conducting: the filtered current at or above overcurrent_a) or
+ * its sensor reads a rail; once the current is gone the clear is accepted. Guards: the
+ * over-current check looking at the wrong motor, or at the drive (zero in FAULT). */
+static void test_request_clear_refused_while_overcurrent_flows(void)
+{
+    mc_config_t c = mc_config_default();
+    c.tension_max_n = 1000.0f;
+    c.overcurrent_a = 20.0f;
+    start(&c);
+    fill(900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(20);
+    plant.forced_raw[1] = raw_of_amps(25.0f, 1.65f);   /* 25 A with the bridge off from here */
+    ticks(150);                                        /* the 1 s filter settles at 25 A */
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    TEST_ASSERT_EQUAL_UINT8(0, telem().duty[1]);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(1), mc_core_fault_causes(&mc));
+    TEST_ASSERT_EQUAL_INT(MC_CLEAR_ERR_PERSISTS, mc_core_request_clear_faults(&mc));
+    plant.forced_raw[1] = 4095;                        /* the sensor at a rail: still persists */
+    ticks(2);
+    TEST_ASSERT_TRUE((mc_core_fault_causes(&mc) & MC_FAULT_OVERCURRENT(1)) != 0u);
+    plant.forced_raw[1] = -1;                          /* no current any more */
+    ticks(150);
+    TEST_ASSERT_EQUAL_HEX32(0, mc_core_fault_causes(&mc));
+    TEST_ASSERT_EQUAL_INT(MC_CLEAR_OK, mc_core_request_clear_faults(&mc));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+}
+
+/* Invariant: a slack wire never counts as persisting (it shows only while pulled), so its
+ * clear is accepted; and no clear is taken while driving (the fault counters keep counting).
+ * Guards: a slack fault that can never be cleared without a reboot, or a clear mid-run
+ * resetting a slack or over-current count that is about to latch. */
+static void test_request_clear_slack_accepted_busy_while_driving(void)
+{
+    start(NULL);
+    fill(900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(5);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+    TEST_ASSERT_EQUAL_INT(MC_CLEAR_ERR_BUSY, mc_core_request_clear_faults(&mc));
+    TEST_ASSERT_EQUAL_INT(MC_CLEAR_ERR_NULL, mc_core_request_clear_faults(NULL));
+    TEST_ASSERT_TRUE(slack_trip_ticks(150.0f, 120.0f, 50u, 1000) > 0);  /* wire 5 broken, latched */
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    TEST_ASSERT_EQUAL_HEX32(0, mc_core_fault_causes(&mc));
+    TEST_ASSERT_EQUAL_INT(MC_CLEAR_OK, mc_core_request_clear_faults(&mc));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+}
+
 /* ------------------------------------------------- sensors and storage */
 
 /* Guards: zero calibration ignored, applied while driving, or from an
@@ -1053,6 +1131,9 @@ int main(void)
     RUN_TEST(test_slack_check_arms_at_configured_force);
     RUN_TEST(test_slack_check_trips_after_configured_time);
     RUN_TEST(test_clear_faults);
+    RUN_TEST(test_request_clear_refused_while_sensor_at_rail);
+    RUN_TEST(test_request_clear_refused_while_overcurrent_flows);
+    RUN_TEST(test_request_clear_slack_accepted_busy_while_driving);
     RUN_TEST(test_zero_calibration);
     RUN_TEST(test_adc_table_load);
     RUN_TEST(test_run_tick_with_default_hal);

@@ -459,6 +459,35 @@ static void test_safe_hold_command(void)
     TEST_ASSERT_EQUAL_UINT8(LINK_ERR_SAFE_HOLD_ACTIVE, last_ack().reason);
 }
 
+/* Invariant: CLEAR_FAULTS reaches mc_core's operator clear: refused with FAULT_PERSISTS (and
+ * the core still in FAULT) while the stuck sensor still reads its rail, accepted once it
+ * reads in range (IDLE at the next tick); without a MAC it is refused before it acts.
+ * Guards: the message not reaching the core, or the refusal reason lost on the way. */
+static void test_clear_faults_command(void)
+{
+    static const uint16_t rail[MC_NUM_MOTORS] = {2048, 2048, 4095, 2048, 2048};
+    mc_outputs_t out;
+    mc_telemetry_t t;
+    for (unsigned i = 0; i <= core.cfg.stuck_ticks; i++) mc_core_tick(&core, rail, &out);
+    TEST_ASSERT_TRUE(mc_core_get_telemetry(&core, &t));
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, t.state);
+    mc_link_feed(&ml, buf, link_encode_clear_faults(&host_tx, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_CLEAR_FAULTS, last_ack().acked_type);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_FAULT_PERSISTS, last_ack().reason);
+    mc_core_tick(&core, rail, &out);
+    TEST_ASSERT_TRUE(mc_core_get_telemetry(&core, &t));
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, t.state);
+    mc_link_feed(&ml, buf, link_encode_clear_faults(&plain_tx, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_MAC_REQUIRED, last_ack().reason);
+    tick(1);                                   /* the sensor reads mid-scale again */
+    mc_link_feed(&ml, buf, link_encode_clear_faults(&host_tx, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+    tick(1);
+    TEST_ASSERT_TRUE(mc_core_get_telemetry(&core, &t));
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, t.state);
+    TEST_ASSERT_EQUAL_UINT32(0u, t.fault_flags);
+}
+
 /* Invariant: a valid frame of a type the controller does not take is answered UNKNOWN_TYPE. */
 static void test_foreign_type_refused(void)
 {
@@ -539,6 +568,7 @@ int main(void)
     RUN_TEST(test_slack_params_round_trip);
     RUN_TEST(test_slack_params_out_of_range_change_nothing);
     RUN_TEST(test_safe_hold_command);
+    RUN_TEST(test_clear_faults_command);
     RUN_TEST(test_foreign_type_refused);
     RUN_TEST(test_telemetry_matches_core);
     RUN_TEST(test_init_rejects_bad_arguments);

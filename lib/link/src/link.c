@@ -33,12 +33,12 @@ static float get_f32(const uint8_t *p) { uint32_t u = get_u32(p); float v; memcp
 #define CONFIG_SET_BYTES 6u
 #define SAFE_HOLD_BYTES 2u
 
-static int type_known(uint8_t type) { return type >= LINK_MSG_FORCE_BATCH && type <= LINK_MSG_SAFE_HOLD; }
+static int type_known(uint8_t type) { return type >= LINK_MSG_FORCE_BATCH && type <= LINK_MSG_CLEAR_FAULTS; }
 
 int link_type_is_command(uint8_t type)
 {
     return type == LINK_MSG_FORCE_BATCH || type == LINK_MSG_CONFIG_GET || type == LINK_MSG_CONFIG_SET ||
-           type == LINK_MSG_SAFE_HOLD;
+           type == LINK_MSG_SAFE_HOLD || type == LINK_MSG_CLEAR_FAULTS;
 }
 
 /* Indexed by id; 0 and the reserved ids (LINK_PARAM_RESERVED_MASK) are never read. */
@@ -83,6 +83,7 @@ const char *link_reason_name(link_reason_t r)
     case LINK_ERR_FAULT_LATCHED: return "FAULT_LATCHED";
     case LINK_ERR_STALE_BATCH_ID: return "STALE_BATCH_ID";
     case LINK_ERR_START_TICK_FAR: return "START_TICK_FAR";
+    case LINK_ERR_FAULT_PERSISTS: return "FAULT_PERSISTS";
     case LINK_PENDING: return "PENDING";
     }
     return "?";
@@ -449,6 +450,11 @@ link_reason_t link_parse_safe_hold(const link_frame_t *f, link_safe_hold_t *out)
     return LINK_OK;
 }
 
+link_reason_t link_parse_clear_faults(const link_frame_t *f)
+{
+    return expect(f, LINK_MSG_CLEAR_FAULTS, 0u);
+}
+
 link_reason_t link_parse_message(const link_frame_t *f, float max_force_n, link_message_t *out)
 {
     switch (f->type) {
@@ -462,6 +468,7 @@ link_reason_t link_parse_message(const link_frame_t *f, float max_force_n, link_
     case LINK_MSG_CONFIG_SET: return link_parse_config_set(f, &out->config_set);
     case LINK_MSG_CONFIG_VALUE: return link_parse_config_value(f, &out->config_set);
     case LINK_MSG_SAFE_HOLD: return link_parse_safe_hold(f, &out->safe_hold);
+    case LINK_MSG_CLEAR_FAULTS: return link_parse_clear_faults(f);
     default: return LINK_ERR_UNKNOWN_TYPE;
     }
 }
@@ -695,4 +702,15 @@ size_t link_encode_safe_hold(link_tx_t *tx, const link_safe_hold_t *m, uint8_t *
 {
     if (m->hold > 1u) return 0;
     return encode_staged(tx, LINK_MSG_SAFE_HOLD, SAFE_HOLD_BYTES, ser_safe_hold, m, out, cap);
+}
+
+static void ser_nothing(uint8_t *p, const void *m)
+{
+    (void)p;
+    (void)m;
+}
+
+size_t link_encode_clear_faults(link_tx_t *tx, uint8_t *out, size_t cap)
+{
+    return encode_staged(tx, LINK_MSG_CLEAR_FAULTS, 0u, ser_nothing, NULL, out, cap);
 }

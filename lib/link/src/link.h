@@ -64,7 +64,8 @@ typedef enum {
     LINK_MSG_CONFIG_GET   = 0x07, /* host -> controller, command */
     LINK_MSG_CONFIG_SET   = 0x08, /* host -> controller, command */
     LINK_MSG_CONFIG_VALUE = 0x09, /* controller -> host, answer to GET and SET */
-    LINK_MSG_SAFE_HOLD    = 0x0A  /* host -> controller, command */
+    LINK_MSG_SAFE_HOLD    = 0x0A, /* host -> controller, command */
+    LINK_MSG_CLEAR_FAULTS = 0x0B  /* host -> controller, command; no payload */
 } link_type_t;
 
 /* ---- reason codes: one enum for both languages (host_tools/link.Reason) ---------- */
@@ -91,10 +92,11 @@ typedef enum {
     LINK_ERR_FAULT_LATCHED    = 19, /* batch refused while a fault is latched (firmware) */
     LINK_ERR_STALE_BATCH_ID   = 20, /* batch id not above the last accepted one (firmware) */
     LINK_ERR_START_TICK_FAR   = 21, /* batch would start too far ahead of the current tick (firmware) */
+    LINK_ERR_FAULT_PERSISTS   = 22, /* CLEAR_FAULTS refused: a latched fault's cause is still present (firmware) */
     LINK_PENDING              = 255 /* decoder only: no complete frame yet; never on the wire */
 } link_reason_t;
 /* Reason codes on the wire are 0..LINK_REASON_LAST (arrays per reason: LINK_REASON_LAST + 1). */
-#define LINK_REASON_LAST LINK_ERR_START_TICK_FAR
+#define LINK_REASON_LAST LINK_ERR_FAULT_PERSISTS
 
 /* ---- configuration parameters (CONFIG_GET / CONFIG_SET) ------------------ */
 typedef enum {
@@ -323,6 +325,8 @@ link_reason_t link_parse_config_get(const link_frame_t *f, link_config_get_t *ou
 link_reason_t link_parse_config_set(const link_frame_t *f, link_config_set_t *out);
 link_reason_t link_parse_config_value(const link_frame_t *f, link_config_set_t *out);
 link_reason_t link_parse_safe_hold(const link_frame_t *f, link_safe_hold_t *out);
+/* CLEAR_FAULTS carries no payload: LINK_OK for an empty one, else the reason. */
+link_reason_t link_parse_clear_faults(const link_frame_t *f);
 
 /* Any decoded payload; which member holds it is the frame's type. */
 typedef union {
@@ -372,6 +376,7 @@ size_t link_encode_config_get(link_tx_t *tx, const link_config_get_t *m, uint8_t
 size_t link_encode_config_set(link_tx_t *tx, const link_config_set_t *m, uint8_t *out, size_t cap);
 size_t link_encode_config_value(link_tx_t *tx, const link_config_set_t *m, uint8_t *out, size_t cap);
 size_t link_encode_safe_hold(link_tx_t *tx, const link_safe_hold_t *m, uint8_t *out, size_t cap);
+size_t link_encode_clear_faults(link_tx_t *tx, uint8_t *out, size_t cap);
 
 /* Lower level: frames an already serialised payload (len <= LINK_MAX_PAYLOAD,
  * known type). Used by the encoders above and by tests that build malformed

@@ -3,7 +3,7 @@
 
 #include <string.h>
 
-/* Priority rank (id offset) of each message type 1..10, as in wallbot.dbc. */
+/* Priority rank (id offset) of each message type 1..11, as in wallbot.dbc. */
 static const uint8_t k_rank[LINK_CAN_TYPES + 1u] = {
     0xFFu, /* 0: none */
     1u,    /* FORCE_BATCH */
@@ -16,6 +16,7 @@ static const uint8_t k_rank[LINK_CAN_TYPES + 1u] = {
     3u,    /* CONFIG_SET */
     5u,    /* CONFIG_VALUE */
     0u,    /* SAFE_HOLD */
+    10u,   /* CLEAR_FAULTS */
 };
 
 static uint16_t id_base(uint8_t node)

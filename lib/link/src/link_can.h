@@ -36,7 +36,7 @@ extern "C" {
 #define LINK_CAN_NODE_CONTROLLER    1u
 #define LINK_CAN_ID_HOST_BASE       0x100u
 #define LINK_CAN_ID_CONTROLLER_BASE 0x140u
-#define LINK_CAN_TYPES              10u  /* message types 1..10, one id each per node */
+#define LINK_CAN_TYPES              11u  /* message types 1..11, one id each per node */
 #define LINK_CAN_DATA_BYTES         8u   /* every segment frame has DLC 8 */
 #define LINK_CAN_SEGMENT_BYTES      6u   /* frame bytes per segment */
 /* A transfer longer than this is LINK_ERR_TOO_LONG (as can_map.py). */

@@ -555,3 +555,26 @@ uint32_t mc_core_next_tick(const mc_core_t *mc)
 {
     return mc->tick;
 }
+
+uint32_t mc_core_fault_causes(const mc_core_t *mc)
+{
+    mc_telemetry_t t;
+    uint32_t m, causes = 0u;
+    if (mc == NULL || !mc_core_get_telemetry(mc, &t)) return 0u;
+    for (m = 0; m < MC_NUM_MOTORS; m++) {
+        bool at_rail = mc->stuck_count[m] != 0u;   /* counts only while the reading is saturated */
+        bool current_on = t.duty[m] == 0u && fabsf(t.current_a[m]) >= mc->cfg.overcurrent_a;
+        if ((t.fault_flags & MC_FAULT_STUCK_SENSOR(m)) && at_rail) causes |= MC_FAULT_STUCK_SENSOR(m);
+        if ((t.fault_flags & MC_FAULT_OVERCURRENT(m)) && (at_rail || current_on)) causes |= MC_FAULT_OVERCURRENT(m);
+    }
+    return causes;
+}
+
+mc_clear_status_t mc_core_request_clear_faults(mc_core_t *mc)
+{
+    if (mc == NULL) return MC_CLEAR_ERR_NULL;
+    if (driving(mc->state)) return MC_CLEAR_ERR_BUSY;
+    if (mc_core_fault_causes(mc) != 0u) return MC_CLEAR_ERR_PERSISTS;
+    mc_core_clear_faults(mc);
+    return MC_CLEAR_OK;
+}

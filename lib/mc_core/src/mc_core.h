@@ -174,6 +174,13 @@ typedef enum {
     MC_SUBMIT_ERR_FAULT        /* a fault is latched */
 } mc_submit_status_t;
 
+typedef enum {
+    MC_CLEAR_OK = 0,
+    MC_CLEAR_ERR_NULL,
+    MC_CLEAR_ERR_BUSY,         /* RUNNING or HOLDING: the fault counters must keep counting */
+    MC_CLEAR_ERR_PERSISTS      /* a latched fault's cause is still present (mc_core_fault_causes) */
+} mc_clear_status_t;
+
 typedef struct {
     uint8_t duty[MC_NUM_MOTORS];     /* 0..duty_max */
     int8_t direction[MC_NUM_MOTORS]; /* MOTOR_DIR_*: +1 reel in, -1 pay out, 0 no drive */
@@ -271,6 +278,21 @@ void mc_core_safe_hold(mc_core_t *mc, bool hold);
 
 /* Clears latched faults and flags; FAULT -> IDLE at the next tick. */
 void mc_core_clear_faults(mc_core_t *mc);
+
+/* The latched faults (MC_FAULT_*) whose cause the sensors still show, as of the
+ * last tick. Main context. Per fault:
+ *   stuck sensor  its reading is still at a rail (the tick's stuck count is running);
+ *   over-current  its sensor still reads a rail, or its filtered current is still at
+ *                 or above overcurrent_a although nothing drives (a bridge still
+ *                 conducting; the 1 s filter also makes the operator wait that long);
+ *   slack wire    never: a slack or broken wire shows only while it is pulled, so a
+ *                 cleared one latches again within slack_time if it is still slack. */
+uint32_t mc_core_fault_causes(const mc_core_t *mc);
+
+/* The operator's clear (CLEAR_FAULTS over the link): refused while driving
+ * (MC_CLEAR_ERR_BUSY) or while mc_core_fault_causes is not 0
+ * (MC_CLEAR_ERR_PERSISTS), else mc_core_clear_faults. Main context. */
+mc_clear_status_t mc_core_request_clear_faults(mc_core_t *mc);
 
 /* Validates cfg and hands it to the interrupt, which applies it at the next
  * tick (filters and PI states restart). Refused while RUNNING or HOLDING. */

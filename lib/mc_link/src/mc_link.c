@@ -196,6 +196,14 @@ static void handle(mc_link_t *ml, const link_frame_t *f)
         if (r == LINK_OK) mc_core_safe_hold(ml->core, h.hold != 0u);
         break;
     }
+    case LINK_MSG_CLEAR_FAULTS: {
+        /* Refused while driving (BUFFER_BUSY, as a CONFIG_SET then) or while a cause persists. */
+        static const link_reason_t answer[] = {LINK_OK, LINK_ERR_OUT_OF_RANGE, LINK_ERR_BUFFER_BUSY,
+                                               LINK_ERR_FAULT_PERSISTS};
+        r = link_parse_clear_faults(f);
+        if (r == LINK_OK) r = answer[mc_core_request_clear_faults(ml->core)];
+        break;
+    }
     default:
         r = LINK_ERR_UNKNOWN_TYPE; /* valid frame, but nothing a controller takes */
         break;

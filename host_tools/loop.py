@@ -1,26 +1,35 @@
-"""The planner in the loop: pose from the rig's IMU samples, MotionController batches back.
+"""The closed loop: pose from the controller's IMU samples, MotionController batches back.
 
-Shared by pose_estimation, reach_goal, follow_trajectory and `python -m hil demo`.
-Uses only the harness's public Rig API and host_tools' public planner API, so
-it runs unchanged on the bench (where `truth()` is not available).
+What `python -m host_tools move` runs, and the harness's scenarios and demo with it.
+It uses only a Session (host_tools.session) and the planner, so it runs the same on
+a board and on the virtual rig; it reads no ground truth (the harness records that
+from its side, e.g. through move_to's on_step).
 """
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
-from host_tools.link import ImuSample, State
+from host_tools.link import ImuSample, Reason, State
 from host_tools.link.codec import IMU_KIND_TILT, IMU_MAGNITUDE_OK
-from hil.rig import Rig, RigError
 from host_tools.config import RigConfig, load_rig_config
 from host_tools.controller import MotionController
 from host_tools.planner import InfeasibleMoveError
 from host_tools.estimation import (DegenerateGeometryError, PoseEstimate, PoseFix, PoseKalmanFilter,
                                    least_squares_pose, wire_plane_angles)
+from host_tools.session import RigError, Session
 
 FRAME_NODE = 2          # IMU node ids of the sim and the bench: 0, 1 on the wires, 2 on the frame
+# A batch that came too late (or while the last one's start is still to come) leaves the
+# previous batch running: in real time under load that happens now and then. A run of them
+# (1 s at 10 Hz), or any other refusal, ends the move.
+TRANSIENT_REFUSALS = frozenset({Reason.START_TICK_PAST, Reason.BUFFER_BUSY})
+MAX_TRANSIENT_IN_A_ROW = 10
 
 
 def _wrap(a: float) -> float:
@@ -39,15 +48,38 @@ class ImuCalibration:
     wire_offset_rad: np.ndarray = field(default_factory=lambda: np.zeros(5))
     rotation_offset_rad: float = 0.0
 
+    def save(self, path: str | Path, rig_name: str) -> None:
+        """Writes the offsets as JSON (for a later run's `move --calibration FILE`)."""
+        Path(path).write_text(json.dumps({"rig": rig_name, "wire_offset_rad": [float(a) for a in self.wire_offset_rad],
+                                          "rotation_offset_rad": float(self.rotation_offset_rad)}, indent=2) + "\n")
+
+    @classmethod
+    def load(cls, path: str | Path, rig_name: str) -> "ImuCalibration":
+        """Reads a file `save` wrote for this rig; ValueError naming the file and what is wrong."""
+        try:
+            d = json.loads(Path(path).read_text())
+            wire = np.array(d["wire_offset_rad"], dtype=float)
+            rot = float(d["rotation_offset_rad"])
+            rig = d["rig"]
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise ValueError(f"calibration file {path}: cannot read it ({exc})") from None
+        if rig != rig_name:
+            raise ValueError(f"calibration file {path}: made on rig {rig!r}, this is {rig_name!r}")
+        if wire.shape != (5,) or not np.all(np.isfinite(wire)) or not math.isfinite(rot):
+            raise ValueError(f"calibration file {path}: wire_offset_rad must be 5 finite angles and"
+                             " rotation_offset_rad finite")
+        return cls(wire, rot)
+
 
 class PoseSource:
     """Least-squares pose fixes from the latest IMU samples."""
 
-    def __init__(self, rig: Rig, cfg: RigConfig, calibration: ImuCalibration | None = None) -> None:
+    def __init__(self, rig: Session, cfg: RigConfig, calibration: ImuCalibration | None = None) -> None:
         self.rig = rig
         self.cfg = cfg
         self.wire_nodes = {node: cfg.wire_index(name) for node, name in enumerate(cfg.imu.wire_imus)}
         self.cal = calibration or ImuCalibration()
+        self.calibrated = calibration is not None      # offsets known (else zero: mounting error shows)
 
     def raw_angles(self, samples: dict[int, ImuSample]) -> tuple[np.ndarray, float]:
         """(wire angles (5,) with NaN where no good sample, frame rotation or NaN), uncalibrated."""
@@ -68,6 +100,7 @@ class PoseSource:
         model = wire_plane_angles(self.cfg, known_pose)
         off = np.where(np.isfinite(angles), angles - model, 0.0)
         self.cal = ImuCalibration(np.array([_wrap(a) for a in off]), _wrap(rotation - float(known_pose[2])))
+        self.calibrated = True
         return self.cal
 
     def mean_angles(self, n: int) -> tuple[np.ndarray, float]:
@@ -101,7 +134,7 @@ class PoseSource:
         return least_squares_pose(self.cfg, angles, rotation, initial=initial)
 
     def measured_tick(self, samples: dict[int, ImuSample]) -> int:
-        """The controller tick the samples describe: when they were taken (Rig.sample_tick) less
+        """The controller tick the samples describe: when they were taken (Session.sample_tick) less
         the group delay of the nodes' moving average, (window - 1) / 2 samples at 100 Hz; the
         next tick while a node's clock is not mapped yet."""
         ticks = [self.rig.sample_tick(s) for s in samples.values()]
@@ -117,26 +150,31 @@ class MoveResult:
     reached: bool                 # the controller stopped at the goal (its own estimate)
     ticks: int
     final_estimate: np.ndarray
-    truth_pose: list[np.ndarray]  # (per replan) truth, virtual rig only
-    est_pose: list[np.ndarray]
+    est_pose: list[np.ndarray]    # the estimate at each re-plan
     message: str = ""
+    faulted: bool = False         # the controller latched a fault during the move
 
 
 class ClosedLoop:
-    """Estimator + MotionController + Rig: `move_to(x, y)` drives the frame there and holds."""
+    """Estimator + MotionController + Session: `move_to(x, y)` drives the frame there and holds."""
 
-    def __init__(self, rig: Rig, cfg: RigConfig | None = None, replan_hz: float | None = None) -> None:
+    def __init__(self, rig: Session, cfg: RigConfig | None = None, replan_hz: float | None = None) -> None:
         self.rig = rig
         self.cfg = cfg or load_rig_config(rig.rig_config)
         self.pose = PoseSource(rig, self.cfg)
         self.controller = MotionController(self.cfg, replan_hz)
         self.kf: PoseKalmanFilter | None = None
         self.batches_sent = 0
+        self.refused: Reason | None = None
+        self.refused_in_a_row = 0
 
-    def start(self, known_pose: np.ndarray | None = None) -> PoseEstimate:
-        """Calibrates the IMUs at a known pose (if given) and starts the estimator."""
+    def start(self, known_pose: np.ndarray | None = None, calibration: ImuCalibration | None = None) -> PoseEstimate:
+        """Calibrates the IMUs at a known pose (or takes a stored calibration) and starts the estimator."""
         if known_pose is not None:
             self.pose.calibrate(np.asarray(known_pose, dtype=float))
+        elif calibration is not None:
+            self.pose.cal, self.pose.calibrated = calibration, True
+            self.pose.collect(2)
         else:
             self.pose.collect(2)
         samples = self.rig.imu_latest()
@@ -161,35 +199,40 @@ class ClosedLoop:
         return self.kf.estimate
 
     def step(self) -> PoseEstimate:
-        """One re-planning period: estimate, maybe send a batch, let the period pass."""
+        """One re-planning period: estimate, maybe send a batch, let the period pass.
+        `refused` holds the reason of the last batch the controller refused (None: accepted),
+        `refused_in_a_row` how many batches in a row it refused."""
         est = self.estimate()
         now = self.rig.next_tick()
         batch = self.controller.update(est, now)
         if batch is not None:
             # Waiting for the ack also keeps lock-step runs deterministic: the batch is in the
             # controller before the next tick runs, whatever the pty's scheduling.
-            self.rig.submit_batch(batch.start_tick, batch.setpoints)
+            rec = self.rig.submit_batch(batch.start_tick, batch.setpoints)
+            self.refused = rec.ack.reason if rec.ack is not None and rec.ack.reason != Reason.OK else None
+            self.refused_in_a_row = 0 if self.refused is None else self.refused_in_a_row + 1
             self.batches_sent += 1
         self.rig.wait_until_tick(now + self.controller.replan_ticks)
         return est
 
     def move_to(self, x: float, y: float, rotation: float | None = None, timeout_s: float = 120.0,
-                settle_s: float = 2.0) -> MoveResult:
+                settle_s: float = 2.0, on_step: Callable[[PoseEstimate], None] | None = None) -> MoveResult:
         """Plans and drives a move, then holds for settle_s once the controller reports arrival.
-        A move the planner refuses (at the start or on a re-plan) ends unreached with its reason."""
+        A move the planner refuses (at the start or on a re-plan) ends unreached with its reason.
+        on_step(estimate) runs after every re-planning period (progress lines, harness records)."""
         est = self.estimate()
         start_tick = self.rig.next_tick()
-        truth: list[np.ndarray] = []
         ests: list[np.ndarray] = []
         try:
             move = self.controller.set_goal(est, x, y, rotation)
         except InfeasibleMoveError as exc:
             return MoveResult(np.array([x, y, np.nan if rotation is None else rotation]), False, 0,
-                              est.pose.copy(), truth, ests, f"refused: {exc}")
+                              est.pose.copy(), ests, f"refused: {exc}")
         goal = np.asarray(move.goal, dtype=float)
         limit = start_tick + int(timeout_s * self.cfg.control.rate_hz)
         arrived_at: int | None = None
         message = ""
+        faulted = False
         while self.rig.next_tick() < limit:
             try:
                 est = self.step()
@@ -197,11 +240,16 @@ class ClosedLoop:
                 message = f"re-plan refused: {exc}"
                 break
             ests.append(est.pose.copy())
-            if self.rig.virtual is not None:
-                truth.append(self.rig.truth().pose)
+            if on_step is not None:
+                on_step(est)
             tel = self.rig.latest_telemetry()
+            if self.refused is not None and (tel is None or tel.state != State.FAULT) and (
+                    self.refused not in TRANSIENT_REFUSALS or self.refused_in_a_row >= MAX_TRANSIENT_IN_A_ROW):
+                message = f"batch refused: {self.refused.name} ({self.refused_in_a_row} in a row)"
+                break
             if tel is not None and tel.state == State.FAULT:
                 message = f"controller in FAULT (flags {tel.fault_flags:#x}): nothing drives any more"
+                faulted = True
                 break
             if self.controller.holding and arrived_at is None:
                 arrived_at = self.rig.next_tick()
@@ -210,95 +258,5 @@ class ClosedLoop:
         reached = arrived_at is not None
         if not reached and not message:
             message = f"not at the goal after {timeout_s} s"
-        return MoveResult(goal, reached, self.rig.next_tick() - start_tick, est.pose.copy(), truth, ests,
-                          message)
-
-
-# ---- goal points for the acceptance scenarios, from the rig's own geometry ---------------------
-def _anchor_box(cfg: RigConfig) -> tuple[float, float, float, float]:
-    a = np.array([w.anchor_m for w in cfg.wires])
-    return float(a[:, 0].min()), float(a[:, 0].max()), float(a[:, 1].min()), float(a[:, 1].max())
-
-
-def feasible(cfg: RigConfig, xy: np.ndarray) -> np.ndarray:
-    """Which (N, 2) points the planner can hold with the rotation free inside its tolerance."""
-    from host_tools.planner import best_rotation
-    rot, _ = best_rotation(cfg, xy)
-    return np.isfinite(rot)
-
-
-def square_points(cfg: RigConfig, half_width_share: float, half_height_share: float) -> np.ndarray:
-    """Four feasible corners of a rectangle around the anchors' centre (shrunk until feasible),
-    order: lower-left, lower-right, upper-right, upper-left."""
-    x0, x1, y0, y1 = _anchor_box(cfg)
-    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    for shrink in np.linspace(1.0, 0.2, 17):
-        dx, dy = shrink * half_width_share * (x1 - x0), shrink * half_height_share * (y1 - y0)
-        pts = np.array([[cx - dx, cy - dy], [cx + dx, cy - dy], [cx + dx, cy + dy], [cx - dx, cy + dy]])
-        if np.all(feasible(cfg, pts)):
-            return pts
-    raise RuntimeError("no feasible rectangle around the workspace centre: check the rig file")
-
-
-def grid_points(cfg: RigConfig, n: int, share: float = 0.3) -> np.ndarray:
-    """n feasible points spread over the inner part of the workspace (a 5 x 4 grid, thinned)."""
-    x0, x1, y0, y1 = _anchor_box(cfg)
-    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    xs = cx + np.linspace(-share, share, 5) * (x1 - x0)
-    ys = cy + np.linspace(-share, share, 4) * (y1 - y0)
-    pts = np.array([[x, y] for y in ys for x in xs])
-    ok = pts[feasible(cfg, pts)]
-    if len(ok) < n:
-        raise RuntimeError(f"only {len(ok)} feasible grid points in the inner workspace, need {n}")
-    return ok[np.round(np.linspace(0, len(ok) - 1, n)).astype(int)]
-
-
-# Every ordered pair of 4 points once: an Euler circuit of the complete directed graph K4.
-EULER_K4 = (0, 1, 2, 3, 0, 2, 1, 3, 2, 0, 3, 1, 0)
-
-
-@dataclass
-class Leg:
-    """One counted move of a sequence: where from, where to, and what the truth did."""
-
-    start: np.ndarray            # truth (or estimate on the bench) pose at the start
-    goal: np.ndarray
-    result: MoveResult
-    start_tick: int
-    end_tick: int
-
-
-def run_sequence(rig: Rig, loop: ClosedLoop, points: np.ndarray, order: tuple[int, ...],
-                 speed_floor_m_s: float = 0.004) -> list[Leg]:
-    """Moves to points[order[0]] (not counted), then along order; one Leg per counted move.
-    Each move's timeout allows for speed_floor_m_s plus a minute."""
-    def here() -> np.ndarray:
-        return rig.truth().pose if rig.virtual is not None else loop.estimate().pose
-
-    def move(p: np.ndarray) -> MoveResult:
-        dist = float(np.hypot(*(here()[:2] - p)))
-        return loop.move_to(float(p[0]), float(p[1]), timeout_s=60.0 + dist / speed_floor_m_s)
-
-    move(points[order[0]])
-    legs = []
-    for k in order[1:]:
-        start, t0 = here(), rig.next_tick()
-        res = move(points[k])
-        legs.append(Leg(start, res.goal, res, t0, rig.next_tick()))
-    return legs
-
-
-def truth_path(rig: Rig, start_tick: int, end_tick: int) -> np.ndarray:
-    """(N, 3) true poses between two ticks (virtual rig), empty on the bench."""
-    if rig.virtual is None:
-        return np.zeros((0, 3))
-    tr = rig.virtual.trace.arrays()
-    sel = (tr["tick"] >= start_tick) & (tr["tick"] < end_tick)
-    return tr["pose"][sel]
-
-
-def cross_track(path_xy: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance (m) of each point from the segment a-b."""
-    ab = b - a
-    t = np.clip(((path_xy - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
-    return np.linalg.norm(path_xy - (a + t[:, None] * ab), axis=1)
+        return MoveResult(goal, reached, self.rig.next_tick() - start_tick, est.pose.copy(), ests,
+                          message, faulted)
