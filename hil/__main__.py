@@ -61,6 +61,7 @@ def _fmt(v: object) -> str:
 def _cmd_demo(args: argparse.Namespace) -> int:
     """Lock-step virtual rig, full-scale frame, the planner in the loop, one move between two points."""
     from host_tools.loop import ClosedLoop
+    from host_tools.operator import drive
     from hil.rig import open_rig
     from hil.scenarios._common import figure
     from hil.scenarios._goals import square_points, surveyed_start, truth_path
@@ -75,9 +76,10 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         a, b = square_points(loop.cfg, 0.1, 0.07)[[0, 2]]
         print(f"demo: {loop.cfg.name} frame, virtual rig (lock-step, seed {args.seed});"
               f" moving ({a[0]:.3f}, {a[1]:.3f}) -> ({b[0]:.3f}, {b[1]:.3f}) m", flush=True)
-        first = loop.move_to(float(a[0]), float(a[1]), timeout_s=240.0)
+        # The operator's move (python -m host_tools move): the same loop and progress lines.
+        first = drive(rig, loop, float(a[0]), float(a[1]), None, 240.0, sys.stdout)
         start_tick = rig.next_tick()
-        res = loop.move_to(float(b[0]), float(b[1]), timeout_s=240.0)
+        res = drive(rig, loop, float(b[0]), float(b[1]), None, 240.0, sys.stdout)
         path = truth_path(vrig, 0, rig.next_tick())
         truth = vrig.truth().pose
         wall = time.monotonic() - t0

@@ -18,6 +18,10 @@ from numpy.typing import NDArray
 
 from host_tools.link.codec import PARAM_RANGES, Param
 
+# Standard gravity (ISO 80000-3). The plant (hil/plant/params.py) has its own, equal one: it
+# shares no code with the planner, so a modelling error shows instead of cancelling out.
+GRAVITY_M_S2 = 9.80665
+
 N_WIRES = 5
 DEFAULT_RIG = Path(__file__).resolve().parent / "rigs" / "full_scale.toml"
 
@@ -103,8 +107,7 @@ class ControlConfig:
 
 @dataclass(frozen=True)
 class ImuConfig:
-    wire_imus: tuple[str, ...]
-    frame_imu: bool
+    wire_imus: tuple[str, ...]     # the frame IMU (node 2) always gives the rotation
     wire_angle_sigma_rad: float
     frame_rotation_sigma_rad: float
     filter_window: int             # readings (100 Hz) each IMU node averages per sample
@@ -162,8 +165,6 @@ class RigConfig:
     def gravity_force_n(self) -> float:
         return self.frame.mass_kg * GRAVITY_M_S2
 
-
-GRAVITY_M_S2 = 9.81
 
 
 class _Section:
@@ -353,7 +354,7 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
     s.done()
 
     s = section("imu")
-    imu = ImuConfig(s.strings("wire_imus"), s.boolean("frame_imu"),
+    imu = ImuConfig(s.strings("wire_imus"),
                     s.number("wire_angle_sigma_rad", positive=True, default=0.005),
                     s.number("frame_rotation_sigma_rad", positive=True, default=0.005),
                     s.integer("filter_window", default=10))

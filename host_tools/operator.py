@@ -124,6 +124,16 @@ class Progress:
               file=self.out, flush=True)
 
 
+def drive(session: Session, loop: ClosedLoop, x: float, y: float, rotation_rad: float | None, timeout_s: float,
+          out: TextIO) -> MoveResult:
+    """One move of the closed loop with progress lines: what `move` runs, and `make demo`."""
+    progress = Progress(session, loop, (x, y), out)
+    result = loop.move_to(x, y, rotation_rad, timeout_s=timeout_s, on_step=progress)
+    progress.last = None                   # the last line: where it ended
+    progress(loop.estimate())
+    return result
+
+
 def _interrupted(session: Session, out: TextIO) -> int:
     """Ctrl-C: safe-hold (no drive, the brakes hold the wires), wait for its ack, exit 130."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # a second Ctrl-C must not stop the safe-hold
@@ -163,8 +173,11 @@ def move(conn: Connection, x: float, y: float, rotation_deg: float | None, start
         raise BadInput("move needs the pose to calibrate the IMUs at: --start-pose X Y DEG (surveyed),"
                        " or --calibration FILE written by an earlier move")
     out = sys.stderr if as_json else sys.stdout
-    session = open_session(conn, configure=True)
-    result: MoveResult | None = None
+    try:
+        session = open_session(conn, configure=True)
+    except KeyboardInterrupt:
+        print("move: interrupted while opening the rig; nothing was driven", file=sys.stderr)
+        return EXIT_INTERRUPTED
     try:
         try:
             tel = session.latest_telemetry()
@@ -182,11 +195,8 @@ def move(conn: Connection, x: float, y: float, rotation_deg: float | None, start
                 loop.pose.cal.save(calibration, conn.cfg.name)
                 print(f"calibration written to {calibration}", file=out, flush=True)
             print(f"from {_pose_text(est.pose)} to x {x:.3f} m, y {y:.3f} m", file=out, flush=True)
-            progress = Progress(session, loop, (x, y), out)
-            result = loop.move_to(x, y, None if rotation_deg is None else math.radians(rotation_deg),
-                                  timeout_s=timeout_s, on_step=progress)
-            progress.last = None
-            progress(loop.estimate())
+            result = drive(session, loop, x, y, None if rotation_deg is None else math.radians(rotation_deg),
+                           timeout_s, out)
         except KeyboardInterrupt:
             return _interrupted(session, out)
     finally:

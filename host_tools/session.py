@@ -36,6 +36,7 @@ from host_tools.link import (BATCH_PERIOD_MS, Ack, Auth, ClearFaults, ConfigGet,
 KEY_ENV = "WALLBOT_LINK_KEY"          # hex link key (never committed; docs/bench.md)
 TELEMETRY_KEEP = 200_000              # ticks of telemetry kept (~33 min at 100 Hz)
 TICK_US = BATCH_PERIOD_MS * 1000      # the controller's tick, us: one set-point per tick
+EXTRAPOLATE_MAX_TICKS = 100           # next_tick counts on from the newest telemetry at most this far
 BUILT_IN = ("serial", "tcp", "can")
 
 
@@ -243,12 +244,7 @@ class Session:
         kind, _, rest = address.partition(":")
         cfg_path = Path(rig_config) if rig_config is not None else DEFAULT_RIG
         if kind in _SCHEMES:
-            try:
-                ep = _SCHEMES[kind](rest, rig_config=cfg_path, telemetry_every=telemetry_every, **options)
-            except RigError:
-                raise
-            except (ValueError, TypeError) as exc:
-                raise RigError(f"bad rig address {address!r}: {exc}") from None
+            ep = _SCHEMES[kind](rest, rig_config=cfg_path, telemetry_every=telemetry_every, **options)
         else:
             check_address(address)
             if options:
@@ -489,8 +485,14 @@ class Session:
         """The controller tick that runs next (a batch sent now can start here at the earliest)."""
         if self._ticker is not None:
             return self._ticker.next_tick
-        t = self.latest_telemetry()
-        return 0 if t is None else t.tick + 1
+        with self._cv:
+            if not self._inbox.telemetry:
+                return 0
+            arrived, t = self._inbox.telemetry[-1]
+        # The controller kept ticking since that telemetry came (a slow caller, telemetry less
+        # often than every tick): count the ticks since, up to a second's worth.
+        since = int((time.monotonic() - arrived) * 1e6 // TICK_US)
+        return t.tick + 1 + min(max(since, 0), EXTRAPOLATE_MAX_TICKS)
 
     def wait_until_tick(self, tick: int, timeout_s: float = 30.0) -> Telemetry:
         """Lets time pass until the controller has run tick - 1; returns the telemetry of that tick

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-GRAVITY_M_S2 = 9.80665
+GRAVITY_M_S2 = 9.80665      # standard gravity; written here too: the plant imports nothing of host_tools
 N_WIRES = 5
 N_IMUS = 3
 

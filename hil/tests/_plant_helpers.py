@@ -9,9 +9,7 @@ import numpy as np
 from hil.plant import Plant, PlantParams, load_plant_params
 from hil.plant.params import draw_truth
 
-TOP = Path(__file__).resolve().parents[2]
-FULL = TOP / "host_tools" / "rigs" / "full_scale.toml"
-MOCKUP = TOP / "host_tools" / "rigs" / "mockup.toml"
+from hil.tests._rig_helpers import FULL
 OFF = np.zeros(5, dtype=np.uint8)
 
 

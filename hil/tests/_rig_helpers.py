@@ -3,11 +3,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from host_tools.config import DEFAULT_RIG
 from hil.scenarios import Options, Report
 
 TOP = Path(__file__).resolve().parents[2]
-FULL = TOP / "host_tools" / "rigs" / "full_scale.toml"
-MOCKUP = TOP / "host_tools" / "rigs" / "mockup.toml"
+FULL = DEFAULT_RIG
+MOCKUP = DEFAULT_RIG.parent / "mockup.toml"
 
 
 def check_report_shape(rep: Report) -> None:

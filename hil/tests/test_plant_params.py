@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hil.plant import PlantConfigError, load_plant_params
-from hil.tests._plant_helpers import FULL, MOCKUP
+from hil.tests._rig_helpers import FULL, MOCKUP
 
 
 @pytest.mark.parametrize("path", [FULL, MOCKUP])

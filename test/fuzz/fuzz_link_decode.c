@@ -72,7 +72,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (r == LINK_PENDING) continue;
         check(r <= LINK_REASON_LAST);
         if (r == LINK_OK) {
-            check(frame.len <= LINK_MAX_PAYLOAD && frame.type >= 1u && frame.type <= 10u);
+            check(frame.len <= LINK_MAX_PAYLOAD && frame.type >= 1u && frame.type <= LINK_MSG_CLEAR_FAULTS);
             parse(&frame);
         }
         if (count < MAX_RESULTS) by_byte[count] = result_of(r, &frame);
