@@ -407,7 +407,8 @@ class Rig:
         (or the newest before it, when telemetry is sent less often than every tick)."""
         want = tick - 1 - (tick - 1) % self.telemetry_every   # the last tick that sends telemetry
         if self.virtual is not None:
-            self.virtual.run_until(tick, timeout_s, on_ticks=None if self._reader else lambda: self._pump(0.001))
+            # Lock-step: drain what has arrived without waiting (the wait below waits for what is due).
+            self.virtual.run_until(tick, timeout_s, on_ticks=None if self._reader else lambda: self._pump(0.0))
 
         # Lock-step: also wait for the IMU samples of the last IMU tick (the sim sends them right
         # after that tick's telemetry), so what the host reads does not depend on pty scheduling.

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import fcntl
+import math
 import os
 import re
 import select
@@ -50,6 +51,7 @@ OUTP = struct.Struct("<III5s5sBBII")
 assert STEP.size == 56 and OUTP.size == 32, "record sizes are part of the interface (docs/sim.md)"
 TICK_US = 10_000                      # the controller's tick, us (device timestamps are us)
 TICK_S = TICK_US / 1e6
+OUTP_TIMEOUT_S = 5.0                  # a sim that does not answer a STEP record within this is stuck
 # What the sim prints on stderr: `SIM STATS mode=... ticks=N late_p50_us=.. late_p99_us=.. late_max_us=..`.
 STATS_LINE = re.compile(r"^SIM STATS (.*)$")
 
@@ -74,8 +76,8 @@ class Outputs:
 
     seq: int
     tick: int
-    duty: npt.NDArray[np.uint8]  # 0..254 per motor
-    dir: npt.NDArray[np.uint8]  # 1 = reel in / forward, 0 = reverse / pay out
+    duty: npt.NDArray[np.uint8]  # 0..254 per motor (read-only: a view of the record)
+    dir: npt.NDArray[np.uint8]  # 1 = reel in / forward, 0 = reverse / pay out (read-only)
     state: int  # mc_core's state code
     fault_flags: int  # mc_core's fault bits
 
@@ -83,13 +85,15 @@ class Outputs:
 def encode_step(seq: int, adc_raw: Sequence[int] | npt.NDArray[np.integer],
                 accel_g: Sequence[Sequence[float]] | npt.NDArray[np.floating]) -> bytes:
     """Packs a STEP record; raises ValueError on a reading the ADC cannot produce or a bad accel array."""
-    adc = np.asarray(adc_raw)
+    # Checked on Python lists: numpy's any/all cost more than the rest of a lock-step tick's packing.
+    adc = np.asarray(adc_raw).tolist()
     acc = np.asarray(accel_g, dtype=np.float32)
-    if adc.shape != (MOTORS,) or np.any(adc < 0) or np.any(adc > ADC_MAX):
+    if not isinstance(adc, list) or len(adc) != MOTORS or not all(0 <= a <= ADC_MAX for a in adc):
         raise ValueError(f"adc_raw must be {MOTORS} counts in 0..{ADC_MAX}, got {adc_raw!r}")
-    if acc.shape != (IMUS, 3) or not np.all(np.isfinite(acc)):
+    flat = acc.reshape(-1).tolist()
+    if acc.shape != (IMUS, 3) or not all(math.isfinite(v) for v in flat):
         raise ValueError(f"accel_g must be {IMUS}x3 finite values in g, got shape {acc.shape}")
-    return STEP.pack(STEP_MAGIC, seq & 0xFFFFFFFF, *(int(a) for a in adc), 0, *acc.reshape(-1).tolist())
+    return STEP.pack(STEP_MAGIC, seq & 0xFFFFFFFF, *(int(a) for a in adc), 0, *flat)
 
 
 def decode_outp(buf: bytes) -> Outputs:
@@ -99,8 +103,7 @@ def decode_outp(buf: bytes) -> Outputs:
     magic, seq, tick, duty, dirs, state, _pad, faults, _pad2 = OUTP.unpack(buf)
     if magic != OUTP_MAGIC:
         raise SimError(f"bad OUTP magic 0x{magic:08x}")
-    return Outputs(seq, tick, np.frombuffer(duty, np.uint8).copy(), np.frombuffer(dirs, np.uint8).copy(),
-                   state, faults)
+    return Outputs(seq, tick, np.frombuffer(duty, np.uint8), np.frombuffer(dirs, np.uint8), state, faults)
 
 
 def _build_dir() -> Path:
@@ -172,6 +175,10 @@ class SimProcess:
             self.close()
             raise
         self.sock.setblocking(True)
+        # The lock-step wait for an OUTP record is one blocking recv with the kernel's timeout
+        # (no select per tick); other timeouts wait in select.
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO,
+                             struct.pack("ll", int(OUTP_TIMEOUT_S), int(OUTP_TIMEOUT_S % 1 * 1e6)))
 
     def _pump_stderr(self) -> None:
         assert self.proc.stderr is not None
@@ -197,14 +204,18 @@ class SimProcess:
         self._seq += 1
         return seq
 
-    def recv_outputs(self, timeout_s: float | None = 5.0) -> Outputs:
+    def recv_outputs(self, timeout_s: float | None = OUTP_TIMEOUT_S) -> Outputs:
         """Waits for the next OUTP record; raises SimError on a timeout or a closed socket."""
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
         while len(self._rx) < OUTP.size:
-            left = None if deadline is None else max(0.0, deadline - time.monotonic())
-            if not select.select([self.sock], [], [], left)[0]:
-                raise SimError(f"no OUTP record within {timeout_s} s; stderr: {self.stderr_lines[-10:]}")
-            chunk = self.sock.recv(65536)
+            if timeout_s != OUTP_TIMEOUT_S:
+                left = None if deadline is None else max(0.0, deadline - time.monotonic())
+                if not select.select([self.sock], [], [], left)[0]:
+                    raise SimError(f"no OUTP record within {timeout_s} s; stderr: {self.stderr_lines[-10:]}")
+            try:
+                chunk = self.sock.recv(65536)      # readable, or blocks for up to SO_RCVTIMEO
+            except BlockingIOError:
+                raise SimError(f"no OUTP record within {timeout_s} s; stderr: {self.stderr_lines[-10:]}") from None
             if not chunk:
                 raise SimError(f"sim closed the step socket; stderr: {self.stderr_lines[-10:]}")
             self._rx += chunk

@@ -7,16 +7,29 @@ up as error instead of cancelling out.
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
+from hil.plant._kernel import (adc_read, adc_transfer, frame_sensor_axes, imu_read, softplus1,  # noqa: F401
+                               wire_sensor_axes)
 from hil.plant.params import GRAVITY_M_S2, PlantParams
 
 
-def _softplus1(x: float) -> float:
-    """log(1 + e^x) without overflow."""
-    return x + math.log1p(math.exp(-x)) if x > 0.0 else math.log1p(math.exp(x))
+class _NormalBlocks:
+    """Standard normal draws of a generator, taken in blocks (one numpy call per 1024 reads, not one
+    per read). The stream is the one single draws give: normal(0, s, n) is s x standard_normal(n)."""
+
+    def __init__(self, rng: np.random.Generator, width: int, block: int = 1024) -> None:
+        self.rng, self.width, self.block = rng, width, block
+        self._buf = np.empty((0, width))
+        self._next = 0
+
+    def take(self) -> np.ndarray:
+        if self._next >= len(self._buf):
+            self._buf = self.rng.standard_normal((self.block, self.width))
+            self._next = 0
+        self._next += 1
+        return self._buf[self._next - 1]
 
 
 class CurrentSensors:
@@ -46,14 +59,15 @@ class CurrentSensors:
         self._scale = [1.0] * 5
         for ch in range(5):
             v_top = self._v_hi[ch] + 2.0 * self._w_hi
-            self._scale[ch] = self._full / (self._w_lo * _softplus1((v_top - self._v_lo[ch]) / self._w_lo)
-                                            - self._w_hi * _softplus1(2.0))
+            self._scale[ch] = self._full / (self._w_lo * softplus1((v_top - self._v_lo[ch]) / self._w_lo)
+                                            - self._w_hi * softplus1(2.0))
+        self._scale_arr = np.array(self._scale)
+        self._noise = _NormalBlocks(rng, 5)
 
     def _counts(self, v: float, ch: int) -> float:
         """Noise-free ADC transfer of channel ch for a pin voltage v (V), float counts."""
-        v_lo, v_hi, w_lo, w_hi = self._v_lo[ch], self._v_hi[ch], self._w_lo, self._w_hi
-        c = self._scale[ch] * (w_lo * _softplus1((v - v_lo) / w_lo) - w_hi * _softplus1((v - v_hi) / w_hi))
-        return 0.0 if c < 0.0 else (self._full if c > self._full else c)
+        return float(adc_transfer(v, self._v_lo[ch], self._v_hi[ch], self._w_lo, self._w_hi, self._scale[ch],
+                                  self._full))
 
     def adc_counts_from_volts(self, volts: np.ndarray, channel: int | None = None) -> np.ndarray:
         """Noise-free ADC transfer (float counts) for pin voltages (V).
@@ -71,33 +85,15 @@ class CurrentSensors:
         v = 0.5 * self._supply + self._offset[ch] + self._v_per_a * current_a
         return 0.0 if v < 0.0 else (self._supply if v > self._supply else v)
 
-    def read(self, current_a: list[float]) -> np.ndarray:
+    def read(self, current_a: "list[float] | np.ndarray") -> np.ndarray:
         """Raw 12-bit counts (uint16, (5,)) the firmware's ADC reads for these currents (A)."""
-        noise = self.rng.normal(0.0, self.noise_counts, 5) if self.noise_counts > 0.0 else np.zeros(5)
-        raw = np.empty(5, dtype=np.uint16)
-        for ch in range(5):
-            c = round(self._counts(self.pin_volts(float(current_a[ch]), ch), ch) + float(noise[ch]))
-            raw[ch] = self.stuck.get(ch, 0 if c < 0 else (int(self._full) if c > self._full else c))
-        return raw
+        noise = self.noise_counts * self._noise.take() if self.noise_counts > 0.0 else np.zeros(5)
+        stuck = np.array([self.stuck.get(ch, -1) for ch in range(5)]) if self.stuck else _NOT_STUCK
+        return adc_read(np.asarray(current_a, dtype=np.float64), noise, self._v_lo, self._v_hi, self._w_lo,
+                        self._w_hi, self._scale_arr, self._full, self._offset, self._v_per_a, self._supply, stuck)
 
 
-def wire_sensor_axes(dx: float, dy: float, dz: float) -> list[list[float]]:
-    """Nominal axes (rows x, y, z, wall frame) of an IMU riding on a wire along (dx, dy, dz).
-
-    x along the wire towards its anchor; z the wall normal made orthogonal to
-    x (out of the wall); y = z cross x completes the right-handed frame.
-    """
-    n = math.sqrt(dx * dx + dy * dy + dz * dz)
-    x0, x1, x2 = dx / n, dy / n, dz / n
-    zn = math.sqrt(1.0 - x2 * x2)
-    z0, z1, z2 = -x2 * x0 / zn, -x2 * x1 / zn, (1.0 - x2 * x2) / zn
-    return [[x0, x1, x2], [z1 * x2 - z2 * x1, z2 * x0 - z0 * x2, z0 * x1 - z1 * x0], [z0, z1, z2]]
-
-
-def frame_sensor_axes(theta: float) -> list[list[float]]:
-    """Nominal axes (rows, wall frame) of the frame-centre IMU: the frame's x, y and the wall normal."""
-    c, s = math.cos(theta), math.sin(theta)
-    return [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]
+_NOT_STUCK = np.full(5, -1, dtype=np.int64)
 
 
 class Imus:
@@ -112,12 +108,15 @@ class Imus:
         self._mount = params.truth.imu_mount          # (3, 3, 3)
         self._bias = params.truth.imu_bias_g          # (3, 3)
         self._noise = params.plant.imu_noise_g
+        self._draws = _NormalBlocks(rng, 9)
 
-    def read(self, axes: np.ndarray, accel_m_s2: np.ndarray) -> np.ndarray:
-        """Accelerometer vectors (3, 3) in g for nominal sensor axes (3, 3, 3) and accelerations (3, 3) m/s^2."""
-        specific = (accel_m_s2 + np.array([0.0, GRAVITY_M_S2, 0.0])) / GRAVITY_M_S2   # (3, 3) wall frame
-        true_axes = self._mount @ axes                                               # mounting error
-        out = (true_axes @ specific[:, :, None])[:, :, 0] + self._bias
-        if self._noise > 0.0:
-            out = out + self._rng.normal(0.0, self._noise, out.shape)
-        return out.astype(np.float32)
+    def read(self, frame: np.ndarray, geo: np.ndarray, wires: tuple[int, int], accel_sum: np.ndarray,
+             tick_s: float) -> np.ndarray:
+        """Accelerometer vectors (3, 3) in g for the plant's frame state and the tick's velocity change
+        (hil/plant/_kernel.py's layouts; IMUs on `wires` and at the frame centre)."""
+        noise = self._noise * self._draws.take().reshape(3, 3) if self._noise > 0.0 else _NO_NOISE
+        return imu_read(frame, geo, wires[0], wires[1], accel_sum, tick_s, self._mount, self._bias, noise,
+                        GRAVITY_M_S2)
+
+
+_NO_NOISE = np.zeros((3, 3))

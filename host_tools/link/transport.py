@@ -45,7 +45,8 @@ class Transport(ABC):
             self._send(frame)
 
     def recv_frame(self, timeout: float | None = None) -> bytes | None:
-        """The next frame (COBS bytes + 0x00), or None after timeout seconds (None: wait)."""
+        """The next frame (COBS bytes + 0x00), or None after timeout seconds (None: wait; 0: what
+        has arrived already)."""
         with self._recv_lock:
             return self._recv(timeout)
 
@@ -77,6 +78,7 @@ class _StreamTransport(Transport):
 
     def _recv(self, timeout: float | None) -> bytes | None:
         deadline = None if timeout is None else time.monotonic() + timeout
+        looked = False                   # timeout 0 still looks once at what has arrived
         while True:
             while self._buf[:1] == b"\x00":
                 del self._buf[:1]
@@ -90,9 +92,10 @@ class _StreamTransport(Transport):
                 self._buf.clear()
                 return frame
             left = 1.0 if deadline is None else deadline - time.monotonic()
-            if left <= 0:
+            if left <= 0 and looked:
                 return None
-            self._buf += self._read(min(left, 1.0))
+            looked = True
+            self._buf += self._read(min(max(left, 0.0), 1.0))
 
 
 class SerialTransport(_StreamTransport):
@@ -203,6 +206,7 @@ class CanTransport(Transport):
 
     def _recv(self, timeout: float | None) -> bytes | None:
         deadline = None if timeout is None else time.monotonic() + timeout
+        looked = False                   # timeout 0 still looks once at what has arrived
         while True:
             left = None if deadline is None else deadline - time.monotonic()
             if left is not None and left <= 0:
