@@ -4,6 +4,8 @@
     python -m hil run SCENARIO --rig ADDRESS [--rig-config FILE] [--report FILE.json] [--seed N] [--quick]
     python -m hil demo [--rig-config FILE] [--seed N] [--plot FILE.png]
     python -m hil bench            # prints `rig.lockstep_realtime_factor X ratio`
+    python -m hil campaign --scenarios A,B --rig-configs F... [--generate K] --seeds 1-10 --jobs N --out DIR
+    python -m hil campaign-table DIR [--docs FILE.md ...]   # summary (and docs tables) from campaign output
 
 ADDRESS: sim (lock-step virtual rig), sim:realtime, serial:PORT_OR_URL, tcp:HOST:PORT,
 can:INTERFACE:CHANNEL. `run` exits 0 only when the scenario passed.
@@ -153,7 +155,18 @@ def main(argv: list[str] | None = None) -> int:
     demo.add_argument("--plot", default=str(TOP / "build" / "demo_trajectory.png"))
     bench = sub.choices["bench"]  # type: ignore[attr-defined]
     bench.add_argument("--seconds", type=float, default=30.0, help="controller seconds to run")
+    from hil import campaign
+    campaign.add_arguments(sub.add_parser("campaign", help="every scenario x rig x seed, in parallel"))
+    table = sub.add_parser("campaign-table", help="summary.md/png (and docs tables) from campaign output")
+    table.add_argument("dir", help="a campaign's --out directory")
+    table.add_argument("--docs", nargs="*", default=[], metavar="FILE",
+                       help="rewrite the <!-- campaign-table --> blocks of these docs")
+    argv = sys.argv[1:] if argv is None else argv
     args = ap.parse_args(argv)
+    if args.cmd == "campaign":
+        return campaign.main_campaign(args, argv)
+    if args.cmd == "campaign-table":
+        return campaign.main_table(args)
     return {"list": _cmd_list, "run": _cmd_run, "demo": _cmd_demo, "bench": _cmd_bench}[args.cmd](args)
 
 

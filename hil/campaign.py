@@ -1,0 +1,372 @@
+"""Campaigns: every scenario x rig x seed on the lock-step virtual rig, in parallel worker processes.
+
+    python -m hil campaign --scenarios reach_goal,follow_trajectory --rig-configs F... [--generate K]
+                           [--generate-seed N] --seeds 1-10 [--jobs N] [--shard I/N] [--quick] --out DIR
+    python -m hil campaign-table DIR [--docs FILE.md ...]
+
+Each run is one `hil.scenarios` report on `sim` (lock-step: the same rig file and seed give the
+same report on any machine). Runs go to a process pool (concurrent.futures, `--jobs` workers,
+default one per core); each writes DIR/runs/ID/row.json (its report, wall time and the worst of
+every metric) and its PNG. From the rows: DIR/summary.json (one row per run), DIR/summary.md
+(the tables) and DIR/summary.png (pass share per rig, scenario and seed, at a glance).
+
+Several machines: give each the same arguments and its own `--shard I/N` (runs I, I+N, ...);
+copy their DIR/runs/ into one DIR and `python -m hil campaign-table DIR` writes the summary
+of all of them. `--docs FILE` also rewrites the tables between `<!-- campaign-table ... -->`
+and `<!-- /campaign-table -->` in FILE from DIR (docs/planner.md, docs/virtual-rig.md).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing
+import os
+import re
+import statistics
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+TOP = Path(__file__).resolve().parent.parent
+ROW_FILE = "row.json"
+# Fields of a row that depend on the machine, not on the rig file and seed.
+WALL_CLOCK_FIELDS = ("wall_s",)
+# Metrics whose worst value is the smallest (everything else: the largest).
+WORST_IS_MIN = ("in_band",)
+# Columns of a scenario's table (worst over its cases); metrics named true_* are added wherever
+# a scenario reports them. Scenarios not listed show every numeric metric.
+HEADLINE = {
+    "reach_goal": ("median_error_m", "position_error_m", "rotation_error_deg", "seconds"),
+    "follow_trajectory": ("max_cross_track_m", "rms_cross_track_m", "final_error_m", "seconds"),
+    "pose_estimation": (),
+    "wire_break": ("detection_ticks", "max_motion_after_fault_m"),
+}
+
+
+class CampaignError(ValueError):
+    """A bad campaign argument: one line naming it."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    rig: str            # the rig file's name = ...
+    rig_file: str
+    seed: int
+    scenario: str
+    quick: bool
+
+    @property
+    def run_id(self) -> str:
+        return f"{Path(self.rig_file).stem}-s{self.seed}-{self.scenario}"
+
+
+# ---- arguments --------------------------------------------------------------------------------
+def parse_seeds(text: str) -> list[int]:
+    """'1-10', '3', '1,4,7-9' -> sorted unique seeds."""
+    seeds: set[int] = set()
+    for part in text.split(","):
+        m = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", part)
+        if not m:
+            raise CampaignError(f"--seeds: {part!r} is not N or N-M (e.g. 1-10 or 1,3,5)")
+        lo, hi = int(m.group(1)), int(m.group(2) or m.group(1))
+        if hi < lo:
+            raise CampaignError(f"--seeds: range {part!r} runs backwards")
+        seeds.update(range(lo, hi + 1))
+    return sorted(seeds)
+
+
+def parse_shard(text: str | None) -> tuple[int, int]:
+    if text is None:
+        return 1, 1
+    m = re.fullmatch(r"(\d+)/(\d+)", text)
+    if not m or not 1 <= int(m.group(1)) <= int(m.group(2)):
+        raise CampaignError(f"--shard: {text!r} is not I/N with 1 <= I <= N")
+    return int(m.group(1)), int(m.group(2))
+
+
+def check_rig(path: Path) -> str:
+    """The rig's name; CampaignError naming the file and what is wrong with it."""
+    from host_tools.config import RigConfigError, load_rig_config
+    from hil.plant import PlantConfigError, load_plant_params
+    if not path.is_file():
+        raise CampaignError(f"--rig-configs: {path}: no such file")
+    try:
+        cfg = load_rig_config(path)
+        load_plant_params(path)
+    except (RigConfigError, PlantConfigError) as exc:
+        raise CampaignError(f"--rig-configs: {exc}") from None
+    return cfg.name
+
+
+def plan(scenarios: list[str], rig_files: list[Path], seeds: list[int], quick: bool) -> list[RunSpec]:
+    """Every combination, in a fixed order (rig, seed, scenario)."""
+    from hil.scenarios import NAMES
+    bad = [s for s in scenarios if s not in NAMES]
+    if bad or not scenarios:
+        raise CampaignError(f"--scenarios: unknown {', '.join(bad) or '(none given)'}; one of: {', '.join(NAMES)}")
+    rigs = [(check_rig(p), p) for p in rig_files]
+    stems = [p.stem for _, p in rigs]
+    if len(set(stems)) != len(stems):
+        raise CampaignError(f"--rig-configs: two files share a name ({', '.join(stems)}): runs are named after it")
+    return [RunSpec(name, str(p), seed, sc, quick) for name, p in rigs for seed in seeds for sc in scenarios]
+
+
+# ---- one run (in a worker process) ------------------------------------------------------------
+def _worst(cases: list[dict[str, Any]]) -> dict[str, float]:
+    """The worst value of every numeric metric over the cases (booleans and text left out)."""
+    values: dict[str, list[float]] = {}
+    for c in cases:
+        for k, v in c["metrics"].items():
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
+                values.setdefault(k, []).append(float(v))
+    return {k: (min(v) if any(w in k for w in WORST_IS_MIN) else max(v)) for k, v in values.items()}
+
+
+def run_one(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
+    """Runs one scenario on the lock-step virtual rig; writes and returns its row."""
+    from hil.scenarios import Options, scenario
+    run_dir = out_dir / "runs" / spec.run_id
+    opts = Options(address="sim", rig_config=Path(spec.rig_file), seed=spec.seed, quick=spec.quick,
+                   out_dir=run_dir)
+    t0 = time.monotonic()
+    try:
+        rep = scenario(spec.scenario)(opts).as_dict()
+        error = None
+    except Exception as exc:                     # a run that breaks is a failed row, not a lost campaign
+        rep = {"scenario": spec.scenario, "passed": False, "cases": []}
+        error = f"{type(exc).__name__}: {exc}"
+    cases = rep["cases"]
+    row: dict[str, Any] = {**asdict(spec), "run": spec.run_id, "passed": bool(rep["passed"]),
+                           "cases_passed": sum(bool(c["passed"]) for c in cases), "cases": len(cases),
+                           "error": error, "worst": _worst(cases), "report": rep,
+                           "wall_s": round(time.monotonic() - t0, 2)}
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / ROW_FILE).write_text(json.dumps(row, indent=1) + "\n")
+    return row
+
+
+def reproducible(row: dict[str, Any]) -> dict[str, Any]:
+    """A row without its wall-clock fields: equal for the same rig file and seed on any machine."""
+    return {k: v for k, v in row.items() if k not in WALL_CLOCK_FIELDS}
+
+
+# ---- the pool -------------------------------------------------------------------------------
+def select_shard(specs: list[RunSpec], shard: tuple[int, int]) -> list[RunSpec]:
+    """Shard I of N: runs I, I + N, I + 2N, ... (1-based) of the fixed order."""
+    return [s for i, s in enumerate(specs) if i % shard[1] == shard[0] - 1]
+
+
+def run_campaign(specs: list[RunSpec], out_dir: Path, jobs: int,
+                 shard: tuple[int, int] = (1, 1)) -> list[dict[str, Any]]:
+    """Runs this shard's specs in `jobs` worker processes, printing progress; returns their rows."""
+    log = sys.stderr
+    mine = select_shard(specs, shard)
+    rows: list[dict[str, Any]] = []
+    failed: list[str] = []
+    t0 = time.monotonic()
+    print(f"campaign: {len(mine)} runs ({len(specs)} in all, shard {shard[0]}/{shard[1]}), {jobs} workers,"
+          f" out {out_dir}", file=log, flush=True)
+    # spawn: workers start clean (no inherited threads or sockets of this process).
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        pending = {pool.submit(run_one, s, out_dir): s for s in mine}
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                spec = pending.pop(fut)
+                row = fut.result()
+                rows.append(row)
+                if not row["passed"]:
+                    failed.append(spec.run_id)
+                status = "passed" if row["passed"] else f"FAILED{' (' + row['error'] + ')' if row['error'] else ''}"
+                print(f"campaign: {len(rows)}/{len(mine)} done, {len(failed)} failed so far;"
+                      f" {spec.run_id} {status} {row['cases_passed']}/{row['cases']} cases in {row['wall_s']:.0f} s"
+                      f" ({time.monotonic() - t0:.0f} s elapsed)", file=log, flush=True)
+    return rows
+
+
+# ---- summary: json, markdown, png -------------------------------------------------------------
+def load_rows(out_dir: Path) -> list[dict[str, Any]]:
+    rows = [json.loads(p.read_text()) for p in sorted((out_dir / "runs").glob(f"*/{ROW_FILE}"))]
+    return sorted(rows, key=lambda r: (r["rig"], r["seed"], r["scenario"]))
+
+
+def _columns(scenario: str, rows: list[dict[str, Any]]) -> list[str]:
+    seen: list[str] = []
+    for r in rows:
+        seen += [k for k in r["worst"] if k not in seen]
+    head = HEADLINE.get(scenario)
+    cols = [k for k in head if k in seen] if head is not None else list(seen)
+    return cols + [k for k in seen if k.startswith("true_") and k not in cols]
+
+
+def _label(metric: str) -> str:
+    return f"{metric[:-2]}, mm" if metric.endswith("_m") else metric
+
+
+def _cell(metric: str, value: float | None) -> str:
+    if value is None:
+        return "-"
+    if metric.endswith("_m"):
+        return f"{1000 * value:.1f}"
+    return f"{value:.3g}" if abs(value) < 1e4 else f"{value:.0f}"
+
+
+def markdown(rows: list[dict[str, Any]], scenarios: list[str] | None = None) -> str:
+    """The roll-up table, then one table per scenario (worst of each metric over the run's cases)."""
+    rows = [r for r in rows if scenarios is None or r["scenario"] in scenarios]
+    names = sorted({r["scenario"] for r in rows}, key=lambda s: (scenarios or []).index(s) if scenarios else s)
+    out = ["| scenario | rig | runs passed | cases passed | wall s / run |", "|---|---|---|---|---|"]
+    for sc in names:
+        for rig in sorted({r["rig"] for r in rows if r["scenario"] == sc}):
+            sel = [r for r in rows if r["scenario"] == sc and r["rig"] == rig]
+            out.append(f"| {sc} | {rig} | {sum(r['passed'] for r in sel)} / {len(sel)} |"
+                       f" {sum(r['cases_passed'] for r in sel)} / {sum(r['cases'] for r in sel)} |"
+                       f" {statistics.median(r['wall_s'] for r in sel):.0f} |")
+    for sc in names:
+        sel = [r for r in rows if r["scenario"] == sc]
+        cols = _columns(sc, sel)
+        out += ["", f"`{sc}` (worst over each run's cases{'; quick' if sel[0]['quick'] else ''}):", "",
+                "| rig | seed | passed | cases | " + " | ".join(_label(c) for c in cols) + " |",
+                "|---|---|---|---|" + "---|" * len(cols)]
+        for r in sel:
+            failed = [c["name"].split(":")[0] for c in r["report"]["cases"] if not c["passed"]]
+            verdict = "yes" if r["passed"] else ("**no**" + (f": {', '.join(failed)}" if failed else
+                                                             f": {r['error'] or 'no cases'}"))
+            out.append(f"| {r['rig']} | {r['seed']} | {verdict} | {r['cases_passed']} / {r['cases']} | "
+                       + " | ".join(_cell(c, r["worst"].get(c)) for c in cols) + " |")
+    return "\n".join(out) + "\n"
+
+
+def plot(rows: list[dict[str, Any]], path: Path) -> None:
+    """Share of cases passed per rig (rows) and scenario x seed (columns), green = all."""
+    from hil.scenarios._common import figure
+    import numpy as np
+    rigs = sorted({r["rig"] for r in rows})
+    cols = sorted({(r["scenario"], r["seed"]) for r in rows})
+    grid = np.full((len(rigs), len(cols)), np.nan)
+    text: dict[tuple[int, int], str] = {}
+    for r in rows:
+        i, j = rigs.index(r["rig"]), cols.index((r["scenario"], r["seed"]))
+        grid[i, j] = r["cases_passed"] / r["cases"] if r["cases"] else 0.0
+        text[(i, j)] = f"{r['cases_passed']}/{r['cases']}"
+    plt, fig, ax = figure(1, 1, (max(6.0, 0.55 * len(cols) + 3), max(2.5, 0.5 * len(rigs) + 1.8)))
+    a = ax[0, 0]
+    a.imshow(grid, cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto")
+    for (i, j), t in text.items():
+        a.text(j, i, t, ha="center", va="center", fontsize=9)
+    a.set_yticks(range(len(rigs)), rigs)
+    a.set_xticks(range(len(cols)), [f"{s}\nseed {n}" for s, n in cols], rotation=90, fontsize=7)
+    passed = sum(r["passed"] for r in rows)
+    a.set_title(f"campaign: {passed} of {len(rows)} runs passed (cell: cases passed)")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def write_summary(out_dir: Path, command: list[str] | None = None) -> list[dict[str, Any]]:
+    """summary.json, summary.md and summary.png from every row in out_dir/runs."""
+    rows = load_rows(out_dir)
+    prior = out_dir / "summary.json"
+    if command is None and prior.is_file():
+        command = json.loads(prior.read_text()).get("command")
+    walls = [r["wall_s"] for r in rows]
+    meta = {"command": command, "runs": len(rows), "passed": sum(r["passed"] for r in rows),
+            "wall_s_per_run": round(statistics.mean(walls), 1) if walls else None}
+    (out_dir / "summary.json").write_text(json.dumps({**meta, "rows": rows}, indent=1) + "\n")
+    (out_dir / "summary.md").write_text(f"# Campaign: {meta['passed']} of {len(rows)} runs passed\n\n"
+                                        + (f"`{' '.join(command)}`\n\n" if command else "") + markdown(rows))
+    if rows:
+        plot(rows, out_dir / "summary.png")
+    return rows
+
+
+BLOCK = re.compile(r"(<!-- campaign-table(?P<args>[^>]*)-->\n)(?P<body>.*?)(<!-- /campaign-table -->)", re.S)
+
+
+def rewrite_docs(doc: Path, out_dir: Path) -> int:
+    """Replaces each campaign-table block's body in doc with tables from out_dir; returns how many.
+    A block names its scenarios: <!-- campaign-table scenarios=reach_goal,follow_trajectory -->."""
+    rows = load_rows(out_dir)
+    meta = json.loads((out_dir / "summary.json").read_text()) if (out_dir / "summary.json").is_file() else {}
+    cmd = " ".join(meta.get("command") or ["python -m hil campaign", "..."])
+
+    def body(m: re.Match[str]) -> str:
+        args = dict(kv.split("=", 1) for kv in m.group("args").split())
+        scenarios = args["scenarios"].split(",") if "scenarios" in args else None
+        table = markdown(rows, scenarios)
+        note = (f"Generated by `python -m hil campaign-table {out_dir.relative_to(TOP) if out_dir.is_relative_to(TOP) else out_dir}"
+                f" --docs {doc.relative_to(TOP) if doc.is_relative_to(TOP) else doc}` from `{cmd}`"
+                f" ({meta.get('wall_s_per_run')} s of wall time per run); do not edit by hand.\n\n")
+        return m.group(1) + note + table + m.group(4)
+
+    text = doc.read_text()
+    new, n = BLOCK.subn(body, text)
+    if n == 0:
+        raise CampaignError(f"--docs: {doc}: no <!-- campaign-table --> block")
+    doc.write_text(new)
+    return n
+
+
+# ---- command line -----------------------------------------------------------------------------
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.add_argument("--scenarios", required=True, help="comma-separated scenario names")
+    ap.add_argument("--rig-configs", nargs="*", default=[], metavar="FILE", help="rig TOML files")
+    ap.add_argument("--generate", type=int, default=0, metavar="K", help="also K random rigs (hil.rig_generator)")
+    ap.add_argument("--generate-seed", type=int, default=1, help="seed of the random rigs")
+    ap.add_argument("--seeds", default="1", help="plant seeds: 1-10, 1,3,5 ...")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
+    ap.add_argument("--shard", help="I/N: run only every N-th run from the I-th (several machines)")
+    ap.add_argument("--quick", action="store_true", help="the scenarios' short versions")
+    ap.add_argument("--out", required=True, help="output directory")
+
+
+def main_campaign(args: argparse.Namespace, argv: list[str]) -> int:
+    from hil.rig_generator import RigGeneratorError, generate
+    out = Path(args.out)
+    try:
+        if args.jobs < 1:
+            raise CampaignError(f"--jobs must be >= 1, got {args.jobs}")
+        if args.generate < 0:
+            raise CampaignError(f"--generate must be >= 0, got {args.generate}")
+        seeds = parse_seeds(args.seeds)
+        shard = parse_shard(args.shard)
+        rig_files = [Path(p) for p in args.rig_configs]
+        for p in rig_files:
+            check_rig(p)
+        if not rig_files and not args.generate:
+            raise CampaignError("give --rig-configs FILE... and/or --generate K")
+        scenarios = [s.strip() for s in args.scenarios.split(",") if s.strip()]
+        plan(scenarios, rig_files, seeds, args.quick)             # every argument checked before any file
+        rig_files += generate(args.generate, args.generate_seed, out / "rigs")
+        specs = plan(scenarios, rig_files, seeds, args.quick)
+    except (CampaignError, RigGeneratorError) as exc:
+        print(f"hil campaign: {exc}", file=sys.stderr)
+        return 2
+    rows = run_campaign(specs, out, args.jobs, shard)
+    all_rows = write_summary(out, ["python -m hil", *argv])
+    failed = [r["run"] for r in rows if not r["passed"]]
+    print(f"campaign: {len(rows) - len(failed)} of {len(rows)} runs passed"
+          f"{' (failed: ' + ', '.join(failed) + ')' if failed else ''};"
+          f" {out / 'summary.md'} ({len(all_rows)} rows), {out / 'summary.png'}")
+    return 0 if not failed else 1
+
+
+def main_table(args: argparse.Namespace) -> int:
+    out = Path(args.dir)
+    if not (out / "runs").is_dir():
+        print(f"hil campaign-table: {out}: no runs/ directory (not a campaign output)", file=sys.stderr)
+        return 2
+    rows = write_summary(out)
+    print(f"campaign-table: {len(rows)} rows -> {out / 'summary.md'}, {out / 'summary.png'}")
+    for doc in args.docs:
+        try:
+            n = rewrite_docs(Path(doc), out)
+        except (CampaignError, OSError) as exc:
+            print(f"hil campaign-table: {exc}", file=sys.stderr)
+            return 2
+        print(f"campaign-table: {doc}: {n} table block(s) rewritten")
+    return 0

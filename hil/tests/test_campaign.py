@@ -1,0 +1,171 @@
+"""Campaigns (hil/campaign.py) and the random rigs they run on (hil/rig_generator.py)."""
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing
+import re
+import tomllib
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from host_tools.config import load_rig_config
+from hil import campaign
+from hil.__main__ import main
+from hil.plant import load_plant_params
+from hil.rig_generator import ANCHOR_MOVE_M, HEIGHT_M, MASS_KG, TEMPLATE, WIDTH_M, draw, generate, holdable
+
+TOP = Path(__file__).resolve().parents[2]
+FULL = TOP / "host_tools" / "rigs" / "full_scale.toml"
+
+
+# ---- the generator ------------------------------------------------------------------------------
+def test_draws_stay_in_the_stated_ranges():
+    # Invariant: every draw is a 2.5-6 x 2.5-5 m wall, anchors within 0.3 m of the corners and top
+    # centre and on the wall, a 40-90 kg frame whose inertia scales with its mass (a draw outside
+    # any range fails here).
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        d = draw(rng, 59.49, 6.167)
+        assert WIDTH_M[0] <= d.width_m <= WIDTH_M[1] and HEIGHT_M[0] <= d.height_m <= HEIGHT_M[1]
+        nominal = ((0, d.height_m), (d.width_m / 2, d.height_m), (d.width_m, d.height_m), (d.width_m, 0), (0, 0))
+        for (x, y), (nx, ny) in zip(d.anchors_m, nominal):
+            assert math.hypot(x - nx, y - ny) <= ANCHOR_MOVE_M + 1e-3
+            assert 0.0 <= x <= d.width_m and 0.0 <= y <= d.height_m
+        assert MASS_KG[0] <= d.mass_kg <= MASS_KG[1]
+        assert d.inertia_kg_m2 / d.mass_kg == pytest.approx(6.167 / 59.49, rel=2e-3)
+
+
+def test_generated_rigs_load_everywhere_and_repeat_for_a_seed(tmp_path):
+    # Invariant: each generated file validates for the planner (load_rig_config) and the plant,
+    # its start can be held, its mismatch is the shipped file's; rig k of a seed is the same file
+    # whatever K is, and another seed gives other rigs.
+    rigs = generate(4, 7, tmp_path / "a")
+    template = tomllib.loads(TEMPLATE.read_text())
+    for p in rigs:
+        cfg = load_rig_config(p)
+        params = load_plant_params(p, seed=3)
+        assert holdable(p)
+        assert tomllib.loads(p.read_text())["plant"]["mismatch"] == template["plant"]["mismatch"]
+        assert WIDTH_M[0] <= cfg.wall.width_m <= WIDTH_M[1] and MASS_KG[0] <= cfg.frame.mass_kg <= MASS_KG[1]
+        assert params.told.anchors_m.shape == (5, 3)
+    assert len({p.read_text() for p in rigs}) == 4
+    again = generate(2, 7, tmp_path / "b")
+    assert [p.read_text() for p in again] == [p.read_text() for p in rigs[:2]]
+    other = generate(1, 8, tmp_path / "c")
+    assert other[0].read_text() != rigs[0].read_text()
+
+
+# ---- pure parts -----------------------------------------------------------------------------------
+def test_seed_and_shard_arguments():
+    # Invariant: seed lists expand as written and bad ones are refused; the shards of a campaign
+    # partition its runs (every run in exactly one shard).
+    assert campaign.parse_seeds("1-3,7,2") == [1, 2, 3, 7]
+    for bad in ("", "3-1", "a", "1-"):
+        with pytest.raises(campaign.CampaignError):
+            campaign.parse_seeds(bad)
+    specs = campaign.plan(["stuck_sensor", "reach_goal"], [FULL], [1, 2, 3], quick=True)
+    assert len(specs) == 6
+    parts = [campaign.select_shard(specs, (i, 4)) for i in range(1, 5)]
+    assert sorted((s.run_id for p in parts for s in p)) == sorted(s.run_id for s in specs)
+    for bad in ("0/2", "3/2", "x"):
+        with pytest.raises(campaign.CampaignError):
+            campaign.parse_shard(bad)
+
+
+def test_worst_metric_and_docs_block(tmp_path):
+    # Invariant: a run's worst in-band share is its smallest, every other metric's its largest;
+    # a docs block is replaced by the tables of the campaign output (idempotently), and text
+    # outside it is kept.
+    cases = [{"metrics": {"true_tension_in_band_fraction": 0.99, "position_error_m": 0.01, "arrived": True}},
+             {"metrics": {"true_tension_in_band_fraction": 0.95, "position_error_m": 0.03, "note": "x"}}]
+    assert campaign._worst(cases) == {"true_tension_in_band_fraction": 0.95, "position_error_m": 0.03}
+    out = tmp_path / "c"
+    row = {"rig": "r", "rig_file": "r.toml", "seed": 1, "scenario": "reach_goal", "quick": True, "run": "r-s1",
+           "passed": False, "cases_passed": 1, "cases": 2, "error": None, "wall_s": 3.0,
+           "worst": campaign._worst(cases),
+           "report": {"cases": [{"name": "move 1: a", "passed": True}, {"name": "move 2: b", "passed": False}]}}
+    (out / "runs" / "r-s1").mkdir(parents=True)
+    (out / "runs" / "r-s1" / "row.json").write_text(json.dumps(row))
+    campaign.write_summary(out, ["python -m hil", "campaign"])
+    doc = tmp_path / "doc.md"
+    doc.write_text("before\n<!-- campaign-table scenarios=reach_goal -->\nold table\n<!-- /campaign-table -->\nafter\n")
+    assert campaign.rewrite_docs(doc, out) == 1
+    text = doc.read_text()
+    assert "old table" not in text and text.startswith("before\n") and text.endswith("after\n")
+    assert "| r | 1 | **no**: move 2 | 1 / 2 | 30.0 | 0.95 |" in text
+    campaign.rewrite_docs(doc, out)
+    assert doc.read_text() == text
+    (tmp_path / "plain.md").write_text("no block\n")
+    with pytest.raises(campaign.CampaignError):
+        campaign.rewrite_docs(tmp_path / "plain.md", out)
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--scenarios", "reach_goal,nope", "--rig-configs", str(FULL)], "unknown nope"),
+    (["--scenarios", "reach_goal", "--rig-configs", "missing.toml"], "missing.toml: no such file"),
+    (["--scenarios", "reach_goal", "--rig-configs", str(FULL), "--seeds", "5-2"], "runs backwards"),
+    (["--scenarios", "reach_goal", "--rig-configs", str(FULL), "--jobs", "0"], "--jobs"),
+    (["--scenarios", "reach_goal", "--rig-configs", str(FULL), "--shard", "3/2"], "--shard"),
+    (["--scenarios", "reach_goal"], "--rig-configs"),
+])
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(args, says, tmp_path, capsys):
+    # Invariant: a bad argument ends the campaign before any run with exit 2 and one line naming it.
+    out = tmp_path / "out"
+    assert main(["campaign", *args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and says in err[0]
+    assert not out.exists()
+
+
+def test_bad_rig_file_is_named(tmp_path, capsys):
+    # Invariant: a rig file that does not validate is refused with its file and key named.
+    bad = tmp_path / "bad.toml"
+    bad.write_text(FULL.read_text().replace("mass_kg = 59.49", "mass_kg = -1.0"))
+    assert main(["campaign", "--scenarios", "reach_goal", "--rig-configs", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "bad.toml" in err and "mass_kg" in err
+
+
+# ---- end to end -------------------------------------------------------------------------------------
+@pytest.mark.sim
+@pytest.mark.slow
+def test_tiny_campaign_end_to_end(tmp_path, capsys):
+    # Invariant: a campaign runs every combination in worker processes and writes one row per run
+    # (rig, seed, scenario, passed, cases, every metric), the markdown table and the PNG, with
+    # progress lines counting runs done and failures.
+    out = tmp_path / "c"
+    rc = main(["campaign", "--scenarios", "stuck_sensor", "--rig-configs", str(FULL), "--seeds", "1-2",
+               "--jobs", "2", "--quick", "--out", str(out)])
+    summary = json.loads((out / "summary.json").read_text())
+    assert rc == (0 if summary["passed"] == 2 else 1)
+    rows = summary["rows"]
+    assert [(r["rig"], r["seed"], r["scenario"]) for r in rows] == [("full-scale", 1, "stuck_sensor"),
+                                                                    ("full-scale", 2, "stuck_sensor")]
+    for r in rows:
+        assert r["cases"] == len(r["report"]["cases"]) > 0
+        assert r["cases_passed"] == sum(c["passed"] for c in r["report"]["cases"])
+        metrics = {k for c in r["report"]["cases"] for k, v in c["metrics"].items()
+                   if isinstance(v, (int, float)) and not isinstance(v, bool) and v is not None}
+        assert set(r["worst"]) <= metrics and r["worst"]
+    md = (out / "summary.md").read_text()
+    assert re.search(r"\| stuck_sensor \| full-scale \| \d / 2 \|", md)
+    assert (out / "summary.png").stat().st_size > 5000
+    err = capsys.readouterr().err
+    assert "1/2 done" in err and "2/2 done" in err and "failed so far" in err
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+def test_same_rig_and_seed_give_the_same_report(tmp_path):
+    # Invariant: lock-step runs reproduce: the closed-loop reach_goal on one rig file and seed,
+    # run twice at once (two worker processes competing for the machine), gives identical rows
+    # apart from wall-clock time, down to every metric's last digit.
+    spec = campaign.RunSpec("full-scale", str(FULL), 1, "reach_goal", quick=True)
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        a, b = pool.map(campaign.run_one, [spec, spec], [tmp_path / "a", tmp_path / "b"])
+    assert a["report"]["cases"], "the run must have produced cases"
+    assert campaign.reproducible(a) == campaign.reproducible(b)
