@@ -304,13 +304,16 @@ static int wait_io(sim_t *s, int timeout_ms, int lockstep)
     nfds_t nfds = link_fd >= 0 ? 2 : 1;
     if (link_fd < 0 && (timeout_ms < 0 || timeout_ms > 10)) timeout_ms = 10;
     if (poll(p, nfds, timeout_ms) < 0 && errno != EINTR) return -2;
-    service_link(s);
+    /* The link is read only when it has something (or no client yet: TCP accepts there). */
+    if (nfds == 1 || p[1].revents != 0 || s->port.tx_len > 0) service_link(s);
     if (!lockstep || (p[0].revents & (POLLIN | POLLHUP | POLLERR)) == 0) return 0;
+    /* One tick per STEP record; a plant that sent several leaves the rest readable for the next poll
+       (the plant waits for each OUTP, so looking again now would only find nothing). */
     sim_step_in_t rec;
-    int r;
-    while ((r = sim_step_poll(&s->step, &rec, 0)) == 1) {
+    int r = sim_step_poll(&s->step, &rec, 0);
+    if (r == 1) {
         g_in = rec;
-        if ((r = run_tick(s)) != 0) return r;
+        r = run_tick(s);
     }
     return r;
 }

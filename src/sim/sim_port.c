@@ -175,7 +175,6 @@ void sim_port_write(sim_port_t *p, const uint8_t *buf, size_t len)
     }
     memcpy(p->tx + p->tx_len, buf, len);
     p->tx_len += len;
-    sim_port_flush(p);
 }
 
 void sim_port_close(sim_port_t *p)
