@@ -15,6 +15,7 @@ timeout is set once).
 """
 from __future__ import annotations
 
+import os
 import select
 import socket
 import threading
@@ -122,8 +123,15 @@ class SerialTransport(_StreamTransport):
     def _read(self, timeout: float) -> bytes:
         deadline = time.monotonic() + timeout
         while True:
-            if self._fd is not None and not select.select([self._fd], [], [], max(timeout, 0.0))[0]:
-                return b""
+            if self._fd is not None:
+                if not select.select([self._fd], [], [], max(timeout, 0.0))[0]:
+                    return b""
+                try:                    # readable: everything there in one read (the fd is non-blocking)
+                    data = os.read(self._fd, 65536)
+                except BlockingIOError:
+                    return b""
+                if data:
+                    return data
             first = self._port.read(1)  # readable: returns at once (else after READ_SLICE_S)
             if first:
                 return first + self._port.read(self._port.in_waiting)
