@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -121,20 +122,48 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from hil.rig import Rig
     from hil.scenarios._common import start_holding
 
+    if args.campaign:
+        return _bench_campaign(args)
     with Rig("sim", rig_config=Path(args.rig_config), seed=args.seed) as rig:
         loop = start_holding(rig, seconds=0.2)
         hold = loop.controller.update(loop.estimate(), rig.next_tick() + 1000)
         assert hold is not None
         ticks = int(args.seconds * 100)
-        t0 = time.perf_counter()
+        sim_pid = rig.virtual.sim.proc.pid              # type: ignore[union-attr]
+        t0, cpu0, sim0 = time.perf_counter(), time.process_time(), _cpu_s(sim_pid)
         end = rig.next_tick() + ticks
         while rig.next_tick() < end:
             now = rig.next_tick()
             rig.submit_batch(now + 5, hold.setpoints)
             rig.wait_until_tick(now + 10)
-        wall = time.perf_counter() - t0
+        wall, cpu, sim_cpu = time.perf_counter() - t0, time.process_time() - cpu0, _cpu_s(sim_pid) - sim0
         assert rig.latest_telemetry().underruns == 0    # type: ignore[union-attr]
     print(f"rig.lockstep_realtime_factor {ticks / 100.0 / wall:.1f} ratio")
+    # CPU time per tick of each side (the figures a loaded machine changes least): where the time goes.
+    print(f"rig.lockstep_host_cpu_us_per_tick {1e6 * cpu / ticks:.0f} us")
+    print(f"rig.lockstep_sim_cpu_us_per_tick {1e6 * sim_cpu / ticks:.0f} us")
+    return 0
+
+
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a process so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _bench_campaign(args: argparse.Namespace) -> int:
+    """A small real campaign (quick reach_goal and follow_trajectory, seeds 1-2, 2 workers): wall time
+    per run and runs per hour. A full run is ~10x a quick one in controller time (docs/virtual-rig.md)."""
+    import tempfile
+    from hil import campaign
+    specs = campaign.plan(["reach_goal", "follow_trajectory"], [Path(args.rig_config)], [1, 2], quick=True)
+    with tempfile.TemporaryDirectory(prefix="wallbot-campaign-bench-") as tmp:
+        t0 = time.monotonic()
+        rows = campaign.run_campaign(specs, Path(tmp), jobs=2)
+        elapsed = time.monotonic() - t0
+    print(f"campaign.wall_s_per_run {sum(r['wall_s'] for r in rows) / len(rows):.1f} s")
+    print(f"campaign.quick_runs_per_hour_2_jobs {3600 * len(rows) / elapsed:.0f} runs")
+    print(f"campaign.quick_runs_passed {sum(r['passed'] for r in rows)} runs")
     return 0
 
 
@@ -155,6 +184,7 @@ def main(argv: list[str] | None = None) -> int:
     demo.add_argument("--plot", default=str(TOP / "build" / "demo_trajectory.png"))
     bench = sub.choices["bench"]  # type: ignore[attr-defined]
     bench.add_argument("--seconds", type=float, default=30.0, help="controller seconds to run")
+    bench.add_argument("--campaign", action="store_true", help="time a small campaign instead (campaign.* figures)")
     from hil import campaign
     campaign.add_arguments(sub.add_parser("campaign", help="every scenario x rig x seed, in parallel"))
     table = sub.add_parser("campaign-table", help="summary.md/png (and docs tables) from campaign output")

@@ -88,10 +88,11 @@ def encode_step(seq: int, adc_raw: Sequence[int] | npt.NDArray[np.integer],
     # Checked on Python lists: numpy's any/all cost more than the rest of a lock-step tick's packing.
     adc = np.asarray(adc_raw).tolist()
     acc = np.asarray(accel_g, dtype=np.float32)
-    if not isinstance(adc, list) or len(adc) != MOTORS or not all(0 <= a <= ADC_MAX for a in adc):
+    if not isinstance(adc, list) or len(adc) != MOTORS or min(adc) < 0 or max(adc) > ADC_MAX:
         raise ValueError(f"adc_raw must be {MOTORS} counts in 0..{ADC_MAX}, got {adc_raw!r}")
     flat = acc.reshape(-1).tolist()
-    if acc.shape != (IMUS, 3) or not all(math.isfinite(v) for v in flat):
+    # float32 values: their sum is finite exactly when each is (no overflow below 9 x 3.4e38).
+    if acc.shape != (IMUS, 3) or not math.isfinite(sum(flat)):
         raise ValueError(f"accel_g must be {IMUS}x3 finite values in g, got shape {acc.shape}")
     return STEP.pack(STEP_MAGIC, seq & 0xFFFFFFFF, *(int(a) for a in adc), 0, *flat)
 

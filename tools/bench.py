@@ -20,6 +20,7 @@ PRODUCERS: list[list[str]] = [
     [PY, "-m", "hil.link_bench"],
     [PY, "-m", "host_tools", "bench", "all", "--lines"],
     [PY, "-m", "hil", "bench"],
+    [PY, "-m", "hil", "bench", "--campaign"],
     [PY, "-m", "hil.sim_process", "bench"],
 ]
 
