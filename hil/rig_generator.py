@@ -9,7 +9,8 @@ planner and plant figures, and its declared mismatch) with a drawn geometry:
   anchors  the four corners and the top centre, each moved up to 0.3 m in a random
            direction (kept on the wall);
   frame    40-90 kg, inertia scaled with the mass (same frame, same shape);
-  start    the anchors' centre across, 55 % of the way up (as the full-scale rig's).
+  start    the anchors' centre across, 55 % of the way up (as the full-scale rig's), at the
+           rotation the planner holds there.
 
 A draw is kept only when the file loads (host_tools.config.load_rig_config and the
 plant's loader) and the start pose is one the planner can hold; otherwise the next
@@ -99,16 +100,23 @@ def render(d: RigDraw, name: str, template_text: str) -> str:
     return text
 
 
-def holdable(path: Path) -> bool:
-    """The file loads for the planner and the plant, and the planner can hold its start pose."""
+def start_rotation_deg(path: Path) -> float | None:
+    """The rotation the planner would hold the frame at on the file's start point (deg), None when
+    the file does not load for the planner and the plant or no rotation there can be held."""
     from host_tools.planner import best_rotation
     try:
         cfg = load_rig_config(path)
         sec = load_plant_params(path).plant
     except (RigConfigError, PlantConfigError):
-        return False
+        return None
     rot, _ = best_rotation(cfg, np.array([[sec.start_m[0], sec.start_m[1]]]))
-    return bool(np.isfinite(rot[0]))
+    return round(math.degrees(float(rot[0])), 2) if np.isfinite(rot[0]) else None
+
+
+def holdable(path: Path) -> bool:
+    """The file loads for the planner and the plant, and the planner can hold its start pose as rigged."""
+    rot = start_rotation_deg(path)
+    return rot is not None and rot == load_plant_params(path).plant.start_rotation_deg
 
 
 def generate(k: int, seed: int, out_dir: Path) -> list[Path]:
@@ -126,7 +134,10 @@ def generate(k: int, seed: int, out_dir: Path) -> list[Path]:
         path = out_dir / f"{name}.toml"
         for _ in range(MAX_DRAWS):
             path.write_text(render(draw(rng, tmpl.frame.mass_kg, tmpl.frame.inertia_zz_kg_m2), name, text))
-            if holdable(path):
+            rot = start_rotation_deg(path)
+            if rot is not None:      # rigged at the rotation the planner holds there
+                path.write_text(_sub(path.read_text(), r"^start_rotation_deg = [0-9.eE+-]+",
+                                     f"start_rotation_deg = {rot}"))
                 break
         else:
             path.unlink()
