@@ -109,10 +109,9 @@ class VirtualRig:
     # ---- stepping -----------------------------------------------------------------------
     def _apply(self, out: Outputs) -> None:
         self.plant.advance(out.duty, out.dir)
-        p = self.plant.origin()
         tr = self.trace
         tr.tick.append(out.tick)
-        tr.pose.append((float(p[0]), float(p[1]), float(p[2])))
+        tr.pose.append(self.plant.origin_tuple())
         tr.tension.append(self.plant.tensions())
         tr.duty.append(out.duty.tobytes())
         tr.direction.append(out.dir.tobytes())

@@ -186,8 +186,13 @@ def _inverse3(a):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def advance(frame, wires, accel_sum, geo, winch, short_r, broken, volts, c, substeps):  # type: ignore[no-untyped-def]
-    """One tick of `substeps` steps of h; accel_sum gets the tick's summed velocity change."""
+def advance(frame, wires, accel_sum, geo, winch, short_r, broken, duty, direction, volts, volt_per_step,  # type: ignore[no-untyped-def]
+            duty_max, c, substeps):
+    """One tick of `substeps` steps of h with the bridge outputs duty (0..duty_max) and direction
+    (1 = reel in); volts gets the bridge voltages, accel_sum the tick's summed velocity change."""
+    for w in range(5):
+        steps = min(max(float(duty[w]), 0.0), float(duty_max))
+        volts[w] = volt_per_step * steps * (1.0 if direction[w] != 0 else -1.0)
     accel_sum[0] = 0.0
     accel_sum[1] = 0.0
     for _ in range(substeps):
@@ -209,13 +214,15 @@ def adc_transfer(v: float, v_lo: float, v_hi: float, w_lo: float, w_hi: float, s
 
 
 @njit(cache=True)
-def adc_read(current_a, noise, v_lo, v_hi, w_lo, w_hi, scale, full, offset, v_per_a, supply, stuck):  # type: ignore[no-untyped-def]
-    """Raw counts (uint16, (5,)) for the five currents (A); stuck[ch] >= 0 replaces a reading."""
+def adc_read(current_a, noise_counts, draws, v_lo, v_hi, w_lo, w_hi, scale, full, offset, v_per_a, supply,  # type: ignore[no-untyped-def]
+             stuck):
+    """Raw counts (uint16, (5,)) for the five currents (A) with noise_counts x draws (standard
+    normal, (5,)) of noise; stuck[ch] >= 0 replaces a reading."""
     raw = np.empty(5, dtype=np.uint16)
     for ch in range(5):
         v = 0.5 * supply + offset[ch] + v_per_a * current_a[ch]
         v = 0.0 if v < 0.0 else (supply if v > supply else v)
-        cnt = np.rint(adc_transfer(v, v_lo[ch], v_hi[ch], w_lo, w_hi, scale[ch], full) + noise[ch])
+        cnt = np.rint(adc_transfer(v, v_lo[ch], v_hi[ch], w_lo, w_hi, scale[ch], full) + noise_counts * draws[ch])
         if stuck[ch] >= 0:
             raw[ch] = stuck[ch]
         else:
@@ -253,10 +260,10 @@ def frame_sensor_axes(theta: float):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def imu_read(frame, geo, wire_a, wire_b, accel_sum, tick_s, mount, bias, noise, g):  # type: ignore[no-untyped-def]
+def imu_read(frame, geo, wire_a, wire_b, accel_sum, tick_s, mount, bias, noise_g, draws, g):  # type: ignore[no-untyped-def]
     """Accelerometer vectors (3, 3) float32 in g: IMUs on wires wire_a, wire_b and at the frame
     centre, reading the tick's mean acceleration (accel_sum / tick_s) plus gravity in their
-    mounted axes, plus bias and noise (3, 3)."""
+    mounted axes, plus bias and noise_g x draws (standard normal, (9,), row by row)."""
     c, s = math.cos(frame[THETA]), math.sin(frame[THETA])
     axes = np.empty((3, 3, 3))
     for k, w in enumerate((wire_a, wire_b)):
@@ -274,5 +281,5 @@ def imu_read(frame, geo, wire_a, wire_b, accel_sum, tick_s, mount, bias, noise, 
                 for m in range(3):
                     row += mount[k, i, m] * axes[k, m, j]
                 acc += row * specific[j]
-            out[k, i] = acc + bias[k, i] + noise[k, i]
+            out[k, i] = acc + bias[k, i] + noise_g * draws[3 * k + i]
     return out

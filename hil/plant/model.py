@@ -77,6 +77,7 @@ class Plant:
 
         # Geometry: anchors (wall frame) and attachments relative to the TRUE COM.
         self.com_offset = truth.com_offset_m.copy()
+        self._com_offset_xy = (float(self.com_offset[0]), float(self.com_offset[1]))
         b = told.attachments_m[:, :2] - truth.com_offset_m
         self._geo = np.vstack([b[:, 0], b[:, 1], told.anchors_m[:, 0], told.anchors_m[:, 1], told.anchors_m[:, 2],
                                told.com_standoff_m + told.attachments_m[:, 2]]).astype(np.float64)
@@ -101,6 +102,7 @@ class Plant:
 
         self._broken = np.zeros(N_WIRES, dtype=np.uint8)
         self._short = np.zeros(N_WIRES)                 # lead short resistance (ohm) per motor, 0 = none
+        self._any_short = False
         self._volts = np.zeros(N_WIRES)                 # bridge output of the last tick (V)
         self.tick = 0
         self._frame = np.zeros(8)                       # _kernel's frame layout
@@ -192,14 +194,14 @@ class Plant:
         if not resistance_ohm > 0.0:
             raise ValueError(f"short resistance must be > 0, got {resistance_ohm}")
         self._short[k] = float(resistance_ohm)
+        self._any_short = True
 
     # ---- the firmware's view ----------------------------------------------------------------
     def advance(self, duty: np.ndarray, direction: np.ndarray) -> None:
         """Apply the firmware's H-bridge outputs (duty 0..duty_max, dir 1 = reel in) for one tick."""
-        steps = np.clip(np.asarray(duty, dtype=np.float64), 0, self.duty_max)
-        self._volts = self._volt_per_step * steps * np.where(np.asarray(direction) != 0, 1.0, -1.0)
         _k.advance(self._frame, self._wires, self._accel_sum, self._geo, self._winch, self._short, self._broken,
-                   self._volts, self._consts, self.substeps)
+                   np.asarray(duty), np.asarray(direction), self._volts, self._volt_per_step, self.duty_max,
+                   self._consts, self.substeps)
         self.tick += 1
 
     def sense(self) -> tuple[np.ndarray, np.ndarray]:
@@ -214,18 +216,22 @@ class Plant:
     def sensed_current(self) -> np.ndarray:
         """What each current sensor (in the H-bridge output) carries now, A: the armature current,
         or for shorted leads the short's V / R, limited by the supply."""
-        shorted = self._short > 0.0
-        if not shorted.any():
+        if not self._any_short:
             return self._wires[_k.I]
+        shorted = self._short > 0.0
         via_short = np.clip(self._volts / np.where(shorted, self._short, 1.0), -self._imax, self._imax)
         return np.where(shorted, via_short, self._wires[_k.I])
 
     def origin(self) -> np.ndarray:
         """Pose (x m, y m, theta rad) of the frame origin, the point the planner calls the COM."""
-        th, (pcx, pcy) = self.theta, self.pc
+        return np.array(self.origin_tuple())
+
+    def origin_tuple(self) -> tuple[float, float, float]:
+        """origin() as Python floats (the virtual rig's trace takes one every tick)."""
+        pcx, pcy, th = self._frame[:3].tolist()
         c, s = math.cos(th), math.sin(th)
-        ox, oy = self.com_offset
-        return np.array([pcx - (c * ox - s * oy), pcy - (s * ox + c * oy), th])
+        ox, oy = self._com_offset_xy
+        return (pcx - (c * ox - s * oy), pcy - (s * ox + c * oy), th)
 
     def state(self) -> PlantState:
         p = self.origin()

@@ -87,13 +87,15 @@ class CurrentSensors:
 
     def read(self, current_a: "list[float] | np.ndarray") -> np.ndarray:
         """Raw 12-bit counts (uint16, (5,)) the firmware's ADC reads for these currents (A)."""
-        noise = self.noise_counts * self._noise.take() if self.noise_counts > 0.0 else np.zeros(5)
+        draws = self._noise.take() if self.noise_counts > 0.0 else _NO_DRAWS
         stuck = np.array([self.stuck.get(ch, -1) for ch in range(5)]) if self.stuck else _NOT_STUCK
-        return adc_read(np.asarray(current_a, dtype=np.float64), noise, self._v_lo, self._v_hi, self._w_lo,
-                        self._w_hi, self._scale_arr, self._full, self._offset, self._v_per_a, self._supply, stuck)
+        return adc_read(np.asarray(current_a, dtype=np.float64), self.noise_counts, draws, self._v_lo, self._v_hi,
+                        self._w_lo, self._w_hi, self._scale_arr, self._full, self._offset, self._v_per_a,
+                        self._supply, stuck)
 
 
 _NOT_STUCK = np.full(5, -1, dtype=np.int64)
+_NO_DRAWS = np.zeros(9)
 
 
 class Imus:
@@ -114,9 +116,6 @@ class Imus:
              tick_s: float) -> np.ndarray:
         """Accelerometer vectors (3, 3) in g for the plant's frame state and the tick's velocity change
         (hil/plant/_kernel.py's layouts; IMUs on `wires` and at the frame centre)."""
-        noise = self._noise * self._draws.take().reshape(3, 3) if self._noise > 0.0 else _NO_NOISE
-        return imu_read(frame, geo, wires[0], wires[1], accel_sum, tick_s, self._mount, self._bias, noise,
-                        GRAVITY_M_S2)
-
-
-_NO_NOISE = np.zeros((3, 3))
+        draws = self._draws.take() if self._noise > 0.0 else _NO_DRAWS
+        return imu_read(frame, geo, wires[0], wires[1], accel_sum, tick_s, self._mount, self._bias, self._noise,
+                        draws, GRAVITY_M_S2)
