@@ -132,6 +132,8 @@ class SerialTransport(_StreamTransport):
                     return b""
                 if data:
                     return data
+            elif timeout <= 0.0:        # a port without a fd cannot look without waiting a slice
+                return b""
             first = self._port.read(1)  # readable: returns at once (else after READ_SLICE_S)
             if first:
                 return first + self._port.read(self._port.in_waiting)
