@@ -492,7 +492,8 @@ class Session:
         (or the newest before it, when telemetry is sent less often than every tick)."""
         want = tick - 1 - (tick - 1) % self.telemetry_every   # the last tick that sends telemetry
         if self._ticker is not None:
-            self._ticker.run_until(tick, timeout_s, on_ticks=lambda: self._pump(0.001))
+            # Lock-step: drain what has arrived without waiting (the wait below waits for what is due).
+            self._ticker.run_until(tick, timeout_s, on_ticks=lambda: self._pump(0.0))
 
         # A ticker: also wait for the IMU samples of the last IMU tick (they come right after that
         # tick's telemetry), so what the host reads does not depend on the link's scheduling.

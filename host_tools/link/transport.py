@@ -15,6 +15,7 @@ timeout is set once).
 """
 from __future__ import annotations
 
+import os
 import select
 import socket
 import threading
@@ -45,7 +46,8 @@ class Transport(ABC):
             self._send(frame)
 
     def recv_frame(self, timeout: float | None = None) -> bytes | None:
-        """The next frame (COBS bytes + 0x00), or None after timeout seconds (None: wait)."""
+        """The next frame (COBS bytes + 0x00), or None after timeout seconds (None: wait; 0: what
+        has arrived already)."""
         with self._recv_lock:
             return self._recv(timeout)
 
@@ -77,6 +79,7 @@ class _StreamTransport(Transport):
 
     def _recv(self, timeout: float | None) -> bytes | None:
         deadline = None if timeout is None else time.monotonic() + timeout
+        looked = False                   # timeout 0 still looks once at what has arrived
         while True:
             while self._buf[:1] == b"\x00":
                 del self._buf[:1]
@@ -90,9 +93,10 @@ class _StreamTransport(Transport):
                 self._buf.clear()
                 return frame
             left = 1.0 if deadline is None else deadline - time.monotonic()
-            if left <= 0:
+            if left <= 0 and looked:
                 return None
-            self._buf += self._read(min(left, 1.0))
+            looked = True
+            self._buf += self._read(min(max(left, 0.0), 1.0))
 
 
 class SerialTransport(_StreamTransport):
@@ -119,7 +123,16 @@ class SerialTransport(_StreamTransport):
     def _read(self, timeout: float) -> bytes:
         deadline = time.monotonic() + timeout
         while True:
-            if self._fd is not None and not select.select([self._fd], [], [], max(timeout, 0.0))[0]:
+            if self._fd is not None:
+                if not select.select([self._fd], [], [], max(timeout, 0.0))[0]:
+                    return b""
+                try:                    # readable: everything there in one read (the fd is non-blocking)
+                    data = os.read(self._fd, 65536)
+                except BlockingIOError:
+                    return b""
+                if data:
+                    return data
+            elif timeout <= 0.0:        # a port without a fd cannot look without waiting a slice
                 return b""
             first = self._port.read(1)  # readable: returns at once (else after READ_SLICE_S)
             if first:
@@ -203,6 +216,7 @@ class CanTransport(Transport):
 
     def _recv(self, timeout: float | None) -> bytes | None:
         deadline = None if timeout is None else time.monotonic() + timeout
+        looked = False                   # timeout 0 still looks once at what has arrived
         while True:
             left = None if deadline is None else deadline - time.monotonic()
             if left is not None and left <= 0:
