@@ -5,6 +5,7 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
+from host_tools.config import load_rig_config
 from host_tools.link import Telemetry
 from hil.rig import Rig
 from hil.scenarios._loop import ClosedLoop
@@ -59,6 +60,33 @@ def max_motion_since(rig: Rig, tick: int) -> float | None:
         return 0.0
     p = tr["pose"][sel, :2]
     return float(np.max(np.linalg.norm(p - p[0], axis=1)))
+
+
+# The true-tension promise (issue 13): the band the planner commands, widened to what the winches
+# and the frame tolerate: every wire within [0.5 x tension.min_n, 1.1 x tension.max_n]; below
+# 50 N a wire counts as slack.
+TRUE_BAND_LOW_SHARE = 0.5
+TRUE_BAND_HIGH_SHARE = 1.1
+TRUE_SLACK_N = 50.0
+
+
+def true_tension_metrics(rig: Rig, start_tick: int, end_tick: int) -> dict[str, float | None]:
+    """The plant's true wire tensions over the move's ticks [start_tick, end_tick) (virtual rig):
+    `true_tension_in_band_fraction` (share of ticks with every wire in the band above),
+    `true_tension_max_n` (largest tension of any wire) and `true_slack_fraction` (share of ticks
+    with any wire below TRUE_SLACK_N). None on the bench, where no truth exists."""
+    none: dict[str, float | None] = {"true_tension_in_band_fraction": None, "true_tension_max_n": None,
+                                      "true_slack_fraction": None}
+    if rig.virtual is None:
+        return none
+    tr = rig.virtual.trace.arrays()
+    t = tr["tension"][(tr["tick"] >= start_tick) & (tr["tick"] < end_tick)]
+    if len(t) == 0:
+        return none
+    lim = load_rig_config(rig.rig_config).tension
+    in_band = np.all((t >= TRUE_BAND_LOW_SHARE * lim.min_n) & (t <= TRUE_BAND_HIGH_SHARE * lim.max_n), axis=1)
+    return {"true_tension_in_band_fraction": float(np.mean(in_band)), "true_tension_max_n": float(t.max()),
+            "true_slack_fraction": float(np.mean(np.any(t < TRUE_SLACK_N, axis=1)))}
 
 
 def fault_bit(base: int, motor: int) -> int:

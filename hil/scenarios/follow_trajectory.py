@@ -10,8 +10,9 @@ from __future__ import annotations
 import numpy as np
 
 from hil.scenarios import Options, Report
+from hil.scenarios._common import true_tension_metrics
 from hil.scenarios._loop import cross_track, truth_path
-from hil.scenarios.reach_goal import drive, plot_legs
+from hil.scenarios.reach_goal import drive, plot_legs, worst_of
 
 MAX_CROSS_TRACK_M = 0.05
 
@@ -20,7 +21,7 @@ def run(opts: Options) -> Report:
     rep = Report("follow_trajectory")
     legs, pts, rig = drive(opts, (0, 1, 0))
     try:
-        worst = []
+        worst, truths = [], []
         for i, leg in enumerate(legs):
             path = truth_path(rig, leg.start_tick, leg.end_tick)  # type: ignore[arg-type]
             if len(path) == 0:
@@ -28,11 +29,15 @@ def run(opts: Options) -> Report:
                 continue
             ct = cross_track(path[:, :2], leg.start[:2], leg.goal[:2])
             worst.append(float(ct.max()))
+            truths.append(true_tension_metrics(rig, leg.start_tick, leg.end_tick))  # type: ignore[arg-type]
             rep.add(f"move {i + 1}: ({leg.start[0]:.2f}, {leg.start[1]:.2f}) -> ({leg.goal[0]:.2f}, {leg.goal[1]:.2f})",
                     bool(ct.max() < MAX_CROSS_TRACK_M and leg.result.reached),
                     max_cross_track_m=float(ct.max()), rms_cross_track_m=float(np.sqrt(np.mean(ct ** 2))),
                     arrived=leg.result.reached, final_error_m=float(np.hypot(*(path[-1, :2] - leg.goal[:2]))),
-                    seconds=leg.result.ticks / 100.0)
+                    seconds=leg.result.ticks / 100.0, **truths[-1])
+        rep.add("worst cross-track", bool(worst) and max(worst) < MAX_CROSS_TRACK_M,
+                max_cross_track_m=max(worst, default=None), limit_m=MAX_CROSS_TRACK_M, moves=len(worst),
+                **worst_of(truths))
         plot_legs(rep, opts, "follow_trajectory", rig, legs, pts,
                   f"follow trajectory: worst cross-track {1000 * max(worst, default=float('nan')):.1f} mm")
     finally:

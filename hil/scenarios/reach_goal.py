@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from hil.scenarios import Options, Report
-from hil.scenarios._common import figure, save_figure
+from hil.scenarios._common import figure, save_figure, true_tension_metrics
 from hil.scenarios._loop import EULER_K4, ClosedLoop, Leg, run_sequence, square_points, truth_path
 from hil.plant import load_plant_params
 
@@ -42,6 +42,16 @@ def drive(opts: Options, quick_order: tuple[int, ...]) -> tuple[list[Leg], np.nd
     return legs, pts, rig
 
 
+def worst_of(truths: list[dict[str, float | None]]) -> dict[str, float | None]:
+    """The worst move's true-tension figures (lowest in-band share, highest tension and slack share)."""
+    def pick(key: str, f: object) -> float | None:
+        v = [m[key] for m in truths if m[key] is not None]
+        return f(v) if v else None  # type: ignore[operator]
+    return {"worst_true_tension_in_band_fraction": pick("true_tension_in_band_fraction", min),
+            "worst_true_tension_max_n": pick("true_tension_max_n", max),
+            "worst_true_slack_fraction": pick("true_slack_fraction", max)}
+
+
 def plot_legs(rep: Report, opts: Options, name: str, rig: object, legs: list[Leg], pts: np.ndarray, title: str) -> None:
     plt, fig, ax = figure(1, 1, (7.0, 6.0))
     a = ax[0, 0]
@@ -63,20 +73,23 @@ def run(opts: Options) -> Report:
     rep = Report("reach_goal")
     legs, pts, rig = drive(opts, (0, 1, 0))
     try:
-        errors = []
+        errors, truths = [], []
         for i, leg in enumerate(legs):
             truth = truth_path(rig, leg.end_tick - 1, leg.end_tick)  # type: ignore[arg-type]
             final = truth[-1] if len(truth) else leg.result.final_estimate
             pos_err = float(np.hypot(*(final[:2] - leg.goal[:2])))
             rot_err = math.degrees(abs(final[2] - leg.goal[2]))
             errors.append(pos_err)
+            truths.append(true_tension_metrics(rig, leg.start_tick, leg.end_tick))  # type: ignore[arg-type]
             rep.add(f"move {i + 1}: ({leg.start[0]:.2f}, {leg.start[1]:.2f}) -> ({leg.goal[0]:.2f}, {leg.goal[1]:.2f})",
                     pos_err <= POS_LIMIT_M and rot_err <= ROT_LIMIT_DEG, position_error_m=pos_err,
                     rotation_error_deg=rot_err, arrived=leg.result.reached, seconds=leg.result.ticks / 100.0,
-                    distance_m=float(np.hypot(*(leg.goal[:2] - leg.start[:2]))), note=leg.result.message)
+                    distance_m=float(np.hypot(*(leg.goal[:2] - leg.start[:2]))), note=leg.result.message,
+                    **truths[-1])
         med = float(np.median(errors)) if errors else float("nan")
         rep.add("median final error", bool(errors) and med < MEDIAN_LIMIT_M, median_error_m=med,
-                max_error_m=max(errors) if errors else None, limit_m=MEDIAN_LIMIT_M, moves=len(errors))
+                max_error_m=max(errors) if errors else None, limit_m=MEDIAN_LIMIT_M, moves=len(errors),
+                **worst_of(truths))
         plot_legs(rep, opts, "reach_goal", rig, legs, pts, f"reach goal: median final error {1000 * med:.1f} mm")
     finally:
         rig.close()  # type: ignore[attr-defined]
