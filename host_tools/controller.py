@@ -27,7 +27,7 @@ from .config import PlannerConfig, RigConfig
 from .estimation import PoseEstimate
 from .kinematics import wire_lengths
 from .planner import (InfeasibleMoveError, Move, Samples, best_rotation, describe_pose, plan_move,
-                      sample_motion, solve_points)
+                      rotation_margin_rad, sample_motion, solve_points)
 from .trajectory import Trajectory, TrajectoryError, plan_trajectory, rest_state
 
 F64 = NDArray[np.float64]
@@ -107,12 +107,15 @@ class MotionController:
         return move
 
     def at_goal(self, estimate: PoseEstimate) -> bool:
+        """Within the stop rule's tolerances, slow, and at a pose the wires hold with tensions
+        inside the limits: a rotation the wires cannot hold is never accepted as arrival."""
         if self.goal is None:
             return True
         pl = self.rig.planner
         return bool(np.hypot(*(estimate.pose[:2] - self.goal[:2])) <= pl.position_tolerance_m
                     and abs(estimate.pose[2] - self.goal[2]) <= np.radians(pl.rotation_tolerance_deg)
-                    and np.hypot(*estimate.velocity[:2]) <= pl.stop_speed_m_s)
+                    and np.hypot(*estimate.velocity[:2]) <= pl.stop_speed_m_s
+                    and solve_points(self.rig, estimate.pose).feasible[0])
 
     # -- the loop ----------------------------------------------------------------------------
     def update(self, estimate: PoseEstimate, now_tick: int) -> Batch | None:
@@ -127,8 +130,9 @@ class MotionController:
         v0, a0 = self._planned_state(start_tick, estimate.velocity)
         if self.goal is not None and not self.holding and self.at_goal(estimate):
             self.holding = True
-        elif self.goal is not None and self.holding and not self._within(estimate, 2.0):
-            self.holding = False               # pushed away from the goal: move back
+        elif self.goal is not None and self.holding and (not self._within(estimate, 2.0)
+                                                         or not solve_points(rig, estimate.pose).feasible[0]):
+            self.holding = False               # pushed away from the goal or out of the band: move back
         if self.goal is None or self.holding:
             batch = self._hold(start_tick, estimate.pose, "at goal" if self.goal is not None else "no goal")
         else:
@@ -142,13 +146,20 @@ class MotionController:
                     <= factor * self.rig.planner.position_tolerance_m)
 
     def _hold(self, start_tick: int, pose: F64, why: str) -> Batch:
+        """Static tensions at the pose; where its rotation is outside the feasible band, those of
+        the nearest rotation with margin there (the frame is still held, by tensions outside the
+        limits; these pull it back into the band). Raises where no rotation is feasible."""
         n = self.rig.control.batch_points
         sol = solve_points(self.rig, pose)
         if not sol.feasible[0]:
-            rot, _ = best_rotation(self.rig, pose[None, :2])
-            raise InfeasibleMoveError(f"cannot hold at {describe_pose(pose)}: no tensions in the"
-                                      f" limits; feasible rotation there: "
-                                      f"{'none' if np.isnan(rot[0]) else f'{np.degrees(rot[0]):+.2f} deg'}")
+            rot, _ = best_rotation(self.rig, pose[None, :2], near=pose[2:3],
+                                   margin_rad=rotation_margin_rad(self.rig))
+            if np.isnan(rot[0]):
+                raise InfeasibleMoveError(f"cannot hold at {describe_pose(pose)}: no rotation in the"
+                                          " tolerance is wrench-feasible there")
+            pose = np.array([pose[0], pose[1], rot[0]])
+            sol = solve_points(self.rig, pose)
+            why += f"; tensions of rotation {np.degrees(rot[0]):+.2f} deg (the estimate's is outside the band)"
         t = np.repeat(sol.tensions, n, axis=0)
         return Batch(start_tick, t.astype(np.float32), "hold", t, np.repeat(pose[None], n, axis=0),
                      np.zeros((n, 3)), np.zeros((n, 3)), 0.0, np.zeros(5, dtype=np.int64), why)
@@ -237,7 +248,9 @@ class MotionController:
                                           f" {smp.times[k]:.2f} s, pose {describe_pose(smp.poses[k])}:"
                                           " no rotation in the tolerance is wrench-feasible")
             smp.poses[np.flatnonzero(bad), 2] = rot
-            sol = solve_points(rig, smp.poses[:n], smp.accels[:n])
+            sol = solve_points(rig, smp.poses[:n], smp.accels[:n] + fb)   # the feedback turns it back
+            if not np.all(sol.feasible):
+                sol = solve_points(rig, smp.poses[:n], smp.accels[:n])
             message = f"rotation adjusted at {int(bad.sum())} points"
             if not np.all(sol.feasible):
                 raise InfeasibleMoveError(f"re-plan from {describe_pose(p0)}: {int((~sol.feasible).sum())}"

@@ -2,11 +2,14 @@
 
 Orientation is a resource: a goal is (x, y) with the rotation free within
 +-frame.rotation_tolerance_deg unless the caller fixes it. The planner picks the
-rotation with the lowest peak tension, plans the quintic, and checks every
-10 ms point (gravity plus inertia) for a tension distribution inside the
-limits. When points fail it replaces the rotation profile along the path by the
-feasible rotation nearest the straight interpolation, then stretches the
-duration; if points still fail it refuses and says where.
+rotation with the lowest peak tension among those with a margin (the stop rule's
+rotation tolerance) from any rotation the wires cannot hold, keeps the path's
+rotations inside the band with the same margin where it can, plans the quintic,
+and checks every 10 ms point (gravity plus inertia) for a tension distribution
+inside the limits. When points fail it tries the straight rotation interpolation,
+then the feasible rotation nearest it, then stretches the duration; if points
+still fail it refuses and says where. A start outside the band is planned from
+the nearest rotation with margin (the way back in), not refused.
 """
 from __future__ import annotations
 
@@ -48,23 +51,39 @@ def rotation_candidates(rig: RigConfig, n: int = ROTATION_CANDIDATES) -> F64:
     return np.linspace(-tol, tol, n) if tol > 0 else np.zeros(1)
 
 
+def rotation_margins(feasible: NDArray[np.bool_], rots: F64) -> F64:
+    """(N, K) margin of each candidate rotation: its distance to the nearest rotation the wires
+    cannot hold, candidates beyond the tolerance band counting as such, less one candidate step
+    (the band's edge lies somewhere between the last feasible and the first infeasible
+    candidate, so this is a lower bound). -inf where the candidate itself is infeasible."""
+    step = float(rots[1] - rots[0]) if rots.size > 1 else 0.0
+    ext = np.concatenate([[rots[0] - step], rots, [rots[-1] + step]]) if step > 0 else rots
+    bad = np.pad(~feasible, ((0, 0), (1, 1)), constant_values=True) if step > 0 else ~feasible
+    dist = np.abs(rots[None, :, None] - ext[None, None, :])            # (1, K, K+2)
+    nearest = np.min(np.where(bad[:, None, :], dist, np.inf), axis=2)   # (N, K)
+    return np.where(feasible, nearest - step, -np.inf)
+
+
 def best_rotation(rig: RigConfig, xy: ArrayLike, accels: ArrayLike | None = None,
-                  near: ArrayLike | None = None, limit_rad: float | None = None) -> tuple[F64, F64]:
+                  near: ArrayLike | None = None, margin_rad: float | None = None) -> tuple[F64, F64]:
     """Per point (N, 2): the rotation inside the tolerance with the lowest peak tension.
 
     With `near` (N,) it instead picks the feasible rotation closest to near[i]
-    (used to bend a rotation profile as little as possible). limit_rad narrows the
-    band. Returns (rotations (N,), peak tensions (N,)); NaN / inf where no rotation
-    is feasible.
+    (used to bend a rotation profile as little as possible). margin_rad keeps to rotations at least that far from any rotation the wires
+    cannot hold (`rotation_margins`); where the band is narrower, to those with the
+    largest margin (its middle). Returns (rotations (N,), peak tensions (N,)); NaN / inf
+    where no rotation is feasible.
     """
     pts = np.atleast_2d(np.asarray(xy, dtype=np.float64))
     rots = rotation_candidates(rig)
-    if limit_rad is not None:
-        rots = rots[np.abs(rots) <= limit_rad + 1e-12]
     n, k = pts.shape[0], rots.size
     poses = np.column_stack([np.repeat(pts, k, axis=0), np.tile(rots, n)])
     acc = None if accels is None else np.repeat(np.atleast_2d(accels), k, axis=0)
     peak = solve_points(rig, poses, acc).max_tension.reshape(n, k)
+    if margin_rad is not None:
+        margin = rotation_margins(np.isfinite(peak), rots)
+        wanted = np.minimum(margin_rad, margin.max(axis=1, initial=-np.inf))
+        peak = np.where(margin >= wanted[:, None] - 1e-12, peak, np.inf)
     if near is None:
         cost = peak + 1e-6 * np.abs(rots)[None, :]          # ties: the smaller rotation
     else:
@@ -72,6 +91,12 @@ def best_rotation(rig: RigConfig, xy: ArrayLike, accels: ArrayLike | None = None
     j = np.argmin(cost, axis=1)
     ok = np.isfinite(cost[np.arange(n), j])
     return np.where(ok, rots[j], np.nan), np.where(ok, peak[np.arange(n), j], np.inf)
+
+
+def rotation_margin_rad(rig: RigConfig) -> float:
+    """The margin goal and path rotations keep from the band's edge: the stop rule's rotation
+    tolerance, so a frame that stops anywhere the rule accepts is still where the wires hold it."""
+    return float(np.radians(rig.planner.rotation_tolerance_deg))
 
 
 def goal_rotation(rig: RigConfig, x: float, y: float, rotation: float | None = None) -> float:
@@ -91,12 +116,10 @@ def goal_rotation(rig: RigConfig, x: float, y: float, rotation: float | None = N
                                       f" wrench-feasible workspace: no tensions in [{lo:.0f}, {hi:.0f}] N"
                                       " hold the frame there at that rotation")
         return float(rotation)
-    # Prefer a rotation that leaves the stop tolerance inside the band, so a frame that
-    # stops within tolerance of the goal rotation is still inside what the tool absorbs.
-    inner = rig.frame.rotation_tolerance_rad - np.radians(rig.planner.rotation_tolerance_deg)
-    rot, _ = best_rotation(rig, [[x, y]], limit_rad=max(inner, 0.0))
-    if np.isnan(rot[0]):
-        rot, _ = best_rotation(rig, [[x, y]])
+    # Keep the stop tolerance inside the feasible band (whose edge is the tool holder's tolerance
+    # or the wires' limits, whichever comes first), so a frame that stops within tolerance of the
+    # goal rotation is still where the wires can hold it; where the band is narrower, its middle.
+    rot, _ = best_rotation(rig, [[x, y]], margin_rad=rotation_margin_rad(rig))
     if np.isnan(rot[0]):
         raise InfeasibleMoveError(f"goal ({x:.3f} m, {y:.3f} m) is outside the wrench-feasible"
                                   f" workspace: at no rotation within +-{rig.frame.rotation_tolerance_deg}"
@@ -177,17 +200,28 @@ def plan_move(rig: RigConfig, start: ArrayLike, x: float, y: float,
     s = np.asarray(start, dtype=np.float64)
     s = rest_state(s) if s.shape == (3,) else s
     goal = np.array([x, y, goal_rotation(rig, x, y, rotation)])
+    recovery = []
     if not solve_points(rig, s[0]).feasible[0]:
-        rot, _ = best_rotation(rig, s[0][None, :2])
-        hint = (f"; rotation {np.degrees(rot[0]):+.2f} deg would be" if np.isfinite(rot[0])
-                else "; no rotation in the tolerance is")
-        raise InfeasibleMoveError(f"start pose {describe_pose(s[0])} is not wrench-feasible at its"
-                                  f" rotation{hint}")
+        # A frame that ended up outside the band (pushed, or stopped short of a rotation) is
+        # still held by its wires, only not with tensions inside the limits. Plan from the
+        # nearest rotation with margin there: the move's reference starts back inside the band,
+        # and the controller's pose feedback turns the frame to it first.
+        rot, _ = best_rotation(rig, s[0][None, :2], near=s[0][2:3], margin_rad=rotation_margin_rad(rig))
+        if not np.isfinite(rot[0]):
+            raise InfeasibleMoveError(f"start pose {describe_pose(s[0])} is not wrench-feasible at its"
+                                      " rotation; no rotation in the tolerance is")
+        recovery.append(f"start rotation {np.degrees(s[0, 2]):+.2f} deg is outside the feasible band;"
+                        f" the move starts from {np.degrees(rot[0]):+.2f} deg")
+        s = s.copy()
+        s[0, 2], s[1, 2], s[2, 2] = rot[0], 0.0, 0.0
     dt = rig.control.dt_s
     failure = ""
     profiles: list[RotationProfile | None] = [None]
     if rotation is None:
-        profiles.append(_feasible_profile(rig, s[0], goal))
+        # Path rotations with margin first (a frame that strays by the stop tolerance stays
+        # feasible), then the straight interpolation, then the feasible rotation nearest it.
+        profiles = [_feasible_profile(rig, s[0], goal, rotation_margin_rad(rig)), None,
+                    _feasible_profile(rig, s[0], goal)]
     for profile in profiles:
         for stretch in (1.0, 2.0, 4.0):
             a_max, v_max = _limits(rig, stretch)
@@ -199,9 +233,9 @@ def plan_move(rig: RigConfig, start: ArrayLike, x: float, y: float,
             smp = sample_motion(traj, np.minimum(np.arange(n) * dt, traj.duration_s), profile, dt)
             sol = solve_points(rig, smp.poses, smp.accels)
             if np.all(sol.feasible):
-                notes = []
+                notes = list(recovery)
                 if profile is not None:
-                    notes.append("rotation profile bent along the path to stay wrench-feasible")
+                    notes.append("rotation profile along the path kept inside the feasible band")
                 if stretch > 1.0:
                     notes.append(f"duration stretched x{stretch:g} to lower inertial forces")
                 return Move(goal, traj, profile, smp, sol.tensions, notes)
@@ -214,20 +248,27 @@ def plan_move(rig: RigConfig, start: ArrayLike, x: float, y: float,
                        f" ({int(bad.sum())} of {n} points fail)")
             if not np.any(solve_points(rig, smp.poses[bad]).feasible):
                 break       # statically infeasible there: a longer duration cannot help
-        if profile is None and len(profiles) == 2 and profiles[1] is None:
+        if profile is None and len(profiles) == 3 and profiles[2] is None:
             failure += (f"; the path crosses ground where no rotation within"
                         f" +-{rig.frame.rotation_tolerance_deg} deg is feasible")
             break
     raise InfeasibleMoveError(f"move {describe_pose(s[0])} -> {describe_pose(goal)} refused: {failure}")
 
 
-def _feasible_profile(rig: RigConfig, start: F64, goal: F64) -> RotationProfile | None:
-    """Feasible rotation nearest the straight rotation interpolation, at knots along the path."""
+def _feasible_profile(rig: RigConfig, start: F64, goal: F64, margin_rad: float | None = None
+                      ) -> RotationProfile | None:
+    """Feasible rotation nearest the straight rotation interpolation, at knots along the path;
+    with margin_rad, the nearest with that margin (`best_rotation`). Where the straight value is
+    within half a candidate step of the chosen candidate it is kept, so a straight profile that
+    already has the margin stays exactly straight. None where some knot has no feasible rotation."""
     knots = np.linspace(0.0, 1.0, _PROFILE_KNOTS)
     xy = start[None, :2] + knots[:, None] * (goal[:2] - start[:2])[None, :]
     straight = start[2] + knots * (goal[2] - start[2])
-    rot, _ = best_rotation(rig, xy, near=straight)
+    rot, _ = best_rotation(rig, xy, near=straight, margin_rad=margin_rad)
     if np.any(np.isnan(rot[1:-1])):
         return None
+    cands = rotation_candidates(rig)
+    half_step = 0.5 * float(cands[1] - cands[0]) if cands.size > 1 else 0.0
+    rot = np.where(np.abs(rot - straight) <= half_step + 1e-12, straight, rot)
     rot[0], rot[-1] = start[2], goal[2]
     return RotationProfile(start[:2].copy(), goal[:2].copy(), knots, rot)

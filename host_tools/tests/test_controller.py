@@ -9,7 +9,7 @@ from host_tools.config import RigConfig
 from host_tools.controller import PAYOUT_MIN_SPEED_M_S, Batch, MotionController, payout_efforts
 from host_tools.estimation import PoseEstimate, PoseKalmanFilter, least_squares_pose, wire_plane_angles
 from host_tools.kinematics import wire_lengths
-from host_tools.planner import InfeasibleMoveError
+from host_tools.planner import InfeasibleMoveError, solve_points
 
 START = np.array([1.675, 2.2, 0.0])
 
@@ -151,3 +151,37 @@ def test_closed_loop_reaches_the_goal_and_holds(rig: RigConfig) -> None:
     assert held_from is not None, "never reached the goal"
     assert np.hypot(*(truth[:2] - mc.goal[:2])) < 2 * rig.planner.position_tolerance_m
     assert mc.holding
+
+
+def test_stop_rule_never_accepts_a_rotation_the_wires_cannot_hold(wide_wall: RigConfig) -> None:
+    # Invariant (issue 13): arrival needs a pose the wires hold inside the limits, not only one
+    # within the stop tolerances. At (3.25, 2.4) on the wide wall only 6.25-7.50 deg is feasible:
+    # a frame at rest there at +5.5 deg is within 2 deg of the goal rotation but not arrived.
+    goal = (3.25, 2.4)
+    mc = MotionController(wide_wall)
+    mc.set_goal(_at(np.array([*goal, np.radians(6.875)])), *goal)
+    assert mc.goal is not None
+    outside = np.array([*goal, np.radians(5.5)])
+    assert abs(outside[2] - mc.goal[2]) <= np.radians(wide_wall.planner.rotation_tolerance_deg)
+    assert not solve_points(wide_wall, outside).feasible[0]        # the premise
+    assert not mc.at_goal(_at(outside))
+    assert mc.at_goal(_at(mc.goal))
+
+
+def test_out_of_band_pose_is_held_and_moved_back_not_refused(wide_wall: RigConfig) -> None:
+    # Invariant: a frame that leaves the feasible band gets hold tensions of the nearest rotation
+    # with margin (inside the limits) instead of an exception, and a controller holding at its
+    # goal starts moving again when the estimate leaves the band.
+    start = np.array([2.5, 2.2, 0.0])                 # the wide wall's rigged start: outside the band
+    assert not solve_points(wide_wall, start).feasible[0]
+    idle = MotionController(wide_wall)
+    b = idle.update(_at(start), 0)
+    assert b is not None and b.mode == "hold"
+    assert np.all((b.setpoints >= wide_wall.tension.min_n) & (b.setpoints <= wide_wall.tension.max_n))
+    mc = MotionController(wide_wall)
+    mc.set_goal(_at(start), 3.25, 2.4)                # planned from inside the band, not refused
+    assert mc.goal is not None
+    assert mc.update(_at(mc.goal, 0), 0).mode == "hold"          # type: ignore[union-attr]
+    drifted = mc.goal - np.array([0.0, 0.0, np.radians(1.5)])
+    assert not solve_points(wide_wall, drifted).feasible[0]
+    assert mc.update(_at(drifted, 100), 100).mode == "move"      # type: ignore[union-attr]

@@ -9,7 +9,7 @@ import pytest
 from host_tools.config import RigConfig, TensionLimits
 from host_tools.kinematics import required_wrench, structure_matrix
 from host_tools.planner import (InfeasibleMoveError, best_rotation, goal_rotation, plan_move,
-                                rotation_candidates, solve_points)
+                                rotation_candidates, rotation_margin_rad, rotation_margins, solve_points)
 from host_tools.tension import distribute_tensions
 from host_tools.workspace import inner_grid, raised_centre_anchor, tension_map
 
@@ -109,10 +109,79 @@ def test_move_through_infeasible_ground_is_refused_with_where(rig: RigConfig) ->
         plan_move(rig, np.array([0.5, 3.5, np.radians(-5.0)]), 0.75, 0.75)
 
 
-def test_infeasible_start_is_refused(rig: RigConfig) -> None:
-    # Invariant: planning from a pose the wires cannot hold says so and suggests a rotation.
-    with pytest.raises(InfeasibleMoveError, match="start pose .* not wrench-feasible.*would be"):
-        plan_move(rig, np.array([0.75, 2.0, 0.0]), 2.0, 2.0)
+def test_infeasible_start_plans_its_way_back_into_the_band(rig: RigConfig) -> None:
+    # Invariant (issue 13): a start pose the wires cannot hold at its rotation, but can at another
+    # rotation there, gives a move (not a refusal forever) whose reference starts at the nearest
+    # rotation with margin and is feasible at every point.
+    start = np.array([0.75, 2.0, 0.0])
+    assert not solve_points(rig, start).feasible[0]          # the premise
+    move = plan_move(rig, start, 2.0, 2.0)
+    assert any("outside the feasible band" in n for n in move.notes)
+    _check_every_point(rig, move)
+    back, _ = best_rotation(rig, start[None, :2], near=start[2:3], margin_rad=rotation_margin_rad(rig))
+    assert move.samples.poses[0] == pytest.approx([0.75, 2.0, back[0]])
+    assert move.samples.poses[-1] == pytest.approx(move.goal)
+
+
+def test_start_where_no_rotation_is_feasible_is_refused(rig: RigConfig) -> None:
+    # Invariant: where no rotation in the tolerance is wrench-feasible, there is no way back into
+    # the band to plan: the move is refused, saying so.
+    start = np.array([0.3, 3.7, 0.0])
+    assert np.isnan(best_rotation(rig, start[None, :2])[0][0])   # the premise
+    with pytest.raises(InfeasibleMoveError, match="start pose .* not wrench-feasible.*no rotation"):
+        plan_move(rig, start, 2.0, 2.0)
+
+
+def test_rotation_margins_are_distances_to_the_nearest_unholdable_rotation() -> None:
+    # Invariant: a feasible candidate's margin is its distance to the nearest infeasible candidate
+    # or to the band's end (beyond the tolerance counts as infeasible), less one step (a lower
+    # bound on the distance to the true edge); infeasible candidates have -inf.
+    rots = np.arange(-4.0, 4.5, 1.0)              # 9 candidates, step 1
+    feasible = np.array([[False, True, True, True, True, True, False, False, True],
+                         [True] * 9])
+    m = rotation_margins(feasible, rots)
+    assert np.array_equal(m[0], [-np.inf, 0, 1, 2, 1, 0, -np.inf, -np.inf, 0])
+    assert np.array_equal(m[1], [0, 1, 2, 3, 4, 3, 2, 1, 0])
+
+
+def _band(rig: RigConfig, x: float, y: float) -> tuple[np.ndarray, np.ndarray]:
+    rots = rotation_candidates(rig)
+    return rots, solve_points(rig, np.column_stack([np.full(rots.size, x), np.full(rots.size, y), rots])).feasible
+
+
+@pytest.mark.parametrize("xy", [(1.75, 1.6), (3.25, 1.6), (3.25, 2.4), (1.75, 2.4), (2.5, 2.0), (1.0, 2.8)])
+def test_goal_rotation_keeps_the_stop_tolerance_inside_the_band(wide_wall: RigConfig, xy) -> None:  # noqa: ANN001
+    # Invariant (issue 13): every rotation the stop rule accepts around the chosen goal rotation
+    # is one the wires hold; where the band is narrower than that, the goal is the band's middle.
+    # On the wide wall the old choice (lowest peak tension) sat on the band's edge, e.g. +3.50 deg
+    # at (1.75, 1.6) where 3.50-7.50 deg is feasible, and a frame stopping at +3.0 deg was stranded.
+    rot = goal_rotation(wide_wall, *xy)
+    rots, ok = _band(wide_wall, *xy)
+    tol = rotation_margin_rad(wide_wall)
+    step = float(rots[1] - rots[0])
+    near = np.abs(rots - rot) <= tol + 1e-12
+    lo, hi = rots[ok].min(), rots[ok].max()
+    if hi - lo >= 2 * tol + 2 * step:
+        assert ok[near].all() and near.sum() >= 2 * round(tol / step) + 1
+    else:
+        assert abs(rot - (lo + hi) / 2) <= step + 1e-12
+
+
+def test_path_rotations_keep_their_margin_where_the_band_allows(wide_wall: RigConfig) -> None:
+    # Invariant: the planned path's rotation stays the margin (stop tolerance) inside the feasible
+    # band wherever the band there is wide enough (checked every 0.5 s along a wide-wall move);
+    # the straight interpolation crossed the band's edge on this move.
+    a, b = np.array([1.75, 2.4]), np.array([3.25, 1.6])
+    move = plan_move(wide_wall, np.array([*a, goal_rotation(wide_wall, *a)]), *b)
+    _check_every_point(wide_wall, move)
+    tol = rotation_margin_rad(wide_wall)
+    rots = rotation_candidates(wide_wall)
+    step = float(rots[1] - rots[0])
+    for p in move.samples.poses[::50]:
+        _, ok = _band(wide_wall, p[0], p[1])
+        if rots[ok].max() - rots[ok].min() >= 2 * tol + 4 * step:
+            r = np.linspace(p[2] - tol + step, p[2] + tol - step, 9)
+            assert solve_points(wide_wall, np.column_stack([np.full(9, p[0]), np.full(9, p[1]), r])).feasible.all(), p
 
 
 def test_tensions_of_points_equal_direct_solver(rig: RigConfig) -> None:
