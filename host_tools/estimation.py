@@ -191,7 +191,12 @@ class PoseKalmanFilter:
         s = self.p[:3, :3] + fix.covariance
         k = np.linalg.solve(s, h @ self.p).T
         self.x = self.x + k @ innov
-        self.p = (np.eye(6) - k @ h) @ self.p
+        # Joseph form, symmetrised: the short form (I - K H) P loses positive definiteness over
+        # a few thousand updates with fixes much noisier than the prediction (measured: a negative
+        # rotation variance after ~1700 fixes, 170 s, then the estimate ran away from the fixes).
+        a = np.eye(6) - k @ h
+        p = a @ self.p @ a.T + k @ fix.covariance @ k.T
+        self.p = 0.5 * (p + p.T)
 
     @property
     def estimate(self) -> PoseEstimate:

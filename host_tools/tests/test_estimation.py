@@ -110,3 +110,26 @@ def test_kalman_filter_tracks_position_and_velocity(rig: RigConfig) -> None:
     assert kf.estimate.velocity[:2] == pytest.approx(vel[:2], abs=0.004)
     with pytest.raises(ValueError):
         kf.predict(10)
+
+
+def test_kalman_covariance_stays_positive_definite_over_a_long_run(wide_wall: RigConfig) -> None:
+    # Invariant: thousands of fixes (2500 at 10 Hz: a 4-minute move) leave the covariance symmetric
+    # and positive definite, and the estimate with the fixes. The short update form
+    # P = (I - K H) P went indefinite here after ~1700 fixes (a negative rotation variance) and the
+    # estimate then ran away from correct fixes (issue 13's wide wall, move 1, 13 cm and growing).
+    rng = np.random.default_rng(1)
+    have = np.array([w.name in wide_wall.imu.wire_imus for w in wide_wall.wires])
+    truth = np.array([3.0, 1.6, 0.1])
+
+    def fix():  # noqa: ANN202
+        th = np.where(have, wire_plane_angles(wide_wall, truth)
+                      + rng.normal(0, wide_wall.imu.wire_angle_sigma_rad, 5), np.nan)
+        return least_squares_pose(wide_wall, th, truth[2] + rng.normal(0, wide_wall.imu.frame_rotation_sigma_rad))
+
+    kf = PoseKalmanFilter(wide_wall, fix(), 0)
+    for k in range(1, 2501):
+        kf.predict(10 * k)
+        kf.update(fix())
+        assert np.array_equal(kf.p, kf.p.T)
+        assert np.linalg.eigvalsh(kf.p).min() > 0.0, k
+    assert np.abs(kf.x[:2] - truth[:2]).max() < 0.01
