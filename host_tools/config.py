@@ -69,6 +69,12 @@ class WinchConfig:
     stall_current_a: float
     k_pwm_a_per_step: float
     duty_max: int
+    back_emf_v_s_per_rad: float   # motor back-EMF constant (V per rad/s of the armature)
+
+    @property
+    def resistance_ohm(self) -> float:
+        """Armature resistance the current model implies: full duty stalls at supply / R."""
+        return self.supply_v / ((self.duty_max + 1) * self.k_pwm_a_per_step)
 
 
 @dataclass(frozen=True)
@@ -113,7 +119,7 @@ class ImuConfig:
 @dataclass(frozen=True)
 class PlannerConfig:
     max_accel_m_s2: float
-    max_speed_m_s: float
+    speed_margin: float            # share of the winch model's line speed a move may use
     max_angular_accel_rad_s2: float
     max_angular_speed_rad_s: float
     replan_hz: float
@@ -331,7 +337,8 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
                         s.number("max_current_a", positive=True),
                         s.number("k_tau_n_per_a", positive=True),
                         s.number("stall_current_a", non_negative=True),
-                        s.number("k_pwm_a_per_step", positive=True), s.integer("duty_max"))
+                        s.number("k_pwm_a_per_step", positive=True), s.integer("duty_max"),
+                        s.number("back_emf_v_s_per_rad", positive=True))
     s.done()
 
     s = section("faults")
@@ -364,7 +371,7 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
 
     s = section("planner")
     planner = PlannerConfig(
-        s.number("max_accel_m_s2", positive=True), s.number("max_speed_m_s", positive=True),
+        s.number("max_accel_m_s2", positive=True), s.number("speed_margin", positive=True),
         s.number("max_angular_accel_rad_s2", positive=True),
         s.number("max_angular_speed_rad_s", positive=True), s.number("replan_hz", positive=True),
         s.integer("lead_ticks", minimum=0), s.number("position_tolerance_m", positive=True),

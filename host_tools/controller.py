@@ -26,8 +26,8 @@ from numpy.typing import NDArray
 from .config import PlannerConfig, RigConfig
 from .estimation import PoseEstimate
 from .kinematics import wire_lengths
-from .planner import (InfeasibleMoveError, Move, Samples, best_rotation, describe_pose, plan_move,
-                      rotation_margin_rad, sample_motion, solve_points)
+from .planner import (InfeasibleMoveError, Move, Samples, best_rotation, describe_pose, motion_limits,
+                      plan_move, rotation_margin_rad, sample_motion, solve_points)
 from .trajectory import Trajectory, TrajectoryError, plan_trajectory, rest_state
 
 F64 = NDArray[np.float64]
@@ -208,10 +208,8 @@ class MotionController:
         """Quintic from the estimated pose, with the plan's velocity and acceleration, to rest at
         the goal. The velocity is clipped into the limits; if the carried state makes the limits
         unreachable the acceleration restarts at zero (a tension step of m * a, a few newtons)."""
-        assert self.goal is not None
-        pl = self.rig.planner
-        a_max = np.array([pl.max_accel_m_s2, pl.max_accel_m_s2, pl.max_angular_accel_rad_s2])
-        v_max = np.array([pl.max_speed_m_s, pl.max_speed_m_s, pl.max_angular_speed_rad_s])
+        assert self.goal is not None and self.move is not None
+        a_max, v_max = motion_limits(self.rig, self.move.speed_limit_m_s)
         v = np.clip(v0, -0.98 * v_max, 0.98 * v_max)
         a = np.clip(a0, -0.98 * a_max, 0.98 * a_max)
         b = self.last_batch

@@ -164,7 +164,8 @@ class PoseKalmanFilter:
         self.x = np.concatenate([fix.pose, np.zeros(3)])
         self.p = np.zeros((6, 6))
         self.p[:3, :3] = fix.covariance
-        self.p[3:, 3:] = np.eye(3) * (2.0 * rig.planner.max_speed_m_s) ** 2
+        from .planner import speed_limit_m_s        # planner does not import estimation
+        self.p[3:, 3:] = np.eye(3) * (2.0 * speed_limit_m_s(rig, rig.tension.min_n)) ** 2
         self.tick = tick
 
     def predict(self, tick: int, accel: ArrayLike | None = None) -> None:

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .config import RigConfig
-from .kinematics import required_wrench, structure_matrix
+from .kinematics import required_wrench, structure_matrix, wire_lengths
 from .tension import TensionSolution, distribute_tensions
 from .trajectory import Trajectory, TrajectoryError, plan_trajectory, rest_state
 
@@ -27,6 +27,7 @@ F64 = NDArray[np.float64]
 
 ROTATION_CANDIDATES = 61   # rotations tried across the tolerance band (0.25 deg apart at 7.5 deg)
 _PROFILE_KNOTS = 41        # rotation profile resolution along the path
+_SPEED_ITERATIONS = 4      # re-plans to bring the wires' speeds within the winch model's margin
 
 
 class InfeasibleMoveError(ValueError):
@@ -181,13 +182,66 @@ class Move:
     profile: RotationProfile | None
     samples: Samples
     tensions: F64                  # (n, 5) N
+    speed_limit_m_s: float         # per-axis speed limit of the move (speed_limit_m_s), before any stretch
     notes: list[str] = field(default_factory=list)
 
 
-def _limits(rig: RigConfig, stretch: float = 1.0) -> tuple[F64, F64]:
+def reel_in_speed_m_s(rig: RigConfig, tension_n: ArrayLike) -> F64:
+    """Line speed (m/s) a winch reels in at full duty against a wire tension (told model): the
+    supply less the armature's drop at the current for that tension, over the back-EMF constant,
+    through the gear onto the drum. 0 where the winch cannot pull that tension at all."""
+    w = rig.winch
+    current = w.stall_current_a + np.asarray(tension_n, dtype=np.float64) / w.k_tau_n_per_a
+    volts = w.supply_v * w.duty_max / (w.duty_max + 1) - w.resistance_ohm * current
+    return np.maximum(volts, 0.0) / w.back_emf_v_s_per_rad * (w.drum_diameter_m / 2.0) / w.gear_ratio
+
+
+def payout_speed_m_s(rig: RigConfig) -> float:
+    """Line speed (m/s) of the largest pay-out the planner commands (payout_max_n), averaged over
+    the take-up pause (a wire pays out only in period - take-up of every period ticks)."""
+    pl = rig.planner
+    running = (pl.payout_period_ticks - pl.payout_take_up_ticks) / pl.payout_period_ticks
+    return (pl.payout_max_n - pl.payout_breakaway_n) / pl.payout_n_per_m_s * running
+
+
+def line_speed_ratio(rig: RigConfig, poses: F64, tensions: F64, dt: float) -> float:
+    """Largest share of its winch's line speed any wire needs along sampled poses (n, 3) with
+    planned tensions (n, 5): a lengthening wire against `payout_speed_m_s`, a shortening one
+    against `reel_in_speed_m_s` at its planned tension. 1.0 is the winch model's limit."""
+    if len(poses) < 2:
+        return 0.0
+    rates = np.diff(wire_lengths(rig, poses), axis=0) / dt          # (n-1, 5), + = lengthening
+    reel = reel_in_speed_m_s(rig, np.maximum(tensions[1:], tensions[:-1]))
+    need = np.where(rates > 0.0, rates / payout_speed_m_s(rig),
+                    -rates / np.maximum(reel, 1e-9))
+    return float(np.max(need))
+
+
+def speed_limit_m_s(rig: RigConfig, peak_tension_n: float) -> float:
+    """Per-axis frame speed (m/s) to start a move's search from: `planner.speed_margin` times the
+    slower of the reel-in speed at the path's peak tension and the pay-out speed (a wire's rate
+    is at most the frame's speed). plan_move then scales it so no wire needs more than the
+    margin of its own line speed (`line_speed_ratio`)."""
+    line = min(float(reel_in_speed_m_s(rig, peak_tension_n)), payout_speed_m_s(rig))
+    return rig.planner.speed_margin * line
+
+
+def _path_peak_tension(rig: RigConfig, start: F64, goal: F64, profile: RotationProfile | None) -> float:
+    """Largest static tension along the start->goal segment (41 knots; tension.max_n where a knot
+    is infeasible): what the reeling winches must pull on the way."""
+    knots = np.linspace(0.0, 1.0, _PROFILE_KNOTS)
+    xy = start[None, :2] + knots[:, None] * (goal[:2] - start[:2])[None, :]
+    rot = profile.at(xy) if profile is not None else start[2] + knots * (goal[2] - start[2])
+    peak = solve_points(rig, np.column_stack([xy, rot])).max_tension
+    return float(np.min([np.max(peak), rig.tension.max_n]))
+
+
+def motion_limits(rig: RigConfig, speed_m_s: float, stretch: float = 1.0) -> tuple[F64, F64]:
+    """Per-axis acceleration and speed limits (x, y, rotation) for a move at speed_m_s, slowed by
+    `stretch` (durations x stretch)."""
     pl = rig.planner
     return (np.array([pl.max_accel_m_s2, pl.max_accel_m_s2, pl.max_angular_accel_rad_s2]) / stretch ** 2,
-            np.array([pl.max_speed_m_s, pl.max_speed_m_s, pl.max_angular_speed_rad_s]) / stretch)
+            np.array([speed_m_s, speed_m_s, pl.max_angular_speed_rad_s]) / stretch)
 
 
 def plan_move(rig: RigConfig, start: ArrayLike, x: float, y: float,
@@ -222,23 +276,34 @@ def plan_move(rig: RigConfig, start: ArrayLike, x: float, y: float,
         # feasible), then the straight interpolation, then the feasible rotation nearest it.
         profiles = [_feasible_profile(rig, s[0], goal, rotation_margin_rad(rig)), None,
                     _feasible_profile(rig, s[0], goal)]
+    top_speed = float(rig.planner.speed_margin * reel_in_speed_m_s(rig, rig.tension.min_n))
     for profile in profiles:
+        speed = speed_limit_m_s(rig, _path_peak_tension(rig, s[0], goal, profile))
         for stretch in (1.0, 2.0, 4.0):
-            a_max, v_max = _limits(rig, stretch)
-            try:
-                traj = plan_trajectory(s, rest_state(goal), a_max, v_max)
-            except TrajectoryError as e:
-                raise InfeasibleMoveError(f"cannot plan from {describe_pose(s[0])}: {e}") from e
-            n = int(np.ceil(traj.duration_s / dt - 1e-9)) + 1
-            smp = sample_motion(traj, np.minimum(np.arange(n) * dt, traj.duration_s), profile, dt)
-            sol = solve_points(rig, smp.poses, smp.accels)
+            for _ in range(_SPEED_ITERATIONS):
+                a_max, v_max = motion_limits(rig, speed, stretch)
+                try:
+                    traj = plan_trajectory(s, rest_state(goal), a_max, v_max)
+                except TrajectoryError as e:
+                    raise InfeasibleMoveError(f"cannot plan from {describe_pose(s[0])}: {e}") from e
+                n = int(np.ceil(traj.duration_s / dt - 1e-9)) + 1
+                smp = sample_motion(traj, np.minimum(np.arange(n) * dt, traj.duration_s), profile, dt)
+                sol = solve_points(rig, smp.poses, smp.accels)
+                if not np.all(sol.feasible):
+                    break
+                # Winch model: the busiest wire uses speed_margin of its line speed (scaled both
+                # ways: the start is a bound, a wire's rate is often well below the frame's speed).
+                ratio = line_speed_ratio(rig, smp.poses, sol.tensions, dt) / rig.planner.speed_margin
+                if 0.97 <= ratio <= 1.0 + 1e-6 or (ratio < 1.0 and speed >= top_speed):
+                    break
+                speed = min(speed / max(ratio * 1.01, 1e-9), top_speed)
             if np.all(sol.feasible):
                 notes = list(recovery)
                 if profile is not None:
                     notes.append("rotation profile along the path kept inside the feasible band")
                 if stretch > 1.0:
                     notes.append(f"duration stretched x{stretch:g} to lower inertial forces")
-                return Move(goal, traj, profile, smp, sol.tensions, notes)
+                return Move(goal, traj, profile, smp, sol.tensions, speed, notes)
             bad = ~sol.feasible
             k = int(np.argmax(bad))
             failure = (f"at t = {smp.times[k]:.2f} s of {traj.duration_s:.2f} s, pose"

@@ -8,8 +8,9 @@ import pytest
 
 from host_tools.config import RigConfig, TensionLimits
 from host_tools.kinematics import required_wrench, structure_matrix
-from host_tools.planner import (InfeasibleMoveError, best_rotation, goal_rotation, plan_move,
-                                rotation_candidates, rotation_margin_rad, rotation_margins, solve_points)
+from host_tools.planner import (InfeasibleMoveError, best_rotation, goal_rotation, line_speed_ratio,
+                                plan_move, reel_in_speed_m_s, rotation_candidates, rotation_margin_rad,
+                                rotation_margins, solve_points)
 from host_tools.tension import distribute_tensions
 from host_tools.workspace import inner_grid, raised_centre_anchor, tension_map
 
@@ -190,3 +191,27 @@ def test_tensions_of_points_equal_direct_solver(rig: RigConfig) -> None:
     acc = np.array([[0.01, 0.0, 0.0], [0.0, -0.02, 0.01]])
     a = distribute_tensions(structure_matrix(rig, poses), required_wrench(rig, acc), 500, 3000)
     assert np.array_equal(solve_points(rig, poses, acc).tensions, a.tensions)
+
+
+def test_reel_in_speed_follows_the_winch_model(rig: RigConfig) -> None:
+    # Invariant (design brief): at 12 V, R ~0.18 ohm, Ke 0.0128 V s/rad through 153:1 on a 1 in drum
+    # the line runs ~78 mm/s unloaded (less the stall current's drop: 75) and ~45 mm/s at 2 kN;
+    # the speed falls with tension and is never negative.
+    v = reel_in_speed_m_s(rig, np.array([0.0, 2000.0, 1e6]))
+    assert v[0] == pytest.approx(0.0752, abs=0.001)
+    assert v[1] == pytest.approx(0.045, abs=0.001)
+    assert v[2] == 0.0
+
+
+def test_move_speed_uses_the_margin_of_the_busiest_winch(rig: RigConfig) -> None:
+    # Invariant (issue 13 item 6): a planned move's busiest wire needs speed_margin of its winch's
+    # line speed (reel-in at its tension, or the pay-out speed), not more, and not needlessly less
+    # (within 3 %); a smaller margin gives a slower move.
+    start = np.array([1.2, 1.6, goal_rotation(rig, 1.2, 1.6)])
+    move = plan_move(rig, start, 2.2, 1.6)
+    ratio = line_speed_ratio(rig, move.samples.poses, move.tensions, rig.control.dt_s)
+    assert rig.planner.speed_margin * 0.97 <= ratio <= rig.planner.speed_margin * (1 + 1e-6)
+    slow = dataclasses.replace(rig, planner=dataclasses.replace(rig.planner, speed_margin=0.3))
+    slower = plan_move(slow, start, 2.2, 1.6)
+    assert slower.speed_limit_m_s < move.speed_limit_m_s
+    assert line_speed_ratio(slow, slower.samples.poses, slower.tensions, rig.control.dt_s) <= 0.3 * (1 + 1e-6)
