@@ -74,19 +74,28 @@ def true_tension_metrics(rig: Rig, start_tick: int, end_tick: int) -> dict[str, 
     """The plant's true wire tensions over the move's ticks [start_tick, end_tick) (virtual rig):
     `true_tension_in_band_fraction` (share of ticks with every wire in the band above),
     `true_tension_max_n` (largest tension of any wire) and `true_slack_fraction` (share of ticks
-    with any wire below TRUE_SLACK_N). None on the bench, where no truth exists."""
+    with any wire below TRUE_SLACK_N); and of the wire-ticks below the band the share paying out,
+    of those above it the share locked (no drive). None on the bench, where no truth exists."""
     none: dict[str, float | None] = {"true_tension_in_band_fraction": None, "true_tension_max_n": None,
-                                      "true_slack_fraction": None}
+                                      "true_slack_fraction": None, "true_low_while_paying_out_share": None,
+                                      "true_high_while_locked_share": None}
     if rig.virtual is None:
         return none
     tr = rig.virtual.trace.arrays()
-    t = tr["tension"][(tr["tick"] >= start_tick) & (tr["tick"] < end_tick)]
+    sel = (tr["tick"] >= start_tick) & (tr["tick"] < end_tick)
+    t = tr["tension"][sel]
     if len(t) == 0:
         return none
     lim = load_rig_config(rig.rig_config).tension
-    in_band = np.all((t >= TRUE_BAND_LOW_SHARE * lim.min_n) & (t <= TRUE_BAND_HIGH_SHARE * lim.max_n), axis=1)
-    return {"true_tension_in_band_fraction": float(np.mean(in_band)), "true_tension_max_n": float(t.max()),
-            "true_slack_fraction": float(np.mean(np.any(t < TRUE_SLACK_N, axis=1)))}
+    low, high = t < TRUE_BAND_LOW_SHARE * lim.min_n, t > TRUE_BAND_HIGH_SHARE * lim.max_n
+    # What each out-of-band wire was doing: driven backwards (paying out) or not driven (locked).
+    paying = (tr["duty"][sel] > 0) & (tr["direction"][sel] == 0)
+    locked = tr["duty"][sel] == 0
+    return {"true_tension_in_band_fraction": float(np.mean(~np.any(low | high, axis=1))),
+            "true_tension_max_n": float(t.max()),
+            "true_slack_fraction": float(np.mean(np.any(t < TRUE_SLACK_N, axis=1))),
+            "true_low_while_paying_out_share": float(np.mean(paying[low])) if low.any() else None,
+            "true_high_while_locked_share": float(np.mean(locked[high])) if high.any() else None}
 
 
 def fault_bit(base: int, motor: int) -> int:
