@@ -8,7 +8,8 @@ scenarios (they drive the same 12 moves with the same closed loop, and lock-step
 deterministic, so one drive gives what `python -m hil run reach_goal` and
 `python -m hil run follow_trajectory` give separately, at half the cost); the reports go to
 DIR/<scenario>_<rig file stem>_<seed>.json. `table` prints the markdown table from every such
-report in the directories given, one row per rig and seed. Until `python -m hil campaign`
+report in the directories given, one row per rig and seed ("s per m moved": the arrived
+reach_goal moves' time, to the controller's arrival plus its 2 s settle, over their distance). Until `python -m hil campaign`
 (issue 13 item 4) writes these tables, this is the command behind them.
 """
 from __future__ import annotations
@@ -75,20 +76,23 @@ def table(dirs: list[Path]) -> str:
                 if f.stem.startswith(name + "_"):
                     rig, _, seed = f.stem[len(name) + 1:].rpartition("_")
                     rows.setdefault((rig, int(seed)), {})[name] = json.loads(f.read_text())
-    lines = ["| rig, seed | reach_goal moves passed | median / max final error, mm | follow_trajectory moves"
-             " passed | worst cross-track, mm | true tension in band, worst move | true max, N |"
-             " true slack share, worst move |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| rig, seed | reach_goal moves passed | median / max final error, mm | s per m moved |"
+             " follow_trajectory moves passed | worst cross-track, mm | true tension in band, worst move |"
+             " true max, N | true slack share, worst move |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for (rig, seed), reps in sorted(rows.items()):
         rg, ft = reps.get("reach_goal"), reps.get("follow_trajectory")
         cells = [f"{rig}, {seed}"]
         if rg:
             moves = [c for c in rg["cases"] if c["name"].startswith("move")]
             med = _case(rg, "median")
+            arrived = [c["metrics"] for c in moves if c["metrics"].get("arrived")]
+            metres = sum(m["distance_m"] for m in arrived)
+            pace = f"{sum(m['seconds'] for m in arrived) / metres:.0f}" if metres > 0 else "-"
             cells += [f"{sum(c['passed'] for c in moves)} of {len(moves)}",
-                      f"{_mm(med.get('median_error_m'))} / {_mm(med.get('max_error_m'))}"]
+                      f"{_mm(med.get('median_error_m'))} / {_mm(med.get('max_error_m'))}", pace]
         else:
-            cells += ["-", "-"]
+            cells += ["-", "-", "-"]
         if ft:
             moves = [c for c in ft["cases"] if c["name"].startswith("move")]
             cells += [f"{sum(c['passed'] for c in moves)} of {len(moves)}",

@@ -26,12 +26,15 @@ def _write(d: Path, name: str, cases: list[tuple[str, bool, dict]]) -> None:  # 
 
 
 def test_table_reads_the_reports_it_names(tmp_path: Path) -> None:
-    # Invariant: the row for a rig and seed shows the moves passed, the reach_goal median / max
-    # and follow_trajectory's worst cross-track in mm, and the worst move's true-tension figures,
+    # Invariant: the row for a rig and seed shows the moves passed, the reach_goal median / max,
+    # the pace of the arrived moves (120 s over 1.5 m; the unarrived one is not counted) and
+    # follow_trajectory's worst cross-track in mm, and the worst move's true-tension figures,
     # straight from the reports (nothing typed), and files of other scenarios are ignored.
     worst = {"worst_true_tension_in_band_fraction": 0.5, "worst_true_tension_max_n": 2812.4,
              "worst_true_slack_fraction": 0.25}
-    _write(tmp_path, "reach_goal_full_scale_2", [("move 1: a", True, {}), ("move 2: b", False, {}),
+    _write(tmp_path, "reach_goal_full_scale_2", [("move 1: a", True, {"arrived": True, "seconds": 90.0, "distance_m": 1.0}),
+                                                ("move 2: b", False, {"arrived": True, "seconds": 30.0, "distance_m": 0.5}),
+                                                ("move 3: c", False, {"arrived": False, "seconds": 500.0, "distance_m": 1.0}),
                                                 ("median final error", False,
                                                  {"median_error_m": 0.0123, "max_error_m": 0.05, **worst})])
     _write(tmp_path, "follow_trajectory_full_scale_2", [("move 1: a", True, {}),
@@ -39,7 +42,7 @@ def test_table_reads_the_reports_it_names(tmp_path: Path) -> None:
     _write(tmp_path, "wire_break_full_scale_2", [("x", True, {})])
     table = _tool().table([tmp_path]).splitlines()
     assert len(table) == 3
-    assert table[2] == "| full_scale, 2 | 1 of 2 | 12.3 / 50.0 | 1 of 1 | 33.1 | 0.50 | 2812 | 0.25 |"
+    assert table[2] == "| full_scale, 2 | 1 of 3 | 12.3 / 50.0 | 80 | 1 of 1 | 33.1 | 0.50 | 2812 | 0.25 |"
 
 
 def test_run_refuses_a_missing_rig_file(tmp_path: Path) -> None:
