@@ -1,14 +1,15 @@
 """The closed-loop figures of docs/planner.md: reach_goal and follow_trajectory per rig and seed.
 
     python tools/control_figures.py run --rig-configs F... --seeds 1-3 --out DIR [--quick]
-    python tools/control_figures.py table DIR...
+    python tools/control_figures.py table DIR... [--into FILE.md --name NAME]
 
 `run` drives the reach_goal move sequence once per rig and seed and reports it as both
 scenarios (they drive the same 12 moves with the same closed loop, and lock-step runs are
 deterministic, so one drive gives what `python -m hil run reach_goal` and
 `python -m hil run follow_trajectory` give separately, at half the cost); the reports go to
 DIR/<scenario>_<rig file stem>_<seed>.json. `table` prints the markdown table from every such
-report in the directories given, one row per rig and seed ("s per m moved": the arrived
+report in the directories given (or writes it into FILE.md between its
+`<!-- control-figures:NAME -->` marker lines), one row per rig and seed ("s per m moved": the arrived
 reach_goal moves' time, to the controller's arrival plus its 2 s settle, over their distance). Until `python -m hil campaign`
 (issue 13 item 4) writes these tables, this is the command behind them.
 """
@@ -118,6 +119,9 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--quick", action="store_true", help="the scenarios' short versions (a check of this tool)")
     t = sub.add_parser("table", help="markdown table from the reports in DIR...")
     t.add_argument("dirs", nargs="+", type=Path)
+    t.add_argument("--into", type=Path, help="write the table into this file, between the lines"
+                   " <!-- control-figures:NAME --> and <!-- /control-figures:NAME -->")
+    t.add_argument("--name", default="after", help="NAME of those marker lines (default: after)")
     args = ap.parse_args(argv)
     if args.cmd == "run":
         for f in args.rig_configs:
@@ -125,7 +129,28 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"control_figures: --rig-configs: no such file {f}", file=sys.stderr)
                 return 2
         return run(args.rig_configs, args.seeds, args.out, args.quick)
-    print(table(args.dirs))
+    for d in args.dirs:
+        if not d.is_dir():
+            print(f"control_figures: table: no such directory {d}", file=sys.stderr)
+            return 2
+    text = table(args.dirs)
+    if args.into is None:
+        print(text)
+        return 0
+    return write_into(args.into, args.name, text)
+
+
+def write_into(path: Path, name: str, text: str) -> int:
+    """Replace what lies between the marker lines of `name` in `path` by text; 2 if not found."""
+    begin, end = f"<!-- control-figures:{name} -->", f"<!-- /control-figures:{name} -->"
+    doc = path.read_text() if path.is_file() else ""
+    if doc.count(begin) != 1 or doc.count(end) != 1 or doc.index(begin) > doc.index(end):
+        print(f"control_figures: {path}: needs one '{begin}' line followed by one '{end}' line",
+              file=sys.stderr)
+        return 2
+    head, rest = doc.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    path.write_text(f"{head}{begin}\n{text}\n{end}{tail}")
     return 0
 
 

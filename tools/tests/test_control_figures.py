@@ -52,3 +52,18 @@ def test_run_refuses_a_missing_rig_file(tmp_path: Path) -> None:
     assert proc.returncode == 2
     assert "nope.toml" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()
+
+
+def test_table_goes_between_its_markers_and_nowhere_else(tmp_path: Path) -> None:
+    # Invariant: --into replaces exactly the text between the named marker lines (twice gives the
+    # same file), and a file without them is refused with exit 2 and left unchanged.
+    doc = tmp_path / "page.md"
+    doc.write_text("intro\n<!-- control-figures:x -->\nold\n<!-- /control-figures:x -->\nend\n")
+    tool = _tool()
+    assert tool.write_into(doc, "x", "| t |") == 0
+    assert doc.read_text() == "intro\n<!-- control-figures:x -->\n| t |\n<!-- /control-figures:x -->\nend\n"
+    assert tool.write_into(doc, "x", "| t |") == 0
+    assert doc.read_text().count("| t |") == 1
+    before = doc.read_text()
+    assert tool.write_into(doc, "y", "| u |") == 2
+    assert doc.read_text() == before
