@@ -70,10 +70,11 @@ def best_rotation(rig: RigConfig, xy: ArrayLike, accels: ArrayLike | None = None
     """Per point (N, 2): the rotation inside the tolerance with the lowest peak tension.
 
     With `near` (N,) it instead picks the feasible rotation closest to near[i]
-    (used to bend a rotation profile as little as possible). margin_rad keeps to rotations at least that far from any rotation the wires
-    cannot hold (`rotation_margins`); where the band is narrower, to those with the
-    largest margin (its middle). Returns (rotations (N,), peak tensions (N,)); NaN / inf
-    where no rotation is feasible.
+    (used to bend a rotation profile as little as possible). margin_rad keeps to
+    rotations at least that far from any rotation the wires cannot hold
+    (`rotation_margins`); where the band is narrower, to those with the largest margin
+    (its middle). Returns (rotations (N,), peak tensions (N,)); NaN / inf where no
+    rotation is feasible.
     """
     pts = np.atleast_2d(np.asarray(xy, dtype=np.float64))
     rots = rotation_candidates(rig)
