@@ -164,7 +164,8 @@ class PoseKalmanFilter:
         self.x = np.concatenate([fix.pose, np.zeros(3)])
         self.p = np.zeros((6, 6))
         self.p[:3, :3] = fix.covariance
-        self.p[3:, 3:] = np.eye(3) * (2.0 * rig.planner.max_speed_m_s) ** 2
+        from .planner import speed_limit_m_s        # planner does not import estimation
+        self.p[3:, 3:] = np.eye(3) * (2.0 * speed_limit_m_s(rig, rig.tension.min_n)) ** 2
         self.tick = tick
 
     def predict(self, tick: int, accel: ArrayLike | None = None) -> None:
@@ -191,7 +192,12 @@ class PoseKalmanFilter:
         s = self.p[:3, :3] + fix.covariance
         k = np.linalg.solve(s, h @ self.p).T
         self.x = self.x + k @ innov
-        self.p = (np.eye(6) - k @ h) @ self.p
+        # Joseph form, symmetrised: the short form (I - K H) P loses positive definiteness over
+        # a few thousand updates with fixes much noisier than the prediction (measured: a negative
+        # rotation variance after ~1700 fixes, 170 s, then the estimate ran away from the fixes).
+        a = np.eye(6) - k @ h
+        p = a @ self.p @ a.T + k @ fix.covariance @ k.T
+        self.p = 0.5 * (p + p.T)
 
     @property
     def estimate(self) -> PoseEstimate:

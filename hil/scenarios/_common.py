@@ -5,6 +5,7 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
+from host_tools.config import load_rig_config
 from host_tools.link import Telemetry
 from host_tools.loop import ClosedLoop
 from host_tools.session import RigError, Session as Rig
@@ -61,6 +62,42 @@ def max_motion_since(vrig: VirtualRig | None, tick: int) -> float | None:
         return 0.0
     p = tr["pose"][sel, :2]
     return float(np.max(np.linalg.norm(p - p[0], axis=1)))
+
+
+# The true-tension promise (issue 13): the band the planner commands, widened to what the winches
+# and the frame tolerate: every wire within [0.5 x tension.min_n, 1.1 x tension.max_n]; below
+# 50 N a wire counts as slack.
+TRUE_BAND_LOW_SHARE = 0.5
+TRUE_BAND_HIGH_SHARE = 1.1
+TRUE_SLACK_N = 50.0
+
+
+def true_tension_metrics(vrig: VirtualRig | None, start_tick: int, end_tick: int) -> dict[str, float | None]:
+    """The plant's true wire tensions over the move's ticks [start_tick, end_tick) (virtual rig):
+    `true_tension_in_band_fraction` (share of ticks with every wire in the band above),
+    `true_tension_max_n` (largest tension of any wire) and `true_slack_fraction` (share of ticks
+    with any wire below TRUE_SLACK_N); and of the wire-ticks below the band the share paying out,
+    of those above it the share locked (no drive). None on the bench, where no truth exists."""
+    none: dict[str, float | None] = {"true_tension_in_band_fraction": None, "true_tension_max_n": None,
+                                      "true_slack_fraction": None, "true_low_while_paying_out_share": None,
+                                      "true_high_while_locked_share": None}
+    if vrig is None:
+        return none
+    tr = vrig.trace.arrays()
+    sel = (tr["tick"] >= start_tick) & (tr["tick"] < end_tick)
+    t = tr["tension"][sel]
+    if len(t) == 0:
+        return none
+    lim = load_rig_config(vrig.rig_config).tension
+    low, high = t < TRUE_BAND_LOW_SHARE * lim.min_n, t > TRUE_BAND_HIGH_SHARE * lim.max_n
+    # What each out-of-band wire was doing: driven backwards (paying out) or not driven (locked).
+    paying = (tr["duty"][sel] > 0) & (tr["direction"][sel] == 0)
+    locked = tr["duty"][sel] == 0
+    return {"true_tension_in_band_fraction": float(np.mean(~np.any(low | high, axis=1))),
+            "true_tension_max_n": float(t.max()),
+            "true_slack_fraction": float(np.mean(np.any(t < TRUE_SLACK_N, axis=1))),
+            "true_low_while_paying_out_share": float(np.mean(paying[low])) if low.any() else None,
+            "true_high_while_locked_share": float(np.mean(locked[high])) if high.any() else None}
 
 
 def fault_bit(base: int, motor: int) -> int:
