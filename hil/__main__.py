@@ -4,6 +4,8 @@
     python -m hil run SCENARIO --rig ADDRESS [--rig-config FILE] [--report FILE.json] [--seed N] [--quick]
     python -m hil demo [--rig-config FILE] [--seed N] [--plot FILE.png]
     python -m hil bench            # prints `rig.lockstep_realtime_factor X ratio`
+    python -m hil campaign --scenarios A,B --rig-configs F... [--generate K] --seeds 1-10 --jobs N --out DIR
+    python -m hil campaign-table DIR [--docs FILE.md ...]   # summary (and docs tables) from campaign output
 
 ADDRESS: sim (lock-step virtual rig), sim:realtime, serial:PORT_OR_URL, tcp:HOST:PORT,
 can:INTERFACE:CHANNEL. `run` exits 0 only when the scenario passed.
@@ -12,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -19,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from hil.scenarios import NAMES, Options, describe, scenario
-from hil.virtual_rig import DEFAULT_RIG
+from host_tools.config import DEFAULT_RIG
 
 TOP = Path(__file__).resolve().parent.parent
 
@@ -60,24 +63,28 @@ def _fmt(v: object) -> str:
 
 def _cmd_demo(args: argparse.Namespace) -> int:
     """Lock-step virtual rig, full-scale frame, the planner in the loop, one move between two points."""
-    from hil.rig import Rig
+    from host_tools.loop import ClosedLoop
+    from host_tools.operator import drive
+    from hil.rig import open_rig
     from hil.scenarios._common import figure
-    from hil.scenarios._loop import ClosedLoop, square_points, truth_path
-    from hil.scenarios.reach_goal import surveyed_start
+    from hil.scenarios._goals import square_points, surveyed_start, truth_path
 
-    opts = Options(rig_config=Path(args.rig_config), seed=args.seed)
+    rig_config = Path(args.rig_config)
     t0 = time.monotonic()
-    with Rig("sim", rig_config=opts.rig_config, seed=args.seed, telemetry_every=10) as rig:
+    rig, vrig = open_rig("sim", rig_config=rig_config, seed=args.seed, telemetry_every=10)
+    assert vrig is not None
+    with rig:
         loop = ClosedLoop(rig)
-        loop.start(known_pose=surveyed_start(opts))
+        loop.start(known_pose=surveyed_start(rig_config))
         a, b = square_points(loop.cfg, 0.1, 0.07)[[0, 2]]
         print(f"demo: {loop.cfg.name} frame, virtual rig (lock-step, seed {args.seed});"
               f" moving ({a[0]:.3f}, {a[1]:.3f}) -> ({b[0]:.3f}, {b[1]:.3f}) m", flush=True)
-        first = loop.move_to(float(a[0]), float(a[1]), timeout_s=240.0)
+        # The operator's move (python -m host_tools move): the same loop and progress lines.
+        first = drive(rig, loop, float(a[0]), float(a[1]), None, 240.0, sys.stdout)
         start_tick = rig.next_tick()
-        res = loop.move_to(float(b[0]), float(b[1]), timeout_s=240.0)
-        path = truth_path(rig, 0, rig.next_tick())
-        truth = rig.truth().pose
+        res = drive(rig, loop, float(b[0]), float(b[1]), None, 240.0, sys.stdout)
+        path = truth_path(vrig, 0, rig.next_tick())
+        truth = vrig.truth().pose
         wall = time.monotonic() - t0
         sim_s = rig.next_tick() / 100.0
     err = float(np.hypot(*(truth[:2] - res.goal[:2])))
@@ -116,23 +123,52 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     """Lock-step speed of the virtual rig itself: plant + sim + link, every telemetry frame and IMU
     sample read and decoded, a 100-point batch submitted (and acked) every 10 ticks. The batch is
     the planner's hold at the start, computed once, so the planner's own cost is not counted."""
-    from hil.rig import Rig
+    from hil.rig import open_rig
     from hil.scenarios._common import start_holding
 
-    with Rig("sim", rig_config=Path(args.rig_config), seed=args.seed) as rig:
+    if args.campaign:
+        return _bench_campaign(args)
+    rig, _ = open_rig("sim", rig_config=Path(args.rig_config), seed=args.seed)
+    with rig:
         loop = start_holding(rig, seconds=0.2)
         hold = loop.controller.update(loop.estimate(), rig.next_tick() + 1000)
         assert hold is not None
         ticks = int(args.seconds * 100)
-        t0 = time.perf_counter()
+        sim_pid = rig.virtual.sim.proc.pid              # type: ignore[union-attr]
+        t0, cpu0, sim0 = time.perf_counter(), time.process_time(), _cpu_s(sim_pid)
         end = rig.next_tick() + ticks
         while rig.next_tick() < end:
             now = rig.next_tick()
             rig.submit_batch(now + 5, hold.setpoints)
             rig.wait_until_tick(now + 10)
-        wall = time.perf_counter() - t0
+        wall, cpu, sim_cpu = time.perf_counter() - t0, time.process_time() - cpu0, _cpu_s(sim_pid) - sim0
         assert rig.latest_telemetry().underruns == 0    # type: ignore[union-attr]
     print(f"rig.lockstep_realtime_factor {ticks / 100.0 / wall:.1f} ratio")
+    # CPU time per tick of each side (the figures a loaded machine changes least): where the time goes.
+    print(f"rig.lockstep_host_cpu_us_per_tick {1e6 * cpu / ticks:.0f} us")
+    print(f"rig.lockstep_sim_cpu_us_per_tick {1e6 * sim_cpu / ticks:.0f} us")
+    return 0
+
+
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a process so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _bench_campaign(args: argparse.Namespace) -> int:
+    """A small real campaign (quick reach_goal and follow_trajectory, seeds 1-2, 2 workers): wall time
+    per run and runs per hour. A full run is ~10x a quick one in controller time (docs/virtual-rig.md)."""
+    import tempfile
+    from hil import campaign
+    specs = campaign.plan(["reach_goal", "follow_trajectory"], [Path(args.rig_config)], [1, 2], quick=True)
+    with tempfile.TemporaryDirectory(prefix="wallbot-campaign-bench-") as tmp:
+        t0 = time.monotonic()
+        rows = campaign.run_campaign(specs, Path(tmp), jobs=2)
+        elapsed = time.monotonic() - t0
+    print(f"campaign.wall_s_per_run {sum(r['wall_s'] for r in rows) / len(rows):.1f} s")
+    print(f"campaign.quick_runs_per_hour_2_jobs {3600 * len(rows) / elapsed:.0f} runs")
+    print(f"campaign.quick_runs_passed {sum(r['passed'] for r in rows)} runs")
     return 0
 
 
@@ -153,7 +189,19 @@ def main(argv: list[str] | None = None) -> int:
     demo.add_argument("--plot", default=str(TOP / "build" / "demo_trajectory.png"))
     bench = sub.choices["bench"]  # type: ignore[attr-defined]
     bench.add_argument("--seconds", type=float, default=30.0, help="controller seconds to run")
+    bench.add_argument("--campaign", action="store_true", help="time a small campaign instead (campaign.* figures)")
+    from hil import campaign
+    campaign.add_arguments(sub.add_parser("campaign", help="every scenario x rig x seed, in parallel"))
+    table = sub.add_parser("campaign-table", help="summary.md/png (and docs tables) from campaign output")
+    table.add_argument("dir", help="a campaign's --out directory")
+    table.add_argument("--docs", nargs="*", default=[], metavar="FILE",
+                       help="rewrite the <!-- campaign-table --> blocks of these docs")
+    argv = sys.argv[1:] if argv is None else argv
     args = ap.parse_args(argv)
+    if args.cmd == "campaign":
+        return campaign.main_campaign(args, argv)
+    if args.cmd == "campaign-table":
+        return campaign.main_table(args)
     return {"list": _cmd_list, "run": _cmd_run, "demo": _cmd_demo, "bench": _cmd_bench}[args.cmd](args)
 
 

@@ -18,6 +18,10 @@ from numpy.typing import NDArray
 
 from host_tools.link.params import PARAM_RANGES, PARAM_UNITS, RIG_KEYS, Param
 
+# Standard gravity (ISO 80000-3). The plant (hil/plant/params.py) has its own, equal one: it
+# shares no code with the planner, so a modelling error shows instead of cancelling out.
+GRAVITY_M_S2 = 9.80665
+
 N_WIRES = 5
 DEFAULT_RIG = Path(__file__).resolve().parent / "rigs" / "full_scale.toml"
 
@@ -69,6 +73,12 @@ class WinchConfig:
     stall_current_a: float
     k_pwm_a_per_step: float
     duty_max: int
+    back_emf_v_s_per_rad: float   # motor back-EMF constant (V per rad/s of the armature)
+
+    @property
+    def resistance_ohm(self) -> float:
+        """Armature resistance the current model implies: full duty stalls at supply / R."""
+        return self.supply_v / ((self.duty_max + 1) * self.k_pwm_a_per_step)
 
 
 @dataclass(frozen=True)
@@ -103,8 +113,7 @@ class ControlConfig:
 
 @dataclass(frozen=True)
 class ImuConfig:
-    wire_imus: tuple[str, ...]
-    frame_imu: bool
+    wire_imus: tuple[str, ...]     # the frame IMU (node 2) always gives the rotation
     wire_angle_sigma_rad: float
     frame_rotation_sigma_rad: float
     filter_window: int             # readings (100 Hz) each IMU node averages per sample
@@ -113,7 +122,7 @@ class ImuConfig:
 @dataclass(frozen=True)
 class PlannerConfig:
     max_accel_m_s2: float
-    max_speed_m_s: float
+    speed_margin: float            # share of the winch model's line speed a move may use
     max_angular_accel_rad_s2: float
     max_angular_speed_rad_s: float
     replan_hz: float
@@ -162,11 +171,6 @@ class RigConfig:
     def gravity_force_n(self) -> float:
         return self.frame.mass_kg * GRAVITY_M_S2
 
-
-# Standard gravity (exact by definition; the g the IMUs report in). The plant keeps its own copy
-# (hil/plant/params.py: it shares no code with host_tools); hil/tests/test_plant_params.py holds
-# the two equal.
-GRAVITY_M_S2 = 9.80665
 
 
 class _Section:
@@ -334,7 +338,8 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
                         s.number("max_current_a", positive=True),
                         s.number("k_tau_n_per_a", positive=True),
                         s.number("stall_current_a", non_negative=True),
-                        s.number("k_pwm_a_per_step", positive=True), s.integer("duty_max"))
+                        s.number("k_pwm_a_per_step", positive=True), s.integer("duty_max"),
+                        s.number("back_emf_v_s_per_rad", positive=True))
     s.done()
 
     s = section("faults")
@@ -356,7 +361,7 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
     s.done()
 
     s = section("imu")
-    imu = ImuConfig(s.strings("wire_imus"), s.boolean("frame_imu"),
+    imu = ImuConfig(s.strings("wire_imus"),
                     s.number("wire_angle_sigma_rad", positive=True, default=0.005),
                     s.number("frame_rotation_sigma_rad", positive=True, default=0.005),
                     s.integer("filter_window", default=10))
@@ -367,7 +372,7 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
 
     s = section("planner")
     planner = PlannerConfig(
-        s.number("max_accel_m_s2", positive=True), s.number("max_speed_m_s", positive=True),
+        s.number("max_accel_m_s2", positive=True), s.number("speed_margin", positive=True),
         s.number("max_angular_accel_rad_s2", positive=True),
         s.number("max_angular_speed_rad_s", positive=True), s.number("replan_hz", positive=True),
         s.integer("lead_ticks", minimum=0), s.number("position_tolerance_m", positive=True),

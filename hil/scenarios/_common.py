@@ -5,9 +5,12 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
+from host_tools.config import load_rig_config
 from host_tools.link import Telemetry
-from hil.rig import Rig
-from hil.scenarios._loop import ClosedLoop
+from host_tools.loop import ClosedLoop
+from host_tools.session import RigError, Session as Rig
+from hil.rig import need_virtual
+from hil.virtual_rig import VirtualRig
 
 if TYPE_CHECKING:
     from hil.scenarios import Options, Report
@@ -49,16 +52,52 @@ def wait_for(rig: Rig, pred: Callable[[Telemetry], bool], max_ticks: int, step: 
     return None
 
 
-def max_motion_since(rig: Rig, tick: int) -> float | None:
+def max_motion_since(vrig: VirtualRig | None, tick: int) -> float | None:
     """Largest distance (m) the frame origin moved from where it was at `tick` (virtual rig only)."""
-    if rig.virtual is None:
+    if vrig is None:
         return None
-    tr = rig.virtual.trace.arrays()
+    tr = vrig.trace.arrays()
     sel = tr["tick"] >= tick
     if not np.any(sel):
         return 0.0
     p = tr["pose"][sel, :2]
     return float(np.max(np.linalg.norm(p - p[0], axis=1)))
+
+
+# The true-tension promise (issue 13): the band the planner commands, widened to what the winches
+# and the frame tolerate: every wire within [0.5 x tension.min_n, 1.1 x tension.max_n]; below
+# 50 N a wire counts as slack.
+TRUE_BAND_LOW_SHARE = 0.5
+TRUE_BAND_HIGH_SHARE = 1.1
+TRUE_SLACK_N = 50.0
+
+
+def true_tension_metrics(vrig: VirtualRig | None, start_tick: int, end_tick: int) -> dict[str, float | None]:
+    """The plant's true wire tensions over the move's ticks [start_tick, end_tick) (virtual rig):
+    `true_tension_in_band_fraction` (share of ticks with every wire in the band above),
+    `true_tension_max_n` (largest tension of any wire) and `true_slack_fraction` (share of ticks
+    with any wire below TRUE_SLACK_N); and of the wire-ticks below the band the share paying out,
+    of those above it the share locked (no drive). None on the bench, where no truth exists."""
+    none: dict[str, float | None] = {"true_tension_in_band_fraction": None, "true_tension_max_n": None,
+                                      "true_slack_fraction": None, "true_low_while_paying_out_share": None,
+                                      "true_high_while_locked_share": None}
+    if vrig is None:
+        return none
+    tr = vrig.trace.arrays()
+    sel = (tr["tick"] >= start_tick) & (tr["tick"] < end_tick)
+    t = tr["tension"][sel]
+    if len(t) == 0:
+        return none
+    lim = load_rig_config(vrig.rig_config).tension
+    low, high = t < TRUE_BAND_LOW_SHARE * lim.min_n, t > TRUE_BAND_HIGH_SHARE * lim.max_n
+    # What each out-of-band wire was doing: driven backwards (paying out) or not driven (locked).
+    paying = (tr["duty"][sel] > 0) & (tr["direction"][sel] == 0)
+    locked = tr["duty"][sel] == 0
+    return {"true_tension_in_band_fraction": float(np.mean(~np.any(low | high, axis=1))),
+            "true_tension_max_n": float(t.max()),
+            "true_slack_fraction": float(np.mean(np.any(t < TRUE_SLACK_N, axis=1))),
+            "true_low_while_paying_out_share": float(np.mean(paying[low])) if low.any() else None,
+            "true_high_while_locked_share": float(np.mean(locked[high])) if high.any() else None}
 
 
 def fault_bit(base: int, motor: int) -> int:
@@ -82,17 +121,16 @@ def save_figure(rep: "Report", opts: "Options", plt, fig, name: str) -> None:  #
     rep.plots.append(path)
 
 
-def fault_case(rep: "Report", rig: Rig, loop: ClosedLoop, fault: str, motor: int, bit_base: int,
+def fault_case(rep: "Report", rig: Rig, vrig: VirtualRig | None, loop: ClosedLoop, fault: str, motor: int, bit_base: int,
                max_ticks: int, value: float | None = None, max_motion_m: float = 0.02) -> None:
     """Injects a plant fault while the loop streams, then checks it is detected and latched for
     that motor (fault bit, state FAULT), that nothing drives afterwards and the frame is held."""
     from host_tools.link import State
-    from hil.rig import RigError
 
     bit = fault_bit(bit_base, motor)
     at = rig.next_tick()
     try:
-        rig.inject(fault, motor, value)
+        need_virtual(vrig, f"fault {fault!r}").inject(fault, motor, value)
     except RigError as exc:
         rep.add(f"{fault} on {MOTOR_NAMES[motor]} detected", False, error=str(exc))
         return
@@ -106,8 +144,8 @@ def fault_case(rep: "Report", rig: Rig, loop: ClosedLoop, fault: str, motor: int
     rig.wait_ticks(300)
     after = rig.latest_telemetry()
     assert after is not None
-    motion_after_fault = max_motion_since(rig, at)
-    motion_after_detect = max_motion_since(rig, detected.tick) if detected is not None else None
+    motion_after_fault = max_motion_since(vrig, at)
+    motion_after_detect = max_motion_since(vrig, detected.tick) if detected is not None else None
     refused = [r for r in rig.batches if r.start_tick > (detected.tick if detected else end)
                and r.ack is not None and r.ack.reason != 0]
     others = after.fault_flags & 0x7FFF & ~bit

@@ -25,12 +25,18 @@ import numpy as np
 
 from host_tools.link import (Decoder, Encoder, FaultBit, ForceBatch, Param, Ping, Pong, Reason, SafeHold, State,
                              Telemetry)
-from hil.rig import Rig, RigError
+from host_tools.session import RigError, Session
+from hil.rig import open_rig
 from hil.scenarios import Options, Report
 from hil.scenarios._common import start_holding
-from hil.sim_process import TICK_US
+from hil.sim_process import TICK_US, build_program
+from hil.virtual_rig import VirtualRig
 
 LINK_TIMEOUT_MS = 500.0
+# The host dates its last batch by the telemetry it has read, which on a loaded machine can lag the
+# controller by a few hundred ms: safe-hold may look that much later (the attack kept driving until
+# the batch ran out, which the points-left check catches whatever the lag).
+LATE_READ_TICKS = 40
 CLAIM_TIMEOUT_S = 5.0              # the sim's and the bridge's: an unauthenticated connection is closed then
 FLOOD_BYTES = 200_000
 PING_FLOOD = 10_000
@@ -43,17 +49,17 @@ LATE_P99_SLACK_MS = 25.0
 LATE_MAX_SLACK_MS = 100.0
 
 
-def _open(opts: Options) -> Rig:
+def _open(opts: Options) -> tuple[Session, VirtualRig | None]:
     if opts.address.startswith("sim"):
-        return Rig("sim:realtime", rig_config=opts.rig_config, seed=opts.seed, sim_link="tcp:0")
+        return open_rig("sim:realtime", rig_config=opts.rig_config, seed=opts.seed, sim_link="tcp:0")
     if opts.address.startswith("tcp:"):
         return opts.open_rig()
     raise RigError(f"link_attacks needs a TCP link: --rig sim or tcp:HOST:PORT, not {opts.address}")
 
 
-def _host_port(rig: Rig) -> tuple[str, int]:
-    addr = rig.virtual.link_address if rig.virtual is not None else rig.address
-    host, _, port = addr.removeprefix("tcp:").rpartition(":")
+def _host_port(rig: Session) -> tuple[str, int]:
+    """The controller's TCP address (for the virtual rig, its loopback port, not `sim`)."""
+    host, _, port = rig.link_address.removeprefix("tcp:").rpartition(":")
     return host, int(port)
 
 
@@ -64,7 +70,7 @@ def _lateness_ms(tel: list[Telemetry]) -> np.ndarray:
     return late / 1000.0
 
 
-def _signed_round_trip(rig: Rig) -> int:
+def _signed_round_trip(rig: Session) -> int:
     """A signed PING after everything sent before it on the same stream: when its PONG is back, the
     controller has worked through what was queued. Returns the tick then."""
     rig.ping(timeout_s=20.0)
@@ -94,7 +100,7 @@ def _read_for(s: socket.socket, seconds: float) -> tuple[bytes, bool]:
     return got, False
 
 
-def _unsigned_pings_do_not_extend_drive(rep: Report, rig: Rig, opts: Options) -> None:
+def _unsigned_pings_do_not_extend_drive(rep: Report, rig: Session, opts: Options) -> None:
     timeout_ticks = int(round(rig.config_set(Param.LINK_TIMEOUT_MS, LINK_TIMEOUT_MS) / 10.0))
     start_holding(rig, seconds=0.5 if opts.quick else 1.0)
     last = rig.batches[-1]
@@ -108,13 +114,13 @@ def _unsigned_pings_do_not_extend_drive(rep: Report, rig: Rig, opts: Options) ->
     left = last.start_tick + last.n_points - safe.tick if safe else None
     rep.add("unsigned PINGs do not extend drive",
             safe is not None and bool(safe.fault_flags & FaultBit.LINK_LOSS)
-            and abs(safe.tick - last.sent_tick - timeout_ticks) <= 3 and left is not None and left > 0,
+            and -3 <= safe.tick - last.sent_tick - timeout_ticks <= LATE_READ_TICKS and left is not None and left > 0,
             link_timeout_ticks=timeout_ticks, unsigned_pings_sent=sent,
             ticks_from_last_signed_frame=(safe.tick - last.sent_tick) if safe else None,
             batch_points_left_at_safe_hold=left)
 
 
-def _reordered_release_refused(rep: Report, rig: Rig) -> None:
+def _reordered_release_refused(rep: Report, rig: Session) -> None:
     release_seq = rig.take_seq()
     release = rig.encode(SafeHold(0, 2), seq=release_seq)      # held back by someone on the path
     hold_seq = rig.take_seq()
@@ -139,7 +145,7 @@ def _reordered_release_refused(rep: Report, rig: Rig) -> None:
             far_frame=far_ack.reason.name, next_command=release_now.reason.name)
 
 
-def _flood_case(rep: Report, rig: Rig, name: str, base: np.ndarray, send) -> dict[str, float]:  # type: ignore[no-untyped-def]
+def _flood_case(rep: Report, rig: Session, name: str, base: np.ndarray, send) -> dict[str, float]:  # type: ignore[no-untyped-def]
     acks0 = rig.acks_received()
     t0 = rig.next_tick()
     info = send()
@@ -158,7 +164,7 @@ def _flood_case(rep: Report, rig: Rig, name: str, base: np.ndarray, send) -> dic
     return info
 
 
-def _floods(rep: Report, rig: Rig) -> None:
+def _floods(rep: Report, rig: Session) -> None:
     rig.wait_ticks(20)
     t0 = rig.next_tick()
     rig.wait_ticks(200)                                         # 2 s of quiet ticks: the baseline
@@ -201,7 +207,7 @@ def _floods(rep: Report, rig: Rig) -> None:
                 second_connection)
 
 
-def _second_connection(rep: Report, rig: Rig) -> None:
+def _second_connection(rep: Report, rig: Session) -> None:
     host, port = _host_port(rig)
     s = _attacker(host, port)
     connected = time.monotonic()
@@ -224,16 +230,15 @@ def _second_connection(rep: Report, rig: Rig) -> None:
             closed=closed, closed_after_s=round(closed_after, 2), claim_timeout_s=CLAIM_TIMEOUT_S)
 
 
-def _short_key(rep: Report, rig: Rig) -> None:
+def _short_key(rep: Report, rig: Session, vrig: VirtualRig | None) -> None:
     host, port = _host_port(rig)
     try:
-        Rig(f"tcp:{host}:{port}", key=b"\x01", configure=False).close()
+        Session(f"tcp:{host}:{port}", b"\x01", configure=False).close()
         host_msg = None
     except RigError as exc:
         host_msg = str(exc)
     sim_msg, sim_rc = None, None
-    if rig.virtual is not None:                                 # the controller's own check
-        from hil.sim_process import build_program
+    if vrig is not None:                                        # the controller's own check
         with tempfile.TemporaryDirectory() as d:
             key = Path(d) / "k"
             key.write_text("01\n")
@@ -242,15 +247,15 @@ def _short_key(rep: Report, rig: Rig) -> None:
             sim_rc, sim_msg = p.returncode, p.stderr.strip().splitlines()[-1] if p.stderr.strip() else ""
     rep.add("a 1-byte key is refused",
             host_msg is not None and "1 bytes" in host_msg
-            and (rig.virtual is None or (sim_rc == 2 and "32..128 hex digits" in (sim_msg or ""))),
+            and (vrig is None or (sim_rc == 2 and "32..128 hex digits" in (sim_msg or ""))),
             host=host_msg, sim_exit=sim_rc, sim=sim_msg)
 
 
-def _takeover_and_torn_frame(rep: Report, rig: Rig) -> None:
+def _takeover_and_torn_frame(rep: Report, rig: Session) -> None:
     host, port = _host_port(rig)
     address = f"tcp:{host}:{port}"
     key = rig.auth.key
-    with Rig(address, key=key, configure=False) as second:      # pending until its first signed frame
+    with Session(address, key, configure=False) as second:      # pending until its first signed frame
         second.ping()
         time.sleep(0.3)
         try:
@@ -260,7 +265,7 @@ def _takeover_and_torn_frame(rep: Report, rig: Rig) -> None:
             first_dropped = True
         batch = second.encode(ForceBatch(1, second.next_tick() + 50, np.full((100, 5), 600.0, np.float32)))
         second.send_raw(batch[: len(batch) // 2])               # torn: the connection goes away mid-frame
-    with Rig(address, key=key, configure=False) as third:
+    with Session(address, key, configure=False) as third:
         third.ping()
         third.config_get(Param.KP)
         time.sleep(0.2)
@@ -273,7 +278,7 @@ def _takeover_and_torn_frame(rep: Report, rig: Rig) -> None:
 def run(opts: Options) -> Report:
     rep = Report("link_attacks")
     try:
-        rig = _open(opts)
+        rig, vrig = _open(opts)
     except RigError as exc:
         rep.add("open a TCP link", False, error=str(exc))
         return rep
@@ -288,7 +293,7 @@ def run(opts: Options) -> Report:
             _reordered_release_refused(rep, rig)
             _floods(rep, rig)
             _second_connection(rep, rig)
-            _short_key(rep, rig)
+            _short_key(rep, rig, vrig)
         finally:
             if rig.config_get(Param.LINK_TIMEOUT_MS) != old:
                 rig.safe_hold(True)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from host_tools.link import Param, Reason
-from hil.rig import Rig, RigError
+from host_tools.session import RigError, Session
 from hil.virtual_rig import VirtualRig
 
 pytestmark = pytest.mark.sim
@@ -15,7 +15,7 @@ OPENS = 20
 FRAMES_PER_OPEN = 40
 
 
-def _session_traffic(rig: Rig) -> None:
+def _session_traffic(rig: Session) -> None:
     """40 signed frames, each answered: heartbeats, reads and an ordered command pair."""
     for k in range(FRAMES_PER_OPEN // 2 - 1):
         rig.ping()
@@ -32,7 +32,7 @@ def test_twenty_back_to_back_sessions_all_open():
     with VirtualRig(mode="realtime", link="tcp:0") as vr:
         tops = []
         for _ in range(OPENS):
-            with Rig(vr.link_address, key=vr.key, configure=False) as rig:
+            with Session(vr.link_address, vr.key, configure=False) as rig:
                 first = rig.take_seq()
                 tops.append(first)
                 _session_traffic(rig)
@@ -47,11 +47,11 @@ def test_session_after_controller_reboot_starts_from_its_new_window():
     # Invariant: after a reboot (a new sim process: new session, empty window) a host opens at once
     # and numbers from 1, though its previous session on the old controller had reached far higher.
     with VirtualRig(mode="realtime", link="tcp:0") as vr:
-        with Rig(vr.link_address, key=vr.key, configure=False) as rig:
+        with Session(vr.link_address, vr.key, configure=False) as rig:
             _session_traffic(rig)
             old_session, old_next = rig.auth.session, rig.take_seq()
     with VirtualRig(mode="realtime", link="tcp:0") as vr:
-        with Rig(vr.link_address, key=vr.key, configure=False) as rig:
+        with Session(vr.link_address, vr.key, configure=False) as rig:
             assert rig.auth.session != old_session
             assert rig.take_seq() == 1 < old_next
             _session_traffic(rig)
@@ -62,6 +62,6 @@ def test_short_key_refused_before_any_frame(monkeypatch):
     # the length, and no connection is made with it (WALLBOT_LINK_KEY and an explicit key alike).
     monkeypatch.setenv("WALLBOT_LINK_KEY", "ab")
     with pytest.raises(RigError, match=r"WALLBOT_LINK_KEY holds a 1-byte key: a link key must be 16\.\.64"):
-        Rig("tcp:127.0.0.1:9")
+        Session.open("tcp:127.0.0.1:9")
     with pytest.raises(RigError, match="link key is 15 bytes; it must be 16..64"):
-        Rig("tcp:127.0.0.1:9", key=b"k" * 15)
+        Session.open("tcp:127.0.0.1:9", key=b"k" * 15)
