@@ -10,12 +10,22 @@ from host_tools.session import KEY_ENV, RigError, Session, check_address, load_k
 
 def test_key_from_file_or_environment(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     # Invariant: the key file wins over the environment, both are hex text (whitespace around it
-    # is fine), and a missing, unreadable, empty or non-hex key is refused naming its source.
-    monkeypatch.setenv(KEY_ENV, "aabb")
+    # is fine), and a missing, unreadable, empty, non-hex or too short (< 16 bytes) key is refused
+    # naming its source and, for a short one, its length.
+    monkeypatch.setenv(KEY_ENV, "aabb" * 8)
     f = tmp_path / "link.key"
-    f.write_text("  00ff10\n")
-    assert load_key(f) == b"\x00\xff\x10"
-    assert load_key() == b"\xaa\xbb"
+    f.write_text("  00ff10" + "11" * 13 + "\n")
+    assert load_key(f) == b"\x00\xff\x10" + b"\x11" * 13
+    assert load_key() == b"\xaa\xbb" * 8
+    monkeypatch.setenv(KEY_ENV, "aabb")
+    with pytest.raises(RigError, match=f"{KEY_ENV} holds a 2-byte key: a link key must be 16..64 bytes"):
+        load_key()
+    f.write_text("11" * 15)
+    with pytest.raises(RigError, match=f"key file {f} holds a 15-byte key"):
+        load_key(f)
+    f.write_text("11" * 65)
+    with pytest.raises(RigError, match="holds a 65-byte key"):
+        load_key(f)
     monkeypatch.delenv(KEY_ENV)
     with pytest.raises(RigError, match=f"{KEY_ENV}.*--key-file"):
         load_key()
@@ -25,7 +35,7 @@ def test_key_from_file_or_environment(tmp_path: Path, monkeypatch: pytest.Monkey
     with pytest.raises(RigError, match=f"key file {f} is not hex"):
         load_key(f)
     f.write_text("\n")
-    with pytest.raises(RigError, match="is empty"):
+    with pytest.raises(RigError, match="holds a 0-byte key"):
         load_key(f)
 
 

@@ -726,8 +726,9 @@ static void test_clear_faults_command(void)
     mc_core_tick(&core, rail, &out);
     TEST_ASSERT_TRUE(mc_core_get_telemetry(&core, &t));
     TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, t.state);
+    /* Unsigned: refused (17 bytes: too short for an answer of 26, so only counted). */
     mc_link_feed(&ml, buf, link_encode_clear_faults(&plain_tx, buf, sizeof buf));
-    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_MAC_REQUIRED, last_ack().reason);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.rejects[LINK_ERR_MAC_REQUIRED]);
     tick(1);                                   /* the sensor reads mid-scale again */
     mc_link_feed(&ml, buf, link_encode_clear_faults(&host_tx, buf, sizeof buf));
     TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
