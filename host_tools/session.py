@@ -330,13 +330,16 @@ class Session:
     def _discover(self, timeout_s: float = 2.0) -> Pong:
         """The untagged discovery PING: its PONG names the controller's session (the MAC covers
         it) and the highest sequence number it accepted, so this session numbers its frames from
-        the one after and a new session opens at once after any earlier one or a reboot."""
+        the one after and a new session opens at once after any earlier one or a reboot. Then a
+        signed PING; returns its PONG."""
         pong = self.ping(timeout_s)
         with self._tx_lock:
             self._auth.session = pong.session
             self._encoder.next_seq = pong.seq_top + 1
             self._discovered = True
-        return pong
+        # The first signed frame: it proves the key, which on TCP makes this connection the
+        # controller's host (a connection that has sent none gets no telemetry and is closed).
+        return self.ping(timeout_s)
 
     def _send(self, msg: object) -> int:
         """Sends msg with the next sequence number, signed (the heartbeat PING too: only

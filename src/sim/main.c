@@ -376,8 +376,12 @@ static int wait_io(sim_t *s, int timeout_ms, int lockstep)
     if (host_fd < 0 && (timeout_ms < 0 || timeout_ms > 10)) timeout_ms = 10;
     if (s->port.kind == SIM_PORT_TCP && (timeout_ms < 0 || timeout_ms > 100)) timeout_ms = 100; /* claim timeouts */
     if (poll(p, nfds, timeout_ms) < 0 && errno != EINTR) return -2;
-    /* The link is read only when it has something (or no client yet: TCP accepts there). */
-    if (nfds == 1 || p[1].revents != 0 || s->port.tx_len > 0) service_link(s);
+    /* The link is read only when it has something (host, listener or pending client; or no
+       client yet: TCP accepts there), or has bytes to send. */
+    int link_ready = nfds == 1 || s->port.tx_len > 0;
+    for (nfds_t i = 1; i < nfds; i++) link_ready |= p[i].revents != 0;
+    if (link_ready) service_link(s);
+    else if (s->port.kind == SIM_PORT_TCP) drop_idle_claims(s); /* claim timeouts run on a quiet link too */
     if (!lockstep || (p[0].revents & (POLLIN | POLLHUP | POLLERR)) == 0) return 0;
     /* One tick per STEP record; a plant that sent several leaves the rest readable for the next poll
        (the plant waits for each OUTP, so looking again now would only find nothing). */
