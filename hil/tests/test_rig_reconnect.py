@@ -53,7 +53,7 @@ def test_session_after_controller_reboot_starts_from_its_new_window():
     with VirtualRig(mode="realtime", link="tcp:0") as vr:
         with Session(vr.link_address, vr.key, configure=False) as rig:
             assert rig.auth.session != old_session
-            assert rig.take_seq() == 1 < old_next
+            assert rig.take_seq() == 2 < old_next   # 1 was the discovery's signed PING
             _session_traffic(rig)
 
 
