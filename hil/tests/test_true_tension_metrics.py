@@ -19,7 +19,7 @@ def _rig(rows: list[tuple[tuple[float, ...], bytes, bytes]]) -> SimpleNamespace:
         tr.direction.append(direction)
         tr.state.append(0)
         tr.fault_flags.append(0)
-    return SimpleNamespace(virtual=SimpleNamespace(trace=tr), rig_config=DEFAULT_RIG)
+    return SimpleNamespace(trace=tr, rig_config=DEFAULT_RIG)   # the VirtualRig handle's two fields used
 
 
 def test_metrics_count_ticks_against_the_widened_band() -> None:
@@ -47,6 +47,5 @@ def test_metrics_count_ticks_against_the_widened_band() -> None:
 def test_no_truth_gives_none() -> None:
     # Invariant: on the bench (no virtual rig) and for an empty tick range the metrics are None,
     # not zeros that would read as a measurement.
-    bench = SimpleNamespace(virtual=None, rig_config=DEFAULT_RIG)
-    assert set(true_tension_metrics(bench, 0, 10).values()) == {None}   # type: ignore[arg-type]
+    assert set(true_tension_metrics(None, 0, 10).values()) == {None}
     assert set(true_tension_metrics(_rig([]), 0, 10).values()) == {None}  # type: ignore[arg-type]

@@ -24,7 +24,7 @@ BOXES = {
     "operator": ("host_tools.operator", "host_tools.__main__"),
     "plant": ("hil.plant",),
     "virtual_rig": ("hil.sim_process", "hil.virtual_rig", "hil.rig"),
-    "scenarios": ("hil", "hil.scenarios", "hil.__main__"),
+    "scenarios": ("hil", "hil.scenarios", "hil.__main__", "hil.campaign", "hil.rig_generator"),
     "link_tools": ("hil.link_peer", "hil.link_bench"),
 }
 PACKAGES = {"host_tools", "hil"}          # these names alone cover only the package's __init__
