@@ -29,9 +29,9 @@ from typing import Callable, Protocol
 import numpy as np
 
 from host_tools.config import DEFAULT_RIG
-from host_tools.link import (BATCH_PERIOD_MS, Ack, Auth, ClearFaults, ConfigGet, ConfigSet, ConfigValue, Decoder,
-                             Encoder, ForceBatch, ImuSample, LinkError, MsgType, Param, Ping, Pong, Reason,
-                             SafeHold, Telemetry, is_command, open_transport)
+from host_tools.link import (BATCH_PERIOD_MS, KEY_MAX_BYTES, KEY_MIN_BYTES, Ack, Auth, ClearFaults, ConfigGet,
+                             ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, ImuSample, LinkError, MsgType,
+                             Param, Ping, Pong, Reason, SafeHold, Telemetry, open_transport)
 
 KEY_ENV = "WALLBOT_LINK_KEY"          # hex link key (never committed; docs/bench.md)
 TELEMETRY_KEEP = 200_000              # ticks of telemetry kept (~33 min at 100 Hz)
@@ -120,8 +120,9 @@ def load_key(key_file: str | Path | None = None) -> bytes:
         key = bytes.fromhex(text.strip())
     except ValueError:
         raise RigError(f"{where} is not hex") from None
-    if not key:
-        raise RigError(f"{where} is empty")
+    if not KEY_MIN_BYTES <= len(key) <= KEY_MAX_BYTES:
+        raise RigError(f"{where} holds a {len(key)}-byte key: a link key must be {KEY_MIN_BYTES}..{KEY_MAX_BYTES}"
+                       " bytes (a shorter one can be guessed over the link)")
     return key
 
 
@@ -192,24 +193,25 @@ class Session:
                  telemetry_every: int = 1, ticker: Ticker | None = None, backend: Backend | None = None,
                  configure: bool = True, address: str | None = None) -> None:
         self.address = address or link_address
+        self.link_address = link_address      # the transport's own address (for `sim`, the simulator's port)
         self.telemetry_every = max(1, int(telemetry_every))   # the controller's telemetry period, ticks
         self.rig_config = Path(rig_config) if rig_config is not None else DEFAULT_RIG
         self.backend = backend
         self._ticker = ticker
         self._imu_every = ticker.imu_period_ticks if ticker is not None else 0
         try:
+            self._auth = Auth(key)                # checked before anything is opened with it
+        except LinkError as exc:
+            self._close_backend()
+            raise RigError(f"bad link key: {exc}") from None
+        try:
             self.transport = open_transport(link_address)
         except Exception as exc:
             self._close_backend()
             raise RigError(f"cannot open the link {link_address}: {exc}") from exc
-        try:
-            self._auth = Auth(key)
-        except LinkError as exc:
-            self.transport.close()
-            self._close_backend()
-            raise RigError(f"bad link key: {exc}") from None
-        # Sequence numbers only rise across host restarts on one controller session.
-        self._encoder = Encoder(self._auth, first_seq=int(time.time() * 100) & 0x3FFFFFFF)
+        # Numbered from what the controller reports (the discovery PONG's seq_top), never the clock.
+        self._encoder = Encoder(self._auth)
+        self._discovered = False              # until then frames go out untagged (only the discovery PING)
         self._decoder = Decoder(None)
         self._inbox = _Inbox()
         self._cv = threading.Condition()
@@ -227,7 +229,7 @@ class Session:
             self._reader = threading.Thread(target=self._read_loop, name="session-reader", daemon=True)
             self._reader.start()
         try:
-            self._auth.session = self.ping().session  # the MAC covers the controller's session id
+            self._discover()
             # The controller ran ticks before this link was open: learn its clock.
             self.wait_until_tick(self.next_tick() + self.telemetry_every)
             if configure:
@@ -325,16 +327,32 @@ class Session:
         with self._tx_lock:
             self.transport.send_frame(wire)
 
+    def _discover(self, timeout_s: float = 2.0) -> Pong:
+        """The untagged discovery PING: its PONG names the controller's session (the MAC covers
+        it) and the highest sequence number it accepted, so this session numbers its frames from
+        the one after and a new session opens at once after any earlier one or a reboot. Then a
+        signed PING; returns its PONG."""
+        pong = self.ping(timeout_s)
+        with self._tx_lock:
+            self._auth.session = pong.session
+            self._encoder.next_seq = pong.seq_top + 1
+            self._discovered = True
+        # The first signed frame: it proves the key, which on TCP makes this connection the
+        # controller's host (a connection that has sent none gets no telemetry and is closed).
+        return self.ping(timeout_s)
+
     def _send(self, msg: object) -> int:
-        """Sends msg with the next sequence number: commands carry the MAC, other frames
-        (ping) go untagged, so the first ping works before the session id is known."""
+        """Sends msg with the next sequence number, signed (the heartbeat PING too: only
+        authenticated frames keep the controller's link watchdog fed); before discovery
+        (session unknown) only the untagged discovery PING goes out."""
         with self._tx_lock:
             seq = self._encoder.next_seq
-            if is_command(msg.TYPE):  # type: ignore[attr-defined]
+            if self._discovered:
                 wire = self._encoder.encode(msg)  # type: ignore[arg-type]
+            elif isinstance(msg, Ping):
+                wire = Encoder(None, first_seq=seq).encode(msg)
             else:
-                wire = Encoder(None, first_seq=seq).encode(msg)  # type: ignore[arg-type]
-                self._encoder.next_seq += 1
+                raise RigError("the controller's session is not known yet: nothing can be signed")
             self.transport.send_frame(wire)
         return seq
 

@@ -19,7 +19,7 @@ from host_tools.session import Session
 from hil.rig import open_rig
 from hil.virtual_rig import VirtualRig
 
-NAMES = ("streaming", "underrun", "link_loss", "bad_frames", "overcurrent", "stuck_sensor", "wire_break",
+NAMES = ("streaming", "underrun", "link_loss", "bad_frames", "link_attacks", "overcurrent", "stuck_sensor", "wire_break",
          "pose_estimation", "reach_goal", "follow_trajectory")
 
 Metric = float | int | str | bool | None
