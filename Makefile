@@ -17,7 +17,7 @@ export PLATFORMIO_SETTING_ENABLE_TELEMETRY := no
 export PLATFORMIO_SETTING_CHECK_PLATFORMIO_INTERVAL := 3650
 export PLATFORMIO_SETTING_CHECK_PRUNE_SYSTEM_THRESHOLD := 0
 
-.PHONY: setup test test-native test-arm test-fuzz test-py demo bench fuzz clean
+.PHONY: setup test test-native test-order test-arm test-fuzz test-py demo bench fuzz mutate clean
 
 build/.apt-stamp: tools/apt-packages.txt tools/setup_apt.sh
 	@bash tools/setup_apt.sh
@@ -32,6 +32,7 @@ setup: build/.apt-stamp $(VENV)/.stamp
 
 test: setup
 	@$(MAKE) --no-print-directory test-native
+	@$(MAKE) --no-print-directory test-order
 	@$(MAKE) --no-print-directory test-arm
 	@$(MAKE) --no-print-directory test-fuzz
 	@$(MAKE) --no-print-directory test-py
@@ -40,6 +41,11 @@ test: setup
 NONET := $(shell unshare -n true 2>/dev/null && echo "unshare -n")
 test-native:
 	$(NONET) $(PIO) test -e native $(PIOFLAGS)
+
+# Test independence: every Unity suite again with its tests in reverse order
+# (the stand-in's UNITY_STANDIN_REVERSE), so no test leans on an earlier one.
+test-order:
+	$(PY) tools/csuite.py --reverse
 
 test-arm:
 	bash tools/portability_gate.sh

@@ -255,6 +255,18 @@ static void test_serialise_short_buffer(void)
     TEST_ASSERT_EQUAL_HEX8(0xAA, img[0]);
 }
 
+/* Guards: init defines every byte of the state whatever memory held before
+ * (a field left out reads garbage only on some runs: UBSan caught two). */
+static void test_init_sets_every_field(void)
+{
+    adc_lut_t a, b;
+    memset(&a, 0x00, sizeof a);
+    memset(&b, 0xA5, sizeof b);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&a, 3.3f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&b, 3.3f));
+    TEST_ASSERT_EQUAL_MEMORY(&a, &b, sizeof a);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -270,6 +282,7 @@ int main(void)
     RUN_TEST(test_specific_rejection_reasons);
     RUN_TEST(test_non_monotonic_image_rejected);
     RUN_TEST(test_serialise_short_buffer);
+    RUN_TEST(test_init_sets_every_field);
     UNITY_END();
     return 0;
 }

@@ -2,6 +2,7 @@
  * calibration, rail saturation. */
 #include <math.h>
 #include "current_sensor.h"
+#include <string.h>
 #include "unity.h"
 
 void setUp(void) {}
@@ -86,6 +87,19 @@ static void test_config_validation(void)
     TEST_ASSERT_FLOAT_WITHIN(1e-6f, 1.6f, cs.zero_v);
 }
 
+/* Guards: init defines every byte of the state whatever memory held before
+ * (a field left out reads garbage only on some runs: UBSan caught two). */
+static void test_init_sets_every_field(void)
+{
+    current_sensor_t a, b;
+    current_sensor_config_t cfg = current_sensor_config_default();
+    memset(&a, 0x00, sizeof a);
+    memset(&b, 0xA5, sizeof b);
+    TEST_ASSERT_TRUE(current_sensor_init(&a, &cfg));
+    TEST_ASSERT_TRUE(current_sensor_init(&b, &cfg));
+    TEST_ASSERT_EQUAL_MEMORY(&a, &b, sizeof a);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -94,6 +108,7 @@ int main(void)
     RUN_TEST(test_zero_calibration);
     RUN_TEST(test_saturation_band);
     RUN_TEST(test_config_validation);
+    RUN_TEST(test_init_sets_every_field);
     UNITY_END();
     return 0;
 }

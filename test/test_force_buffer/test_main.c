@@ -235,6 +235,18 @@ static void test_interleaved_producer_and_consumer(void)
     }
 }
 
+/* Guards: init defines every byte of the state whatever memory held before
+ * (a field left out reads garbage only on some runs: UBSan caught two). */
+static void test_init_sets_every_field(void)
+{
+    force_buffer_t a, b;
+    memset(&a, 0x00, sizeof a);
+    memset(&b, 0xA5, sizeof b);
+    force_buffer_init(&a);
+    force_buffer_init(&b);
+    TEST_ASSERT_EQUAL_MEMORY(&a, &b, sizeof a);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -247,6 +259,7 @@ int main(void)
     RUN_TEST(test_late_publish_stays_time_aligned);
     RUN_TEST(test_tick_wrap);
     RUN_TEST(test_interleaved_producer_and_consumer);
+    RUN_TEST(test_init_sets_every_field);
     UNITY_END();
     return 0;
 }

@@ -185,10 +185,13 @@ static link_decoder_t dec;
 static link_message_t msg, msg2;
 
 /* Feeds n bytes into d; stores each frame's result (decoder reason, or the
- * payload parse reason for accepted frames) and returns how many there were. */
+ * payload parse reason for accepted frames) and returns how many there were.
+ * Payloads parse with the vector file's max_force_n, loaded here so that no
+ * test depends on an earlier one having loaded it. */
 static unsigned feed_all(link_decoder_t *d, const uint8_t *bytes, size_t n, link_reason_t *results, unsigned cap)
 {
     unsigned count = 0;
+    split_vectors();
     for (size_t i = 0; i < n; i++) {
         link_reason_t r = link_decoder_feed(d, bytes[i], &frame);
         if (r == LINK_PENDING) continue;
@@ -204,6 +207,7 @@ static unsigned feed_all_buf(link_decoder_t *d, const uint8_t *bytes, size_t n, 
                              unsigned cap)
 {
     unsigned count = 0;
+    split_vectors();
     for (size_t at = 0; at < n;) {
         size_t len = n - at < chunk ? n - at : chunk;
         while (len > 0u) {
@@ -586,6 +590,25 @@ static void test_parse_message_unknown_type(void)
     }
 }
 
+/* Guards: init defines every byte of the state whatever memory held before
+ * (a field left out reads garbage only on some runs: UBSan caught two). */
+static void test_init_sets_every_field(void)
+{
+    link_decoder_t da, db;
+    link_tx_t ta, tb;
+    link_rx_config_t cfg = {&vec_auth, 0u};
+    memset(&da, 0x00, sizeof da);
+    memset(&db, 0xA5, sizeof db);
+    memset(&ta, 0x00, sizeof ta);
+    memset(&tb, 0xA5, sizeof tb);
+    link_decoder_init(&da, &cfg);
+    link_decoder_init(&db, &cfg);
+    link_tx_init(&ta, &vec_auth, 9u);
+    link_tx_init(&tb, &vec_auth, 9u);
+    TEST_ASSERT_EQUAL_MEMORY(&da, &db, sizeof da);
+    TEST_ASSERT_EQUAL_MEMORY(&ta, &tb, sizeof ta);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -601,5 +624,6 @@ int main(void)
     RUN_TEST(test_auth_key_bounds);
     RUN_TEST(test_rejection_names_the_frame);
     RUN_TEST(test_parse_message_unknown_type);
+    RUN_TEST(test_init_sets_every_field);
     return UNITY_END();
 }

@@ -1,6 +1,7 @@
 /* Unit tests of lib/moving_avg: integer running-sum moving average. */
 #include <stdint.h>
 #include "moving_avg.h"
+#include <string.h>
 #include "unity.h"
 
 void setUp(void) {}
@@ -104,6 +105,18 @@ static void test_window_of_one(void)
     TEST_ASSERT_EQUAL_FLOAT(0.0f, moving_avg_step_u16(&ma, 0));
 }
 
+/* Guards: init defines every byte of the state whatever memory held before
+ * (a field left out reads garbage only on some runs: UBSan caught two). */
+static void test_init_sets_every_field(void)
+{
+    moving_avg_u16_t a, b;
+    memset(&a, 0x00, sizeof a);
+    memset(&b, 0xA5, sizeof b);
+    TEST_ASSERT_TRUE(moving_avg_init_u16(&a, 7));
+    TEST_ASSERT_TRUE(moving_avg_init_u16(&b, 7));
+    TEST_ASSERT_EQUAL_MEMORY(&a, &b, sizeof a);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -114,6 +127,7 @@ int main(void)
     RUN_TEST(test_no_drift_over_ten_million_samples);
     RUN_TEST(test_reset_empties);
     RUN_TEST(test_window_of_one);
+    RUN_TEST(test_init_sets_every_field);
     UNITY_END();
     return 0;
 }

@@ -1,6 +1,7 @@
 /* Unit tests of lib/pi_ctrl: the discrete PI current controller. */
 #include <math.h>
 #include "pi_ctrl.h"
+#include <string.h>
 #include "unity.h"
 
 void setUp(void) {}
@@ -192,6 +193,19 @@ static void test_step_response_first_order_motor(void)
     }
 }
 
+/* Guards: init defines every byte of the state whatever memory held before
+ * (a field left out reads garbage only on some runs: UBSan caught two). */
+static void test_init_sets_every_field(void)
+{
+    pi_ctrl_f32_t a, b;
+    pi_ctrl_config_f32_t cfg = pi_ctrl_config_default_f32();
+    memset(&a, 0x00, sizeof a);
+    memset(&b, 0xA5, sizeof b);
+    TEST_ASSERT_TRUE(pi_ctrl_init_f32(&a, &cfg));
+    TEST_ASSERT_TRUE(pi_ctrl_init_f32(&b, &cfg));
+    TEST_ASSERT_EQUAL_MEMORY(&a, &b, sizeof a);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -207,6 +221,7 @@ int main(void)
     RUN_TEST(test_non_finite_input_changes_nothing);
     RUN_TEST(test_hold_integral);
     RUN_TEST(test_step_response_first_order_motor);
+    RUN_TEST(test_init_sets_every_field);
     UNITY_END();
     return 0;
 }

@@ -1,6 +1,7 @@
 /* Unit tests of lib/wire_angle: gravity -> wire direction and frame rotation. */
 #include <math.h>
 #include "wire_angle.h"
+#include <string.h>
 #include "unity.h"
 
 void setUp(void) {}
@@ -174,6 +175,18 @@ static void test_limits(void)
     TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a, &res));
 }
 
+/* Guards: init defines every byte of the state whatever memory held before
+ * (a field left out reads garbage only on some runs: UBSan caught two). */
+static void test_init_sets_every_field(void)
+{
+    wire_angle_t a, b;
+    memset(&a, 0x00, sizeof a);
+    memset(&b, 0xA5, sizeof b);
+    wire_angle_init(&a);
+    wire_angle_init(&b);
+    TEST_ASSERT_EQUAL_MEMORY(&a, &b, sizeof a);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -184,6 +197,7 @@ int main(void)
     RUN_TEST(test_calibration_recovers_any_mounting);
     RUN_TEST(test_calibration_rejections);
     RUN_TEST(test_limits);
+    RUN_TEST(test_init_sets_every_field);
     UNITY_END();
     return 0;
 }

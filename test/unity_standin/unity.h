@@ -3,23 +3,41 @@
  *
  * Why it exists: the PlatformIO registry (where Unity comes from) cannot be
  * reached on our build machines, so `pio test -e native` compiles the tests
- * against this header instead. It is a strict SUBSET of Unity 2.6: every macro
- * here behaves as Unity's does (pass/fail decision, float tolerance rules,
- * output lines `FILE:LINE:name:PASS|FAIL|IGNORE[: msg]` and the
- * `N Tests N Failures N Ignored` summary), so the `native-unity` env, which
- * builds the same test sources against the real Unity, gives the same verdicts.
- * A macro Unity lacks must never be added here. Only `native` puts this folder
- * on the include path.
+ * against this header instead. It is a strict SUBSET of Unity 2.6.1: every
+ * macro here decides pass/fail as Unity's does and prints Unity's line
+ * (`FILE:LINE:name:PASS|FAIL|IGNORE[: detail][. msg]`, the `N Tests N Failures
+ * N Ignored` summary), so the `native-unity` env, which builds the same test
+ * sources against the real Unity, gives the same verdicts. A macro Unity lacks
+ * must never be added here. Only `native` puts this folder on the include path.
  *
- * Semantics copied from Unity:
+ * Semantics copied from Unity 2.6.1 (unity.c / unity_internals.h, 64-bit host):
+ *  - UNITY_INT / UNITY_UINT are 64 bits. EQUAL_INT, EQUAL_UINT, EQUAL,
+ *    INT_WITHIN, GREATER/LESS_* cast only to UNITY_INT: no narrowing to int,
+ *    so EQUAL_INT(-1, (uint32_t)0xFFFFFFFF) fails. The sized forms (INT8..32,
+ *    UINT8..32, HEX8..32) cast to that width first (HEX as signed, as Unity).
+ *    Numbers print by style: signed decimal, unsigned decimal, 0x + 2*size
+ *    upper-case hex digits.
+ *  - TEST_ASSERT_NOT_EQUAL(e, a) is Unity's UNITY_TEST_ASSERT((e) != (a)):
+ *    C's != on the arguments' own types (0.5f vs 0.7f are not equal).
+ *  - TEST_ASSERT_MESSAGE / _TRUE_MESSAGE / _FALSE_MESSAGE print the message
+ *    instead of the default text (UNITY_TEST_ASSERT takes one message).
+ *  - floats: FLOAT_WITHIN(d, e, a) passes iff |a - e| <= |d|; NaN == NaN and
+ *    equal-signed infinities pass; any other NaN/Inf difference fails.
+ *    EQUAL_FLOAT(e, a) is the same with d = e * 1e-5 (UNITY_FLOAT_PRECISION),
+ *    so e == 0 needs an exact 0. EQUAL_FLOAT_ARRAY: per element
+ *    d = |e[i]| * 1e-5; the same pointer passes, one NULL fails.
+ *    GREATER/LESS_THAN_FLOAT fail on NaN. Floats print as Unity's
+ *    UnityPrintFloat (7 significant digits, "nan", "inf", no "-0").
+ *  - after a test has failed or been ignored every further assertion is a
+ *    no-op (Unity's RETURN_IF_FAIL_OR_IGNORE), e.g. in tearDown();
  *  - a failing assertion ends the current test (longjmp), later ones still run;
- *  - TEST_ASSERT_FLOAT_WITHIN(d, e, a): passes iff |a - e| <= |d|; NaN==NaN and
- *    equal-signed infinities pass; any other NaN/Inf difference fails;
- *  - TEST_ASSERT_EQUAL_FLOAT(e, a): the same with d = e * 1e-5
- *    (UNITY_FLOAT_PRECISION), so e == 0 needs an exact 0;
- *  - integer asserts compare after casting to the named width;
  *  - setUp()/tearDown() are called around every test; the suite defines both.
  * Functions are weak so a suite may span several .c files.
+ *
+ * -DUNITY_STANDIN_REVERSE (not a Unity option; the order check of
+ * tools/csuite.py --reverse): RUN_TEST only records its test and UNITY_END()
+ * runs them last-first, so a test that leans on state an earlier test left
+ * behind fails.
  */
 #ifndef UNITY_STANDIN_H
 #define UNITY_STANDIN_H
@@ -32,9 +50,28 @@
 
 #define UNITY_FLOAT_PRECISION (0.00001f)
 #define UNITY_WEAK __attribute__((weak))
+#define UNITY_STANDIN_MAX_TESTS 512
 
-typedef long long UNITY_INT;
-typedef unsigned long long UNITY_UINT;
+typedef int64_t UNITY_INT;
+typedef uint64_t UNITY_UINT;
+
+/* Unity's display styles: size in bytes | range */
+#define UNITY_RANGE_INT 0x10
+#define UNITY_RANGE_UINT 0x20
+#define UNITY_RANGE_HEX 0x40
+#define UNITY_STYLE_INT ((int)sizeof(int) | UNITY_RANGE_INT)
+#define UNITY_STYLE_UINT ((int)sizeof(unsigned) | UNITY_RANGE_UINT)
+
+/* Unity's comparison flags */
+#define UNITY_GREATER_THAN 0x1
+#define UNITY_SMALLER_THAN 0x2
+#define UNITY_EQUAL_TO 0x4
+
+struct UnityStandinTest {
+    void (*func)(void);
+    const char *name;
+    long line;
+};
 
 struct UnityStandinState {
     const char *file;
@@ -43,6 +80,8 @@ struct UnityStandinState {
     unsigned tests, failures, ignored;
     int current_failed, current_ignored;
     jmp_buf abort_frame;
+    unsigned queued;
+    struct UnityStandinTest queue[UNITY_STANDIN_MAX_TESTS];
 };
 
 void setUp(void);
@@ -50,29 +89,42 @@ void tearDown(void);
 
 UNITY_WEAK struct UnityStandinState Unity;
 
+#define UNITY_RETURN_IF_DONE() \
+    do { \
+        if (Unity.current_failed || Unity.current_ignored) return; \
+    } while (0)
+
 UNITY_WEAK void UnityBegin(const char *file)
 {
     memset(&Unity, 0, sizeof Unity);
     Unity.file = file;
 }
 
+/* The failure line: "FILE:LINE:name:FAIL" [":" detail] [". " msg], then bail. */
 UNITY_WEAK void UnityFailLine(long line, const char *detail, const char *msg)
 {
-    printf("%s:%ld:%s:FAIL", Unity.file, line, Unity.test_name);
-    if (detail && detail[0]) printf(": %s", detail);
-    if (msg) printf("%s%s", (detail && detail[0]) ? ". " : ": ", msg);
+    printf("%s:%ld:%s:FAIL:", Unity.file, line, Unity.test_name);
+    if (detail && detail[0]) printf(" %s", detail);
+    if (msg) printf(". %s", msg);
     printf("\n");
     Unity.current_failed = 1;
     longjmp(Unity.abort_frame, 1);
 }
 
+/* Unity's UnityFail: "FILE:LINE:name:FAIL" [": " msg] */
 UNITY_WEAK void UnityFail(const char *msg, long line)
 {
-    UnityFailLine(line, "", msg);
+    UNITY_RETURN_IF_DONE();
+    printf("%s:%ld:%s:FAIL", Unity.file, line, Unity.test_name);
+    if (msg) printf(":%s%s", msg[0] == ' ' ? "" : " ", msg);
+    printf("\n");
+    Unity.current_failed = 1;
+    longjmp(Unity.abort_frame, 1);
 }
 
 UNITY_WEAK void UnityIgnore(const char *msg, long line)
 {
+    UNITY_RETURN_IF_DONE();
     printf("%s:%ld:%s:IGNORE", Unity.file, line, Unity.test_name);
     if (msg) printf(": %s", msg);
     printf("\n");
@@ -85,7 +137,7 @@ UNITY_WEAK void UnityMessage(const char *msg, long line)
     printf("%s:%ld:%s:INFO: %s\n", Unity.file, line, Unity.test_name, msg);
 }
 
-UNITY_WEAK void UnityDefaultTestRun(void (*func)(void), const char *name, long line)
+UNITY_WEAK void UnityRunOne(void (*func)(void), const char *name, long line)
 {
     Unity.test_name = name;
     Unity.test_line = line;
@@ -97,76 +149,131 @@ UNITY_WEAK void UnityDefaultTestRun(void (*func)(void), const char *name, long l
         func();
     }
     if (setjmp(Unity.abort_frame) == 0) tearDown();
-    if (Unity.current_failed) {
-        Unity.failures++;
-    } else if (Unity.current_ignored) {
+    if (Unity.current_ignored) {
         Unity.ignored++;
+    } else if (Unity.current_failed) {
+        Unity.failures++;
     } else {
         printf("%s:%ld:%s:PASS\n", Unity.file, line, name);
     }
+    Unity.current_failed = 0;
+    Unity.current_ignored = 0;
     fflush(stdout);
+}
+
+UNITY_WEAK void UnityDefaultTestRun(void (*func)(void), const char *name, long line)
+{
+#ifdef UNITY_STANDIN_REVERSE
+    if (Unity.queued < UNITY_STANDIN_MAX_TESTS) {
+        struct UnityStandinTest t = {func, name, line};
+        Unity.queue[Unity.queued++] = t;
+        return;
+    }
+    printf("%s:%ld:%s:FAIL: more than %d tests: raise UNITY_STANDIN_MAX_TESTS\n", Unity.file, line, name,
+           UNITY_STANDIN_MAX_TESTS);
+    Unity.tests++;
+    Unity.failures++;
+#else
+    UnityRunOne(func, name, line);
+#endif
 }
 
 UNITY_WEAK int UnityEnd(void)
 {
+    while (Unity.queued > 0u) {
+        const struct UnityStandinTest *t = &Unity.queue[--Unity.queued];
+        UnityRunOne(t->func, t->name, t->line);
+    }
     printf("\n-----------------------\n%u Tests %u Failures %u Ignored \n%s\n",
            Unity.tests, Unity.failures, Unity.ignored, Unity.failures ? "FAIL" : "OK");
     fflush(stdout);
     return (int)Unity.failures;
 }
 
-UNITY_WEAK void UnityAssertTrue(int cond, const char *detail, const char *msg, long line)
+/* Unity's UnityPrintNumberByStyle into buf. */
+UNITY_WEAK const char *UnityNumberText(char *buf, size_t cap, UNITY_INT n, int style)
 {
-    if (!cond) UnityFailLine(line, detail, msg);
+    if ((style & UNITY_RANGE_INT) == UNITY_RANGE_INT) {
+        snprintf(buf, cap, "%lld", (long long)n);
+    } else if ((style & UNITY_RANGE_UINT) == UNITY_RANGE_UINT) {
+        snprintf(buf, cap, "%llu", (unsigned long long)(UNITY_UINT)n);
+    } else {
+        int digits = (style & 0xF) * 2;
+        UNITY_UINT v = (UNITY_UINT)n;
+        if (digits < 16) v &= ((UNITY_UINT)1 << (4 * digits)) - 1u;
+        snprintf(buf, cap, "0x%0*llX", digits, (unsigned long long)v);
+    }
+    return buf;
 }
 
-UNITY_WEAK void UnityAssertEqualNumber(UNITY_INT expected, UNITY_INT actual, const char *msg, long line)
+/* Unity's UnityPrintFloat: 7 significant digits; no sign on NaN or zero. */
+UNITY_WEAK const char *UnityFloatText(char *buf, size_t cap, float f)
 {
+    const char *sign = f < 0.0f ? "-" : "";
+    float m = f < 0.0f ? -f : f;
+    if (m == 0.0f) snprintf(buf, cap, "0");
+    else if (isnan(m)) snprintf(buf, cap, "nan");
+    else if (isinf(m)) snprintf(buf, cap, "%sinf", sign);
+    else snprintf(buf, cap, "%s%.7g", sign, (double)m);
+    return buf;
+}
+
+/* UNITY_TEST_ASSERT(cond, line, message): the message is the whole detail. */
+UNITY_WEAK void UnityAssertTrue(int cond, const char *text, long line)
+{
+    if (!cond) UnityFail(text, line);
+}
+
+UNITY_WEAK void UnityAssertEqualNumber(UNITY_INT expected, UNITY_INT actual, const char *msg, long line, int style)
+{
+    UNITY_RETURN_IF_DONE();
     if (expected != actual) {
-        char buf[96];
-        snprintf(buf, sizeof buf, "Expected %lld Was %lld", expected, actual);
+        char e[40], a[40], buf[128];
+        snprintf(buf, sizeof buf, "Expected %s Was %s", UnityNumberText(e, sizeof e, expected, style),
+                 UnityNumberText(a, sizeof a, actual, style));
         UnityFailLine(line, buf, msg);
     }
 }
 
-UNITY_WEAK void UnityAssertEqualUnsigned(UNITY_UINT expected, UNITY_UINT actual, const char *msg, long line)
+UNITY_WEAK void UnityAssertNumbersWithin(UNITY_UINT delta, UNITY_INT expected, UNITY_INT actual, const char *msg,
+                                         long line, int style)
 {
-    if (expected != actual) {
-        char buf[96];
-        snprintf(buf, sizeof buf, "Expected %llu Was %llu", expected, actual);
+    int failed;
+    UNITY_RETURN_IF_DONE();
+    if ((style & UNITY_RANGE_INT) == UNITY_RANGE_INT)
+        failed = actual > expected ? ((UNITY_UINT)actual - (UNITY_UINT)expected) > delta
+                                   : ((UNITY_UINT)expected - (UNITY_UINT)actual) > delta;
+    else
+        failed = (UNITY_UINT)actual > (UNITY_UINT)expected ? ((UNITY_UINT)actual - (UNITY_UINT)expected) > delta
+                                                           : ((UNITY_UINT)expected - (UNITY_UINT)actual) > delta;
+    if (failed) {
+        char d[40], e[40], a[40], buf[160];
+        snprintf(buf, sizeof buf, "Values Not Within Delta %s Expected %s Was %s",
+                 UnityNumberText(d, sizeof d, (UNITY_INT)delta, style), UnityNumberText(e, sizeof e, expected, style),
+                 UnityNumberText(a, sizeof a, actual, style));
         UnityFailLine(line, buf, msg);
     }
 }
 
-UNITY_WEAK void UnityAssertNotEqualNumber(UNITY_INT expected, UNITY_INT actual, const char *msg, long line)
+/* Unity's UnityAssertGreaterOrLessOrEqualNumber (compare: UNITY_* flags). */
+UNITY_WEAK void UnityAssertCompare(UNITY_INT threshold, UNITY_INT actual, int compare, const char *msg, long line,
+                                   int style)
 {
-    if (expected == actual) {
-        char buf[96];
-        snprintf(buf, sizeof buf, "Expected Not-Equal %lld", expected);
-        UnityFailLine(line, buf, msg);
+    int failed = 0;
+    UNITY_RETURN_IF_DONE();
+    if (threshold == actual && !(compare & UNITY_EQUAL_TO)) failed = 1;
+    if ((style & UNITY_RANGE_INT) == UNITY_RANGE_INT) {
+        if (actual > threshold && (compare & UNITY_SMALLER_THAN)) failed = 1;
+        if (actual < threshold && (compare & UNITY_GREATER_THAN)) failed = 1;
+    } else {
+        if ((UNITY_UINT)actual > (UNITY_UINT)threshold && (compare & UNITY_SMALLER_THAN)) failed = 1;
+        if ((UNITY_UINT)actual < (UNITY_UINT)threshold && (compare & UNITY_GREATER_THAN)) failed = 1;
     }
-}
-
-UNITY_WEAK void UnityAssertNumbersWithin(UNITY_UINT delta, UNITY_INT expected, UNITY_INT actual, const char *msg, long line)
-{
-    UNITY_UINT diff = expected > actual ? (UNITY_UINT)(expected - actual) : (UNITY_UINT)(actual - expected);
-    if (diff > delta) {
-        char buf[128];
-        snprintf(buf, sizeof buf, "Values Not Within Delta %llu Expected %lld Was %lld", delta, expected, actual);
-        UnityFailLine(line, buf, msg);
-    }
-}
-
-/* threshold comparison, as Unity's UnityAssertGreaterOrLessOrEqualNumber:
- * op 1: actual > threshold, 2: actual < threshold, 3: >=, 4: <= */
-UNITY_WEAK void UnityAssertCompare(UNITY_INT threshold, UNITY_INT actual, int op, const char *msg, long line)
-{
-    int ok = (op == 1) ? actual > threshold : (op == 2) ? actual < threshold
-           : (op == 3) ? actual >= threshold : actual <= threshold;
-    if (!ok) {
-        static const char *names[] = {"", "greater than", "less than", "greater or equal to", "less or equal to"};
-        char buf[128];
-        snprintf(buf, sizeof buf, "Expected %s %lld Was %lld", names[op], threshold, actual);
+    if (failed) {
+        char t[40], a[40], buf[160];
+        snprintf(buf, sizeof buf, "Expected %s%s%s%s", UnityNumberText(a, sizeof a, actual, style),
+                 (compare & UNITY_GREATER_THAN) ? " to be greater than " : " to be less than ",
+                 (compare & UNITY_EQUAL_TO) ? "or equal to " : "", UnityNumberText(t, sizeof t, threshold, style));
         UnityFailLine(line, buf, msg);
     }
 }
@@ -184,55 +291,100 @@ UNITY_WEAK int UnityFloatsWithin(float delta, float expected, float actual)
 
 UNITY_WEAK void UnityAssertFloatsWithin(float delta, float expected, float actual, const char *msg, long line)
 {
+    UNITY_RETURN_IF_DONE();
     if (!UnityFloatsWithin(delta, expected, actual)) {
-        char buf[128];
-        snprintf(buf, sizeof buf, "Expected %.9g Was %.9g", (double)expected, (double)actual);
+        char e[40], a[40], buf[128];
+        snprintf(buf, sizeof buf, "Expected %s Was %s", UnityFloatText(e, sizeof e, expected),
+                 UnityFloatText(a, sizeof a, actual));
         UnityFailLine(line, buf, msg);
     }
 }
 
-UNITY_WEAK void UnityAssertFloatCompare(float threshold, float actual, int less, const char *msg, long line)
+/* Unity's UnityAssertGreaterOrLessFloat: "not success" fails, so NaN fails. */
+UNITY_WEAK void UnityAssertFloatCompare(float threshold, float actual, int compare, const char *msg, long line)
 {
-    if (less ? !(actual < threshold) : !(actual > threshold)) {
-        char buf[128];
-        snprintf(buf, sizeof buf, "Expected %s %.9g Was %.9g", less ? "less than" : "greater than",
-                 (double)threshold, (double)actual);
+    int failed = 0;
+    UNITY_RETURN_IF_DONE();
+    if (!(actual < threshold) && (compare & UNITY_SMALLER_THAN)) failed = 1;
+    if (!(actual > threshold) && (compare & UNITY_GREATER_THAN)) failed = 1;
+    if ((compare & UNITY_EQUAL_TO) && UnityFloatsWithin(threshold * UNITY_FLOAT_PRECISION, threshold, actual))
+        failed = 0;
+    if (failed) {
+        char t[40], a[40], buf[160];
+        snprintf(buf, sizeof buf, "Expected %s%s%s%s", UnityFloatText(a, sizeof a, actual),
+                 (compare & UNITY_GREATER_THAN) ? " to be greater than " : " to be less than ",
+                 (compare & UNITY_EQUAL_TO) ? "or equal to " : "", UnityFloatText(t, sizeof t, threshold));
         UnityFailLine(line, buf, msg);
     }
+}
+
+/* Unity's UnityAssertFloatSpecial for the NaN trait. */
+UNITY_WEAK void UnityAssertFloatIsNan(float actual, int should_be_nan, const char *msg, long line)
+{
+    UNITY_RETURN_IF_DONE();
+    if ((isnan(actual) ? 1 : 0) != should_be_nan) {
+        char a[40], buf[96];
+        snprintf(buf, sizeof buf, "Expected %sNaN Was %s", should_be_nan ? "" : "Not ",
+                 UnityFloatText(a, sizeof a, actual));
+        UnityFailLine(line, buf, msg);
+    }
+}
+
+/* Unity's checks before comparing arrays: nothing to compare fails, the same
+ * pointer (NULL included) passes (returns 1), one NULL fails. */
+UNITY_WEAK int UnityArraysTrivial(const void *expected, const void *actual, unsigned n, const char *msg, long line)
+{
+    if (n == 0) UnityFailLine(line, "You Asked Me To Compare Nothing, Which Was Pointless", msg);
+    if (expected == actual) return 1;
+    if (expected == NULL) UnityFailLine(line, "Expected pointer to be NULL", msg);
+    if (actual == NULL) UnityFailLine(line, "Actual pointer was NULL", msg);
+    return 0;
 }
 
 UNITY_WEAK void UnityAssertEqualFloatArray(const float *expected, const float *actual, unsigned n, const char *msg, long line)
 {
     unsigned i;
-    if (n == 0) UnityFailLine(line, "You Asked Me To Compare Nothing, Which Was Pointless", msg);
+    UNITY_RETURN_IF_DONE();
+    if (UnityArraysTrivial(expected, actual, n, msg, line)) return;
     for (i = 0; i < n; i++) {
-        if (!UnityFloatsWithin(expected[i] * UNITY_FLOAT_PRECISION, expected[i], actual[i])) {
-            char buf[128];
-            snprintf(buf, sizeof buf, "Element %u Expected %.9g Was %.9g", i, (double)expected[i], (double)actual[i]);
+        float d = expected[i] * UNITY_FLOAT_PRECISION;
+        if (d < 0) d = -d;
+        if (!UnityFloatsWithin(d, expected[i], actual[i])) {
+            char e[40], a[40], buf[128];
+            snprintf(buf, sizeof buf, "Element %u Expected %s Was %s", i, UnityFloatText(e, sizeof e, expected[i]),
+                     UnityFloatText(a, sizeof a, actual[i]));
             UnityFailLine(line, buf, msg);
         }
     }
 }
 
-/* element-wise integer arrays; `size` is the element width in bytes, values
- * compared as signed or unsigned of that width, like Unity's styles */
-UNITY_WEAK void UnityAssertEqualIntArray(const void *expected, const void *actual, unsigned n, unsigned size, int is_signed, const char *msg, long line)
+/* Unity's UnityAssertEqualIntArray: elements of `size` bytes read as signed
+ * and masked to that width for unsigned and hex styles. */
+UNITY_WEAK void UnityAssertEqualIntArray(const void *expected, const void *actual, unsigned n, unsigned size, int style,
+                                         const char *msg, long line)
 {
     unsigned i;
-    if (n == 0) UnityFailLine(line, "You Asked Me To Compare Nothing, Which Was Pointless", msg);
+    UNITY_RETURN_IF_DONE();
+    if (UnityArraysTrivial(expected, actual, n, msg, line)) return;
     for (i = 0; i < n; i++) {
-        UNITY_INT e = 0, a = 0;
+        UNITY_INT e, a;
         const unsigned char *pe = (const unsigned char *)expected + (size_t)i * size;
         const unsigned char *pa = (const unsigned char *)actual + (size_t)i * size;
         switch (size) {
-        case 1: e = is_signed ? *(const int8_t *)pe : *(const uint8_t *)pe; a = is_signed ? *(const int8_t *)pa : *(const uint8_t *)pa; break;
-        case 2: e = is_signed ? *(const int16_t *)pe : *(const uint16_t *)pe; a = is_signed ? *(const int16_t *)pa : *(const uint16_t *)pa; break;
-        case 4: e = is_signed ? *(const int32_t *)pe : (UNITY_INT)*(const uint32_t *)pe; a = is_signed ? *(const int32_t *)pa : (UNITY_INT)*(const uint32_t *)pa; break;
-        default: e = *(const int64_t *)pe; a = *(const int64_t *)pa; break;
+        case 1: e = *(const int8_t *)pe; a = *(const int8_t *)pa; break;
+        case 2: e = *(const int16_t *)pe; a = *(const int16_t *)pa; break;
+        case 8: e = *(const int64_t *)pe; a = *(const int64_t *)pa; break;
+        default: e = *(const int32_t *)pe; a = *(const int32_t *)pa; break;
+        }
+        if (!((style & UNITY_RANGE_INT) == UNITY_RANGE_INT) && size < 8u) {
+            UNITY_INT mask = (UNITY_INT)(((UNITY_UINT)1 << (8u * size)) - 1u);
+            e &= mask;
+            a &= mask;
         }
         if (e != a) {
-            char buf[128];
-            snprintf(buf, sizeof buf, "Element %u Expected %lld Was %lld", i, e, a);
+            char et[40], at[40], buf[128];
+            snprintf(buf, sizeof buf, "Element %u Expected %s Was %s", i, UnityNumberText(et, sizeof et, e, style),
+                     UnityNumberText(at, sizeof at, a, style));
             UnityFailLine(line, buf, msg);
         }
     }
@@ -241,7 +393,8 @@ UNITY_WEAK void UnityAssertEqualIntArray(const void *expected, const void *actua
 UNITY_WEAK void UnityAssertEqualMemory(const void *expected, const void *actual, unsigned len, const char *msg, long line)
 {
     unsigned i;
-    if (len == 0) UnityFailLine(line, "You Asked Me To Compare Nothing, Which Was Pointless", msg);
+    UNITY_RETURN_IF_DONE();
+    if (UnityArraysTrivial(expected, actual, len, msg, line)) return;
     for (i = 0; i < len; i++) {
         unsigned e = ((const unsigned char *)expected)[i], a = ((const unsigned char *)actual)[i];
         if (e != a) {
@@ -254,9 +407,11 @@ UNITY_WEAK void UnityAssertEqualMemory(const void *expected, const void *actual,
 
 UNITY_WEAK void UnityAssertEqualString(const char *expected, const char *actual, const char *msg, long line)
 {
+    UNITY_RETURN_IF_DONE();
     if (expected != actual && (!expected || !actual || strcmp(expected, actual) != 0)) {
         char buf[256];
-        snprintf(buf, sizeof buf, "Expected '%s' Was '%s'", expected ? expected : "NULL", actual ? actual : "NULL");
+        snprintf(buf, sizeof buf, "Expected %s%s%s Was %s%s%s", expected ? "'" : "", expected ? expected : "NULL",
+                 expected ? "'" : "", actual ? "'" : "", actual ? actual : "NULL", actual ? "'" : "");
         UnityFailLine(line, buf, msg);
     }
 }
@@ -273,52 +428,52 @@ UNITY_WEAK void UnityAssertEqualString(const char *expected, const char *actual,
 #define TEST_IGNORE_MESSAGE(m) UnityIgnore((m), __LINE__)
 #define TEST_MESSAGE(m) UnityMessage((m), __LINE__)
 
-/* ---- booleans and pointers ---- */
-#define TEST_ASSERT_MESSAGE(c, m) UnityAssertTrue((c) ? 1 : 0, "Expression Evaluated To FALSE", (m), __LINE__)
-#define TEST_ASSERT(c) TEST_ASSERT_MESSAGE(c, NULL)
-#define TEST_ASSERT_TRUE(c) UnityAssertTrue((c) ? 1 : 0, "Expected TRUE Was FALSE", NULL, __LINE__)
-#define TEST_ASSERT_TRUE_MESSAGE(c, m) UnityAssertTrue((c) ? 1 : 0, "Expected TRUE Was FALSE", (m), __LINE__)
-#define TEST_ASSERT_FALSE(c) UnityAssertTrue((c) ? 0 : 1, "Expected FALSE Was TRUE", NULL, __LINE__)
-#define TEST_ASSERT_FALSE_MESSAGE(c, m) UnityAssertTrue((c) ? 0 : 1, "Expected FALSE Was TRUE", (m), __LINE__)
-#define TEST_ASSERT_NULL(p) UnityAssertTrue((p) == NULL, "Expected NULL", NULL, __LINE__)
-#define TEST_ASSERT_NOT_NULL(p) UnityAssertTrue((p) != NULL, "Expected Non-NULL", NULL, __LINE__)
+/* ---- booleans and pointers (UNITY_TEST_ASSERT: one message) ---- */
+#define TEST_ASSERT_MESSAGE(c, m) UnityAssertTrue((c) ? 1 : 0, (m), __LINE__)
+#define TEST_ASSERT(c) UnityAssertTrue((c) ? 1 : 0, " Expression Evaluated To FALSE", __LINE__)
+#define TEST_ASSERT_TRUE(c) UnityAssertTrue((c) ? 1 : 0, " Expected TRUE Was FALSE", __LINE__)
+#define TEST_ASSERT_TRUE_MESSAGE(c, m) UnityAssertTrue((c) ? 1 : 0, (m), __LINE__)
+#define TEST_ASSERT_FALSE(c) UnityAssertTrue((c) ? 0 : 1, " Expected FALSE Was TRUE", __LINE__)
+#define TEST_ASSERT_FALSE_MESSAGE(c, m) UnityAssertTrue((c) ? 0 : 1, (m), __LINE__)
+#define TEST_ASSERT_NULL(p) UnityAssertTrue((p) == NULL, " Expected NULL", __LINE__)
+#define TEST_ASSERT_NOT_NULL(p) UnityAssertTrue((p) != NULL, " Expected Non-NULL", __LINE__)
+#define TEST_ASSERT_NOT_EQUAL(e, a) UnityAssertTrue(((e) != (a)) ? 1 : 0, " Expected Not-Equal", __LINE__)
 
-/* ---- integers ---- */
-#define UNITY_EQ_S(T, e, a, m) UnityAssertEqualNumber((UNITY_INT)(T)(e), (UNITY_INT)(T)(a), (m), __LINE__)
-#define UNITY_EQ_U(T, e, a, m) UnityAssertEqualUnsigned((UNITY_UINT)(T)(e), (UNITY_UINT)(T)(a), (m), __LINE__)
-#define TEST_ASSERT_EQUAL(e, a) UNITY_EQ_S(int, e, a, NULL)
-#define TEST_ASSERT_EQUAL_MESSAGE(e, a, m) UNITY_EQ_S(int, e, a, m)
-#define TEST_ASSERT_EQUAL_INT(e, a) UNITY_EQ_S(int, e, a, NULL)
-#define TEST_ASSERT_EQUAL_INT_MESSAGE(e, a, m) UNITY_EQ_S(int, e, a, m)
-#define TEST_ASSERT_EQUAL_INT8(e, a) UNITY_EQ_S(int8_t, e, a, NULL)
-#define TEST_ASSERT_EQUAL_INT16(e, a) UNITY_EQ_S(int16_t, e, a, NULL)
-#define TEST_ASSERT_EQUAL_INT32(e, a) UNITY_EQ_S(int32_t, e, a, NULL)
-#define TEST_ASSERT_EQUAL_INT32_MESSAGE(e, a, m) UNITY_EQ_S(int32_t, e, a, m)
-#define TEST_ASSERT_EQUAL_INT64(e, a) UNITY_EQ_S(int64_t, e, a, NULL)
-#define TEST_ASSERT_EQUAL_UINT(e, a) UNITY_EQ_U(unsigned, e, a, NULL)
-#define TEST_ASSERT_EQUAL_UINT_MESSAGE(e, a, m) UNITY_EQ_U(unsigned, e, a, m)
-#define TEST_ASSERT_EQUAL_UINT8(e, a) UNITY_EQ_U(uint8_t, e, a, NULL)
-#define TEST_ASSERT_EQUAL_UINT8_MESSAGE(e, a, m) UNITY_EQ_U(uint8_t, e, a, m)
-#define TEST_ASSERT_EQUAL_UINT16(e, a) UNITY_EQ_U(uint16_t, e, a, NULL)
-#define TEST_ASSERT_EQUAL_UINT16_MESSAGE(e, a, m) UNITY_EQ_U(uint16_t, e, a, m)
-#define TEST_ASSERT_EQUAL_UINT32(e, a) UNITY_EQ_U(uint32_t, e, a, NULL)
-#define TEST_ASSERT_EQUAL_UINT32_MESSAGE(e, a, m) UNITY_EQ_U(uint32_t, e, a, m)
-#define TEST_ASSERT_EQUAL_UINT64(e, a) UNITY_EQ_U(uint64_t, e, a, NULL)
-#define TEST_ASSERT_EQUAL_HEX8(e, a) UNITY_EQ_U(uint8_t, e, a, NULL)
-#define TEST_ASSERT_EQUAL_HEX16(e, a) UNITY_EQ_U(uint16_t, e, a, NULL)
-#define TEST_ASSERT_EQUAL_HEX32(e, a) UNITY_EQ_U(uint32_t, e, a, NULL)
-#define TEST_ASSERT_EQUAL_HEX32_MESSAGE(e, a, m) UNITY_EQ_U(uint32_t, e, a, m)
-#define TEST_ASSERT_NOT_EQUAL(e, a) UnityAssertNotEqualNumber((UNITY_INT)(e), (UNITY_INT)(a), NULL, __LINE__)
-#define TEST_ASSERT_INT_WITHIN(d, e, a) UnityAssertNumbersWithin((UNITY_UINT)(d), (UNITY_INT)(int)(e), (UNITY_INT)(int)(a), NULL, __LINE__)
-#define TEST_ASSERT_INT_WITHIN_MESSAGE(d, e, a, m) UnityAssertNumbersWithin((UNITY_UINT)(d), (UNITY_INT)(int)(e), (UNITY_INT)(int)(a), (m), __LINE__)
-#define TEST_ASSERT_UINT32_WITHIN(d, e, a) UnityAssertNumbersWithin((UNITY_UINT)(d), (UNITY_INT)(uint32_t)(e), (UNITY_INT)(uint32_t)(a), NULL, __LINE__)
-#define TEST_ASSERT_GREATER_THAN(t, a) UnityAssertCompare((UNITY_INT)(t), (UNITY_INT)(a), 1, NULL, __LINE__)
-#define TEST_ASSERT_GREATER_THAN_MESSAGE(t, a, m) UnityAssertCompare((UNITY_INT)(t), (UNITY_INT)(a), 1, (m), __LINE__)
-#define TEST_ASSERT_LESS_THAN(t, a) UnityAssertCompare((UNITY_INT)(t), (UNITY_INT)(a), 2, NULL, __LINE__)
-#define TEST_ASSERT_LESS_THAN_MESSAGE(t, a, m) UnityAssertCompare((UNITY_INT)(t), (UNITY_INT)(a), 2, (m), __LINE__)
-#define TEST_ASSERT_GREATER_OR_EQUAL(t, a) UnityAssertCompare((UNITY_INT)(t), (UNITY_INT)(a), 3, NULL, __LINE__)
-#define TEST_ASSERT_LESS_OR_EQUAL(t, a) UnityAssertCompare((UNITY_INT)(t), (UNITY_INT)(a), 4, NULL, __LINE__)
-#define TEST_ASSERT_LESS_OR_EQUAL_MESSAGE(t, a, m) UnityAssertCompare((UNITY_INT)(t), (UNITY_INT)(a), 4, (m), __LINE__)
+/* ---- integers: as Unity, the sized forms cast to their width, the others only to UNITY_INT ---- */
+#define UNITY_EQ(T, e, a, m, style) UnityAssertEqualNumber((UNITY_INT)(T)(e), (UNITY_INT)(T)(a), (m), __LINE__, (style))
+#define TEST_ASSERT_EQUAL(e, a) UNITY_EQ(UNITY_INT, e, a, NULL, UNITY_STYLE_INT)
+#define TEST_ASSERT_EQUAL_MESSAGE(e, a, m) UNITY_EQ(UNITY_INT, e, a, m, UNITY_STYLE_INT)
+#define TEST_ASSERT_EQUAL_INT(e, a) UNITY_EQ(UNITY_INT, e, a, NULL, UNITY_STYLE_INT)
+#define TEST_ASSERT_EQUAL_INT_MESSAGE(e, a, m) UNITY_EQ(UNITY_INT, e, a, m, UNITY_STYLE_INT)
+#define TEST_ASSERT_EQUAL_INT8(e, a) UNITY_EQ(int8_t, e, a, NULL, 1 | UNITY_RANGE_INT)
+#define TEST_ASSERT_EQUAL_INT16(e, a) UNITY_EQ(int16_t, e, a, NULL, 2 | UNITY_RANGE_INT)
+#define TEST_ASSERT_EQUAL_INT32(e, a) UNITY_EQ(int32_t, e, a, NULL, 4 | UNITY_RANGE_INT)
+#define TEST_ASSERT_EQUAL_INT32_MESSAGE(e, a, m) UNITY_EQ(int32_t, e, a, m, 4 | UNITY_RANGE_INT)
+#define TEST_ASSERT_EQUAL_INT64(e, a) UNITY_EQ(UNITY_INT, e, a, NULL, 8 | UNITY_RANGE_INT)
+#define TEST_ASSERT_EQUAL_UINT(e, a) UNITY_EQ(UNITY_INT, e, a, NULL, UNITY_STYLE_UINT)
+#define TEST_ASSERT_EQUAL_UINT_MESSAGE(e, a, m) UNITY_EQ(UNITY_INT, e, a, m, UNITY_STYLE_UINT)
+#define TEST_ASSERT_EQUAL_UINT8(e, a) UNITY_EQ(uint8_t, e, a, NULL, 1 | UNITY_RANGE_UINT)
+#define TEST_ASSERT_EQUAL_UINT8_MESSAGE(e, a, m) UNITY_EQ(uint8_t, e, a, m, 1 | UNITY_RANGE_UINT)
+#define TEST_ASSERT_EQUAL_UINT16(e, a) UNITY_EQ(uint16_t, e, a, NULL, 2 | UNITY_RANGE_UINT)
+#define TEST_ASSERT_EQUAL_UINT16_MESSAGE(e, a, m) UNITY_EQ(uint16_t, e, a, m, 2 | UNITY_RANGE_UINT)
+#define TEST_ASSERT_EQUAL_UINT32(e, a) UNITY_EQ(uint32_t, e, a, NULL, 4 | UNITY_RANGE_UINT)
+#define TEST_ASSERT_EQUAL_UINT32_MESSAGE(e, a, m) UNITY_EQ(uint32_t, e, a, m, 4 | UNITY_RANGE_UINT)
+#define TEST_ASSERT_EQUAL_UINT64(e, a) UNITY_EQ(UNITY_INT, e, a, NULL, 8 | UNITY_RANGE_UINT)
+#define TEST_ASSERT_EQUAL_HEX8(e, a) UNITY_EQ(int8_t, e, a, NULL, 1 | UNITY_RANGE_HEX)
+#define TEST_ASSERT_EQUAL_HEX16(e, a) UNITY_EQ(int16_t, e, a, NULL, 2 | UNITY_RANGE_HEX)
+#define TEST_ASSERT_EQUAL_HEX32(e, a) UNITY_EQ(int32_t, e, a, NULL, 4 | UNITY_RANGE_HEX)
+#define TEST_ASSERT_EQUAL_HEX32_MESSAGE(e, a, m) UNITY_EQ(int32_t, e, a, m, 4 | UNITY_RANGE_HEX)
+#define TEST_ASSERT_INT_WITHIN(d, e, a) UnityAssertNumbersWithin((UNITY_UINT)(d), (UNITY_INT)(e), (UNITY_INT)(a), NULL, __LINE__, UNITY_STYLE_INT)
+#define TEST_ASSERT_INT_WITHIN_MESSAGE(d, e, a, m) UnityAssertNumbersWithin((UNITY_UINT)(d), (UNITY_INT)(e), (UNITY_INT)(a), (m), __LINE__, UNITY_STYLE_INT)
+#define TEST_ASSERT_UINT32_WITHIN(d, e, a) UnityAssertNumbersWithin((UNITY_UINT)(uint32_t)(d), (UNITY_INT)(uint32_t)(e), (UNITY_INT)(uint32_t)(a), NULL, __LINE__, 4 | UNITY_RANGE_UINT)
+#define UNITY_CMP(t, a, c, m) UnityAssertCompare((UNITY_INT)(t), (UNITY_INT)(a), (c), (m), __LINE__, UNITY_STYLE_INT)
+#define TEST_ASSERT_GREATER_THAN(t, a) UNITY_CMP(t, a, UNITY_GREATER_THAN, NULL)
+#define TEST_ASSERT_GREATER_THAN_MESSAGE(t, a, m) UNITY_CMP(t, a, UNITY_GREATER_THAN, m)
+#define TEST_ASSERT_LESS_THAN(t, a) UNITY_CMP(t, a, UNITY_SMALLER_THAN, NULL)
+#define TEST_ASSERT_LESS_THAN_MESSAGE(t, a, m) UNITY_CMP(t, a, UNITY_SMALLER_THAN, m)
+#define TEST_ASSERT_GREATER_OR_EQUAL(t, a) UNITY_CMP(t, a, UNITY_GREATER_THAN | UNITY_EQUAL_TO, NULL)
+#define TEST_ASSERT_LESS_OR_EQUAL(t, a) UNITY_CMP(t, a, UNITY_SMALLER_THAN | UNITY_EQUAL_TO, NULL)
+#define TEST_ASSERT_LESS_OR_EQUAL_MESSAGE(t, a, m) UNITY_CMP(t, a, UNITY_SMALLER_THAN | UNITY_EQUAL_TO, m)
 
 /* ---- floats ---- */
 #define TEST_ASSERT_FLOAT_WITHIN(d, e, a) UnityAssertFloatsWithin((float)(d), (float)(e), (float)(a), NULL, __LINE__)
@@ -326,19 +481,19 @@ UNITY_WEAK void UnityAssertEqualString(const char *expected, const char *actual,
 #define TEST_ASSERT_EQUAL_FLOAT(e, a) UnityAssertFloatsWithin((float)(e) * UNITY_FLOAT_PRECISION, (float)(e), (float)(a), NULL, __LINE__)
 #define TEST_ASSERT_EQUAL_FLOAT_MESSAGE(e, a, m) UnityAssertFloatsWithin((float)(e) * UNITY_FLOAT_PRECISION, (float)(e), (float)(a), (m), __LINE__)
 #define TEST_ASSERT_EQUAL_FLOAT_ARRAY(e, a, n) UnityAssertEqualFloatArray((e), (a), (unsigned)(n), NULL, __LINE__)
-#define TEST_ASSERT_GREATER_THAN_FLOAT(t, a) UnityAssertFloatCompare((float)(t), (float)(a), 0, NULL, __LINE__)
-#define TEST_ASSERT_LESS_THAN_FLOAT(t, a) UnityAssertFloatCompare((float)(t), (float)(a), 1, NULL, __LINE__)
-#define TEST_ASSERT_FLOAT_IS_NAN(a) UnityAssertTrue(isnan((float)(a)) ? 1 : 0, "Expected NaN", NULL, __LINE__)
-#define TEST_ASSERT_FLOAT_IS_NOT_NAN(a) UnityAssertTrue(isnan((float)(a)) ? 0 : 1, "Expected Not NaN", NULL, __LINE__)
+#define TEST_ASSERT_GREATER_THAN_FLOAT(t, a) UnityAssertFloatCompare((float)(t), (float)(a), UNITY_GREATER_THAN, NULL, __LINE__)
+#define TEST_ASSERT_LESS_THAN_FLOAT(t, a) UnityAssertFloatCompare((float)(t), (float)(a), UNITY_SMALLER_THAN, NULL, __LINE__)
+#define TEST_ASSERT_FLOAT_IS_NAN(a) UnityAssertFloatIsNan((float)(a), 1, NULL, __LINE__)
+#define TEST_ASSERT_FLOAT_IS_NOT_NAN(a) UnityAssertFloatIsNan((float)(a), 0, NULL, __LINE__)
 
 /* ---- arrays, memory, strings ---- */
-#define TEST_ASSERT_EQUAL_INT_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), sizeof(int), 1, NULL, __LINE__)
-#define TEST_ASSERT_EQUAL_INT16_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), 2, 1, NULL, __LINE__)
-#define TEST_ASSERT_EQUAL_INT32_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), 4, 1, NULL, __LINE__)
-#define TEST_ASSERT_EQUAL_UINT8_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), 1, 0, NULL, __LINE__)
-#define TEST_ASSERT_EQUAL_UINT16_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), 2, 0, NULL, __LINE__)
-#define TEST_ASSERT_EQUAL_UINT32_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), 4, 0, NULL, __LINE__)
-#define TEST_ASSERT_EQUAL_HEX8_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), 1, 0, NULL, __LINE__)
+#define TEST_ASSERT_EQUAL_INT_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), sizeof(int), UNITY_STYLE_INT, NULL, __LINE__)
+#define TEST_ASSERT_EQUAL_INT16_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), 2, 2 | UNITY_RANGE_INT, NULL, __LINE__)
+#define TEST_ASSERT_EQUAL_INT32_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), 4, 4 | UNITY_RANGE_INT, NULL, __LINE__)
+#define TEST_ASSERT_EQUAL_UINT8_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), 1, 1 | UNITY_RANGE_UINT, NULL, __LINE__)
+#define TEST_ASSERT_EQUAL_UINT16_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), 2, 2 | UNITY_RANGE_UINT, NULL, __LINE__)
+#define TEST_ASSERT_EQUAL_UINT32_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), 4, 4 | UNITY_RANGE_UINT, NULL, __LINE__)
+#define TEST_ASSERT_EQUAL_HEX8_ARRAY(e, a, n) UnityAssertEqualIntArray((e), (a), (unsigned)(n), 1, 1 | UNITY_RANGE_HEX, NULL, __LINE__)
 #define TEST_ASSERT_EQUAL_MEMORY(e, a, n) UnityAssertEqualMemory((e), (a), (unsigned)(n), NULL, __LINE__)
 #define TEST_ASSERT_EQUAL_MEMORY_MESSAGE(e, a, n, m) UnityAssertEqualMemory((e), (a), (unsigned)(n), (m), __LINE__)
 #define TEST_ASSERT_EQUAL_STRING(e, a) UnityAssertEqualString((e), (a), NULL, __LINE__)

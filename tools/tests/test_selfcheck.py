@@ -51,3 +51,58 @@ def test_failing_assertion_turns_native_tests_red(tmp_path: Path) -> None:
     assert re.search(r"pass_after_failures\s+\[PASSED\]", out), out
     assert re.search(r"native\s+test_unity_standin\s+PASSED", out), out
     assert re.search(r"native\s+test_must_fail\s+FAILED", out), out
+
+
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-Wdouble-promotion", "-Wshadow", "-Wstrict-prototypes"]
+
+
+def _compile_and_run(tmp_path: Path, source: Path, *defines: str) -> str:
+    exe = tmp_path / source.stem
+    subprocess.run(["cc", *STRICT, *defines, f"-I{TOP / 'test' / 'unity_standin'}", "-o", str(exe), str(source), "-lm"],
+                   check=True, capture_output=True, text=True)
+    return subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout
+
+
+def test_each_failure_prints_unitys_line(tmp_path: Path) -> None:
+    """Every must_fail case fails once, with the detail Unity 2.6.1 prints
+    (its `unity:` comment), and the failing tearDown assertion after a failed
+    test is a no-op as in Unity: this pins each strictness rule of the
+    stand-in (64-bit integers, no narrowing, NOT_EQUAL on the own types, the
+    float and array rules) so that it cannot drift looser again."""
+    source = TOP / "test" / "selfcheck" / "must_fail.c"
+    text = source.read_text()
+    expected: dict[str, str] = {}
+    for m in re.finditer(r"static void (fail_\w+)\(void\)(.*?)(?=static void|\Z)", text, re.S):
+        detail = re.search(r"unity: (.*?) \*/", m.group(2))
+        assert detail, f"must_fail.c: {m.group(1)} has no `unity:` comment"
+        expected[m.group(1)] = detail.group(1)
+    out = _compile_and_run(tmp_path, source)
+    got: dict[str, list[str]] = {}
+    for line in out.splitlines():
+        m = re.match(r"[^:]+:\d+:(\w+):FAIL(?:: (.*))?$", line)
+        if m:
+            got.setdefault(m.group(1), []).append(m.group(2) or "")
+    assert set(got) == set(expected), out
+    for name, detail in expected.items():
+        assert got[name] == [detail], f"{name}: {got[name]} != [{detail!r}]"
+    assert re.search(r"^pass_after_failures:PASS$|:pass_after_failures:PASS$", out, re.M), out
+    assert f"{len(expected) + 1} Tests {len(expected)} Failures 0 Ignored" in out, out
+
+
+def test_reverse_order_catches_a_test_that_needs_an_earlier_one(tmp_path: Path) -> None:
+    """UNITY_STANDIN_REVERSE (the order check of `make test`) runs RUN_TEST
+    entries last-first: a suite whose second test relies on state the first
+    left passes forward and must fail reversed."""
+    suite = tmp_path / "order.c"
+    suite.write_text(
+        '#include "unity.h"\n'
+        "static int loaded;\n"
+        "void setUp(void) {}\nvoid tearDown(void) {}\n"
+        "static void test_loads(void) { loaded = 1; TEST_ASSERT_TRUE(loaded); }\n"
+        "static void test_uses(void) { TEST_ASSERT_EQUAL_INT(1, loaded); }\n"
+        "int main(void) { UNITY_BEGIN(); RUN_TEST(test_loads); RUN_TEST(test_uses); return UNITY_END(); }\n")
+    forward = _compile_and_run(tmp_path, suite)
+    assert "2 Tests 0 Failures" in forward, forward
+    reverse = _compile_and_run(tmp_path, suite, "-DUNITY_STANDIN_REVERSE")
+    assert "2 Tests 1 Failures" in reverse and ":test_uses:FAIL" in reverse, reverse
+    assert reverse.index("test_uses") < reverse.index("test_loads"), reverse

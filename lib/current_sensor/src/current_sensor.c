@@ -3,6 +3,7 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <string.h>
 
 current_sensor_config_t current_sensor_config_default(void)
 {
@@ -28,6 +29,7 @@ bool current_sensor_config_valid(const current_sensor_config_t *cfg)
 bool current_sensor_init(current_sensor_t *cs, const current_sensor_config_t *cfg)
 {
     if (cs == NULL || !current_sensor_config_valid(cfg)) return false;
+    memset(cs, 0, sizeof *cs);
     cs->cfg = *cfg;
     cs->zero_v = 0.5f * cfg->supply_v;
     return true;

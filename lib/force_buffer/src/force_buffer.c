@@ -2,6 +2,7 @@
 #include "force_buffer.h"
 
 #include <stddef.h>
+#include <string.h>
 
 /* Orders every memory access before it against every one after it, for the
  * compiler and the CPU (dmb on ARM, memw on Xtensa, mfence on x86). */
@@ -11,18 +12,9 @@
 
 void force_buffer_init(force_buffer_t *fb)
 {
-    uint32_t i;
-    for (i = 0; i < FORCE_BUFFER_SLOTS; i++) {
-        fb->slot[i].batch_id = 0u;
-        fb->slot[i].start_tick = 0u;
-        fb->slot[i].n_points = 0u;
-    }
-    fb->published = 0u;
-    fb->taken = 0u;
+    memset(fb, 0, sizeof *fb); /* slots (points included), counters, padding */
     fb->active = FORCE_BUFFER_NONE;
     fb->filling = FORCE_BUFFER_NONE;
-    fb->seq = 0u;
-    fb->underruns = 0u;
 }
 
 force_buffer_status_t force_buffer_begin(force_buffer_t *fb, bool replace)

@@ -142,6 +142,7 @@ static void decoder_restart(link_decoder_t *d)
 
 void link_decoder_init(link_decoder_t *d, const link_rx_config_t *cfg)
 {
+    memset(d, 0, sizeof *d); /* the frame buffer too: every byte defined */
     d->cfg = *cfg;
     link_replay_init(&d->replay);
     decoder_restart(d);
@@ -469,6 +470,7 @@ link_reason_t link_parse_message(const link_frame_t *f, float max_force_n, link_
 /* ---- sending ----------------------------------------------------------- */
 void link_tx_init(link_tx_t *tx, const link_auth_t *auth, uint32_t first_seq)
 {
+    memset(tx, 0, sizeof *tx);
     tx->next_seq = first_seq;
     tx->auth = auth;
 }

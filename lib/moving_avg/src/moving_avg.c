@@ -2,10 +2,12 @@
 #include "moving_avg.h"
 
 #include <stddef.h>
+#include <string.h>
 
 bool moving_avg_init_u16(moving_avg_u16_t *ma, uint16_t window)
 {
     if (ma == NULL || window == 0u || window > MOVING_AVG_MAX_WINDOW) return false;
+    memset(ma, 0, sizeof *ma); /* the ring too: every byte defined */
     ma->window = window;
     moving_avg_reset_u16(ma);
     return true;

@@ -2,6 +2,7 @@
 #include "pi_ctrl.h"
 
 #include <stddef.h>
+#include <string.h>
 
 pi_ctrl_config_f32_t pi_ctrl_config_default_f32(void)
 {
@@ -30,6 +31,7 @@ bool pi_ctrl_config_valid_f32(const pi_ctrl_config_f32_t *cfg)
 bool pi_ctrl_init_f32(pi_ctrl_f32_t *pi, const pi_ctrl_config_f32_t *cfg)
 {
     if (pi == NULL || !pi_ctrl_config_valid_f32(cfg)) return false;
+    memset(pi, 0, sizeof *pi); /* every byte defined, padding included */
     pi->cfg = *cfg;
     pi_ctrl_reset_f32(pi);
     return true;

@@ -3,6 +3,7 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <string.h>
 
 #define CAL_MIN_SIN 0.2f       /* |sin(theta2 - theta1)| needed to find the normal */
 #define CAL_CHECK_RAD 0.05f    /* second sample must read theta2 within this */
@@ -36,6 +37,7 @@ static float wrap_pi(float a)
 void wire_angle_init(wire_angle_t *wa)
 {
     int i, j;
+    memset(wa, 0, sizeof *wa);
     for (i = 0; i < 3; i++)
         for (j = 0; j < 3; j++) wa->r[i][j] = (i == j) ? 1.0f : 0.0f;
     wa->magnitude_tol_g = 0.1f;
