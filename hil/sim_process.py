@@ -296,6 +296,33 @@ def bench_realtime(seconds: float = 10.0) -> tuple[dict[str, str], list[float]]:
     return sim.stats(), rtts
 
 
+def bench_backlog_drain(ticks: int = 600) -> float:
+    """Telemetry of `ticks` lock-step ticks queued while the host does not read, then read whole: ms from the
+    first read to the last tick's frame (a sim that flushed only on its 100 ms poll timeout takes ~300 ms)."""
+    from host_tools.link import Decoder, LinkError, MsgType, open_transport
+    with SimProcess(mode="lockstep", imu_hz=0, extra_args=["--unauthenticated"]) as sim:
+        link = open_transport(sim.link_address)
+        dec = Decoder()
+        last = sim.step([2048] * MOTORS, LEVEL_G)
+        for _ in range(ticks):
+            last = sim.step([2048] * MOTORS, LEVEL_G)
+        t0 = time.perf_counter()
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline:
+            frame = link.recv_frame(timeout=0.05)
+            if frame is None:
+                continue
+            try:
+                f = dec.decode(frame)
+                if f.msg_type == MsgType.TELEMETRY and f.message().tick == last.tick:
+                    break
+            except LinkError:
+                continue
+        took = (time.perf_counter() - t0) * 1e3
+        link.close()
+    return took
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m hil.sim_process", description=__doc__.split("\n")[0])
     ap.add_argument("command", choices=["bench", "build"])
@@ -305,6 +332,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(build_program())
         return 0
     print(f"sim.lockstep_realtime_factor {bench_lockstep():.1f} x")
+    print(f"sim.backlog_drain_ms {bench_backlog_drain():.1f} ms")
     stats, rtts = bench_realtime(args.seconds)
     for key in ("late_p50_us", "late_p99_us", "late_max_us"):
         print(f"sim.rt_tick_{key[:-3]} {int(stats[key])} us")
