@@ -53,8 +53,17 @@ test-arm:
 test-fuzz:
 	FUZZ_RUNS=$(TEST_FUZZ_RUNS) bash tools/fuzz.sh
 
+# pytest in a private network namespace with only loopback up (proves the tests
+# need no network; tools/tests/test_netns.py checks the namespace). Where
+# `unshare -n` is not allowed (not root), it runs as before, and says so.
+PYTEST := $(PY) -m pytest -q hil host_tools tools
 test-py:
-	$(PY) -m pytest -q hil host_tools tools
+ifneq ($(NONET),)
+	unshare -n sh -c 'ip link set lo up && WALLBOT_NETNS=loopback-only exec $(PYTEST)'
+else
+	@echo "test-py: unshare -n is not allowed here: pytest runs with the host's network"
+	$(PYTEST)
+endif
 
 demo: setup
 	$(PY) -m hil demo
