@@ -74,5 +74,14 @@ bench: setup
 fuzz: setup
 	FUZZ_RUNS=$(FUZZ_RUNS) bash tools/fuzz.sh
 
+# Mutation testing (tools/mutate.py; not part of `make test`, it takes long).
+# MUTATE_TARGETS="pi_ctrl tension" limits it; MUTATE_MAX=N samples N mutants per C library.
+$(VENV)/.mutate-stamp: requirements-mutate.txt $(VENV)/.stamp
+	@$(PY) -m pip install -q --disable-pip-version-check -r requirements-mutate.txt
+	@touch $@
+
+mutate: setup $(VENV)/.mutate-stamp
+	nice -n 19 $(PY) tools/mutate.py
+
 clean:
 	rm -rf build .pio/build

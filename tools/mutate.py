@@ -1,0 +1,369 @@
+"""`make mutate`: mutation testing of the C libraries (universalmutator) and
+the host_tools modules (mutmut). Not part of `make test`: it takes long.
+
+C: every library in lib/ is a target (lib/link's CAN transport, link_can.[ch],
+is its own). Each mutant of one of its files (.c and .h: the inline step
+functions live in headers) is built with the system compiler against the
+Unity stand-in (tools/csuite.py: the native env's flags, no PlatformIO per
+mutant) into every suite that links the library, its own suite first, and is
+killed as soon as one suite fails, crashes or times out; the suites'
+verdict is the mutant's verdict.
+  Mutants that do not compile under the strict flags are stillborn (not
+counted). A mutant whose -O2 object code (headers: whose comment-free text)
+equals the original's is equivalent by construction (trivial compiler
+equivalence: comments, dead stores, `x + 0`); one identical to an earlier
+mutant is redundant (not run twice). Any other equivalent mutant must be
+listed, with a one-line reason, in test/mutation-equivalents.txt.
+
+Python: mutmut runs host_tools/tests against each module in a scratch copy
+(build/mutate/py-<target>); listed equivalents are mutmut's mutant names.
+
+Per target: killed, survived, equivalent, score = killed / (killed + survived)
+into build/mutation.json, a `mutation.<target>.score X ratio` line, and the
+survivors (file, line, was/now) in build/mutate/<target>.survivors.txt.
+
+    MUTATE_TARGETS="pi_ctrl tension" python tools/mutate.py   # a subset
+    MUTATE_MAX=200 ...  # C: at most 200 mutants per target, evenly spread (a quick estimate, marked sampled)
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import csuite  # noqa: E402
+
+TOP = csuite.TOP
+BUILD = TOP / "build" / "mutate"
+EQUIVALENTS = TOP / "test" / "mutation-equivalents.txt"
+PY_TARGETS = {
+    "tension": "host_tools/tension.py",
+    "estimation": "host_tools/estimation.py",
+    "trajectory": "host_tools/trajectory.py",
+    "controller": "host_tools/controller.py",
+    "codec": "host_tools/link/codec.py",
+}
+PY_TESTS = "host_tools/tests"
+
+
+def c_targets() -> dict[str, list[Path]]:
+    """target -> its source files (relative to TOP)."""
+    out: dict[str, list[Path]] = {}
+    for d in sorted(p for p in (TOP / "lib").iterdir() if (p / "src").is_dir()):
+        for f in sorted((d / "src").glob("*.[ch]")):
+            name = "link_can" if f.stem == "link_can" else d.name
+            out.setdefault(name, []).append(f.relative_to(TOP))
+    return out
+
+
+@dataclass
+class Score:
+    target: str
+    killed: int = 0
+    survived: int = 0
+    equivalent: int = 0          # listed + trivially equivalent (same object code)
+    listed_equivalent: int = 0
+    stillborn: int = 0           # did not compile (C)
+    redundant: int = 0           # same object code as an earlier mutant (C)
+    generated: int = 0
+    sampled: bool = False
+    survivors: list[str] = field(default_factory=list)
+
+    @property
+    def score(self) -> float:
+        n = self.killed + self.survived
+        return self.killed / n if n else 1.0
+
+
+def progress(msg: str) -> None:
+    print(f"mutate: {msg}", file=sys.stderr, flush=True)
+
+
+# ---- equivalents file --------------------------------------------------------------------------
+def load_equivalents() -> dict[tuple[str, ...], str]:
+    """C: (path, was, now) -> reason; Python: (target, mutant name) -> reason. Bad lines stop the run."""
+    eq: dict[tuple[str, ...], str] = {}
+    if not EQUIVALENTS.exists():
+        return eq
+    for n, line in enumerate(EQUIVALENTS.read_text().splitlines(), 1):
+        if not line.strip() or line.startswith("#"):
+            continue
+        parts = line.split("\t")
+        if len(parts) == 4 and parts[0].startswith("lib/"):
+            key: tuple[str, ...] = (parts[0], parts[1].strip(), parts[2].strip())
+        elif len(parts) == 3 and parts[0] in PY_TARGETS:
+            key = (parts[0], parts[1].strip())
+        else:
+            raise SystemExit(f"mutate: {EQUIVALENTS.relative_to(TOP)}:{n}: expected `path<TAB>was<TAB>now<TAB>reason` "
+                             f"or `target<TAB>mutant<TAB>reason`, got {line!r}")
+        if not parts[-1].strip():
+            raise SystemExit(f"mutate: {EQUIVALENTS.relative_to(TOP)}:{n}: an equivalent needs its one-line reason")
+        eq[key] = parts[-1].strip()
+    return eq
+
+
+# ---- C -----------------------------------------------------------------------------------------
+def _changed_line(orig: list[str], mut: list[str]) -> tuple[int, str, str]:
+    for i, (a, b) in enumerate(zip(orig, mut)):
+        if a != b:
+            return i + 1, a.strip(), b.strip()
+    i = min(len(orig), len(mut))
+    return i + 1, (orig[i].strip() if i < len(orig) else ""), (mut[i].strip() if i < len(mut) else "")
+
+
+class CBuild:
+    """Objects of every source the target's suites compile (tree copy at root, -O2, the
+    native env's strict flags), so a mutant costs one compile per source it touches and
+    one link per suite it reaches."""
+
+    def __init__(self, root: Path, suites: list[str], obj_dir: Path) -> None:
+        self.root, self.suites, self.obj_dir = root, suites, obj_dir
+        self.inc = [f"-I{root / 'test' / 'unity_standin'}"] + sorted(
+            f"-I{root / 'lib' / d.name / 'src'}" for d in (TOP / "lib").iterdir() if (d / "src").is_dir())
+        self.sources: dict[str, list[Path]] = {
+            s: sorted((root / "test" / s).glob("*.c")) + [root / p.relative_to(TOP) for p in csuite.lib_sources(s)]
+            for s in suites}
+        self.all_sources = sorted({src for v in self.sources.values() for src in v})
+        self.deps: dict[Path, set[Path]] = {}
+        self.base_obj: dict[Path, Path] = {}
+        for src in self.all_sources:
+            obj = self._obj(src, "base")
+            err = self.compile(src, obj)
+            if err:
+                raise SystemExit(f"mutate: {src.relative_to(root)} does not compile unmutated: {err}")
+            self.base_obj[src] = obj
+            mm = subprocess.run(["cc", *self.inc, "-MM", str(src)], capture_output=True, text=True, check=True)
+            self.deps[src] = {Path(t) for t in mm.stdout.replace("\\\n", " ").split()[1:] if t.endswith(".h")}
+
+    def _obj(self, src: Path, tag: str) -> Path:
+        return self.obj_dir / f"{src.parent.name}.{src.stem}.{tag}.o"
+
+    def compile(self, src: Path, obj: Path) -> str:
+        proc = subprocess.run(["cc", *csuite.strict_flags(), *self.inc, "-O2", "-g0", "-c", str(src), "-o", str(obj)],
+                              capture_output=True, text=True)
+        return "" if proc.returncode == 0 else (proc.stderr.strip().splitlines() or ["compile failed"])[0]
+
+    def touched_by(self, path: Path) -> list[Path]:
+        """Sources whose object a change to path changes."""
+        if path.suffix == ".c":
+            return [path]
+        return [src for src in self.all_sources if path in self.deps[src] or path.resolve() in self.deps[src]]
+
+    def mutant_objects(self, path: Path) -> dict[Path, Path] | None:
+        """Compiles the sources path touches (already mutated on disk); None if one does not compile."""
+        out = {}
+        for src in self.touched_by(path):
+            obj = self._obj(src, "mut")
+            if self.compile(src, obj):
+                return None
+            out[src] = obj
+        return out
+
+    def link(self, suite: str, objs: dict[Path, Path], exe: Path) -> str:
+        files = [str(objs.get(src, self.base_obj[src])) for src in self.sources[suite]]
+        proc = subprocess.run(["cc", "-o", str(exe), *files, "-lm", "-lmbedcrypto"], capture_output=True, text=True)
+        return "" if proc.returncode == 0 else (proc.stderr.strip().splitlines() or ["link failed"])[0]
+
+
+def _suites_for(files: list[Path], own: str) -> list[str]:
+    wanted = {TOP / f for f in files}
+    users = [s for s in csuite.suites() if wanted & set(csuite.suite_files(s))]
+    return sorted(users, key=lambda s: (s != f"test_{own}", s))
+
+
+def _digest(objs: dict[Path, Path]) -> str:
+    h = hashlib.sha256()
+    for src in sorted(objs):
+        h.update(str(src).encode())
+        h.update(objs[src].read_bytes())
+    return h.hexdigest()
+
+
+def mutate_c(target: str, files: list[Path], equivalents: dict[tuple[str, ...], str], max_mutants: int) -> Score:
+    sc = Score(target)
+    work = BUILD / f"c-{target}"
+    shutil.rmtree(work, ignore_errors=True)
+    root = work / "tree"
+    for part in ("lib", "test"):
+        shutil.copytree(TOP / part, root / part)
+    (work / "obj").mkdir()
+    exe = work / "suite"
+    suites = _suites_for(files, target)
+    if not suites:
+        raise SystemExit(f"mutate: no Unity suite links {target} ({', '.join(map(str, files))})")
+    cb = CBuild(root, suites, work / "obj")
+    # Baseline: every suite passes unmutated; its time sets the timeout (10x, at least 10 s).
+    timeouts: dict[str, float] = {}
+    for s in suites:
+        err = cb.link(s, {}, exe)
+        t0 = time.monotonic()
+        r = csuite.run(s, exe) if not err else csuite.Result(s, False, err)
+        if not r.passed:
+            raise SystemExit(f"mutate: {s} fails before any mutation: {r.detail}")
+        timeouts[s] = max(10.0, 10 * (time.monotonic() - t0))
+    base_digest = {f: _digest({src: cb.base_obj[src] for src in cb.touched_by(root / f)}) for f in files}
+    mutate_bin = Path(sys.executable).with_name("mutate")
+    jobs: list[tuple[Path, Path]] = []
+    for f in files:
+        mdir = work / "mutants" / f.name
+        mdir.mkdir(parents=True)
+        subprocess.run([str(mutate_bin), str(TOP / f), "c", "--noCheck", "--mutantDir", str(mdir)],
+                       capture_output=True, check=True, cwd=work)
+        jobs += [(f, m) for m in sorted(mdir.iterdir(), key=lambda p: int(re.findall(r"\d+", p.name)[-1]))]
+    sc.generated = len(jobs)
+    if max_mutants and len(jobs) > max_mutants:
+        step = len(jobs) / max_mutants
+        jobs = [jobs[int(i * step)] for i in range(max_mutants)]
+        sc.sampled = True
+    originals = {f: (TOP / f).read_text() for f in files}
+    seen: set[str] = set()
+    survivors_txt = []
+    t_start = time.monotonic()
+    for n, (f, mpath) in enumerate(jobs, 1):
+        text = mpath.read_text()
+        line, was, now = _changed_line(originals[f].splitlines(), text.splitlines())
+        dst = root / f
+        dst.write_text(text)
+        try:
+            objs = cb.mutant_objects(dst)
+            fp = _digest(objs) if objs is not None else None
+            if fp is None:
+                sc.stillborn += 1
+            elif fp == base_digest[f]:
+                sc.equivalent += 1
+            elif fp in seen:
+                sc.redundant += 1
+            else:
+                seen.add(fp)
+                if (str(f), was, now) in equivalents:
+                    sc.equivalent += 1
+                    sc.listed_equivalent += 1
+                else:
+                    killed = False
+                    for s in suites:
+                        err = cb.link(s, objs, exe)
+                        if err or not csuite.run(s, exe, timeout_s=timeouts[s]).passed:
+                            killed = True
+                            break
+                    if killed:
+                        sc.killed += 1
+                    else:
+                        sc.survived += 1
+                        sc.survivors.append(f"{f}:{line}")
+                        survivors_txt.append(f"{f}:{line}\n  was: {was}\n  now: {now}\n")
+        finally:
+            dst.write_text(originals[f])
+        if n % 20 == 0 or n == len(jobs):
+            rate = n / max(time.monotonic() - t_start, 1e-9)
+            progress(f"{target} {n}/{len(jobs)} killed {sc.killed} survived {sc.survived} "
+                     f"equivalent {sc.equivalent} ({rate:.1f} mutants/s)")
+    (BUILD / f"{target}.survivors.txt").write_text("".join(survivors_txt))
+    shutil.rmtree(work, ignore_errors=True)
+    return sc
+
+
+# ---- Python ------------------------------------------------------------------------------------
+def mutate_py(target: str, module: str, equivalents: dict[tuple[str, ...], str]) -> Score:
+    sc = Score(target)
+    work = BUILD / f"py-{target}"
+    shutil.rmtree(work, ignore_errors=True)
+    work.mkdir(parents=True)
+    shutil.copytree(TOP / "host_tools", work / "host_tools", ignore=shutil.ignore_patterns("__pycache__"))
+    (work / "test").mkdir()
+    shutil.copytree(TOP / "test" / "vectors", work / "test" / "vectors")
+    shutil.copy2(TOP / "pyproject.toml", work)
+    (work / "setup.cfg").write_text(
+        "[mutmut]\n"
+        f"source_paths = {module}\n"
+        f"pytest_add_cli_args_test_selection = {PY_TESTS}\n"
+        "also_copy =\n    host_tools\n    test\n")
+    mutmut = Path(sys.executable).with_name("mutmut")
+    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
+    progress(f"{target}: mutmut run on {module} (tests: {PY_TESTS})")
+    args = [str(mutmut), "run"]
+    proc = subprocess.Popen(args, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    assert proc.stdout is not None
+    last = 0.0
+    buf = ""
+    while True:
+        ch = proc.stdout.read(256)
+        if not ch:
+            break
+        buf = (buf + ch)[-400:]
+        if time.monotonic() - last > 30:
+            m = re.findall(r"(\d+)/(\d+)\s+🎉 (\d+).*?🙁 (\d+)", buf)
+            if m:
+                done, total, k, s = m[-1]
+                progress(f"{target} {done}/{total} killed {k} survived {s}")
+            last = time.monotonic()
+    if proc.wait() != 0:
+        raise SystemExit(f"mutate: mutmut run failed for {target}: {buf[-300:]}")
+    res = subprocess.run([str(mutmut), "results", "--all", "true"], cwd=work, capture_output=True, text=True, env=env)
+    statuses = dict(re.findall(r"^\s*(\S+__mutmut_\d+): (\S[^\n]*)$", res.stdout, re.M))
+    sc.generated = len(statuses)
+    for name in sorted(statuses):
+        status = statuses[name].strip()
+        if (target, name) in equivalents:
+            sc.equivalent += 1
+            sc.listed_equivalent += 1
+        elif status in ("killed", "timeout", "segfault", "suspicious"):
+            sc.killed += 1
+        elif status in ("survived", "no tests"):
+            sc.survived += 1
+            sc.survivors.append(name)
+        else:  # skipped / not checked: mutmut could not judge it; counted against the tests
+            sc.survived += 1
+            sc.survivors.append(f"{name} ({status})")
+    diffs = []
+    for name in sc.survivors[:400]:
+        d = subprocess.run([str(mutmut), "show", name.split()[0]], cwd=work, capture_output=True, text=True, env=env)
+        diffs.append(f"{name}\n{d.stdout}\n")
+    (BUILD / f"{target}.survivors.txt").write_text("".join(diffs))
+    shutil.rmtree(work, ignore_errors=True)
+    return sc
+
+
+def main() -> int:
+    BUILD.mkdir(parents=True, exist_ok=True)
+    wanted = os.environ.get("MUTATE_TARGETS", "").replace(",", " ").split()
+    max_mutants = int(os.environ.get("MUTATE_MAX", "0") or 0)
+    ctargets = c_targets()
+    known = list(ctargets) + list(PY_TARGETS)
+    bad = [t for t in wanted if t not in known]
+    if bad:
+        print(f"mutate: unknown target {bad[0]!r} in MUTATE_TARGETS (known: {' '.join(known)})", file=sys.stderr)
+        return 2
+    equivalents = load_equivalents()
+    out = TOP / "build" / "mutation.json"
+    results: dict[str, dict[str, object]] = json.loads(out.read_text()) if out.exists() and wanted else {}
+    for t in (wanted or known):
+        t0 = time.monotonic()
+        sc = (mutate_c(t, ctargets[t], equivalents, max_mutants) if t in ctargets
+              else mutate_py(t, PY_TARGETS[t], equivalents))
+        d = asdict(sc)
+        d["score"] = round(sc.score, 4)
+        d["seconds"] = round(time.monotonic() - t0, 1)
+        results = json.loads(out.read_text()) if out.exists() and wanted else results  # another run's targets too
+        results[t] = d
+        out.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
+        print(f"mutation.{t}.score {sc.score:.3f} ratio", flush=True)
+        progress(f"{t}: killed {sc.killed} survived {sc.survived} equivalent {sc.equivalent} "
+                 f"(listed {sc.listed_equivalent}) stillborn {sc.stillborn} redundant {sc.redundant} "
+                 f"of {sc.generated}{' (sampled)' if sc.sampled else ''}; survivors: "
+                 f"{(BUILD / (t + '.survivors.txt')).relative_to(TOP)}")
+    low = [t for t, d in results.items() if float(d["score"]) < 0.85]  # type: ignore[arg-type]
+    if low:
+        progress(f"below 0.85: {' '.join(low)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
