@@ -1,6 +1,9 @@
 """Null-space polygon tension distribution vs. independent solvers, and the report's GD."""
 from __future__ import annotations
 
+import re
+import warnings
+
 import numpy as np
 import pytest
 from scipy.optimize import linprog, minimize
@@ -8,7 +11,7 @@ from scipy.optimize import linprog, minimize
 from host_tools.config import RigConfig
 from host_tools.kinematics import required_wrench, structure_matrix
 from host_tools.tension import (RESIDUAL_LIMIT, GD_MAX_ITERATIONS, GD_TOLERANCE, distribute_tensions,
-                                feasible_polygons, gradient_descent_tensions)
+                                equilibrium_residual, feasible_polygons, gradient_descent_tensions)
 
 LO, HI = 500.0, 3000.0
 
@@ -127,3 +130,102 @@ def test_gradient_descent_baseline(rig: RigConfig) -> None:
     poly = distribute_tensions(a, w, LO, HI).feasible
     gd = np.array([gradient_descent_tensions(a[i], w[i], LO, HI, max_iterations=800)[1] for i in range(40)])
     assert not np.any(gd & ~poly)
+
+
+def _nan_equal(x: np.ndarray, y: np.ndarray) -> None:
+    np.testing.assert_array_equal(x, y)  # NaN == NaN here, as numpy's testing does
+
+
+@pytest.mark.parametrize("n", [4096, 2 * 4096 + 7])
+def test_a_large_batch_equals_the_same_rows_in_small_batches(rig: RigConfig, n: int) -> None:
+    # Invariant: batches above 4096 rows are solved in bounded-memory chunks with exactly the result of
+    # solving the rows in small batches: every row, every field, in order (n = 4096 is the boundary: one
+    # chunk, no recursion; 8199 needs three chunks, the last one short).
+    a, w = _random_problems(rig, n, 11)
+    big = distribute_tensions(a, w, LO, HI)
+    parts = [distribute_tensions(a[i:i + 1000], w[i:i + 1000], LO, HI) for i in range(0, n, 1000)]
+    for f in ("tensions", "feasible", "residual", "singular"):
+        _nan_equal(getattr(big, f), np.concatenate([getattr(p, f) for p in parts]))
+    assert big.tensions.shape == (n, 5)
+
+
+def test_residual_is_relative_with_a_one_newton_floor(rig: RigConfig) -> None:
+    # Invariant: equilibrium_residual = ||A t - w|| / max(||w||, 1 N) per row; distribute_tensions
+    # reports exactly that residual for feasible rows (below RESIDUAL_LIMIT) and NaN for the others.
+    a = structure_matrix(rig, np.array([[1.6, 2.0, 0.0], [1.6, 2.0, 0.0]]))
+    t = np.full((2, 5), 700.0)
+    w = np.array([[0.3, 0.4, 0.0], [3000.0, 4000.0, 0.0]])            # ||w|| = 0.5 N (floored to 1), 5000 N
+    err = np.linalg.norm(np.einsum("nij,nj->ni", a, t) - w, axis=1)
+    np.testing.assert_allclose(equilibrium_residual(a, w, t), err / np.array([1.0, 5000.0]), rtol=1e-12)
+    a, w = _random_problems(rig, 200, 12)
+    sol = distribute_tensions(a, w, LO, HI)
+    assert sol.feasible.any() and not sol.feasible.all()
+    ok = sol.feasible
+    np.testing.assert_allclose(sol.residual[ok], equilibrium_residual(a[ok], w[ok], sol.tensions[ok]), rtol=1e-12)
+    assert np.all(sol.residual[ok] < RESIDUAL_LIMIT) and np.all(np.isnan(sol.residual[~ok]))
+
+
+def test_upper_limit_holds_exactly_where_it_binds(rig: RigConfig) -> None:
+    # Invariant: tensions never exceed t_max, not even by rounding, where the upper limit binds (a
+    # tight 1200 N limit makes it active on many rows; the solver clips to the box).
+    a, w = _random_problems(rig, 3000, 13)
+    hi = 1200.0
+    sol = distribute_tensions(a, w, LO, hi)
+    t = sol.tensions[sol.feasible]
+    assert np.sum(np.isclose(t, hi, rtol=0, atol=1e-6)) >= 10, "the limit must bind for this to mean much"
+    assert t.max() <= hi and t.min() >= LO
+
+
+def test_limit_rules_at_their_edges(rig: RigConfig) -> None:
+    # Invariant: 0 <= t_min < t_max < inf, inclusive at 0, exclusive at t_min == t_max; the refusal
+    # names the values; each shape rule refuses on its own.
+    a = structure_matrix(rig, np.array([1.6, 2.0, 0.0]))
+    w = required_wrench(rig, np.zeros(3))
+    assert distribute_tensions(a, w, 0.0, HI).feasible[0]          # t_min = 0 is allowed
+    assert distribute_tensions(a, w, 0.5, HI).feasible[0]
+    for lo, hi in ((HI, HI), (-1.0, HI), (LO, np.inf), (HI + 1.0, HI)):
+        with pytest.raises(ValueError, match=rf"0 <= t_min < t_max, got {lo}, {hi}"):
+            distribute_tensions(a, w, lo, hi)
+    for bad_a, bad_w in ((np.zeros((2, 3, 5)), np.zeros((3, 3))), (np.zeros((1, 4, 5)), np.zeros((1, 3))),
+                         (np.zeros((1, 3, 5)), np.zeros((1, 4))), (np.zeros((3, 5, 1)), np.zeros((3, 3)))):
+        with pytest.raises(ValueError, match=re.escape(f"got {bad_a.shape} and {bad_w.shape}")):
+            distribute_tensions(bad_a, bad_w, LO, HI)
+
+
+def test_singular_rows_raise_no_numeric_warnings() -> None:
+    # Invariant: a singular A is handled without dividing by its zero singular values (no NaN/inf
+    # warnings leak from the solver), and no pseudo-inverse solution is returned for it.
+    a = np.zeros((3, 5))
+    a[1] = 1.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sol = distribute_tensions(a, np.array([0.0, 2600.0, 0.0]), LO, HI)
+        t_p, _, _, valid, singular = feasible_polygons(a, np.array([0.0, 2600.0, 0.0]), LO, HI)
+    assert sol.singular[0] and not sol.feasible[0] and singular[0] and not valid.any()
+    assert np.all(np.isfinite(t_p))
+
+
+def test_rank_tolerance_is_relative_to_the_largest_singular_value() -> None:
+    # Invariant: A is singular iff s3 <= 1e-9 * s1 (smallest vs largest singular value): s = (10, 1e-3,
+    # 5e-9) is singular (5e-9 <= 1e-8) although s3 > 1e-9 * s2 and s3 > 1e-9 / s1; s3 = 2e-8 is not.
+    rng = np.random.default_rng(3)
+    u, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    v, _ = np.linalg.qr(rng.normal(size=(5, 5)))
+    flags = []
+    for s3 in (5e-9, 2e-8):
+        a = u @ np.diag([10.0, 1e-3, s3]) @ v[:3]
+        flags.append(bool(distribute_tensions(a, np.array([0.0, 1.0, 0.0]), LO, HI).singular[0]))
+    assert flags == [True, False]
+
+
+def test_gradient_descent_convergence_is_checked_after_the_last_step(rig: RigConfig) -> None:
+    # Invariant: converged means |w - A t| < tol after the last iteration too: capping the iterations at
+    # exactly the count it needed still reports converged, one fewer does not.
+    easy = np.array([1.3, 2.6, 0.0])
+    a, w = structure_matrix(rig, easy), required_wrench(rig, np.zeros(3))
+    _, ok, k = gradient_descent_tensions(a, w, LO, HI)
+    assert ok and k > 1
+    t, ok_cap, it = gradient_descent_tensions(a, w, LO, HI, max_iterations=k)
+    assert (ok_cap, it) == (True, k) and np.all(np.abs(w - a @ t) < GD_TOLERANCE)
+    _, ok_short, it = gradient_descent_tensions(a, w, LO, HI, max_iterations=k - 1)
+    assert (ok_short, it) == (False, k - 1)
