@@ -10,7 +10,7 @@ from hypothesis.extra import numpy as hnp
 from host_tools.link import can_map
 from host_tools.link.codec import (
     MAX_ENCODED, Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, Frame, ImuSample,
-    LinkError, Param, PARAM_RANGES, Ping, Pong, Reason, SafeHold, State, Telemetry,
+    LinkError, Param, PARAM_RANGES, Ping, Pong, Reason, ReplayWindow, SafeHold, State, Telemetry,
 )
 
 AUTH = Auth(b"property-test key, not a secret", 0xABCD)
@@ -163,3 +163,48 @@ def test_can_frame_bits_stuffing():
     zeros = can_map.frame_bits(0x000, bytes(8))
     assert zeros > 47 + 64 + 10 and zeros <= can_map.frame_bits_worst(8)
     assert can_map.frame_bits_worst(8) == 135  # 111 stuffable-region + stuff bits bound, textbook value
+
+
+class _ReferenceWindow:
+    """The replay rule spelled out over the set of accepted sequence numbers: a sequence passes if
+    nothing was accepted yet, if it is above the highest accepted one, or if it is one of the 32 just
+    below the highest and was not accepted before."""
+
+    def __init__(self) -> None:
+        self.accepted: set[int] = set()
+
+    def check(self, seq: int) -> bool:
+        if not self.accepted:
+            return True
+        top = max(self.accepted)
+        return seq > top or (top - 32 <= seq < top and seq not in self.accepted)
+
+
+def test_replay_window_edges() -> None:
+    # Invariant: after accepting 100, 100 itself and 67 (33 below) are stale, 68..99 (the 32 below)
+    # pass once each; a jump of exactly 32 keeps the old top marked, a jump of 33 forgets it (it is then
+    # too old anyway); an out-of-order accept marks its bit.
+    w = ReplayWindow()
+    assert w.check(0) and w.check(2**32 - 1)
+    w.accept(100)
+    assert not w.check(100) and not w.check(67) and w.check(68) and w.check(99) and w.check(101)
+    w.accept(68)
+    assert not w.check(68) and w.check(69)
+    w.accept(132)                                   # +32: 100 is now 31 below the top, still marked
+    assert [w.check(s) for s in (100, 101, 131, 132, 133, 99)] == [False, True, True, False, True, False]
+    w.accept(165)                                   # +33: every old mark is out of the window
+    assert [w.check(s) for s in (132, 133, 164, 165)] == [False, True, True, False]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.integers(0, 80), min_size=1, max_size=60))
+def test_replay_window_matches_the_rule(seqs: list[int]) -> None:
+    # Invariant: for any order of arrivals, ReplayWindow (the Python twin of link_replay_t) accepts exactly
+    # what the set-based rule accepts, at every step (so every off-by-one at the 32-frame edge fails).
+    w, ref = ReplayWindow(), _ReferenceWindow()
+    for s in seqs:
+        ok = w.check(s)
+        assert ok == ref.check(s), (s, sorted(ref.accepted))
+        if ok:
+            w.accept(s)
+            ref.accepted.add(s)
