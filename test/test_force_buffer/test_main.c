@@ -235,6 +235,53 @@ static void test_interleaved_producer_and_consumer(void)
     }
 }
 
+/* Guards: the publish sequence wrapping. It lives in 30 bits and skips 0, so
+ * `published` never reads "nothing yet" (0) after 2^30 publishes: from the
+ * largest sequence the next publish is sequence 1, is pending and is read. */
+static void test_sequence_wrap_skips_zero(void)
+{
+    uint32_t start;
+    force_buffer_init(&fb);
+    put_batch(1, 0, 10, false);
+    TEST_ASSERT_EQUAL_UINT32(1u, fb.seq);
+    TEST_ASSERT_EQUAL_UINT32((1u << 2) | (fb.published & 3u), fb.published);
+    expect(0, FORCE_BUFFER_POINT, 1, 0);
+    fb.seq = 0x3FFFFFFEu;
+    put_batch(2, 5, 10, false);
+    TEST_ASSERT_EQUAL_UINT32(0x3FFFFFFFu, fb.seq);
+    expect(5, FORCE_BUFFER_POINT, 2, 0);
+    put_batch(3, 10, 10, false);
+    TEST_ASSERT_EQUAL_UINT32(1u, fb.seq);                    /* wrapped past 0 */
+    TEST_ASSERT_NOT_EQUAL(0u, fb.published);
+    TEST_ASSERT_TRUE(force_buffer_pending(&fb, &start));
+    TEST_ASSERT_EQUAL_UINT32(10u, start);
+    expect(9, FORCE_BUFFER_POINT, 2, 4);
+    expect(10, FORCE_BUFFER_POINT, 3, 0);
+    TEST_ASSERT_FALSE(force_buffer_pending(&fb, NULL));
+}
+
+/* Guards: the point-count and index limits at their exact edges: index
+ * FORCE_BUFFER_POINTS - 1 and FORCE_BUFFER_POINTS points are accepted, one
+ * more is not; a full batch reads its last point at start + POINTS - 1 and
+ * underruns one tick later (a batch of one point underruns at start + 1). */
+static void test_point_limits_at_their_edges(void)
+{
+    const float f[FORCE_BUFFER_MOTORS] = {1, 2, 3, 4, 5};
+    force_buffer_init(&fb);
+    TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_OK, force_buffer_begin(&fb, false));
+    TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_OK, force_buffer_write_point(&fb, FORCE_BUFFER_POINTS - 1u, f));
+    TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_ERR_ARG, force_buffer_write_point(&fb, FORCE_BUFFER_POINTS, f));
+    force_buffer_init(&fb);
+    put_batch(4, 0, FORCE_BUFFER_POINTS, false);
+    expect(FORCE_BUFFER_POINTS - 1u, FORCE_BUFFER_POINT, 4, FORCE_BUFFER_POINTS - 1u);
+    expect(FORCE_BUFFER_POINTS, FORCE_BUFFER_UNDERRUN, 4, FORCE_BUFFER_POINTS - 1u);
+    TEST_ASSERT_EQUAL_UINT32(1u, force_buffer_underruns(&fb));
+    force_buffer_init(&fb);
+    put_batch(5, 7, 1, false);
+    expect(7, FORCE_BUFFER_POINT, 5, 0);
+    expect(8, FORCE_BUFFER_UNDERRUN, 5, 0);
+}
+
 /* Guards: init defines every byte of the state whatever memory held before
  * (a field left out reads garbage only on some runs: UBSan caught two). */
 static void test_init_sets_every_field(void)
@@ -260,6 +307,8 @@ int main(void)
     RUN_TEST(test_tick_wrap);
     RUN_TEST(test_interleaved_producer_and_consumer);
     RUN_TEST(test_init_sets_every_field);
+    RUN_TEST(test_sequence_wrap_skips_zero);
+    RUN_TEST(test_point_limits_at_their_edges);
     UNITY_END();
     return 0;
 }

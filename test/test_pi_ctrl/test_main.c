@@ -193,6 +193,116 @@ static void test_step_response_first_order_motor(void)
     }
 }
 
+/* Guards: each validity rule at its exact edge: kp, ki, integral_min and
+ * integral_max may be 0 (inclusive), out_min must be strictly below out_max,
+ * ts_s strictly positive; every field must be finite on its own; the
+ * default output limits are +-100. */
+static void test_config_rules_at_their_edges(void)
+{
+    pi_ctrl_config_f32_t c;
+    float *fields[7];
+    unsigned i;
+    c = pi_ctrl_config_default_f32();
+    TEST_ASSERT_EQUAL_FLOAT(-100.0f, c.out_min);
+    TEST_ASSERT_EQUAL_FLOAT(100.0f, c.out_max);
+    c.kp = 0.0f; c.ki = 0.0f; c.integral_min = 0.0f; c.integral_max = 0.0f;
+    TEST_ASSERT_TRUE(pi_ctrl_config_valid_f32(&c));
+    c.out_min = nextafterf(c.out_max, -INFINITY);
+    TEST_ASSERT_TRUE(pi_ctrl_config_valid_f32(&c));
+    c.ts_s = 1e-30f;
+    TEST_ASSERT_TRUE(pi_ctrl_config_valid_f32(&c));
+    c = pi_ctrl_config_default_f32(); c.kp = -1e-30f;
+    TEST_ASSERT_FALSE(pi_ctrl_config_valid_f32(&c));
+    c = pi_ctrl_config_default_f32(); c.ki = -1e-30f;
+    TEST_ASSERT_FALSE(pi_ctrl_config_valid_f32(&c));
+    c = pi_ctrl_config_default_f32(); c.ts_s = -1e-30f;
+    TEST_ASSERT_FALSE(pi_ctrl_config_valid_f32(&c));
+    c = pi_ctrl_config_default_f32(); c.integral_min = 1e-30f;
+    TEST_ASSERT_FALSE(pi_ctrl_config_valid_f32(&c));
+    c = pi_ctrl_config_default_f32(); c.integral_max = -1e-30f;
+    TEST_ASSERT_FALSE(pi_ctrl_config_valid_f32(&c));
+    c = pi_ctrl_config_default_f32(); c.out_min = nextafterf(c.out_max, INFINITY);
+    TEST_ASSERT_FALSE(pi_ctrl_config_valid_f32(&c));
+    TEST_ASSERT_FALSE(pi_ctrl_config_valid_f32(NULL));
+    for (i = 0; i < 7u; i++) {
+        c = pi_ctrl_config_default_f32();
+        fields[0] = &c.kp; fields[1] = &c.ki; fields[2] = &c.ts_s; fields[3] = &c.integral_min;
+        fields[4] = &c.integral_max; fields[5] = &c.out_min; fields[6] = &c.out_max;
+        *fields[i] = (i == 5u) ? -INFINITY : (i == 3u ? NAN : INFINITY);
+        TEST_ASSERT_FALSE_MESSAGE(pi_ctrl_config_valid_f32(&c), "a non-finite field was accepted");
+    }
+}
+
+/* Guards: the clamp at and beyond both limits. */
+static void test_clamp_edges(void)
+{
+    TEST_ASSERT_EQUAL_FLOAT(-2.0f, pi_ctrl_clamp_f32(-2.0f, -2.0f, 3.0f));
+    TEST_ASSERT_EQUAL_FLOAT(3.0f, pi_ctrl_clamp_f32(3.0f, -2.0f, 3.0f));
+    TEST_ASSERT_EQUAL_FLOAT(-2.0f, pi_ctrl_clamp_f32(-2.5f, -2.0f, 3.0f));
+    TEST_ASSERT_EQUAL_FLOAT(3.0f, pi_ctrl_clamp_f32(3.5f, -2.0f, 3.0f));
+    TEST_ASSERT_EQUAL_FLOAT(0.5f, pi_ctrl_clamp_f32(0.5f, -2.0f, 3.0f));
+}
+
+/* Guards: conditional integration at its edge. With kp 0 and ki*ts = 1
+ * (exact in float) the output walks 1, 2, 3 under e = +1 towards out_max = 3:
+ * reaching the limit exactly is not saturation (the integral still advances
+ * to 3); only a step that would pass it holds the integral. The same on the
+ * lower side with e = -1 towards out_min = -3; integral limits +-10. */
+static void test_conditional_integration_edges(void)
+{
+    pi_ctrl_f32_t pi;
+    pi_ctrl_config_f32_t c = pi_ctrl_config_default_f32();
+    int i;
+    c.kp = 0.0f; c.ki = 2.0f; c.ts_s = 0.5f;
+    c.integral_min = -10.0f; c.integral_max = 10.0f; c.out_min = -3.0f; c.out_max = 3.0f;
+    TEST_ASSERT_TRUE(pi_ctrl_init_f32(&pi, &c));
+    for (i = 1; i <= 3; i++) TEST_ASSERT_EQUAL_FLOAT((float)i, pi_ctrl_step_f32(&pi, 1.0f, 0.0f));
+    TEST_ASSERT_EQUAL_FLOAT(3.0f, pi.integral);
+    TEST_ASSERT_EQUAL_FLOAT(3.0f, pi_ctrl_step_f32(&pi, 1.0f, 0.0f));
+    TEST_ASSERT_EQUAL_FLOAT(3.0f, pi.integral);                  /* held: not 4 */
+    TEST_ASSERT_EQUAL_FLOAT(2.0f, pi_ctrl_step_f32(&pi, 0.0f, 1.0f)); /* leaves the limit at once */
+    pi_ctrl_reset_f32(&pi);
+    for (i = 1; i <= 3; i++) TEST_ASSERT_EQUAL_FLOAT(-(float)i, pi_ctrl_step_f32(&pi, 0.0f, 1.0f));
+    TEST_ASSERT_EQUAL_FLOAT(-3.0f, pi.integral);
+    TEST_ASSERT_EQUAL_FLOAT(-3.0f, pi_ctrl_step_f32(&pi, 0.0f, 1.0f));
+    TEST_ASSERT_EQUAL_FLOAT(-3.0f, pi.integral);
+    TEST_ASSERT_EQUAL_FLOAT(-2.0f, pi_ctrl_step_f32(&pi, 1.0f, 0.0f));
+    /* the integral clamp alone: out limits wide, integral limits +-10 */
+    c.out_min = -100.0f; c.out_max = 100.0f;
+    TEST_ASSERT_TRUE(pi_ctrl_init_f32(&pi, &c));
+    for (i = 0; i < 12; i++) (void)pi_ctrl_step_f32(&pi, 1.0f, 0.0f);
+    TEST_ASSERT_EQUAL_FLOAT(10.0f, pi.integral);
+    TEST_ASSERT_EQUAL_FLOAT(10.0f, pi.out);
+    for (i = 0; i < 25; i++) (void)pi_ctrl_step_f32(&pi, 0.0f, 1.0f);
+    TEST_ASSERT_EQUAL_FLOAT(-10.0f, pi.integral);
+}
+
+/* Guards: a held restart pre-subtracting the integral step it will not take
+ * (and an unheld one not pre-subtracting it), and the restart's integral
+ * escaping the integral limits. kp 0.5, ki*ts 1. */
+static void test_restart_terms(void)
+{
+    pi_ctrl_f32_t pi;
+    pi_ctrl_config_f32_t c = pi_ctrl_config_default_f32();
+    c.kp = 0.5f; c.ki = 2.0f; c.ts_s = 0.5f;
+    c.integral_min = -4.0f; c.integral_max = 4.0f; c.out_min = -50.0f; c.out_max = 50.0f;
+    TEST_ASSERT_TRUE(pi_ctrl_init_f32(&pi, &c));
+    pi_ctrl_restart_f32(&pi, 3.0f, 2.0f);
+    TEST_ASSERT_EQUAL_FLOAT(3.0f - 1.0f - 2.0f, pi.integral);  /* u - kp e - ki ts e */
+    TEST_ASSERT_EQUAL_FLOAT(3.0f, pi.out);
+    pi_ctrl_hold_integral_f32(&pi, true);
+    pi_ctrl_restart_f32(&pi, 3.0f, 2.0f);
+    TEST_ASSERT_EQUAL_FLOAT(3.0f - 1.0f, pi.integral);         /* held: u - kp e */
+    TEST_ASSERT_EQUAL_FLOAT(3.0f, pi_ctrl_step_f32(&pi, 2.0f, 0.0f));
+    pi_ctrl_restart_f32(&pi, 20.0f, 0.0f);
+    TEST_ASSERT_EQUAL_FLOAT(4.0f, pi.integral);                /* clamped to integral_max */
+    TEST_ASSERT_EQUAL_FLOAT(20.0f, pi.out);
+    pi_ctrl_restart_f32(&pi, -20.0f, 0.0f);
+    TEST_ASSERT_EQUAL_FLOAT(-4.0f, pi.integral);
+    pi_ctrl_restart_f32(&pi, -70.0f, 0.0f);
+    TEST_ASSERT_EQUAL_FLOAT(-50.0f, pi.out);                   /* clamped to out_min */
+}
+
 /* Guards: init defines every byte of the state whatever memory held before
  * (a field left out reads garbage only on some runs: UBSan caught two). */
 static void test_init_sets_every_field(void)
@@ -222,6 +332,10 @@ int main(void)
     RUN_TEST(test_hold_integral);
     RUN_TEST(test_step_response_first_order_motor);
     RUN_TEST(test_init_sets_every_field);
+    RUN_TEST(test_config_rules_at_their_edges);
+    RUN_TEST(test_clamp_edges);
+    RUN_TEST(test_conditional_integration_edges);
+    RUN_TEST(test_restart_terms);
     UNITY_END();
     return 0;
 }
