@@ -175,6 +175,96 @@ static void test_limits(void)
     TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a, &res));
 }
 
+/* Guards: the limits' rules at their exact edges: tolerance in (0, 1), in-plane
+ * minimum in (0, 1], each argument finite on its own; defaults 0.1 and 0.5. */
+static void test_limit_rules_at_their_edges(void)
+{
+    wire_angle_t wa;
+    wire_angle_init(&wa);
+    TEST_ASSERT_EQUAL_FLOAT(0.1f, wa.magnitude_tol_g);
+    TEST_ASSERT_EQUAL_FLOAT(0.5f, wa.min_in_plane_g);
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, 1.0f, 0.5f));
+    TEST_ASSERT_TRUE(wire_angle_set_limits(&wa, nextafterf(1.0f, 0.0f), 0.5f));
+    TEST_ASSERT_TRUE(wire_angle_set_limits(&wa, 1e-30f, 0.5f));
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, -1e-30f, 0.5f));
+    TEST_ASSERT_TRUE(wire_angle_set_limits(&wa, 0.1f, 1.0f));
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, 0.1f, nextafterf(1.0f, 2.0f)));
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, 0.1f, 0.0f));
+    TEST_ASSERT_TRUE(wire_angle_set_limits(&wa, 0.1f, 1e-30f));
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, INFINITY, 0.5f));
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, 0.1f, INFINITY));
+    TEST_ASSERT_FALSE(wire_angle_set_limits(NULL, 0.1f, 0.5f));
+    TEST_ASSERT_EQUAL_FLOAT(0.1f, wa.magnitude_tol_g);   /* refusals changed nothing */
+    TEST_ASSERT_EQUAL_FLOAT(1e-30f, wa.min_in_plane_g);
+}
+
+/* Guards: the magnitude and in-plane checks at their exact limits (values
+ * exact in binary): | |a| - 1 | == tol passes on both sides, a hair more is
+ * refused; an in-plane part of exactly the minimum passes, a hair less not. */
+static void test_sample_checks_at_their_edges(void)
+{
+    wire_angle_t wa;
+    wire_angle_result_t res;
+    float a[3] = {0.0f, 1.25f, 0.0f};
+    wire_angle_init(&wa);
+    TEST_ASSERT_TRUE(wire_angle_set_limits(&wa, 0.25f, 0.5f));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a, &res));
+    TEST_ASSERT_EQUAL_FLOAT(1.25f, res.magnitude_g);
+    a[1] = nextafterf(1.25f, 2.0f);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_MAGNITUDE, wire_angle_from_accel(&wa, a, &res));
+    a[1] = 0.75f;
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a, &res));
+    a[1] = nextafterf(0.75f, 0.0f);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_MAGNITUDE, wire_angle_from_accel(&wa, a, &res));
+    a[0] = 0.0f; a[1] = 0.5f; a[2] = 0.875f;                 /* |a| ~ 1.008 g, in-plane exactly 0.5 g */
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a, &res));
+    TEST_ASSERT_FLOAT_WITHIN(1e-6f, 1.0f, res.dir[0]);
+    a[1] = nextafterf(0.5f, 0.0f);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_OUT_OF_PLANE, wire_angle_from_accel(&wa, a, &res));
+}
+
+/* Guards: the calibration tolerances. The angles must differ by at least
+ * asin(0.2) = 11.54 deg (11.7 passes, 11.4 not, also near 180: 168.3 passes,
+ * 168.6 not); the second sample may read up to 0.05 rad off its claimed
+ * angle (0.045 passes, 0.055 not); samples that are parallel although their
+ * claimed angles differ are refused; the check wraps angles (claiming
+ * 190 deg for a sample that reads -170 deg passes). */
+static void test_calibration_tolerances(void)
+{
+    wire_angle_t wa;
+    float a1[3], a2[3], r[3][3];
+    const float base = 40.0f * DEG, edge = asinf(0.2f);
+    rotation(0.4f, -0.2f, 0.3f, r);
+    sensor_reading(r, base, 1.0f, a1);
+    wire_angle_init(&wa);
+    sensor_reading(r, base + edge + 0.003f, 1.0f, a2);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_calibrate(&wa, a1, base, a2, base + edge + 0.003f));
+    wire_angle_init(&wa);
+    sensor_reading(r, base + edge - 0.003f, 1.0f, a2);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_CALIBRATION, wire_angle_calibrate(&wa, a1, base, a2, base + edge - 0.003f));
+    wire_angle_init(&wa);
+    sensor_reading(r, base + 3.14159265f - edge - 0.003f, 1.0f, a2);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK,
+                          wire_angle_calibrate(&wa, a1, base, a2, base + 3.14159265f - edge - 0.003f));
+    wire_angle_init(&wa);
+    sensor_reading(r, base + 3.14159265f - edge + 0.003f, 1.0f, a2);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_CALIBRATION,
+                          wire_angle_calibrate(&wa, a1, base, a2, base + 3.14159265f - edge + 0.003f));
+    sensor_reading(r, base + 0.6f, 1.0f, a2);
+    wire_angle_init(&wa);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_calibrate(&wa, a1, base, a2, base + 0.6f + 0.045f));
+    wire_angle_init(&wa);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_CALIBRATION, wire_angle_calibrate(&wa, a1, base, a2, base + 0.6f + 0.055f));
+    wire_angle_init(&wa);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_CALIBRATION, wire_angle_calibrate(&wa, a1, base, a1, base + 0.6f));
+    sensor_reading(r, 170.0f * DEG, 1.0f, a1);
+    sensor_reading(r, -170.0f * DEG, 1.0f, a2);
+    wire_angle_init(&wa);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_calibrate(&wa, a1, 170.0f * DEG, a2, 190.0f * DEG));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NULL, wire_angle_calibrate(&wa, a1, 0.0f, NULL, 1.0f));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NON_FINITE, wire_angle_calibrate(&wa, a1, 0.0f, a2, INFINITY));
+}
+
 /* Guards: init defines every byte of the state whatever memory held before
  * (a field left out reads garbage only on some runs: UBSan caught two). */
 static void test_init_sets_every_field(void)
@@ -198,6 +288,9 @@ int main(void)
     RUN_TEST(test_calibration_rejections);
     RUN_TEST(test_limits);
     RUN_TEST(test_init_sets_every_field);
+    RUN_TEST(test_limit_rules_at_their_edges);
+    RUN_TEST(test_sample_checks_at_their_edges);
+    RUN_TEST(test_calibration_tolerances);
     UNITY_END();
     return 0;
 }
