@@ -279,12 +279,14 @@ def mutate_py(target: str, module: str, equivalents: dict[tuple[str, ...], str])
     shutil.copytree(TOP / "host_tools", work / "host_tools", ignore=shutil.ignore_patterns("__pycache__"))
     (work / "test").mkdir()
     shutil.copytree(TOP / "test" / "vectors", work / "test" / "vectors")
+    (work / "tools").mkdir()
+    shutil.copy2(TOP / "tools" / "gen_link_vectors.py", work / "tools")  # test_link_vectors regenerates with it
     shutil.copy2(TOP / "pyproject.toml", work)
     (work / "setup.cfg").write_text(
         "[mutmut]\n"
         f"source_paths = {module}\n"
         f"pytest_add_cli_args_test_selection = {PY_TESTS}\n"
-        "also_copy =\n    host_tools\n    test\n")
+        "also_copy =\n    host_tools\n    test\n    tools\n")
     mutmut = Path(sys.executable).with_name("mutmut")
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
     progress(f"{target}: mutmut run on {module} (tests: {PY_TESTS})")

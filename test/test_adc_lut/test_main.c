@@ -255,6 +255,95 @@ static void test_serialise_short_buffer(void)
     TEST_ASSERT_EQUAL_HEX8(0xAA, img[0]);
 }
 
+/* Guards: every build and init limit at its exact edge: 8 and 256 pairs,
+ * 0 V and 6.5535 V, raw 4095 are accepted, one step beyond is not; the
+ * table saturates at 65535 units; full scale in (0, 6.5535] V. */
+static void test_limits_at_their_edges(void)
+{
+    adc_lut_t lut;
+    const float vmax = 65535.0f * ADC_LUT_UNIT_V;
+    make_sweep(0.0f);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&lut, volts, raws, ADC_LUT_MAX_SWEEP));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&lut, volts + 100, raws + 100, ADC_LUT_MIN_SWEEP));
+    volts[0] = 0.0f;
+    raws[N_SWEEP - 1] = 4095u;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&lut, volts, raws, N_SWEEP));
+    volts[N_SWEEP - 1] = vmax;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&lut, volts, raws, N_SWEEP));
+    volts[N_SWEEP - 1] = nextafterf(vmax, 10.0f);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_build(&lut, volts, raws, N_SWEEP));
+    volts[N_SWEEP - 1] = INFINITY;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_build(&lut, volts, raws, N_SWEEP));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, adc_lut_build(NULL, volts, raws, N_SWEEP));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, adc_lut_build(&lut, volts, NULL, N_SWEEP));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, vmax));
+    TEST_ASSERT_EQUAL_UINT16(65535u, lut.knot[ADC_LUT_KNOTS - 1u]); /* 4096/4095 of full scale: saturated */
+    TEST_ASSERT_EQUAL_UINT16(0u, lut.knot[0]);
+    TEST_ASSERT_EQUAL_UINT16(65039u, lut.knot[ADC_LUT_KNOTS - 2u]); /* 4064/4095 x 6.5535 V, rounded */
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_init_linear(&lut, nextafterf(vmax, 10.0f)));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_init_linear(&lut, 0.0f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_init_linear(&lut, NAN));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 1e-30f));
+    TEST_ASSERT_EQUAL_UINT16(0u, lut.knot[ADC_LUT_KNOTS - 1u]);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, adc_lut_init_linear(NULL, 3.3f));
+}
+
+/* Guards: interpolation rounding. With knots rising one unit per segment,
+ * the half-way reading (frac 16 of 32) rounds up and frac 15 down; the last
+ * segment and raw above 4095 use knot 128. */
+static void test_apply_rounds_half_up(void)
+{
+    adc_lut_t lut;
+    uint32_t i;
+    for (i = 0; i < ADC_LUT_KNOTS; i++) lut.knot[i] = (uint16_t)(10u * i);
+    TEST_ASSERT_EQUAL_UINT16(0u, adc_lut_apply(&lut, 0));
+    TEST_ASSERT_EQUAL_UINT16(5u, adc_lut_apply(&lut, 16));   /* 10 * 16/32 = 5 exactly */
+    TEST_ASSERT_EQUAL_UINT16(10u, adc_lut_apply(&lut, 32));
+    for (i = 0; i < ADC_LUT_KNOTS; i++) lut.knot[i] = (uint16_t)i;
+    TEST_ASSERT_EQUAL_UINT16(3u, adc_lut_apply(&lut, 2u * 32u + 16u));
+    TEST_ASSERT_EQUAL_UINT16(2u, adc_lut_apply(&lut, 2u * 32u + 15u));
+    TEST_ASSERT_EQUAL_UINT16(128u, adc_lut_apply(&lut, 4095u));   /* 127 + (31 + 16) >> 5 */
+    TEST_ASSERT_EQUAL_UINT16(128u, adc_lut_apply(&lut, 65535u));
+}
+
+/* Guards: the pooling rule on ties. Equal readings are pooled into one block
+ * at their mean voltage (two blocks with equal means would put the knot at
+ * one of them), and two blocks are enough for a table (one is FLAT). Sweep
+ * (V, raw): (0, 0) (0.1, 32) (0.2, 64) (0.3, 64) (0.4, 128) (0.5, 160) (0.6,
+ * 192) (0.7, 224): knot 2 (raw 64) is 0.25 V, knot 3 (raw 96) 0.325 V. */
+static void test_ties_are_pooled(void)
+{
+    adc_lut_t lut;
+    float v[8] = {0.0f, 0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f, 0.7f};
+    uint16_t r[8] = {0, 32, 64, 64, 128, 160, 192, 224};
+    uint16_t two[8] = {5, 5, 5, 5, 9, 9, 9, 9};
+    uint16_t one[8] = {7, 7, 7, 7, 7, 7, 7, 7};
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&lut, v, r, 8));
+    TEST_ASSERT_EQUAL_UINT16(0u, lut.knot[0]);
+    TEST_ASSERT_EQUAL_UINT16(1000u, lut.knot[1]);
+    TEST_ASSERT_EQUAL_UINT16(2500u, lut.knot[2]);
+    TEST_ASSERT_EQUAL_UINT16(3250u, lut.knot[3]);
+    TEST_ASSERT_EQUAL_UINT16(4000u, lut.knot[4]);
+    TEST_ASSERT_EQUAL_UINT16(7000u, lut.knot[7]);
+    TEST_ASSERT_EQUAL_UINT16(7000u, lut.knot[ADC_LUT_KNOTS - 1u]);  /* beyond the last reading: held */
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&lut, v, two, 8));
+    TEST_ASSERT_EQUAL_UINT16(1500u, lut.knot[0]);                   /* below the first block: its voltage */
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_FLAT, adc_lut_build(&lut, v, one, 8));
+}
+
+/* Guards: the monotonicity check refusing flat stretches: equal neighbouring
+ * knots are a valid image. */
+static void test_flat_image_accepted(void)
+{
+    adc_lut_t lut, back;
+    uint8_t img[ADC_LUT_IMAGE_BYTES];
+    uint32_t i;
+    for (i = 0; i < ADC_LUT_KNOTS; i++) lut.knot[i] = (uint16_t)(i < 10u ? 0u : 100u * i);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, img, sizeof img));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_deserialise(&back, img, sizeof img));
+    TEST_ASSERT_EQUAL_MEMORY(&lut, &back, sizeof lut);
+}
+
 /* Guards: init defines every byte of the state whatever memory held before
  * (a field left out reads garbage only on some runs: UBSan caught two). */
 static void test_init_sets_every_field(void)
@@ -283,6 +372,10 @@ int main(void)
     RUN_TEST(test_non_monotonic_image_rejected);
     RUN_TEST(test_serialise_short_buffer);
     RUN_TEST(test_init_sets_every_field);
+    RUN_TEST(test_limits_at_their_edges);
+    RUN_TEST(test_apply_rounds_half_up);
+    RUN_TEST(test_ties_are_pooled);
+    RUN_TEST(test_flat_image_accepted);
     UNITY_END();
     return 0;
 }
