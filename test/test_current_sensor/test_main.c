@@ -87,6 +87,75 @@ static void test_config_validation(void)
     TEST_ASSERT_FLOAT_WITHIN(1e-6f, 1.6f, cs.zero_v);
 }
 
+/* Guards: every validity rule at its exact edge: supply up to 6.5 V, adc_max
+ * from 255, 2 * margin strictly below adc_max, zero tolerance in [0,
+ * supply / 2), every float finite on its own. */
+static void test_config_rules_at_their_edges(void)
+{
+    current_sensor_config_t c;
+    float *f[3];
+    unsigned i;
+    c = current_sensor_config_default(); c.supply_v = 6.5f;
+    TEST_ASSERT_TRUE(current_sensor_config_valid(&c));
+    c.supply_v = nextafterf(6.5f, 7.0f);
+    TEST_ASSERT_FALSE(current_sensor_config_valid(&c));
+    c = current_sensor_config_default(); c.supply_v = 0.0f;
+    TEST_ASSERT_FALSE(current_sensor_config_valid(&c));
+    c = current_sensor_config_default(); c.sensitivity_v_per_a = 0.0f;
+    TEST_ASSERT_FALSE(current_sensor_config_valid(&c));
+    c = current_sensor_config_default(); c.adc_max = 255u; c.rail_margin_counts = 127u;
+    TEST_ASSERT_TRUE(current_sensor_config_valid(&c));               /* 254 < 255 */
+    c.rail_margin_counts = 128u;
+    TEST_ASSERT_FALSE(current_sensor_config_valid(&c));
+    c.adc_max = 254u; c.rail_margin_counts = 0u;
+    TEST_ASSERT_FALSE(current_sensor_config_valid(&c));
+    c = current_sensor_config_default(); c.adc_max = 256u; c.rail_margin_counts = 128u;
+    TEST_ASSERT_FALSE(current_sensor_config_valid(&c));              /* 2 * 128 == 256 */
+    c = current_sensor_config_default(); c.zero_tolerance_v = 0.0f;
+    TEST_ASSERT_TRUE(current_sensor_config_valid(&c));
+    c.zero_tolerance_v = -1e-30f;
+    TEST_ASSERT_FALSE(current_sensor_config_valid(&c));
+    c.supply_v = 3.0f; c.zero_tolerance_v = nextafterf(1.5f, 0.0f);
+    TEST_ASSERT_TRUE(current_sensor_config_valid(&c));
+    c.zero_tolerance_v = 1.5f;
+    TEST_ASSERT_FALSE(current_sensor_config_valid(&c));
+    TEST_ASSERT_FALSE(current_sensor_config_valid(NULL));
+    for (i = 0; i < 3u; i++) {
+        c = current_sensor_config_default();
+        f[0] = &c.sensitivity_v_per_a; f[1] = &c.supply_v; f[2] = &c.zero_tolerance_v;
+        *f[i] = NAN;
+        TEST_ASSERT_FALSE_MESSAGE(current_sensor_config_valid(&c), "a non-finite field was accepted");
+    }
+}
+
+/* Guards: the zero calibration's tolerance inclusive on both sides (values
+ * exact in binary: supply 3 V, tolerance 0.25 V around 1.5 V), and the rail
+ * band inclusive at margin and adc_max - margin. */
+static void test_calibration_and_rails_at_their_edges(void)
+{
+    current_sensor_t cs;
+    current_sensor_config_t c = current_sensor_config_default();
+    c.supply_v = 3.0f; c.zero_tolerance_v = 0.25f; c.adc_max = 4095u; c.rail_margin_counts = 8u;
+    c.sensitivity_v_per_a = 0.5f;
+    TEST_ASSERT_TRUE(current_sensor_init(&cs, &c));
+    TEST_ASSERT_EQUAL_FLOAT(1.5f, cs.zero_v);
+    TEST_ASSERT_TRUE(current_sensor_calibrate_zero(&cs, 1.75f));
+    TEST_ASSERT_EQUAL_FLOAT(1.75f, cs.zero_v);
+    TEST_ASSERT_TRUE(current_sensor_calibrate_zero(&cs, 1.25f));
+    TEST_ASSERT_FALSE(current_sensor_calibrate_zero(&cs, nextafterf(1.75f, 2.0f)));
+    TEST_ASSERT_FALSE(current_sensor_calibrate_zero(&cs, nextafterf(1.25f, 0.0f)));
+    TEST_ASSERT_FALSE(current_sensor_calibrate_zero(&cs, NAN));
+    TEST_ASSERT_EQUAL_FLOAT(1.25f, cs.zero_v);
+    TEST_ASSERT_EQUAL_FLOAT(1.5f, current_sensor_amps(&cs, 2.0f));   /* (2 - 1.25) / 0.5 */
+    TEST_ASSERT_EQUAL_FLOAT(-0.5f, current_sensor_amps(&cs, 1.0f));
+    TEST_ASSERT_TRUE(current_sensor_saturated(&cs, 8u));
+    TEST_ASSERT_FALSE(current_sensor_saturated(&cs, 9u));
+    TEST_ASSERT_TRUE(current_sensor_saturated(&cs, 4087u));
+    TEST_ASSERT_FALSE(current_sensor_saturated(&cs, 4086u));
+    TEST_ASSERT_FALSE(current_sensor_init(&cs, NULL));
+    TEST_ASSERT_FALSE(current_sensor_init(NULL, &c));
+}
+
 /* Guards: init defines every byte of the state whatever memory held before
  * (a field left out reads garbage only on some runs: UBSan caught two). */
 static void test_init_sets_every_field(void)
@@ -109,6 +178,8 @@ int main(void)
     RUN_TEST(test_saturation_band);
     RUN_TEST(test_config_validation);
     RUN_TEST(test_init_sets_every_field);
+    RUN_TEST(test_config_rules_at_their_edges);
+    RUN_TEST(test_calibration_and_rails_at_their_edges);
     UNITY_END();
     return 0;
 }

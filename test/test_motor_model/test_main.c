@@ -136,6 +136,85 @@ static void test_config_validation(void)
     TEST_ASSERT_FALSE(motor_model_config_valid(NULL));
 }
 
+/* Guards: every validity rule at its exact edge: stall current may be 0,
+ * duty_max 1..254, the current budget stall + max_force / k_tau may equal
+ * max_current (not exceed it), every positive field must be > 0 and every
+ * float finite on its own. */
+static void test_config_rules_at_their_edges(void)
+{
+    motor_model_config_t c;
+    float *f[5];
+    unsigned i;
+    c = motor_model_config_default();
+    c.stall_current_a = 2.0f; c.k_tau_n_per_a = 80.0f; c.max_force_n = 800.0f; c.max_current_a = 12.0f;
+    TEST_ASSERT_TRUE(motor_model_config_valid(&c));              /* 2 + 800/80 == 12 */
+    c.max_current_a = nextafterf(12.0f, 0.0f);
+    TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+    c = motor_model_config_default(); c.stall_current_a = 0.0f;
+    TEST_ASSERT_TRUE(motor_model_config_valid(&c));
+    c.stall_current_a = -1e-30f;
+    TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+    c = motor_model_config_default(); c.duty_max = 1u;
+    TEST_ASSERT_TRUE(motor_model_config_valid(&c));
+    c.duty_max = 0u;
+    TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+    c.duty_max = 254u;
+    TEST_ASSERT_TRUE(motor_model_config_valid(&c));
+    c.duty_max = 255u;
+    TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+    c = motor_model_config_default(); c.k_tau_n_per_a = 0.0f;
+    TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+    c = motor_model_config_default(); c.k_pwm_a_per_step = 0.0f;
+    TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+    c = motor_model_config_default(); c.max_current_a = 0.0f;
+    TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+    c = motor_model_config_default(); c.max_force_n = 0.0f;
+    TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+    TEST_ASSERT_FALSE(motor_model_config_valid(NULL));
+    for (i = 0; i < 5u; i++) {
+        c = motor_model_config_default();
+        f[0] = &c.k_tau_n_per_a; f[1] = &c.stall_current_a; f[2] = &c.k_pwm_a_per_step;
+        f[3] = &c.max_current_a; f[4] = &c.max_force_n;
+        *f[i] = INFINITY;
+        TEST_ASSERT_FALSE_MESSAGE(motor_model_config_valid(&c), "a non-finite field was accepted");
+    }
+}
+
+/* Guards: the force limit inclusive at +-max_force, the current clamp at
+ * max_current exactly, duty rounding half up, duty_max reached exactly. */
+static void test_limits_at_their_edges(void)
+{
+    motor_model_config_t c = motor_model_config_default();
+    motor_target_t t;
+    c.max_current_a = 20.0f; c.stall_current_a = 2.0f; c.k_tau_n_per_a = 80.0f; c.max_force_n = 3000.0f;
+    c.k_pwm_a_per_step = 0.5f; c.duty_max = 10u;
+    TEST_ASSERT_TRUE(motor_model_force_valid(&c, 3000.0f));
+    TEST_ASSERT_TRUE(motor_model_force_valid(&c, -3000.0f));
+    TEST_ASSERT_FALSE(motor_model_force_valid(&c, nextafterf(3000.0f, 4000.0f)));
+    TEST_ASSERT_FALSE(motor_model_force_valid(&c, nextafterf(-3000.0f, -4000.0f)));
+    t = motor_model_target(&c, 1440.0f);                            /* 2 + 1440/80 = 20: at the limit */
+    TEST_ASSERT_EQUAL_FLOAT(20.0f, t.current_a);
+    t = motor_model_target(&c, 1600.0f);                            /* 22: clamped */
+    TEST_ASSERT_EQUAL_FLOAT(20.0f, t.current_a);
+    TEST_ASSERT_EQUAL_INT(MOTOR_MODE_TENSION, t.mode);
+    t = motor_model_target(&c, -1600.0f);
+    TEST_ASSERT_EQUAL_FLOAT(20.0f, t.current_a);
+    TEST_ASSERT_EQUAL_INT(MOTOR_MODE_PAYOUT, t.mode);
+    TEST_ASSERT_EQUAL_INT(MOTOR_DIR_PAY_OUT, t.dir);
+    t = motor_model_target(&c, -80.0f);
+    TEST_ASSERT_EQUAL_FLOAT(3.0f, t.current_a);                     /* stall + |F| / k_tau */
+    TEST_ASSERT_EQUAL_UINT8(3u, motor_model_duty(&c, 1.25f));       /* 2.5 steps rounds up */
+    TEST_ASSERT_EQUAL_UINT8(2u, motor_model_duty(&c, 1.24f));
+    TEST_ASSERT_EQUAL_UINT8(0u, motor_model_duty(&c, 0.2f));        /* 0.4 steps rounds down */
+    TEST_ASSERT_EQUAL_UINT8(1u, motor_model_duty(&c, 0.25f));
+    TEST_ASSERT_EQUAL_UINT8(9u, motor_model_duty(&c, 4.74f));
+    TEST_ASSERT_EQUAL_UINT8(10u, motor_model_duty(&c, 4.75f));      /* reaches duty_max */
+    TEST_ASSERT_EQUAL_UINT8(10u, motor_model_duty(&c, 1000.0f));
+    TEST_ASSERT_EQUAL_UINT8(10u, motor_model_duty(&c, INFINITY));
+    TEST_ASSERT_EQUAL_UINT8(0u, motor_model_duty(&c, NAN));
+    TEST_ASSERT_EQUAL_UINT8(0u, motor_model_duty(&c, -1.0f));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -147,6 +226,8 @@ int main(void)
     RUN_TEST(test_duty_mapping_and_limits);
     RUN_TEST(test_target_limited_to_max_current);
     RUN_TEST(test_config_validation);
+    RUN_TEST(test_config_rules_at_their_edges);
+    RUN_TEST(test_limits_at_their_edges);
     UNITY_END();
     return 0;
 }
