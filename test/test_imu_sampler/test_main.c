@@ -130,6 +130,32 @@ static void test_sample_encodes(void)
     TEST_ASSERT_TRUE(link_encode_imu_sample(&tx, &m, out, sizeof out) > 0u);
 }
 
+/* Invariant: the argument rules at their edges (node 254 and window 1 and 128 are valid, either kind),
+ * zeros before the first reading (not the filter's empty mean minus the offset, -2 g), and NULL
+ * arguments refused without a sample (sequence unchanged). */
+static void test_edges_and_empty_state(void)
+{
+    float a[3] = {9.0f, 9.0f, 9.0f};
+    TEST_ASSERT_TRUE(imu_sampler_init(&s, 254, LINK_IMU_KIND_WIRE_DIRECTION, 1));
+    TEST_ASSERT_TRUE(imu_sampler_init(&s, 0, LINK_IMU_KIND_TILT, 1));
+    TEST_ASSERT_TRUE(imu_sampler_init(&s, 7, LINK_IMU_KIND_WIRE_DIRECTION, MOVING_AVG_MAX_WINDOW));
+    imu_sampler_accel_g(&s, a);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, a[0]);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, a[1]);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, a[2]);
+    push_g(0.0f, 1.0f, 0.0f, 1);
+    TEST_ASSERT_FALSE(imu_sampler_sample(NULL, 0u, &m));
+    TEST_ASSERT_FALSE(imu_sampler_sample(&s, 0u, NULL));
+    TEST_ASSERT_EQUAL_UINT32(0u, s.sample_seq);
+    TEST_ASSERT_TRUE(imu_sampler_sample(&s, 0u, &m));
+    TEST_ASSERT_EQUAL_UINT8(7u, m.node_id);
+    TEST_ASSERT_EQUAL_UINT32(1u, s.sample_seq);
+    TEST_ASSERT_EQUAL_INT16(32767, imu_sampler_counts_from_g(32767.0f / 16384.0f));
+    TEST_ASSERT_EQUAL_INT16(-32768, imu_sampler_counts_from_g(-2.0f));
+    TEST_ASSERT_EQUAL_INT16(32767, imu_sampler_counts_from_g(INFINITY));
+    TEST_ASSERT_EQUAL_INT16(-32768, imu_sampler_counts_from_g(-INFINITY));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -141,6 +167,7 @@ int main(void)
     RUN_TEST(test_filter_averages);
     RUN_TEST(test_counts_from_g);
     RUN_TEST(test_sample_encodes);
+    RUN_TEST(test_edges_and_empty_state);
     UNITY_END();
     return 0;
 }
