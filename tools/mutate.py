@@ -9,8 +9,8 @@ mutant) into every suite that links the library, its own suite first, and is
 killed as soon as one suite fails, crashes or times out; the suites'
 verdict is the mutant's verdict.
   Mutants that do not compile under the strict flags are stillborn (not
-counted). A mutant whose -O2 object code (headers: whose comment-free text)
-equals the original's is equivalent by construction (trivial compiler
+counted). A mutant whose -O1 object code (of every source it touches, for a
+header all that include it) equals the original's is equivalent by construction (trivial compiler
 equivalence: comments, dead stores, `x + 0`); one identical to an earlier
 mutant is redundant (not run twice). Any other equivalent mutant must be
 listed, with a one-line reason, in test/mutation-equivalents.txt.
@@ -120,7 +120,7 @@ def _changed_line(orig: list[str], mut: list[str]) -> tuple[int, str, str]:
 
 
 class CBuild:
-    """Objects of every source the target's suites compile (tree copy at root, -O2, the
+    """Objects of every source the target's suites compile (tree copy at root, -O1, the
     native env's strict flags), so a mutant costs one compile per source it touches and
     one link per suite it reaches."""
 
@@ -147,7 +147,7 @@ class CBuild:
         return self.obj_dir / f"{src.parent.name}.{src.stem}.{tag}.o"
 
     def compile(self, src: Path, obj: Path) -> str:
-        proc = subprocess.run(["cc", *csuite.strict_flags(), *self.inc, "-O2", "-g0", "-c", str(src), "-o", str(obj)],
+        proc = subprocess.run(["cc", *csuite.strict_flags(), *self.inc, "-O1", "-g0", "-c", str(src), "-o", str(obj)],
                               capture_output=True, text=True)
         return "" if proc.returncode == 0 else (proc.stderr.strip().splitlines() or ["compile failed"])[0]
 
