@@ -15,7 +15,7 @@ equivalence: comments, dead stores, `x + 0`); one identical to an earlier
 mutant is redundant (not run twice). Any other equivalent mutant must be
 listed, with a one-line reason, in test/mutation-equivalents.txt.
 
-Python: mutmut runs host_tools/tests against each module in a scratch copy
+Python: mutmut runs each module's own tests (PY_TESTS) in a scratch copy
 (build/mutate/py-<target>); listed equivalents are mutmut's mutant names.
 
 Per target: killed, survived, equivalent, score = killed / (killed + survived)
@@ -51,7 +51,14 @@ PY_TARGETS = {
     "controller": "host_tools/controller.py",
     "codec": "host_tools/link/codec.py",
 }
-PY_TESTS = "host_tools/tests"
+# Each module's own tests (the whole host_tools suite per mutant is too slow on a shared machine).
+PY_TESTS = {
+    "tension": "host_tools/tests/test_tension.py",
+    "estimation": "host_tools/tests/test_estimation.py",
+    "trajectory": "host_tools/tests/test_trajectory.py",
+    "controller": "host_tools/tests/test_controller.py",
+    "codec": "host_tools/tests/test_link_codec.py host_tools/tests/test_link_vectors.py",
+}
 
 
 def c_targets() -> dict[str, list[Path]]:
@@ -285,11 +292,11 @@ def mutate_py(target: str, module: str, equivalents: dict[tuple[str, ...], str])
     (work / "setup.cfg").write_text(
         "[mutmut]\n"
         f"source_paths = {module}\n"
-        f"pytest_add_cli_args_test_selection = {PY_TESTS}\n"
+        "pytest_add_cli_args_test_selection =\n" + "".join(f"    {t}\n" for t in PY_TESTS[target].split()) +
         "also_copy =\n    host_tools\n    test\n    tools\n")
     mutmut = Path(sys.executable).with_name("mutmut")
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
-    progress(f"{target}: mutmut run on {module} (tests: {PY_TESTS})")
+    progress(f"{target}: mutmut run on {module} (tests: {PY_TESTS[target]})")
     args = [str(mutmut), "run"]
     proc = subprocess.Popen(args, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     assert proc.stdout is not None
