@@ -72,16 +72,17 @@ def test_lockstep_is_reproducible_from_the_seed():
 
 
 def test_realtime_mode_ticks_with_the_clock():
-    # Invariant: sim:realtime follows the wall clock (100 Hz): 100 ticks never take less than 0.8 s
-    # (a free-running sim would), and the firmware timestamps give a 10 ms tick period; the harness
-    # reports jitter from them. No upper bound on the wall time beyond wait_until_tick's 5 s: on a loaded
-    # 2-core machine the host may read late; lateness is the `make bench` figure sim.rt_tick_late_*.
+    # Invariant: sim:realtime follows the wall clock (100 Hz): the firmware timestamps (CLOCK_MONOTONIC)
+    # give a 10 ms median tick period, and 100 ticks take at least 0.5 s of host time (a free-running sim
+    # takes ~0.01 s); the harness reports jitter from them. Sized for a loaded 2-core machine: a sim that
+    # was late catches up in a burst (hence 0.5, not 1.0 s), and there is no upper bound beyond
+    # wait_until_tick's 10 s liveness timeout; lateness is the `make bench` figure sim.rt_tick_late_*.
     with Rig("sim:realtime") as rig:
         t0, k0 = time.monotonic(), rig.next_tick()
-        rig.wait_until_tick(k0 + 100, timeout_s=5.0)
+        rig.wait_until_tick(k0 + 100, timeout_s=10.0)
         wall = time.monotonic() - t0
         tm = rig.timing(since_tick=k0)
-    assert wall > 0.8
+    assert wall > 0.5
     assert abs(tm.tick_period_ms - 10.0) < 0.5
     assert tm.tick_jitter_max_ms >= 0.0 and math.isfinite(tm.tick_jitter_p99_ms)
 

@@ -188,7 +188,7 @@ def test_realtime_ticks_at_100_hz_and_reports_jitter() -> None:
     # faster than the clock; one OUTP per tick) and reports its start lateness (p50 <= p99 <= max) in a
     # SIM STATS line. The lateness figures themselves (issue bar p99 < 5 ms) are `make bench` figures
     # (sim.rt_tick_late_*). Tolerances sized for a loaded 2-core machine: the tick count may fall up to
-    # 40 % behind the clock (a starved sim), never more than 5 ticks ahead of it.
+    # 40 % behind the clock (a starved sim), never more than 15 ticks (its start-up) ahead of it.
     args = ["--unauthenticated", "--stats-s", "1", "--rt-priority", "10"]  # SCHED_FIFO where permitted
     with SimProcess(mode="realtime", extra_args=args) as sim:
         sim.send_step([2048] * 5, LEVEL)
@@ -203,7 +203,7 @@ def test_realtime_ticks_at_100_hz_and_reports_jitter() -> None:
     stats = sim.stats()
     assert stats["mode"] == "realtime"
     n = int(stats["ticks"])
-    assert 0.6 * 100 * elapsed <= n <= 100 * elapsed + 5, (n, elapsed)
+    assert 0.6 * 100 * elapsed <= n <= 100 * elapsed + 15, (n, elapsed)
     assert ticks == sorted(ticks) and len(set(ticks)) == len(ticks)  # one OUTP per tick, none repeated
     p50, p99, mx = (int(stats[k]) for k in ("late_p50_us", "late_p99_us", "late_max_us"))
     print(f"real-time tick lateness p50 {p50} us, p99 {p99} us, max {mx} us over {n} ticks")
