@@ -221,6 +221,33 @@ static void test_ids_and_bad_input(void)
     for (unsigned t = 0; t < LINK_CAN_TYPES; t++) TEST_ASSERT_EQUAL_UINT8(0u, tx.transfer[t]);
 }
 
+/* Guards: the id ranges at their edges: of all 2048 standard ids exactly
+ * 0x100..0x109 and 0x140..0x149 decode (each to the node and type that
+ * encode to it); node ids 0 and 1 are valid, 2 is not. */
+static void test_id_ranges_at_their_edges(void)
+{
+    uint8_t node = 9u, type = 99u;
+    unsigned decoded = 0;
+    for (uint16_t id = 0; id < 0x800u; id++) {
+        bool in = (id >= 0x100u && id < 0x10Au) || (id >= 0x140u && id < 0x14Au);
+        bool got = link_can_decode_id(id, &node, &type);
+        TEST_ASSERT_EQUAL_INT(in, got);
+        if (got) {
+            decoded++;
+            TEST_ASSERT_EQUAL_HEX16(id, link_can_id(node, type));
+        }
+    }
+    TEST_ASSERT_EQUAL_UINT(20u, decoded);
+    TEST_ASSERT_EQUAL_HEX16(0u, link_can_id(LINK_CAN_NODE_CONTROLLER + 1u, LINK_MSG_PING));
+    TEST_ASSERT_EQUAL_HEX16(0x14Au - 1u, link_can_id(LINK_CAN_NODE_CONTROLLER, LINK_MSG_IMU_SAMPLE));
+    TEST_ASSERT_EQUAL_HEX16(0x140u, link_can_id(LINK_CAN_NODE_CONTROLLER, LINK_MSG_SAFE_HOLD));
+    TEST_ASSERT_NOT_EQUAL(0u, link_can_id(LINK_CAN_NODE_HOST, LINK_CAN_TYPES));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_init(&tx, LINK_CAN_NODE_CONTROLLER));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_can_tx_init(&tx, LINK_CAN_NODE_CONTROLLER + 1u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER + 1u));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -228,6 +255,7 @@ int main(void)
     RUN_TEST(test_reassembly_equals_python);
     RUN_TEST(test_batch_round_trip_over_can);
     RUN_TEST(test_ids_and_bad_input);
+    RUN_TEST(test_id_ranges_at_their_edges);
     UNITY_END();
     return 0;
 }
