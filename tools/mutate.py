@@ -164,16 +164,6 @@ class CBuild:
             return [path]
         return [src for src in self.all_sources if path in self.deps[src] or path.resolve() in self.deps[src]]
 
-    def mutant_objects(self, path: Path) -> dict[Path, Path] | None:
-        """Compiles the sources path touches (already mutated on disk); None if one does not compile."""
-        out = {}
-        for src in self.touched_by(path):
-            obj = self._obj(src, "mut")
-            if self.compile(src, obj):
-                return None
-            out[src] = obj
-        return out
-
     def link(self, suite: str, objs: dict[Path, Path], exe: Path) -> str:
         files = [str(objs.get(src, self.base_obj[src])) for src in self.sources[suite]]
         proc = subprocess.run(["cc", "-o", str(exe), *files, "-lm", "-lmbedcrypto"], capture_output=True, text=True)
@@ -192,6 +182,44 @@ def _digest(objs: dict[Path, Path]) -> str:
         h.update(str(src).encode())
         h.update(objs[src].read_bytes())
     return h.hexdigest()
+
+
+def _judge(cb: CBuild, suites: list[str], path: Path, orig_path: Path, base: str, seen: set[str],
+           timeouts: dict[str, float], listed: bool) -> str:
+    """Verdict for the mutant now on disk at path. Compiles lazily, suite by suite (own suite
+    first), so a mutant the first suite kills costs only that suite's sources."""
+    touched = set(cb.touched_by(path))
+    objs: dict[Path, Path] = {}
+    for s in suites:
+        need = [src for src in cb.sources[s] if src in touched and src not in objs]
+        for src in need:
+            obj = cb._obj(src, "mut." + src.parent.name)
+            if cb.compile(src, obj):
+                return "stillborn"
+            objs[src] = obj
+        if s == suites[0]:
+            # the rest of the touched sources, only to tell equivalent/redundant from the rest when
+            # the first suite's own objects are unchanged (otherwise the mutant is real: run it)
+            own = {src: objs[src] for src in objs}
+            if _digest(own) == _digest({src: cb.base_obj[src] for src in own}):
+                for src in sorted(touched - set(objs)):
+                    obj = cb._obj(src, "mut." + src.parent.name)
+                    if cb.compile(src, obj):
+                        return "stillborn"
+                    objs[src] = obj
+                if _digest(objs) == base:
+                    return "equivalent"
+            if len(objs) == len(touched):
+                d = _digest(objs)
+                if d in seen:
+                    return "redundant"
+                seen.add(d)
+            if listed:
+                return "listed"
+        exe = cb.obj_dir / "suite"
+        if cb.link(s, objs, exe) or not csuite.run(s, exe, timeout_s=timeouts[s]).passed:
+            return "killed"
+    return "survived"
 
 
 def mutate_c(target: str, files: list[Path], equivalents: dict[tuple[str, ...], str], max_mutants: int) -> Score:
@@ -240,32 +268,23 @@ def mutate_c(target: str, files: list[Path], equivalents: dict[tuple[str, ...], 
         dst = root / f
         dst.write_text(text)
         try:
-            objs = cb.mutant_objects(dst)
-            fp = _digest(objs) if objs is not None else None
-            if fp is None:
+            verdict = _judge(cb, suites, dst, root / f, base_digest[f], seen, timeouts,
+                             (str(f), was, now) in equivalents)
+            if verdict == "stillborn":
                 sc.stillborn += 1
-            elif fp == base_digest[f]:
+            elif verdict == "equivalent":
                 sc.equivalent += 1
-            elif fp in seen:
+            elif verdict == "listed":
+                sc.equivalent += 1
+                sc.listed_equivalent += 1
+            elif verdict == "redundant":
                 sc.redundant += 1
+            elif verdict == "killed":
+                sc.killed += 1
             else:
-                seen.add(fp)
-                if (str(f), was, now) in equivalents:
-                    sc.equivalent += 1
-                    sc.listed_equivalent += 1
-                else:
-                    killed = False
-                    for s in suites:
-                        err = cb.link(s, objs, exe)
-                        if err or not csuite.run(s, exe, timeout_s=timeouts[s]).passed:
-                            killed = True
-                            break
-                    if killed:
-                        sc.killed += 1
-                    else:
-                        sc.survived += 1
-                        sc.survivors.append(f"{f}:{line}")
-                        survivors_txt.append(f"{f}:{line}\n  was: {was}\n  now: {now}\n")
+                sc.survived += 1
+                sc.survivors.append(f"{f}:{line}")
+                survivors_txt.append(f"{f}:{line}\n  was: {was}\n  now: {now}\n")
         finally:
             dst.write_text(originals[f])
         if n % 20 == 0 or n == len(jobs):
