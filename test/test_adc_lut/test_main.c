@@ -3,6 +3,7 @@
 #include <string.h>
 #include "adc_lut.h"
 #include "unity.h"
+#include "../helpers/init_check.h"
 
 void setUp(void) {}
 void tearDown(void) {}
@@ -344,16 +345,10 @@ static void test_flat_image_accepted(void)
     TEST_ASSERT_EQUAL_MEMORY(&lut, &back, sizeof lut);
 }
 
-/* Guards: init defines every byte of the state whatever memory held before
- * (a field left out reads garbage only on some runs: UBSan caught two). */
+/* Guards: an init leaving a field (or padding) to whatever memory held. */
 static void test_init_sets_every_field(void)
 {
-    adc_lut_t a, b;
-    memset(&a, 0x00, sizeof a);
-    memset(&b, 0xA5, sizeof b);
-    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&a, 3.3f));
-    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&b, 3.3f));
-    TEST_ASSERT_EQUAL_MEMORY(&a, &b, sizeof a);
+    ASSERT_INIT_DEFINES_EVERY_BYTE(adc_lut_t, TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(x, 3.3f)));
 }
 
 int main(void)

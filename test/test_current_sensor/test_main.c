@@ -4,6 +4,7 @@
 #include "current_sensor.h"
 #include <string.h>
 #include "unity.h"
+#include "../helpers/init_check.h"
 
 void setUp(void) {}
 void tearDown(void) {}
@@ -156,17 +157,11 @@ static void test_calibration_and_rails_at_their_edges(void)
     TEST_ASSERT_FALSE(current_sensor_init(NULL, &c));
 }
 
-/* Guards: init defines every byte of the state whatever memory held before
- * (a field left out reads garbage only on some runs: UBSan caught two). */
+/* Guards: an init leaving a field (or padding) to whatever memory held. */
 static void test_init_sets_every_field(void)
 {
-    current_sensor_t a, b;
     current_sensor_config_t cfg = current_sensor_config_default();
-    memset(&a, 0x00, sizeof a);
-    memset(&b, 0xA5, sizeof b);
-    TEST_ASSERT_TRUE(current_sensor_init(&a, &cfg));
-    TEST_ASSERT_TRUE(current_sensor_init(&b, &cfg));
-    TEST_ASSERT_EQUAL_MEMORY(&a, &b, sizeof a);
+    ASSERT_INIT_DEFINES_EVERY_BYTE(current_sensor_t, TEST_ASSERT_TRUE(current_sensor_init(x, &cfg)));
 }
 
 int main(void)

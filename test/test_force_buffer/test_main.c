@@ -2,6 +2,7 @@
 #include <string.h>
 #include "force_buffer.h"
 #include "unity.h"
+#include "../helpers/init_check.h"
 
 void setUp(void) {}
 void tearDown(void) {}
@@ -282,16 +283,10 @@ static void test_point_limits_at_their_edges(void)
     expect(8, FORCE_BUFFER_UNDERRUN, 5, 0);
 }
 
-/* Guards: init defines every byte of the state whatever memory held before
- * (a field left out reads garbage only on some runs: UBSan caught two). */
+/* Guards: an init leaving a field (or padding) to whatever memory held. */
 static void test_init_sets_every_field(void)
 {
-    force_buffer_t a, b;
-    memset(&a, 0x00, sizeof a);
-    memset(&b, 0xA5, sizeof b);
-    force_buffer_init(&a);
-    force_buffer_init(&b);
-    TEST_ASSERT_EQUAL_MEMORY(&a, &b, sizeof a);
+    ASSERT_INIT_DEFINES_EVERY_BYTE(force_buffer_t, force_buffer_init(x));
 }
 
 int main(void)

@@ -10,6 +10,7 @@
 
 #include "link.h"
 #include "unity.h"
+#include "../helpers/init_check.h"
 #include "../vectors/vector_text.h"
 
 void setUp(void) {}
@@ -590,23 +591,12 @@ static void test_parse_message_unknown_type(void)
     }
 }
 
-/* Guards: init defines every byte of the state whatever memory held before
- * (a field left out reads garbage only on some runs: UBSan caught two). */
+/* Guards: an init leaving a field (or padding) to whatever memory held. */
 static void test_init_sets_every_field(void)
 {
-    link_decoder_t da, db;
-    link_tx_t ta, tb;
     link_rx_config_t cfg = {&vec_auth, 0u};
-    memset(&da, 0x00, sizeof da);
-    memset(&db, 0xA5, sizeof db);
-    memset(&ta, 0x00, sizeof ta);
-    memset(&tb, 0xA5, sizeof tb);
-    link_decoder_init(&da, &cfg);
-    link_decoder_init(&db, &cfg);
-    link_tx_init(&ta, &vec_auth, 9u);
-    link_tx_init(&tb, &vec_auth, 9u);
-    TEST_ASSERT_EQUAL_MEMORY(&da, &db, sizeof da);
-    TEST_ASSERT_EQUAL_MEMORY(&ta, &tb, sizeof ta);
+    ASSERT_INIT_DEFINES_EVERY_BYTE(link_decoder_t, link_decoder_init(x, &cfg));
+    ASSERT_INIT_DEFINES_EVERY_BYTE(link_tx_t, link_tx_init(x, &vec_auth, 9u));
 }
 
 int main(void)

@@ -3,6 +3,7 @@
 #include "moving_avg.h"
 #include <string.h>
 #include "unity.h"
+#include "../helpers/init_check.h"
 
 void setUp(void) {}
 void tearDown(void) {}
@@ -105,16 +106,10 @@ static void test_window_of_one(void)
     TEST_ASSERT_EQUAL_FLOAT(0.0f, moving_avg_step_u16(&ma, 0));
 }
 
-/* Guards: init defines every byte of the state whatever memory held before
- * (a field left out reads garbage only on some runs: UBSan caught two). */
+/* Guards: an init leaving a field (or padding) to whatever memory held. */
 static void test_init_sets_every_field(void)
 {
-    moving_avg_u16_t a, b;
-    memset(&a, 0x00, sizeof a);
-    memset(&b, 0xA5, sizeof b);
-    TEST_ASSERT_TRUE(moving_avg_init_u16(&a, 7));
-    TEST_ASSERT_TRUE(moving_avg_init_u16(&b, 7));
-    TEST_ASSERT_EQUAL_MEMORY(&a, &b, sizeof a);
+    ASSERT_INIT_DEFINES_EVERY_BYTE(moving_avg_u16_t, TEST_ASSERT_TRUE(moving_avg_init_u16(x, 7)));
 }
 
 int main(void)

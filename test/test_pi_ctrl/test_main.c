@@ -3,6 +3,7 @@
 #include "pi_ctrl.h"
 #include <string.h>
 #include "unity.h"
+#include "../helpers/init_check.h"
 
 void setUp(void) {}
 void tearDown(void) {}
@@ -303,17 +304,11 @@ static void test_restart_terms(void)
     TEST_ASSERT_EQUAL_FLOAT(-50.0f, pi.out);                   /* clamped to out_min */
 }
 
-/* Guards: init defines every byte of the state whatever memory held before
- * (a field left out reads garbage only on some runs: UBSan caught two). */
+/* Guards: an init leaving a field (or padding) to whatever memory held. */
 static void test_init_sets_every_field(void)
 {
-    pi_ctrl_f32_t a, b;
     pi_ctrl_config_f32_t cfg = pi_ctrl_config_default_f32();
-    memset(&a, 0x00, sizeof a);
-    memset(&b, 0xA5, sizeof b);
-    TEST_ASSERT_TRUE(pi_ctrl_init_f32(&a, &cfg));
-    TEST_ASSERT_TRUE(pi_ctrl_init_f32(&b, &cfg));
-    TEST_ASSERT_EQUAL_MEMORY(&a, &b, sizeof a);
+    ASSERT_INIT_DEFINES_EVERY_BYTE(pi_ctrl_f32_t, TEST_ASSERT_TRUE(pi_ctrl_init_f32(x, &cfg)));
 }
 
 int main(void)

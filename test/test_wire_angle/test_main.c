@@ -3,6 +3,7 @@
 #include "wire_angle.h"
 #include <string.h>
 #include "unity.h"
+#include "../helpers/init_check.h"
 
 void setUp(void) {}
 void tearDown(void) {}
@@ -265,16 +266,10 @@ static void test_calibration_tolerances(void)
     TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NON_FINITE, wire_angle_calibrate(&wa, a1, 0.0f, a2, INFINITY));
 }
 
-/* Guards: init defines every byte of the state whatever memory held before
- * (a field left out reads garbage only on some runs: UBSan caught two). */
+/* Guards: an init leaving a field (or padding) to whatever memory held. */
 static void test_init_sets_every_field(void)
 {
-    wire_angle_t a, b;
-    memset(&a, 0x00, sizeof a);
-    memset(&b, 0xA5, sizeof b);
-    wire_angle_init(&a);
-    wire_angle_init(&b);
-    TEST_ASSERT_EQUAL_MEMORY(&a, &b, sizeof a);
+    ASSERT_INIT_DEFINES_EVERY_BYTE(wire_angle_t, wire_angle_init(x));
 }
 
 int main(void)
