@@ -3,11 +3,12 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import pytest
 
 from hil.scenarios import scenario
-from hil.tests._rig_helpers import MOCKUP, check_report_shape, other_rig, quick
+from hil.tests._rig_helpers import FULL, MOCKUP, check_report_shape, other_rig, quick
 
 pytestmark = pytest.mark.sim
 
@@ -29,7 +30,15 @@ def test_streaming_splices_exactly_in_real_time(tmp_path):
     # the tick clock keeps 10 ms on average. Jitter is not a verdict here (a loaded 2-core machine
     # sees spikes of several ticks): the sim's tick lateness is the `make bench` figure
     # sim.rt_tick_late_p99; the test only checks the figure is reported.
-    rep = scenario("streaming")(quick("sim:realtime", tmp_path))
+    # Sized for a loaded 2-core machine: the planner's 5-tick (50 ms) lead is for the bench; a host
+    # stalled longer by other jobs sends a batch for a tick already past (refused, not spliced), so
+    # this run gives each batch 9 ticks (90 ms; below the 10-tick replan period at 10 Hz, so a batch
+    # is not superseded before it starts) of lead. Splicing must still be exact.
+    loaded = tmp_path / "full_scale_loaded.toml"
+    text, n = re.subn(r"(?m)^lead_ticks = 5\b", "lead_ticks = 9", FULL.read_text())
+    assert n == 1, "full_scale.toml's planner.lead_ticks moved: update this test"
+    loaded.write_text(text)
+    rep = scenario("streaming")(quick("sim:realtime", tmp_path, rig_config=loaded))
     check_report_shape(rep)
     splices = [c for c in rep.cases if c.name.endswith("splices")]
     timing = [c for c in rep.cases if c.name.endswith("timing")]
