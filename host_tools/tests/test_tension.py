@@ -229,3 +229,46 @@ def test_gradient_descent_convergence_is_checked_after_the_last_step(rig: RigCon
     assert (ok_cap, it) == (True, k) and np.all(np.abs(w - a @ t) < GD_TOLERANCE)
     _, ok_short, it = gradient_descent_tensions(a, w, LO, HI, max_iterations=k - 1)
     assert (ok_short, it) == (False, k - 1)
+
+
+def test_single_precision_input_is_solved_in_double(rig: RigConfig) -> None:
+    # Invariant: inputs are converted to float64 before solving, so float32 arrays (e.g. from the
+    # firmware's telemetry) give exactly the float64 result of the same values, in every entry point.
+    a, w = _random_problems(rig, 300, 14)
+    a32, w32 = a.astype(np.float32), w.astype(np.float32)
+    a64, w64 = a32.astype(np.float64), w32.astype(np.float64)
+    s32, s64 = distribute_tensions(a32, w32, LO, HI), distribute_tensions(a64, w64, LO, HI)
+    assert s64.feasible.any()
+    for f in ("tensions", "feasible", "residual", "singular"):
+        _nan_equal(getattr(s32, f), getattr(s64, f))
+    t = np.nan_to_num(s64.tensions, nan=LO)
+    np.testing.assert_array_equal(equilibrium_residual(a32, w32, t.astype(np.float32)),
+                                  equilibrium_residual(a64, w64, t.astype(np.float32).astype(np.float64)))
+    easy = structure_matrix(rig, np.array([1.3, 2.6, 0.0])).astype(np.float32)
+    w0 = required_wrench(rig, np.zeros(3)).astype(np.float32)
+    g32 = gradient_descent_tensions(easy, w0, LO, HI)
+    g64 = gradient_descent_tensions(easy.astype(np.float64), w0.astype(np.float64), LO, HI)
+    np.testing.assert_array_equal(g32[0], g64[0])
+    assert g32[1:] == g64[1:]
+
+
+def test_singular_matrix_is_infeasible_even_when_solvable() -> None:
+    # Invariant: a rank-deficient A is refused although its equations could be met exactly: here A has
+    # singular values (1, 1, 0) and w lies in its range, so the unscaled particular solution even has a
+    # zero residual; the row must still come back singular and infeasible with NaN tensions.
+    a = np.zeros((3, 5))
+    a[0, 0] = 1.0
+    a[1, 1] = 1.0
+    sol = distribute_tensions(a, np.array([700.0, 800.0, 0.0]), LO, HI)
+    assert sol.singular[0] and not sol.feasible[0] and np.all(np.isnan(sol.tensions[0]))
+
+
+def test_gradient_descent_stays_inside_the_limits_where_it_cannot_converge(rig: RigConfig) -> None:
+    # Invariant: every iterate is clamped into [t_min, t_max]: where no solution exists (a 550 N limit
+    # the wires would need to exceed) the result still lies inside the limits.
+    hi = LO + 50.0
+    pose = np.array([1.3, 2.6, 0.0])
+    t, ok, _ = gradient_descent_tensions(structure_matrix(rig, pose), required_wrench(rig, np.zeros(3)),
+                                         LO, hi, max_iterations=500)
+    assert not ok and LO <= t.min() and t.max() <= hi
+    assert np.isclose(t.max(), hi), "the upper limit must bind for this to mean much"
