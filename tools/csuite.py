@@ -114,8 +114,8 @@ def build(suite: str, exe: Path, *, src_root: Path = TOP, reverse: bool = False,
 def run(suite: str, exe: Path, timeout_s: float = 60.0) -> Result:
     """Runs a built suite from the project folder (vectors are found from there)."""
     try:
-        proc = subprocess.run([str(exe)], capture_output=True, text=True, cwd=TOP, timeout=timeout_s,
-                              env=dict(os.environ, ASAN_OPTIONS="detect_leaks=0"))
+        proc = subprocess.run([str(exe)], capture_output=True, text=True, errors="replace", cwd=TOP,
+                              timeout=timeout_s, env=dict(os.environ, ASAN_OPTIONS="detect_leaks=0"))
     except subprocess.TimeoutExpired:
         return Result(suite, False, f"timed out after {timeout_s:g} s")
     out = proc.stdout
