@@ -248,6 +248,18 @@ static void test_id_ranges_at_their_edges(void)
     TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER + 1u));
 }
 
+/* Guards: a stream longer than the largest encoded frame refused (TOO_LONG),
+ * not segmented. */
+static void test_overlong_stream_refused(void)
+{
+    static uint8_t longer[LINK_MAX_ENCODED + 2u];
+    memset(longer, 0x11, sizeof longer);
+    longer[0] = 0u;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_init(&tx, LINK_CAN_NODE_HOST));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_TOO_LONG, link_can_tx_start(&tx, longer, sizeof longer));
+    TEST_ASSERT_EQUAL_UINT(0u, link_can_tx_remaining(&tx));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -256,6 +268,7 @@ int main(void)
     RUN_TEST(test_batch_round_trip_over_can);
     RUN_TEST(test_ids_and_bad_input);
     RUN_TEST(test_id_ranges_at_their_edges);
+    RUN_TEST(test_overlong_stream_refused);
     UNITY_END();
     return 0;
 }

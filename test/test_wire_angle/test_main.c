@@ -266,6 +266,23 @@ static void test_calibration_tolerances(void)
     TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NON_FINITE, wire_angle_calibrate(&wa, a1, 0.0f, a2, INFINITY));
 }
 
+/* Guards: a NaN in any one axis (z too) refused as non-finite, and the
+ * calibration check wrapping angles in both directions (claiming -190 deg
+ * for a sample that reads 170 deg passes). */
+static void test_each_axis_checked_and_wrap_both_ways(void)
+{
+    wire_angle_t wa;
+    wire_angle_result_t res;
+    float a1[3], a2[3], r[3][3];
+    const float z_nan[3] = {0.0f, 1.0f, NAN};
+    wire_angle_init(&wa);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NON_FINITE, wire_angle_from_accel(&wa, z_nan, &res));
+    rotation(0.4f, -0.2f, 0.3f, r);
+    sensor_reading(r, -170.0f * DEG, 1.0f, a1);
+    sensor_reading(r, 170.0f * DEG, 1.0f, a2);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_calibrate(&wa, a1, -170.0f * DEG, a2, -190.0f * DEG));
+}
+
 /* Guards: an init leaving a field (or padding) to whatever memory held. */
 static void test_init_sets_every_field(void)
 {
@@ -283,6 +300,7 @@ int main(void)
     RUN_TEST(test_calibration_rejections);
     RUN_TEST(test_limits);
     RUN_TEST(test_init_sets_every_field);
+    RUN_TEST(test_each_axis_checked_and_wrap_both_ways);
     RUN_TEST(test_limit_rules_at_their_edges);
     RUN_TEST(test_sample_checks_at_their_edges);
     RUN_TEST(test_calibration_tolerances);
