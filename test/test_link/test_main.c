@@ -10,6 +10,7 @@
 
 #include "link.h"
 #include "unity.h"
+#include "../helpers/init_check.h"
 #include "../vectors/vector_text.h"
 
 void setUp(void) {}
@@ -188,10 +189,13 @@ static link_decoder_t dec;
 static link_message_t msg, msg2;
 
 /* Feeds n bytes into d; stores each frame's result (decoder reason, or the
- * payload parse reason for accepted frames) and returns how many there were. */
+ * payload parse reason for accepted frames) and returns how many there were.
+ * Payloads parse with the vector file's max_force_n, loaded here so that no
+ * test depends on an earlier one having loaded it. */
 static unsigned feed_all(link_decoder_t *d, const uint8_t *bytes, size_t n, link_reason_t *results, unsigned cap)
 {
     unsigned count = 0;
+    split_vectors();
     for (size_t i = 0; i < n; i++) {
         link_reason_t r = link_decoder_feed(d, bytes[i], &frame);
         if (r == LINK_PENDING) continue;
@@ -207,6 +211,7 @@ static unsigned feed_all_buf(link_decoder_t *d, const uint8_t *bytes, size_t n, 
                              unsigned cap)
 {
     unsigned count = 0;
+    split_vectors();
     for (size_t at = 0; at < n;) {
         size_t len = n - at < chunk ? n - at : chunk;
         while (len > 0u) {
@@ -648,6 +653,14 @@ static void test_parse_message_unknown_type(void)
     }
 }
 
+/* Guards: an init leaving a field (or padding) to whatever memory held. */
+static void test_init_sets_every_field(void)
+{
+    link_rx_config_t cfg = {&vec_auth, 0u};
+    ASSERT_INIT_DEFINES_EVERY_BYTE(link_decoder_t, link_decoder_init(x, &cfg));
+    ASSERT_INIT_DEFINES_EVERY_BYTE(link_tx_t, link_tx_init(x, &vec_auth, 9u));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -666,5 +679,6 @@ int main(void)
     RUN_TEST(test_auth_key_bounds);
     RUN_TEST(test_rejection_names_the_frame);
     RUN_TEST(test_parse_message_unknown_type);
+    RUN_TEST(test_init_sets_every_field);
     return UNITY_END();
 }

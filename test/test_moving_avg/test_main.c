@@ -1,7 +1,9 @@
 /* Unit tests of lib/moving_avg: integer running-sum moving average. */
 #include <stdint.h>
 #include "moving_avg.h"
+#include <string.h>
 #include "unity.h"
+#include "../helpers/init_check.h"
 
 void setUp(void) {}
 void tearDown(void) {}
@@ -104,6 +106,12 @@ static void test_window_of_one(void)
     TEST_ASSERT_EQUAL_FLOAT(0.0f, moving_avg_step_u16(&ma, 0));
 }
 
+/* Guards: an init leaving a field (or padding) to whatever memory held. */
+static void test_init_sets_every_field(void)
+{
+    ASSERT_INIT_DEFINES_EVERY_BYTE(moving_avg_u16_t, TEST_ASSERT_TRUE(moving_avg_init_u16(x, 7)));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -114,6 +122,7 @@ int main(void)
     RUN_TEST(test_no_drift_over_ten_million_samples);
     RUN_TEST(test_reset_empties);
     RUN_TEST(test_window_of_one);
+    RUN_TEST(test_init_sets_every_field);
     UNITY_END();
     return 0;
 }
