@@ -223,14 +223,15 @@ static void test_ids_and_bad_input(void)
 }
 
 /* Guards: the id ranges at their edges: of all 2048 standard ids exactly
- * 0x100..0x109 and 0x140..0x149 decode (each to the node and type that
- * encode to it); node ids 0 and 1 are valid, 2 is not. */
+ * base .. base + LINK_CAN_TYPES - 1 of each node (0x100..0x10A and
+ * 0x140..0x14A with CLEAR_FAULTS at rank 10) decode (each to the node and
+ * type that encode to it); node ids 0 and 1 are valid, 2 is not. */
 static void test_id_ranges_at_their_edges(void)
 {
     uint8_t node = 9u, type = 99u;
     unsigned decoded = 0;
     for (uint16_t id = 0; id < 0x800u; id++) {
-        bool in = (id >= 0x100u && id < 0x10Au) || (id >= 0x140u && id < 0x14Au);
+        bool in = (id >= 0x100u && id < 0x100u + LINK_CAN_TYPES) || (id >= 0x140u && id < 0x140u + LINK_CAN_TYPES);
         bool got = link_can_decode_id(id, &node, &type);
         TEST_ASSERT_EQUAL_INT(in, got);
         if (got) {
@@ -238,7 +239,8 @@ static void test_id_ranges_at_their_edges(void)
             TEST_ASSERT_EQUAL_HEX16(id, link_can_id(node, type));
         }
     }
-    TEST_ASSERT_EQUAL_UINT(20u, decoded);
+    TEST_ASSERT_EQUAL_UINT(2u * LINK_CAN_TYPES, decoded);
+    TEST_ASSERT_EQUAL_UINT(11u, LINK_CAN_TYPES);          /* ten messages and CLEAR_FAULTS */
     TEST_ASSERT_EQUAL_HEX16(0u, link_can_id(LINK_CAN_NODE_CONTROLLER + 1u, LINK_MSG_PING));
     TEST_ASSERT_EQUAL_HEX16(0x14Au - 1u, link_can_id(LINK_CAN_NODE_CONTROLLER, LINK_MSG_IMU_SAMPLE));
     TEST_ASSERT_EQUAL_HEX16(0x140u, link_can_id(LINK_CAN_NODE_CONTROLLER, LINK_MSG_SAFE_HOLD));
