@@ -4,6 +4,8 @@
     python -m hil run SCENARIO --rig ADDRESS [--rig-config FILE] [--report FILE.json] [--seed N] [--quick]
     python -m hil demo [--rig-config FILE] [--seed N] [--plot FILE.png]
     python -m hil bench            # prints `rig.lockstep_realtime_factor X ratio`
+    python -m hil serve [--rig-config FILE] [--seed N] [--link tcp:HOST:PORT|pty] [--key-file FILE]
+                        [--speed X] [--truth FILE.jsonl]      # the virtual rig as a bench (hil/serve.py)
 
 ADDRESS: sim (lock-step virtual rig), sim:realtime, serial:PORT_OR_URL, tcp:HOST:PORT,
 can:INTERFACE:CHANNEL. `run` exits 0 only when the scenario passed.
@@ -136,6 +138,15 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from hil.serve import ServeInputError, serve
+    try:
+        return serve(args)
+    except ServeInputError as exc:
+        print(f"hil serve: {exc}", file=sys.stderr)
+        return 2
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m hil", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -146,15 +157,19 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--report", help="write the JSON report here (the PNG goes beside it)")
     run.add_argument("--quick", action="store_true", help="the short version pytest runs")
     for p in (run, sub.add_parser("demo", help="move the full-scale frame between two points"),
-              sub.add_parser("bench", help="print rig.lockstep_realtime_factor")):
+              sub.add_parser("bench", help="print rig.lockstep_realtime_factor"),
+              sub.add_parser("serve", help="serve the virtual rig on a link, as a bench")):
         p.add_argument("--rig-config", default=str(DEFAULT_RIG), help="rig TOML (default: full scale)")
         p.add_argument("--seed", type=int, default=1, help="plant seed (mismatch and noise)")
     demo = sub.choices["demo"]  # type: ignore[attr-defined]
     demo.add_argument("--plot", default=str(TOP / "build" / "demo_trajectory.png"))
     bench = sub.choices["bench"]  # type: ignore[attr-defined]
     bench.add_argument("--seconds", type=float, default=30.0, help="controller seconds to run")
+    from hil.serve import add_arguments
+    add_arguments(sub.choices["serve"])  # type: ignore[attr-defined]
     args = ap.parse_args(argv)
-    return {"list": _cmd_list, "run": _cmd_run, "demo": _cmd_demo, "bench": _cmd_bench}[args.cmd](args)
+    return {"list": _cmd_list, "run": _cmd_run, "demo": _cmd_demo, "bench": _cmd_bench,
+            "serve": _cmd_serve}[args.cmd](args)
 
 
 if __name__ == "__main__":

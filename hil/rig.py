@@ -99,6 +99,7 @@ class _Inbox:
     config: dict[int, ConfigValue] = field(default_factory=dict)
     imu_clock_offset: dict[int, float] = field(default_factory=dict)  # node -> controller ticks - node ticks
     rx_errors: collections.Counter[str] = field(default_factory=collections.Counter)
+    telemetry_steps_seen: int = 0                            # bench: tick steps seen between frames
 
 
 def _bench_key() -> bytes:
@@ -119,7 +120,9 @@ class Rig:
                  mismatch_scale: float = 1.0, imu_hz: float = 10.0, telemetry_every: int = 1,
                  sim_link: str = "pty", configure: bool = True) -> None:
         self.address = address
-        self.telemetry_every = max(1, int(telemetry_every))   # the controller's telemetry period, ticks
+        # The controller's telemetry period in ticks: the virtual rig is told it; on a bench it is
+        # read from the telemetry itself (the least tick step seen), never assumed.
+        self.telemetry_every = max(1, int(telemetry_every)) if address.startswith("sim") else 1
         self.rig_config = Path(rig_config) if rig_config is not None else DEFAULT_RIG
         self.virtual: VirtualRig | None = None
         self._imu_every = 0                   # ticks between the virtual rig's IMU samples
@@ -145,14 +148,18 @@ class Rig:
             self._close_virtual()
             raise RigError(f"cannot open the link {link_address}: {exc}") from exc
         self._auth = Auth(key)
-        # Sequence numbers only rise across host restarts on one controller session.
-        self._encoder = Encoder(self._auth, first_seq=int(time.time() * 100) & 0x3FFFFFFF)
+        # Sequence numbers only rise across host restarts on one controller session. Batch ids
+        # must rise too (the controller refuses one not above the last it accepted, whichever
+        # connection sent it): they start from the same base. Interim rule, until the
+        # controller's PONG says where to start (issue 12 item 3).
+        first = int(time.time() * 100) & 0x3FFFFFFF
+        self._encoder = Encoder(self._auth, first_seq=first)
         self._decoder = Decoder(None)
         self._inbox = _Inbox()
         self._cv = threading.Condition()
         self._tx_lock = threading.Lock()
         self._stop = threading.Event()
-        self._next_batch_id = 1
+        self._next_batch_id = max(1, first) if self.virtual is None else 1
         self.batches: list[BatchRecord] = []
         self._batch_by_id: dict[int, BatchRecord] = {}
         # Lock-step: frames are read in the harness's own thread while it lets ticks pass
@@ -165,6 +172,8 @@ class Rig:
             self._auth.session = self.ping().session  # the MAC covers the controller's session id
             if self.virtual is not None:              # the sim ran ticks before this link was open
                 self.wait_until_tick(self.next_tick() + self.telemetry_every)
+            else:                                     # the tick count comes from telemetry
+                self._wait(lambda: self._inbox.telemetry, 5.0, "the first telemetry frame")
             if configure:
                 self.configure()
         except Exception:
@@ -204,6 +213,11 @@ class Rig:
     def _dispatch(self, now: float, msg: object) -> None:
         box = self._inbox
         if isinstance(msg, Telemetry):
+            if self.virtual is None and box.telemetry:
+                step = msg.tick - box.telemetry[-1][1].tick
+                if step > 0 and (box.telemetry_steps_seen == 0 or step < self.telemetry_every):
+                    self.telemetry_every = step
+                box.telemetry_steps_seen += 1
             box.telemetry.append((now, msg))
             rec = self._batch_by_id.get(msg.batch_id)
             if rec is not None and rec.applied_tick is None:

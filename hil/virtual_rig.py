@@ -9,8 +9,9 @@ H-bridge outputs to the plant, tick by tick:
   lock-step  one tick per STEP record, only while the harness waits for a tick
              (`run_until`): virtual time stands still while the host computes,
              so the run is deterministic and as fast as the machine allows;
-  real time  the sim ticks at 100 Hz from its own clock; a thread answers every
-             OUTP record by advancing the plant one tick and sending the next STEP.
+  real time  the sim ticks at 100 Hz from its own clock (times `speed`: the firmware's
+             clock runs that much faster, 10 ms per tick still); a thread answers
+             every OUTP record by advancing the plant one tick and sending the next STEP.
 
 Before the sim starts, the rig runs the calibration station's DAC-to-ADC sweep
 through the plant's ADC model and hands the table to the sim (`--storage`),
@@ -68,20 +69,34 @@ class VirtualRig:
     def __init__(self, rig_config: str | Path = DEFAULT_RIG, seed: int = 1, mode: str = "lockstep",
                  link: str = "pty", imu_hz: float = 10.0, telemetry_every: int = 1,
                  start_pose: tuple[float, float, float] | None = None, mismatch_scale: float = 1.0,
-                 calibrate_adc: bool = True) -> None:
+                 calibrate_adc: bool = True, speed: float = 1.0, wait_plant: bool = False,
+                 key: bytes | None = None,
+                 keep_trace: bool = True, on_tick: Callable[["VirtualRig"], None] | None = None) -> None:
+        """speed: real time only, controller seconds per wall second. wait_plant: real time only,
+        each firmware tick waits for the plant's answer to the previous one (sensors never stale;
+        a plant that cannot keep up makes ticks late rather than stale). key: the link key (default a
+        fresh random one). keep_trace=False keeps no per-tick Trace (a long-running bench);
+        on_tick(self) runs after every plant tick, in the thread that steps the plant."""
         if mode not in ("lockstep", "realtime"):
             raise VirtualRigError(f"mode must be 'lockstep' or 'realtime', got {mode!r}")
+        if speed != 1.0 and mode != "realtime":
+            raise VirtualRigError("speed applies to real time only (lock-step runs as fast as it can)")
         self.mode = mode
+        self.speed = float(speed)
+        self._keep_trace = keep_trace
+        self._on_tick = on_tick
         self.rig_config = Path(rig_config)
         self.params = load_plant_params(self.rig_config, seed=seed, mismatch_scale=mismatch_scale)
         self.plant = Plant(self.params, start_pose=start_pose)
         self.trace = Trace()
-        self.key = secrets.token_bytes(32)
+        self.key = secrets.token_bytes(32) if key is None else key
         self._tmp = tempfile.TemporaryDirectory(prefix="wallbot-vrig-")
         key_file = Path(self._tmp.name) / "link.key"
         key_file.write_text(self.key.hex() + "\n")
         os.chmod(key_file, 0o600)
         args = ["--key-file", str(key_file), "--telemetry-every", str(int(telemetry_every))]
+        if mode == "realtime":
+            args += ["--speed", f"{self.speed:g}"] + (["--wait-plant"] if wait_plant else [])
         if calibrate_adc:
             table = Path(self._tmp.name) / "adc_table.bin"
             table.write_bytes(calibration_image(self.plant.current_sensors,
@@ -109,16 +124,19 @@ class VirtualRig:
     # ---- stepping -----------------------------------------------------------------------
     def _apply(self, out: Outputs) -> None:
         self.plant.advance(out.duty, out.dir)
-        p = self.plant.origin()
-        tr = self.trace
-        tr.tick.append(out.tick)
-        tr.pose.append((float(p[0]), float(p[1]), float(p[2])))
-        tr.tension.append(self.plant.tensions())
-        tr.duty.append(out.duty.tobytes())
-        tr.direction.append(out.dir.tobytes())
-        tr.state.append(out.state)
-        tr.fault_flags.append(out.fault_flags)
         self.last_outputs = out
+        if self._keep_trace:
+            p = self.plant.origin()
+            tr = self.trace
+            tr.tick.append(out.tick)
+            tr.pose.append((float(p[0]), float(p[1]), float(p[2])))
+            tr.tension.append(self.plant.tensions())
+            tr.duty.append(out.duty.tobytes())
+            tr.direction.append(out.dir.tobytes())
+            tr.state.append(out.state)
+            tr.fault_flags.append(out.fault_flags)
+        if self._on_tick is not None:
+            self._on_tick(self)
 
     def _step_once(self) -> None:
         raw, acc = self.plant.sense()

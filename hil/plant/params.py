@@ -280,8 +280,11 @@ def load_plant_params(path: str | Path, seed: int = 1, mismatch_scale: float = 1
         raise PlantConfigError(f"rig config {path}: no [plant] section (the virtual rig needs it)")
     if not (0.0 <= mismatch_scale <= 10.0):
         raise PlantConfigError(f"mismatch_scale {mismatch_scale} outside [0, 10]")
-    told = _read_told(raw)
-    section = _read_plant_section(raw)
+    try:
+        told = _read_told(raw)
+        section = _read_plant_section(raw)
+    except PlantConfigError as exc:     # name the file, as host_tools.config does
+        raise PlantConfigError(f"{path}: {str(exc).removeprefix('rig config: ')}") from None
     mm = section.mismatch
     section = PlantSection(**{**section.__dict__, "mismatch": Mismatch(
         motor=mm.motor * mismatch_scale, mass=mm.mass * mismatch_scale,

@@ -79,20 +79,25 @@ class PoseSource:
         angles[have] = np.nanmean(a[:, have], axis=0)
         return angles, float(np.nanmean([r for _, r in data]))
 
-    def collect(self, n: int) -> list[tuple[np.ndarray, float]]:
-        """n rounds of IMU angles, one per IMU period (lets time pass)."""
+    def collect(self, n: int, slowest_hz: float = 1.0) -> list[tuple[np.ndarray, float]]:
+        """n rounds of IMU angles, one per IMU period (lets time pass). Assumes no IMU rate: waits
+        for rounds as they come, up to n periods of an IMU at slowest_hz plus one second."""
         out = []
         last = -1
-        for _ in range(n * 50):
+        nodes = len(self.cfg.imu.wire_imus) + (1 if self.cfg.imu.frame_imu else 0)
+        rate = self.cfg.control.rate_hz
+        deadline = self.rig.next_tick() + int((n / slowest_hz + 1.0) * rate)
+        while self.rig.next_tick() < deadline:
             samples = self.rig.imu_latest()
             stamp = max((s.timestamp_us for s in samples.values()), default=-1)
-            if stamp != last and len(samples) >= 3:
+            if stamp != last and len(samples) >= nodes:
                 out.append(self.raw_angles(samples))
                 last = stamp
                 if len(out) >= n:
                     return out
             self.rig.wait_ticks(2)
-        raise RigError(f"fewer than {n} IMU rounds arrived")
+        raise RigError(f"{len(out)} of {n} IMU rounds arrived in {(n / slowest_hz + 1.0):g} s"
+                       f" (from {nodes} IMU nodes; newest: {sorted(self.rig.imu_latest())})")
 
     def fix(self, samples: dict[int, ImuSample], initial: np.ndarray | None = None) -> PoseFix:
         angles, rotation = self.raw_angles(samples)

@@ -127,6 +127,7 @@ def test_step_records_are_the_documented_layout() -> None:
     (["--step", "/x", "--link", "tcp:70000", "--unauthenticated"], "--link must be pty or tcp:PORT"),
     (["--mode", "lockstep", "--unauthenticated"], "--step PATH is required"),
     (["--step", "/x", "--imu-hz", "-1", "--unauthenticated"], "--imu-hz must be"),
+    (["--step", "/x", "--speed", "0", "--unauthenticated"], "--speed must be 0.1..100"),
 ])
 def test_bad_command_line_is_refused_with_its_reason(args: list[str], message: str) -> None:
     # Invariant: a bad option stops the program before it opens anything, with a message naming the option.

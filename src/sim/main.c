@@ -5,7 +5,7 @@
  *
  *   sim --step PATH [--mode lockstep|realtime] [--link pty|tcp:PORT]
  *       (--key-file PATH | --unauthenticated) [--imu-hz HZ] [--storage PATH]
- *       [--telemetry-every N] [--stats-s S] [--rt-priority P]
+ *       [--telemetry-every N] [--stats-s S] [--rt-priority P] [--speed X] [--wait-plant]
  *
  * stdout, first line: `LINK PTY /dev/pts/N` or `LINK TCP 127.0.0.1:PORT`.
  * stderr: `SIM STATS key=value ...` lines (tick jitter in real time,
@@ -45,6 +45,8 @@ typedef struct {
     unsigned telemetry_every;
     float stats_s;
     int rt_priority;                 /* SCHED_FIFO priority in real time, 0 = normal scheduling */
+    float speed;                     /* real time: controller seconds per wall second */
+    int wait_plant;                  /* real time: each tick waits for the plant's answer to the last */
 } sim_args_t;
 
 /* ---- simulated hardware: what mc_hal.h asks of a board ------------------- */
@@ -53,6 +55,7 @@ static sim_step_out_t g_out;      /* what the H-bridges are driven with */
 static int g_lockstep;
 static uint32_t g_ticks_run;
 static int64_t g_t0_ns;
+static int64_t g_tick_ns = TICK_NS; /* wall time per tick in real time: TICK_NS / --speed */
 static const char *g_storage_path;
 
 void mc_hal_read_adc(uint16_t raw[MC_NUM_MOTORS]) { memcpy(raw, g_in.adc_raw, sizeof g_in.adc_raw); }
@@ -66,11 +69,12 @@ void mc_hal_write_outputs(const mc_outputs_t *out)
 }
 
 /* Lock-step runs on virtual time (10 ms per tick), so the harness measures the
-   same firmware timestamps in both modes; real time on CLOCK_MONOTONIC. */
+   same firmware timestamps in both modes; real time on CLOCK_MONOTONIC, scaled
+   by --speed so the firmware's clock keeps 10 ms per tick. */
 uint64_t mc_hal_micros(void)
 {
     if (g_lockstep) return (uint64_t)g_ticks_run * 10000u;
-    return (uint64_t)((sim_clock_now_ns() - g_t0_ns) / 1000);
+    return (uint64_t)((sim_clock_now_ns() - g_t0_ns) * (TICK_NS / 1000) / g_tick_ns);
 }
 
 /* The board's NVS holds the ADC table; here a file (--storage). */
@@ -99,7 +103,8 @@ static void usage(void)
 {
     fprintf(stderr, "usage: sim --step PATH [--mode lockstep|realtime] [--link pty|tcp:PORT]\n"
                     "           (--key-file PATH | --unauthenticated) [--imu-hz HZ] [--storage PATH]\n"
-                    "           [--telemetry-every N] [--stats-s S] [--rt-priority P]\n");
+                    "           [--telemetry-every N] [--stats-s S] [--rt-priority P] [--speed X]\n"
+                    "           [--wait-plant]\n");
 }
 
 static int parse_float(const char *s, float lo, float hi, float *out)
@@ -119,11 +124,13 @@ static int parse_args(int argc, char **argv, sim_args_t *a)
     a->imu_hz = 10.0f;
     a->telemetry_every = 1;
     a->stats_s = 10.0f;
+    a->speed = 1.0f;
     for (int i = 1; i < argc; i++) {
         const char *o = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
         float f;
         if (strcmp(o, "--unauthenticated") == 0) { a->unauthenticated = 1; continue; }
+        if (strcmp(o, "--wait-plant") == 0) { a->wait_plant = 1; continue; }
         if (v == NULL) { fprintf(stderr, "sim: %s needs a value\n", o); return -1; }
         i++;
         if (strcmp(o, "--step") == 0) a->step_path = v;
@@ -155,6 +162,11 @@ static int parse_args(int argc, char **argv, sim_args_t *a)
                 return -1;
             }
             a->rt_priority = (int)f;
+        } else if (strcmp(o, "--speed") == 0) {
+            if (parse_float(v, 0.1f, 100.0f, &a->speed) != 0) {
+                fprintf(stderr, "sim: --speed must be 0.1..100 (controller s per wall s), not '%s'\n", v);
+                return -1;
+            }
         } else if (strcmp(o, "--stats-s") == 0) {
             if (parse_float(v, 0.1f, 3600.0f, &a->stats_s) != 0) {
                 fprintf(stderr, "sim: --stats-s must be 0.1..3600 seconds, not '%s'\n", v);
@@ -280,9 +292,9 @@ static void print_stats(const sim_t *s, int lockstep, int64_t start_ns)
                         "dropped_tx_bytes=%u\n",
                 g_ticks_run, wall_s, rate, rate * 0.01, s->port.dropped_tx_bytes);
     } else {
-        fprintf(stderr, "SIM STATS mode=realtime ticks=%u wall_s=%.3f late_p50_us=%u late_p99_us=%u "
+        fprintf(stderr, "SIM STATS mode=realtime ticks=%u wall_s=%.3f speed=%.3g late_p50_us=%u late_p99_us=%u "
                         "late_max_us=%lld overruns=%llu dropped_tx_bytes=%u\n",
-                g_ticks_run, wall_s, sim_jitter_quantile_us(&s->jitter, 0.5f),
+                g_ticks_run, wall_s, (double)TICK_NS / (double)g_tick_ns, sim_jitter_quantile_us(&s->jitter, 0.5f),
                 sim_jitter_quantile_us(&s->jitter, 0.99f), (long long)(s->jitter.max_ns / 1000),
                 (unsigned long long)s->jitter.overruns, s->port.dropped_tx_bytes);
     }
@@ -315,13 +327,13 @@ static int wait_io(sim_t *s, int timeout_ms, int lockstep)
     return r;
 }
 
-/* Takes the newest STEP record if one arrived (real time). */
+/* Takes the newest STEP record if one arrived (real time): 1 taken, 0 none, < 0 the end code. */
 static int take_latest(sim_t *s)
 {
     sim_step_in_t rec;
     int r = sim_step_poll(&s->step, &rec, 1);
     if (r == 1) g_in = rec;
-    return r < 0 ? r : 0;
+    return r;
 }
 
 static int run_lockstep(sim_t *s, const sim_args_t *a, int64_t start_ns)
@@ -344,19 +356,23 @@ static int run_realtime(sim_t *s, const sim_args_t *a, int64_t start_ns)
     int64_t next_stats = start_ns + (int64_t)(a->stats_s * 1e9f);
     int64_t deadline = g_t0_ns;
     int r = 0;
+    int fresh = 1; /* a STEP record came since the last tick (the first one before tick 0) */
     while (r == 0 && !g_stop) {
-        /* Serve the link until about 1 ms before the deadline, then sleep to it exactly. */
-        for (int64_t left = deadline - sim_clock_now_ns(); r == 0 && left > 1000000 && !g_stop;
+        /* Serve the link until about 1 ms before the deadline, then sleep to it exactly. With
+           --wait-plant also until the plant answered the last tick: the sensors are never stale
+           (a plant is physics, it does not lag); a slow plant makes the tick late instead. */
+        for (int64_t left = deadline - sim_clock_now_ns(); r == 0 && !g_stop && (left > 1000000 || !fresh);
              left = deadline - sim_clock_now_ns()) {
-            r = wait_io(s, (int)(left / 1000000) - 1, 0);
-            if (r == 0) r = take_latest(s);
+            r = wait_io(s, left > 1000000 ? (int)(left / 1000000) - 1 : 1, 0);
+            if (r == 0 && (r = take_latest(s)) == 1) { fresh = 1; r = 0; }
         }
         if (r != 0 || g_stop) break;
         sim_clock_sleep_until(deadline);
-        sim_jitter_add(&s->jitter, sim_clock_now_ns() - deadline, TICK_NS);
-        r = take_latest(s);
+        sim_jitter_add(&s->jitter, sim_clock_now_ns() - deadline, g_tick_ns);
+        if ((r = take_latest(s)) == 1) r = 0;
         if (r == 0) r = run_tick(s);
-        deadline += TICK_NS;
+        fresh = !a->wait_plant;
+        deadline += g_tick_ns;
         if (sim_clock_now_ns() >= next_stats) {
             print_stats(s, 0, start_ns);
             next_stats += (int64_t)(a->stats_s * 1e9f);
@@ -412,6 +428,7 @@ int main(int argc, char **argv)
     if (parse_args(argc, argv, &a) != 0) { usage(); return 2; }
     if (a.key_file != NULL && read_key(a.key_file, key, &key_len) != 0) return 2;
     g_lockstep = a.lockstep;
+    g_tick_ns = (int64_t)((float)TICK_NS / a.speed);
     g_storage_path = a.storage_path;
     signal(SIGTERM, on_signal);
     signal(SIGINT, on_signal);

@@ -1,0 +1,71 @@
+"""`python -m hil serve`: the virtual rig as a black-box bench (address line, link, speed, truth, stop)."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from host_tools.link import Reason, State
+from hil.rig import Rig
+from hil.tests._serve_helpers import children, served
+from hil.truth import LogTruth
+from hil.plant import load_plant_params
+from hil.virtual_rig import DEFAULT_RIG
+
+pytestmark = [pytest.mark.sim, pytest.mark.bench_path]
+
+
+def test_serve_is_reached_only_through_the_link_and_runs_at_its_speed(tmp_path: Path) -> None:
+    # Invariants: `serving tcp:127.0.0.1:PORT` names a real port; the host's key (not the rig's
+    # process) authenticates commands; at --speed 4 the firmware's clock still says 10 ms per
+    # tick while controller time runs ahead of the wall clock; the truth log has an entry every
+    # 10 ticks, aligned with the controller's tick numbers, starting at the rig file's pose;
+    # SIGTERM stops it with status 0 and no child left.
+    with served(tmp_path, speed=4.0) as srv:
+        assert srv.address.startswith("tcp:127.0.0.1:") and not srv.address.endswith(":0")
+        sim_pids = children(srv.proc.pid)
+        assert sim_pids, "the sim program runs as a child of hil serve"
+        with Rig(srv.address, key=bytes.fromhex(srv.key_hex)) as rig:   # configure() needs the key
+            truth = LogTruth(srv.truth)
+            t0, k0 = time.monotonic(), rig.next_tick()
+            rig.wait_until_tick(k0 + 400, timeout_s=30.0)
+            wall = time.monotonic() - t0
+            period = rig.timing(since_tick=k0).tick_period_ms
+            hold = np.tile(np.asarray(truth.samples(k0, k0 + 300)["tension"][-1], np.float32), (100, 1))
+            rec = rig.submit_batch(rig.next_tick() + 20, hold)
+            assert rec.ack is not None and rec.ack.reason == Reason.OK
+            tel = rig.wait_until_tick(rec.start_tick + 5)
+            assert tel.state == State.RUNNING and tel.batch_id == rec.batch_id
+            now = rig.next_tick()
+            truth.check_follows(now)
+            pose = truth.pose_at(now)
+        assert abs(period - 10.0) < 0.5, period
+        assert 400 * 0.01 / wall > 1.5, f"controller time {4.0:.1f} s took {wall:.1f} s wall at --speed 4"
+        srv.proc.send_signal(signal.SIGTERM)
+        assert srv.proc.wait(20) == 0
+    for pid in sim_pids:
+        assert not os.path.exists(f"/proc/{pid}"), f"child {pid} left behind"
+    lines = srv.truth.read_text().splitlines()
+    header = json.loads(lines[0])
+    assert header["truth_log"] == 1 and header["speed"] == 4.0 and header["seed"] == 1
+    ticks = [json.loads(ln)["tick"] for ln in lines[1:]]
+    assert ticks[0] == 0 and all(b - a == 10 for a, b in zip(ticks, ticks[1:]))
+    start = load_plant_params(DEFAULT_RIG).plant.start_m
+    first = json.loads(lines[1])
+    np.testing.assert_allclose(first["pose"][:2], start, atol=1e-6)
+    assert len(first["tension_n"]) == 5 and len(first["wire_length_m"]) == 5
+    assert np.hypot(*(pose[:2] - start)) < 0.01, "a hold batch keeps the frame where it was rigged"
+
+
+def test_serve_on_a_pty_names_its_serial_device(tmp_path: Path) -> None:
+    # Invariant: `--link pty` serves on a pseudo-terminal, announced as serial:/dev/pts/N, and a
+    # Rig opens it as it opens a board's USB serial port.
+    with served(tmp_path, link="pty") as srv:
+        assert srv.address.startswith("serial:/dev/pts/")
+        with Rig(srv.address, key=bytes.fromhex(srv.key_hex)) as rig:
+            assert rig.ping().session != 0
