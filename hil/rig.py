@@ -157,7 +157,7 @@ class Rig:
         self._decoder = Decoder(None)
         self._inbox = _Inbox()
         self._cv = threading.Condition()
-        self._tx_lock = threading.Lock()
+        self._tx_lock = threading.RLock()
         self._stop = threading.Event()
         self._next_batch_id = max(1, first) if self.virtual is None else 1
         self.batches: list[BatchRecord] = []
@@ -313,12 +313,13 @@ class Rig:
         self._next_batch_id = max(self._next_batch_id, batch_id + 1)
         msg = ForceBatch(batch_id, int(start_tick), forces)
         sent_tick = self.next_tick()
-        now = time.monotonic()
-        seq = self._send(msg)
-        rec = BatchRecord(batch_id, seq, int(start_tick), forces.shape[0], now, sent_tick)
-        with self._cv:
-            self.batches.append(rec)
-            self._batch_by_id[batch_id] = rec
+        with self._tx_lock:               # filed before it is sent: the ack can come back at once
+            rec = BatchRecord(batch_id, self._encoder.next_seq, int(start_tick), forces.shape[0],
+                              time.monotonic(), sent_tick)
+            with self._cv:
+                self.batches.append(rec)
+                self._batch_by_id[batch_id] = rec
+            self._send(msg)
         return rec
 
     def acks_received(self) -> int:
