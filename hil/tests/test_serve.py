@@ -22,8 +22,8 @@ pytestmark = [pytest.mark.sim, pytest.mark.bench_path]
 
 def test_serve_is_reached_only_through_the_link_and_runs_at_its_speed(tmp_path: Path) -> None:
     # Invariants: `serving tcp:127.0.0.1:PORT` names a real port; the host's key (not the rig's
-    # process) authenticates commands; at --speed 4 the firmware's clock runs 4 s per
-    # wall second (its clock) while its ticks run ahead of the wall clock; the truth log has an entry every
+    # process) authenticates commands; at --speed 4 the firmware's clock says 10 ms per tick
+    # while its ticks run ahead of the wall clock; the truth log has an entry every
     # 10 ticks, aligned with the controller's tick numbers, starting at the rig file's pose;
     # SIGTERM stops it with status 0 and no child left.
     with served(tmp_path, speed=4.0) as srv:
@@ -35,9 +35,8 @@ def test_serve_is_reached_only_through_the_link_and_runs_at_its_speed(tmp_path: 
             p0, t0, k0 = rig.ping(), time.monotonic(), rig.next_tick()
             rig.wait_until_tick(k0 + 400, timeout_s=30.0)
             p1, wall = rig.ping(), time.monotonic() - t0
-            # The firmware's clock is the wall clock times --speed (its pong's device time against
-            # the host's time in the ping it answers; the round trips are ms, the span seconds).
-            clock_ratio = (p1.device_time_us - p0.device_time_us) / (p1.host_time_us - p0.host_time_us)
+            # The firmware's clock counts ticks (10 ms each) whatever the wall clock does.
+            clock_us_per_tick = (p1.device_time_us - p0.device_time_us) / (p1.device_tick - p0.device_tick)
             hold = np.tile(np.asarray(truth.samples(k0, k0 + 300)["tension"][-1], np.float32), (100, 1))
             rec = rig.submit_batch(rig.next_tick() + 20, hold)
             assert rec.ack is not None and rec.ack.reason == Reason.OK
@@ -46,7 +45,7 @@ def test_serve_is_reached_only_through_the_link_and_runs_at_its_speed(tmp_path: 
             now = rig.next_tick()
             truth.check_follows(now)
             pose = truth.pose_at(now)
-        assert abs(clock_ratio - 4.0) < 0.2, clock_ratio
+        assert clock_us_per_tick == 10_000, clock_us_per_tick
         # Ticks run ahead of the wall clock (not 4x: a loaded machine makes ticks late, not stale).
         assert 400 * 0.01 / wall > 1.0, f"4 s of controller time took {wall:.1f} s wall at --speed 4"
         srv.proc.send_signal(signal.SIGTERM)

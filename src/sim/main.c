@@ -53,6 +53,7 @@ typedef struct {
 static sim_step_in_t g_in;        /* latest STEP record: the ADC and the IMUs */
 static sim_step_out_t g_out;      /* what the H-bridges are driven with */
 static int g_lockstep;
+static int g_tick_clock; /* --wait-plant: the firmware's clock counts ticks */
 static uint32_t g_ticks_run;
 static int64_t g_t0_ns;
 static int64_t g_tick_ns = TICK_NS; /* wall time per tick in real time: TICK_NS / --speed */
@@ -69,11 +70,12 @@ void mc_hal_write_outputs(const mc_outputs_t *out)
 }
 
 /* Lock-step runs on virtual time (10 ms per tick), so the harness measures the
-   same firmware timestamps in both modes; real time on CLOCK_MONOTONIC, scaled
-   by --speed so the firmware's clock keeps 10 ms per tick. */
+   same firmware timestamps in both modes; so does --wait-plant, whose ticks may
+   run late on a loaded machine (a board's timer and clock never disagree); real
+   time on CLOCK_MONOTONIC, scaled by --speed. */
 uint64_t mc_hal_micros(void)
 {
-    if (g_lockstep) return (uint64_t)g_ticks_run * 10000u;
+    if (g_lockstep || g_tick_clock) return (uint64_t)g_ticks_run * 10000u;
     return (uint64_t)((sim_clock_now_ns() - g_t0_ns) * (TICK_NS / 1000) / g_tick_ns);
 }
 
@@ -428,6 +430,7 @@ int main(int argc, char **argv)
     if (parse_args(argc, argv, &a) != 0) { usage(); return 2; }
     if (a.key_file != NULL && read_key(a.key_file, key, &key_len) != 0) return 2;
     g_lockstep = a.lockstep;
+    g_tick_clock = a.wait_plant;
     g_tick_ns = (int64_t)((float)TICK_NS / a.speed);
     g_storage_path = a.storage_path;
     signal(SIGTERM, on_signal);
