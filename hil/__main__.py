@@ -14,12 +14,15 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import socket
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from host_tools.cli import EXIT_BAD_INPUT, ArgumentParser, BadInput, positive
 from hil.scenarios import NAMES, Options, describe, scenario
 from hil.virtual_rig import DEFAULT_RIG
 
@@ -32,17 +35,102 @@ def _cmd_list(_: argparse.Namespace) -> int:
     return 0
 
 
+def _check_rig_file(path: Path, virtual: bool) -> None:
+    """The planner's loader checks the rig file (file and key named); the virtual rig's plant
+    then reads its [plant] section (named the same way)."""
+    from host_tools.config import RigConfigError, load_rig_config
+    from hil.plant import PlantConfigError, load_plant_params
+    try:
+        load_rig_config(path)
+        if virtual:
+            load_plant_params(path)
+    except (RigConfigError, PlantConfigError) as exc:
+        raise BadInput(str(exc)) from None
+
+
+def _check_writable(option: str, path: Path) -> None:
+    """BadInput unless a file can be written at path (its folder is made if missing)."""
+    if path.is_dir():
+        raise BadInput(f"{option} {path}: is a folder")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise BadInput(f"{option} {path}: cannot make its folder: {exc.strerror}") from None
+    existed = path.exists()
+    try:
+        with open(path, "a"):                 # appends nothing; a new empty file is removed again
+            pass
+    except OSError as exc:
+        raise BadInput(f"{option} {path}: cannot write: {exc.strerror}") from None
+    if not existed:
+        path.unlink()
+
+
+def _check_seed(seed: int) -> None:
+    if seed < 0:
+        raise BadInput(f"--seed must be >= 0, got {seed}")
+
+
+def _check_run(args: argparse.Namespace) -> None:
+    """Everything `run` can check before it opens the rig (bad input: exit 2, nothing sent)."""
+    from host_tools.session import check_address, load_key
+    from host_tools.session import RigError
+    if args.scenario not in NAMES:
+        raise BadInput(f"unknown scenario {args.scenario!r}; one of: {', '.join(NAMES)}")
+    _check_seed(args.seed)
+    virtual = args.rig.partition(":")[0] == "sim"
+    try:
+        check_address(args.rig)
+        if not virtual:
+            load_key(None)
+    except RigError as exc:
+        raise BadInput(str(exc)) from None
+    _check_rig_file(Path(args.rig_config), virtual)
+    if args.report:
+        _check_writable("--report", Path(args.report))
+    if args.truth is not None:
+        if virtual:
+            raise BadInput(f"--truth {args.truth}: the {args.rig} rig has its truth in this process;"
+                           " --truth is for a served rig's log (python -m hil serve)")
+        from hil.truth import LogTruth, TruthError
+        try:
+            LogTruth(args.truth).close()
+        except TruthError as exc:
+            raise BadInput(str(exc)) from None
+    if not virtual:
+        _check_reachable(args.rig)
+
+
+def _check_reachable(address: str) -> None:
+    """A tcp: address must accept a connection, a serial: device must exist (URLs are tried
+    when the rig opens): an unreachable rig is bad input, not a failed scenario."""
+    kind, _, rest = address.partition(":")
+    if kind == "tcp":
+        host, _, port = rest.rpartition(":")
+        try:
+            socket.create_connection((host, int(port)), timeout=3.0).close()
+        except OSError as exc:
+            raise BadInput(f"--rig {address}: cannot connect: {exc.strerror or exc}") from None
+    elif kind == "serial" and "://" not in rest and not os.path.exists(rest):
+        raise BadInput(f"--rig {address}: no such device {rest}")
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
+    from host_tools.session import RigError
+    from hil.sim_process import SimError
+    from hil.truth import TruthError
+    from hil.virtual_rig import VirtualRigError
+    _check_run(args)
     report_path = Path(args.report) if args.report else None
     out_dir = report_path.parent if report_path else TOP / "build" / "hil"
     opts = Options(address=args.rig, rig_config=Path(args.rig_config), seed=args.seed, quick=args.quick,
-                   out_dir=out_dir)
+                   out_dir=out_dir, truth_log=Path(args.truth) if args.truth else None)
     t0 = time.monotonic()
     try:
         rep = scenario(args.scenario)(opts)
-    except KeyError as exc:
-        print(f"hil: {exc.args[0]}", file=sys.stderr)
-        return 2
+    except (RigError, VirtualRigError, SimError, TruthError) as exc:
+        print(f"hil run {args.scenario}: stopped: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return 1
     for case in rep.cases:
         print(f"{'PASS' if case.passed else 'FAIL'}  {case.name}  "
               + " ".join(f"{k}={_fmt(v)}" for k, v in case.metrics.items()))
@@ -139,16 +227,13 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
-    from hil.serve import ServeInputError, serve
-    try:
-        return serve(args)
-    except ServeInputError as exc:
-        print(f"hil serve: {exc}", file=sys.stderr)
-        return 2
+    from hil.serve import serve
+    _check_seed(args.seed)
+    return serve(args)
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m hil", description=__doc__.splitlines()[0])
+    ap = ArgumentParser(prog="python -m hil", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     sub.add_parser("list", help="the scenarios")
     run = sub.add_parser("run", help="run one scenario")
@@ -156,6 +241,8 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--rig", required=True, help="sim | sim:realtime | serial:PORT | tcp:HOST:PORT | can:IF:CH")
     run.add_argument("--report", help="write the JSON report here (the PNG goes beside it)")
     run.add_argument("--quick", action="store_true", help="the short version pytest runs")
+    run.add_argument("--truth", metavar="FILE.jsonl",
+                     help="a served rig's truth log (python -m hil serve --truth): truth where a scenario needs it")
     for p in (run, sub.add_parser("demo", help="move the full-scale frame between two points"),
               sub.add_parser("bench", help="print rig.lockstep_realtime_factor"),
               sub.add_parser("serve", help="serve the virtual rig on a link, as a bench")):
@@ -168,8 +255,19 @@ def main(argv: list[str] | None = None) -> int:
     from hil.serve import add_arguments
     add_arguments(sub.choices["serve"])  # type: ignore[attr-defined]
     args = ap.parse_args(argv)
-    return {"list": _cmd_list, "run": _cmd_run, "demo": _cmd_demo, "bench": _cmd_bench,
-            "serve": _cmd_serve}[args.cmd](args)
+    try:
+        if args.cmd in ("demo", "bench"):          # both run the lock-step virtual rig
+            _check_seed(args.seed)
+            _check_rig_file(Path(args.rig_config), virtual=True)
+        if args.cmd == "demo":
+            _check_writable("--plot", Path(args.plot))
+        if args.cmd == "bench":
+            positive("--seconds", args.seconds)
+        return {"list": _cmd_list, "run": _cmd_run, "demo": _cmd_demo, "bench": _cmd_bench,
+                "serve": _cmd_serve}[args.cmd](args)
+    except BadInput as exc:
+        print(f"python -m hil {args.cmd}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
 
 
 if __name__ == "__main__":

@@ -40,16 +40,13 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import IO, Any
 
+from host_tools.cli import BadInput
 from hil.sim_process import TICK_S, SimError
 
 TRUTH_EVERY_TICKS = 10          # 10 Hz of rig time
 STATUS_EVERY_S = 30.0           # a status line on stderr this often (wall clock)
 BEHIND_WARN_S = 0.5             # warn when the rig falls this far behind its --speed (controller time)
 SPEED_RANGE = (0.1, 100.0)      # what the sim program accepts (src/sim/main.c --speed)
-
-
-class ServeInputError(ValueError):
-    """A bad command line: one line saying what is wrong (exit status 2)."""
 
 
 def parse_link(text: str) -> str:
@@ -60,13 +57,13 @@ def parse_link(text: str) -> str:
     kind, _, rest = text.partition(":")
     host, _, port = rest.rpartition(":")
     if kind != "tcp" or not host or not port.isdigit() or int(port) > 65535:
-        raise ServeInputError(f"--link {text!r}: use pty or tcp:HOST:PORT (PORT 0..65535, 0 picks a free one)")
+        raise BadInput(f"--link {text!r}: use pty or tcp:HOST:PORT (PORT 0..65535, 0 picks a free one)")
     try:
         loopback = host == "localhost" or ipaddress.ip_address(host) == ipaddress.ip_address("127.0.0.1")
     except ValueError:
         loopback = False
     if not loopback:
-        raise ServeInputError(f"--link {text!r}: the virtual rig listens on 127.0.0.1 only (tcp:127.0.0.1:PORT)")
+        raise BadInput(f"--link {text!r}: the virtual rig listens on 127.0.0.1 only (tcp:127.0.0.1:PORT)")
     return f"tcp:{int(port)}"
 
 
@@ -75,13 +72,13 @@ def read_key_file(path: Path) -> bytes:
     try:
         text = path.read_text().strip()
     except OSError as exc:
-        raise ServeInputError(f"--key-file {path}: cannot read: {exc.strerror}") from None
+        raise BadInput(f"--key-file {path}: cannot read: {exc.strerror}") from None
     try:
         key = bytes.fromhex(text)
     except ValueError:
-        raise ServeInputError(f"--key-file {path}: not a hex key") from None
+        raise BadInput(f"--key-file {path}: not a hex key") from None
     if not key:
-        raise ServeInputError(f"--key-file {path}: empty")
+        raise BadInput(f"--key-file {path}: empty")
     return key
 
 
@@ -132,16 +129,14 @@ def serve(args: argparse.Namespace) -> int:
     from hil.plant import PlantConfigError
     from hil.virtual_rig import VirtualRig, VirtualRigError
 
-    if args.seed < 0:
-        raise ServeInputError(f"--seed must be >= 0, got {args.seed}")
     if not (math.isfinite(args.speed) and SPEED_RANGE[0] <= args.speed <= SPEED_RANGE[1]):
-        raise ServeInputError(f"--speed must be {SPEED_RANGE[0]:g}..{SPEED_RANGE[1]:g}"
+        raise BadInput(f"--speed must be {SPEED_RANGE[0]:g}..{SPEED_RANGE[1]:g}"
                               f" (controller s per wall s), got {args.speed}")
     link = parse_link(args.link)
     try:
         cfg = load_rig_config(args.rig_config)
     except RigConfigError as exc:
-        raise ServeInputError(str(exc)) from None
+        raise BadInput(str(exc)) from None
     tmp: tempfile.TemporaryDirectory[str] | None = None
     if args.key_file:
         key = read_key_file(Path(args.key_file))
@@ -158,7 +153,7 @@ def serve(args: argparse.Namespace) -> int:
         try:
             truth_file = open(args.truth, "w", encoding="utf-8")
         except OSError as exc:
-            raise ServeInputError(f"--truth {args.truth}: cannot write: {exc.strerror}") from None
+            raise BadInput(f"--truth {args.truth}: cannot write: {exc.strerror}") from None
     stop = threading.Event()
 
     def on_signal(signum: int, _frame: object) -> None:
@@ -178,11 +173,11 @@ def serve(args: argparse.Namespace) -> int:
             vrig = VirtualRig(args.rig_config, seed=args.seed, mode="realtime", link=link, speed=args.speed, wait_plant=True,
                               key=key, keep_trace=False, on_tick=log.on_tick if log else None)
         except PlantConfigError as exc:
-            raise ServeInputError(str(exc)) from None
+            raise BadInput(str(exc)) from None
         except SimError as exc:
             message = _sim_message(exc)
             if "--link" in message or "key" in message or "listen" in message:
-                raise ServeInputError(message) from None
+                raise BadInput(message) from None
             raise
         print(f"serving {vrig.link_address}", flush=True)
         print(f"hil serve: {cfg.name} frame, seed {args.seed}, {args.speed:g}x real time;"

@@ -72,6 +72,7 @@ class Options:
     seed: int = 1
     quick: bool = False
     out_dir: Path = Path("build/hil")
+    truth_log: Path | None = None     # a served rig's --truth log (hil/truth.py); the sim has its own
     extra: dict[str, Any] = field(default_factory=dict)
 
     def open_rig(self, **kw: Any) -> Rig:
