@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from host_tools.link import Reason, State
-from hil.rig import Rig
+from host_tools.session import Session
 from hil.tests._serve_helpers import children, served
 from hil.truth import LogTruth
 from hil.plant import load_plant_params
@@ -30,7 +30,7 @@ def test_serve_is_reached_only_through_the_link_and_runs_at_its_speed(tmp_path: 
         assert srv.address.startswith("tcp:127.0.0.1:") and not srv.address.endswith(":0")
         sim_pids = children(srv.proc.pid)
         assert sim_pids, "the sim program runs as a child of hil serve"
-        with Rig(srv.address, key=bytes.fromhex(srv.key_hex)) as rig:   # configure() needs the key
+        with Session.open(srv.address, key=bytes.fromhex(srv.key_hex)) as rig:   # configure() needs the key
             truth = LogTruth(srv.truth)
             p0, t0, k0 = rig.ping(), time.monotonic(), rig.next_tick()
             rig.wait_until_tick(k0 + 400, timeout_s=30.0)
@@ -69,5 +69,5 @@ def test_serve_on_a_pty_names_its_serial_device(tmp_path: Path) -> None:
     # Rig opens it as it opens a board's USB serial port.
     with served(tmp_path, link="pty") as srv:
         assert srv.address.startswith("serial:/dev/pts/")
-        with Rig(srv.address, key=bytes.fromhex(srv.key_hex)) as rig:
+        with Session.open(srv.address, key=bytes.fromhex(srv.key_hex)) as rig:
             assert rig.ping().session != 0
