@@ -22,7 +22,7 @@ from host_tools.controller import MotionController
 from host_tools.planner import InfeasibleMoveError
 from host_tools.estimation import (DegenerateGeometryError, PoseEstimate, PoseFix, PoseKalmanFilter,
                                    least_squares_pose, wire_plane_angles)
-from host_tools.session import RigError, Session
+from host_tools.session import BatchRecord, RigError, Session
 
 FRAME_NODE = 2          # IMU node ids of the sim and the bench: 0, 1 on the wires, 2 on the frame
 # A batch that came too late (or while the last one's start is still to come) leaves the
@@ -213,12 +213,31 @@ class ClosedLoop:
         if batch is not None:
             # Waiting for the ack also keeps lock-step runs deterministic: the batch is in the
             # controller before the next tick runs, whatever the pty's scheduling.
-            rec = self.rig.submit_batch(batch.start_tick, batch.setpoints)
+            rec = self._submit_in_time(batch.start_tick, batch.setpoints)
             self.refused = rec.ack.reason if rec.ack is not None and rec.ack.reason != Reason.OK else None
             self.refused_in_a_row = 0 if self.refused is None else self.refused_in_a_row + 1
             self.batches_sent += 1
         self.rig.wait_until_tick(now + self.controller.replan_ticks)
         return est
+
+    def _submit_in_time(self, start_tick: int, setpoints: np.ndarray) -> BatchRecord:
+        """Submits a batch; when planning outlasted the lead (a loaded host, in real time) its
+        first points are for ticks already run: those are dropped and the rest starts lead_ticks
+        from now, before sending and once more if the controller still finds it late."""
+        lead = self.cfg.planner.lead_ticks
+        rec: BatchRecord | None = None
+        for attempt in range(2):
+            if self.rig.next_tick() >= start_tick or attempt:
+                # From lead_ticks after now; on the retry the controller is further on than
+                # its newest telemetry says: at least lead_ticks on from the refused start.
+                skip = max(self.rig.next_tick() + lead - start_tick, lead if attempt else 1)
+                if skip >= len(setpoints) - self.controller.replan_ticks:
+                    break                            # too little left to bridge to the next batch
+                start_tick, setpoints = start_tick + skip, setpoints[skip:]
+            rec = self.rig.submit_batch(start_tick, setpoints)
+            if rec.ack is None or rec.ack.reason != Reason.START_TICK_PAST:
+                return rec
+        return rec if rec is not None else self.rig.submit_batch(start_tick, setpoints)
 
     def move_to(self, x: float, y: float, rotation: float | None = None, timeout_s: float = 120.0,
                 settle_s: float = 2.0, on_step: Callable[[PoseEstimate], None] | None = None) -> MoveResult:
