@@ -134,8 +134,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for case in rep.cases:
         print(f"{'PASS' if case.passed else 'FAIL'}  {case.name}  "
               + " ".join(f"{k}={_fmt(v)}" for k, v in case.metrics.items()))
+    for name, why in rep.not_checked:
+        print(f"SKIP  {name}  not checked: {why}")
+    skipped = f", {len(rep.not_checked)} not checked" if rep.not_checked else ""
     print(f"{rep.scenario}: {'PASSED' if rep.passed else 'FAILED'} "
-          f"({sum(c.passed for c in rep.cases)}/{len(rep.cases)} cases, {time.monotonic() - t0:.1f} s)")
+          f"({sum(c.passed for c in rep.cases)}/{len(rep.cases)} cases{skipped}, {time.monotonic() - t0:.1f} s)")
     if report_path:
         rep.write(report_path)
         print(f"report: {report_path}")
@@ -153,46 +156,48 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from host_tools.loop import ClosedLoop
     from hil.rig import open_rig
     from hil.scenarios._common import figure
-    from hil.scenarios._goals import square_points, surveyed_start, truth_path
+    from hil.scenarios._goals import run_sequence, square_points, surveyed_start
+    from hil.truth import TraceTruth, path
 
     rig_config = Path(args.rig_config)
     t0 = time.monotonic()
     rig, vrig = open_rig("sim", rig_config=rig_config, seed=args.seed, telemetry_every=10)
     assert vrig is not None
+    truth = TraceTruth(vrig)
     with rig:
         loop = ClosedLoop(rig)
         loop.start(known_pose=surveyed_start(rig_config))
         a, b = square_points(loop.cfg, 0.1, 0.07)[[0, 2]]
         print(f"demo: {loop.cfg.name} frame, virtual rig (lock-step, seed {args.seed});"
               f" moving ({a[0]:.3f}, {a[1]:.3f}) -> ({b[0]:.3f}, {b[1]:.3f}) m", flush=True)
-        first = loop.move_to(float(a[0]), float(a[1]), timeout_s=240.0)
-        start_tick = rig.next_tick()
-        res = loop.move_to(float(b[0]), float(b[1]), timeout_s=240.0)
-        path = truth_path(vrig, 0, rig.next_tick())
-        truth = vrig.truth().pose
+        leg, = run_sequence(rig, truth, loop, np.array([a, b]), (0, 1),
+                            say=lambda line: print(f"demo: {line}", flush=True))
+        res = leg.result
+        true_path = path(truth, leg.start_tick, leg.end_tick)
+        final = truth.pose_at(leg.end_tick - 1)
         wall = time.monotonic() - t0
         sim_s = rig.next_tick() / 100.0
-    err = float(np.hypot(*(truth[:2] - res.goal[:2])))
-    rot_err = math.degrees(abs(truth[2] - res.goal[2]))
-    print(f"demo: first leg {'arrived' if first.reached else 'did NOT arrive'}; "
-          f"move {'arrived' if res.reached else 'did NOT arrive'} in {res.ticks / 100:.1f} s of controller time")
+    err = float(np.hypot(*(final[:2] - res.goal[:2])))
+    rot_err = math.degrees(abs(final[2] - res.goal[2]))
+    print(f"demo: move {'arrived' if res.reached else 'did NOT arrive'} in {res.ticks / 100:.1f} s of controller time")
     print(f"demo: final error {1000 * err:.1f} mm, rotation error {rot_err:.2f} deg"
           f" (goal {res.goal[0]:.3f}, {res.goal[1]:.3f} m, {math.degrees(res.goal[2]):.2f} deg)")
     print(f"demo: {sim_s:.1f} s simulated in {wall:.1f} s wall ({sim_s / wall:.1f}x real time),"
           f" {loop.batches_sent} batches")
     plt, fig, ax = figure(1, 1, (7.0, 6.0))
     ax0 = ax[0, 0]
-    ax0.plot(path[:, 0], path[:, 1], lw=1, label="true path")
-    sel = (np.arange(len(path)) >= start_tick) if len(path) else slice(None)
-    ax0.plot(path[sel, 0], path[sel, 1], lw=2, label="measured move")
-    ax0.plot([a[0], b[0]], [a[1], b[1]], "k:", label="straight line")
-    ax0.plot(*a, "go", label="start point")
+    est = np.array(res.est_pose).reshape(-1, 3)
+    ax0.plot(true_path[:, 0], true_path[:, 1], lw=2, label="true path (plant)")
+    ax0.plot(est[:, 0], est[:, 1], lw=1, ls="--", label="estimate (IMUs, host)")
+    ax0.plot([leg.start[0], b[0]], [leg.start[1], b[1]], "k:", label="straight line")
+    ax0.plot(*leg.start[:2], "go", label="start point (true)")
     ax0.plot(*b, "rs", mfc="none", ms=10, label="goal")
     ax0.set_aspect("equal")
     ax0.set_xlabel("x, m")
     ax0.set_ylabel("y, m")
-    ax0.set_title(f"demo: final error {1000 * err:.1f} mm")
-    ax0.legend()
+    ax0.set_title(f"demo: {loop.cfg.name} rig ({rig_config.name}), seed {args.seed}:"
+                  f" final error {1000 * err:.1f} mm", fontsize=10)
+    ax0.legend(fontsize=8)
     out = Path(args.plot)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out)

@@ -35,13 +35,21 @@ class Truth(Protocol):
         """The true pose (x, y, rotation) at the newest entry at or before tick."""
 
 
-def path(truth: Truth, start_tick: int, end_tick: int) -> np.ndarray:
-    """(N, 3) true poses between two ticks."""
+def label(truth: Truth | None) -> str:
+    """Where a figure's truth came from, for the report."""
+    return truth.label if truth is not None else NOT_AVAILABLE
+
+
+def path(truth: Truth | None, start_tick: int, end_tick: int) -> np.ndarray:
+    """(N, 3) true poses between two ticks; empty without truth."""
+    if truth is None:
+        return np.zeros((0, 3))
     return truth.samples(start_tick, end_tick)["pose"]
 
 
 def max_motion(truth: Truth, since_tick: int, until_tick: int) -> float:
-    """Largest distance (m) the frame origin moved from where it was at since_tick."""
+    """Largest distance (m) the frame origin moved from where it was at since_tick (the log's
+    entries: every tick on the virtual rig, every 10th from a --truth log)."""
     p = truth.samples(since_tick, until_tick)["pose"]
     if len(p) == 0:
         return 0.0
@@ -51,7 +59,7 @@ def max_motion(truth: Truth, since_tick: int, until_tick: int) -> float:
 class TraceTruth:
     """The virtual rig's own per-tick trace (hil.virtual_rig.Trace)."""
 
-    label = "virtual rig plant"
+    label = "virtual rig plant (every tick)"
 
     def __init__(self, vrig: Any) -> None:
         self.vrig = vrig
@@ -74,7 +82,7 @@ class LogTruth:
 
     def __init__(self, path: str | Path, wait_s: float = 5.0) -> None:
         self.path = Path(path)
-        self.label = f"truth log {self.path}"
+        self.label = f"truth log {self.path} (10 Hz)"
         self.wait_s = wait_s
         try:
             self._f = open(self.path, "r", encoding="utf-8")

@@ -9,6 +9,7 @@ from host_tools.link import Telemetry
 from host_tools.loop import ClosedLoop
 from host_tools.session import RigError, Session as Rig
 from hil.rig import need_virtual
+from hil.truth import NOT_AVAILABLE, Truth, max_motion
 from hil.virtual_rig import VirtualRig
 
 if TYPE_CHECKING:
@@ -51,16 +52,17 @@ def wait_for(rig: Rig, pred: Callable[[Telemetry], bool], max_ticks: int, step: 
     return None
 
 
-def max_motion_since(vrig: VirtualRig | None, tick: int) -> float | None:
-    """Largest distance (m) the frame origin moved from where it was at `tick` (virtual rig only)."""
-    if vrig is None:
+def frame_held(rep: "Report", truth: Truth | None, name: str, since_tick: int, until_tick: int,
+               limit_m: float, **metrics: object) -> float | None:
+    """The "frame held" case: the frame moved less than limit_m from where it was at since_tick,
+    by the truth (the virtual rig's plant or a --truth log). Without truth it is listed as not
+    checked (a person measures it on the bench). Returns the motion, None without truth."""
+    if truth is None:
+        rep.skip(name, f"truth {NOT_AVAILABLE}; on the bench measure the frame by hand (docs/scenarios.md)")
         return None
-    tr = vrig.trace.arrays()
-    sel = tr["tick"] >= tick
-    if not np.any(sel):
-        return 0.0
-    p = tr["pose"][sel, :2]
-    return float(np.max(np.linalg.norm(p - p[0], axis=1)))
+    motion = max_motion(truth, since_tick, until_tick)
+    rep.add(name, motion < limit_m, max_motion_m=motion, limit_m=limit_m, truth=truth.label, **metrics)  # type: ignore[arg-type]
+    return motion
 
 
 def fault_bit(base: int, motor: int) -> int:
@@ -84,10 +86,13 @@ def save_figure(rep: "Report", opts: "Options", plt, fig, name: str) -> None:  #
     rep.plots.append(path)
 
 
-def fault_case(rep: "Report", rig: Rig, vrig: VirtualRig | None, loop: ClosedLoop, fault: str, motor: int, bit_base: int,
-               max_ticks: int, value: float | None = None, max_motion_m: float = 0.02) -> None:
+def fault_case(rep: "Report", rig: Rig, vrig: VirtualRig | None, truth: Truth | None, loop: ClosedLoop,
+               fault: str, motor: int, bit_base: int, max_ticks: int, value: float | None = None,
+               max_motion_m: float = 0.02) -> None:
     """Injects a plant fault while the loop streams, then checks it is detected and latched for
-    that motor (fault bit, state FAULT), that nothing drives afterwards and the frame is held."""
+    that motor (fault bit, state FAULT), that nothing drives afterwards and the frame is held.
+    Only the virtual rig in this process injects faults: elsewhere the checks are listed as not
+    checked (on a bench a person causes the fault, docs/scenarios.md)."""
     from host_tools.link import State
 
     bit = fault_bit(bit_base, motor)
@@ -95,7 +100,8 @@ def fault_case(rep: "Report", rig: Rig, vrig: VirtualRig | None, loop: ClosedLoo
     try:
         need_virtual(vrig, f"fault {fault!r}").inject(fault, motor, value)
     except RigError as exc:
-        rep.add(f"{fault} on {MOTOR_NAMES[motor]} detected", False, error=str(exc))
+        for name in (f"{fault} on {MOTOR_NAMES[motor]} detected", "no drive after the fault", "frame held"):
+            rep.skip(name, str(exc))
         return
     detected = None
     end = at + max_ticks
@@ -107,8 +113,7 @@ def fault_case(rep: "Report", rig: Rig, vrig: VirtualRig | None, loop: ClosedLoo
     rig.wait_ticks(300)
     after = rig.latest_telemetry()
     assert after is not None
-    motion_after_fault = max_motion_since(vrig, at)
-    motion_after_detect = max_motion_since(vrig, detected.tick) if detected is not None else None
+    until = rig.next_tick()
     refused = [r for r in rig.batches if r.start_tick > (detected.tick if detected else end)
                and r.ack is not None and r.ack.reason != 0]
     others = after.fault_flags & 0x7FFF & ~bit
@@ -118,6 +123,5 @@ def fault_case(rep: "Report", rig: Rig, vrig: VirtualRig | None, loop: ClosedLoo
             fault_flags=hex(after.fault_flags), other_fault_bits=hex(others))
     rep.add("no drive after the fault", detected is not None and all(d == 0 for d in after.duty)
             and len(refused) > 0, duty_after=str(list(after.duty)), batches_refused_after=len(refused))
-    rep.add("frame held", motion_after_fault is not None and motion_after_fault < max_motion_m,
-            max_motion_after_fault_m=motion_after_fault, max_motion_after_detection_m=motion_after_detect,
-            limit_m=max_motion_m)
+    after_detect = max_motion(truth, detected.tick, until) if truth is not None and detected is not None else None
+    frame_held(rep, truth, "frame held", at, until, max_motion_m, max_motion_after_detection_m=after_detect)

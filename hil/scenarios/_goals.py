@@ -1,22 +1,25 @@
 """Goal points and move sequences for the acceptance scenarios, from the rig's own geometry.
 
 The closed loop itself is host_tools.loop (what `python -m host_tools move` runs);
-this is the harness's side: which points to visit, in what order, and what the
-frame truly did on the way (the virtual rig's trace; nothing on a bench).
+this is the harness's side: which points to visit, in what order, with progress
+lines on the way (what the frame truly did comes from hil.truth).
 """
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
 from host_tools.config import RigConfig
+from host_tools.estimation import PoseEstimate
 from host_tools.loop import ClosedLoop, MoveResult
 from host_tools.session import Session
 from hil.plant import load_plant_params
-from hil.virtual_rig import VirtualRig
+from hil.truth import Truth
 
 
 def surveyed_start(rig_config: str | Path) -> np.ndarray:
@@ -79,33 +82,51 @@ class Leg:
     end_tick: int
 
 
-def run_sequence(rig: Session, vrig: VirtualRig | None, loop: ClosedLoop, points: np.ndarray,
-                 order: tuple[int, ...], speed_floor_m_s: float = 0.004) -> list[Leg]:
+def run_sequence(rig: Session, truth: Truth | None, loop: ClosedLoop, points: np.ndarray,
+                 order: tuple[int, ...], speed_floor_m_s: float = 0.004,
+                 say: Callable[[str], None] | None = None, progress_every_s: float = 5.0) -> list[Leg]:
     """Moves to points[order[0]] (not counted), then along order; one Leg per counted move.
-    Each move's timeout allows for speed_floor_m_s plus a minute."""
+    Each move's timeout allows for speed_floor_m_s plus a minute. say(line) gets each move's
+    start, a line every progress_every_s of wall time, and its result."""
     def here() -> np.ndarray:
-        return vrig.truth().pose if vrig is not None else loop.estimate().pose
+        return truth.pose_at(rig.next_tick() - 1) if truth is not None else loop.estimate().pose
 
-    def move(p: np.ndarray) -> MoveResult:
-        dist = float(np.hypot(*(here()[:2] - p)))
-        return loop.move_to(float(p[0]), float(p[1]), timeout_s=60.0 + dist / speed_floor_m_s)
+    def move(p: np.ndarray, what: str) -> MoveResult:
+        pos = here()
+        dist = float(np.hypot(*(pos[:2] - p)))
+        if say:
+            say(f"{what}: ({pos[0]:.3f}, {pos[1]:.3f}) -> ({p[0]:.3f}, {p[1]:.3f}) m, {dist:.3f} m")
+        t0, tick0, next_line = time.monotonic(), rig.next_tick(), time.monotonic() + progress_every_s
 
-    move(points[order[0]])
+        def on_step(est: PoseEstimate) -> None:
+            nonlocal next_line
+            if say and time.monotonic() >= next_line:
+                next_line += progress_every_s
+                left = float(np.hypot(*(est.pose[:2] - p)))
+                say(f"  {what}: {(rig.next_tick() - tick0) / loop.cfg.control.rate_hz:6.1f} s of controller time,"
+                    f" estimate ({est.pose[0]:.3f}, {est.pose[1]:.3f}) m, {left:.3f} m to go")
+        res = loop.move_to(float(p[0]), float(p[1]), timeout_s=60.0 + dist / speed_floor_m_s, on_step=on_step)
+        if say:
+            say(f"  {what}: {'arrived' if res.reached else 'NOT arrived: ' + res.message} after"
+                f" {res.ticks / loop.cfg.control.rate_hz:.1f} s of controller time ({time.monotonic() - t0:.1f} s wall)")
+        return res
+
+    move(points[order[0]], "to the first point")
     legs = []
-    for k in order[1:]:
+    for n, k in enumerate(order[1:], 1):
         start, t0 = here(), rig.next_tick()
-        res = move(points[k])
+        res = move(points[k], f"move {n}/{len(order) - 1}")
         legs.append(Leg(start, res.goal, res, t0, rig.next_tick()))
     return legs
 
 
-def truth_path(vrig: VirtualRig | None, start_tick: int, end_tick: int) -> np.ndarray:
-    """(N, 3) true poses between two ticks (virtual rig), empty on the bench."""
-    if vrig is None:
-        return np.zeros((0, 3))
-    tr = vrig.trace.arrays()
-    sel = (tr["tick"] >= start_tick) & (tr["tick"] < end_tick)
-    return tr["pose"][sel]
+def batches_refused(rig: Session, start_tick: int, end_tick: int) -> dict[str, int]:
+    """Refusals (reason name -> count) of the batches sent between two ticks."""
+    out: dict[str, int] = {}
+    for r in rig.batches:
+        if start_tick <= r.sent_tick < end_tick and r.ack is not None and r.ack.reason != 0:
+            out[r.ack.reason.name] = out.get(r.ack.reason.name, 0) + 1
+    return out
 
 
 def cross_track(path_xy: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

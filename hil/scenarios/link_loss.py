@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from host_tools.link import FaultBit, Param, State
 from hil.scenarios import Options, Report
-from hil.scenarios._common import max_motion_since, start_holding, wait_for
+from hil.scenarios._common import frame_held, start_holding, wait_for
 
 MAX_MOTION_M = 0.02
 TIMEOUT_MS = 300.0
@@ -26,11 +26,11 @@ def run(opts: Options) -> Report:
             loop = start_holding(rig, replan_hz=10.0, seconds=1.0)  # the last 100-point batch has ~95 left
             silent_from = rig.next_tick()                          # no frame is sent from here on
             last_frame_tick = rig.batches[-1].sent_tick            # the tick that ran right after it
+            opts.say(f"link_loss: silent from tick {silent_from}; waiting for safe-hold")
             safe = wait_for(rig, lambda t: t.state == State.SAFE_HOLD, timeout_ticks + 60)
             rig.wait_ticks(300 if opts.quick else 800)
             after = rig.latest_telemetry()
             assert after is not None
-            motion = max_motion_since(vrig, silent_from)
             batch_left = rig.batches[-1].start_tick + rig.batches[-1].n_points - (safe.tick if safe else 0)
             rep.add("safe-hold on link loss",
                     safe is not None and bool(safe.fault_flags & FaultBit.LINK_LOSS)
@@ -41,8 +41,7 @@ def run(opts: Options) -> Report:
                     ticks_to_safe_hold=(safe.tick - last_frame_tick) if safe else None,
                     batch_points_left=batch_left,
                     link_loss_flag=bool(safe.fault_flags & FaultBit.LINK_LOSS) if safe else False)
-            rep.add("frame held", motion is not None and motion < MAX_MOTION_M, max_motion_m=motion,
-                    limit_m=MAX_MOTION_M)
+            frame_held(rep, opts.truth(rig, vrig), "frame held", silent_from, rig.next_tick(), MAX_MOTION_M)
             loop.controller._next_tick = None
             batch = loop.controller.update(loop.estimate(), rig.next_tick())
             assert batch is not None

@@ -5,6 +5,10 @@ as an angle offset); then the frame is rigged at each of 10 points spread over
 the inner workspace (virtual rig: a fresh rig, same seed, so the same IMUs) and
 the least-squares estimate from 1 s of IMU samples is compared with the truth.
 Pass: every point within 0.1 m and 7.5 deg, mean position error < 0.03 m.
+A served rig or a bench cannot be re-rigged over the link: there it is one
+point, where the frame hangs, against the --truth log (without one the
+estimate is reported and the comparison listed as not checked; a person
+measures the frame).
 """
 from __future__ import annotations
 
@@ -13,7 +17,7 @@ import math
 import numpy as np
 
 from hil.rig import need_virtual
-from host_tools.session import RigError
+from hil.truth import NOT_AVAILABLE
 from hil.scenarios import Options, Report
 from hil.scenarios._common import figure, save_figure
 from host_tools.loop import PoseSource
@@ -40,36 +44,47 @@ def run(opts: Options) -> Report:
     surveyed = surveyed_start(opts.rig_config)
     n = 4 if opts.quick else 10
     rounds = 5 if opts.quick else 10
-    rig, _ = opts.open_rig()
+    rig, vrig = opts.open_rig()
     with rig:
         src = PoseSource(rig, cfg)
         cal = src.calibrate(surveyed, rounds)
-    pts = grid_points(cfg, n)
-    rots, _ = best_rotation(cfg, pts)
+        measured: list[tuple[str, np.ndarray, np.ndarray | None]] = []
+        if vrig is None:
+            opts.say(f"pose_estimation: {opts.address} cannot be re-rigged over the link: one point,"
+                     " where the frame hangs")
+            est = estimate_at(PoseSource(rig, cfg, cal), rounds)
+            truth_src = opts.truth(rig, vrig)
+            measured.append(("where the frame hangs", est,
+                             truth_src.pose_at(rig.next_tick() - 1) if truth_src is not None else None))
+    if vrig is not None:
+        pts = grid_points(cfg, n)
+        rots, _ = best_rotation(cfg, pts)
+        for k, ((x, y), rot) in enumerate(zip(pts, rots)):
+            opts.say(f"pose_estimation: point {k + 1}/{n} ({x:.2f}, {y:.2f}) m")
+            rig, vrig = opts.open_rig(start_pose=(float(x), float(y), float(rot)))
+            with rig:
+                est = estimate_at(PoseSource(rig, cfg, cal), rounds)
+                measured.append((f"({x:.2f}, {y:.2f})", est, need_virtual(vrig, "ground truth").truth().pose))
     errors, truths, ests = [], [], []
-    for (x, y), rot in zip(pts, rots):
-        rig, vrig = opts.open_rig(start_pose=(float(x), float(y), float(rot)))
-        with rig:
-            src = PoseSource(rig, cfg, cal)
-            est = estimate_at(src, rounds)
-            try:
-                truth = need_virtual(vrig, "ground truth").truth().pose
-            except RigError as exc:
-                rep.add(f"({x:.2f}, {y:.2f})", False, error=str(exc))
-                continue
+    for name, est, truth in measured:
+        if truth is None:
+            rep.skip(name, f"estimate ({est[0]:.3f}, {est[1]:.3f}) m, {math.degrees(est[2]):.2f} deg;"
+                           f" truth {NOT_AVAILABLE}: measure the frame by hand")
+            continue
         pos_err = float(np.hypot(*(est[:2] - truth[:2])))
         rot_err = math.degrees(abs(est[2] - truth[2]))
         errors.append(pos_err)
         truths.append(truth)
         ests.append(est)
-        rep.add(f"({x:.2f}, {y:.2f})", pos_err <= POS_LIMIT_M and rot_err <= ROT_LIMIT_DEG,
+        rep.add(name, pos_err <= POS_LIMIT_M and rot_err <= ROT_LIMIT_DEG,
                 true_x_m=truth[0], true_y_m=truth[1], true_rot_deg=math.degrees(truth[2]),
                 est_x_m=est[0], est_y_m=est[1], est_rot_deg=math.degrees(est[2]),
                 position_error_m=pos_err, rotation_error_deg=rot_err)
     mean = float(np.mean(errors)) if errors else float("nan")
-    rep.add("mean position error", bool(errors) and mean < MEAN_LIMIT_M, mean_error_m=mean,
-            max_error_m=max(errors) if errors else None, limit_m=MEAN_LIMIT_M, points=len(errors),
-            calibration_offsets_deg=str(np.round(np.degrees(cal.wire_offset_rad), 3).tolist()))
+    if errors:
+        rep.add("mean position error", mean < MEAN_LIMIT_M, mean_error_m=mean, max_error_m=max(errors),
+                limit_m=MEAN_LIMIT_M, points=len(errors),
+                calibration_offsets_deg=str(np.round(np.degrees(cal.wire_offset_rad), 3).tolist()))
     if truths:
         plt, fig, ax = figure(1, 1, (6.0, 6.0))
         t, e = np.array(truths), np.array(ests)

@@ -5,8 +5,11 @@ force batches, re-planned at the rig's rate. The IMUs are calibrated at the
 surveyed start pose; the frame first moves to the first point (not counted).
 Each move ends when the controller holds at its goal (plus 2 s) or times out;
 the error is the frame's true pose against the goal (rotation against the
-planner's goal rotation). Pass: 12 of 12 within 0.1 m and 7.5 deg, median
-final position error < 0.02 m. Quick (pytest): 2 moves on a smaller square.
+planner's goal rotation): the virtual rig's plant, or a served rig's --truth
+log; without truth (a bench) the estimate's, and the report says so. A move the
+planner refuses is reported as refused, with its reason. Pass: 12 of 12 within
+0.1 m and 7.5 deg, median final position error < 0.02 m. Quick (pytest): 2
+moves on a smaller square.
 """
 from __future__ import annotations
 
@@ -18,65 +21,95 @@ from hil.scenarios import Options, Report
 from hil.scenarios._common import figure, save_figure
 from host_tools.loop import ClosedLoop
 from host_tools.session import Session
-from hil.scenarios._goals import EULER_K4, Leg, run_sequence, square_points, surveyed_start, truth_path
-from hil.virtual_rig import VirtualRig
+from hil.scenarios._goals import EULER_K4, Leg, batches_refused, run_sequence, square_points, surveyed_start
+from hil.truth import Truth, label, path
 
 POS_LIMIT_M = 0.1
 ROT_LIMIT_DEG = 7.5
 MEDIAN_LIMIT_M = 0.02
 
 
-def drive(opts: Options, quick_order: tuple[int, ...]) -> tuple[list[Leg], np.ndarray, Session, VirtualRig | None]:
+def drive(opts: Options, name: str, quick_order: tuple[int, ...]
+          ) -> tuple[list[Leg], np.ndarray, Session, Truth | None]:
     """Opens the rig, calibrates, runs the sequence; returns the legs, the points, the session
-    (the caller closes it) and the virtual rig (None on a bench)."""
+    (the caller closes it) and where its truth comes from (None on a bench)."""
     rig, vrig = opts.open_rig(telemetry_every=10)
-    loop = ClosedLoop(rig)
-    loop.start(known_pose=surveyed_start(opts.rig_config))
-    share = (0.06, 0.04) if opts.quick else (0.15, 0.1)
-    pts = square_points(loop.cfg, *share)
-    # Timeouts: a minute plus the distance at 4 mm/s (quick: 10 mm/s, to keep pytest short).
-    legs = run_sequence(rig, vrig, loop, pts, quick_order if opts.quick else EULER_K4,
-                        speed_floor_m_s=0.01 if opts.quick else 0.004)
-    return legs, pts, rig, vrig
+    try:
+        truth = opts.truth(rig, vrig)
+        loop = ClosedLoop(rig)
+        opts.say(f"{name}: {loop.cfg.name} frame on {opts.address}; calibrating the IMUs at the surveyed start")
+        loop.start(known_pose=surveyed_start(opts.rig_config))
+        share = (0.06, 0.04) if opts.quick else (0.15, 0.1)
+        pts = square_points(loop.cfg, *share)
+        # Timeouts: a minute plus the distance at 4 mm/s (quick: 10 mm/s, to keep pytest short).
+        legs = run_sequence(rig, truth, loop, pts, quick_order if opts.quick else EULER_K4,
+                            speed_floor_m_s=0.01 if opts.quick else 0.004, say=lambda s: opts.say(f"{name}: {s}"))
+    except BaseException:
+        rig.close()
+        raise
+    return legs, pts, rig, truth
 
 
-def plot_legs(rep: Report, opts: Options, name: str, vrig: VirtualRig | None, legs: list[Leg], pts: np.ndarray,
+def leg_name(i: int, leg: Leg) -> str:
+    return f"move {i + 1}: ({leg.start[0]:.2f}, {leg.start[1]:.2f}) -> ({leg.goal[0]:.2f}, {leg.goal[1]:.2f})"
+
+
+def refused_case(rep: Report, i: int, leg: Leg) -> bool:
+    """Adds the case of a move the planner refused (at its start or on a re-plan); True if it was."""
+    msg = leg.result.message
+    if not (msg.startswith("refused: ") or msg.startswith("re-plan refused: ")):
+        return False
+    rep.add(f"{leg_name(i, leg)}: refused by the planner", False, outcome="refused by the planner",
+            reason=msg.split(": ", 1)[1], arrived=False, seconds=leg.result.ticks / 100.0)
+    return True
+
+
+def plot_legs(rep: Report, opts: Options, name: str, truth: Truth | None, legs: list[Leg], pts: np.ndarray,
               title: str) -> None:
     plt, fig, ax = figure(1, 1, (7.0, 6.0))
     a = ax[0, 0]
-    for leg in legs:
-        p = truth_path(vrig, leg.start_tick, leg.end_tick)
+    for n, leg in enumerate(legs):
+        p = path(truth, leg.start_tick, leg.end_tick)
         if len(p):
-            a.plot(p[:, 0], p[:, 1], lw=1)
+            a.plot(p[:, 0], p[:, 1], lw=1, color="C0", label="true path" if n == 0 else None)
+        est = np.array(leg.result.est_pose).reshape(-1, 3)
+        if len(est):
+            a.plot(est[:, 0], est[:, 1], lw=0.8, ls="--", color="C1", label="estimate" if n == 0 else None)
         a.plot([leg.start[0], leg.goal[0]], [leg.start[1], leg.goal[1]], "k:", lw=0.5)
     a.plot(pts[:, 0], pts[:, 1], "ks", mfc="none", ms=10, label="goals")
+    if legs:
+        a.plot(*legs[0].start[:2], "go", label="start of move 1")
     a.set_aspect("equal")
     a.set_xlabel("x, m")
     a.set_ylabel("y, m")
-    a.set_title(title)
-    a.legend()
+    a.set_title(f"{title}\n{opts.address}, {opts.rig_config.name}, seed {opts.seed}; truth: {label(truth)}",
+                fontsize=9)
+    a.legend(fontsize=8)
     save_figure(rep, opts, plt, fig, name)
 
 
 def run(opts: Options) -> Report:
     rep = Report("reach_goal")
-    legs, pts, rig, vrig = drive(opts, (0, 1, 0))
+    legs, pts, rig, truth = drive(opts, "reach_goal", (0, 1, 0))
     try:
         errors = []
         for i, leg in enumerate(legs):
-            truth = truth_path(vrig, leg.end_tick - 1, leg.end_tick)
-            final = truth[-1] if len(truth) else leg.result.final_estimate
+            if refused_case(rep, i, leg):
+                continue
+            final = truth.pose_at(leg.end_tick - 1) if truth is not None else leg.result.final_estimate
             pos_err = float(np.hypot(*(final[:2] - leg.goal[:2])))
             rot_err = math.degrees(abs(final[2] - leg.goal[2]))
             errors.append(pos_err)
-            rep.add(f"move {i + 1}: ({leg.start[0]:.2f}, {leg.start[1]:.2f}) -> ({leg.goal[0]:.2f}, {leg.goal[1]:.2f})",
-                    pos_err <= POS_LIMIT_M and rot_err <= ROT_LIMIT_DEG, position_error_m=pos_err,
+            rep.add(leg_name(i, leg), pos_err <= POS_LIMIT_M and rot_err <= ROT_LIMIT_DEG, position_error_m=pos_err,
                     rotation_error_deg=rot_err, arrived=leg.result.reached, seconds=leg.result.ticks / 100.0,
-                    distance_m=float(np.hypot(*(leg.goal[:2] - leg.start[:2]))), note=leg.result.message)
+                    distance_m=float(np.hypot(*(leg.goal[:2] - leg.start[:2]))), note=leg.result.message,
+                    truth=label(truth), measured_by="truth" if truth is not None else "IMU estimate",
+                    batches_refused=str(batches_refused(rig, leg.start_tick, leg.end_tick)))
         med = float(np.median(errors)) if errors else float("nan")
-        rep.add("median final error", bool(errors) and med < MEDIAN_LIMIT_M, median_error_m=med,
-                max_error_m=max(errors) if errors else None, limit_m=MEDIAN_LIMIT_M, moves=len(errors))
-        plot_legs(rep, opts, "reach_goal", vrig, legs, pts, f"reach goal: median final error {1000 * med:.1f} mm")
+        rep.add("median final error", len(errors) == len(legs) and bool(errors) and med < MEDIAN_LIMIT_M,
+                median_error_m=med, max_error_m=max(errors) if errors else None, limit_m=MEDIAN_LIMIT_M,
+                moves=len(errors), moves_refused=len(legs) - len(errors))
+        plot_legs(rep, opts, "reach_goal", truth, legs, pts, f"reach goal: median final error {1000 * med:.1f} mm")
     finally:
         rig.close()
     return rep

@@ -40,6 +40,7 @@ def run(opts: Options) -> Report:
     rep = Report("streaming")
     lat: dict[float, list[float]] = {}
     for rate, seconds in ((1.0, 3.0 if opts.quick else 6.0), (10.0, 1.5 if opts.quick else 5.0)):
+        opts.say(f"streaming: hold batches at {rate:g} Hz for {seconds:g} s of controller time")
         rig, vrig = opts.open_rig()
         with rig:
             loop = start_holding(rig, replan_hz=rate, seconds=0.0)

@@ -19,6 +19,6 @@ def run(opts: Options) -> Report:
     rig, vrig = opts.open_rig()
     with rig:
         loop = start_holding(rig, seconds=1.0)
-        fault_case(rep, rig, vrig, loop, "stuck_sensor", int(opts.extra.get("motor", MOTOR)),
+        fault_case(rep, rig, vrig, opts.truth(rig, vrig), loop, "stuck_sensor", int(opts.extra.get("motor", MOTOR)),
                    FaultBit.STUCK_SENSOR_BASE, max_ticks=100, value=opts.extra.get("raw", 0))
     return rep

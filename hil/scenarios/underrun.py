@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from host_tools.link import FaultBit, Param, State
 from hil.scenarios import Options, Report
-from hil.scenarios._common import max_motion_since, start_holding, wait_for
+from hil.scenarios._common import frame_held, start_holding, wait_for
 
 MAX_MOTION_M = 0.02
 
@@ -25,13 +25,13 @@ def run(opts: Options) -> Report:
         end_tick = last.start_tick + last.n_points            # first tick without a fresh point
         before = rig.latest_telemetry()
         assert before is not None
+        opts.say(f"underrun: the stream stops at tick {end_tick}; waiting for hold, then safe-hold")
         holding = wait_for(rig, lambda t: t.state == State.HOLDING, end_tick - rig.next_tick() + 20,
                            keep_alive=True)
         safe = wait_for(rig, lambda t: t.state == State.SAFE_HOLD, hold_ticks + 50, keep_alive=True)
         rig.wait_ticks(200 if opts.quick else 500)
         after = rig.latest_telemetry()
         assert after is not None
-        motion = max_motion_since(vrig, end_tick)
         rep.add("holds the last point, then safe-holds",
                 holding is not None and safe is not None and holding.tick == end_tick
                 and safe.tick - holding.tick == hold_ticks and bool(safe.fault_flags & FaultBit.UNDERRUN)
@@ -43,8 +43,7 @@ def run(opts: Options) -> Report:
                 duty_after=str(list(after.duty)))
         rep.add("underruns counted", after.underruns > before.underruns,
                 underruns_before=before.underruns, underruns_after=after.underruns)
-        rep.add("frame held", motion is not None and motion < MAX_MOTION_M,
-                max_motion_m=motion, limit_m=MAX_MOTION_M)
+        frame_held(rep, opts.truth(rig, vrig), "frame held", end_tick, rig.next_tick(), MAX_MOTION_M)
         # A new batch resumes from safe-hold (underrun safe-hold is not a commanded hold).
         loop.controller._next_tick = None                      # re-plan now
         batch = loop.controller.update(loop.estimate(), rig.next_tick())
