@@ -15,14 +15,13 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import socket
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from host_tools.cli import EXIT_BAD_INPUT, ArgumentParser, BadInput, positive
+from host_tools.cli import EXIT_BAD_INPUT, ArgumentParser, BadInput, check_reachable, positive
 from hil.scenarios import NAMES, Options, describe, scenario
 from host_tools.config import DEFAULT_RIG
 
@@ -98,21 +97,7 @@ def _check_run(args: argparse.Namespace) -> None:
         except TruthError as exc:
             raise BadInput(str(exc)) from None
     if not virtual:
-        _check_reachable(args.rig)
-
-
-def _check_reachable(address: str) -> None:
-    """A tcp: address must accept a connection, a serial: device must exist (URLs are tried
-    when the rig opens): an unreachable rig is bad input, not a failed scenario."""
-    kind, _, rest = address.partition(":")
-    if kind == "tcp":
-        host, _, port = rest.rpartition(":")
-        try:
-            socket.create_connection((host, int(port)), timeout=3.0).close()
-        except OSError as exc:
-            raise BadInput(f"--rig {address}: cannot connect: {exc.strerror or exc}") from None
-    elif kind == "serial" and "://" not in rest and not os.path.exists(rest):
-        raise BadInput(f"--rig {address}: no such device {rest}")
+        check_reachable(args.rig)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

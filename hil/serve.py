@@ -126,34 +126,31 @@ def _sim_message(exc: SimError) -> str:
 
 def serve(args: argparse.Namespace) -> int:
     from host_tools.config import RigConfigError, load_rig_config
-    from hil.plant import PlantConfigError
+    from hil.plant import PlantConfigError, load_plant_params
     from hil.virtual_rig import VirtualRig, VirtualRigError
 
     if not (math.isfinite(args.speed) and SPEED_RANGE[0] <= args.speed <= SPEED_RANGE[1]):
         raise BadInput(f"--speed must be {SPEED_RANGE[0]:g}..{SPEED_RANGE[1]:g}"
-                              f" (controller s per wall s), got {args.speed}")
+                       f" (controller s per wall s), got {args.speed}")
     link = parse_link(args.link)
     try:
         cfg = load_rig_config(args.rig_config)
-    except RigConfigError as exc:
+        load_plant_params(args.rig_config, seed=args.seed)
+    except (RigConfigError, PlantConfigError) as exc:
         raise BadInput(str(exc)) from None
-    tmp: tempfile.TemporaryDirectory[str] | None = None
-    if args.key_file:
-        key = read_key_file(Path(args.key_file))
-    else:
-        key = secrets.token_bytes(32)
-        tmp = tempfile.TemporaryDirectory(prefix="wallbot-serve-")
-        key_path = Path(tmp.name) / "link.key"
-        key_path.write_text(key.hex() + "\n")
-        os.chmod(key_path, 0o600)
-        print(f"hil serve: no --key-file: a fresh link key is in {key_path} (removed at stop);"
-              f" the host needs it in WALLBOT_LINK_KEY", file=sys.stderr, flush=True)
+    key = read_key_file(Path(args.key_file)) if args.key_file else secrets.token_bytes(32)
     truth_file: IO[str] | None = None
     if args.truth:
         try:
             truth_file = open(args.truth, "w", encoding="utf-8")
         except OSError as exc:
             raise BadInput(f"--truth {args.truth}: cannot write: {exc.strerror}") from None
+    tmp: tempfile.TemporaryDirectory[str] | None = None
+    if not args.key_file:                     # the host needs a way to the fresh key: a private file
+        tmp = tempfile.TemporaryDirectory(prefix="wallbot-serve-")
+        key_path = Path(tmp.name) / "link.key"
+        key_path.write_text(key.hex() + "\n")
+        os.chmod(key_path, 0o600)
     stop = threading.Event()
 
     def on_signal(signum: int, _frame: object) -> None:
@@ -170,16 +167,17 @@ def serve(args: argparse.Namespace) -> int:
                 "started_utc": datetime.now(timezone.utc).isoformat(timespec="seconds")}) + "\n")
             truth_file.flush()
         try:
-            vrig = VirtualRig(args.rig_config, seed=args.seed, mode="realtime", link=link, speed=args.speed, wait_plant=True,
-                              key=key, keep_trace=False, on_tick=log.on_tick if log else None)
-        except PlantConfigError as exc:
-            raise BadInput(str(exc)) from None
+            vrig = VirtualRig(args.rig_config, seed=args.seed, mode="realtime", link=link, speed=args.speed,
+                              wait_plant=True, key=key, keep_trace=False, on_tick=log.on_tick if log else None)
         except SimError as exc:
             message = _sim_message(exc)
             if "--link" in message or "key" in message or "listen" in message:
                 raise BadInput(message) from None
             raise
         print(f"serving {vrig.link_address}", flush=True)
+        if tmp is not None:
+            print(f"hil serve: no --key-file: a fresh link key is in {key_path} (removed at stop);"
+                  f" the host needs it in WALLBOT_LINK_KEY", file=sys.stderr, flush=True)
         print(f"hil serve: {cfg.name} frame, seed {args.seed}, {args.speed:g}x real time;"
               f" stop with Ctrl-C or SIGTERM", file=sys.stderr, flush=True)
         next_status = time.monotonic() + STATUS_EVERY_S

@@ -18,11 +18,17 @@ from typing import Any
 
 import numpy as np
 
+from .cli import ArgumentParser, finite, positive
 from .config import DEFAULT_RIG, RigConfig, RigConfigError, load_rig_config
 from .planner import InfeasibleMoveError, plan_move
 
 
 def _plan(rig: RigConfig, args: argparse.Namespace) -> tuple[int, dict[str, Any], str]:
+    finite("--from", *args.start)
+    finite("--from-rotation", args.start_rotation)
+    finite("--to", *args.goal)
+    if args.rotation is not None:
+        finite("--rotation", args.rotation)
     start = np.array([args.start[0], args.start[1], math.radians(args.start_rotation)])
     rot = None if args.rotation is None else math.radians(args.rotation)
     try:
@@ -38,7 +44,10 @@ def _plan(rig: RigConfig, args: argparse.Namespace) -> tuple[int, dict[str, Any]
            "notes": move.notes}
     if args.samples:
         path = Path(args.samples)
-        path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise OSError(e.errno, e.strerror, str(path)) from None
         np.savetxt(path, np.column_stack([smp.times, smp.poses, smp.velocities, smp.accels, move.tensions]),
                    delimiter=",", fmt="%.6g",
                    header="t_s,x_m,y_m,rot_rad,vx,vy,omega,ax,ay,alpha,T1_n,T2_n,T3_n,T4_n,T5_n")
@@ -52,8 +61,7 @@ def _plan(rig: RigConfig, args: argparse.Namespace) -> tuple[int, dict[str, Any]
 
 def _workspace(rig: RigConfig, args: argparse.Namespace) -> tuple[int, dict[str, Any], str]:
     from .workspace import inner_grid, layouts, plot_maps, tension_map, write_data
-    if args.step <= 0:
-        raise ValueError(f"--step must be > 0, got {args.step}")
+    positive("--step", args.step)
     xs = np.arange(args.step / 2, rig.wall.width_m, args.step)
     ys = np.arange(args.step / 2, rig.wall.height_m, args.step)
     maps = [(label, r, tension_map(r, xs, ys)) for label, r in layouts(rig)]
@@ -157,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--rig-config", default=str(DEFAULT_RIG), help="rig TOML file")
     common.add_argument("--json", action="store_true", help="print one JSON object")
-    ap = argparse.ArgumentParser(prog="python -m host_tools", description=__doc__,
+    ap = ArgumentParser(prog="python -m host_tools", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
     p = sub.add_parser("plan", parents=[common], help="plan and check a move")
@@ -186,6 +194,9 @@ def main(argv: list[str] | None = None) -> int:
         status, out, text = args.run(rig, args)
     except (RigConfigError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:                       # an output file (--samples, --out, --data)
+        print(f"error: cannot write {e.filename}: {e.strerror}", file=sys.stderr)
         return 2
     print(json.dumps(out, indent=2) if args.json else text)
     return status

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import socket
 from typing import NoReturn
 
 EXIT_BAD_INPUT = 2
@@ -33,3 +35,18 @@ def positive(name: str, value: float) -> None:
     """BadInput unless value is a finite number above 0."""
     if not (math.isfinite(value) and value > 0):
         raise BadInput(f"{name} must be > 0, got {value:g}")
+
+
+def check_reachable(address: str) -> None:
+    """BadInput unless a tcp: address accepts a connection (closed again at once) and a serial:
+    device path exists (URLs and other schemes are tried when the rig opens): an unreachable
+    rig is bad input, not a refused command or a failed scenario."""
+    kind, _, rest = address.partition(":")
+    if kind == "tcp":
+        host, _, port = rest.rpartition(":")
+        try:
+            socket.create_connection((host, int(port)), timeout=3.0).close()
+        except (OSError, ValueError) as exc:
+            raise BadInput(f"--rig {address}: cannot connect: {getattr(exc, 'strerror', None) or exc}") from None
+    elif kind == "serial" and "://" not in rest and not os.path.exists(rest):
+        raise BadInput(f"--rig {address}: no such device {rest}")

@@ -19,6 +19,7 @@ from typing import Any, Callable, TextIO
 
 import numpy as np
 
+from host_tools.cli import BadInput, check_reachable, finite
 from host_tools.config import RigConfig
 from host_tools.estimation import PoseEstimate
 from host_tools.link import FaultBit, Reason, State, Telemetry
@@ -31,14 +32,6 @@ OPERATOR_CAUSE = 0              # SAFE_HOLD cause code: the operator
 MOTORS = ("M1", "M2", "M3", "M4", "M5")
 
 
-class BadInput(ValueError):
-    """What the operator typed is wrong (exit 2): the message names the option and the value."""
-
-
-def finite(name: str, *values: float) -> None:
-    for v in values:
-        if not math.isfinite(v):
-            raise BadInput(f"{name} must be finite numbers, got {' '.join(f'{x:g}' for x in values)}")
 
 
 def fault_names(flags: int) -> list[str]:
@@ -65,12 +58,13 @@ class Connection:
 
 
 def prepare(address: str, key_file: str | None, rig_config: Path, cfg: RigConfig) -> Connection:
-    """Checks the address form and reads the key; BadInput naming what is wrong."""
+    """Checks the address form, reads the key, tries the address; BadInput naming what is wrong."""
     try:
         check_address(address)
         key = load_key(key_file)
     except RigError as exc:
         raise BadInput(str(exc)) from None
+    check_reachable(address)
     return Connection(address, key, rig_config, cfg)
 
 
