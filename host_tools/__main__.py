@@ -105,7 +105,7 @@ exit status:
   1    refused or faulted: the planner refused the goal or a re-plan, the controller
        refused a batch or latched a fault, the link failed, or the time ran out
        (the reason is printed)
-  2    bad input: no key, a malformed address, a non-finite number, a bad rig or
+  2    bad input: no key, a malformed or unreachable address, a non-finite number, a bad rig or
        calibration file (one line; nothing is sent)
   130  interrupted (Ctrl-C): safe-hold sent and acknowledged by the controller
 """

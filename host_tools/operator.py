@@ -58,19 +58,20 @@ class Connection:
 
 
 def prepare(address: str, key_file: str | None, rig_config: Path, cfg: RigConfig) -> Connection:
-    """Checks the address form, reads the key, tries the address; BadInput naming what is wrong."""
+    """Checks the address form and reads the key; BadInput naming what is wrong."""
     try:
         check_address(address)
         key = load_key(key_file)
     except RigError as exc:
         raise BadInput(str(exc)) from None
-    check_reachable(address)
     return Connection(address, key, rig_config, cfg)
 
 
 def open_session(conn: Connection, configure: bool) -> Session:
-    """The session (RigError when the controller cannot be reached: exit 1). A move pushes the
+    """The session (BadInput when nothing answers at the address: exit 2; RigError when the
+    controller does not answer the link: exit 1). A move pushes the
     rig file's figures (configure); status, hold and clear-faults change no configuration."""
+    check_reachable(conn.address)          # unreachable: bad input (exit 2), after the values were checked
     return Session.open(conn.address, key=conn.key, rig_config=conn.rig_config, configure=configure)
 
 
