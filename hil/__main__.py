@@ -111,6 +111,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     opts = Options(address=args.rig, rig_config=Path(args.rig_config), seed=args.seed, quick=args.quick,
                    out_dir=out_dir, truth_log=Path(args.truth) if args.truth else None)
     t0 = time.monotonic()
+    opts.say(f"{args.scenario}: on {args.rig}, {Path(args.rig_config).name}, seed {args.seed}"
+             + (", quick" if args.quick else "") + (f", truth from {args.truth}" if args.truth else ""))
     try:
         rep = scenario(args.scenario)(opts)
     except (RigError, VirtualRigError, SimError, TruthError) as exc:

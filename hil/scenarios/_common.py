@@ -88,7 +88,7 @@ def save_figure(rep: "Report", opts: "Options", plt, fig, name: str) -> None:  #
 
 def fault_case(rep: "Report", rig: Rig, vrig: VirtualRig | None, truth: Truth | None, loop: ClosedLoop,
                fault: str, motor: int, bit_base: int, max_ticks: int, value: float | None = None,
-               max_motion_m: float = 0.02) -> None:
+               max_motion_m: float = 0.02, say: Callable[[str], None] | None = None) -> None:
     """Injects a plant fault while the loop streams, then checks it is detected and latched for
     that motor (fault bit, state FAULT), that nothing drives afterwards and the frame is held.
     Only the virtual rig in this process injects faults: elsewhere the checks are listed as not
@@ -97,6 +97,8 @@ def fault_case(rep: "Report", rig: Rig, vrig: VirtualRig | None, truth: Truth | 
 
     bit = fault_bit(bit_base, motor)
     at = rig.next_tick()
+    if say is not None:
+        say(f"{fault} on {MOTOR_NAMES[motor]} at tick {at}; watching telemetry for up to {max_ticks} ticks")
     try:
         need_virtual(vrig, f"fault {fault!r}").inject(fault, motor, value)
     except RigError as exc:

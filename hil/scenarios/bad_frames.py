@@ -89,6 +89,7 @@ def run(opts: Options) -> Report:
              Reason.STALE_SEQUENCE),
         ]
         rejected = 0
+        opts.say(f"bad_frames: {len(kinds)} bad frames while the hold stream goes on")
         for name, build, want in kinds:
             n_before = rig.acks_received()
             rig.send_raw(build())

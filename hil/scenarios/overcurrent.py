@@ -21,5 +21,6 @@ def run(opts: Options) -> Report:
     with rig:
         loop = start_holding(rig, seconds=1.0)
         fault_case(rep, rig, vrig, opts.truth(rig, vrig), loop, "short_leads", int(opts.extra.get("motor", MOTOR)),
-                   FaultBit.OVERCURRENT_BASE, max_ticks=100, value=opts.extra.get("ohm"))
+                   FaultBit.OVERCURRENT_BASE, max_ticks=100, value=opts.extra.get("ohm"),
+                   say=lambda line: opts.say(f"overcurrent: {line}"))
     return rep

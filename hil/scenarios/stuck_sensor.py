@@ -20,5 +20,6 @@ def run(opts: Options) -> Report:
     with rig:
         loop = start_holding(rig, seconds=1.0)
         fault_case(rep, rig, vrig, opts.truth(rig, vrig), loop, "stuck_sensor", int(opts.extra.get("motor", MOTOR)),
-                   FaultBit.STUCK_SENSOR_BASE, max_ticks=100, value=opts.extra.get("raw", 0))
+                   FaultBit.STUCK_SENSOR_BASE, max_ticks=100, value=opts.extra.get("raw", 0),
+                   say=lambda line: opts.say(f"stuck_sensor: {line}"))
     return rep

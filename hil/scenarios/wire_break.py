@@ -47,7 +47,8 @@ def run(opts: Options) -> Report:
         # Detection must come within the configured slack time plus 3 s (the spin-up before the
         # drum's current falls below the threshold).
         wait = int(round((configured["slack_time_s"] + 3.0) * loop.cfg.control.rate_hz))
-        fault_case(rep, rig, vrig, opts.truth(rig, vrig), loop, "wire_break", motor, FaultBit.SLACK_WIRE_BASE, max_ticks=wait)
+        fault_case(rep, rig, vrig, opts.truth(rig, vrig), loop, "wire_break", motor, FaultBit.SLACK_WIRE_BASE, max_ticks=wait,
+                   say=lambda line: opts.say(f"wire_break: {line}"))
         rep.cases[0].metrics.update(configured)
         if vrig is not None:
             tr = vrig.trace.arrays()
