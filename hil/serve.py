@@ -182,7 +182,8 @@ def serve(args: argparse.Namespace) -> int:
               f" stop with Ctrl-C or SIGTERM", file=sys.stderr, flush=True)
         next_status = time.monotonic() + STATUS_EVERY_S
         while not stop.wait(0.2):
-            if vrig._error is not None:
+            # Ctrl-C in a terminal reaches the sim too: its end is then a stop, not a failure.
+            if vrig._error is not None and not stop.wait(0.5):
                 print(f"hil serve: the virtual rig stopped: {vrig._error}", file=sys.stderr)
                 return 1
             if time.monotonic() >= next_status:
