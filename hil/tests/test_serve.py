@@ -71,3 +71,26 @@ def test_serve_on_a_pty_names_its_serial_device(tmp_path: Path) -> None:
         assert srv.address.startswith("serial:/dev/pts/")
         with Session.open(srv.address, key=bytes.fromhex(srv.key_hex)) as rig:
             assert rig.ping().session != 0
+
+
+def test_a_bench_link_learns_the_telemetry_period_and_collects_imu_rounds_by_time() -> None:
+    # Invariant (issue 12: `fewer than 10 IMU rounds arrived`): on a built-in link the session
+    # never takes the caller's telemetry period on trust: a scenario asking for telemetry every 10
+    # ticks from a controller that sends every tick (and the reverse) still lets time pass in
+    # wait_ticks, and PoseSource.collect gets its rounds from a 2 Hz IMU by waiting for them.
+    from host_tools.config import load_rig_config
+    from host_tools.loop import PoseSource
+    from hil.virtual_rig import VirtualRig
+
+    for sent_every, assumed in ((1, 10), (5, 1)):
+        with VirtualRig(mode="realtime", link="pty", speed=4.0, wait_plant=True, imu_hz=2.0,
+                        telemetry_every=sent_every) as vr:
+            with Session.open(vr.link_address, key=vr.key, telemetry_every=assumed, configure=False) as rig:
+                rig.wait_ticks(3 * sent_every)
+                assert rig.telemetry_every == sent_every
+                k0 = rig.next_tick()
+                rig.wait_ticks(20)
+                assert rig.next_tick() - k0 >= 20 - sent_every
+                if sent_every == 1:
+                    rounds = PoseSource(rig, load_rig_config(vr.rig_config)).collect(3)
+                    assert len(rounds) == 3
