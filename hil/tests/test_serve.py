@@ -64,6 +64,17 @@ def test_serve_is_reached_only_through_the_link_and_runs_at_its_speed(tmp_path: 
     assert np.hypot(*(pose[:2] - start)) < 0.01, "a hold batch keeps the frame where it was rigged"
 
 
+def test_serve_over_tcp_is_also_a_serial_socket_url(tmp_path: Path) -> None:
+    # Invariant: the served TCP port carries the bare link byte stream, so pyserial's
+    # socket:// URL (a serial-over-network adapter) reaches it as serial:socket://HOST:PORT,
+    # authenticated commands (configure) included.
+    with served(tmp_path) as srv:
+        url = "serial:socket://" + srv.address.removeprefix("tcp:")
+        with Session.open(url, key=bytes.fromhex(srv.key_hex)) as rig:
+            assert rig.ping().session != 0
+            rig.wait_ticks(5)
+
+
 def test_serve_on_a_pty_names_its_serial_device(tmp_path: Path) -> None:
     # Invariant: `--link pty` serves on a pseudo-terminal, announced as serial:/dev/pts/N, and a
     # Rig opens it as it opens a board's USB serial port.
