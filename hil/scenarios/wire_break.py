@@ -49,7 +49,8 @@ def run(opts: Options) -> Report:
         wait = int(round((configured["slack_time_s"] + 3.0) * loop.cfg.control.rate_hz))
         fault_case(rep, rig, vrig, opts.truth(rig, vrig), loop, "wire_break", motor, FaultBit.SLACK_WIRE_BASE, max_ticks=wait,
                    say=lambda line: opts.say(f"wire_break: {line}"))
-        rep.cases[0].metrics.update(configured)
+        if rep.cases:                                  # none when the fault cannot be injected here
+            rep.cases[0].metrics.update(configured)
         if vrig is not None:
             tr = vrig.trace.arrays()
             sel = tr["tick"] >= t0 - 300

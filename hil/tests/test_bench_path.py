@@ -104,3 +104,19 @@ def test_streaming_passes_over_tcp_in_real_time(tmp_path: Path) -> None:
                     srv.env(), 300)
     rep = _report(report)
     assert proc.returncode == 0 and rep["passed"], (proc.stdout[-3000:], proc.stderr[-2000:], _failed(rep))
+
+
+def test_a_fault_scenario_on_a_served_rig_lists_what_it_cannot_check(tmp_path: Path) -> None:
+    # Invariant: a fault only the in-process virtual rig can inject is not faked over a link:
+    # wire_break on a served rig lists its checks as not checked (none passes, none fails, so
+    # the run is not a pass: exit 1) and ends cleanly, never with a traceback.
+    with served(tmp_path, speed=SPEED) as srv:
+        report = tmp_path / "report.json"
+        proc = _run(["hil", "run", "wire_break", "--quick", "--rig", srv.address, "--truth", str(srv.truth),
+                     "--report", str(report)], srv.env(), 300)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr[-2000:]
+    rep = _report(report)
+    assert rep["cases"] == [] and not rep["passed"]
+    assert {c["name"] for c in rep["not_checked"]} == {"wire_break on M2 detected", "no drive after the fault",
+                                                       "frame held"}
+    assert all("virtual rig" in c["why"] for c in rep["not_checked"])
