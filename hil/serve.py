@@ -82,15 +82,15 @@ def read_key_file(path: Path) -> bytes:
     return key
 
 
-class TruthLog:
-    """Writes the plant's truth every TRUTH_EVERY_TICKS ticks (called in the plant's thread)."""
+class RigMonitor:
+    """Runs after every plant tick (in the plant's thread): measures how far the rig is behind its
+    --speed schedule and, given a file, writes the truth every TRUTH_EVERY_TICKS ticks."""
 
-    def __init__(self, out: IO[str], speed: float) -> None:
+    def __init__(self, out: IO[str] | None, speed: float) -> None:
         self.out = out
         self.speed = speed
         self.t0 = time.monotonic()
         self.first: tuple[float, int] | None = None   # (wall, tick) of the first plant tick
-        self.last_tick = -1
         self.max_behind_s = 0.0                       # rig behind its --speed schedule, controller s
 
     def on_tick(self, vrig: Any) -> None:
@@ -104,8 +104,7 @@ class TruthLog:
         # keep up makes the ticks late, so the rig falls behind its schedule: measured here.
         behind = (now - self.first[0]) * self.speed - (out.tick - self.first[1]) * TICK_S
         self.max_behind_s = max(self.max_behind_s, behind)
-        self.last_tick = out.tick
-        if out.tick % TRUTH_EVERY_TICKS:
+        if self.out is None or out.tick % TRUTH_EVERY_TICKS:
             return
         plant = vrig.plant
         pose = plant.origin()
@@ -156,7 +155,7 @@ def serve(args: argparse.Namespace) -> int:
     def on_signal(signum: int, _frame: object) -> None:
         stop.set()
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    log = TruthLog(truth_file, args.speed) if truth_file else None
+    monitor = RigMonitor(truth_file, args.speed)
     t_start = time.monotonic()
     vrig = None
     try:
@@ -168,7 +167,7 @@ def serve(args: argparse.Namespace) -> int:
             truth_file.flush()
         try:
             vrig = VirtualRig(args.rig_config, seed=args.seed, mode="realtime", link=link, speed=args.speed,
-                              wait_plant=True, key=key, keep_trace=False, on_tick=log.on_tick if log else None)
+                              wait_plant=True, key=key, keep_trace=False, on_tick=monitor.on_tick)
         except SimError as exc:
             message = _sim_message(exc)
             if "--link" in message or "key" in message or "listen" in message:
@@ -183,18 +182,17 @@ def serve(args: argparse.Namespace) -> int:
         next_status = time.monotonic() + STATUS_EVERY_S
         while not stop.wait(0.2):
             # Ctrl-C in a terminal reaches the sim too: its end is then a stop, not a failure.
-            if vrig._error is not None and not stop.wait(0.5):
-                print(f"hil serve: the virtual rig stopped: {vrig._error}", file=sys.stderr)
+            if vrig.failure is not None and not stop.wait(0.5):
+                print(f"hil serve: the virtual rig stopped: {vrig.failure}", file=sys.stderr)
                 return 1
             if time.monotonic() >= next_status:
                 next_status += STATUS_EVERY_S
                 st = vrig.stats()
-                lag = f", behind schedule up to {log.max_behind_s * 1000:.0f} ms" if log else ""
-                print(f"hil serve: tick {vrig.next_tick - 1} ({(vrig.next_tick - 1) * TICK_S:.0f} s of rig time)"
-                      f"{lag}, sim tick late p99 {st.get('late_p99_us', '?')} us, overruns {st.get('overruns', '?')}",
+                print(f"hil serve: tick {vrig.next_tick - 1} ({(vrig.next_tick - 1) * TICK_S:.0f} s of rig time),"
+                      f" behind schedule up to {monitor.max_behind_s * 1000:.0f} ms, sim tick late p99 {st.get('late_p99_us', '?')} us, overruns {st.get('overruns', '?')}",
                       file=sys.stderr, flush=True)
-                if log and log.max_behind_s > BEHIND_WARN_S:
-                    print(f"hil serve: WARNING: this machine keeps the rig up to {log.max_behind_s:.1f} s"
+                if monitor.max_behind_s > BEHIND_WARN_S:
+                    print(f"hil serve: WARNING: this machine keeps the rig up to {monitor.max_behind_s:.1f} s"
                           f" (rig time) behind --speed {args.speed:g}: lower it", file=sys.stderr, flush=True)
         return 0
     except (VirtualRigError, SimError) as exc:

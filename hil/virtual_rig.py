@@ -201,6 +201,11 @@ class VirtualRig:
         if self.next_tick < tick:
             raise VirtualRigError(f"tick {tick} not reached within {timeout_s} s (at {self.next_tick})")
 
+    @property
+    def failure(self) -> BaseException | None:
+        """Real time: what stopped the plant's thread (the sim ended or broke the interface)."""
+        return self._error
+
     def _check(self) -> None:
         if self._error is not None:
             raise VirtualRigError(f"virtual rig stopped: {self._error}") from self._error
