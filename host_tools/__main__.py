@@ -59,12 +59,20 @@ def _plan(rig: RigConfig, args: argparse.Namespace) -> tuple[int, dict[str, Any]
     return 0, out, text
 
 
+def _progress(line: str) -> None:
+    """Progress on stderr, so stdout stays the result (text or --json)."""
+    print(line, file=sys.stderr, flush=True)
+
+
 def _workspace(rig: RigConfig, args: argparse.Namespace) -> tuple[int, dict[str, Any], str]:
     from .workspace import inner_grid, layouts, plot_maps, tension_map, write_data
     positive("--step", args.step)
     xs = np.arange(args.step / 2, rig.wall.width_m, args.step)
     ys = np.arange(args.step / 2, rig.wall.height_m, args.step)
-    maps = [(label, r, tension_map(r, xs, ys)) for label, r in layouts(rig)]
+    maps = []
+    for label, r in layouts(rig):
+        _progress(f"workspace: mapping {label}, {len(xs)} x {len(ys)} points")
+        maps.append((label, r, tension_map(r, xs, ys)))
     plot_maps(maps, Path(args.out))
     if args.data:
         write_data(maps, Path(args.data))
@@ -84,8 +92,12 @@ def _workspace(rig: RigConfig, args: argparse.Namespace) -> tuple[int, dict[str,
 
 
 def _bench(rig: RigConfig, args: argparse.Namespace) -> tuple[int, dict[str, Any], str]:
-    from .bench import bench_all, bench_cycle, bench_tension
-    figs = {"tension": bench_tension, "cycle": bench_cycle, "all": bench_all}[args.which](rig)
+    from .bench import bench_cycle, bench_tension
+    figs: dict[str, Any] = {}
+    for which, run in (("tension", bench_tension), ("cycle", bench_cycle)):
+        if args.which in (which, "all"):
+            _progress(f"bench: {which} ...")
+            figs.update(run(rig))
     out = {k: v for k, (v, _) in figs.items()}
     text = "\n".join(f"{k} {v:.6g} {unit}" for k, (v, unit) in figs.items())
     return 0, out, text

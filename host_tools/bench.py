@@ -104,7 +104,3 @@ def bench_cycle(rig: RigConfig, cycles: int = 200, seed: int = 1) -> Figures:
     ms = np.array(times) * 1e3
     return {"planner.cycle_ms": (float(np.median(ms)), "ms"),
             "planner.cycle_p99_ms": (float(np.percentile(ms, 99)), "ms")}
-
-
-def bench_all(rig: RigConfig) -> Figures:
-    return {**bench_tension(rig), **bench_cycle(rig)}
