@@ -11,9 +11,12 @@ MOCKUP = TOP / "host_tools" / "rigs" / "mockup.toml"
 
 
 def check_report_shape(rep: Report) -> None:
-    """The JSON report contract: scenario, passed, cases with name/passed/metrics."""
+    """The JSON report contract: scenario, passed, cases with name/passed/metrics, and
+    not_checked (name/why) only when a check could not be made."""
     d = rep.as_dict()
-    assert set(d) == {"scenario", "passed", "cases"}
+    assert set(d) == {"scenario", "passed", "cases"} | ({"not_checked"} if rep.not_checked else set())
+    for c in d.get("not_checked", []):
+        assert set(c) == {"name", "why"} and c["why"]
     assert d["cases"], "a scenario must report at least one case"
     for c in d["cases"]:
         assert set(c) == {"name", "passed", "metrics"}
