@@ -3,8 +3,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Callable
 
-import numpy as np
-
 from host_tools.link import Telemetry
 from host_tools.loop import ClosedLoop
 from host_tools.session import RigError, Session as Rig
