@@ -141,9 +141,10 @@ def _fmt(v: object) -> str:
 def _cmd_demo(args: argparse.Namespace) -> int:
     """Lock-step virtual rig, full-scale frame, the planner in the loop, one move between two points."""
     from host_tools.loop import ClosedLoop
+    from host_tools.operator import drive
     from hil.rig import open_rig
     from hil.scenarios._common import figure
-    from hil.scenarios._goals import run_sequence, square_points, surveyed_start
+    from hil.scenarios._goals import square_points, surveyed_start
     from hil.truth import TraceTruth, path
 
     rig_config = Path(args.rig_config)
@@ -157,16 +158,20 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         a, b = square_points(loop.cfg, 0.1, 0.07)[[0, 2]]
         print(f"demo: {loop.cfg.name} frame, virtual rig (lock-step, seed {args.seed});"
               f" moving ({a[0]:.3f}, {a[1]:.3f}) -> ({b[0]:.3f}, {b[1]:.3f}) m", flush=True)
-        leg, = run_sequence(rig, truth, loop, np.array([a, b]), (0, 1),
-                            say=lambda line: print(f"demo: {line}", flush=True))
-        res = leg.result
-        true_path = path(truth, leg.start_tick, leg.end_tick)
-        final = truth.pose_at(leg.end_tick - 1)
+        # The operator's move (python -m host_tools move): the same loop and progress lines.
+        first = drive(rig, loop, float(a[0]), float(a[1]), None, 240.0, sys.stdout)
+        start_tick = rig.next_tick()
+        start = truth.pose_at(start_tick - 1)
+        res = drive(rig, loop, float(b[0]), float(b[1]), None, 240.0, sys.stdout)
+        end_tick = rig.next_tick()
+        true_path = path(truth, start_tick, end_tick)
+        final = truth.pose_at(end_tick - 1)
         wall = time.monotonic() - t0
         sim_s = rig.next_tick() / 100.0
     err = float(np.hypot(*(final[:2] - res.goal[:2])))
     rot_err = math.degrees(abs(final[2] - res.goal[2]))
-    print(f"demo: move {'arrived' if res.reached else 'did NOT arrive'} in {res.ticks / 100:.1f} s of controller time")
+    print(f"demo: first leg {'arrived' if first.reached else 'did NOT arrive'}; "
+          f"move {'arrived' if res.reached else 'did NOT arrive'} in {res.ticks / 100:.1f} s of controller time")
     print(f"demo: final error {1000 * err:.1f} mm, rotation error {rot_err:.2f} deg"
           f" (goal {res.goal[0]:.3f}, {res.goal[1]:.3f} m, {math.degrees(res.goal[2]):.2f} deg)")
     print(f"demo: {sim_s:.1f} s simulated in {wall:.1f} s wall ({sim_s / wall:.1f}x real time),"
@@ -176,8 +181,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     est = np.array(res.est_pose).reshape(-1, 3)
     ax0.plot(true_path[:, 0], true_path[:, 1], lw=2, label="true path (plant)")
     ax0.plot(est[:, 0], est[:, 1], lw=1, ls="--", label="estimate (IMUs, host)")
-    ax0.plot([leg.start[0], b[0]], [leg.start[1], b[1]], "k:", label="straight line")
-    ax0.plot(*leg.start[:2], "go", label="start point (true)")
+    ax0.plot([start[0], b[0]], [start[1], b[1]], "k:", label="straight line")
+    ax0.plot(*start[:2], "go", label="start point (true)")
     ax0.plot(*b, "rs", mfc="none", ms=10, label="goal")
     ax0.set_aspect("equal")
     ax0.set_xlabel("x, m")

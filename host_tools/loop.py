@@ -117,7 +117,7 @@ class PoseSource:
         for rounds as they come, up to n periods of an IMU at slowest_hz plus one second."""
         out = []
         last = -1
-        nodes = len(self.cfg.imu.wire_imus) + (1 if self.cfg.imu.frame_imu else 0)
+        nodes = len(self.cfg.imu.wire_imus) + 1          # the wire IMUs and the frame IMU (FRAME_NODE)
         rate = self.cfg.control.rate_hz
         deadline = self.rig.next_tick() + int((n / slowest_hz + 1.0) * rate)
         while self.rig.next_tick() < deadline:

@@ -27,7 +27,7 @@ import pytest
 from hil.plant import load_plant_params
 from hil.tests._serve_helpers import TOP, served
 from hil.truth import LogTruth
-from hil.virtual_rig import DEFAULT_RIG
+from host_tools.config import DEFAULT_RIG
 
 pytestmark = [pytest.mark.sim, pytest.mark.bench_path, pytest.mark.slow]
 

@@ -15,7 +15,7 @@ from host_tools.session import Session
 from hil.tests._serve_helpers import children, served
 from hil.truth import LogTruth
 from hil.plant import load_plant_params
-from hil.virtual_rig import DEFAULT_RIG
+from host_tools.config import DEFAULT_RIG
 
 pytestmark = [pytest.mark.sim, pytest.mark.bench_path]
 
