@@ -21,10 +21,10 @@ BOXES = {
               "host_tools.workspace", "host_tools.bench"),
     "session": ("host_tools.session",),
     "loop": ("host_tools.loop",),
-    "operator": ("host_tools.operator", "host_tools.__main__"),
+    "operator": ("host_tools.operator", "host_tools.__main__", "host_tools.cli"),
     "plant": ("hil.plant",),
     "virtual_rig": ("hil.sim_process", "hil.virtual_rig", "hil.rig"),
-    "scenarios": ("hil", "hil.scenarios", "hil.__main__"),
+    "scenarios": ("hil", "hil.scenarios", "hil.__main__", "hil.serve", "hil.truth"),
     "link_tools": ("hil.link_peer", "hil.link_bench"),
 }
 PACKAGES = {"host_tools", "hil"}          # these names alone cover only the package's __init__
