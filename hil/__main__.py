@@ -6,6 +6,8 @@
     python -m hil bench            # prints `rig.lockstep_realtime_factor X ratio`
     python -m hil campaign --scenarios A,B --rig-configs F... [--generate K] --seeds 1-10 --jobs N --out DIR
     python -m hil campaign-table DIR [--docs FILE.md ...]   # summary (and docs tables) from campaign output
+    python -m hil serve [--rig-config FILE] [--seed N] [--link tcp:HOST:PORT|pty] [--key-file FILE]
+                        [--speed X] [--truth FILE.jsonl]      # the virtual rig as a bench (hil/serve.py)
 
 ADDRESS: sim (lock-step virtual rig), sim:realtime, serial:PORT_OR_URL, tcp:HOST:PORT,
 can:INTERFACE:CHANNEL. `run` exits 0 only when the scenario passed.
@@ -21,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from host_tools.cli import EXIT_BAD_INPUT, ArgumentParser, BadInput, check_reachable, positive
 from hil.scenarios import NAMES, Options, describe, scenario
 from host_tools.config import DEFAULT_RIG
 
@@ -33,22 +36,98 @@ def _cmd_list(_: argparse.Namespace) -> int:
     return 0
 
 
+def _check_rig_file(path: Path, virtual: bool) -> None:
+    """The planner's loader checks the rig file (file and key named); the virtual rig's plant
+    then reads its [plant] section (named the same way)."""
+    from host_tools.config import RigConfigError, load_rig_config
+    from hil.plant import PlantConfigError, load_plant_params
+    try:
+        load_rig_config(path)
+        if virtual:
+            load_plant_params(path)
+    except (RigConfigError, PlantConfigError) as exc:
+        raise BadInput(str(exc)) from None
+
+
+def _check_writable(option: str, path: Path) -> None:
+    """BadInput unless a file can be written at path (its folder is made if missing)."""
+    if path.is_dir():
+        raise BadInput(f"{option} {path}: is a folder")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise BadInput(f"{option} {path}: cannot make its folder: {exc.strerror}") from None
+    existed = path.exists()
+    try:
+        with open(path, "a"):                 # appends nothing; a new empty file is removed again
+            pass
+    except OSError as exc:
+        raise BadInput(f"{option} {path}: cannot write: {exc.strerror}") from None
+    if not existed:
+        path.unlink()
+
+
+def _check_seed(seed: int) -> None:
+    if seed < 0:
+        raise BadInput(f"--seed must be >= 0, got {seed}")
+
+
+def _check_run(args: argparse.Namespace) -> None:
+    """Everything `run` can check before it opens the rig (bad input: exit 2, nothing sent)."""
+    from host_tools.session import check_address, load_key
+    from host_tools.session import RigError
+    if args.scenario not in NAMES:
+        raise BadInput(f"unknown scenario {args.scenario!r}; one of: {', '.join(NAMES)}")
+    _check_seed(args.seed)
+    virtual = args.rig.partition(":")[0] == "sim"
+    try:
+        check_address(args.rig)
+        if not virtual:
+            load_key(None)
+    except RigError as exc:
+        raise BadInput(str(exc)) from None
+    _check_rig_file(Path(args.rig_config), virtual)
+    if args.report:
+        _check_writable("--report", Path(args.report))
+    if args.truth is not None:
+        if virtual:
+            raise BadInput(f"--truth {args.truth}: the {args.rig} rig has its truth in this process;"
+                           " --truth is for a served rig's log (python -m hil serve)")
+        from hil.truth import LogTruth, TruthError
+        try:
+            LogTruth(args.truth).close()
+        except TruthError as exc:
+            raise BadInput(str(exc)) from None
+    if not virtual:
+        check_reachable(args.rig)
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
+    from host_tools.session import RigError
+    from hil.sim_process import SimError
+    from hil.truth import TruthError
+    from hil.virtual_rig import VirtualRigError
+    _check_run(args)
     report_path = Path(args.report) if args.report else None
     out_dir = report_path.parent if report_path else TOP / "build" / "hil"
     opts = Options(address=args.rig, rig_config=Path(args.rig_config), seed=args.seed, quick=args.quick,
-                   out_dir=out_dir)
+                   out_dir=out_dir, truth_log=Path(args.truth) if args.truth else None)
     t0 = time.monotonic()
+    opts.say(f"{args.scenario}: on {args.rig}, {Path(args.rig_config).name}, seed {args.seed}"
+             + (", quick" if args.quick else "") + (f", truth from {args.truth}" if args.truth else ""))
     try:
         rep = scenario(args.scenario)(opts)
-    except KeyError as exc:
-        print(f"hil: {exc.args[0]}", file=sys.stderr)
-        return 2
+    except (RigError, VirtualRigError, SimError, TruthError) as exc:
+        print(f"hil run {args.scenario}: stopped: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return 1
     for case in rep.cases:
         print(f"{'PASS' if case.passed else 'FAIL'}  {case.name}  "
               + " ".join(f"{k}={_fmt(v)}" for k, v in case.metrics.items()))
+    for name, why in rep.not_checked:
+        print(f"SKIP  {name}  not checked: {why}")
+    skipped = f", {len(rep.not_checked)} not checked" if rep.not_checked else ""
     print(f"{rep.scenario}: {'PASSED' if rep.passed else 'FAILED'} "
-          f"({sum(c.passed for c in rep.cases)}/{len(rep.cases)} cases, {time.monotonic() - t0:.1f} s)")
+          f"({sum(c.passed for c in rep.cases)}/{len(rep.cases)} cases{skipped}, {time.monotonic() - t0:.1f} s)")
     if report_path:
         rep.write(report_path)
         print(f"report: {report_path}")
@@ -67,12 +146,14 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from host_tools.operator import drive
     from hil.rig import open_rig
     from hil.scenarios._common import figure
-    from hil.scenarios._goals import square_points, surveyed_start, truth_path
+    from hil.scenarios._goals import square_points, surveyed_start
+    from hil.truth import TraceTruth, path
 
     rig_config = Path(args.rig_config)
     t0 = time.monotonic()
     rig, vrig = open_rig("sim", rig_config=rig_config, seed=args.seed, telemetry_every=10)
     assert vrig is not None
+    truth = TraceTruth(vrig)
     with rig:
         loop = ClosedLoop(rig)
         loop.start(known_pose=surveyed_start(rig_config))
@@ -82,13 +163,15 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         # The operator's move (python -m host_tools move): the same loop and progress lines.
         first = drive(rig, loop, float(a[0]), float(a[1]), None, 240.0, sys.stdout)
         start_tick = rig.next_tick()
+        start = truth.pose_at(start_tick - 1)
         res = drive(rig, loop, float(b[0]), float(b[1]), None, 240.0, sys.stdout)
-        path = truth_path(vrig, 0, rig.next_tick())
-        truth = vrig.truth().pose
+        end_tick = rig.next_tick()
+        true_path = path(truth, start_tick, end_tick)
+        final = truth.pose_at(end_tick - 1)
         wall = time.monotonic() - t0
         sim_s = rig.next_tick() / 100.0
-    err = float(np.hypot(*(truth[:2] - res.goal[:2])))
-    rot_err = math.degrees(abs(truth[2] - res.goal[2]))
+    err = float(np.hypot(*(final[:2] - res.goal[:2])))
+    rot_err = math.degrees(abs(final[2] - res.goal[2]))
     print(f"demo: first leg {'arrived' if first.reached else 'did NOT arrive'}; "
           f"move {'arrived' if res.reached else 'did NOT arrive'} in {res.ticks / 100:.1f} s of controller time")
     print(f"demo: final error {1000 * err:.1f} mm, rotation error {rot_err:.2f} deg"
@@ -97,17 +180,18 @@ def _cmd_demo(args: argparse.Namespace) -> int:
           f" {loop.batches_sent} batches")
     plt, fig, ax = figure(1, 1, (7.0, 6.0))
     ax0 = ax[0, 0]
-    ax0.plot(path[:, 0], path[:, 1], lw=1, label="true path")
-    sel = (np.arange(len(path)) >= start_tick) if len(path) else slice(None)
-    ax0.plot(path[sel, 0], path[sel, 1], lw=2, label="measured move")
-    ax0.plot([a[0], b[0]], [a[1], b[1]], "k:", label="straight line")
-    ax0.plot(*a, "go", label="start point")
+    est = np.array(res.est_pose).reshape(-1, 3)
+    ax0.plot(true_path[:, 0], true_path[:, 1], lw=2, label="true path (plant)")
+    ax0.plot(est[:, 0], est[:, 1], lw=1, ls="--", label="estimate (IMUs, host)")
+    ax0.plot([start[0], b[0]], [start[1], b[1]], "k:", label="straight line")
+    ax0.plot(*start[:2], "go", label="start point (true)")
     ax0.plot(*b, "rs", mfc="none", ms=10, label="goal")
     ax0.set_aspect("equal")
     ax0.set_xlabel("x, m")
     ax0.set_ylabel("y, m")
-    ax0.set_title(f"demo: final error {1000 * err:.1f} mm")
-    ax0.legend()
+    ax0.set_title(f"demo: {loop.cfg.name} rig ({rig_config.name}), seed {args.seed}:"
+                  f" final error {1000 * err:.1f} mm", fontsize=10)
+    ax0.legend(fontsize=8)
     out = Path(args.plot)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out)
@@ -172,8 +256,14 @@ def _bench_campaign(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from hil.serve import serve
+    _check_seed(args.seed)
+    return serve(args)
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m hil", description=__doc__.splitlines()[0])
+    ap = ArgumentParser(prog="python -m hil", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     sub.add_parser("list", help="the scenarios")
     run = sub.add_parser("run", help="run one scenario")
@@ -181,8 +271,11 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--rig", required=True, help="sim | sim:realtime | serial:PORT | tcp:HOST:PORT | can:IF:CH")
     run.add_argument("--report", help="write the JSON report here (the PNG goes beside it)")
     run.add_argument("--quick", action="store_true", help="the short version pytest runs")
+    run.add_argument("--truth", metavar="FILE.jsonl",
+                     help="a served rig's truth log (python -m hil serve --truth): truth where a scenario needs it")
     for p in (run, sub.add_parser("demo", help="move the full-scale frame between two points"),
-              sub.add_parser("bench", help="print rig.lockstep_realtime_factor")):
+              sub.add_parser("bench", help="print rig.lockstep_realtime_factor"),
+              sub.add_parser("serve", help="serve the virtual rig on a link, as a bench")):
         p.add_argument("--rig-config", default=str(DEFAULT_RIG), help="rig TOML (default: full scale)")
         p.add_argument("--seed", type=int, default=1, help="plant seed (mismatch and noise)")
     demo = sub.choices["demo"]  # type: ignore[attr-defined]
@@ -196,13 +289,27 @@ def main(argv: list[str] | None = None) -> int:
     table.add_argument("dir", help="a campaign's --out directory")
     table.add_argument("--docs", nargs="*", default=[], metavar="FILE",
                        help="rewrite the <!-- campaign-table --> blocks of these docs")
+    from hil.serve import add_arguments
+    add_arguments(sub.choices["serve"])  # type: ignore[attr-defined]
     argv = sys.argv[1:] if argv is None else argv
     args = ap.parse_args(argv)
     if args.cmd == "campaign":
         return campaign.main_campaign(args, argv)
     if args.cmd == "campaign-table":
         return campaign.main_table(args)
-    return {"list": _cmd_list, "run": _cmd_run, "demo": _cmd_demo, "bench": _cmd_bench}[args.cmd](args)
+    try:
+        if args.cmd in ("demo", "bench"):          # both run the lock-step virtual rig
+            _check_seed(args.seed)
+            _check_rig_file(Path(args.rig_config), virtual=True)
+        if args.cmd == "demo":
+            _check_writable("--plot", Path(args.plot))
+        if args.cmd == "bench":
+            positive("--seconds", args.seconds)
+        return {"list": _cmd_list, "run": _cmd_run, "demo": _cmd_demo, "bench": _cmd_bench,
+                "serve": _cmd_serve}[args.cmd](args)
+    except BadInput as exc:
+        print(f"python -m hil {args.cmd}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ from typing import Any, Callable, TextIO
 
 import numpy as np
 
+from host_tools.cli import BadInput, check_reachable, finite
 from host_tools.config import RigConfig
 from host_tools.estimation import PoseEstimate
 from host_tools.link import FaultBit, Reason, State, Telemetry
@@ -31,14 +32,6 @@ OPERATOR_CAUSE = 0              # SAFE_HOLD cause code: the operator
 MOTORS = ("M1", "M2", "M3", "M4", "M5")
 
 
-class BadInput(ValueError):
-    """What the operator typed is wrong (exit 2): the message names the option and the value."""
-
-
-def finite(name: str, *values: float) -> None:
-    for v in values:
-        if not math.isfinite(v):
-            raise BadInput(f"{name} must be finite numbers, got {' '.join(f'{x:g}' for x in values)}")
 
 
 def fault_names(flags: int) -> list[str]:
@@ -75,8 +68,10 @@ def prepare(address: str, key_file: str | None, rig_config: Path, cfg: RigConfig
 
 
 def open_session(conn: Connection, configure: bool) -> Session:
-    """The session (RigError when the controller cannot be reached: exit 1). A move pushes the
+    """The session (BadInput when nothing answers at the address: exit 2; RigError when the
+    controller does not answer the link: exit 1). A move pushes the
     rig file's figures (configure); status, hold and clear-faults change no configuration."""
+    check_reachable(conn.address)          # unreachable: bad input (exit 2), after the values were checked
     return Session.open(conn.address, key=conn.key, rig_config=conn.rig_config, configure=configure)
 
 

@@ -102,6 +102,7 @@ class _Inbox:
     config: dict[int, ConfigValue] = field(default_factory=dict)
     imu_clock_offset: dict[int, float] = field(default_factory=dict)  # node -> controller ticks - node ticks
     rx_errors: collections.Counter[str] = field(default_factory=collections.Counter)
+    telemetry_steps_seen: int = 0                            # built-in link: tick steps seen between frames
 
 
 def load_key(key_file: str | Path | None = None) -> bytes:
@@ -194,7 +195,10 @@ class Session:
                  configure: bool = True, address: str | None = None) -> None:
         self.address = address or link_address
         self.link_address = link_address      # the transport's own address (for `sim`, the simulator's port)
-        self.telemetry_every = max(1, int(telemetry_every))   # the controller's telemetry period, ticks
+        # The controller's telemetry period, ticks: a registered scheme's rig is told it; a built-in
+        # link's period is read from the telemetry itself (the least tick step seen), never assumed.
+        self._learn_period = backend is None and ticker is None
+        self.telemetry_every = 1 if self._learn_period else max(1, int(telemetry_every))
         self.rig_config = Path(rig_config) if rig_config is not None else DEFAULT_RIG
         self.backend = backend
         self._ticker = ticker
@@ -215,7 +219,7 @@ class Session:
         self._decoder = Decoder(None)
         self._inbox = _Inbox()
         self._cv = threading.Condition()
-        self._tx_lock = threading.Lock()
+        self._tx_lock = threading.RLock()
         self._stop = threading.Event()
         # Batch ids must rise across sessions too (the controller refuses one not above the last
         # it took): they start from the clock, at 100 a second, as fast as batches can go.
@@ -284,6 +288,11 @@ class Session:
     def _dispatch(self, now: float, msg: object) -> None:
         box = self._inbox
         if isinstance(msg, Telemetry):
+            if self._learn_period and box.telemetry:
+                step = msg.tick - box.telemetry[-1][1].tick
+                if step > 0 and (box.telemetry_steps_seen == 0 or step < self.telemetry_every):
+                    self.telemetry_every = step
+                box.telemetry_steps_seen += 1
             box.telemetry.append((now, msg))
             rec = self._batch_by_id.get(msg.batch_id)
             if rec is not None and rec.applied_tick is None:
@@ -395,12 +404,13 @@ class Session:
         self._next_batch_id = max(self._next_batch_id, batch_id + 1)
         msg = ForceBatch(batch_id, int(start_tick), forces)
         sent_tick = self.next_tick()
-        now = time.monotonic()
-        seq = self._send(msg)
-        rec = BatchRecord(batch_id, seq, int(start_tick), forces.shape[0], now, sent_tick)
-        with self._cv:
-            self.batches.append(rec)
-            self._batch_by_id[batch_id] = rec
+        with self._tx_lock:               # filed before it is sent: the ack can come back at once
+            rec = BatchRecord(batch_id, self._encoder.next_seq, int(start_tick), forces.shape[0],
+                              time.monotonic(), sent_tick)
+            with self._cv:
+                self.batches.append(rec)
+                self._batch_by_id[batch_id] = rec
+            self._send(msg)
         return rec
 
     def acks_received(self) -> int:

@@ -47,8 +47,10 @@ def run(opts: Options) -> Report:
         # Detection must come within the configured slack time plus 3 s (the spin-up before the
         # drum's current falls below the threshold).
         wait = int(round((configured["slack_time_s"] + 3.0) * loop.cfg.control.rate_hz))
-        fault_case(rep, rig, vrig, loop, "wire_break", motor, FaultBit.SLACK_WIRE_BASE, max_ticks=wait)
-        rep.cases[0].metrics.update(configured)
+        fault_case(rep, rig, vrig, opts.truth(rig, vrig), loop, "wire_break", motor, FaultBit.SLACK_WIRE_BASE, max_ticks=wait,
+                   say=lambda line: opts.say(f"wire_break: {line}"))
+        if rep.cases:                                  # none when the fault cannot be injected here
+            rep.cases[0].metrics.update(configured)
         if vrig is not None:
             tr = vrig.trace.arrays()
             sel = tr["tick"] >= t0 - 300
