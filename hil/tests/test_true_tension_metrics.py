@@ -6,10 +6,11 @@ from types import SimpleNamespace
 import pytest
 
 from hil.scenarios._common import true_tension_metrics
+from hil.truth import TraceTruth
 from hil.virtual_rig import DEFAULT_RIG, Trace
 
 
-def _rig(rows: list[tuple[tuple[float, ...], bytes, bytes]]) -> SimpleNamespace:
+def _truth(rows: list[tuple[tuple[float, ...], bytes, bytes]]) -> TraceTruth:
     tr = Trace()
     for k, (tension, duty, direction) in enumerate(rows):
         tr.tick.append(100 + k)
@@ -19,7 +20,7 @@ def _rig(rows: list[tuple[tuple[float, ...], bytes, bytes]]) -> SimpleNamespace:
         tr.direction.append(direction)
         tr.state.append(0)
         tr.fault_flags.append(0)
-    return SimpleNamespace(trace=tr, rig_config=DEFAULT_RIG)   # the VirtualRig handle's two fields used
+    return TraceTruth(SimpleNamespace(trace=tr))   # the in-process trace, as the scenarios read it
 
 
 def test_metrics_count_ticks_against_the_widened_band() -> None:
@@ -36,7 +37,7 @@ def test_metrics_count_ticks_against_the_widened_band() -> None:
         ((250.0, 900.0, 900.0, 900.0, 2530.0), drive, fwd),           # on the band's edges: in band
         ((0.0, 0.0, 0.0, 0.0, 9000.0), drive, fwd),                    # tick 104: outside [100, 104)
     ]
-    m = true_tension_metrics(_rig(rows), 100, 104)  # type: ignore[arg-type]
+    m = true_tension_metrics(_truth(rows), DEFAULT_RIG, 100, 104)
     assert m["true_tension_in_band_fraction"] == pytest.approx(0.5)
     assert m["true_tension_max_n"] == pytest.approx(2600.0)
     assert m["true_slack_fraction"] == pytest.approx(0.25)
@@ -47,5 +48,5 @@ def test_metrics_count_ticks_against_the_widened_band() -> None:
 def test_no_truth_gives_none() -> None:
     # Invariant: on the bench (no virtual rig) and for an empty tick range the metrics are None,
     # not zeros that would read as a measurement.
-    assert set(true_tension_metrics(None, 0, 10).values()) == {None}
-    assert set(true_tension_metrics(_rig([]), 0, 10).values()) == {None}  # type: ignore[arg-type]
+    assert set(true_tension_metrics(None, DEFAULT_RIG, 0, 10).values()) == {None}
+    assert set(true_tension_metrics(_truth([]), DEFAULT_RIG, 0, 10).values()) == {None}
