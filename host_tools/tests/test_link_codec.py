@@ -10,7 +10,8 @@ from hypothesis.extra import numpy as hnp
 from host_tools.link import can_map
 from host_tools.link.codec import (
     FLAG_MAC, MAX_ENCODED, Ack, Auth, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, Frame, ImuSample,
-    LinkError, Param, PARAM_RANGES, Ping, Pong, Reason, ReplayWindow, SafeHold, State, Telemetry,
+    LinkError, MsgType, Param, PARAM_RANGES, Ping, Pong, Reason, ReplayWindow, SafeHold, SEQ_MAX_JUMP, State, Telemetry,
+    is_ordered,
 )
 
 AUTH = Auth(b"property-test key, not a secret", 0xABCD)
@@ -170,45 +171,72 @@ def test_can_frame_bits_stuffing():
 
 
 class _ReferenceWindow:
-    """The replay rule spelled out over the set of accepted sequence numbers: a sequence passes if
-    nothing was accepted yet, if it is above the highest accepted one, or if it is one of the 32 just
-    below the highest and was not accepted before."""
+    """The link's sequence rules spelled out over the sets of accepted numbers: a frame more than
+    SEQ_MAX_JUMP above the highest accepted (or above 0 while none was) is a jump; an ordered
+    (state-changing) type must be above every ordered frame accepted; otherwise it passes if nothing
+    was accepted yet, if it is above the highest accepted one, or if it is one of the 32 just below
+    the highest and was not accepted before."""
 
     def __init__(self) -> None:
         self.accepted: set[int] = set()
+        self.ordered: set[int] = set()
 
-    def check(self, seq: int) -> bool:
-        if not self.accepted:
-            return True
-        top = max(self.accepted)
-        return seq > top or (top - 32 <= seq < top and seq not in self.accepted)
+    def check(self, msg_type: int, seq: int) -> Reason:
+        top = max(self.accepted, default=0)
+        if seq - top > SEQ_MAX_JUMP:
+            return Reason.SEQUENCE_JUMP
+        if is_ordered(msg_type) and self.ordered and seq <= max(self.ordered):
+            return Reason.STALE_SEQUENCE
+        if not self.accepted or seq > top:
+            return Reason.OK
+        return Reason.OK if top - 32 <= seq < top and seq not in self.accepted else Reason.STALE_SEQUENCE
+
+    def accept(self, msg_type: int, seq: int) -> None:
+        self.accepted.add(seq)
+        if is_ordered(msg_type):
+            self.ordered.add(seq)
+
+
+PING, HOLD = int(MsgType.PING), int(MsgType.SAFE_HOLD)   # one unordered, one ordered type
 
 
 def test_replay_window_edges() -> None:
     # Invariant: after accepting 100, 100 itself and 67 (33 below) are stale, 68..99 (the 32 below)
     # pass once each; a jump of exactly 32 keeps the old top marked, a jump of 33 forgets it (it is then
-    # too old anyway); an out-of-order accept marks its bit.
+    # too old anyway); an out-of-order accept marks its bit. A step of SEQ_MAX_JUMP is taken, one more
+    # is a jump (from empty, counted from 0), so one frame cannot exhaust the sequence space.
     w = ReplayWindow()
-    assert w.check(0) and w.check(2**32 - 1)
-    w.accept(100)
-    assert not w.check(100) and not w.check(67) and w.check(68) and w.check(99) and w.check(101)
-    w.accept(68)
-    assert not w.check(68) and w.check(69)
-    w.accept(132)                                   # +32: 100 is now 31 below the top, still marked
-    assert [w.check(s) for s in (100, 101, 131, 132, 133, 99)] == [False, True, True, False, True, False]
-    w.accept(165)                                   # +33: every old mark is out of the window
-    assert [w.check(s) for s in (132, 133, 164, 165)] == [False, True, True, False]
+    ok = Reason.OK
+    assert w.check(PING, 0) == ok and w.check(PING, SEQ_MAX_JUMP) == ok
+    assert w.check(PING, SEQ_MAX_JUMP + 1) == Reason.SEQUENCE_JUMP and w.check(HOLD, 2**32 - 1) == Reason.SEQUENCE_JUMP
+    w.accept(PING, 100)
+    assert [w.check(PING, s) for s in (100, 67, 68, 99, 101)] == [Reason.STALE_SEQUENCE] * 2 + [ok] * 3
+    w.accept(PING, 68)
+    assert w.check(PING, 68) == Reason.STALE_SEQUENCE and w.check(PING, 69) == ok
+    w.accept(PING, 132)                             # +32: 100 is now 31 below the top, still marked
+    assert [w.check(PING, s) == ok for s in (100, 101, 131, 132, 133, 99)] == [False, True, True, False, True, False]
+    w.accept(PING, 165)                             # +33: every old mark is out of the window
+    assert [w.check(PING, s) == ok for s in (132, 133, 164, 165)] == [False, True, True, False]
+    assert w.check(PING, 165 + SEQ_MAX_JUMP) == ok and w.check(PING, 166 + SEQ_MAX_JUMP) == Reason.SEQUENCE_JUMP
+    # Ordered: a hold at 150 (inside the window) is taken once; then no ordered frame at or below it,
+    # while an unordered one below it still passes the window.
+    w.accept(HOLD, 150)
+    assert w.check(HOLD, 150) == Reason.STALE_SEQUENCE and w.check(HOLD, 149) == Reason.STALE_SEQUENCE
+    assert w.check(HOLD, 151) == ok and w.check(PING, 149) == ok
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.lists(st.integers(0, 80), min_size=1, max_size=60))
-def test_replay_window_matches_the_rule(seqs: list[int]) -> None:
-    # Invariant: for any order of arrivals, ReplayWindow (the Python twin of link_replay_t) accepts exactly
-    # what the set-based rule accepts, at every step (so every off-by-one at the 32-frame edge fails).
+@given(st.lists(st.tuples(st.sampled_from([PING, HOLD]),
+                          st.one_of(st.integers(0, 80), st.integers(SEQ_MAX_JUMP - 2, SEQ_MAX_JUMP + 90))),
+                min_size=1, max_size=60))
+def test_replay_window_matches_the_rule(frames: list[tuple[int, int]]) -> None:
+    # Invariant: for any order of arrivals, ReplayWindow (the Python twin of link_replay_t) decides
+    # exactly as the set-based rule at every step (so every off-by-one at the 32-frame edge, the jump
+    # bound or the ordered rule fails).
     w, ref = ReplayWindow(), _ReferenceWindow()
-    for s in seqs:
-        ok = w.check(s)
-        assert ok == ref.check(s), (s, sorted(ref.accepted))
-        if ok:
-            w.accept(s)
-            ref.accepted.add(s)
+    for t, s in frames:
+        got = w.check(t, s)
+        assert got == ref.check(t, s), (t, s, sorted(ref.accepted), sorted(ref.ordered))
+        if got == Reason.OK:
+            w.accept(t, s)
+            ref.accept(t, s)
