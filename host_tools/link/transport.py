@@ -220,7 +220,10 @@ class CanTransport(Transport):
         while True:
             left = None if deadline is None else deadline - time.monotonic()
             if left is not None and left <= 0:
-                return None
+                if looked:
+                    return None
+                left = 0.0
+            looked = True
             msg = self._bus.recv(timeout=left)
             if msg is None:
                 return None
