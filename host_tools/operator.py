@@ -84,7 +84,8 @@ def telemetry_dict(t: Telemetry) -> dict[str, Any]:
             "faults": fault_names(t.fault_flags), "current_a": [round(float(c), 3) for c in t.current_a],
             "target_force_n": [round(float(f), 1) for f in t.target_force_n], "duty": list(t.duty),
             "batch_id": t.batch_id, "batch_index": None if t.batch_index == 0xFFFF else t.batch_index,
-            "underruns": t.underruns}
+            "underruns": t.underruns, "line_speed_m_s": [round(float(v), 5) for v in t.line_speed_m_s],
+            "paid_out_m": [round(float(v), 5) for v in t.paid_out_m]}
 
 
 def _currents(t: Telemetry | None) -> str:

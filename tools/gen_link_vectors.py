@@ -80,7 +80,8 @@ def values(msg: Message) -> list[object]:
         return [msg.acked_type, msg.reason, msg.acked_seq, msg.batch_id]
     if isinstance(msg, Telemetry):
         return [msg.tick, msg.timestamp_us, *msg.current_a, *msg.duty, *msg.direction, *msg.target_force_n,
-                msg.batch_id, msg.batch_index, msg.underruns, msg.state, msg.fault_flags, msg.link_flags]
+                msg.batch_id, msg.batch_index, msg.underruns, msg.state, msg.fault_flags, msg.link_flags,
+                *msg.line_speed_m_s, *msg.paid_out_m]
     if isinstance(msg, ImuSample):
         return [msg.node_id, msg.sample_seq, msg.timestamp_us, msg.kind, *msg.v, msg.magnitude_g, msg.flags]
     if isinstance(msg, Ping):
@@ -130,7 +131,8 @@ def valid_messages() -> list[tuple[str, Message, bool]]:
         ("ack_start_tick_far", Ack(MsgType.FORCE_BATCH, Reason.START_TICK_FAR, 45, 12), False),
         ("telemetry", Telemetry(1000, 10_000_123_456, (10.25, -3.5, 0.0, 38.96875, 7.0), (254, 12, 0, 150, 3),
                                 (1, -1, 0, 1, 1), (2000.0, -1.0, 0.0, 2849.5, 512.25), 0x01020304, 37, 5,
-                                State.RUNNING, (1 << 3) | (1 << 12), 1), True),
+                                State.RUNNING, (1 << 3) | (1 << 12), 1, (0.015625, -0.0234375, 0.0, 0.0078125, -0.001),
+                                (-0.25, 1.5, 0.0, -3.0e-6, 12.345678)), True),
         ("imu_wire", ImuSample(2, 77, 5_000_000, 0, (0.6, 0.0, -0.8), 1.0, 1), False),
         ("imu_tilt", ImuSample(3, 78, 5_000_100, 1, (0.125, -0.0625, 0.0), 0.98, 0), True),
         ("ping", Ping(1_700_000_000_000_123), False),
@@ -280,7 +282,10 @@ def streams() -> list[tuple[str, str, list[Reason], bytes]]:
          raw_frame(MsgType.IMU_SAMPLE, 1, struct.pack("<BIQB3ffB", 1, 1, 1, 0, 0.5, 0.5, 0.0, 1.0, 1))),
         ("telemetry_bad_duty", "auth", [R.OUT_OF_RANGE],
          raw_frame(MsgType.TELEMETRY, 1, Telemetry._S.pack(1, 1, *[0.0] * 5, 255, 0, 0, 0, 0, *[0] * 5,
-                                                           *[0.0] * 5, 0, 0xFFFF, 0, 0, 0, 0))),
+                                                           *[0.0] * 5, 0, 0xFFFF, 0, 0, 0, 0, *[0.0] * 10))),
+        ("telemetry_nan_paid_out", "auth", [R.NON_FINITE],
+         raw_frame(MsgType.TELEMETRY, 1, Telemetry._S.pack(1, 1, *[0.0] * 5, *[0] * 5, *[0] * 5, *[0.0] * 5,
+                                                           0, 0xFFFF, 0, 0, 0, 0, *[0.0] * 9, float("nan")))),
         ("resync_after_garbage", "auth", [R.BAD_COBS, R.OK], b"\x13\x37\xfe\x55\x02\xaa\x00" + good),
         ("resync_after_noise", "auth", [R.BAD_CRC, R.OK], b"\x0e" + bytes(range(0xa0, 0xad)) + b"\x00" + good),
         ("resync_after_lost_byte", "auth", [R.BAD_CRC, R.OK], good[:5] + good[6:] + enc(11, ping)),

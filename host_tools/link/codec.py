@@ -259,33 +259,41 @@ class Telemetry(Message):
     state: State
     fault_flags: int
     link_flags: int
-    _S: ClassVar[struct.Struct] = struct.Struct("<IQ5f5B5b5fIHIBIB")
+    # Sensorless, per winch (lib/motor_model): wire speed at the drum, m/s (+ reel in, - pay out),
+    # and wire paid out since the controller's start, m (+ the wire got longer).
+    line_speed_m_s: tuple[float, ...] = (0.0,) * MOTORS
+    paid_out_m: tuple[float, ...] = (0.0,) * MOTORS
+    _S: ClassVar[struct.Struct] = struct.Struct("<IQ5f5B5b5fIHIBIB5f5f")
 
     def __post_init__(self) -> None:  # floats as the wire holds them, so equality is exact
         self.current_a = tuple(_f32(v) for v in self.current_a)
         self.target_force_n = tuple(_f32(v) for v in self.target_force_n)
+        self.line_speed_m_s = tuple(_f32(v) for v in self.line_speed_m_s)
+        self.paid_out_m = tuple(_f32(v) for v in self.paid_out_m)
         self.duty, self.direction = tuple(self.duty), tuple(self.direction)
 
     def _check(self) -> None:
-        _finite(*self.current_a, *self.target_force_n)
+        _finite(*self.current_a, *self.target_force_n, *self.line_speed_m_s, *self.paid_out_m)
         if (any(not 0 <= d <= 254 for d in self.duty) or any(d not in (-1, 0, 1) for d in self.direction)
                 or not (self.batch_index < BATCH_MAX_POINTS or self.batch_index == 0xFFFF)
                 or self.state not in State._value2member_map_):
             raise LinkError(Reason.OUT_OF_RANGE, "telemetry field out of range")
 
     def pack(self) -> bytes:
-        if not all(len(v) == MOTORS for v in (self.current_a, self.duty, self.direction, self.target_force_n)):
+        if not all(len(v) == MOTORS for v in (self.current_a, self.duty, self.direction, self.target_force_n,
+                                              self.line_speed_m_s, self.paid_out_m)):
             raise LinkError(Reason.BAD_LENGTH, "per-motor fields need 5 values")
         self._check()
         return self._S.pack(self.tick, self.timestamp_us, *self.current_a, *self.duty, *self.direction,
                             *self.target_force_n, self.batch_id, self.batch_index, self.underruns,
-                            self.state, self.fault_flags, self.link_flags)
+                            self.state, self.fault_flags, self.link_flags, *self.line_speed_m_s, *self.paid_out_m)
 
     @classmethod
     def unpack(cls, payload: bytes) -> "Telemetry":
         _check_len(payload, cls._S.size)
         v = cls._S.unpack(payload)
-        t = cls(v[0], v[1], v[2:7], v[7:12], v[12:17], v[17:22], v[22], v[23], v[24], v[25], v[26], v[27])
+        t = cls(v[0], v[1], v[2:7], v[7:12], v[12:17], v[17:22], v[22], v[23], v[24], v[25], v[26], v[27],
+                v[28:33], v[33:38])
         t._check()
         t.state = State(t.state)
         return t

@@ -34,7 +34,7 @@ messages = st.one_of(
     st.builds(Telemetry, u32, u64, st.tuples(*[f32] * 5), st.tuples(*[st.integers(0, 254)] * 5),
               st.tuples(*[st.sampled_from([-1, 0, 1])] * 5), st.tuples(*[f32] * 5), u32,
               st.one_of(st.integers(0, 99), st.just(0xFFFF)), u32, st.sampled_from(list(State)), u32,
-              st.integers(0, 255)),
+              st.integers(0, 255), st.tuples(*[f32] * 5), st.tuples(*[f32] * 5)),
     st.builds(ImuSample, st.integers(0, 254), u32, u64, st.just(1),
               st.tuples(*[st.floats(-3.0, 3.0, width=32)] * 3), st.floats(0, 16, width=32), st.integers(0, 255)),
     st.builds(Ping, u64),

@@ -122,6 +122,8 @@ static void fill_message(uint8_t type, values_t *v, link_message_t *m)
         m->telemetry.state = (uint8_t)next_u64(v);
         m->telemetry.fault_flags = (uint32_t)next_u64(v);
         m->telemetry.link_flags = (uint8_t)next_u64(v);
+        for (unsigned i = 0; i < LINK_MOTORS; i++) m->telemetry.line_speed_m_s[i] = next_f32(v);
+        for (unsigned i = 0; i < LINK_MOTORS; i++) m->telemetry.paid_out_m[i] = next_f32(v);
         break;
     case LINK_MSG_IMU_SAMPLE:
         m->imu_sample.node_id = (uint8_t)next_u64(v);

@@ -5,6 +5,7 @@
 #include "mc_core.h"
 #include "mc_hal.h"
 #include "unity.h"
+#include "../helpers/init_check.h"
 
 void setUp(void) {}
 void tearDown(void) {}
@@ -1096,6 +1097,188 @@ static void test_resume_from_holding(void)
     TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
 }
 
+/* ------------------------------------------- sensorless speed and length */
+
+/* The told model's wire speed per ampere of back-EMF current (R / Ke x r / G): in the test
+ * plant the drum's speed is bemf_a of it (I = dir x duty x k_pwm - bemf_a, and the model's
+ * V / R is duty x k_pwm). */
+static float told_m_s_per_a(void)
+{
+    const mc_config_t c = mc_config_default();
+    return c.armature_r_ohm[0] / c.back_emf_v_s_per_rad[0] * c.drum_radius_m / c.gear_ratio;
+}
+
+/* Runs n ticks, summing each tick's telemetry speed of every motor (m/s x ticks) into sum. */
+static void ticks_summing_speed(int n, double sum[MC_NUM_MOTORS])
+{
+    int m;
+    while (n-- > 0) {
+        mc_telemetry_t t;
+        tick();
+        t = telem();
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) sum[m] += (double)t.line_speed_m_s[m];
+    }
+}
+
+/* Guards: the speed estimate not being (V - I R) / Ke x r / G of its own winch's R and Ke
+ * (a shared R or Ke, the filtered current, r and G swapped), not reeling-in positive, or a
+ * stalled drum (more current than the drive's back-EMF leaves) reading anything but 0. */
+static void test_speed_estimate_per_winch_in_telemetry(void)
+{
+    mc_config_t c = mc_config_default();
+    const float b = told_m_s_per_a();
+    mc_telemetry_t t;
+    c.back_emf_v_s_per_rad[3] *= 2.0f; /* half the speed for the same back-EMF current */
+    c.armature_r_ohm[4] *= 1.1f;       /* 10 % of the 17.6 A target counted as IR drop, not speed */
+    start(&c);
+    plant.bemf_a[0] = 3.0f;
+    plant.bemf_a[2] = 1.5f;
+    plant.bemf_a[3] = 3.0f;
+    plant.bemf_a[4] = 3.0f;
+    fill(1200.0f); /* 2 + 1200 / 77 = 17.58 A */
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(60);
+    t = telem();
+    TEST_ASSERT_FLOAT_WITHIN(0.03e-3f, 3.0f * b, t.line_speed_m_s[0]);     /* ADC step: 0.02 A */
+    TEST_ASSERT_FLOAT_WITHIN(0.03e-3f, 0.0f, t.line_speed_m_s[1]);
+    TEST_ASSERT_TRUE(t.line_speed_m_s[1] >= 0.0f);                          /* never against the drive */
+    TEST_ASSERT_FLOAT_WITHIN(0.03e-3f, 1.5f * b, t.line_speed_m_s[2]);
+    TEST_ASSERT_FLOAT_WITHIN(0.02e-3f, 1.5f * b, t.line_speed_m_s[3]);
+    TEST_ASSERT_FLOAT_WITHIN(0.04e-3f, (3.0f - 0.1f * 17.58f) * b, t.line_speed_m_s[4]);
+    /* stalled: the winch draws all the drive gives, the drum stands */
+    plant.bemf_a[0] = -4.0f;
+    ticks(5);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, telem().line_speed_m_s[0]);
+}
+
+/* Guards: a pay-out speed not negative, or not independent of the drive: the estimate follows
+ * the drum (its back-EMF current) whatever duty drives it. */
+static void test_speed_estimate_pay_out(void)
+{
+    const float b = told_m_s_per_a();
+    mc_telemetry_t t;
+    start(NULL);
+    plant.bemf_a[1] = -5.0f; /* the back-EMF of a drum paying out reduces the reverse current */
+    plant.bemf_a[2] = -2.0f;
+    fill(-770.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(60);
+    t = telem();
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, t.direction[1]);
+    TEST_ASSERT_FLOAT_WITHIN(0.03e-3f, -5.0f * b, t.line_speed_m_s[1]);
+    TEST_ASSERT_FLOAT_WITHIN(0.03e-3f, -2.0f * b, t.line_speed_m_s[2]);
+    TEST_ASSERT_TRUE(t.line_speed_m_s[0] <= 0.0f);
+}
+
+/* Guards: a self-locking winch without drive reported moving: at F = 0, in safe-hold and idle
+ * the speed is exactly 0 and the length does not change, whatever current the sensor shows;
+ * and the first driven tick still reports the drive before it (none: 0). */
+static void test_speed_zero_without_drive(void)
+{
+    mc_telemetry_t t;
+    float paid;
+    int m;
+    start(NULL);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) plant.bemf_a[m] = -3.0f; /* reads +3 A with no drive */
+    ticks(20);                                                           /* idle */
+    t = telem();
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        TEST_ASSERT_EQUAL_FLOAT(0.0f, t.line_speed_m_s[m]);
+        TEST_ASSERT_EQUAL_FLOAT(0.0f, t.paid_out_m[m]);
+    }
+    fill(-770.0f);
+    batch[0][0] = 0.0f; /* motor 0 holds for the whole batch */
+    for (m = 1; m < (int)MC_BATCH_POINTS; m++) batch[m][0] = 0.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    tick();
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, t.state);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, t.line_speed_m_s[1]); /* measured under the idle tick's no drive */
+    tick();
+    TEST_ASSERT_TRUE(telem().line_speed_m_s[1] < 0.0f);  /* now under this batch's pay-out */
+    ticks(30);
+    t = telem();
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, t.line_speed_m_s[0]);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, t.paid_out_m[0]);
+    paid = t.paid_out_m[1];
+    TEST_ASSERT_TRUE(paid > 0.0f);
+    mc_core_safe_hold(&mc, true);
+    ticks(2); /* the hold's tick still reads the pay-out before it */
+    paid = telem().paid_out_m[1];
+    ticks(50);
+    t = telem();
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, t.line_speed_m_s[1]);
+    TEST_ASSERT_EQUAL_FLOAT(paid, t.paid_out_m[1]);
+}
+
+/* Guards: the paid-out length not being the running sum of -speed x 10 ms of the speeds
+ * telemetry reported (a sign error, another tick length, a tick left out or counted twice),
+ * or being reset by a configuration change (it counts since the controller's start). */
+static void test_paid_out_integrates_reported_speed(void)
+{
+    double sum[MC_NUM_MOTORS] = {0};
+    mc_config_t c;
+    mc_telemetry_t t;
+    int m;
+    start(NULL);
+    plant.bemf_a[0] = 3.0f;
+    plant.bemf_a[1] = -5.0f;
+    plant.bemf_a[2] = -1.0f;
+    fill(900.0f);
+    for (m = 0; m < (int)MC_BATCH_POINTS; m++) {
+        batch[m][1] = -900.0f;
+        batch[m][2] = m % 2 ? -600.0f : 600.0f; /* alternating: out, then in-or-locked */
+    }
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks_summing_speed(100, sum);
+    t = telem();
+    for (m = 0; m < 3; m++)
+        TEST_ASSERT_FLOAT_WITHIN(1e-7f, (float)(-sum[m] * 0.01), t.paid_out_m[m]);
+    TEST_ASSERT_TRUE(t.paid_out_m[0] < -1e-4f); /* reeled in: the wire got shorter */
+    TEST_ASSERT_TRUE(t.paid_out_m[1] > 4e-4f);  /* ~5.9 mm/s x 1 s out */
+    /* a new configuration (after the batch, no drive) keeps the lengths */
+    ticks_summing_speed(60, sum); /* underrun hold, then safe-hold */
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, telem().state);
+    t = telem();
+    mc_core_get_config(&mc, &c);
+    c.back_emf_v_s_per_rad[1] = 0.02f;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_set_config(&mc, &c));
+    ticks_summing_speed(3, sum);
+    TEST_ASSERT_EQUAL_FLOAT(0.02f, mc.cfg.back_emf_v_s_per_rad[1]);
+    for (m = 0; m < 3; m++) TEST_ASSERT_EQUAL_FLOAT(t.paid_out_m[m], telem().paid_out_m[m]);
+}
+
+/* Guards: the length losing precision or wrapping over a long run: 12 h of pay-out at a few
+ * mm/s across the uint32 tick wrap (4.32 million ticks) equals the sum of the reported speeds
+ * to 0.1 mm, where a float sum would be off by metres. */
+static void test_paid_out_long_run_across_tick_wrap(void)
+{
+    double sum[MC_NUM_MOTORS] = {0};
+    uint32_t k;
+    mc_telemetry_t t;
+    start(NULL);
+    mc.tick = 0xFFFFFFFFu - 2160000u; /* the wrap half-way */
+    mc.feed_tick = mc.tick;
+    plant.bemf_a[1] = -0.25f; /* ~0.3 mm/s: 12 h pays out ~12.6 m */
+    fill(-500.0f);
+    for (k = 0; k < 43200u; k++) {
+        TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+        mc_core_feed_watchdog(&mc);
+        ticks_summing_speed(100, sum);
+    }
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, t.state);
+    TEST_ASSERT_TRUE(t.tick < 2200000u); /* it did wrap */
+    TEST_ASSERT_FLOAT_WITHIN(1e-4f, (float)(-sum[1] * 0.01), t.paid_out_m[1]);
+    TEST_ASSERT_TRUE(t.paid_out_m[1] > 5.0f);
+}
+
+/* Guards: mc_core_init leaving a byte of the core (a new speed or length field) to chance. */
+static void test_init_defines_every_byte(void)
+{
+    ASSERT_INIT_DEFINES_EVERY_BYTE(mc_core_t, TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_init(x, NULL)));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1140,6 +1323,12 @@ int main(void)
     RUN_TEST(test_tick_wrap);
     RUN_TEST(test_waiting_batch_replaced_only_by_earlier_start);
     RUN_TEST(test_resume_from_holding);
+    RUN_TEST(test_speed_estimate_per_winch_in_telemetry);
+    RUN_TEST(test_speed_estimate_pay_out);
+    RUN_TEST(test_speed_zero_without_drive);
+    RUN_TEST(test_paid_out_integrates_reported_speed);
+    RUN_TEST(test_paid_out_long_run_across_tick_wrap);
+    RUN_TEST(test_init_defines_every_byte);
     UNITY_END();
     return 0;
 }

@@ -1,5 +1,8 @@
 /* Unit tests of lib/motor_model: set-point convention of docs/force-setpoints.md. */
+#include <float.h>
 #include <math.h>
+#include <string.h>
+#include "../helpers/init_check.h"
 #include "motor_model.h"
 #include "unity.h"
 
@@ -215,6 +218,245 @@ static void test_limits_at_their_edges(void)
     TEST_ASSERT_EQUAL_UINT8(0u, motor_model_duty(&c, -1.0f));
 }
 
+/* ---- sensorless speed and paid-out length ---- */
+
+/* The told model's coefficients, in double: a = supply / 255 / Ke x r / G, b = R / Ke x r / G. */
+static const double k_r_ohm = 12.0 / (255.0 * (double)0.2606f);
+static double told_a(void) { return 12.0 / 255.0 / (double)0.0128f * (double)0.0127f / 153.0; }
+static double told_b(void) { return k_r_ohm / (double)0.0128f * (double)0.0127f / 153.0; }
+
+static motor_model_speed_f32_t speed_told(void)
+{
+    motor_model_speed_config_t c = motor_model_speed_config_default();
+    motor_model_speed_f32_t s;
+    TEST_ASSERT_TRUE(motor_model_speed_init_f32(&s, &c));
+    return s;
+}
+
+/* Guards: the speed model's defaults drifting from full_scale.toml [winch] (12 V, 1 in drum,
+ * 153:1, Ke 0.0128) or R from the current model (supply / ((duty_max + 1) k_pwm), as
+ * host_tools.config and the plant derive it). */
+static void test_speed_defaults_match_rig(void)
+{
+    motor_model_speed_config_t c = motor_model_speed_config_default();
+    TEST_ASSERT_EQUAL_FLOAT(12.0f, c.supply_v);
+    TEST_ASSERT_FLOAT_WITHIN(1e-6f, (float)k_r_ohm, c.resistance_ohm);
+    TEST_ASSERT_EQUAL_FLOAT(0.0128f, c.back_emf_v_s_per_rad);
+    TEST_ASSERT_EQUAL_FLOAT(0.0127f, c.drum_radius_m);
+    TEST_ASSERT_EQUAL_FLOAT(153.0f, c.gear_ratio);
+    TEST_ASSERT_EQUAL_UINT8(254u, c.duty_max);
+    TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
+}
+
+/* Guards: the coefficients not being supply / (duty_max + 1) / Ke x r / G per step and
+ * R / Ke x r / G per ampere (e.g. duty_max instead of duty_max + 1, r and G swapped), and the
+ * feed-forward's steps_per_m_s not their inverse. */
+static void test_speed_coefficients(void)
+{
+    motor_model_speed_f32_t s = speed_told();
+    motor_model_speed_config_t c = motor_model_speed_config_default();
+    TEST_ASSERT_FLOAT_WITHIN(1e-6 * told_a(), (float)told_a(), s.m_s_per_step);
+    TEST_ASSERT_FLOAT_WITHIN(1e-6 * told_b(), (float)told_b(), s.m_s_per_a);
+    TEST_ASSERT_FLOAT_WITHIN(1e-6 / told_a(), (float)(1.0 / told_a()), s.steps_per_m_s);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, s.line_speed_m_s);
+    /* no load at full duty: 12 x 254/255 V / 0.0128 x 0.0127 / 153 = 77.5 mm/s, the brief's ~78 */
+    TEST_ASSERT_FLOAT_WITHIN(1e-4f, 0.07750f, 254.0f * s.m_s_per_step);
+    /* each figure on its own: doubling it scales a and b as the formula says */
+    c.supply_v = 24.0f; TEST_ASSERT_TRUE(motor_model_speed_init_f32(&s, &c));
+    TEST_ASSERT_FLOAT_WITHIN(2e-6 * told_a(), (float)(2.0 * told_a()), s.m_s_per_step);
+    TEST_ASSERT_FLOAT_WITHIN(1e-6 * told_b(), (float)told_b(), s.m_s_per_a);
+    c = motor_model_speed_config_default(); c.resistance_ohm *= 2.0f; TEST_ASSERT_TRUE(motor_model_speed_init_f32(&s, &c));
+    TEST_ASSERT_FLOAT_WITHIN(1e-6 * told_a(), (float)told_a(), s.m_s_per_step);
+    TEST_ASSERT_FLOAT_WITHIN(2e-6 * told_b(), (float)(2.0 * told_b()), s.m_s_per_a);
+    c = motor_model_speed_config_default(); c.back_emf_v_s_per_rad *= 2.0f; TEST_ASSERT_TRUE(motor_model_speed_init_f32(&s, &c));
+    TEST_ASSERT_FLOAT_WITHIN(1e-6 * told_a(), (float)(0.5 * told_a()), s.m_s_per_step);
+    TEST_ASSERT_FLOAT_WITHIN(1e-6 * told_b(), (float)(0.5 * told_b()), s.m_s_per_a);
+    c = motor_model_speed_config_default(); c.drum_radius_m *= 2.0f; TEST_ASSERT_TRUE(motor_model_speed_init_f32(&s, &c));
+    TEST_ASSERT_FLOAT_WITHIN(2e-6 * told_a(), (float)(2.0 * told_a()), s.m_s_per_step);
+    TEST_ASSERT_FLOAT_WITHIN(2e-6 * told_b(), (float)(2.0 * told_b()), s.m_s_per_a);
+    c = motor_model_speed_config_default(); c.gear_ratio *= 2.0f; TEST_ASSERT_TRUE(motor_model_speed_init_f32(&s, &c));
+    TEST_ASSERT_FLOAT_WITHIN(1e-6 * told_a(), (float)(0.5 * told_a()), s.m_s_per_step);
+    TEST_ASSERT_FLOAT_WITHIN(1e-6 * told_b(), (float)(0.5 * told_b()), s.m_s_per_a);
+    c = motor_model_speed_config_default(); c.duty_max = 99u; TEST_ASSERT_TRUE(motor_model_speed_init_f32(&s, &c));
+    TEST_ASSERT_FLOAT_WITHIN(1e-6 * told_a(), (float)(told_a() * 255.0 / 100.0), s.m_s_per_step);
+}
+
+/* Guards: omega = (V - I R) / Ke with V = dir x duty x supply / 256... steps, in both directions:
+ * a sign error, the current's sign ignored, or the drive direction not applied. */
+static void test_speed_estimate_both_directions(void)
+{
+    motor_model_speed_f32_t s = speed_told();
+    float v;
+    v = motor_model_speed_step_f32(&s, 100u, MOTOR_DIR_REEL_IN, 10.0f);
+    TEST_ASSERT_FLOAT_WITHIN(1e-9f, (float)(100.0 * told_a() - 10.0 * told_b()), v);
+    TEST_ASSERT_EQUAL_FLOAT(v, s.line_speed_m_s);
+    TEST_ASSERT_TRUE(v > 0.0f);
+    v = motor_model_speed_step_f32(&s, 100u, MOTOR_DIR_PAY_OUT, -10.0f);
+    TEST_ASSERT_FLOAT_WITHIN(1e-9f, (float)-(100.0 * told_a() - 10.0 * told_b()), v);
+    TEST_ASSERT_EQUAL_FLOAT(v, s.line_speed_m_s);
+    /* a current with the drive's sign slows the drum, one against it (regeneration) speeds it */
+    v = motor_model_speed_step_f32(&s, 40u, MOTOR_DIR_PAY_OUT, 2.0f);
+    TEST_ASSERT_FLOAT_WITHIN(1e-9f, (float)-(40.0 * told_a() + 2.0 * told_b()), v);
+    v = motor_model_speed_step_f32(&s, 40u, MOTOR_DIR_REEL_IN, -2.0f);
+    TEST_ASSERT_FLOAT_WITHIN(1e-9f, (float)(40.0 * told_a() + 2.0 * told_b()), v);
+    v = motor_model_speed_step_f32(&s, 1u, MOTOR_DIR_REEL_IN, 0.0f);     /* the smallest drive */
+    TEST_ASSERT_FLOAT_WITHIN(1e-12f, (float)told_a(), v);
+    v = motor_model_speed_step_f32(&s, 254u, MOTOR_DIR_PAY_OUT, 0.0f);   /* the largest */
+    TEST_ASSERT_FLOAT_WITHIN(1e-8f, (float)(-254.0 * told_a()), v);
+}
+
+/* Guards: a self-locking winch without drive reported moving (duty 0 or no direction, whatever
+ * the current reads), or a drum reported turning against its drive (a stall reading more current
+ * than the drive explains is noise: the estimate is 0, never the other sign), NaN passing. */
+static void test_speed_zero_without_drive_and_never_backwards(void)
+{
+    motor_model_speed_f32_t s = speed_told();
+    s.line_speed_m_s = 1.0f;
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 0u, MOTOR_DIR_REEL_IN, -30.0f));
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, s.line_speed_m_s);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 0u, MOTOR_DIR_PAY_OUT, 30.0f));
+    s.line_speed_m_s = 1.0f;
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 120u, MOTOR_DIR_NONE, 5.0f));
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, s.line_speed_m_s);
+    /* stalled: the whole voltage across R (I = duty x k_pwm), and beyond it */
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 100u, MOTOR_DIR_REEL_IN, 40.0f));
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 100u, MOTOR_DIR_PAY_OUT, -40.0f));
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 100u, MOTOR_DIR_REEL_IN, NAN));
+    /* just inside the stall, the estimate is still positive */
+    TEST_ASSERT_TRUE(motor_model_speed_step_f32(&s, 100u, MOTOR_DIR_REEL_IN, 25.9f) > 0.0f);
+    TEST_ASSERT_TRUE(motor_model_speed_step_f32(&s, 100u, MOTOR_DIR_PAY_OUT, -25.9f) < 0.0f);
+}
+
+/* Guards: the feed-forward duty not being the estimate's inverse (a drive of that duty with that
+ * current must read back as the speed asked for). */
+static void test_speed_duty_is_the_inverse(void)
+{
+    motor_model_speed_f32_t s = speed_told();
+    float d = motor_model_speed_duty_f32(&s, 0.015f, 2.0f);
+    TEST_ASSERT_FLOAT_WITHIN(1e-3f, (float)((0.015 + 2.0 * told_b()) / told_a()), d);
+    TEST_ASSERT_FLOAT_WITHIN(1e-3f, (float)(0.015 / told_a()), motor_model_speed_duty_f32(&s, 0.015f, 0.0f));
+    TEST_ASSERT_FLOAT_WITHIN(1e-3f, (float)(2.0 * told_b() / told_a()), motor_model_speed_duty_f32(&s, 0.0f, 2.0f));
+    s.m_s_per_step = 0.001f; s.steps_per_m_s = 1000.0f; s.m_s_per_a = 0.0005f;
+    TEST_ASSERT_FLOAT_WITHIN(1e-4f, 50.0f, motor_model_speed_duty_f32(&s, 0.04f, 20.0f)); /* (0.04 + 0.01) x 1000 */
+    TEST_ASSERT_FLOAT_WITHIN(1e-6f, 0.04f, 50.0f * s.m_s_per_step - 20.0f * s.m_s_per_a);
+}
+
+/* Guards: each validity rule at its edge: every float must be > 0 (0 and -0 refused, the
+ * smallest normal accepted where the products stay finite) and finite (Inf, NaN refused),
+ * duty_max 1..254, NULL refused, products that overflow or underflow refused; an invalid
+ * config leaves the estimator untouched. */
+static void test_speed_config_rules_at_their_edges(void)
+{
+    motor_model_speed_config_t c;
+    motor_model_speed_f32_t s, before;
+    float *f[5];
+    unsigned i;
+    for (i = 0; i < 5u; i++) {
+        c = motor_model_speed_config_default();
+        f[0] = &c.supply_v; f[1] = &c.resistance_ohm; f[2] = &c.back_emf_v_s_per_rad; f[3] = &c.drum_radius_m;
+        f[4] = &c.gear_ratio;
+        *f[i] = 0.0f;       TEST_ASSERT_FALSE_MESSAGE(motor_model_speed_config_valid(&c), "a zero field was accepted");
+        *f[i] = -1e-3f;     TEST_ASSERT_FALSE_MESSAGE(motor_model_speed_config_valid(&c), "a negative field was accepted");
+        *f[i] = INFINITY;   TEST_ASSERT_FALSE_MESSAGE(motor_model_speed_config_valid(&c), "an infinite field was accepted");
+        *f[i] = NAN;        TEST_ASSERT_FALSE_MESSAGE(motor_model_speed_config_valid(&c), "a NaN field was accepted");
+        *f[i] = FLT_MAX;    (void)motor_model_speed_config_valid(&c); /* finite: valid unless a product overflows */
+        *f[i] = 1e-3f;      TEST_ASSERT_TRUE_MESSAGE(motor_model_speed_config_valid(&c), "a small positive field was refused");
+    }
+    c = motor_model_speed_config_default(); c.duty_max = 0u; TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
+    c.duty_max = 1u; TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
+    c.duty_max = 254u; TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
+    c.duty_max = 255u; TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
+    TEST_ASSERT_FALSE(motor_model_speed_config_valid(NULL));
+    /* positive and finite, yet r / (G Ke) overflows; or supply x r / (G Ke) underflows to 0 */
+    c = motor_model_speed_config_default(); c.drum_radius_m = 1e30f; c.back_emf_v_s_per_rad = 1e-20f;
+    TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
+    c = motor_model_speed_config_default(); c.drum_radius_m = 1e-30f; c.gear_ratio = 1e10f;
+    TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
+    c = motor_model_speed_config_default(); c.resistance_ohm = 1e-30f; c.drum_radius_m = 1e-10f;
+    TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c)); /* m_s_per_a underflows (a denormal) */
+    c = motor_model_speed_config_default(); c.resistance_ohm = FLT_MIN;
+    TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c)); /* the field is normal, m_s_per_a is not */
+    c = motor_model_speed_config_default(); c.resistance_ohm = FLT_MIN * 1e10f;
+    TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
+    c = motor_model_speed_config_default(); c.supply_v = nextafterf(FLT_MIN, 0.0f);
+    TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c)); /* a denormal field */
+    c = motor_model_speed_config_default(); c.supply_v = 1e-35f; c.gear_ratio = 1e3f;
+    TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c)); /* m_s_per_step underflows */
+    c = motor_model_speed_config_default(); c.supply_v = 2.55e27f; c.drum_radius_m = 1e10f; c.back_emf_v_s_per_rad = 1e-3f;
+    c.gear_ratio = 1.0f; c.resistance_ohm = 1e-20f;
+    TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c)); /* m_s_per_step finite, its inverse underflows */
+    memset(&s, 0x5A, sizeof s);
+    before = s;
+    c = motor_model_speed_config_default(); c.gear_ratio = 0.0f;
+    TEST_ASSERT_FALSE(motor_model_speed_init_f32(&s, &c));
+    TEST_ASSERT_EQUAL_MEMORY(&before, &s, sizeof s);
+    TEST_ASSERT_FALSE(motor_model_speed_init_f32(&s, NULL));
+    TEST_ASSERT_EQUAL_MEMORY(&before, &s, sizeof s);
+    c = motor_model_speed_config_default();
+    TEST_ASSERT_FALSE(motor_model_speed_init_f32(NULL, &c));
+}
+
+/* Guards: an init that leaves a field to whatever memory held (speed and length). */
+static void test_speed_and_length_init_define_every_byte(void)
+{
+    const motor_model_speed_config_t c = motor_model_speed_config_default();
+    ASSERT_INIT_DEFINES_EVERY_BYTE(motor_model_speed_f32_t, TEST_ASSERT_TRUE(motor_model_speed_init_f32(x, &c)));
+    ASSERT_INIT_DEFINES_EVERY_BYTE(motor_model_length_t, motor_model_length_init(x));
+}
+
+/* Guards: the length sum not being exact: whole micrometres carried into the integer, the
+ * fraction kept with its sign, negative steps, and the metre reading. */
+static void test_length_sum_exact(void)
+{
+    motor_model_length_t l;
+    motor_model_length_init(&l);
+    TEST_ASSERT_EQUAL_INT32(0, l.whole_um);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_length_m(&l));
+    motor_model_length_add(&l, 0.75f);
+    TEST_ASSERT_EQUAL_INT32(0, l.whole_um);
+    TEST_ASSERT_EQUAL_FLOAT(0.75f, l.frac_um);
+    motor_model_length_add(&l, 0.5f);                    /* 1.25: one whole micrometre carried */
+    TEST_ASSERT_EQUAL_INT32(1, l.whole_um);
+    TEST_ASSERT_EQUAL_FLOAT(0.25f, l.frac_um);
+    motor_model_length_add(&l, 1000.0f);
+    TEST_ASSERT_EQUAL_INT32(1001, l.whole_um);
+    TEST_ASSERT_FLOAT_WITHIN(1e-9f, 1001.25e-6f, motor_model_length_m(&l));
+    motor_model_length_add(&l, -1001.5f);                /* -0.25: the rest keeps the sign */
+    TEST_ASSERT_EQUAL_INT32(0, l.whole_um);
+    TEST_ASSERT_EQUAL_FLOAT(-0.25f, l.frac_um);
+    motor_model_length_add(&l, -2.0f);
+    TEST_ASSERT_EQUAL_INT32(-2, l.whole_um);
+    TEST_ASSERT_EQUAL_FLOAT(-0.25f, l.frac_um);
+    TEST_ASSERT_FLOAT_WITHIN(1e-12f, -2.25e-6f, motor_model_length_m(&l));
+    motor_model_length_add(&l, 0.0f);
+    TEST_ASSERT_EQUAL_INT32(-2, l.whole_um);
+    TEST_ASSERT_EQUAL_FLOAT(-0.25f, l.frac_um);
+}
+
+/* Guards: precision over a long run: 10^6 steps of 7.3 um (7.3 m, ~2.8 h at 100 Hz of 0.73 mm/s)
+ * sum to within 2 um of the exact total, where a float sum is ~0.1 m off; and a run out and back
+ * (10^6 steps each way) returns to 0 within 2 um. */
+static void test_length_long_run_precision(void)
+{
+    motor_model_length_t l;
+    float naive = 0.0f;
+    const float step = 7.3f;
+    double exact = 0.0;
+    long i;
+    motor_model_length_init(&l);
+    for (i = 0; i < 1000000L; i++) {
+        motor_model_length_add(&l, step);
+        naive += step * 1e-6f;
+        exact += (double)step;
+    }
+    TEST_ASSERT_FLOAT_WITHIN(2e-6f, (float)(exact * 1e-6), motor_model_length_m(&l));
+    TEST_ASSERT_TRUE(fabs((double)naive - exact * 1e-6) > 1e-3); /* what the split protects against */
+    TEST_ASSERT_TRUE(fabsf(l.frac_um) < 1.0f);
+    for (i = 0; i < 1000000L; i++) motor_model_length_add(&l, -step);
+    TEST_ASSERT_FLOAT_WITHIN(2e-6f, 0.0f, motor_model_length_m(&l));
+    TEST_ASSERT_TRUE(l.whole_um >= -2 && l.whole_um <= 2);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -228,6 +470,15 @@ int main(void)
     RUN_TEST(test_config_validation);
     RUN_TEST(test_config_rules_at_their_edges);
     RUN_TEST(test_limits_at_their_edges);
+    RUN_TEST(test_speed_defaults_match_rig);
+    RUN_TEST(test_speed_coefficients);
+    RUN_TEST(test_speed_estimate_both_directions);
+    RUN_TEST(test_speed_zero_without_drive_and_never_backwards);
+    RUN_TEST(test_speed_duty_is_the_inverse);
+    RUN_TEST(test_speed_config_rules_at_their_edges);
+    RUN_TEST(test_speed_and_length_init_define_every_byte);
+    RUN_TEST(test_length_sum_exact);
+    RUN_TEST(test_length_long_run_precision);
     UNITY_END();
     return 0;
 }

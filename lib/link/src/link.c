@@ -25,7 +25,7 @@ static float get_f32(const uint8_t *p) { uint32_t u = get_u32(p); float v; memcp
 
 /* ---- message catalogue -------------------------------------------------- */
 #define ACK_BYTES 10u
-#define TELEMETRY_BYTES 78u
+#define TELEMETRY_BYTES 118u
 #define IMU_BYTES 31u
 #define PING_BYTES 8u
 #define PONG_BYTES 28u
@@ -330,6 +330,8 @@ static link_reason_t telemetry_check(const link_telemetry_t *t)
 {
     link_reason_t r = check_finite(t->current_a, LINK_MOTORS);
     if (r == LINK_OK) r = check_finite(t->target_force_n, LINK_MOTORS);
+    if (r == LINK_OK) r = check_finite(t->line_speed_m_s, LINK_MOTORS);
+    if (r == LINK_OK) r = check_finite(t->paid_out_m, LINK_MOTORS);
     if (r != LINK_OK) return r;
     for (unsigned m = 0; m < LINK_MOTORS; m++)
         if (t->duty[m] > 254u || t->direction[m] < -1 || t->direction[m] > 1) return LINK_ERR_OUT_OF_RANGE;
@@ -358,6 +360,10 @@ link_reason_t link_parse_telemetry(const link_frame_t *f, link_telemetry_t *out)
     t.state = p[72];
     t.fault_flags = get_u32(p + 73);
     t.link_flags = p[77];
+    for (unsigned m = 0; m < LINK_MOTORS; m++) {
+        t.line_speed_m_s[m] = get_f32(p + 78 + 4 * m);
+        t.paid_out_m[m] = get_f32(p + 98 + 4 * m);
+    }
     r = telemetry_check(&t);
     if (r == LINK_OK) *out = t;
     return r;
@@ -638,6 +644,10 @@ static void ser_telemetry(uint8_t *p, const void *m)
     p[72] = t->state;
     put_u32(p + 73, t->fault_flags);
     p[77] = t->link_flags;
+    for (unsigned i = 0; i < LINK_MOTORS; i++) {
+        put_f32(p + 78 + 4 * i, t->line_speed_m_s[i]);
+        put_f32(p + 98 + 4 * i, t->paid_out_m[i]);
+    }
 }
 
 size_t link_encode_telemetry(link_tx_t *tx, const link_telemetry_t *m, uint8_t *out, size_t cap)

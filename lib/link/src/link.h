@@ -163,6 +163,8 @@ typedef struct {
     uint8_t state;                       /* link_state_t */
     uint32_t fault_flags;                /* LINK_FAULT_* */
     uint8_t link_flags;                  /* LINK_TELEM_* */
+    float line_speed_m_s[LINK_MOTORS];   /* estimated wire speed at the drum, m/s: + reel in, - pay out */
+    float paid_out_m[LINK_MOTORS];       /* wire paid out since the controller's start, m (+ longer) */
 } link_telemetry_t;
 
 typedef struct {

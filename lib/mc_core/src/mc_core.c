@@ -28,7 +28,9 @@ mc_config_t mc_config_default(void)
 {
     mc_config_t c;
     motor_model_config_t w = motor_model_config_default();
+    motor_model_speed_config_t v = motor_model_speed_config_default();
     pi_ctrl_config_f32_t p = pi_ctrl_config_default_f32();
+    uint32_t m;
     current_sensor_config_t s = current_sensor_config_default();
     memset(&c, 0, sizeof c);
     c.k_tau_n_per_a = w.k_tau_n_per_a;
@@ -57,6 +59,13 @@ mc_config_t mc_config_default(void)
     c.slack_current_a = 6.75f;
     c.slack_reel_current_ratio = 2.0f;
     c.slack_ticks = 300u; /* 3 s: longer than reeling in the few cm of slack a move may leave */
+    c.supply_v = v.supply_v;
+    c.drum_radius_m = v.drum_radius_m;
+    c.gear_ratio = v.gear_ratio;
+    for (m = 0; m < MC_NUM_MOTORS; m++) {
+        c.armature_r_ohm[m] = v.resistance_ohm;
+        c.back_emf_v_s_per_rad[m] = v.back_emf_v_s_per_rad;
+    }
     return c;
 }
 
@@ -70,6 +79,19 @@ static motor_model_config_t model_of(const mc_config_t *c)
     m.max_current_a = c->max_current_a;
     m.max_force_n = c->tension_max_n;
     return m;
+}
+
+/* Motor m's speed model: the shared winch figures and its own R and Ke. */
+static motor_model_speed_config_t speed_of(const mc_config_t *c, uint32_t m)
+{
+    motor_model_speed_config_t v;
+    v.supply_v = c->supply_v;
+    v.resistance_ohm = c->armature_r_ohm[m];
+    v.back_emf_v_s_per_rad = c->back_emf_v_s_per_rad[m];
+    v.drum_radius_m = c->drum_radius_m;
+    v.gear_ratio = c->gear_ratio;
+    v.duty_max = c->duty_max;
+    return v;
 }
 
 static current_sensor_config_t sensor_of(const mc_config_t *c)
@@ -106,13 +128,23 @@ mc_config_status_t mc_config_validate(const mc_config_t *cfg)
         const float f[] = {cfg->k_tau_n_per_a, cfg->stall_current_a, cfg->k_pwm_a_per_step, cfg->max_current_a,
                            cfg->tension_max_n, cfg->kp, cfg->ki,
                            cfg->integral_clamp, cfg->sensitivity_v_per_a, cfg->sensor_supply_v,
-                           cfg->overcurrent_a, cfg->slack_force_n, cfg->slack_current_a, cfg->slack_reel_current_ratio};
+                           cfg->overcurrent_a, cfg->slack_force_n, cfg->slack_current_a, cfg->slack_reel_current_ratio,
+                           cfg->supply_v, cfg->drum_radius_m, cfg->gear_ratio};
         size_t i;
         for (i = 0; i < sizeof f / sizeof f[0]; i++)
             if (!isfinite(f[i])) return MC_CONFIG_ERR_NON_FINITE;
+        for (i = 0; i < MC_NUM_MOTORS; i++)
+            if (!isfinite(cfg->armature_r_ohm[i]) || !isfinite(cfg->back_emf_v_s_per_rad[i])) return MC_CONFIG_ERR_NON_FINITE;
     }
     m = model_of(cfg);
     if (!motor_model_config_valid(&m)) return MC_CONFIG_ERR_WINCH;
+    {
+        uint32_t k;
+        for (k = 0; k < MC_NUM_MOTORS; k++) {
+            motor_model_speed_config_t v = speed_of(cfg, k);
+            if (!motor_model_speed_config_valid(&v)) return MC_CONFIG_ERR_WINCH;
+        }
+    }
     p = pi_of(cfg);
     if (!pi_ctrl_config_valid_f32(&p) || cfg->filter_window == 0u || cfg->filter_window > MOVING_AVG_MAX_WINDOW)
         return MC_CONFIG_ERR_CONTROL;
@@ -147,6 +179,10 @@ static void apply_config(mc_core_t *mc, const mc_config_t *cfg)
         if (had_sensor) (void)current_sensor_calibrate_zero(&mo->sensor, zero);
         (void)moving_avg_init_u16(&mo->filter, cfg->filter_window);
         (void)pi_ctrl_init_f32(&mo->pi, &p);
+        {
+            motor_model_speed_config_t v = speed_of(cfg, m);
+            (void)motor_model_speed_init_f32(&mo->speed, &v); /* valid: mc_config_validate checked it */
+        }
         mo->mode = MOTOR_MODE_HOLD;
     }
 }
@@ -161,6 +197,10 @@ mc_config_status_t mc_core_init(mc_core_t *mc, const mc_config_t *cfg)
     if (st != MC_CONFIG_OK) return st;
     memset(mc, 0, sizeof *mc);
     apply_config(mc, cfg);
+    {
+        uint32_t m;
+        for (m = 0; m < MC_NUM_MOTORS; m++) motor_model_length_init(&mc->motor[m].paid_out);
+    }
     (void)adc_lut_init_linear(&mc->lut, cfg->sensor_supply_v);
     force_buffer_init(&mc->buffer);
     mc->state = MC_STATE_IDLE;
@@ -254,6 +294,7 @@ static float reel_ceiling_a(const mc_core_t *mc, float target_a)
 typedef struct {
     float now_a[MC_NUM_MOTORS];      /* unfiltered current, A (+ reel in): faults and the loop */
     float filtered_a[MC_NUM_MOTORS]; /* moving average, A: telemetry */
+    float speed_m_s[MC_NUM_MOTORS];  /* drum speed estimate over the last tick's drive, m/s: telemetry */
     int8_t rail[MC_NUM_MOTORS];      /* sensor at a rail: MOTOR_DIR_REEL_IN high, MOTOR_DIR_PAY_OUT low, 0 none */
 } mc_sense_t;
 
@@ -269,8 +310,13 @@ typedef struct {
     float target_a[MC_NUM_MOTORS];   /* signed target current, A (- pay out, 0 without drive) */
 } mc_drive_t;
 
+/* Paid-out micrometres per m/s of reel-in speed over one tick. */
+#define PAID_OUT_UM_PER_M_S (-MC_TICK_S * 1e6f)
+
 /* Sense: raw counts -> table -> amperes, the moving average, which rail a
- * sensor sits at; then a requested zero calibration (no drive, full filters). */
+ * sensor sits at, the drum speed from the unfiltered current and the drive
+ * that made it (the last tick's outputs, still in telem) and its integral;
+ * then a requested zero calibration (no drive, full filters). */
 static void stage_sense(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_sense_t *s)
 {
     const uint16_t mid = (uint16_t)(mc->cfg.adc_max / 2u);
@@ -284,6 +330,8 @@ static void stage_sense(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc
         s->rail[m] = !current_sensor_saturated(&mo->sensor, raw) ? MOTOR_DIR_NONE
                      : raw >= mid                                 ? MOTOR_DIR_REEL_IN
                                                                   : MOTOR_DIR_PAY_OUT;
+        s->speed_m_s[m] = motor_model_speed_step_f32(&mo->speed, mc->telem.duty[m], mc->telem.direction[m], s->now_a[m]);
+        motor_model_length_add(&mo->paid_out, s->speed_m_s[m] * PAID_OUT_UM_PER_M_S);
     }
     if (mc->zero_request && !driving(mc->state) && moving_avg_full_u16(&mc->motor[0].filter)) {
         for (m = 0; m < MC_NUM_MOTORS; m++)
@@ -471,6 +519,8 @@ static void stage_telemetry(mc_core_t *mc, uint32_t tick, const mc_sense_t *s, c
         mc->telem.duty[m] = out->duty[m];
         mc->telem.direction[m] = out->direction[m];
         mc->telem.target_force_n[m] = drive ? sp->force_n[m] : 0.0f;
+        mc->telem.line_speed_m_s[m] = s->speed_m_s[m];
+        mc->telem.paid_out_m[m] = motor_model_length_m(&mc->motor[m].paid_out);
     }
     mc->telem.batch_id = drive ? sp->pos.batch_id : 0u;
     mc->telem.batch_index = drive ? sp->pos.index : MC_NO_INDEX;

@@ -159,6 +159,13 @@ typedef struct {
     float slack_reel_current_ratio; /* 2.0: a settled loop driving at least this x its target's
                                        current (or at its ceiling) is reeling the drum in */
     uint16_t slack_ticks;         /* 300 (3 s: a slack wire reeled in is not a broken one) */
+    /* sensorless speed ([winch], per winch [winch_calibration]; motor_model_speed_*) */
+    float supply_v;               /* 12: the bridge supply; duty_max + 1 steps are all of it */
+    float drum_radius_m;          /* 0.0127 */
+    float gear_ratio;             /* 153 */
+    float armature_r_ohm[MC_NUM_MOTORS];       /* R per winch; default the current model's
+                                                  supply_v / ((duty_max + 1) x k_pwm) = 0.1806 */
+    float back_emf_v_s_per_rad[MC_NUM_MOTORS]; /* Ke per winch, motor side; default 0.0128 */
 } mc_config_t;
 
 typedef enum {
@@ -214,6 +221,9 @@ typedef struct {
     uint16_t batch_index;                 /* 0..99, MC_NO_INDEX if none */
     uint32_t underruns;                   /* ticks without a fresh point, since init */
     uint32_t rejected_batches;            /* submissions refused, since init */
+    float line_speed_m_s[MC_NUM_MOTORS];  /* estimated wire speed at the drum, m/s (+ reel in), over
+                                             the last tick's drive (motor_model_speed_step_f32) */
+    float paid_out_m[MC_NUM_MOTORS];      /* wire paid out since init, m: the sum of -speed x tick */
 } mc_telemetry_t;
 
 /* One winch's loop state, owned by the tick (sense: sensor, filter; faults:
@@ -222,6 +232,8 @@ typedef struct {
     current_sensor_t sensor;
     moving_avg_u16_t filter;
     pi_ctrl_f32_t pi;
+    motor_model_speed_f32_t speed;        /* sense: the drum speed estimate (its winch's R and Ke) */
+    motor_model_length_t paid_out;        /* sense: its integral since init (kept across configs) */
     uint16_t overcurrent_count;           /* consecutive over-current ticks, up to overcurrent_ticks */
     uint16_t stuck_count;                 /* consecutive unexplained-rail ticks, up to stuck_ticks */
     uint16_t slack_count;                 /* counted slack ticks, up to slack_ticks */

@@ -274,6 +274,8 @@ void mc_link_send_snapshot(mc_link_t *ml, const mc_telemetry_t *t, uint64_t time
         m.duty[k] = t->duty[k];
         m.direction[k] = t->direction[k];
         m.target_force_n[k] = t->target_force_n[k];
+        m.line_speed_m_s[k] = t->line_speed_m_s[k];
+        m.paid_out_m[k] = t->paid_out_m[k];
     }
     m.batch_id = t->batch_id;
     m.batch_index = t->batch_index;

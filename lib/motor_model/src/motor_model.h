@@ -103,6 +103,96 @@ static inline uint8_t motor_model_duty(const motor_model_config_t *cfg, float cu
     return (uint8_t)d;
 }
 
+/* ---- sensorless drum speed and paid-out length (docs/lib-motor_model.md) ----
+ * The bridge applies V = dir * duty * supply_v / (duty_max + 1) (duty_max + 1 steps are the full
+ * supply, as the current model's R = supply / ((duty_max + 1) * k_pwm)); the armature obeys
+ * V = I * R + Ke * omega (inductance settles within a tick), so the motor speed is
+ *     omega = (V - I * R) / Ke      and the wire speed at the drum   v = omega * r / G
+ * (+ reel in), with r the drum radius and G the gear ratio. A self-locking winch never turns
+ * against its drive and not at all without one: v is 0 at duty 0 and has the drive's sign or is 0
+ * (a stalled drum: I * R takes the whole voltage; a reading beyond it is noise). The reading must
+ * be the current the drive of (duty, dir) produced: in mc_core, this tick's unfiltered current
+ * and the last tick's outputs. */
+typedef struct {
+    float supply_v;              /* bridge supply, V (12) */
+    float resistance_ohm;        /* armature resistance R, ohm (12 / (255 x 0.2606) = 0.1806) */
+    float back_emf_v_s_per_rad;  /* back-EMF constant Ke, motor side, V per rad/s (0.0128) */
+    float drum_radius_m;         /* r, m (0.0127) */
+    float gear_ratio;            /* G, motor turns per drum turn (153) */
+    uint8_t duty_max;            /* 254: duty_max + 1 steps are the full supply */
+} motor_model_speed_config_t;
+
+typedef struct {
+    float m_s_per_step;          /* v per duty step with no current: supply / (duty_max + 1) / Ke x r / G */
+    float m_s_per_a;             /* v lost per ampere of current: R / Ke x r / G */
+    float steps_per_m_s;         /* 1 / m_s_per_step: duty steps per m/s (feed-forward) */
+    float line_speed_m_s;        /* the last estimate, m/s (+ reel in) */
+} motor_model_speed_f32_t;
+
+/* The told model: full_scale.toml [winch] (R from the current model, as host_tools.config). */
+motor_model_speed_config_t motor_model_speed_config_default(void);
+
+/* True if every float is finite, positive and normal (>= FLT_MIN), 1 <= duty_max <= MOTOR_MODEL_DUTY_LIMIT and the derived
+ * coefficients (m_s_per_step, m_s_per_a, steps_per_m_s) are too. */
+bool motor_model_speed_config_valid(const motor_model_speed_config_t *cfg);
+
+/* Derives the coefficients of a valid cfg; the estimate starts at 0 (a locked drum). False
+ * (s unchanged) for NULL or an invalid cfg. */
+bool motor_model_speed_init_f32(motor_model_speed_f32_t *s, const motor_model_speed_config_t *cfg);
+
+/* One estimate from the drive (duty 0..duty_max, dir MOTOR_DIR_*) and the current it made (A,
+ * + reel in): dir x max(0, duty x m_s_per_step - dir x current x m_s_per_a), 0 without drive.
+ * Stored in s->line_speed_m_s and returned. Inline: it runs per motor every tick. */
+static inline float motor_model_speed_step_f32(motor_model_speed_f32_t *s, uint8_t duty, int8_t dir,
+                                               float current_a)
+{
+    float mag = 0.0f;
+    if (duty != 0u && dir != MOTOR_DIR_NONE) {
+        float d = (float)dir;
+        mag = (float)duty * s->m_s_per_step - d * current_a * s->m_s_per_a;
+        if (!(mag > 0.0f)) mag = 0.0f; /* stalled, or noise against the drive; NaN too */
+        mag *= d;
+    }
+    s->line_speed_m_s = mag;
+    return mag;
+}
+
+/* Duty (steps, unrounded, not limited) that drives the drum at speed_mag_m_s (>= 0) against
+ * current_mag_a (>= 0) flowing: the inverse of the estimate, (speed + current x m_s_per_a) x
+ * steps_per_m_s. The pay-out loop's feed-forward. */
+static inline float motor_model_speed_duty_f32(const motor_model_speed_f32_t *s, float speed_mag_m_s,
+                                               float current_mag_a)
+{
+    return (speed_mag_m_s + current_mag_a * s->m_s_per_a) * s->steps_per_m_s;
+}
+
+/* Paid-out length: an exact running sum of per-tick length changes. Whole micrometres in an
+ * int32 (+-2147 m) and the fraction in a float, so a 10 m run of 1e-5 m steps loses nothing; a
+ * float sum alone would round every step to the total's ulp (1 um at 10 m: 10 % of the step). */
+typedef struct {
+    int32_t whole_um;            /* whole micrometres */
+    float frac_um;               /* the rest, |frac_um| < 1 */
+} motor_model_length_t;
+
+/* Zero length. */
+void motor_model_length_init(motor_model_length_t *l);
+
+/* Adds delta_um (finite, |delta_um| < 2^31): length grows by it (negative shortens). Inline:
+ * per motor every tick. */
+static inline void motor_model_length_add(motor_model_length_t *l, float delta_um)
+{
+    float x = l->frac_um + delta_um;
+    int32_t w = (int32_t)x; /* toward zero: the rest keeps the sign of x, |rest| < 1 */
+    l->whole_um += w;
+    l->frac_um = x - (float)w;
+}
+
+/* The length in metres (float: 10 m to ~1 um). */
+static inline float motor_model_length_m(const motor_model_length_t *l)
+{
+    return ((float)l->whole_um + l->frac_um) * 1e-6f;
+}
+
 #ifdef __cplusplus
 }
 #endif
