@@ -82,6 +82,17 @@ class WinchConfig:
 
 
 @dataclass(frozen=True)
+class WinchCalibration:
+    """Per winch (motor order), the figures the controller's speed estimate uses (link parameters
+    ARMATURE_R_OHM_<m>, BACK_EMF_V_S_PER_RAD_<m>): the optional [winch_calibration] section, which
+    `host_tools calibrate` measures and writes; without it every winch gets the told model
+    (winch.resistance_ohm, winch.back_emf_v_s_per_rad)."""
+    resistance_ohm: tuple[float, ...]        # armature resistance, ohm
+    back_emf_v_s_per_rad: tuple[float, ...]  # back-EMF constant, motor side, V per rad/s
+    measured: bool                           # True: from the section; False: the told model
+
+
+@dataclass(frozen=True)
 class FaultsConfig:
     """The controller's fault thresholds (link parameters 11, 14, 16, 17; lib/mc_core)."""
     overcurrent_a: float    # drive-direction current that latches over-current
@@ -153,6 +164,7 @@ class RigConfig:
     tension: TensionLimits
     wires: tuple[WireConfig, ...]
     winch: WinchConfig
+    winch_calibration: WinchCalibration
     faults: FaultsConfig
     current_sensor: CurrentSensorConfig
     control: ControlConfig
@@ -245,8 +257,8 @@ class _Section:
 
 
 _REQUIRED = object()
-_TOP_LEVEL = {"name", "frame", "wall", "tension", "wire", "winch", "faults", "current_sensor", "control",
-              "imu", "planner", "plant"}
+_TOP_LEVEL = {"name", "frame", "wall", "tension", "wire", "winch", "winch_calibration", "faults", "current_sensor",
+              "control", "imu", "planner", "plant"}
 
 
 def load_rig_config(path: str | Path = DEFAULT_RIG) -> RigConfig:
@@ -341,6 +353,7 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
                         s.number("k_pwm_a_per_step", positive=True), s.integer("duty_max"),
                         s.number("back_emf_v_s_per_rad", positive=True))
     s.done()
+    calibration = _read_winch_calibration(path, data, winch)
 
     s = section("faults")
     faults = FaultsConfig(s.number("overcurrent_a", positive=True), s.number("slack_current_a", positive=True),
@@ -400,15 +413,39 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
         raise RigConfigError(f"{path}: planner.lead_ticks ({planner.lead_ticks}) must be below"
                              f" control.batch_points ({control.batch_points})")
 
-    rig = RigConfig(data["name"], path, frame, wall, tension, tuple(wires), winch, faults, sensor, control,
-                    imu, planner, anchors, np.array([w.attachment_m for w in wires]))
+    rig = RigConfig(data["name"], path, frame, wall, tension, tuple(wires), winch, calibration, faults, sensor,
+                    control, imu, planner, anchors, np.array([w.attachment_m for w in wires]))
     _check_link_ranges(rig)
     return rig
 
 
 def _rig_value(rig: RigConfig, key: str) -> float:
+    """The value under a RIG_KEYS key: section.name, or section.name[m] for winch m of a list."""
     section, name = key.split(".")
-    return float(getattr(getattr(rig, section), name))
+    index = None
+    if name.endswith("]"):
+        name, _, rest = name.partition("[")
+        index = int(rest[:-1])
+    value = getattr(getattr(rig, section), name)
+    return float(value if index is None else value[index])
+
+
+def _read_winch_calibration(path: Path, data: dict[str, Any], winch: WinchConfig) -> WinchCalibration:
+    """[winch_calibration]: absent, the told model for every winch; present, both lists of
+    N_WIRES finite positive numbers (one line naming file, key and value otherwise)."""
+    if "winch_calibration" not in data:
+        return WinchCalibration((winch.resistance_ohm,) * N_WIRES, (winch.back_emf_v_s_per_rad,) * N_WIRES, False)
+    s = _Section(path, "winch_calibration", data["winch_calibration"])
+    lists = []
+    for key in ("resistance_ohm", "back_emf_v_s_per_rad"):
+        values = s.vector(key, N_WIRES)
+        bad = [v for v in values if v <= 0.0]
+        if bad:
+            raise RigConfigError(f"{path}: winch_calibration.{key}: every value must be > 0, got {bad[0]!r}"
+                                 f" in {list(values)}")
+        lists.append(values)
+    s.done()
+    return WinchCalibration(lists[0], lists[1], True)
 
 
 def rig_param_values(rig: RigConfig) -> dict[Param, float]:

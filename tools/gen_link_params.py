@@ -23,6 +23,8 @@ from pathlib import Path
 TOP = Path(__file__).resolve().parent.parent
 SOURCE = TOP / "lib" / "link" / "params.toml"
 TICK_MS = 10.0
+N_WINCHES = 5  # a per_winch entry stands for this many parameters (lib/mc_core MC_NUM_MOTORS)
+ID_MAX = 63    # the reserved mask is a 64-bit word
 STORES = {  # store kind -> largest stored integer (None: a float stored as is)
     "float": None, "u8": 0xFF, "u16": 0xFFFF, "ticks_u16": 0xFFFF, "ticks_u32": 0xFFFFFFFF,
 }
@@ -71,9 +73,13 @@ def load(raw: dict) -> tuple[list[Param], list[Retired]]:
                       rig_key=e.get("rig_key"), rig_scale=float(e.get("rig_scale", 1.0)))
         except KeyError as exc:
             raise TableError(f"{where}: missing key {exc.args[0]!r}") from None
-        extra = set(e) - {"id", "name", "unit", "min", "max", "doc", "field", "store", "rig_key", "rig_scale"}
+        extra = set(e) - {"id", "name", "unit", "min", "max", "doc", "field", "store", "rig_key", "rig_scale",
+                          "per_winch"}
         if extra:
             raise TableError(f"{where}: unknown key(s) {sorted(extra)}")
+        per_winch = e.get("per_winch", False)
+        if not isinstance(per_winch, bool):
+            raise TableError(f"{where}: per_winch must be true or false, got {per_winch!r}")
         if p.store not in STORES:
             raise TableError(f"{where}: store {p.store!r} is not one of {sorted(STORES)}")
         if not p.min <= p.max:
@@ -87,7 +93,16 @@ def load(raw: dict) -> tuple[list[Param], list[Retired]]:
             raise TableError(f"{where}: rig_key {p.rig_key!r} is not section.key")
         if not re.fullmatch(r"[A-Z][A-Z0-9_]*", p.name) or not re.fullmatch(r"[a-z][a-z0-9_]*", p.field):
             raise TableError(f"{where}: name must be UPPER_CASE and field a C identifier")
-        params.append(p)
+        if not per_winch:
+            params.append(p)
+            continue
+        if "<m>" not in p.doc:
+            raise TableError(f"{where}: a per_winch doc must name its winch as <m>")
+        # One parameter per winch m: id + m, NAME_m, field[m], rig_key[m] (the m-th of a list).
+        params += [Param(id=p.id + m, name=f"{p.name}_{m}", unit=p.unit, min=p.min, max=p.max,
+                         doc=p.doc.replace("<m>", str(m)), field=f"{p.field}[{m}]", store=p.store,
+                         rig_key=None if p.rig_key is None else f"{p.rig_key}[{m}]", rig_scale=p.rig_scale)
+                   for m in range(N_WINCHES)]
     retired = [Retired(int(e["id"]), str(e["name"]), str(e["why"])) for e in raw.get("retired", [])]
     ids = [p.id for p in params] + [r.id for r in retired]
     names = [p.name for p in params] + [r.name for r in retired]
@@ -97,8 +112,8 @@ def load(raw: dict) -> tuple[list[Param], list[Retired]]:
             raise TableError(f"{SOURCE.name}: {what} used twice: {dup}")
     if not params:
         raise TableError(f"{SOURCE.name}: no [[param]] entries")
-    if min(ids) < 1 or max(ids) > 31:
-        raise TableError(f"{SOURCE.name}: ids must be within 1..31 (the reserved mask is 32 bits)")
+    if min(ids) < 1 or max(ids) > ID_MAX:
+        raise TableError(f"{SOURCE.name}: ids must be within 1..{ID_MAX} (the reserved mask is 64 bits)")
     fields = [p.field for p in params]
     dup = sorted({x for x in fields if fields.count(x) > 1})
     if dup:
@@ -142,7 +157,7 @@ def gen_link_h(params: list[Param], retired: list[Retired]) -> str:
         lines.append(f" *   {r.id} {r.name}: {r.why}")
     lines.append(" */")
     gaps = sorted(set(range(min(p.id for p in params), max(p.id for p in params) + 1)) - {p.id for p in params})
-    mask = " | ".join(f"(1ul << {i})" for i in gaps) or "0ul"
+    mask = " | ".join(f"(1ull << {i})" for i in gaps) or "0ull"
     lines.append(f"#define LINK_PARAM_RESERVED_MASK ({mask})")
     lines += ["", "#endif /* LINK_PARAMS_H */", ""]
     return "\n".join(lines)

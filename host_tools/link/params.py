@@ -23,6 +23,20 @@ class Param(IntEnum):
     FILTER_WINDOW = 15  # samples
     SLACK_FORCE_N = 16  # N
     SLACK_TIME_MS = 17  # ms
+    SUPPLY_V = 18  # V
+    DRUM_RADIUS_M = 19  # m
+    GEAR_RATIO = 20  # motor turns per drum turn
+    PAYOUT_N_PER_M_S = 21  # N per m/s
+    ARMATURE_R_OHM_0 = 22  # ohm
+    ARMATURE_R_OHM_1 = 23  # ohm
+    ARMATURE_R_OHM_2 = 24  # ohm
+    ARMATURE_R_OHM_3 = 25  # ohm
+    ARMATURE_R_OHM_4 = 26  # ohm
+    BACK_EMF_V_S_PER_RAD_0 = 27  # V per rad/s
+    BACK_EMF_V_S_PER_RAD_1 = 28  # V per rad/s
+    BACK_EMF_V_S_PER_RAD_2 = 29  # V per rad/s
+    BACK_EMF_V_S_PER_RAD_3 = 30  # V per rad/s
+    BACK_EMF_V_S_PER_RAD_4 = 31  # V per rad/s
 
 
 # Ids that were parameters once: unknown for good (UNKNOWN_PARAM), never reused.
@@ -48,6 +62,20 @@ PARAM_RANGES: dict[Param, tuple[float, float]] = {
     Param.FILTER_WINDOW: (1.0, 100.0),
     Param.SLACK_FORCE_N: (0.0, 10000.0),
     Param.SLACK_TIME_MS: (10.0, 60000.0),
+    Param.SUPPLY_V: (1.0, 100.0),
+    Param.DRUM_RADIUS_M: (0.0010000000474974513, 1.0),
+    Param.GEAR_RATIO: (1.0, 10000.0),
+    Param.PAYOUT_N_PER_M_S: (1.0, 10000000.0),
+    Param.ARMATURE_R_OHM_0: (0.0010000000474974513, 100.0),
+    Param.ARMATURE_R_OHM_1: (0.0010000000474974513, 100.0),
+    Param.ARMATURE_R_OHM_2: (0.0010000000474974513, 100.0),
+    Param.ARMATURE_R_OHM_3: (0.0010000000474974513, 100.0),
+    Param.ARMATURE_R_OHM_4: (0.0010000000474974513, 100.0),
+    Param.BACK_EMF_V_S_PER_RAD_0: (9.999999747378752e-06, 10.0),
+    Param.BACK_EMF_V_S_PER_RAD_1: (9.999999747378752e-06, 10.0),
+    Param.BACK_EMF_V_S_PER_RAD_2: (9.999999747378752e-06, 10.0),
+    Param.BACK_EMF_V_S_PER_RAD_3: (9.999999747378752e-06, 10.0),
+    Param.BACK_EMF_V_S_PER_RAD_4: (9.999999747378752e-06, 10.0),
 }
 
 PARAM_UNITS: dict[Param, str] = {
@@ -66,6 +94,20 @@ PARAM_UNITS: dict[Param, str] = {
     Param.FILTER_WINDOW: 'samples',
     Param.SLACK_FORCE_N: 'N',
     Param.SLACK_TIME_MS: 'ms',
+    Param.SUPPLY_V: 'V',
+    Param.DRUM_RADIUS_M: 'm',
+    Param.GEAR_RATIO: 'motor turns per drum turn',
+    Param.PAYOUT_N_PER_M_S: 'N per m/s',
+    Param.ARMATURE_R_OHM_0: 'ohm',
+    Param.ARMATURE_R_OHM_1: 'ohm',
+    Param.ARMATURE_R_OHM_2: 'ohm',
+    Param.ARMATURE_R_OHM_3: 'ohm',
+    Param.ARMATURE_R_OHM_4: 'ohm',
+    Param.BACK_EMF_V_S_PER_RAD_0: 'V per rad/s',
+    Param.BACK_EMF_V_S_PER_RAD_1: 'V per rad/s',
+    Param.BACK_EMF_V_S_PER_RAD_2: 'V per rad/s',
+    Param.BACK_EMF_V_S_PER_RAD_3: 'V per rad/s',
+    Param.BACK_EMF_V_S_PER_RAD_4: 'V per rad/s',
 }
 
 # The rig-file key (section.key) that feeds a parameter, and the factor from the
@@ -84,4 +126,18 @@ RIG_KEYS: dict[Param, tuple[str, float]] = {
     Param.FILTER_WINDOW: ('control.filter_window', 1.0),
     Param.SLACK_FORCE_N: ('faults.slack_force_n', 1.0),
     Param.SLACK_TIME_MS: ('faults.slack_time_s', 1000.0),
+    Param.SUPPLY_V: ('winch.supply_v', 1.0),
+    Param.DRUM_RADIUS_M: ('winch.drum_diameter_m', 0.5),
+    Param.GEAR_RATIO: ('winch.gear_ratio', 1.0),
+    Param.PAYOUT_N_PER_M_S: ('planner.payout_n_per_m_s', 1.0),
+    Param.ARMATURE_R_OHM_0: ('winch_calibration.resistance_ohm[0]', 1.0),
+    Param.ARMATURE_R_OHM_1: ('winch_calibration.resistance_ohm[1]', 1.0),
+    Param.ARMATURE_R_OHM_2: ('winch_calibration.resistance_ohm[2]', 1.0),
+    Param.ARMATURE_R_OHM_3: ('winch_calibration.resistance_ohm[3]', 1.0),
+    Param.ARMATURE_R_OHM_4: ('winch_calibration.resistance_ohm[4]', 1.0),
+    Param.BACK_EMF_V_S_PER_RAD_0: ('winch_calibration.back_emf_v_s_per_rad[0]', 1.0),
+    Param.BACK_EMF_V_S_PER_RAD_1: ('winch_calibration.back_emf_v_s_per_rad[1]', 1.0),
+    Param.BACK_EMF_V_S_PER_RAD_2: ('winch_calibration.back_emf_v_s_per_rad[2]', 1.0),
+    Param.BACK_EMF_V_S_PER_RAD_3: ('winch_calibration.back_emf_v_s_per_rad[3]', 1.0),
+    Param.BACK_EMF_V_S_PER_RAD_4: ('winch_calibration.back_emf_v_s_per_rad[4]', 1.0),
 }

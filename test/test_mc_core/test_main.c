@@ -25,6 +25,12 @@ typedef struct {
     bool broken[MC_NUM_MOTORS];
     int forced_raw[MC_NUM_MOTORS]; /* -1: none */
     float zero_v;
+    /* drum motors: a first-order drum (tau 66 ms) with its own speed model (the truth) and a
+     * load current opposing motion; the current is (dir duty a - v) / b of that truth */
+    bool drum[MC_NUM_MOTORS];
+    motor_model_speed_f32_t truth[MC_NUM_MOTORS];
+    float load_a[MC_NUM_MOTORS];
+    float v_m_s[MC_NUM_MOTORS];
 } plant_t;
 
 static plant_t plant;
@@ -59,6 +65,16 @@ static void plant_step(const mc_outputs_t *o)
     int m;
     for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
         float target = (float)o->direction[m] * (float)o->duty[m] * 0.2606f * plant.ratio - plant.bemf_a[m];
+        if (plant.drum[m]) {
+            const motor_model_speed_f32_t *t = &plant.truth[m];
+            float u = (float)o->direction[m] * (float)o->duty[m] * t->m_s_per_step; /* no-load speed */
+            float ss = 0.0f, room = plant.load_a[m] * t->m_s_per_a;
+            if (u > room) ss = u - room;
+            if (u < -room) ss = u + room;
+            plant.v_m_s[m] += (ss - plant.v_m_s[m]) * (1.0f - expf(-0.01f / 0.066f));
+            plant.i_a[m] = (u - plant.v_m_s[m]) / t->m_s_per_a;
+            continue;
+        }
         if (plant.broken[m]) target = 0.05f * (float)o->direction[m];
         plant.i_a[m] += (target - plant.i_a[m]) * alpha;
     }
@@ -311,7 +327,7 @@ static void test_batch_starts_on_its_tick_with_setpoint_actions(void)
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
     TEST_ASSERT_EQUAL_UINT8(0, out.duty[1]);
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[1]);
-    TEST_ASSERT_EQUAL_UINT8(18, out.duty[2]); /* (2 + 200 / 77) A / 0.2606 = 17.6 */
+    TEST_ASSERT_UINT32_WITHIN(1, 18, out.duty[2]); /* a standing drum: at most the model's current for |F|, (2 + 200 / 77) A / 0.2606 = 17.6 */
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[2]);
     TEST_ASSERT_EQUAL_UINT8(157, out.duty[3]); /* 40.96 A */
     TEST_ASSERT_FLOAT_WITHIN(1e-3f, -(2.0f + 200.0f / 77.0f), t.target_current_a[2]);
@@ -503,13 +519,13 @@ static void test_slack_wire_not_paid_out(void)
         TEST_ASSERT_EQUAL_UINT8(0, out.duty[0]);
         TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[0]);
         TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[1]);
-        TEST_ASSERT_EQUAL_UINT8(58, out.duty[1]); /* (2 + 1000 / 77) A / 0.2606 = 57.5 */
+        TEST_ASSERT_UINT32_WITHIN(1, 58, out.duty[1]); /* standing: the current limit, (2 + 1000 / 77) A / 0.2606 = 57.5 */
     }
     plant.broken[0] = false; /* the frame's motion took the slack up */
     ticks(15);
     tick();
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[0]);
-    TEST_ASSERT_EQUAL_UINT8(58, out.duty[0]);
+    TEST_ASSERT_UINT32_WITHIN(1, 58, out.duty[0]);
     TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
 }
 
@@ -535,7 +551,7 @@ static void test_slack_hold_is_bounded(void)
     }
     tick();
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[1]);
-    TEST_ASSERT_EQUAL_UINT8(58, out.duty[1]);
+    TEST_ASSERT_UINT32_WITHIN(1, 58, out.duty[1]);
 }
 
 /* Invariant: a taut wire that reels in only at the start of a tension stretch (a little below
@@ -554,7 +570,7 @@ static void test_brief_reel_in_still_pays_out(void)
     ticks(9);
     tick();
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[2]);
-    TEST_ASSERT_EQUAL_UINT8(58, out.duty[2]);
+    TEST_ASSERT_UINT32_WITHIN(1, 58, out.duty[2]);
 }
 
 /* Invariant: a wire that breaks while the frame moves is still found: its slack count carries
@@ -588,39 +604,120 @@ static void test_payout_pulse_drives_at_once(void)
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[1]);
     tick(); /* point 50 */
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[1]);
-    TEST_ASSERT_EQUAL_UINT8(8, out.duty[1]); /* (2 + 1 / 77) A / 0.2606 = 7.7 */
+    TEST_ASSERT_UINT32_WITHIN(1, 8, out.duty[1]); /* standing drum: the current limit (2 + 1 / 77) A / 0.2606 = 7.7 */
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
     tick();
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[1]);
     TEST_ASSERT_EQUAL_UINT8(48, out.duty[1]); /* warm start: (2 + 800 / 77) A / 0.2606 = 47.5 */
 }
 
-/* Invariant: pay-out is open-loop voltage drive, duty = round((stall +
- * |F| / K_tau) / K_PWM), whatever current the motor draws (a plant 30 %
- * off the model, held for 3 s), proportional to |F| above the stall
- * current, and never a slack-wire fault (its test is for tension only).
- * Guards: a PI (or any current feedback) creeping into the pay-out path,
- * which lets a winch the load does not resist run away. */
-static void test_payout_is_open_loop_duty(void)
+/* Drum plant on motor m: truth Ke and R off the told model by ke_ratio and r_ratio; the
+ * controller told the truth (calibrated) if calibrated. */
+static void drum_start(int m, float ke_ratio, float r_ratio, float load_a, bool calibrated, float n_per_m_s)
 {
-    const float efforts[3] = {200.0f, 1000.0f, 2000.0f};
-    const uint8_t duties[3] = {18, 58, 107}; /* 4.60, 14.99, 27.97 A / 0.2606 */
-    int e, k;
-    for (e = 0; e < 3; e++) {
-        start(NULL);
-        plant.ratio = 1.3f;
-        fill(-efforts[e]);
-        for (k = 0; k < 3; k++) {
-            int j;
-            TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
-            for (j = 0; j < 100; j++) {
-                tick();
-                TEST_ASSERT_EQUAL_UINT8(duties[e], out.duty[2]);
-                TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[2]);
-            }
-        }
-        TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    mc_config_t c = mc_config_default();
+    motor_model_speed_config_t v = motor_model_speed_config_default();
+    v.back_emf_v_s_per_rad *= ke_ratio;
+    v.resistance_ohm *= r_ratio;
+    if (calibrated) {
+        c.back_emf_v_s_per_rad[m] = v.back_emf_v_s_per_rad;
+        c.armature_r_ohm[m] = v.resistance_ohm;
     }
+    c.payout_n_per_m_s = n_per_m_s;
+    start(&c);
+    plant.drum[m] = true;
+    TEST_ASSERT_TRUE(motor_model_speed_init_f32(&plant.truth[m], &v));
+    plant.load_a[m] = load_a;
+}
+
+/* Runs n ticks of one pay-out set-point on every motor (fresh batches); returns the mean true
+ * speed of motor m over the last `last` ticks. */
+static float pay_out_for(int m, float force_n, int n, int last)
+{
+    double sum = 0.0;
+    int k;
+    fill(force_n);
+    for (k = 0; k < n; k++) {
+        if (k % 100 == 0) TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+        tick();
+        if (k >= n - last) sum += (double)plant.v_m_s[m];
+    }
+    return (float)(sum / last);
+}
+
+/* Invariant: pay-out runs at |F| / payout_n_per_m_s (the firmware closes it on the estimated
+ * speed), whatever the load (1 or 6 A of friction current) and however far the winch is off the
+ * told model once calibrated (Ke -15 %, R +15 %), within 1 %; a larger payout_n_per_m_s pays out
+ * slower in proportion. Guards: the open-loop duty of before (its speed falls with the load and
+ * follows the winch's true Ke), a sign error, the trim not integrating. */
+static void test_payout_follows_speed_target(void)
+{
+    const float loads[2] = {1.0f, 6.0f};
+    const float efforts[2] = {520.0f, 1560.0f}; /* 10 and 30 mm/s */
+    uint8_t duty_at_load[2];
+    int l, e;
+    for (e = 0; e < 2; e++)
+        for (l = 0; l < 2; l++) {
+            drum_start(2, 0.85f, 1.15f, loads[l], true, 52000.0f);
+            TEST_ASSERT_FLOAT_WITHIN(0.01f * efforts[e] / 52000.0f, -efforts[e] / 52000.0f, pay_out_for(2, -efforts[e], 300, 100));
+            TEST_ASSERT_FLOAT_WITHIN(0.0003f, -efforts[e] / 52000.0f, telem().line_speed_m_s[2]); /* the estimate: ADC steps */
+            TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[2]);
+            TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+            duty_at_load[l] = out.duty[2];
+        }
+    TEST_ASSERT_TRUE(duty_at_load[1] > duty_at_load[0] + 3u); /* more load, more duty: not open loop */
+    drum_start(0, 1.0f, 1.0f, 2.0f, true, 104000.0f);
+    TEST_ASSERT_FLOAT_WITHIN(0.0001f, -0.005f, pay_out_for(0, -520.0f, 300, 100));
+}
+
+/* Invariant: a pay-out drive never draws more current than a tension target of |F| (stall +
+ * |F| / k_tau): the spin-up from a standing drum stays below it (0.3 A of ADC and lag margin),
+ * where the duty for the target speed alone (~170 steps at 38 mm/s) would draw ~44 A and trip
+ * over-current (41 A, the virtual rig at 2000 N). And the trim is clamped at +-10 mm/s under a
+ * load that stalls the drum. */
+static void test_payout_current_limited_and_trim_clamped(void)
+{
+    const float limit_a = 2.0f + 2000.0f / 77.0f;
+    int k;
+    drum_start(1, 1.0f, 1.0f, 2.0f, true, 52000.0f);
+    fill(-2000.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    for (k = 0; k < 60; k++) {
+        tick();
+        TEST_ASSERT_TRUE_MESSAGE(-plant.i_a[1] <= limit_a + 0.3f, "pay-out current above the model's for |F|");
+    }
+    TEST_ASSERT_TRUE(plant.v_m_s[1] < -0.030f); /* it still got up to speed */
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    drum_start(1, 1.0f, 1.0f, 40.0f, true, 52000.0f); /* 40 A of load: it cannot move at 28 A */
+    (void)pay_out_for(1, -1000.0f, 200, 1);
+    /* the trim integrated up to the clamp (conditional integration stops it one step short) */
+    TEST_ASSERT_TRUE(mc.motor[1].speed_pi.out >= 0.0095f && mc.motor[1].speed_pi.out <= 0.01f);
+    TEST_ASSERT_TRUE(mc.motor[1].speed_pi.integral > 0.003f && mc.motor[1].speed_pi.integral < 0.01f);
+    TEST_ASSERT_TRUE(-plant.i_a[1] <= 2.0f + 1000.0f / 77.0f + 0.3f);
+}
+
+/* Invariant: a tension stretch that starts while the drum still coasts out after a fast pay-out
+ * drives no more than its reel ceiling's current at the drum's speed: no over-current fault (the
+ * virtual rig tripped at 47 A: full-scale seed 1, a 2000 N pay-out then an 800 N take-up), and
+ * it reels in once the drum has stopped. Guards: the limit missing, or applied with the wrong sign. */
+static void test_tension_after_fast_payout_limits_current(void)
+{
+    int k;
+    float peak = 0.0f;
+    drum_start(3, 1.0f, 1.0f, 2.0f, true, 52000.0f);
+    (void)pay_out_for(3, -2000.0f, 150, 1);
+    TEST_ASSERT_TRUE(plant.v_m_s[3] < -0.035f);
+    fill(800.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    for (k = 0; k < 60; k++) {
+        tick();
+        if (plant.i_a[3] > peak) peak = plant.i_a[3];
+    }
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    TEST_ASSERT_TRUE(peak < 0.8f * 41.0f + 1.0f);      /* the ceiling's share of over-current */
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[3]);
+    TEST_ASSERT_TRUE(out.duty[3] > 0u);
+    TEST_ASSERT_TRUE(plant.v_m_s[3] > -0.001f);
 }
 
 /* ------------------------------------------------------------ watchdog */
@@ -1121,8 +1218,8 @@ static void ticks_summing_speed(int n, double sum[MC_NUM_MOTORS])
 }
 
 /* Guards: the speed estimate not being (V - I R) / Ke x r / G of its own winch's R and Ke
- * (a shared R or Ke, the filtered current, r and G swapped), not reeling-in positive, or a
- * stalled drum (more current than the drive's back-EMF leaves) reading anything but 0. */
+ * (a shared R or Ke, the filtered current, r and G swapped), not reeling-in positive, or
+ * clamped to the drive's sign. */
 static void test_speed_estimate_per_winch_in_telemetry(void)
 {
     mc_config_t c = mc_config_default();
@@ -1141,14 +1238,13 @@ static void test_speed_estimate_per_winch_in_telemetry(void)
     t = telem();
     TEST_ASSERT_FLOAT_WITHIN(0.03e-3f, 3.0f * b, t.line_speed_m_s[0]);     /* ADC step: 0.02 A */
     TEST_ASSERT_FLOAT_WITHIN(0.03e-3f, 0.0f, t.line_speed_m_s[1]);
-    TEST_ASSERT_TRUE(t.line_speed_m_s[1] >= 0.0f);                          /* never against the drive */
     TEST_ASSERT_FLOAT_WITHIN(0.03e-3f, 1.5f * b, t.line_speed_m_s[2]);
     TEST_ASSERT_FLOAT_WITHIN(0.02e-3f, 1.5f * b, t.line_speed_m_s[3]);
     TEST_ASSERT_FLOAT_WITHIN(0.04e-3f, (3.0f - 0.1f * 17.58f) * b, t.line_speed_m_s[4]);
-    /* stalled: the winch draws all the drive gives, the drum stands */
+    /* more current than the drive explains: the drum runs against it (a rotor coasting out) */
     plant.bemf_a[0] = -4.0f;
     ticks(5);
-    TEST_ASSERT_EQUAL_FLOAT(0.0f, telem().line_speed_m_s[0]);
+    TEST_ASSERT_FLOAT_WITHIN(0.03e-3f, -4.0f * b, telem().line_speed_m_s[0]);
 }
 
 /* Guards: a pay-out speed not negative, or not independent of the drive: the estimate follows
@@ -1167,11 +1263,12 @@ static void test_speed_estimate_pay_out(void)
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, t.direction[1]);
     TEST_ASSERT_FLOAT_WITHIN(0.03e-3f, -5.0f * b, t.line_speed_m_s[1]);
     TEST_ASSERT_FLOAT_WITHIN(0.03e-3f, -2.0f * b, t.line_speed_m_s[2]);
-    TEST_ASSERT_TRUE(t.line_speed_m_s[0] <= 0.0f);
+    TEST_ASSERT_FLOAT_WITHIN(0.03e-3f, 0.0f, t.line_speed_m_s[0]);
 }
 
 /* Guards: a self-locking winch without drive reported moving: at F = 0, in safe-hold and idle
- * the speed is exactly 0 and the length does not change, whatever current the sensor shows;
+ * the speed is exactly 0 and the length does not change while the sensor shows less than the
+ * coast threshold (1 A: its noise and zero error);
  * and the first driven tick still reports the drive before it (none: 0). */
 static void test_speed_zero_without_drive(void)
 {
@@ -1179,7 +1276,7 @@ static void test_speed_zero_without_drive(void)
     float paid;
     int m;
     start(NULL);
-    for (m = 0; m < (int)MC_NUM_MOTORS; m++) plant.bemf_a[m] = -3.0f; /* reads +3 A with no drive */
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) plant.bemf_a[m] = -0.9f; /* reads +0.9 A undriven: below the coast threshold */
     ticks(20);                                                           /* idle */
     t = telem();
     for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
@@ -1237,6 +1334,7 @@ static void test_paid_out_integrates_reported_speed(void)
     TEST_ASSERT_TRUE(t.paid_out_m[0] < -1e-4f); /* reeled in: the wire got shorter */
     TEST_ASSERT_TRUE(t.paid_out_m[1] > 4e-4f);  /* ~5.9 mm/s x 1 s out */
     /* a new configuration (after the batch, no drive) keeps the lengths */
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) plant.bemf_a[m] = 0.0f; /* the drums stop */
     ticks_summing_speed(60, sum); /* underrun hold, then safe-hold */
     TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, telem().state);
     t = telem();
@@ -1301,7 +1399,9 @@ int main(void)
     RUN_TEST(test_brief_reel_in_still_pays_out);
     RUN_TEST(test_slack_count_carries_across_held_payout);
     RUN_TEST(test_payout_pulse_drives_at_once);
-    RUN_TEST(test_payout_is_open_loop_duty);
+    RUN_TEST(test_payout_follows_speed_target);
+    RUN_TEST(test_payout_current_limited_and_trim_clamped);
+    RUN_TEST(test_tension_after_fast_payout_limits_current);
     RUN_TEST(test_underrun_holds_then_safe_hold_then_resumes);
     RUN_TEST(test_link_watchdog);
     RUN_TEST(test_commanded_safe_hold);

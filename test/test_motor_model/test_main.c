@@ -245,6 +245,7 @@ static void test_speed_defaults_match_rig(void)
     TEST_ASSERT_EQUAL_FLOAT(0.0127f, c.drum_radius_m);
     TEST_ASSERT_EQUAL_FLOAT(153.0f, c.gear_ratio);
     TEST_ASSERT_EQUAL_UINT8(254u, c.duty_max);
+    TEST_ASSERT_EQUAL_FLOAT(1.0f, c.coast_current_a);
     TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
 }
 
@@ -259,6 +260,7 @@ static void test_speed_coefficients(void)
     TEST_ASSERT_FLOAT_WITHIN(1e-6 * told_b(), (float)told_b(), s.m_s_per_a);
     TEST_ASSERT_FLOAT_WITHIN(1e-6 / told_a(), (float)(1.0 / told_a()), s.steps_per_m_s);
     TEST_ASSERT_EQUAL_FLOAT(0.0f, s.line_speed_m_s);
+    TEST_ASSERT_EQUAL_FLOAT(1.0f, s.coast_current_a);
     /* no load at full duty: 12 x 254/255 V / 0.0128 x 0.0127 / 153 = 77.5 mm/s, the brief's ~78 */
     TEST_ASSERT_FLOAT_WITHIN(1e-4f, 0.07750f, 254.0f * s.m_s_per_step);
     /* each figure on its own: doubling it scales a and b as the formula says */
@@ -305,26 +307,49 @@ static void test_speed_estimate_both_directions(void)
     TEST_ASSERT_FLOAT_WITHIN(1e-8f, (float)(-254.0 * told_a()), v);
 }
 
-/* Guards: a self-locking winch without drive reported moving (duty 0 or no direction, whatever
- * the current reads), or a drum reported turning against its drive (a stall reading more current
- * than the drive explains is noise: the estimate is 0, never the other sign), NaN passing. */
-static void test_speed_zero_without_drive_and_never_backwards(void)
+/* Guards: a self-locking winch without drive reported moving (duty 0 or no direction) while its
+ * braking current is below coast_current_a (noise and zero error: no drift while it holds), at
+ * coast_current_a exactly or above it not reported coasting at -I R / Ke x r / G (V = 0: the
+ * bridge brakes), in both directions. */
+static void test_speed_undriven_stands_or_coasts(void)
 {
     motor_model_speed_f32_t s = speed_told();
+    const float c = s.coast_current_a;
+    TEST_ASSERT_EQUAL_FLOAT(1.0f, c);
     s.line_speed_m_s = 1.0f;
-    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 0u, MOTOR_DIR_REEL_IN, -30.0f));
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 0u, MOTOR_DIR_REEL_IN, 0.0f));
     TEST_ASSERT_EQUAL_FLOAT(0.0f, s.line_speed_m_s);
-    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 0u, MOTOR_DIR_PAY_OUT, 30.0f));
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 0u, MOTOR_DIR_PAY_OUT, nextafterf(c, 0.0f)));
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 0u, MOTOR_DIR_NONE, -nextafterf(c, 0.0f)));
     s.line_speed_m_s = 1.0f;
-    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 120u, MOTOR_DIR_NONE, 5.0f));
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 120u, MOTOR_DIR_NONE, 0.5f)); /* no direction: no drive */
     TEST_ASSERT_EQUAL_FLOAT(0.0f, s.line_speed_m_s);
-    /* stalled: the whole voltage across R (I = duty x k_pwm), and beyond it */
-    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 100u, MOTOR_DIR_REEL_IN, 40.0f));
-    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 100u, MOTOR_DIR_PAY_OUT, -40.0f));
-    TEST_ASSERT_EQUAL_FLOAT(0.0f, motor_model_speed_step_f32(&s, 100u, MOTOR_DIR_REEL_IN, NAN));
-    /* just inside the stall, the estimate is still positive */
-    TEST_ASSERT_TRUE(motor_model_speed_step_f32(&s, 100u, MOTOR_DIR_REEL_IN, 25.9f) > 0.0f);
-    TEST_ASSERT_TRUE(motor_model_speed_step_f32(&s, 100u, MOTOR_DIR_PAY_OUT, -25.9f) < 0.0f);
+    /* coasting: a drum paying out brakes with a positive (reel-in) current, one reeling in with a negative one */
+    TEST_ASSERT_FLOAT_WITHIN(1e-9f, (float)(-1.0 * told_b()), motor_model_speed_step_f32(&s, 0u, MOTOR_DIR_NONE, c));
+    TEST_ASSERT_FLOAT_WITHIN(1e-9f, (float)(1.0 * told_b()), motor_model_speed_step_f32(&s, 0u, MOTOR_DIR_PAY_OUT, -c));
+    TEST_ASSERT_FLOAT_WITHIN(1e-8f, (float)(-30.0 * told_b()), motor_model_speed_step_f32(&s, 0u, MOTOR_DIR_REEL_IN, 30.0f));
+    TEST_ASSERT_FLOAT_WITHIN(1e-8f, (float)(-30.0 * told_b()), s.line_speed_m_s);
+    TEST_ASSERT_FLOAT_WITHIN(1e-8f, (float)(12.0 * told_b()), motor_model_speed_step_f32(&s, 0u, MOTOR_DIR_NONE, -12.0f));
+    /* a threshold of 0: every undriven reading counts */
+    s.coast_current_a = 0.0f;
+    TEST_ASSERT_FLOAT_WITHIN(1e-10f, (float)(-0.1 * told_b()), motor_model_speed_step_f32(&s, 0u, MOTOR_DIR_NONE, 0.1f));
+}
+
+/* Guards: the estimate clamped to the drive's sign: a rotor still coasting out after a pay-out while
+ * a reel-in drive starts (more current than the drive explains) must read as paying out, and a
+ * stalled drum (I = duty x k_pwm exactly under the told R) as standing. */
+static void test_speed_driven_may_run_against_its_drive(void)
+{
+    motor_model_speed_f32_t s = speed_told();
+    float v;
+    v = motor_model_speed_step_f32(&s, 33u, MOTOR_DIR_REEL_IN, 47.0f);
+    TEST_ASSERT_FLOAT_WITHIN(1e-8f, (float)(33.0 * told_a() - 47.0 * told_b()), v);
+    TEST_ASSERT_TRUE(v < -0.04f);
+    v = motor_model_speed_step_f32(&s, 33u, MOTOR_DIR_PAY_OUT, -47.0f);
+    TEST_ASSERT_FLOAT_WITHIN(1e-8f, (float)(-33.0 * told_a() + 47.0 * told_b()), v);
+    TEST_ASSERT_TRUE(v > 0.04f);
+    v = motor_model_speed_step_f32(&s, 100u, MOTOR_DIR_REEL_IN, 100.0f * 0.2606f);
+    TEST_ASSERT_FLOAT_WITHIN(2e-6f, 0.0f, v);
 }
 
 /* Guards: the feed-forward duty not being the estimate's inverse (a drive of that duty with that
@@ -362,6 +387,11 @@ static void test_speed_config_rules_at_their_edges(void)
         *f[i] = FLT_MAX;    (void)motor_model_speed_config_valid(&c); /* finite: valid unless a product overflows */
         *f[i] = 1e-3f;      TEST_ASSERT_TRUE_MESSAGE(motor_model_speed_config_valid(&c), "a small positive field was refused");
     }
+    c = motor_model_speed_config_default(); c.coast_current_a = 0.0f; TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
+    c.coast_current_a = -1e-30f; TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
+    c.coast_current_a = INFINITY; TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
+    c.coast_current_a = NAN; TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
+    c.coast_current_a = FLT_MAX; TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
     c = motor_model_speed_config_default(); c.duty_max = 0u; TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
     c.duty_max = 1u; TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
     c.duty_max = 254u; TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
@@ -473,7 +503,8 @@ int main(void)
     RUN_TEST(test_speed_defaults_match_rig);
     RUN_TEST(test_speed_coefficients);
     RUN_TEST(test_speed_estimate_both_directions);
-    RUN_TEST(test_speed_zero_without_drive_and_never_backwards);
+    RUN_TEST(test_speed_undriven_stands_or_coasts);
+    RUN_TEST(test_speed_driven_may_run_against_its_drive);
     RUN_TEST(test_speed_duty_is_the_inverse);
     RUN_TEST(test_speed_config_rules_at_their_edges);
     RUN_TEST(test_speed_and_length_init_define_every_byte);

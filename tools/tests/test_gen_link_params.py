@@ -53,8 +53,12 @@ def test_python_table_matches_the_source():
     assert RETIRED_PARAMS == {r.id: r.name for r in retired}
     assert not set(RETIRED_PARAMS) & {p.value for p in Param}
     rig = tomllib.loads((TOP / "host_tools" / "rigs" / "full_scale.toml").read_text())
+    calibration = {"resistance_ohm", "back_emf_v_s_per_rad"}  # [winch_calibration] is optional
     for key, _ in RIG_KEYS.values():
         section, name = key.split(".")
+        if section == "winch_calibration":
+            assert name[:-3] in calibration and name[-3:] in {f"[{m}]" for m in range(5)}, key
+            continue
         assert name in rig[section], key
 
 
@@ -92,8 +96,22 @@ def test_reserved_mask_covers_retired_and_unassigned_ids():
     # is in LINK_PARAM_RESERVED_MASK, so the controller answers UNKNOWN_PARAM for it, and no
     # parameter is.
     h = gen.gen_link_h(*gen.load(_with(lambda r: r["param"].append(
-        dict(r["param"][0], id=20, name="NEW_ONE", field="new_one")))))
-    assert "#define LINK_PARAM_LAST  20u" in h
+        dict(r["param"][0], id=40, name="NEW_ONE", field="new_one")))))
+    assert "#define LINK_PARAM_LAST  40u" in h
     line = next(ln for ln in h.splitlines() if ln.startswith("#define LINK_PARAM_RESERVED_MASK"))
-    assert all(f"(1ul << {i})" in line for i in (8, 10, 18, 19))
-    assert "(1ul << 9)" not in line and "(1ul << 20)" not in line
+    assert all(f"(1ull << {i})" in line for i in (8, 10, 32, 33, 39))
+    assert "(1ull << 9)" not in line and "(1ull << 31)" not in line and "(1ull << 40)" not in line
+
+
+def test_a_per_winch_entry_is_five_parameters():
+    # Invariant: per_winch = true stands for one parameter per winch: ids id..id+4, NAME_<m>, field[m],
+    # rig key [m], the doc naming its winch; a doc without <m> is refused (five identical rows).
+    params, _ = gen.load(RAW)
+    r = [p for p in params if p.name.startswith("ARMATURE_R_OHM_")]
+    assert [(p.id, p.name, p.field, p.rig_key) for p in r] == [
+        (22 + m, f"ARMATURE_R_OHM_{m}", f"armature_r_ohm[{m}]", f"winch_calibration.resistance_ohm[{m}]")
+        for m in range(5)]
+    assert all(f"winch {m}" in p.doc for m, p in enumerate(r))
+    with pytest.raises(gen.TableError, match="per_winch doc"):
+        gen.load(_with(lambda raw: next(p for p in raw["param"] if p["name"] == "ARMATURE_R_OHM")
+                       .__setitem__("doc", "no winch named")))

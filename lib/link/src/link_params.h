@@ -5,31 +5,45 @@
 /* Configuration parameters (CONFIG_GET / CONFIG_SET): the value is an f32 in the unit
  * named, accepted inside [min, max] (docs/link-protocol.md). */
 typedef enum {
-    LINK_PARAM_KP               = 1, /* PI proportional gain: A of current command per A of error (the PI output is a current; duty = output / K_PWM); A per A: [0, 10] */
-    LINK_PARAM_KI               = 2, /* PI integral gain (discrete: integral += KI x 10 ms x error); A per (A s): [0, 100] */
-    LINK_PARAM_INTEGRAL_CLAMP   = 3, /* PI integral clamp; +- A: [0, 1000] */
-    LINK_PARAM_K_TAU_N_PER_A    = 4, /* wire force per ampere above the stall current; N/A: [1, 1000] */
-    LINK_PARAM_STALL_CURRENT_A  = 5, /* winch stall current (below it the winch does not pull); A: [0, 50] */
-    LINK_PARAM_K_PWM_A_PER_STEP = 6, /* current per duty step; A: [0.001, 10] */
-    LINK_PARAM_DUTY_MAX         = 7, /* largest duty step; steps: [0, 254] */
-    LINK_PARAM_TENSION_MAX_N    = 9, /* largest |set-point| accepted; N: [0, 10000] */
-    LINK_PARAM_OVERCURRENT_A    = 11, /* over-current fault threshold (must exceed STALL_CURRENT_A + TENSION_MAX_N / K_TAU_N_PER_A); A: [0, 200] */
-    LINK_PARAM_HOLD_TIMEOUT_MS  = 12, /* underrun hold before safe-hold; kept as ticks of 10 ms, rounded; ms: [0, 10000] */
-    LINK_PARAM_LINK_TIMEOUT_MS  = 13, /* link silence before link-loss safe-hold; kept as ticks of 10 ms, rounded; ms: [10, 60000] */
-    LINK_PARAM_SLACK_CURRENT_A  = 14, /* below this while pulling: slack or broken wire (must exceed STALL_CURRENT_A); A: [0, 50] */
-    LINK_PARAM_FILTER_WINDOW    = 15, /* moving-average window of the telemetry current; samples: [1, 100] */
-    LINK_PARAM_SLACK_FORCE_N    = 16, /* least commanded tension at which the slack check arms (the controller also refuses more than TENSION_MAX_N); N: [0, 10000] */
-    LINK_PARAM_SLACK_TIME_MS    = 17 /* how long the slack condition must hold; kept as ticks of 10 ms, rounded; ms: [10, 60000] */
+    LINK_PARAM_KP                     = 1, /* PI proportional gain: A of current command per A of error (the PI output is a current; duty = output / K_PWM); A per A: [0, 10] */
+    LINK_PARAM_KI                     = 2, /* PI integral gain (discrete: integral += KI x 10 ms x error); A per (A s): [0, 100] */
+    LINK_PARAM_INTEGRAL_CLAMP         = 3, /* PI integral clamp; +- A: [0, 1000] */
+    LINK_PARAM_K_TAU_N_PER_A          = 4, /* wire force per ampere above the stall current; N/A: [1, 1000] */
+    LINK_PARAM_STALL_CURRENT_A        = 5, /* winch stall current (below it the winch does not pull); A: [0, 50] */
+    LINK_PARAM_K_PWM_A_PER_STEP       = 6, /* current per duty step; A: [0.001, 10] */
+    LINK_PARAM_DUTY_MAX               = 7, /* largest duty step; steps: [0, 254] */
+    LINK_PARAM_TENSION_MAX_N          = 9, /* largest |set-point| accepted; N: [0, 10000] */
+    LINK_PARAM_OVERCURRENT_A          = 11, /* over-current fault threshold (must exceed STALL_CURRENT_A + TENSION_MAX_N / K_TAU_N_PER_A); A: [0, 200] */
+    LINK_PARAM_HOLD_TIMEOUT_MS        = 12, /* underrun hold before safe-hold; kept as ticks of 10 ms, rounded; ms: [0, 10000] */
+    LINK_PARAM_LINK_TIMEOUT_MS        = 13, /* link silence before link-loss safe-hold; kept as ticks of 10 ms, rounded; ms: [10, 60000] */
+    LINK_PARAM_SLACK_CURRENT_A        = 14, /* below this while pulling: slack or broken wire (must exceed STALL_CURRENT_A); A: [0, 50] */
+    LINK_PARAM_FILTER_WINDOW          = 15, /* moving-average window of the telemetry current; samples: [1, 100] */
+    LINK_PARAM_SLACK_FORCE_N          = 16, /* least commanded tension at which the slack check arms (the controller also refuses more than TENSION_MAX_N); N: [0, 10000] */
+    LINK_PARAM_SLACK_TIME_MS          = 17, /* how long the slack condition must hold; kept as ticks of 10 ms, rounded; ms: [10, 60000] */
+    LINK_PARAM_SUPPLY_V               = 18, /* bridge supply: DUTY_MAX + 1 duty steps apply all of it (the speed estimate's V = duty x SUPPLY_V / (DUTY_MAX + 1)); V: [1, 100] */
+    LINK_PARAM_DRUM_RADIUS_M          = 19, /* drum radius (wire speed = motor speed x DRUM_RADIUS_M / GEAR_RATIO); m: [0.001, 1] */
+    LINK_PARAM_GEAR_RATIO             = 20, /* winch gear ratio; motor turns per drum turn: [1, 10000] */
+    LINK_PARAM_PAYOUT_N_PER_M_S       = 21, /* pay-out effort per m/s: a set-point F < 0 pays out at |F| / PAYOUT_N_PER_M_S, closed on the estimated speed; N per m/s: [1, 1e+07] */
+    LINK_PARAM_ARMATURE_R_OHM_0       = 22, /* armature resistance of winch 0 (speed estimate); ohm: [0.001, 100] */
+    LINK_PARAM_ARMATURE_R_OHM_1       = 23, /* armature resistance of winch 1 (speed estimate); ohm: [0.001, 100] */
+    LINK_PARAM_ARMATURE_R_OHM_2       = 24, /* armature resistance of winch 2 (speed estimate); ohm: [0.001, 100] */
+    LINK_PARAM_ARMATURE_R_OHM_3       = 25, /* armature resistance of winch 3 (speed estimate); ohm: [0.001, 100] */
+    LINK_PARAM_ARMATURE_R_OHM_4       = 26, /* armature resistance of winch 4 (speed estimate); ohm: [0.001, 100] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_0 = 27, /* back-EMF constant of winch 0, motor side (speed estimate); V per rad/s: [1e-05, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_1 = 28, /* back-EMF constant of winch 1, motor side (speed estimate); V per rad/s: [1e-05, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_2 = 29, /* back-EMF constant of winch 2, motor side (speed estimate); V per rad/s: [1e-05, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_3 = 30, /* back-EMF constant of winch 3, motor side (speed estimate); V per rad/s: [1e-05, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_4 = 31 /* back-EMF constant of winch 4, motor side (speed estimate); V per rad/s: [1e-05, 10] */
 } link_param_t;
 #define LINK_PARAM_FIRST 1u
-#define LINK_PARAM_LAST  17u
-#define LINK_PARAM_COUNT 15u
+#define LINK_PARAM_LAST  31u
+#define LINK_PARAM_COUNT 29u
 /* Ids in FIRST..LAST that are not parameters (bit = id). Retired ids stay unknown for good
  * (GET and SET answer LINK_ERR_UNKNOWN_PARAM), so an old host's SET cannot change another
  * figure. Retired:
  *   8 UNREEL_CURRENT_A: pay-out is open-loop voltage drive, [force-setpoints](force-setpoints.md)
  *   10 TENSION_MIN_N: the planner's lower limit, which the controller stored and validated but never used: the planner keeps its own (tension.min_n), the slack check has slack_force_n
  */
-#define LINK_PARAM_RESERVED_MASK ((1ul << 8) | (1ul << 10))
+#define LINK_PARAM_RESERVED_MASK ((1ull << 8) | (1ull << 10))
 
 #endif /* LINK_PARAMS_H */

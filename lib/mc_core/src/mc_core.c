@@ -23,6 +23,21 @@
 #define MC_REEL_HEADROOM_A 15.0f
 #define MC_REEL_HEADROOM_MAX_A 30.0f
 #define MC_REEL_CEILING_SHARE 0.8f
+/* The pay-out speed loop (drive_payout): its PI trims the speed the model's feed-forward duty is
+ * computed for, in m/s per m/s of error. The drum's speed follows the duty with the rotor's time
+ * constant (~66 ms on the full-scale winch: 4.4 t of line mass against 66 kN per m/s of back-EMF
+ * damping) and the reading lags a tick, so the integral waits out the spin-up
+ * (MC_PAYOUT_SPINUP_TICKS) and then closes MC_PAYOUT_KI x 10 ms of the error a tick; the trim is
+ * limited to +-MC_PAYOUT_TRIM_M_S (more than the +-15 % a winch may be off the model at the fastest
+ * pay-out, ~30 mm/s). */
+#define MC_PAYOUT_KP 0.3f
+#define MC_PAYOUT_KI 10.0f
+#define MC_PAYOUT_TRIM_M_S 0.01f
+#define MC_PAYOUT_SPINUP_TICKS 10u
+/* Tension ticks after a pay-out in which the drive is limited by the drum's coasting speed
+ * (drive_tension): 0.3 s, > 4 rotor time constants. Only then: a sensor at its rail also reads
+ * as a drum running out, and must still latch over-current within overcurrent_ticks. */
+#define MC_COAST_TICKS 30u
 
 mc_config_t mc_config_default(void)
 {
@@ -59,6 +74,7 @@ mc_config_t mc_config_default(void)
     c.slack_current_a = 6.75f;
     c.slack_reel_current_ratio = 2.0f;
     c.slack_ticks = 300u; /* 3 s: longer than reeling in the few cm of slack a move may leave */
+    c.payout_n_per_m_s = 52000.0f; /* full_scale.toml [planner] */
     c.supply_v = v.supply_v;
     c.drum_radius_m = v.drum_radius_m;
     c.gear_ratio = v.gear_ratio;
@@ -84,7 +100,7 @@ static motor_model_config_t model_of(const mc_config_t *c)
 /* Motor m's speed model: the shared winch figures and its own R and Ke. */
 static motor_model_speed_config_t speed_of(const mc_config_t *c, uint32_t m)
 {
-    motor_model_speed_config_t v;
+    motor_model_speed_config_t v = motor_model_speed_config_default(); /* its coast_current_a */
     v.supply_v = c->supply_v;
     v.resistance_ohm = c->armature_r_ohm[m];
     v.back_emf_v_s_per_rad = c->back_emf_v_s_per_rad[m];
@@ -102,6 +118,20 @@ static current_sensor_config_t sensor_of(const mc_config_t *c)
     s.adc_max = c->adc_max;
     s.rail_margin_counts = c->rail_margin_counts;
     return s;
+}
+
+/* The pay-out speed trim: m/s of speed command per m/s of error, within +-MC_PAYOUT_TRIM_M_S. */
+static pi_ctrl_config_f32_t speed_pi_config(void)
+{
+    pi_ctrl_config_f32_t p;
+    p.kp = MC_PAYOUT_KP;
+    p.ki = MC_PAYOUT_KI;
+    p.ts_s = MC_TICK_S;
+    p.integral_min = -MC_PAYOUT_TRIM_M_S;
+    p.integral_max = MC_PAYOUT_TRIM_M_S;
+    p.out_min = -MC_PAYOUT_TRIM_M_S;
+    p.out_max = MC_PAYOUT_TRIM_M_S;
+    return p;
 }
 
 /* Output is a current command magnitude: 0 .. what duty_max delivers. */
@@ -129,7 +159,7 @@ mc_config_status_t mc_config_validate(const mc_config_t *cfg)
                            cfg->tension_max_n, cfg->kp, cfg->ki,
                            cfg->integral_clamp, cfg->sensitivity_v_per_a, cfg->sensor_supply_v,
                            cfg->overcurrent_a, cfg->slack_force_n, cfg->slack_current_a, cfg->slack_reel_current_ratio,
-                           cfg->supply_v, cfg->drum_radius_m, cfg->gear_ratio};
+                           cfg->supply_v, cfg->drum_radius_m, cfg->gear_ratio, cfg->payout_n_per_m_s};
         size_t i;
         for (i = 0; i < sizeof f / sizeof f[0]; i++)
             if (!isfinite(f[i])) return MC_CONFIG_ERR_NON_FINITE;
@@ -137,7 +167,7 @@ mc_config_status_t mc_config_validate(const mc_config_t *cfg)
             if (!isfinite(cfg->armature_r_ohm[i]) || !isfinite(cfg->back_emf_v_s_per_rad[i])) return MC_CONFIG_ERR_NON_FINITE;
     }
     m = model_of(cfg);
-    if (!motor_model_config_valid(&m)) return MC_CONFIG_ERR_WINCH;
+    if (!motor_model_config_valid(&m) || !(cfg->payout_n_per_m_s > 0.0f)) return MC_CONFIG_ERR_WINCH;
     {
         uint32_t k;
         for (k = 0; k < MC_NUM_MOTORS; k++) {
@@ -168,6 +198,7 @@ static void apply_config(mc_core_t *mc, const mc_config_t *cfg)
 {
     current_sensor_config_t s = sensor_of(cfg);
     pi_ctrl_config_f32_t p = pi_of(cfg);
+    pi_ctrl_config_f32_t sp = speed_pi_config();
     uint32_t m;
     mc->cfg = *cfg;
     mc->model = model_of(cfg);
@@ -179,6 +210,7 @@ static void apply_config(mc_core_t *mc, const mc_config_t *cfg)
         if (had_sensor) (void)current_sensor_calibrate_zero(&mo->sensor, zero);
         (void)moving_avg_init_u16(&mo->filter, cfg->filter_window);
         (void)pi_ctrl_init_f32(&mo->pi, &p);
+        (void)pi_ctrl_init_f32(&mo->speed_pi, &sp);
         {
             motor_model_speed_config_t v = speed_of(cfg, m);
             (void)motor_model_speed_init_f32(&mo->speed, &v); /* valid: mc_config_validate checked it */
@@ -388,22 +420,43 @@ static void stage_setpoint(mc_core_t *mc, uint32_t tick, mc_setpoint_t *sp)
     sp->drive = driving(mc->state);
 }
 
-/* Pay-out: open-loop voltage drive, a speed set by |F|, not a torque (a
- * torque-driven winch whose load does not resist runs away to no-load speed).
+/* Pay-out: a speed, not a torque (a torque-driven winch whose load does not
+ * resist runs away to no-load speed): |F| / payout_n_per_m_s, closed on the
+ * drum's estimated speed. The duty is the model's for the target plus the PI's
+ * trim against a friction current of stall_current_a (the feed-forward: within
+ * the winch's spread of the target before the loop acts); the trim restarts at 0
+ * with every pay-out stretch and integrates after MC_PAYOUT_SPINUP_TICKS.
  * A wire the tension stretch before found slack is held instead, for up to
  * MC_SLACK_HOLD_TICKS: the frame's motion takes its slack up, and paying it
  * out more would only add to it (the pose cannot show a slack wire, so the
  * planner's length feedback keeps asking). Its slack count stands still:
- * holding is no evidence either way. Returns the duty; *dir the direction. */
-static uint8_t drive_payout(mc_core_t *mc, mc_motor_t *mo, const motor_target_t *t, int8_t *dir)
+ * holding is no evidence either way (nor is the speed loop stepped). Returns
+ * the duty; *dir the direction. */
+static uint8_t drive_payout(mc_core_t *mc, mc_motor_t *mo, const motor_target_t *t, float force_n, float speed_m_s,
+                            int8_t *dir)
 {
+    float target, cmd, steps, limit;
     uint8_t duty;
+    if (mo->mode != (uint8_t)MOTOR_MODE_PAYOUT) {
+        pi_ctrl_reset_f32(&mo->speed_pi);
+        pi_ctrl_hold_integral_f32(&mo->speed_pi, true);
+        mo->payout_ticks = 0u;
+    }
     if (mo->slack_hold_ticks != 0u) {
         mo->slack_hold_ticks--;
         return 0u;
     }
-    duty = motor_model_duty(&mc->model, t->current_a);
-    *dir = duty > 0u ? t->dir : MOTOR_DIR_NONE;
+    if (mo->payout_ticks < MC_PAYOUT_SPINUP_TICKS && ++mo->payout_ticks == MC_PAYOUT_SPINUP_TICKS)
+        pi_ctrl_hold_integral_f32(&mo->speed_pi, false);
+    target = -force_n / mc->cfg.payout_n_per_m_s;                 /* pay-out speed, m/s, > 0 */
+    cmd = target + pi_ctrl_step_f32(&mo->speed_pi, target, -speed_m_s);
+    steps = motor_model_speed_duty_f32(&mo->speed, cmd, mc->cfg.stall_current_a);
+    /* Never more current than a tension target of |F| (what the open-loop drive stalled at):
+     * the duty that drives the model's current for |F| at the drum's present speed. It bounds
+     * the spin-up current (the speed lags the duty by the rotor's time constant). */
+    limit = motor_model_speed_duty_f32(&mo->speed, -speed_m_s, t->current_a);
+    duty = motor_model_duty_steps(&mc->model, steps < limit ? steps : limit);
+    *dir = duty > 0u ? MOTOR_DIR_PAY_OUT : MOTOR_DIR_NONE;
     mo->slack_count = 0u;
     return duty;
 }
@@ -414,7 +467,7 @@ static uint8_t drive_payout(mc_core_t *mc, mc_motor_t *mo, const motor_target_t 
  * into over-current), its integral capped at the reel-in ceiling; then the
  * slack check on what the loop did. Returns the duty; *dir the direction. */
 static uint8_t drive_tension(mc_core_t *mc, mc_motor_t *mo, uint32_t m, const motor_target_t *t, float meas,
-                             float force_n, float cap_max)
+                             float speed_m_s, float force_n, float cap_max)
 {
     const mc_config_t *c = &mc->cfg;
     float e = t->current_a - meas;
@@ -429,6 +482,7 @@ static uint8_t drive_tension(mc_core_t *mc, mc_motor_t *mo, uint32_t m, const mo
     if (mo->mode != (uint8_t)MOTOR_MODE_TENSION) {
         pi_ctrl_hold_integral_f32(&mo->pi, true);
         pi_ctrl_restart_f32(&mo->pi, t->current_a, e);
+        mo->coast_ticks = mo->mode == (uint8_t)MOTOR_MODE_PAYOUT ? MC_COAST_TICKS : 0u;
         mo->drive_ticks = 0u;
         mo->slack_hold_ticks = 0u;
     }
@@ -447,6 +501,16 @@ static uint8_t drive_tension(mc_core_t *mc, mc_motor_t *mo, uint32_t m, const mo
     if (pulls_nothing && t->current_a > c->slack_current_a) pi_ctrl_restart_f32(&mo->pi, cap, e);
     drive_a = pi_ctrl_step_f32(&mo->pi, t->current_a, meas);
     duty = motor_model_duty(&mc->model, drive_a);
+    /* A drum still paying out (its rotor coasting after a pay-out) adds its back-EMF to a forward
+     * drive: no more duty than drives the ceiling's current at its present speed (none while
+     * that is negative), or the current spikes past over-current as the tension stretch starts. */
+    if (mo->coast_ticks != 0u) {
+        mo->coast_ticks--;
+    }
+    if (mo->coast_ticks != 0u && speed_m_s < 0.0f) {
+        uint8_t limit = motor_model_duty_steps(&mc->model, motor_model_speed_duty_f32(&mo->speed, speed_m_s, cap));
+        if (duty > limit) duty = limit;
+    }
     /* The fresh ticks show the drive before: no evidence, the count stands still.
      * Driving at slack_reel_current_ratio x the target's current (or at the ceiling,
      * if lower) means the drum is reeling in at speed against its back-EMF: the wire
@@ -479,9 +543,9 @@ static void stage_drive(mc_core_t *mc, const mc_sense_t *s, const mc_setpoint_t 
         if (sp->drive) {
             motor_target_t t = motor_model_target(&mc->model, sp->force_n[m]);
             if (t.mode == MOTOR_MODE_PAYOUT) {
-                duty = drive_payout(mc, mo, &t, &dir);
+                duty = drive_payout(mc, mo, &t, sp->force_n[m], s->speed_m_s[m], &dir);
             } else if (t.mode == MOTOR_MODE_TENSION) {
-                duty = drive_tension(mc, mo, m, &t, s->now_a[m], sp->force_n[m], cap_max);
+                duty = drive_tension(mc, mo, m, &t, s->now_a[m], s->speed_m_s[m], sp->force_n[m], cap_max);
                 dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
             } else {
                 mo->slack_count = 0u;

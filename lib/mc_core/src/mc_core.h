@@ -166,13 +166,17 @@ typedef struct {
     float armature_r_ohm[MC_NUM_MOTORS];       /* R per winch; default the current model's
                                                   supply_v / ((duty_max + 1) x k_pwm) = 0.1806 */
     float back_emf_v_s_per_rad[MC_NUM_MOTORS]; /* Ke per winch, motor side; default 0.0128 */
+    /* pay-out ([planner]) */
+    float payout_n_per_m_s;       /* 52000: a set-point F < 0 pays out at |F| / this, m/s */
 } mc_config_t;
 
 typedef enum {
     MC_CONFIG_OK = 0,
     MC_CONFIG_ERR_NULL,
     MC_CONFIG_ERR_NON_FINITE,  /* a float field is NaN or infinite */
-    MC_CONFIG_ERR_WINCH,       /* winch/tension fields fail motor_model_config_valid */
+    MC_CONFIG_ERR_WINCH,       /* winch/tension fields fail motor_model_config_valid, a winch's speed
+                                  model fails motor_model_speed_config_valid, or
+                                  payout_n_per_m_s is not > 0 */
     MC_CONFIG_ERR_CONTROL,     /* gains or clamp negative, or window out of 1..128 */
     MC_CONFIG_ERR_SENSOR,      /* sensor fields fail current_sensor_config_valid */
     MC_CONFIG_ERR_TIMING,      /* a tick count of 0 where >= 1 is needed */
@@ -232,6 +236,7 @@ typedef struct {
     current_sensor_t sensor;
     moving_avg_u16_t filter;
     pi_ctrl_f32_t pi;
+    pi_ctrl_f32_t speed_pi;               /* drive: the pay-out speed loop's trim, m/s */
     motor_model_speed_f32_t speed;        /* sense: the drum speed estimate (its winch's R and Ke) */
     motor_model_length_t paid_out;        /* sense: its integral since init (kept across configs) */
     uint16_t overcurrent_count;           /* consecutive over-current ticks, up to overcurrent_ticks */
@@ -239,6 +244,9 @@ typedef struct {
     uint16_t slack_count;                 /* counted slack ticks, up to slack_ticks */
     uint16_t drive_ticks;                 /* ticks since tension mode (re)started, up to MC_FRESH_TICKS */
     uint8_t mode;                         /* motor_mode_t of the last tick */
+    uint8_t payout_ticks;                 /* ticks since pay-out (re)started, up to MC_PAYOUT_SPINUP_TICKS */
+    uint8_t coast_ticks;                  /* tension ticks left in which a drum still coasting out
+                                             after a pay-out limits the drive (MC_COAST_TICKS) */
     uint8_t slack_hold_ticks;             /* pay-out ticks still to hold: MC_SLACK_HOLD_TICKS when
                                              the loop was reeling at the last settled tick of
                                              tension mode */

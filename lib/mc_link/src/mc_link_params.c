@@ -23,6 +23,20 @@ bool mc_link_param_get(const mc_config_t *cfg, uint16_t id, float *value)
     case LINK_PARAM_FILTER_WINDOW: *value = (float)cfg->filter_window; return true;
     case LINK_PARAM_SLACK_FORCE_N: *value = cfg->slack_force_n; return true;
     case LINK_PARAM_SLACK_TIME_MS: *value = (float)cfg->slack_ticks * MS_PER_TICK; return true;
+    case LINK_PARAM_SUPPLY_V: *value = cfg->supply_v; return true;
+    case LINK_PARAM_DRUM_RADIUS_M: *value = cfg->drum_radius_m; return true;
+    case LINK_PARAM_GEAR_RATIO: *value = cfg->gear_ratio; return true;
+    case LINK_PARAM_PAYOUT_N_PER_M_S: *value = cfg->payout_n_per_m_s; return true;
+    case LINK_PARAM_ARMATURE_R_OHM_0: *value = cfg->armature_r_ohm[0]; return true;
+    case LINK_PARAM_ARMATURE_R_OHM_1: *value = cfg->armature_r_ohm[1]; return true;
+    case LINK_PARAM_ARMATURE_R_OHM_2: *value = cfg->armature_r_ohm[2]; return true;
+    case LINK_PARAM_ARMATURE_R_OHM_3: *value = cfg->armature_r_ohm[3]; return true;
+    case LINK_PARAM_ARMATURE_R_OHM_4: *value = cfg->armature_r_ohm[4]; return true;
+    case LINK_PARAM_BACK_EMF_V_S_PER_RAD_0: *value = cfg->back_emf_v_s_per_rad[0]; return true;
+    case LINK_PARAM_BACK_EMF_V_S_PER_RAD_1: *value = cfg->back_emf_v_s_per_rad[1]; return true;
+    case LINK_PARAM_BACK_EMF_V_S_PER_RAD_2: *value = cfg->back_emf_v_s_per_rad[2]; return true;
+    case LINK_PARAM_BACK_EMF_V_S_PER_RAD_3: *value = cfg->back_emf_v_s_per_rad[3]; return true;
+    case LINK_PARAM_BACK_EMF_V_S_PER_RAD_4: *value = cfg->back_emf_v_s_per_rad[4]; return true;
     default: return false;
     }
 }
@@ -45,6 +59,20 @@ bool mc_link_param_set(mc_config_t *cfg, uint16_t id, float value)
     case LINK_PARAM_FILTER_WINDOW: cfg->filter_window = (uint16_t)(value + 0.5f); return true;
     case LINK_PARAM_SLACK_FORCE_N: cfg->slack_force_n = value; return true;
     case LINK_PARAM_SLACK_TIME_MS: cfg->slack_ticks = (uint16_t)(value / MS_PER_TICK + 0.5f); return true;
+    case LINK_PARAM_SUPPLY_V: cfg->supply_v = value; return true;
+    case LINK_PARAM_DRUM_RADIUS_M: cfg->drum_radius_m = value; return true;
+    case LINK_PARAM_GEAR_RATIO: cfg->gear_ratio = value; return true;
+    case LINK_PARAM_PAYOUT_N_PER_M_S: cfg->payout_n_per_m_s = value; return true;
+    case LINK_PARAM_ARMATURE_R_OHM_0: cfg->armature_r_ohm[0] = value; return true;
+    case LINK_PARAM_ARMATURE_R_OHM_1: cfg->armature_r_ohm[1] = value; return true;
+    case LINK_PARAM_ARMATURE_R_OHM_2: cfg->armature_r_ohm[2] = value; return true;
+    case LINK_PARAM_ARMATURE_R_OHM_3: cfg->armature_r_ohm[3] = value; return true;
+    case LINK_PARAM_ARMATURE_R_OHM_4: cfg->armature_r_ohm[4] = value; return true;
+    case LINK_PARAM_BACK_EMF_V_S_PER_RAD_0: cfg->back_emf_v_s_per_rad[0] = value; return true;
+    case LINK_PARAM_BACK_EMF_V_S_PER_RAD_1: cfg->back_emf_v_s_per_rad[1] = value; return true;
+    case LINK_PARAM_BACK_EMF_V_S_PER_RAD_2: cfg->back_emf_v_s_per_rad[2] = value; return true;
+    case LINK_PARAM_BACK_EMF_V_S_PER_RAD_3: cfg->back_emf_v_s_per_rad[3] = value; return true;
+    case LINK_PARAM_BACK_EMF_V_S_PER_RAD_4: cfg->back_emf_v_s_per_rad[4] = value; return true;
     default: return false;
     }
 }

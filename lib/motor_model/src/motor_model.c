@@ -44,6 +44,7 @@ motor_model_speed_config_t motor_model_speed_config_default(void)
     c.back_emf_v_s_per_rad = 0.0128f;
     c.drum_radius_m = 0.0127f;
     c.gear_ratio = 153.0f;
+    c.coast_current_a = 1.0f; /* ~1.2 mm/s; a locked drum reads 0 +- 0.08 A (4 counts rms) and its zero error */
     c.duty_max = w.duty_max;
     return c;
 }
@@ -53,6 +54,7 @@ static bool speed_coefficients(const motor_model_speed_config_t *cfg, motor_mode
 {
     float line_per_v_s;
     if (cfg == NULL || cfg->duty_max < 1u || cfg->duty_max > MOTOR_MODEL_DUTY_LIMIT) return false;
+    if (!(cfg->coast_current_a >= 0.0f && cfg->coast_current_a <= FLT_MAX)) return false;
     if (!(positive_finite(cfg->supply_v) && positive_finite(cfg->resistance_ohm) &&
           positive_finite(cfg->back_emf_v_s_per_rad) && positive_finite(cfg->drum_radius_m) &&
           positive_finite(cfg->gear_ratio)))
@@ -61,6 +63,7 @@ static bool speed_coefficients(const motor_model_speed_config_t *cfg, motor_mode
     out->m_s_per_step = cfg->supply_v / (float)(cfg->duty_max + 1u) * line_per_v_s;
     out->m_s_per_a = cfg->resistance_ohm * line_per_v_s;
     out->steps_per_m_s = 1.0f / out->m_s_per_step;
+    out->coast_current_a = cfg->coast_current_a;
     out->line_speed_m_s = 0.0f;
     /* extreme but positive fields can still overflow or underflow a product */
     return positive_finite(out->m_s_per_step) && positive_finite(out->m_s_per_a) && positive_finite(out->steps_per_m_s);

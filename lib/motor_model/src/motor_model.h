@@ -4,10 +4,10 @@
  *
  *   0 < F <= max_force_n : TENSION, forward,  I = stall_current_a + F / k_tau_n_per_a
  *   F == 0               : HOLD, no drive (duty 0, the brake holds the length)
- *   -max_force_n <= F < 0: PAYOUT, reverse, open-loop voltage drive at the
- *                          feed-forward current I = stall_current_a + |F| / k_tau_n_per_a
- *                          (the duty that would stall at |F|: the pay-out speed grows
- *                          with |F| and hardly depends on the wire's load)
+ *   -max_force_n <= F < 0: PAYOUT, reverse; the drive is a speed, |F| / payout_n_per_m_s,
+ *                          which mc_core closes on motor_model_speed_* below; the target's
+ *                          current is that of a tension target of |F| (stall_current_a +
+ *                          |F| / k_tau_n_per_a, telemetry only)
  *   NaN, Inf, |F| > max  : invalid (motor_model_force_valid is false)
  * Target currents are limited to max_current_a. duty = round(I / k_pwm),
  * limited to 0..duty_max.
@@ -49,8 +49,8 @@ typedef struct {
 typedef struct {
     motor_mode_t mode;
     int8_t dir;              /* MOTOR_DIR_* */
-    float current_a;         /* target current magnitude, A (0 in HOLD); in PAYOUT the
-                              * feed-forward current the duty is computed from */
+    float current_a;         /* target current magnitude, A (0 in HOLD); in PAYOUT that of a
+                              * tension target of |F| (the pay-out drive is a speed: mc_core) */
 } motor_target_t;
 
 /* The report's winch (full_scale.toml [winch]) and its 3000 N sensor limit as max_force_n:
@@ -92,33 +92,44 @@ static inline motor_target_t motor_model_target(const motor_model_config_t *cfg,
     return t;
 }
 
-/* Duty step for a current command magnitude in A: round(I / k_pwm) limited
- * to 0..duty_max; negative or non-finite gives 0. */
-static inline uint8_t motor_model_duty(const motor_model_config_t *cfg, float current_a)
+
+/* Duty step for a duty in steps (unrounded): round half up, limited to 0..duty_max; negative,
+ * zero or NaN gives 0. */
+static inline uint8_t motor_model_duty_steps(const motor_model_config_t *cfg, float steps)
 {
     float d;
-    if (!(current_a > 0.0f)) return 0u; /* negative, zero or NaN */
-    d = current_a / cfg->k_pwm_a_per_step + 0.5f;
+    if (!(steps > 0.0f)) return 0u;
+    d = steps + 0.5f;
     if (!(d < (float)cfg->duty_max)) return cfg->duty_max; /* also +Inf */
     return (uint8_t)d;
 }
 
+/* Duty step for a current command magnitude in A: round(I / k_pwm) limited
+ * to 0..duty_max; negative or non-finite gives 0. */
+static inline uint8_t motor_model_duty(const motor_model_config_t *cfg, float current_a)
+{
+    return motor_model_duty_steps(cfg, current_a / cfg->k_pwm_a_per_step); /* k_pwm > 0: signs kept */
+}
+
 /* ---- sensorless drum speed and paid-out length (docs/lib-motor_model.md) ----
  * The bridge applies V = dir * duty * supply_v / (duty_max + 1) (duty_max + 1 steps are the full
- * supply, as the current model's R = supply / ((duty_max + 1) * k_pwm)); the armature obeys
- * V = I * R + Ke * omega (inductance settles within a tick), so the motor speed is
+ * supply, as the current model's R = supply / ((duty_max + 1) * k_pwm)) and shorts the motor at
+ * duty 0 (V = 0: it brakes); the armature obeys V = I * R + Ke * omega (its inductance settles
+ * within a tick), so the motor speed is
  *     omega = (V - I * R) / Ke      and the wire speed at the drum   v = omega * r / G
- * (+ reel in), with r the drum radius and G the gear ratio. A self-locking winch never turns
- * against its drive and not at all without one: v is 0 at duty 0 and has the drive's sign or is 0
- * (a stalled drum: I * R takes the whole voltage; a reading beyond it is noise). The reading must
- * be the current the drive of (duty, dir) produced: in mc_core, this tick's unfiltered current
- * and the last tick's outputs. */
+ * (+ reel in), with r the drum radius and G the gear ratio. The rotor's inertia may carry the
+ * drum against its drive for a few ticks after a reversal: v is not clamped to the drive's sign.
+ * Undriven, a self-locking winch stands (speed 0), unless its braking current shows the drum
+ * still coasting: |I| >= coast_current_a (below it, the sensor's noise and zero error would add
+ * up to a length drift while a winch holds). The reading must be the current the drive of
+ * (duty, dir) produced: in mc_core, this tick's unfiltered current and the last tick's outputs. */
 typedef struct {
     float supply_v;              /* bridge supply, V (12) */
     float resistance_ohm;        /* armature resistance R, ohm (12 / (255 x 0.2606) = 0.1806) */
     float back_emf_v_s_per_rad;  /* back-EMF constant Ke, motor side, V per rad/s (0.0128) */
     float drum_radius_m;         /* r, m (0.0127) */
     float gear_ratio;            /* G, motor turns per drum turn (153) */
+    float coast_current_a;       /* 1 A (~1.2 mm/s): an undriven drum drawing less stands */
     uint8_t duty_max;            /* 254: duty_max + 1 steps are the full supply */
 } motor_model_speed_config_t;
 
@@ -126,14 +137,16 @@ typedef struct {
     float m_s_per_step;          /* v per duty step with no current: supply / (duty_max + 1) / Ke x r / G */
     float m_s_per_a;             /* v lost per ampere of current: R / Ke x r / G */
     float steps_per_m_s;         /* 1 / m_s_per_step: duty steps per m/s (feed-forward) */
+    float coast_current_a;       /* from the config */
     float line_speed_m_s;        /* the last estimate, m/s (+ reel in) */
 } motor_model_speed_f32_t;
 
 /* The told model: full_scale.toml [winch] (R from the current model, as host_tools.config). */
 motor_model_speed_config_t motor_model_speed_config_default(void);
 
-/* True if every float is finite, positive and normal (>= FLT_MIN), 1 <= duty_max <= MOTOR_MODEL_DUTY_LIMIT and the derived
- * coefficients (m_s_per_step, m_s_per_a, steps_per_m_s) are too. */
+/* True if every float but coast_current_a is finite, positive and normal (>= FLT_MIN),
+ * coast_current_a is finite and >= 0, 1 <= duty_max <= MOTOR_MODEL_DUTY_LIMIT, and the derived
+ * coefficients (m_s_per_step, m_s_per_a, steps_per_m_s) are finite, positive and normal. */
 bool motor_model_speed_config_valid(const motor_model_speed_config_t *cfg);
 
 /* Derives the coefficients of a valid cfg; the estimate starts at 0 (a locked drum). False
@@ -141,20 +154,19 @@ bool motor_model_speed_config_valid(const motor_model_speed_config_t *cfg);
 bool motor_model_speed_init_f32(motor_model_speed_f32_t *s, const motor_model_speed_config_t *cfg);
 
 /* One estimate from the drive (duty 0..duty_max, dir MOTOR_DIR_*) and the current it made (A,
- * + reel in): dir x max(0, duty x m_s_per_step - dir x current x m_s_per_a), 0 without drive.
- * Stored in s->line_speed_m_s and returned. Inline: it runs per motor every tick. */
+ * + reel in, finite): driven, dir x duty x m_s_per_step - current x m_s_per_a; undriven (duty 0
+ * or no direction), -current x m_s_per_a if |current| >= coast_current_a, else 0. Stored in
+ * s->line_speed_m_s and returned. Inline: it runs per motor every tick. */
 static inline float motor_model_speed_step_f32(motor_model_speed_f32_t *s, uint8_t duty, int8_t dir,
                                                float current_a)
 {
-    float mag = 0.0f;
-    if (duty != 0u && dir != MOTOR_DIR_NONE) {
-        float d = (float)dir;
-        mag = (float)duty * s->m_s_per_step - d * current_a * s->m_s_per_a;
-        if (!(mag > 0.0f)) mag = 0.0f; /* stalled, or noise against the drive; NaN too */
-        mag *= d;
-    }
-    s->line_speed_m_s = mag;
-    return mag;
+    float v = -current_a * s->m_s_per_a; /* the I R drop; all of V = 0 undriven */
+    if (duty != 0u && dir != MOTOR_DIR_NONE)
+        v += (float)dir * (float)duty * s->m_s_per_step;
+    else if (!(fabsf(current_a) >= s->coast_current_a))
+        v = 0.0f;
+    s->line_speed_m_s = v;
+    return v;
 }
 
 /* Duty (steps, unrounded, not limited) that drives the drum at speed_mag_m_s (>= 0) against
