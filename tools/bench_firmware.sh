@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Firmware cost figures (a bench producer for tools/bench.py):
-#   firmware.tick_instructions           callgrind, one 5-motor mc_core_tick (x86-64, gcc -O2)
+#   firmware.tick_instructions           callgrind, one 5-motor mc_core_tick (x86-64, gcc -O2), tension
+#   firmware.tick_payout_instructions    the same with all five paying out (the speed loop)
 #   firmware.batch_publish_instructions  callgrind, one 100-point mc_core_submit_batch
 #   firmware.text_bytes_cortex_m4        text of all of lib/ for the Cortex-M4F  } portability gate
 #   firmware.text_bytes_rv32             text of all of lib/ for RV32IMC         } builds (-Os),
@@ -28,8 +29,10 @@ measure() { # mode -> instructions per call
     awk -v n="$count" '/^(summary|totals):/ { s = $2 } END { if (s == "") exit 1; printf "%.0f\n", s / n }' "$file"
 }
 tick=$(measure tick)
+payout=$(measure payout)
 publish=$(measure publish)
 echo "firmware.tick_instructions $tick instructions"
+echo "firmware.tick_payout_instructions $payout instructions"
 echo "firmware.batch_publish_instructions $publish instructions"
 
 bash "$top/tools/portability_gate.sh" >"$out/portability_gate.log" 2>&1 \

@@ -5,6 +5,8 @@
  * instruction count divided by `count` is the cost of one call:
  *   bench_core tick COUNT     one 5-motor mc_core_tick in steady RUNNING
  *                             (batches re-submitted outside the window)
+ *   bench_core payout COUNT   the same with every motor paying out (-1000 N:
+ *                             the speed loop's ticks)
  *   bench_core publish COUNT  one mc_core_submit_batch of 100 x 5 points
  *                             (validation, copy, atomic publish)
  * The plant is a first-order current model so the inputs are realistic.
@@ -38,16 +40,19 @@ int main(int argc, char **argv)
 {
     uint32_t id = 1, i, count;
     unsigned p, m;
-    int publish;
-    if (argc != 3 || (strcmp(argv[1], "tick") != 0 && strcmp(argv[1], "publish") != 0)) {
-        fprintf(stderr, "usage: %s tick|publish COUNT\n", argv[0]);
+    int publish, payout;
+    if (argc != 3 || (strcmp(argv[1], "tick") != 0 && strcmp(argv[1], "publish") != 0 &&
+                      strcmp(argv[1], "payout") != 0)) {
+        fprintf(stderr, "usage: %s tick|payout|publish COUNT\n", argv[0]);
         return 2;
     }
     publish = strcmp(argv[1], "publish") == 0;
+    payout = strcmp(argv[1], "payout") == 0;
     count = (uint32_t)strtoul(argv[2], NULL, 10);
     if (mc_core_init(&mc, NULL) != MC_CONFIG_OK) return 1;
     for (p = 0; p < MC_BATCH_POINTS; p++)
-        for (m = 0; m < MC_NUM_MOTORS; m++) batch[p][m] = 600.0f + 10.0f * (float)p + 100.0f * (float)m;
+        for (m = 0; m < MC_NUM_MOTORS; m++)
+            batch[p][m] = payout ? -1000.0f - 5.0f * (float)p : 600.0f + 10.0f * (float)p + 100.0f * (float)m;
     for (i = 0; i < count + 300u; i++) {
         uint16_t raw[MC_NUM_MOTORS];
         mc_outputs_t out;

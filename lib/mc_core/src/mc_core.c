@@ -363,7 +363,6 @@ static void stage_sense(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc
                      : raw >= mid                                 ? MOTOR_DIR_REEL_IN
                                                                   : MOTOR_DIR_PAY_OUT;
         s->speed_m_s[m] = motor_model_speed_step_f32(&mo->speed, mc->telem.duty[m], mc->telem.direction[m], s->now_a[m]);
-        motor_model_length_add(&mo->paid_out, s->speed_m_s[m] * PAID_OUT_UM_PER_M_S);
     }
     if (mc->zero_request && !driving(mc->state) && moving_avg_full_u16(&mc->motor[0].filter)) {
         for (m = 0; m < MC_NUM_MOTORS; m++)
@@ -506,10 +505,10 @@ static uint8_t drive_tension(mc_core_t *mc, mc_motor_t *mo, uint32_t m, const mo
      * that is negative), or the current spikes past over-current as the tension stretch starts. */
     if (mo->coast_ticks != 0u) {
         mo->coast_ticks--;
-    }
-    if (mo->coast_ticks != 0u && speed_m_s < 0.0f) {
-        uint8_t limit = motor_model_duty_steps(&mc->model, motor_model_speed_duty_f32(&mo->speed, speed_m_s, cap));
-        if (duty > limit) duty = limit;
+        if (speed_m_s < 0.0f) {
+            uint8_t limit = motor_model_duty_steps(&mc->model, motor_model_speed_duty_f32(&mo->speed, speed_m_s, cap));
+            if (duty > limit) duty = limit;
+        }
     }
     /* The fresh ticks show the drive before: no evidence, the count stands still.
      * Driving at slack_reel_current_ratio x the target's current (or at the ceiling,
@@ -584,7 +583,9 @@ static void stage_telemetry(mc_core_t *mc, uint32_t tick, const mc_sense_t *s, c
         mc->telem.direction[m] = out->direction[m];
         mc->telem.target_force_n[m] = drive ? sp->force_n[m] : 0.0f;
         mc->telem.line_speed_m_s[m] = s->speed_m_s[m];
-        mc->telem.paid_out_m[m] = motor_model_length_m(&mc->motor[m].paid_out);
+        /* integrated here, inside the sequence window: mc_core_get_telemetry reads it there and
+         * makes metres of it (the conversion costs the reader, not the tick) */
+        motor_model_length_add(&mc->motor[m].paid_out, s->speed_m_s[m] * PAID_OUT_UM_PER_M_S);
     }
     mc->telem.batch_id = drive ? sp->pos.batch_id : 0u;
     mc->telem.batch_index = drive ? sp->pos.index : MC_NO_INDEX;
@@ -728,14 +729,17 @@ bool mc_core_get_telemetry(const mc_core_t *mc, mc_telemetry_t *out)
 {
     int attempt;
     for (attempt = 0; attempt < TELEMETRY_RETRIES; attempt++) {
-        uint32_t s1 = mc->telem_seq, s2;
+        uint32_t s1 = mc->telem_seq, s2, m;
         mc_telemetry_t copy;
+        motor_model_length_t paid[MC_NUM_MOTORS];
         if (s1 & 1u) continue;
         BARRIER();
         copy = mc->telem;
+        for (m = 0; m < MC_NUM_MOTORS; m++) paid[m] = mc->motor[m].paid_out;
         BARRIER();
         s2 = mc->telem_seq;
         if (s1 == s2) {
+            for (m = 0; m < MC_NUM_MOTORS; m++) copy.paid_out_m[m] = motor_model_length_m(&paid[m]);
             *out = copy;
             return true;
         }

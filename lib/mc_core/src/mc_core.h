@@ -227,7 +227,9 @@ typedef struct {
     uint32_t rejected_batches;            /* submissions refused, since init */
     float line_speed_m_s[MC_NUM_MOTORS];  /* estimated wire speed at the drum, m/s (+ reel in), over
                                              the last tick's drive (motor_model_speed_step_f32) */
-    float paid_out_m[MC_NUM_MOTORS];      /* wire paid out since init, m: the sum of -speed x tick */
+    float paid_out_m[MC_NUM_MOTORS];      /* wire paid out since init, m: the sum of -speed x tick
+                                             (filled by mc_core_get_telemetry from the motors'
+                                             exact sums; mc_core_t.telem leaves it 0) */
 } mc_telemetry_t;
 
 /* One winch's loop state, owned by the tick (sense: sensor, filter; faults:
@@ -238,7 +240,8 @@ typedef struct {
     pi_ctrl_f32_t pi;
     pi_ctrl_f32_t speed_pi;               /* drive: the pay-out speed loop's trim, m/s */
     motor_model_speed_f32_t speed;        /* sense: the drum speed estimate (its winch's R and Ke) */
-    motor_model_length_t paid_out;        /* sense: its integral since init (kept across configs) */
+    motor_model_length_t paid_out;        /* telemetry: its integral since init (kept across configs),
+                                             updated inside the telemetry sequence window */
     uint16_t overcurrent_count;           /* consecutive over-current ticks, up to overcurrent_ticks */
     uint16_t stuck_count;                 /* consecutive unexplained-rail ticks, up to stuck_ticks */
     uint16_t slack_count;                 /* counted slack ticks, up to slack_ticks */

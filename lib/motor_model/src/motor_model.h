@@ -160,9 +160,10 @@ bool motor_model_speed_init_f32(motor_model_speed_f32_t *s, const motor_model_sp
 static inline float motor_model_speed_step_f32(motor_model_speed_f32_t *s, uint8_t duty, int8_t dir,
                                                float current_a)
 {
-    float v = -current_a * s->m_s_per_a; /* the I R drop; all of V = 0 undriven */
-    if (duty != 0u && dir != MOTOR_DIR_NONE)
-        v += (float)dir * (float)duty * s->m_s_per_step;
+    const int steps = (int)dir * (int)duty; /* signed drive: one conversion, one test */
+    float v = -current_a * s->m_s_per_a;    /* the I R drop; all of V = 0 undriven */
+    if (steps != 0)
+        v += (float)steps * s->m_s_per_step;
     else if (!(fabsf(current_a) >= s->coast_current_a))
         v = 0.0f;
     s->line_speed_m_s = v;
