@@ -4,6 +4,7 @@
     link.py_batch_roundtrip_us    the same with host_tools.link.codec
     link.can_bus_load_pct         one such batch a second on 500 kbit/s classic CAN, from its actual
                                   segments with exact bit stuffing (worst case printed too)
+    link.can_telemetry_load_pct   telemetry at 100 Hz on the same bus (its 118-byte payload, untagged)
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from host_tools.link import can_map
-from host_tools.link.codec import Auth, Decoder, Encoder, ForceBatch, MsgType
+from host_tools.link.codec import Auth, Decoder, Encoder, ForceBatch, MsgType, State, Telemetry
 
 TOP = Path(__file__).resolve().parent.parent
 CAN_BITRATE = 500_000
@@ -72,6 +73,20 @@ def can_bus_load_pct() -> tuple[float, float, int]:
     return 100.0 * exact / CAN_BITRATE, 100.0 * worst / CAN_BITRATE, len(segs)
 
 
+def can_telemetry_load_pct(rate_hz: float = 100.0) -> tuple[float, float, int]:
+    """A running controller's telemetry frame (non-integer floats everywhere, as on the rig) sent
+    rate_hz times a second: bus load exact and worst-case, and its segments."""
+    k = np.arange(5, dtype=np.float64)
+    tel = Telemetry(123456, 1_234_567_890, tuple(8.49 + 1.37 * k), (33, 40, 47, 54, 61), (1, -1, 1, -1, 1),
+                    tuple(500.0 + 123.4 * k), 0x01020304, 37, 5, State.RUNNING, 0, 0,
+                    tuple(0.0123 - 0.00571 * k), tuple(-0.2345 + 0.1113 * k))
+    wire = Encoder(None, 1).encode(tel)
+    segs = can_map.segment("CONTROLLER", MsgType.TELEMETRY, wire, 0)
+    exact = sum(can_map.frame_bits(fid, data) for fid, data in segs)
+    worst = sum(can_map.frame_bits_worst(len(data)) for _fid, data in segs)
+    return 100.0 * exact * rate_hz / CAN_BITRATE, 100.0 * worst * rate_hz / CAN_BITRATE, len(segs)
+
+
 def main() -> int:
     for line in c_roundtrip_lines():
         print(line)
@@ -80,6 +95,10 @@ def main() -> int:
     print(f"link.can_bus_load_pct {exact:.2f} %")
     print(f"link.can_bus_load_worst_pct {worst:.2f} %")
     print(f"link.can_batch_frames {n} frames")
+    exact, worst, n = can_telemetry_load_pct()
+    print(f"link.can_telemetry_load_pct {exact:.2f} %")
+    print(f"link.can_telemetry_load_worst_pct {worst:.2f} %")
+    print(f"link.can_telemetry_frames {n} frames")
     return 0
 
 

@@ -15,6 +15,7 @@ import pytest
 
 from host_tools.config import load_rig_config
 from host_tools.link import State
+from hil.plant import Plant
 from hil.plant.params import load_plant_params
 from hil.rig import open_rig
 
@@ -36,6 +37,25 @@ def _calibrated(tmp_path: Path, rig: str, seed: int) -> Path:
                    f"resistance_ohm = {[float(x) for x in truth.resistance_ohm]}\n"
                    f"back_emf_v_s_per_rad = {[float(x) for x in truth.kt_nm_per_a]}\n")
     return out
+
+
+def _open_loop_speeds(cfg: Path, seed: int, wires: tuple[int, ...]) -> np.ndarray:
+    """The mean pay-out speed (m/s, > 0) the firmware's open-loop drive of before gave these winches:
+    the duty that stalls at |F|, round((stall + |F| / k_tau) / k_pwm), on the plant alone (the other
+    drums locked), after 1 s of spin-up."""
+    rig = load_rig_config(cfg)
+    w = rig.winch
+    plant = Plant(load_plant_params(cfg, seed=seed))
+    duty = np.zeros(5, np.uint8)
+    direction = np.ones(5, np.uint8)
+    duty[list(wires)] = int((w.stall_current_a + EFFORT_N / w.k_tau_n_per_a) / w.k_pwm_a_per_step + 0.5)
+    direction[list(wires)] = 0
+    speeds = []
+    for k in range(300):
+        plant.advance(duty, direction)
+        if k >= 100:
+            speeds.append(-plant.state().line_speed_m_s[list(wires)])
+    return np.mean(speeds, axis=0)
 
 
 def _pay_out(cfg: Path, seed: int, wires: tuple[int, ...]) -> dict[str, np.ndarray]:
@@ -68,8 +88,8 @@ def _pay_out(cfg: Path, seed: int, wires: tuple[int, ...]) -> dict[str, np.ndarr
 @pytest.mark.parametrize("rig,seed", [("full_scale.toml", 1), ("mockup.toml", 2)])
 def test_pay_out_follows_the_asked_speed_despite_the_winch_spread(tmp_path: Path, rig: str, seed: int) -> None:
     # Invariant: a calibrated winch pays out at |F| / payout_n_per_m_s within 3 % (mean true speed after
-    # the 0.5 s spin-up), on winches whose Ke is 15 % off the told model: the open-loop drive paid out
-    # 15-18 % off on them. Its telemetry speed is the drum's true speed within 0.4 mm/s on average (the
+    # the 0.5 s spin-up), on winches whose Ke is 15 % off the told model: the open-loop drive of before
+    # paid out 9 % and 29 % slow on them (13.7 and 10.7 mm/s of 15 on full scale, seed 1). Its telemetry speed is the drum's true speed within 0.4 mm/s on average (the
     # plant's Hall zero error, up to 10 mV = 0.25 A, is 0.3 mm/s of IR drop) and 1 mm/s at any tick (the
     # sensor's 4 counts rms of noise are ~0.1 mm/s), its paid-out length the wire's true lengthening
     # within 3 %.
@@ -80,6 +100,8 @@ def test_pay_out_follows_the_asked_speed_despite_the_winch_spread(tmp_path: Path
     wires = (1, 3)
     off = np.abs(truth.kt_nm_per_a[list(wires)] / told_ke - 1.0)
     assert np.all(off > 0.1), off    # the test is only worth something on winches off the model
+    open_loop = _open_loop_speeds(cfg, seed, wires)
+    assert np.all(np.abs(open_loop / target - 1.0) > 0.05), open_loop   # what it would fail on
     rec = _pay_out(cfg, seed, wires)
     settled = slice(50, TICKS)
     for w in wires:

@@ -215,9 +215,10 @@ static uint32_t draw_session()
 #if CAN_BITRATE_KBPS != 500
 #error "can_start() uses TWAI_TIMING_CONFIG_500KBITS(): change both together"
 #endif
-// TX: a telemetry frame is 16 segments, a full-size answer (PONG, ACK) 5..7: room for three ticks' worth.
+// TX: a telemetry frame is 23 segments (link.can_telemetry_frames, python -m hil.link_bench), a full-size
+// answer (PONG, ACK) 5..7: room for three ticks' worth and an answer.
 // RX: a 100 x 5 batch is 341 segments arriving about 4 per ms; loop() drains the queue every ~1 ms.
-static const uint32_t CAN_TX_QUEUE = 64;
+static const uint32_t CAN_TX_QUEUE = 80;
 static const uint32_t CAN_RX_QUEUE = 128;
 static_assert((LINK_CAN_ID_HOST_BASE & 0xFu) == 0 && LINK_CAN_TYPES <= 16, "host ids fit one 16-id filter");
 

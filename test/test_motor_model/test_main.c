@@ -487,6 +487,26 @@ static void test_length_long_run_precision(void)
     TEST_ASSERT_TRUE(l.whole_um >= -2 && l.whole_um <= 2);
 }
 
+/* Guards: duty steps not rounded half up, or escaping 0..duty_max (the pay-out drive's duty). */
+static void test_duty_steps_rounding_and_limits(void)
+{
+    motor_model_config_t c = motor_model_config_default();
+    TEST_ASSERT_EQUAL_UINT8(0u, motor_model_duty_steps(&c, 0.0f));
+    TEST_ASSERT_EQUAL_UINT8(0u, motor_model_duty_steps(&c, -1.0f));
+    TEST_ASSERT_EQUAL_UINT8(0u, motor_model_duty_steps(&c, NAN));
+    TEST_ASSERT_EQUAL_UINT8(0u, motor_model_duty_steps(&c, 0.49f));
+    TEST_ASSERT_EQUAL_UINT8(1u, motor_model_duty_steps(&c, 0.5f));
+    TEST_ASSERT_EQUAL_UINT8(1u, motor_model_duty_steps(&c, 1.49f));
+    TEST_ASSERT_EQUAL_UINT8(253u, motor_model_duty_steps(&c, 253.49f));
+    TEST_ASSERT_EQUAL_UINT8(254u, motor_model_duty_steps(&c, 253.5f));
+    TEST_ASSERT_EQUAL_UINT8(254u, motor_model_duty_steps(&c, 1e9f));
+    TEST_ASSERT_EQUAL_UINT8(254u, motor_model_duty_steps(&c, INFINITY));
+    c.duty_max = 10u;
+    TEST_ASSERT_EQUAL_UINT8(9u, motor_model_duty_steps(&c, 9.49f));
+    TEST_ASSERT_EQUAL_UINT8(10u, motor_model_duty_steps(&c, 9.5f));
+    TEST_ASSERT_EQUAL_UINT8(10u, motor_model_duty_steps(&c, 100.0f));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -510,6 +530,7 @@ int main(void)
     RUN_TEST(test_speed_and_length_init_define_every_byte);
     RUN_TEST(test_length_sum_exact);
     RUN_TEST(test_length_long_run_precision);
+    RUN_TEST(test_duty_steps_rounding_and_limits);
     UNITY_END();
     return 0;
 }

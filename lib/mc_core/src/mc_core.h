@@ -8,19 +8,23 @@
  *   moving average -> filtered current (telemetry, zero calibration) -> set-point
  *   from the force buffer -> motor_model target ->
  *   tension (F > 0): PI on (target - unfiltered current) -> duty, reel in;
- *   pay-out (F < 0): open-loop duty of the model's current for |F|, reverse
- *   (docs/force-setpoints.md).
+ *   pay-out (F < 0): speed |F| / payout_n_per_m_s, closed on the drum's estimated
+ *   speed (motor_model_speed_*: duty, supply, unfiltered current, the winch's R
+ *   and Ke), reverse (docs/force-setpoints.md).
  *
  * Stages of a tick, in order (each a function in mc_core.c, state in the
  * structs below, as SimpleFOC splits CurrentSense, loopFOC and move):
- *   sense      ADC -> amperes (unfiltered and filtered), sensor rails, zero
- *              calibration (mc_motor_t: sensor, filter)
+ *   sense      ADC -> amperes (unfiltered and filtered), sensor rails, the drum
+ *              speed under the last tick's outputs, zero calibration
+ *              (mc_motor_t: sensor, filter, speed)
  *   faults     over-current and stuck sensor from the readings and the last
  *              drive; a latched fault stops the drive (mc_motor_t counters)
  *   set-point  force buffer, state machine, underrun hold, link watchdog
- *   drive      per motor: tension loop (PI), pay-out drive or none; the slack
- *              check, which needs the loop's own output (mc_motor_t: pi, mode)
- *   telemetry  one snapshot under the sequence counter
+ *   drive      per motor: tension loop (PI), pay-out speed loop (PI) or none; the
+ *              slack check, which needs the loop's own output (mc_motor_t: pi,
+ *              speed_pi, mode)
+ *   telemetry  one snapshot under the sequence counter, and the paid-out sums
+ *              (mc_motor_t: paid_out)
  *
  * Contexts: mc_core_tick / mc_core_run_tick run in the tick context: every
  * 10 ms, run to completion, never preempted by the main context. On the ESP32
@@ -67,14 +71,16 @@
  * reeled in at a bounded speed, so the stall current when it comes taut stays
  * below the over-current threshold at low targets, below target + 15 A at
  * high ones; a wire drawing less than slack_current_a under a target above it
- * is driven at that ceiling at once. Pay-out
- * is open-loop voltage drive at the model's duty for |F| (speed ~ |F|,
- * nearly independent of the load; a current loop would let the unresisted
- * winch run away) and never steps the PI; a wire whose loop was still
- * reeling at the end of the tension stretch before is held instead (slack:
- * the frame's motion takes it up, more pay-out would only add to it).
+ * is driven at that ceiling at once; for MC_COAST_TICKS after a pay-out, no
+ * more than drives the ceiling's current at the drum's (coasting) speed. Pay-out
+ * is a speed, |F| / payout_n_per_m_s, closed on the estimated drum speed: the
+ * model's duty for it plus a speed PI's trim, never more current than the
+ * model's for |F| (a current loop would let the unresisted winch run away); it
+ * never steps the tension PI; a wire whose loop was still reeling at the end of
+ * the tension stretch before is held instead (slack: the frame's motion takes
+ * it up, more pay-out would only add to it).
  * Units: N, A, V, duty steps 0..254, ticks of 10 ms (uint32, wrap-safe).
- * No heap; every buffer is fixed; mc_core_t is about 10 kB.
+ * No heap; every buffer is fixed; mc_core_t is about 9 kB.
  */
 #ifndef MC_CORE_H
 #define MC_CORE_H
