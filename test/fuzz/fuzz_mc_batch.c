@@ -52,6 +52,7 @@ static void tick(const uint16_t adc[MC_NUM_MOTORS])
         check(out.direction[m] >= -1 && out.direction[m] <= 1);
         if (t.state != MC_STATE_RUNNING && t.state != MC_STATE_HOLDING) check(out.duty[m] == 0u);
         check(isfinite(t.target_force_n[m]) && fabsf(t.target_force_n[m]) <= core.cfg.tension_max_n);
+        check(isfinite(t.line_speed_m_s[m]) && isfinite(t.paid_out_m[m])); /* else no telemetry frame */
     }
 }
 

@@ -1377,6 +1377,54 @@ static void test_init_defines_every_byte(void)
     ASSERT_INIT_DEFINES_EVERY_BYTE(mc_core_t, TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_init(x, NULL)));
 }
 
+/* Guards: the speed figures not validated: each winch's R and Ke finite (NON_FINITE), positive
+ * (WINCH), the shared supply, drum radius and gear ratio likewise, payout_n_per_m_s > 0, and the
+ * largest speed a winch could estimate (full duty plus the sensor's widest reading of I R) at most
+ * 100 m/s on both sides of the edge; each winch checked, not only the first. */
+static void test_config_speed_fields_validated(void)
+{
+    const mc_config_t d = mc_config_default();
+    mc_config_t c;
+    int m;
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        c = d; c.armature_r_ohm[m] = NAN;          TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_config_validate(&c));
+        c = d; c.back_emf_v_s_per_rad[m] = INFINITY; TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_config_validate(&c));
+        c = d; c.armature_r_ohm[m] = 0.0f;         TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+        c = d; c.back_emf_v_s_per_rad[m] = -0.01f; TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+        c = d; c.back_emf_v_s_per_rad[m] = 2.3e-5f; TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));    /* ~97 m/s */
+        c = d; c.back_emf_v_s_per_rad[m] = 2.2e-5f; TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c)); /* ~101 m/s */
+    }
+    c = d; c.supply_v = NAN;          TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_config_validate(&c));
+    c = d; c.drum_radius_m = INFINITY; TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_config_validate(&c));
+    c = d; c.gear_ratio = NAN;        TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_config_validate(&c));
+    c = d; c.payout_n_per_m_s = NAN;  TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_config_validate(&c));
+    c = d; c.supply_v = 0.0f;         TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+    c = d; c.drum_radius_m = -1.0f;   TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+    c = d; c.gear_ratio = 0.0f;       TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+    c = d; c.payout_n_per_m_s = 0.0f; TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+    c = d; c.payout_n_per_m_s = -1.0f; TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+    c = d; c.payout_n_per_m_s = 1e-30f; TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    /* the sensor's reach counts: a less sensitive sensor reads more amperes of I R drop */
+    c = d; c.back_emf_v_s_per_rad[0] = 3.0e-5f; TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c.sensitivity_v_per_a = 0.02f;             TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+}
+
+/* Guards: the speed defaults drifting from full_scale.toml ([winch] and the told R) and
+ * [planner] payout_n_per_m_s. */
+static void test_config_speed_defaults_match_rig(void)
+{
+    const mc_config_t c = mc_config_default();
+    int m;
+    TEST_ASSERT_EQUAL_FLOAT(12.0f, c.supply_v);
+    TEST_ASSERT_EQUAL_FLOAT(0.0127f, c.drum_radius_m);
+    TEST_ASSERT_EQUAL_FLOAT(153.0f, c.gear_ratio);
+    TEST_ASSERT_EQUAL_FLOAT(52000.0f, c.payout_n_per_m_s);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        TEST_ASSERT_FLOAT_WITHIN(1e-6f, 12.0f / (255.0f * 0.2606f), c.armature_r_ohm[m]);
+        TEST_ASSERT_EQUAL_FLOAT(0.0128f, c.back_emf_v_s_per_rad[m]);
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1429,6 +1477,8 @@ int main(void)
     RUN_TEST(test_paid_out_integrates_reported_speed);
     RUN_TEST(test_paid_out_long_run_across_tick_wrap);
     RUN_TEST(test_init_defines_every_byte);
+    RUN_TEST(test_config_speed_fields_validated);
+    RUN_TEST(test_config_speed_defaults_match_rig);
     UNITY_END();
     return 0;
 }

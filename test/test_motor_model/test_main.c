@@ -507,6 +507,21 @@ static void test_duty_steps_rounding_and_limits(void)
     TEST_ASSERT_EQUAL_UINT8(10u, motor_model_duty_steps(&c, 100.0f));
 }
 
+/* Guards: the whole micrometres overflowing into undefined behaviour past +-2147 m: they wrap
+ * (defined), both ways, and the fraction is unaffected. */
+static void test_length_wraps_defined(void)
+{
+    motor_model_length_t l;
+    motor_model_length_init(&l);
+    l.whole_um = INT32_MAX;
+    motor_model_length_add(&l, 1.5f);
+    TEST_ASSERT_EQUAL_INT32(INT32_MIN, l.whole_um);
+    TEST_ASSERT_EQUAL_FLOAT(0.5f, l.frac_um);
+    motor_model_length_add(&l, -1.5f);
+    TEST_ASSERT_EQUAL_INT32(INT32_MAX, l.whole_um);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, l.frac_um);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -531,6 +546,7 @@ int main(void)
     RUN_TEST(test_length_sum_exact);
     RUN_TEST(test_length_long_run_precision);
     RUN_TEST(test_duty_steps_rounding_and_limits);
+    RUN_TEST(test_length_wraps_defined);
     UNITY_END();
     return 0;
 }

@@ -2,7 +2,7 @@
 #include "link.h"
 
 /* Indexed by id; 0 and the reserved ids (LINK_PARAM_RESERVED_MASK) are never read. */
-static const float param_min[LINK_PARAM_LAST + 1u] = {0.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.001f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 10.0f, 0.0f, 1.0f, 0.0f, 10.0f, 1.0f, 0.001f, 1.0f, 1.0f, 0.001f, 0.001f, 0.001f, 0.001f, 0.001f, 1e-05f, 1e-05f, 1e-05f, 1e-05f, 1e-05f};
+static const float param_min[LINK_PARAM_LAST + 1u] = {0.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.001f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 10.0f, 0.0f, 1.0f, 0.0f, 10.0f, 1.0f, 0.001f, 1.0f, 1.0f, 0.001f, 0.001f, 0.001f, 0.001f, 0.001f, 0.0001f, 0.0001f, 0.0001f, 0.0001f, 0.0001f};
 static const float param_max[LINK_PARAM_LAST + 1u] = {0.0f, 10.0f, 100.0f, 1000.0f, 1000.0f, 50.0f, 10.0f, 254.0f, 0.0f, 10000.0f, 0.0f, 200.0f, 10000.0f, 60000.0f, 50.0f, 100.0f, 10000.0f, 60000.0f, 100.0f, 1.0f, 10000.0f, 10000000.0f, 100.0f, 100.0f, 100.0f, 100.0f, 100.0f, 10.0f, 10.0f, 10.0f, 10.0f, 10.0f};
 
 link_reason_t link_param_range(uint16_t param_id, float *min_out, float *max_out)

@@ -29,11 +29,11 @@ typedef enum {
     LINK_PARAM_ARMATURE_R_OHM_2       = 24, /* armature resistance of winch 2 (speed estimate); ohm: [0.001, 100] */
     LINK_PARAM_ARMATURE_R_OHM_3       = 25, /* armature resistance of winch 3 (speed estimate); ohm: [0.001, 100] */
     LINK_PARAM_ARMATURE_R_OHM_4       = 26, /* armature resistance of winch 4 (speed estimate); ohm: [0.001, 100] */
-    LINK_PARAM_BACK_EMF_V_S_PER_RAD_0 = 27, /* back-EMF constant of winch 0, motor side (speed estimate); V per rad/s: [1e-05, 10] */
-    LINK_PARAM_BACK_EMF_V_S_PER_RAD_1 = 28, /* back-EMF constant of winch 1, motor side (speed estimate); V per rad/s: [1e-05, 10] */
-    LINK_PARAM_BACK_EMF_V_S_PER_RAD_2 = 29, /* back-EMF constant of winch 2, motor side (speed estimate); V per rad/s: [1e-05, 10] */
-    LINK_PARAM_BACK_EMF_V_S_PER_RAD_3 = 30, /* back-EMF constant of winch 3, motor side (speed estimate); V per rad/s: [1e-05, 10] */
-    LINK_PARAM_BACK_EMF_V_S_PER_RAD_4 = 31 /* back-EMF constant of winch 4, motor side (speed estimate); V per rad/s: [1e-05, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_0 = 27, /* back-EMF constant of winch 0, motor side (speed estimate); V per rad/s: [0.0001, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_1 = 28, /* back-EMF constant of winch 1, motor side (speed estimate); V per rad/s: [0.0001, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_2 = 29, /* back-EMF constant of winch 2, motor side (speed estimate); V per rad/s: [0.0001, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_3 = 30, /* back-EMF constant of winch 3, motor side (speed estimate); V per rad/s: [0.0001, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_4 = 31 /* back-EMF constant of winch 4, motor side (speed estimate); V per rad/s: [0.0001, 10] */
 } link_param_t;
 #define LINK_PARAM_FIRST 1u
 #define LINK_PARAM_LAST  31u

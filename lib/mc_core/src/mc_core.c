@@ -38,6 +38,11 @@
  * (drive_tension): 0.3 s, > 4 rotor time constants. Only then: a sensor at its rail also reads
  * as a drum running out, and must still latch over-current within overcurrent_ticks. */
 #define MC_COAST_TICKS 30u
+/* Largest wire speed a valid configuration can estimate, m/s: full duty without load plus the
+ * sensor's widest reading (sensor_supply_v / sensitivity) of I R drop. It keeps a tick's
+ * paid-out step (1e6 um at 100 m/s) far inside motor_model_length_add's range; the told winch
+ * stays below 0.2 m/s. */
+#define MC_SPEED_LIMIT_M_S 100.0f
 
 mc_config_t mc_config_default(void)
 {
@@ -172,7 +177,12 @@ mc_config_status_t mc_config_validate(const mc_config_t *cfg)
         uint32_t k;
         for (k = 0; k < MC_NUM_MOTORS; k++) {
             motor_model_speed_config_t v = speed_of(cfg, k);
-            if (!motor_model_speed_config_valid(&v)) return MC_CONFIG_ERR_WINCH;
+            motor_model_speed_f32_t e;
+            if (!motor_model_speed_init_f32(&e, &v)) return MC_CONFIG_ERR_WINCH;
+            if (!((float)cfg->duty_max * e.m_s_per_step +
+                      cfg->sensor_supply_v / cfg->sensitivity_v_per_a * e.m_s_per_a <=
+                  MC_SPEED_LIMIT_M_S))
+                return MC_CONFIG_ERR_WINCH;
         }
     }
     p = pi_of(cfg);

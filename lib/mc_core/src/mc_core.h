@@ -181,8 +181,9 @@ typedef enum {
     MC_CONFIG_ERR_NULL,
     MC_CONFIG_ERR_NON_FINITE,  /* a float field is NaN or infinite */
     MC_CONFIG_ERR_WINCH,       /* winch/tension fields fail motor_model_config_valid, a winch's speed
-                                  model fails motor_model_speed_config_valid, or
-                                  payout_n_per_m_s is not > 0 */
+                                  model fails motor_model_speed_config_valid or could estimate more
+                                  than 100 m/s (full duty plus the sensor's widest reading of I R),
+                                  or payout_n_per_m_s is not > 0 */
     MC_CONFIG_ERR_CONTROL,     /* gains or clamp negative, or window out of 1..128 */
     MC_CONFIG_ERR_SENSOR,      /* sensor fields fail current_sensor_config_valid */
     MC_CONFIG_ERR_TIMING,      /* a tick count of 0 where >= 1 is needed */

@@ -190,13 +190,14 @@ typedef struct {
 /* Zero length. */
 void motor_model_length_init(motor_model_length_t *l);
 
-/* Adds delta_um (finite, |delta_um| < 2^31): length grows by it (negative shortens). Inline:
- * per motor every tick. */
+/* Adds delta_um (finite, |delta_um| < 2^30: mc_core's speeds are bounded far below, see
+ * MC_SPEED_LIMIT_M_S): length grows by it (negative shortens). The whole micrometres wrap at
+ * +-2147 m (unsigned arithmetic: defined, never undefined). Inline: per motor every tick. */
 static inline void motor_model_length_add(motor_model_length_t *l, float delta_um)
 {
     float x = l->frac_um + delta_um;
     int32_t w = (int32_t)x; /* toward zero: the rest keeps the sign of x, |rest| < 1 */
-    l->whole_um += w;
+    l->whole_um = (int32_t)((uint32_t)l->whole_um + (uint32_t)w);
     l->frac_um = x - (float)w;
 }
 
