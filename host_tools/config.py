@@ -153,6 +153,13 @@ class PlannerConfig:
     feedback_max_force_n: float
     feedback_max_moment_nm: float
     process_accel_sigma_m_s2: float
+    payout_speed_share: float = 1.0  # share of the planned pay-out speed the controller is asked for
+
+    @property
+    def payout_controller_n_per_m_s(self) -> float:
+        """What the controller gets as PAYOUT_N_PER_M_S: it pays out at |F| / this, i.e.
+        payout_speed_share of the speed the planner's effort |F| = speed x payout_n_per_m_s stands for."""
+        return self.payout_n_per_m_s / self.payout_speed_share
 
 
 @dataclass(frozen=True)
@@ -398,8 +405,12 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
         s.number("feedback_moment_nm_per_rad", non_negative=True),
         s.number("feedback_max_force_n", non_negative=True),
         s.number("feedback_max_moment_nm", non_negative=True),
-        s.number("process_accel_sigma_m_s2", positive=True))
+        s.number("process_accel_sigma_m_s2", positive=True),
+        s.number("payout_speed_share", positive=True, default=1.0))
     s.done()
+    if planner.payout_speed_share > 1.0:
+        raise RigConfigError(f"{path}: planner.payout_speed_share: must be within (0, 1], got"
+                             f" {planner.payout_speed_share}: more than planned pays a wire out slack")
     if planner.replan_hz > control.rate_hz:
         raise RigConfigError(f"{path}: planner.replan_hz ({planner.replan_hz}) cannot exceed"
                              f" control.rate_hz ({control.rate_hz})")
@@ -454,6 +465,10 @@ def rig_param_values(rig: RigConfig) -> dict[Param, float]:
     return {param: _rig_value(rig, key) * scale for param, (key, scale) in RIG_KEYS.items()}
 
 
+# RIG_KEYS keys that are RigConfig properties, and the rig-file keys they come from (for messages).
+_DERIVED_KEYS = {"planner.payout_controller_n_per_m_s": "planner.payout_n_per_m_s / planner.payout_speed_share"}
+
+
 def _check_link_ranges(rig: RigConfig) -> None:
     """Every value the controller gets must lie in its link parameter's range (float32, as on the
     wire), or configure() would fail half-way through on the rig."""
@@ -461,7 +476,7 @@ def _check_link_ranges(rig: RigConfig) -> None:
         value = _rig_value(rig, key)
         lo, hi = PARAM_RANGES[param]
         if not lo <= float(np.float32(value * scale)) <= hi:
-            raise RigConfigError(f"{rig.path}: {key} ({value}) must be within {lo / scale:g}..{hi / scale:g},"
+            raise RigConfigError(f"{rig.path}: {_DERIVED_KEYS.get(key, key)} ({value}) must be within {lo / scale:g}..{hi / scale:g},"
                                  f" the range of link parameter {param.name} ({lo:g}..{hi:g} {PARAM_UNITS[param]})")
 
 

@@ -3,18 +3,17 @@
 A pay-out set-point F < 0 asks for |F| / planner.payout_n_per_m_s of wire speed (docs/force-setpoints.md);
 the controller closes that on its back-EMF estimate of the drum's speed, with each winch's R and Ke from
 the rig file's [winch_calibration]. The plant's winches are +-15 % off the told model (seeded), so an
-open-loop drive (a fixed duty per |F|, the firmware before) pays out 15-18 % off the asked speed on them.
+open-loop drive (a fixed duty per |F|, the firmware before) pays out 10-30 % off the asked speed on them.
 """
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from host_tools.config import load_rig_config
-from host_tools.link import State
+from host_tools.config import load_rig_config, rig_param_values
+from host_tools.link import Param, State
 from hil.plant import Plant
 from hil.plant.params import load_plant_params
 from hil.rig import open_rig
@@ -22,7 +21,7 @@ from hil.rig import open_rig
 pytestmark = pytest.mark.sim
 
 RIGS = Path(__file__).resolve().parents[2] / "host_tools" / "rigs"
-EFFORT_N = 780.0          # 15 mm/s at 52000 N per m/s
+EFFORT_N = 975.0          # 15 mm/s at 52000 / 0.8 N per m/s
 TENSION_N = 500.0         # the other wires: taut, reeling in what the frame gives them
 TICKS = 400
 
@@ -89,14 +88,14 @@ def _pay_out(cfg: Path, seed: int, wires: tuple[int, ...]) -> dict[str, np.ndarr
 def test_pay_out_follows_the_asked_speed_despite_the_winch_spread(tmp_path: Path, rig: str, seed: int) -> None:
     # Invariant: a calibrated winch pays out at |F| / payout_n_per_m_s within 3 % (mean true speed after
     # the 0.5 s spin-up), on winches whose Ke is 15 % off the told model: the open-loop drive of before
-    # paid out 9 % and 29 % slow on them (13.7 and 10.7 mm/s of 15 on full scale, seed 1). Its telemetry speed is the drum's true speed within 0.4 mm/s on average (the
+    # paid out 10-30 % off on them (the test computes it on the plant). Its telemetry speed is the drum's true speed within 0.4 mm/s on average (the
     # plant's Hall zero error, up to 10 mV = 0.25 A, is 0.3 mm/s of IR drop) and 1 mm/s at any tick (the
     # sensor's 4 counts rms of noise are ~0.1 mm/s), its paid-out length the wire's true lengthening
     # within 3 %.
     cfg = _calibrated(tmp_path, rig, seed)
     truth = load_plant_params(cfg, seed=seed).truth
     told_ke = load_rig_config(RIGS / rig).winch.back_emf_v_s_per_rad
-    target = EFFORT_N / tomllib.loads(cfg.read_text())["planner"]["payout_n_per_m_s"]
+    target = EFFORT_N / rig_param_values(load_rig_config(cfg))[Param.PAYOUT_N_PER_M_S]   # what the controller got
     wires = (1, 3)
     off = np.abs(truth.kt_nm_per_a[list(wires)] / told_ke - 1.0)
     assert np.all(off > 0.1), off    # the test is only worth something on winches off the model

@@ -129,7 +129,7 @@ RIG_KEYS: dict[Param, tuple[str, float]] = {
     Param.SUPPLY_V: ('winch.supply_v', 1.0),
     Param.DRUM_RADIUS_M: ('winch.drum_diameter_m', 0.5),
     Param.GEAR_RATIO: ('winch.gear_ratio', 1.0),
-    Param.PAYOUT_N_PER_M_S: ('planner.payout_n_per_m_s', 1.0),
+    Param.PAYOUT_N_PER_M_S: ('planner.payout_controller_n_per_m_s', 1.0),
     Param.ARMATURE_R_OHM_0: ('winch_calibration.resistance_ohm[0]', 1.0),
     Param.ARMATURE_R_OHM_1: ('winch_calibration.resistance_ohm[1]', 1.0),
     Param.ARMATURE_R_OHM_2: ('winch_calibration.resistance_ohm[2]', 1.0),

@@ -29,6 +29,10 @@ def test_values_are_the_rig_files_keys_times_their_scale(path: Path) -> None:
             want = raw[section][name][m] if section in raw else told[name]
             assert values[param] == pytest.approx(float(want) * scale), key
             continue
+        if name == "payout_controller_n_per_m_s":   # derived: the planner's figure over its share
+            want = raw[section]["payout_n_per_m_s"] / raw[section].get("payout_speed_share", 1.0)
+            assert values[param] == pytest.approx(want * scale), key
+            continue
         assert values[param] == pytest.approx(float(raw[section][name]) * scale), key
         lo, hi = PARAM_RANGES[param]
         assert lo <= values[param] <= hi
@@ -96,3 +100,19 @@ def test_bad_winch_calibration_is_one_line_naming_file_key_and_value(section: di
         parse_rig_config(_calibration(**section), Path("rig.toml"))
     assert str(e.value).startswith("rig.toml: ") and fragment in str(e.value), str(e.value)
     assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("share,ok", [(1.0, True), (0.8, True), (0.01, True), (1e-3, False), (1.0000001, False),
+                                      (0.0, False), (-0.5, False)])
+def test_payout_speed_share_bounds(share: float, ok: bool) -> None:
+    # Invariant: planner.payout_speed_share lies in (0, 1] (more than the planned speed pays a wire out
+    # slack; 0 divides by zero); the controller gets payout_n_per_m_s / share as PAYOUT_N_PER_M_S.
+    raw = tomllib.loads(RIGS[0].read_text())
+    raw["planner"]["payout_speed_share"] = share
+    if ok:
+        values = rig_param_values(parse_rig_config(raw, Path("rig.toml")))
+        assert values[Param.PAYOUT_N_PER_M_S] == pytest.approx(raw["planner"]["payout_n_per_m_s"] / share)
+    else:
+        with pytest.raises(RigConfigError) as e:
+            parse_rig_config(raw, Path("rig.toml"))
+        assert "planner.payout_speed_share" in str(e.value) and "\n" not in str(e.value), str(e.value)

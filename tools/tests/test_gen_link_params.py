@@ -56,6 +56,9 @@ def test_python_table_matches_the_source():
     calibration = {"resistance_ohm", "back_emf_v_s_per_rad"}  # [winch_calibration] is optional
     for key, _ in RIG_KEYS.values():
         section, name = key.split(".")
+        if name == "payout_controller_n_per_m_s":   # a RigConfig property of two rig-file keys
+            assert "payout_n_per_m_s" in rig[section], key
+            continue
         if section == "winch_calibration":
             assert name[:-3] in calibration and name[-3:] in {f"[{m}]" for m in range(5)}, key
             continue

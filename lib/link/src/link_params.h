@@ -23,7 +23,7 @@ typedef enum {
     LINK_PARAM_SUPPLY_V               = 18, /* bridge supply: DUTY_MAX + 1 duty steps apply all of it (the speed estimate's V = duty x SUPPLY_V / (DUTY_MAX + 1)); V: [1, 100] */
     LINK_PARAM_DRUM_RADIUS_M          = 19, /* drum radius (wire speed = motor speed x DRUM_RADIUS_M / GEAR_RATIO); m: [0.001, 1] */
     LINK_PARAM_GEAR_RATIO             = 20, /* winch gear ratio; motor turns per drum turn: [1, 10000] */
-    LINK_PARAM_PAYOUT_N_PER_M_S       = 21, /* pay-out effort per m/s: a set-point F < 0 pays out at |F| / PAYOUT_N_PER_M_S, closed on the estimated speed; N per m/s: [1, 1e+07] */
+    LINK_PARAM_PAYOUT_N_PER_M_S       = 21, /* pay-out effort per m/s: a set-point F < 0 pays out at |F| / PAYOUT_N_PER_M_S, closed on the estimated speed (the host sends planner.payout_n_per_m_s / planner.payout_speed_share); N per m/s: [1, 1e+07] */
     LINK_PARAM_ARMATURE_R_OHM_0       = 22, /* armature resistance of winch 0 (speed estimate); ohm: [0.001, 100] */
     LINK_PARAM_ARMATURE_R_OHM_1       = 23, /* armature resistance of winch 1 (speed estimate); ohm: [0.001, 100] */
     LINK_PARAM_ARMATURE_R_OHM_2       = 24, /* armature resistance of winch 2 (speed estimate); ohm: [0.001, 100] */
