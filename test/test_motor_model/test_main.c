@@ -522,6 +522,66 @@ static void test_length_wraps_defined(void)
     TEST_ASSERT_EQUAL_FLOAT(0.0f, l.frac_um);
 }
 
+/* Guards: the positive-normal rule of the speed fields at its exact edges: FLT_MIN and FLT_MAX
+ * themselves accepted, a denormal field refused even where the other fields keep every
+ * coefficient normal (a field check left to the coefficients alone would pass it). */
+static void test_speed_fields_normal_at_their_edges(void)
+{
+    const float denormal = 1e-39f;
+    motor_model_speed_config_t c;
+    /* R tiny with Ke tiny: m_s_per_a = R x 8.3e15 stays normal */
+    c = motor_model_speed_config_default(); c.back_emf_v_s_per_rad = 1e-20f;
+    c.resistance_ohm = FLT_MIN;  TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
+    c.resistance_ohm = denormal; TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
+    /* drum radius tiny with Ke tiny */
+    c = motor_model_speed_config_default(); c.back_emf_v_s_per_rad = 1e-20f;
+    c.drum_radius_m = FLT_MIN;  TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
+    c.drum_radius_m = denormal; TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
+    /* Ke tiny alone: line per V s ~1e34 */
+    c = motor_model_speed_config_default();
+    c.back_emf_v_s_per_rad = FLT_MIN;  TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
+    c.back_emf_v_s_per_rad = denormal; TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
+    /* supply tiny with a tiny gear ratio */
+    c = motor_model_speed_config_default(); c.gear_ratio = 1e-10f;
+    c.supply_v = FLT_MIN;  TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
+    c.supply_v = denormal; TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
+    /* gear ratio tiny with a tiny drum */
+    c = motor_model_speed_config_default(); c.drum_radius_m = 1e-20f;
+    c.gear_ratio = FLT_MIN;  TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
+    c.gear_ratio = denormal; TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
+    /* FLT_MAX itself: gear ratio at FLT_MAX with a huge drum keeps the coefficients normal */
+    c = motor_model_speed_config_default(); c.drum_radius_m = 1e30f;
+    c.gear_ratio = FLT_MAX;  TEST_ASSERT_TRUE(motor_model_speed_config_valid(&c));
+    c.gear_ratio = INFINITY; TEST_ASSERT_FALSE(motor_model_speed_config_valid(&c));
+}
+
+/* Guards: the winch rules of motor_model_config_valid at small but valid figures (a rule
+ * tightened to > 0.1 or > 1 would refuse them) and a negative K_tau (a rule relaxed to != 0
+ * would pass it: the current budget stall + F / k_tau then looks fine). */
+static void test_config_valid_small_figures(void)
+{
+    motor_model_config_t c;
+    c = motor_model_config_default(); c.k_tau_n_per_a = -77.0f;
+    TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+    c = motor_model_config_default(); c.k_tau_n_per_a = 0.05f; c.max_force_n = 1.0f; /* 2 + 20 A */
+    TEST_ASSERT_TRUE(motor_model_config_valid(&c));
+    c = motor_model_config_default(); c.k_pwm_a_per_step = 0.05f;
+    TEST_ASSERT_TRUE(motor_model_config_valid(&c));
+    c = motor_model_config_default(); c.stall_current_a = 0.0f; c.max_force_n = 1.0f; c.max_current_a = 0.05f;
+    TEST_ASSERT_TRUE(motor_model_config_valid(&c));                  /* 1 / 77 = 0.013 A of budget */
+    c = motor_model_config_default(); c.max_force_n = 0.05f;
+    TEST_ASSERT_TRUE(motor_model_config_valid(&c));
+}
+
+/* Guards: a small negative set-point (above -1 N) taken for a tension target. */
+static void test_small_negative_is_payout(void)
+{
+    load();
+    TEST_ASSERT_EQUAL_INT(MOTOR_MODE_PAYOUT, motor_model_target(&cfg, -0.5f).mode);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, motor_model_target(&cfg, -0.5f).dir);
+    TEST_ASSERT_EQUAL_INT(MOTOR_MODE_PAYOUT, motor_model_target(&cfg, -1e-6f).mode);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -547,6 +607,9 @@ int main(void)
     RUN_TEST(test_length_long_run_precision);
     RUN_TEST(test_duty_steps_rounding_and_limits);
     RUN_TEST(test_length_wraps_defined);
+    RUN_TEST(test_speed_fields_normal_at_their_edges);
+    RUN_TEST(test_config_valid_small_figures);
+    RUN_TEST(test_small_negative_is_payout);
     UNITY_END();
     return 0;
 }

@@ -41,7 +41,7 @@ typedef enum {
 /* Ids in FIRST..LAST that are not parameters (bit = id). Retired ids stay unknown for good
  * (GET and SET answer LINK_ERR_UNKNOWN_PARAM), so an old host's SET cannot change another
  * figure. Retired:
- *   8 UNREEL_CURRENT_A: pay-out is open-loop voltage drive, [force-setpoints](force-setpoints.md)
+ *   8 UNREEL_CURRENT_A: a fixed pay-out current ran the unresisted winch away: pay-out is a speed, [force-setpoints](force-setpoints.md)
  *   10 TENSION_MIN_N: the planner's lower limit, which the controller stored and validated but never used: the planner keeps its own (tension.min_n), the slack check has slack_force_n
  */
 #define LINK_PARAM_RESERVED_MASK ((1ull << 8) | (1ull << 10))

@@ -74,10 +74,7 @@ static inline bool motor_model_force_valid(const motor_model_config_t *cfg, floa
  * motor_model_duty: both run per motor every control tick. */
 static inline motor_target_t motor_model_target(const motor_model_config_t *cfg, float force_n)
 {
-    motor_target_t t;
-    t.mode = MOTOR_MODE_HOLD;
-    t.dir = MOTOR_DIR_NONE;
-    t.current_a = 0.0f;
+    motor_target_t t = {MOTOR_MODE_HOLD, MOTOR_DIR_NONE, 0.0f}; /* every field, in one statement */
     if (!motor_model_force_valid(cfg, force_n) || force_n == 0.0f) return t;
     if (force_n > 0.0f) {
         t.mode = MOTOR_MODE_TENSION;
