@@ -19,7 +19,7 @@ from cobs import cobs
 
 from host_tools.link.params import PARAM_RANGES, Param
 
-VERSION = 2  # 2: PONG carries seq_top; ordered commands; bounded sequence jump
+VERSION = 3  # 3: TELEMETRY carries line speed and paid-out length; 2: PONG carries seq_top, ordered commands, bounded jump
 MOTORS = 5
 BATCH_MAX_POINTS = 100
 BATCH_PERIOD_MS = 10

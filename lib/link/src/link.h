@@ -32,7 +32,8 @@ extern "C" {
 #endif
 
 /* ---- sizes (bytes) ------------------------------------------------------ */
-#define LINK_VERSION            2u   /* 2: PONG carries seq_top; ordered commands, bounded jump */
+#define LINK_VERSION            3u   /* 3: TELEMETRY carries line speed and paid-out length (118 bytes);
+                                        2: PONG carries seq_top; ordered commands, bounded jump */
 #define LINK_MOTORS             5u
 #define LINK_BATCH_MAX_POINTS   100u
 #define LINK_BATCH_PERIOD_MS    10u
