@@ -1346,29 +1346,30 @@ static void test_paid_out_integrates_reported_speed(void)
     for (m = 0; m < 3; m++) TEST_ASSERT_EQUAL_FLOAT(t.paid_out_m[m], telem().paid_out_m[m]);
 }
 
-/* Guards: the length losing precision or wrapping over a long run: 12 h of pay-out at a few
- * mm/s across the uint32 tick wrap (4.32 million ticks) equals the sum of the reported speeds
- * to 0.1 mm, where a float sum would be off by metres. */
+/* Guards: the length losing precision or wrapping over a long run: 2 h of slow pay-out across
+ * the uint32 tick wrap (720000 ticks of ~3 um) equals the sum of the reported speeds to 0.1 mm,
+ * where a float sum of the steps could be up to 0.09 m off (2 m carries an ulp of 0.24 um: 8 % of a
+ * step). Kept to 2 h so the QEMU runs stay short (the 10^6-step sum is in test_motor_model). */
 static void test_paid_out_long_run_across_tick_wrap(void)
 {
     double sum[MC_NUM_MOTORS] = {0};
     uint32_t k;
     mc_telemetry_t t;
     start(NULL);
-    mc.tick = 0xFFFFFFFFu - 2160000u; /* the wrap half-way */
+    mc.tick = 0xFFFFFFFFu - 360000u; /* the wrap half-way */
     mc.feed_tick = mc.tick;
-    plant.bemf_a[1] = -0.25f; /* ~0.3 mm/s: 12 h pays out ~12.6 m */
+    plant.bemf_a[1] = -0.25f; /* ~0.3 mm/s: 2 h pays out ~2.1 m */
     fill(-500.0f);
-    for (k = 0; k < 43200u; k++) {
+    for (k = 0; k < 7200u; k++) {
         TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
         mc_core_feed_watchdog(&mc);
         ticks_summing_speed(100, sum);
     }
     t = telem();
     TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, t.state);
-    TEST_ASSERT_TRUE(t.tick < 2200000u); /* it did wrap */
+    TEST_ASSERT_TRUE(t.tick < 400000u); /* it did wrap */
     TEST_ASSERT_FLOAT_WITHIN(1e-4f, (float)(-sum[1] * 0.01), t.paid_out_m[1]);
-    TEST_ASSERT_TRUE(t.paid_out_m[1] > 5.0f);
+    TEST_ASSERT_TRUE(t.paid_out_m[1] > 1.5f);
 }
 
 /* Guards: mc_core_init leaving a byte of the core (a new speed or length field) to chance. */
