@@ -563,6 +563,8 @@ static void test_config_valid_small_figures(void)
     motor_model_config_t c;
     c = motor_model_config_default(); c.k_tau_n_per_a = -77.0f;
     TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+    c.k_tau_n_per_a = -0.5f;                                          /* just below 0, too */
+    TEST_ASSERT_FALSE(motor_model_config_valid(&c));
     c = motor_model_config_default(); c.k_tau_n_per_a = 0.05f; c.max_force_n = 1.0f; /* 2 + 20 A */
     TEST_ASSERT_TRUE(motor_model_config_valid(&c));
     c = motor_model_config_default(); c.k_pwm_a_per_step = 0.05f;
