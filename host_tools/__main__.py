@@ -5,7 +5,7 @@ and --json. Exit status: 0 done, 1 refused (infeasible goal or move), 2 bad inpu
 
 The operator's commands talk to a controller at --rig ADDRESS (serial:PORT_OR_URL,
 tcp:HOST:PORT, can:INTERFACE:CHANNEL) with the link key from WALLBOT_LINK_KEY or
---key-file: move, status, hold, clear-faults (docs/operator.md).
+--key-file: move, calibrate, status, hold, clear-faults (docs/operator.md).
 """
 from __future__ import annotations
 
@@ -123,6 +123,22 @@ exit status:
 """
 
 
+CALIBRATE_EPILOG = """\
+Measures every winch's armature resistance R and back-EMF constant Ke where the frame
+hangs: the wires' set-points stepped down from the hold tensions (every drum locked: V = R I),
+then out-and-back moves of --travel along y and x (Ke from each drum's turns). The fit is
+checked; only then is [winch_calibration] written into --rig-config (the rest of the file
+and its comments are kept). The frame ends where it started. docs/operator.md "calibrate".
+
+exit status:
+  0    measured and written
+  1    refused or faulted, or the fit failed a check (one line says which winch and why;
+       the rig file is unchanged)
+  2    bad input (one line; nothing is sent)
+  130  interrupted (Ctrl-C): safe-hold sent and acknowledged by the controller
+"""
+
+
 def _operator_parsers(sub: Any, common: argparse.ArgumentParser) -> None:
     link = argparse.ArgumentParser(add_help=False)
     link.add_argument("--rig", required=True, metavar="ADDRESS",
@@ -144,6 +160,15 @@ def _operator_parsers(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--interval", type=float, default=1.0, metavar="S", help="seconds between --watch lines")
     p.add_argument("--calibration", metavar="FILE", help="IMU calibration for the pose estimate")
     p.set_defaults(operate="status")
+    p = sub.add_parser("calibrate", parents=[common, link], epilog=CALIBRATE_EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       help="measure each winch's R and Ke on the hanging frame; write [winch_calibration]")
+    p.add_argument("--start-pose", type=float, nargs=3, metavar=("X", "Y", "DEG"),
+                   help="surveyed pose the frame hangs at now: calibrate the IMUs there")
+    p.add_argument("--calibration", metavar="FILE", help="IMU calibration written by an earlier move")
+    p.add_argument("--travel", type=float, default=0.15, metavar="M",
+                   help="length of the out-and-back moves, m (default 0.15)")
+    p.set_defaults(operate="calibrate")
     sub.add_parser("hold", parents=[common, link], help="safe-hold: no drive, the brakes hold the wires"
                    ).set_defaults(operate="hold")
     sub.add_parser("clear-faults", parents=[common, link],
@@ -151,8 +176,8 @@ def _operator_parsers(sub: Any, common: argparse.ArgumentParser) -> None:
 
 
 def _operate(args: argparse.Namespace) -> int:
-    from .operator import (EXIT_BAD_INPUT, EXIT_REFUSED, OPERATOR_CAUSE, BadInput, command, move, prepare,
-                           status)
+    from .operator import (EXIT_BAD_INPUT, EXIT_REFUSED, OPERATOR_CAUSE, BadInput, calibrate, command, move,
+                           prepare, status)
     from .session import RigError
     try:
         cfg = load_rig_config(args.rig_config)
@@ -160,6 +185,8 @@ def _operate(args: argparse.Namespace) -> int:
         if args.operate == "move":
             return move(conn, args.goal[0], args.goal[1], args.rotation, args.start_pose, args.calibration,
                         args.timeout, args.json)
+        if args.operate == "calibrate":
+            return calibrate(conn, args.start_pose, args.calibration, args.travel, args.json)
         if args.operate == "status":
             return status(conn, args.watch, args.interval, args.calibration, args.json)
         if args.operate == "hold":

@@ -155,19 +155,7 @@ def move(conn: Connection, x: float, y: float, rotation_deg: float | None, start
         finite("--rotation", rotation_deg)
     if not (math.isfinite(timeout_s) and timeout_s > 0):
         raise BadInput(f"--timeout must be > 0 s, got {timeout_s:g}")
-    known = None
-    cal = None
-    if start_pose is not None:
-        finite("--start-pose", *start_pose)
-        known = np.array([start_pose[0], start_pose[1], math.radians(start_pose[2])])
-    elif calibration is not None:
-        try:
-            cal = ImuCalibration.load(calibration, conn.cfg.name)
-        except ValueError as exc:
-            raise BadInput(str(exc)) from None
-    else:
-        raise BadInput("move needs the pose to calibrate the IMUs at: --start-pose X Y DEG (surveyed),"
-                       " or --calibration FILE written by an earlier move")
+    known, cal = _imu_start(conn, start_pose, calibration)
     out = sys.stderr if as_json else sys.stdout
     try:
         session = open_session(conn, configure=True)
@@ -208,14 +196,78 @@ def move(conn: Connection, x: float, y: float, rotation_deg: float | None, start
     return _report(as_json, EXIT_REFUSED, result.message or "not arrived", extra)
 
 
-def _report(as_json: bool, status: int, text: str, extra: dict[str, Any]) -> int:
+def _report(as_json: bool, status: int, text: str, extra: dict[str, Any], name: str = "move") -> int:
     if as_json:
         print(json.dumps({"exit": status, "result": text, **extra}, indent=2))
     elif status == EXIT_OK:
         print(text)
     else:
-        print(f"move: {text}", file=sys.stderr)
+        print(f"{name}: {text}", file=sys.stderr)
     return status
+
+
+def _imu_start(conn: Connection, start_pose: list[float] | None,
+               calibration: str | None) -> tuple[np.ndarray | None, ImuCalibration | None]:
+    """The known pose to calibrate the IMUs at, or the stored calibration (BadInput if neither)."""
+    if start_pose is not None:
+        finite("--start-pose", *start_pose)
+        return np.array([start_pose[0], start_pose[1], math.radians(start_pose[2])]), None
+    if calibration is not None:
+        try:
+            return None, ImuCalibration.load(calibration, conn.cfg.name)
+        except ValueError as exc:
+            raise BadInput(str(exc)) from None
+    raise BadInput("the pose to calibrate the IMUs at is needed: --start-pose X Y DEG (surveyed),"
+                   " or --calibration FILE written by an earlier move")
+
+
+def calibrate(conn: Connection, start_pose: list[float] | None, calibration: str | None, travel_m: float,
+              as_json: bool) -> int:
+    """Measures every winch's R and Ke on the hanging frame (host_tools.calibration) and writes
+    them into the rig file's [winch_calibration]; a fit that fails its checks writes nothing."""
+    from host_tools.calibration import CalibrationError, calibrate as measure, write_winch_calibration
+    from host_tools.config import RigConfigError
+
+    if not (math.isfinite(travel_m) and 0.02 <= travel_m <= 0.5):
+        raise BadInput(f"--travel must be within 0.02-0.5 m, got {travel_m:g}")
+    known, cal = _imu_start(conn, start_pose, calibration)
+    out = sys.stderr if as_json else sys.stdout
+    try:
+        session = open_session(conn, configure=True)
+    except KeyboardInterrupt:
+        print("calibrate: interrupted while opening the rig; nothing was driven", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    try:
+        try:
+            tel = session.latest_telemetry()
+            if tel is not None and tel.state == State.FAULT:
+                return _report(as_json, EXIT_REFUSED, f"refused: controller in FAULT ({', '.join(fault_names(tel.fault_flags))});"
+                               " find the cause, then `clear-faults`", {}, "calibrate")
+            if tel is not None and tel.fault_flags & FaultBit.COMMANDED_HOLD:
+                ack = session.safe_hold(False, cause=OPERATOR_CAUSE)
+                if ack.reason != Reason.OK:
+                    return _report(as_json, EXIT_REFUSED, f"refused: release of the safe-hold: {ack.reason.name}", {},
+                                   "calibrate")
+            loop = ClosedLoop(session, conn.cfg)
+            loop.start(known_pose=known, calibration=cal)
+            result = measure(loop, travel_m, say=lambda line: print(line, file=out, flush=True))
+        except KeyboardInterrupt:
+            return _interrupted(session, out)
+        except CalibrationError as exc:
+            return _report(as_json, EXIT_REFUSED, f"not written: {exc}", {}, "calibrate")
+    finally:
+        session.close()
+    try:
+        write_winch_calibration(conn.rig_config, result.resistance.resistance_ohm,
+                                result.back_emf.back_emf_v_s_per_rad)
+    except (OSError, RigConfigError) as exc:
+        return _report(as_json, EXIT_REFUSED, f"not written: {exc}", result.as_dict(), "calibrate")
+    names = [w.name for w in conn.cfg.wires]
+    text = (f"[winch_calibration] written to {conn.rig_config}:\n" + "\n".join(
+        f"  {n}: R {r:.4f} ohm (told {conn.cfg.winch.resistance_ohm:.4f}), Ke {k:.5f} V s/rad"
+        f" (told {conn.cfg.winch.back_emf_v_s_per_rad:.5f})" for n, r, k in
+        zip(names, result.resistance.resistance_ohm, result.back_emf.back_emf_v_s_per_rad)))
+    return _report(as_json, EXIT_OK, text, {"rig_config": str(conn.rig_config), **result.as_dict()}, "calibrate")
 
 
 def _status_once(session: Session, src: PoseSource | None) -> tuple[dict[str, Any], str]:
