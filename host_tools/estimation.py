@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .config import RigConfig
-from .kinematics import rotated_attachments, wire_directions
+from .kinematics import rotated_attachments, wire_directions, wire_lengths
 
 F64 = NDArray[np.float64]
 
@@ -202,3 +202,48 @@ class PoseKalmanFilter:
     @property
     def estimate(self) -> PoseEstimate:
         return PoseEstimate(self.x[:3].copy(), self.x[3:].copy(), self.tick, self.p.copy())
+
+
+class WireLengthMonitor:
+    """Each wire's paid-out length (telemetry) against its length at the estimated pose.
+
+    A taut wire's length is geometry(pose) plus an offset fixed where the monitor starts (the
+    paid-out count starts anywhere). The disagreement d = paid-out + offset - geometry(pose) is
+    + where more wire is out than the pose needs (slack, or a broken wire's free drum paying
+    out), - where the pose needs more wire than is out (a broken wire's drum reeling in, or the
+    frame swung off a wire that no longer holds it). A sliding window takes out the slow drift
+    of an uncalibrated speed estimate (R or Ke off: mm/s) and the stretch of slowly changing
+    tension; what is left beyond `limit_m` within `window_ticks` is a wire not holding the
+    frame where the pose says, which the pose alone cannot show.
+    """
+
+    def __init__(self, rig: RigConfig, window_ticks: int, limit_m: float) -> None:
+        if window_ticks < 1 or not limit_m > 0.0:
+            raise ValueError(f"window_ticks must be >= 1 and limit_m > 0, got {window_ticks}, {limit_m}")
+        self.rig, self.window, self.limit = rig, int(window_ticks), float(limit_m)
+        self.offset: F64 | None = None
+        self.history: list[tuple[int, F64]] = []
+
+    def start(self, pose: ArrayLike, paid_out_m: ArrayLike) -> None:
+        """Fixes the offsets at a pose where every wire is taut (the start of a move or a hold)."""
+        self.offset = wire_lengths(self.rig, pose) - np.asarray(paid_out_m, dtype=np.float64)
+        self.history = []
+
+    def disagreement(self, pose: ArrayLike, paid_out_m: ArrayLike) -> F64:
+        """(5,) m: paid-out + offset - geometry(pose)."""
+        assert self.offset is not None, "call start() first"
+        return np.asarray(paid_out_m, dtype=np.float64) + self.offset - wire_lengths(self.rig, pose)
+
+    def update(self, tick: int, pose: ArrayLike, paid_out_m: ArrayLike) -> F64:
+        """Adds the pose and lengths of `tick`; returns each wire's change of disagreement since the
+        oldest sample at most `window_ticks` before it (m, (5,))."""
+        d = self.disagreement(pose, paid_out_m)
+        self.history.append((int(tick), d))
+        while self.history[0][0] < tick - self.window:
+            self.history.pop(0)
+        return d - self.history[0][1]
+
+    def faulty(self, change: F64) -> int | None:
+        """Index of the wire whose windowed disagreement is largest beyond the limit, else None."""
+        k = int(np.argmax(np.abs(change)))
+        return k if abs(float(change[k])) > self.limit else None

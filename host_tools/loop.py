@@ -15,13 +15,13 @@ from typing import Callable
 
 import numpy as np
 
-from host_tools.link import ImuSample, Reason, State
+from host_tools.link import ImuSample, Reason, State, Telemetry
 from host_tools.link.codec import IMU_KIND_TILT, IMU_MAGNITUDE_OK
 from host_tools.config import RigConfig, load_rig_config
 from host_tools.controller import MotionController
 from host_tools.planner import InfeasibleMoveError
 from host_tools.estimation import (DegenerateGeometryError, PoseEstimate, PoseFix, PoseKalmanFilter,
-                                   least_squares_pose, wire_plane_angles)
+                                   WireLengthMonitor, least_squares_pose, wire_plane_angles)
 from host_tools.session import BatchRecord, RigError, Session
 
 FRAME_NODE = 2          # IMU node ids of the sim and the bench: 0, 1 on the wires, 2 on the frame
@@ -30,6 +30,11 @@ FRAME_NODE = 2          # IMU node ids of the sim and the bench: 0, 1 on the wir
 # (1 s at 10 Hz), or any other refusal, ends the move.
 TRANSIENT_REFUSALS = frozenset({Reason.START_TICK_PAST, Reason.BUFFER_BUSY})
 MAX_TRANSIENT_IN_A_ROW = 10
+# Wire lengths against the pose (host_tools.estimation.WireLengthMonitor): a wire whose paid-out
+# length disagrees with the pose by more than this within the window is slack or broken.
+LENGTH_WINDOW_TICKS = 50
+LENGTH_LIMIT_M = 0.015
+PLANNER_CAUSE = 1       # SAFE_HOLD cause code: the planner
 
 
 def _wrap(a: float) -> float:
@@ -172,6 +177,9 @@ class ClosedLoop:
         self.batches_sent = 0
         self.refused: Reason | None = None
         self.refused_in_a_row = 0
+        # -- wire lengths against the pose (slack or broken wire) --
+        self.lengths = WireLengthMonitor(self.cfg, LENGTH_WINDOW_TICKS, LENGTH_LIMIT_M)
+        self.wire_fault: str | None = None       # why the loop safe-held, once it has
 
     def start(self, known_pose: np.ndarray | None = None, calibration: ImuCalibration | None = None) -> PoseEstimate:
         """Calibrates the IMUs at a known pose (or takes a stored calibration) and starts the estimator."""
@@ -184,7 +192,41 @@ class ClosedLoop:
             self.pose.collect(2)
         samples = self.rig.imu_latest()
         self.kf = PoseKalmanFilter(self.cfg, self.pose.fix(samples), self.pose.measured_tick(samples))
+        self._check_lengths(start=True)
         return self.kf.estimate
+
+    # -- wire lengths against the pose ---------------------------------------------------------
+    def _telemetry_at(self, tick: int) -> Telemetry | None:
+        got = self.rig.telemetry_since(tick)
+        return got[0] if got else self.rig.latest_telemetry()
+
+    def _check_lengths(self, start: bool = False) -> None:
+        """Compares the paid-out lengths of the estimate's tick with the estimated pose; a wire
+        that disagrees (WireLengthMonitor) sets `wire_fault` (move_to then safe-holds)."""
+        assert self.kf is not None
+        tel = self._telemetry_at(self.kf.tick)
+        if tel is None:
+            return
+        if start or self.lengths.offset is None:
+            self.lengths.start(self.kf.x[:3], tel.paid_out_m)
+            return
+        change = self.lengths.update(self.kf.tick, self.kf.x[:3], tel.paid_out_m)
+        if self.lengths.faulty(change) is not None and self.wire_fault is None:
+            off = ", ".join(f"{self.cfg.wires[k].name} {1000 * change[k]:+.0f} mm" for k in range(len(change))
+                            if abs(change[k]) > LENGTH_LIMIT_M)
+            self.wire_fault = (f"slack or broken wire: paid-out length against the pose changed by {off} within"
+                               f" {LENGTH_WINDOW_TICKS * self.cfg.control.dt_s:g} s (limit {1000 * LENGTH_LIMIT_M:.0f} mm;"
+                               " + more wire out than the pose needs)")
+
+    def safe_hold_for_wire(self) -> str:
+        """Safe-holds (the brakes hold every wire) after a length disagreement; the message."""
+        try:
+            ack = self.rig.safe_hold(True, cause=PLANNER_CAUSE)
+            held = "safe-hold" if ack.reason == Reason.OK else f"safe-hold refused ({ack.reason.name})"
+        except RigError as exc:
+            held = f"safe-hold NOT acknowledged ({exc})"
+        return f"{self.wire_fault}; {held}"
+    # -- end of wire lengths -----------------------------------------------------------------
 
     def estimate(self) -> PoseEstimate:
         """The filter's estimate at the tick of the newest IMU round (its `tick` says which; the
@@ -201,6 +243,7 @@ class ClosedLoop:
                 self.kf.update(self.pose.fix(samples, initial=self.kf.x[:3]))
             except DegenerateGeometryError:
                 pass                               # keep predicting; the caller sees the covariance grow
+            self._check_lengths()
         return self.kf.estimate
 
     def step(self) -> PoseEstimate:
@@ -274,6 +317,9 @@ class ClosedLoop:
             if tel is not None and tel.state == State.FAULT:
                 message = f"controller in FAULT (flags {tel.fault_flags:#x}): nothing drives any more"
                 faulted = True
+                break
+            if self.wire_fault is not None:
+                message, faulted = self.safe_hold_for_wire(), True
                 break
             if self.controller.holding and arrived_at is None:
                 arrived_at = self.rig.next_tick()
