@@ -199,6 +199,33 @@ class PoseKalmanFilter:
         p = a @ self.p @ a.T + k @ fix.covariance @ k.T
         self.p = 0.5 * (p + p.T)
 
+    def update_lengths(self, lengths_m: ArrayLike, sigma_m: float, gate: float = 3.0) -> NDArray[np.bool_]:
+        """Correct with wire lengths taken at the filter's tick: lengths_m (5,) is each wire's
+        paid-out length plus its offset fixed at a known pose (WireLengthMonitor.offset), which
+        for a taut wire is geometry(pose); NaN for a wire not to use. A wire whose innovation
+        exceeds `gate` standard deviations (its own, with the pose's uncertainty) is left out:
+        slack or broken, it would pull the estimate off. Returns which wires were used."""
+        z = np.asarray(lengths_m, dtype=np.float64)
+        pose = self.x[:3]
+        h_step = 1e-6
+        base = wire_lengths(self.rig, pose)
+        jac = (wire_lengths(self.rig, pose[None, :] + np.eye(3) * h_step) - base[None, :]).T / h_step   # (5, 3)
+        innov = z - base
+        var = np.einsum("ij,jk,ik->i", jac, self.p[:3, :3], jac) + sigma_m ** 2
+        used = np.isfinite(innov) & (np.abs(innov) <= gate * np.sqrt(var))
+        if not used.any():
+            return used
+        h = np.zeros((int(used.sum()), 6))
+        h[:, :3] = jac[used]
+        r = np.eye(h.shape[0]) * sigma_m ** 2
+        s = h @ self.p @ h.T + r
+        k = np.linalg.solve(s, h @ self.p).T
+        self.x = self.x + k @ innov[used]
+        a = np.eye(6) - k @ h
+        p = a @ self.p @ a.T + k @ r @ k.T            # Joseph form, as update()
+        self.p = 0.5 * (p + p.T)
+        return used
+
     @property
     def estimate(self) -> PoseEstimate:
         return PoseEstimate(self.x[:3].copy(), self.x[3:].copy(), self.tick, self.p.copy())

@@ -33,7 +33,7 @@ MAX_TRANSIENT_IN_A_ROW = 10
 # Wire lengths against the pose (host_tools.estimation.WireLengthMonitor): a wire whose paid-out
 # length disagrees with the pose by more than this within the window is slack or broken.
 LENGTH_WINDOW_TICKS = 50
-LENGTH_LIMIT_M = 0.015
+LENGTH_LIMIT_M = 0.04        # normal moves reach 30 mm (a slack wire taken up, a locked one let go: full scale seed 1)
 PLANNER_CAUSE = 1       # SAFE_HOLD cause code: the planner
 
 

@@ -6,6 +6,13 @@ The planner keeps streaming, unaware. Checks the SLACK_WIRE bit of that motor an
 state FAULT (the brakes hold the other four wires), no drive afterwards, and
 that the frame moves < 0.02 m from the break on.
 
+A second case breaks, on a fresh rig and the same move, the wire the move lengthens most
+(M5 on full scale). Losing it the frame swings at once (the other wires were pulling
+against it), so the controller's current check (seconds) comes too late; the closed loop
+sees the paid-out lengths disagree with the pose (host_tools.loop, WireLengthMonitor)
+and safe-holds. Checks that it is detected, that the frame moved < 0.02 m between the
+break and the detection, that nothing drives afterwards and the frame stays held.
+
 Set-up: none; the controller runs with the fault thresholds of the rig file's
 `[faults]` (Session.configure pushes them on every open), reported as metrics. They
 must suit a break: `slack_current_a` above the winch's no-load current (a
@@ -20,13 +27,72 @@ from __future__ import annotations
 
 import numpy as np
 
-from host_tools.link import FaultBit, Param
+from host_tools.kinematics import wire_lengths
+from host_tools.link import FaultBit, Param, State
 from hil.scenarios import Options, Report
-from hil.scenarios._common import MOTOR_NAMES, fault_case, figure, save_figure, stream
+from hil.scenarios._common import MOTOR_NAMES, fault_case, figure, frame_held, save_figure, stream
+from hil.rig import need_virtual
+from hil.truth import max_motion
 from host_tools.loop import ClosedLoop
+from host_tools.session import RigError
 from hil.scenarios._goals import square_points, surveyed_start
 
 MOTOR = 1
+BEFORE_DETECTION_LIMIT_M = 0.02     # frame motion between a lengthening wire's break and its detection
+
+
+def _lengthening_case(rep: Report, opts: Options) -> None:
+    """Breaks the wire the move lengthens most; the loop's length check must catch it."""
+    rig, vrig = opts.open_rig()
+    with rig:
+        loop = ClosedLoop(rig)
+        start = surveyed_start(opts.rig_config)
+        loop.start(known_pose=start)
+        goal = square_points(loop.cfg, 0.15, 0.1)[2]
+        move = loop.controller.set_goal(loop.estimate(), float(goal[0]), float(goal[1]))
+        grow = wire_lengths(loop.cfg, move.goal) - wire_lengths(loop.cfg, start)
+        motor = int(np.argmax(grow))
+        name = f"lengthening wire_break on {MOTOR_NAMES[motor]} detected"
+        stream(loop, 3.0)
+        at = rig.next_tick()
+        try:
+            need_virtual(vrig, "fault 'wire_break'").inject("wire_break", motor, None)
+        except RigError as exc:
+            for n in (name, "lengthening: frame motion before detection", "lengthening: no drive after",
+                      "lengthening: frame held"):
+                rep.skip(n, str(exc))
+            return
+        opts.say(f"wire_break: lengthening wire {MOTOR_NAMES[motor]} breaks at tick {at}")
+        end = at + int(round(3.0 * loop.cfg.control.rate_hz))
+        detected_tick = None
+        how = ""
+        while rig.next_tick() < end:
+            loop.step()                                   # the planner drives on until told
+            tel = rig.latest_telemetry()
+            if loop.wire_fault is not None:
+                detected_tick, how = loop.rig.next_tick(), loop.safe_hold_for_wire()
+                break
+            if tel is not None and tel.state == State.FAULT:
+                detected_tick, how = tel.tick, f"controller FAULT {tel.fault_flags:#x}"
+                break
+        rig.wait_ticks(300)
+        after = rig.latest_telemetry()
+        assert after is not None
+        until = rig.next_tick()
+        truth = opts.truth(rig, vrig)
+        rep.add(name, detected_tick is not None and after.state in (State.SAFE_HOLD, State.FAULT),
+                injected_tick=at, detected_tick=detected_tick,
+                detection_ticks=None if detected_tick is None else detected_tick - at, how=how,
+                state_after=int(after.state), lengthened_m=float(grow[motor]))
+        if truth is None:
+            rep.skip("lengthening: frame motion before detection", "no truth")
+        else:
+            before = max_motion(truth, at, detected_tick if detected_tick is not None else until)
+            rep.add("lengthening: frame motion before detection", detected_tick is not None
+                    and before < BEFORE_DETECTION_LIMIT_M, max_motion_m=before, limit_m=BEFORE_DETECTION_LIMIT_M)
+        rep.add("lengthening: no drive after", all(d == 0 for d in after.duty), duty_after=str(list(after.duty)))
+        if detected_tick is not None:
+            frame_held(rep, truth, "lengthening: frame held", detected_tick, until, 0.01)
 
 
 def run(opts: Options) -> Report:
@@ -66,4 +132,5 @@ def run(opts: Options) -> Report:
             ax[1, 0].legend(ncol=5, fontsize=8)
             fig.tight_layout()
             save_figure(rep, opts, plt, fig, "wire_break")
+    _lengthening_case(rep, opts)
     return rep

@@ -133,3 +133,75 @@ def test_kalman_covariance_stays_positive_definite_over_a_long_run(wide_wall: Ri
         assert np.array_equal(kf.p, kf.p.T)
         assert np.linalg.eigvalsh(kf.p).min() > 0.0, k
     assert np.abs(kf.x[:2] - truth[:2]).max() < 0.01
+
+
+# -- wire lengths as observations (PoseKalmanFilter.update_lengths, WireLengthMonitor) -------------
+from host_tools.estimation import PoseFix, WireLengthMonitor  # noqa: E402
+from host_tools.kinematics import wire_lengths  # noqa: E402
+
+TRUE_POSE = np.array([1.6, 2.1, 0.02])
+
+
+def _filter_off_by(rig: RigConfig, error: np.ndarray, sigma_m: float = 0.01) -> PoseKalmanFilter:
+    cov = np.diag([sigma_m ** 2, sigma_m ** 2, 0.01 ** 2])
+    return PoseKalmanFilter(rig, PoseFix(TRUE_POSE + error, cov, 1.0), tick=0)
+
+
+def test_length_update_improves_an_estimate_that_is_off(rig: RigConfig) -> None:
+    # Invariant: exact wire lengths pull a 10 mm-off estimate to within 1 mm of the pose, and
+    # the pose's variance shrinks.
+    kf = _filter_off_by(rig, np.array([0.01, -0.008, 0.0]))
+    before = np.trace(kf.p[:2, :2])
+    used = kf.update_lengths(wire_lengths(rig, TRUE_POSE), sigma_m=0.001)
+    assert used.all()
+    assert np.hypot(*(kf.x[:2] - TRUE_POSE[:2])) < 0.001
+    assert np.trace(kf.p[:2, :2]) < before / 10
+
+
+def test_length_update_leaves_out_a_slack_wire(rig: RigConfig) -> None:
+    # Invariant: a wire 50 mm longer than the geometry (slack) fails the gate and is not used;
+    # the others still correct the estimate.
+    kf = _filter_off_by(rig, np.array([0.005, 0.005, 0.0]))
+    z = wire_lengths(rig, TRUE_POSE)
+    z[3] += 0.05
+    used = kf.update_lengths(z, sigma_m=0.001)
+    assert list(used) == [True, True, True, False, True]
+    assert np.hypot(*(kf.x[:2] - TRUE_POSE[:2])) < 0.002
+
+
+def test_length_update_gate_edge_and_missing(rig: RigConfig) -> None:
+    # Invariant: an innovation at exactly the gate is used, one beyond it is not; NaN is never used
+    # and an update with nothing usable changes nothing.
+    kf = PoseKalmanFilter(rig, PoseFix(TRUE_POSE.copy(), np.eye(3) * 1e-18, 1.0), tick=0)
+    base = wire_lengths(rig, TRUE_POSE)
+    z = np.full(5, np.nan)
+    z[0] = base[0] + 0.003
+    assert not kf.update_lengths(z, sigma_m=0.001, gate=2.99)[0]
+    x0 = kf.x.copy()
+    assert not kf.update_lengths(np.full(5, np.nan), sigma_m=0.001).any()
+    assert np.array_equal(kf.x, x0)
+    assert kf.update_lengths(z, sigma_m=0.001, gate=3.0 + 1e-6)[0]
+
+
+def test_length_monitor_window_and_limit(rig: RigConfig) -> None:
+    # Invariant: the disagreement is zero at the start pose; a drum paying out 10 mm the pose does
+    # not follow shows +10 mm; the change is taken against the oldest sample within the window
+    # (drift older than the window is forgotten); the limit is strict.
+    mon = WireLengthMonitor(rig, window_ticks=50, limit_m=0.01)
+    paid = np.zeros(5)
+    mon.start(TRUE_POSE, paid)
+    assert mon.update(0, TRUE_POSE, paid) == pytest.approx(np.zeros(5), abs=1e-12)
+    paid[2] = 0.01
+    change = mon.update(50, TRUE_POSE, paid)
+    assert change == pytest.approx([0, 0, 0.01, 0, 0], abs=1e-12)
+    assert mon.faulty(change) is None                  # exactly at the limit: not beyond it
+    paid[2] = 0.0201
+    assert mon.faulty(mon.update(51, TRUE_POSE, paid)) == 2   # 20.1 mm against tick 1's window start
+    mon2 = WireLengthMonitor(rig, window_ticks=50, limit_m=0.01)
+    mon2.start(TRUE_POSE, np.zeros(5))
+    mon2.update(0, TRUE_POSE, np.zeros(5))
+    drift = np.array([0.0, 0.0, 0.03, 0.0, 0.0])
+    mon2.update(100, TRUE_POSE, drift)                 # 30 mm, but the last sample is 100 ticks old
+    assert mon2.update(101, TRUE_POSE, drift) == pytest.approx(np.zeros(5), abs=1e-12)
+    with pytest.raises(ValueError):
+        WireLengthMonitor(rig, window_ticks=0, limit_m=0.01)
