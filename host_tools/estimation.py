@@ -274,3 +274,39 @@ class WireLengthMonitor:
         """Index of the wire whose windowed disagreement is largest beyond the limit, else None."""
         k = int(np.argmax(np.abs(change)))
         return k if abs(float(change[k])) > self.limit else None
+
+
+class WireLengthObserver:
+    """Paid-out lengths as pose observations for PoseKalmanFilter.update_lengths.
+
+    A taut wire's length is geometry(pose) + offset, the offset fixed at the start pose and then
+    re-anchored slowly to the filter's estimate (time constant `anchor_s`): the IMU angles keep
+    the pose's absolute level, the lengths its fast changes, as a complementary filter, so what
+    drifts slowly in a paid-out count (a speed estimate with R or Ke a little off, the rope's
+    stretch as its tension changes) cannot pull the estimate away. A wire outside the filter's
+    gate (slack, broken) is not used and its offset is not moved.
+    """
+
+    def __init__(self, rig: RigConfig, sigma_m: float, anchor_s: float) -> None:
+        if not (sigma_m > 0.0 and anchor_s > 0.0):
+            raise ValueError(f"sigma_m and anchor_s must be > 0, got {sigma_m}, {anchor_s}")
+        self.rig, self.sigma, self.anchor_s = rig, float(sigma_m), float(anchor_s)
+        self.offset: F64 | None = None
+        self.tick: int | None = None
+
+    def start(self, pose: ArrayLike, paid_out_m: ArrayLike, tick: int) -> None:
+        self.offset = wire_lengths(self.rig, pose) - np.asarray(paid_out_m, dtype=np.float64)
+        self.tick = int(tick)
+
+    def observe(self, kf: PoseKalmanFilter, paid_out_m: ArrayLike) -> NDArray[np.bool_]:
+        """Updates kf (at its tick) with the lengths; re-anchors the used wires' offsets. Returns
+        which wires were used."""
+        assert self.offset is not None and self.tick is not None, "call start() first"
+        paid = np.asarray(paid_out_m, dtype=np.float64)
+        used = kf.update_lengths(paid + self.offset, self.sigma)
+        dt = max(0, kf.tick - self.tick) * self.rig.control.dt_s
+        share = min(1.0, dt / self.anchor_s)
+        gap = wire_lengths(self.rig, kf.x[:3]) - (paid + self.offset)
+        self.offset = self.offset + np.where(used, share * gap, 0.0)
+        self.tick = kf.tick
+        return used

@@ -21,7 +21,7 @@ from host_tools.config import RigConfig, load_rig_config
 from host_tools.controller import MotionController
 from host_tools.planner import InfeasibleMoveError
 from host_tools.estimation import (DegenerateGeometryError, PoseEstimate, PoseFix, PoseKalmanFilter,
-                                   WireLengthMonitor, least_squares_pose, wire_plane_angles)
+                                   WireLengthMonitor, WireLengthObserver, least_squares_pose, wire_plane_angles)
 from host_tools.session import BatchRecord, RigError, Session
 
 FRAME_NODE = 2          # IMU node ids of the sim and the bench: 0, 1 on the wires, 2 on the frame
@@ -35,6 +35,10 @@ MAX_TRANSIENT_IN_A_ROW = 10
 LENGTH_WINDOW_TICKS = 50
 LENGTH_LIMIT_M = 0.04        # normal moves reach 30 mm (a slack wire taken up, a locked one let go: full scale seed 1)
 PLANNER_CAUSE = 1       # SAFE_HOLD cause code: the planner
+# Wire lengths as observations of the pose (WireLengthObserver), where the winches' speed model is
+# calibrated: 1-sigma of a taut wire's length, and how slowly its offset follows the estimate.
+LENGTH_SIGMA_M = 0.005
+LENGTH_ANCHOR_S = 2.0
 
 
 def _wrap(a: float) -> float:
@@ -168,7 +172,8 @@ class MoveResult:
 class ClosedLoop:
     """Estimator + MotionController + Session: `move_to(x, y)` drives the frame there and holds."""
 
-    def __init__(self, rig: Session, cfg: RigConfig | None = None, replan_hz: float | None = None) -> None:
+    def __init__(self, rig: Session, cfg: RigConfig | None = None, replan_hz: float | None = None,
+                 use_lengths: bool = False) -> None:
         self.rig = rig
         self.cfg = cfg or load_rig_config(rig.rig_config)
         self.pose = PoseSource(rig, self.cfg)
@@ -180,6 +185,10 @@ class ClosedLoop:
         # -- wire lengths against the pose (slack or broken wire) --
         self.lengths = WireLengthMonitor(self.cfg, LENGTH_WINDOW_TICKS, LENGTH_LIMIT_M)
         self.wire_fault: str | None = None       # why the loop safe-held, once it has
+        # use_lengths: the paid-out lengths also correct the estimate (worth it once the winches'
+        # R and Ke are calibrated: `python -m host_tools calibrate`); lengths_used: the last mask
+        self.observer = WireLengthObserver(self.cfg, LENGTH_SIGMA_M, LENGTH_ANCHOR_S) if use_lengths else None
+        self.lengths_used: np.ndarray | None = None
 
     def start(self, known_pose: np.ndarray | None = None, calibration: ImuCalibration | None = None) -> PoseEstimate:
         """Calibrates the IMUs at a known pose (or takes a stored calibration) and starts the estimator."""
@@ -209,7 +218,11 @@ class ClosedLoop:
             return
         if start or self.lengths.offset is None:
             self.lengths.start(self.kf.x[:3], tel.paid_out_m)
+            if self.observer is not None:
+                self.observer.start(self.kf.x[:3], tel.paid_out_m, self.kf.tick)
             return
+        if self.observer is not None:
+            self.lengths_used = self.observer.observe(self.kf, tel.paid_out_m)
         change = self.lengths.update(self.kf.tick, self.kf.x[:3], tel.paid_out_m)
         if self.lengths.faulty(change) is not None and self.wire_fault is None:
             off = ", ".join(f"{self.cfg.wires[k].name} {1000 * change[k]:+.0f} mm" for k in range(len(change))
