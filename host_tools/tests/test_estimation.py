@@ -205,3 +205,29 @@ def test_length_monitor_window_and_limit(rig: RigConfig) -> None:
     assert mon2.update(101, TRUE_POSE, drift) == pytest.approx(np.zeros(5), abs=1e-12)
     with pytest.raises(ValueError):
         WireLengthMonitor(rig, window_ticks=0, limit_m=0.01)
+
+
+def test_length_observer_reanchors_offsets_at_its_time_constant(rig: RigConfig) -> None:
+    # Invariant: a used wire's offset moves by dt / anchor_s of its gap to the estimate (all of it
+    # once dt >= anchor_s); a gated-out wire's offset does not move; the start offsets make the
+    # start pose's lengths exact.
+    from host_tools.estimation import WireLengthObserver
+    kf = PoseKalmanFilter(rig, PoseFix(TRUE_POSE.copy(), np.eye(3) * 1e-18, 1.0), tick=0)
+    obs = WireLengthObserver(rig, sigma_m=0.005, anchor_s=1.0)
+    paid = np.array([0.1, -0.2, 0.3, 0.0, 0.05])
+    obs.start(TRUE_POSE, paid, tick=0)
+    assert paid + obs.offset == pytest.approx(wire_lengths(rig, TRUE_POSE), abs=1e-12)
+    drifted = paid + np.array([0.002, 0.0, 0.0, 0.05, 0.0])      # M1 drifts 2 mm, M4 goes 50 mm slack
+    off0 = obs.offset.copy()
+    kf.predict(50)                                                # 0.5 s: half the time constant
+    kf.p = np.eye(6) * 1e-18                                      # a filter that trusts itself: the offsets do the work
+    used = obs.observe(kf, drifted)
+    assert list(used) == [True, True, True, False, True]
+    assert obs.offset[0] - off0[0] == pytest.approx(-0.001, abs=1e-6)
+    assert obs.offset[3] == off0[3]
+    kf.predict(250)
+    kf.p = np.eye(6) * 1e-18                                      # a filter that trusts itself: the offsets do the work
+    obs.observe(kf, drifted)                                      # 2 s >= anchor_s: all of the gap
+    assert (drifted + obs.offset)[0] == pytest.approx(wire_lengths(rig, kf.x[:3])[0], abs=1e-6)
+    with pytest.raises(ValueError):
+        WireLengthObserver(rig, sigma_m=0.0, anchor_s=1.0)
