@@ -185,6 +185,8 @@ class ClosedLoop:
         # -- wire lengths against the pose (slack or broken wire) --
         self.lengths = WireLengthMonitor(self.cfg, LENGTH_WINDOW_TICKS, LENGTH_LIMIT_M)
         self.wire_fault: str | None = None       # why the loop safe-held, once it has
+        self._wire_hold: str | None = None       # ... and what came of the safe-hold
+        self.wire_fault_tick: int | None = None  # the controller's tick when it was seen
         # use_lengths: the paid-out lengths also correct the estimate (worth it once the winches'
         # R and Ke are calibrated: `python -m host_tools calibrate`); lengths_used: the last mask
         self.observer = WireLengthObserver(self.cfg, LENGTH_SIGMA_M, LENGTH_ANCHOR_S) if use_lengths else None
@@ -227,18 +229,22 @@ class ClosedLoop:
         if self.lengths.faulty(change) is not None and self.wire_fault is None:
             off = ", ".join(f"{self.cfg.wires[k].name} {1000 * change[k]:+.0f} mm" for k in range(len(change))
                             if abs(change[k]) > LENGTH_LIMIT_M)
+            self.wire_fault_tick = self.rig.next_tick()
             self.wire_fault = (f"slack or broken wire: paid-out length against the pose changed by {off} within"
                                f" {LENGTH_WINDOW_TICKS * self.cfg.control.dt_s:g} s (limit {1000 * LENGTH_LIMIT_M:.0f} mm;"
                                " + more wire out than the pose needs)")
 
     def safe_hold_for_wire(self) -> str:
-        """Safe-holds (the brakes hold every wire) after a length disagreement; the message."""
+        """Safe-holds (the brakes hold every wire) after a length disagreement, once; the message."""
+        if self._wire_hold is not None:
+            return self._wire_hold
         try:
             ack = self.rig.safe_hold(True, cause=PLANNER_CAUSE)
             held = "safe-hold" if ack.reason == Reason.OK else f"safe-hold refused ({ack.reason.name})"
         except RigError as exc:
             held = f"safe-hold NOT acknowledged ({exc})"
-        return f"{self.wire_fault}; {held}"
+        self._wire_hold = f"{self.wire_fault}; {held}"
+        return self._wire_hold
     # -- end of wire lengths -----------------------------------------------------------------
 
     def estimate(self) -> PoseEstimate:
@@ -262,9 +268,14 @@ class ClosedLoop:
     def step(self) -> PoseEstimate:
         """One re-planning period: estimate, maybe send a batch, let the period pass.
         `refused` holds the reason of the last batch the controller refused (None: accepted),
-        `refused_in_a_row` how many batches in a row it refused."""
+        `refused_in_a_row` how many batches in a row it refused. Once `wire_fault` is set it
+        safe-holds (safe_hold_for_wire) instead of sending a batch."""
         est = self.estimate()
         now = self.rig.next_tick()
+        if self.wire_fault is not None:            # a length disagreement: safe-hold at once, no batch
+            self.safe_hold_for_wire()
+            self.rig.wait_until_tick(now + self.controller.replan_ticks)
+            return est
         batch = self.controller.update(est, now)
         if batch is not None:
             # Waiting for the ack also keeps lock-step runs deterministic: the batch is in the

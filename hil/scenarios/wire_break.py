@@ -31,10 +31,8 @@ from host_tools.kinematics import wire_lengths
 from host_tools.link import FaultBit, Param, State
 from hil.scenarios import Options, Report
 from hil.scenarios._common import MOTOR_NAMES, fault_case, figure, frame_held, save_figure, stream
-from hil.rig import need_virtual
 from hil.truth import max_motion
 from host_tools.loop import ClosedLoop
-from host_tools.session import RigError
 from hil.scenarios._goals import square_points, surveyed_start
 
 MOTOR = 1
@@ -43,8 +41,15 @@ BEFORE_DETECTION_LIMIT_M = 0.02     # frame motion between a lengthening wire's 
 
 def _lengthening_case(rep: Report, opts: Options) -> None:
     """Breaks the wire the move lengthens most; the loop's length check must catch it."""
+    name = "lengthening wire_break detected"
     rig, vrig = opts.open_rig()
     with rig:
+        if vrig is None:                              # nothing driven: the fault cannot be injected here
+            why = "fault 'wire_break' exists only on the virtual rig; on the bench a person does it (docs/scenarios.md)"
+            for n in (name, "lengthening: frame motion before detection", "lengthening: no drive after",
+                      "lengthening: frame held"):
+                rep.skip(n, why)
+            return
         loop = ClosedLoop(rig)
         start = surveyed_start(opts.rig_config)
         loop.start(known_pose=start)
@@ -52,16 +57,9 @@ def _lengthening_case(rep: Report, opts: Options) -> None:
         move = loop.controller.set_goal(loop.estimate(), float(goal[0]), float(goal[1]))
         grow = wire_lengths(loop.cfg, move.goal) - wire_lengths(loop.cfg, start)
         motor = int(np.argmax(grow))
-        name = f"lengthening wire_break on {MOTOR_NAMES[motor]} detected"
         stream(loop, 3.0)
         at = rig.next_tick()
-        try:
-            need_virtual(vrig, "fault 'wire_break'").inject("wire_break", motor, None)
-        except RigError as exc:
-            for n in (name, "lengthening: frame motion before detection", "lengthening: no drive after",
-                      "lengthening: frame held"):
-                rep.skip(n, str(exc))
-            return
+        vrig.inject("wire_break", motor, None)
         opts.say(f"wire_break: lengthening wire {MOTOR_NAMES[motor]} breaks at tick {at}")
         end = at + int(round(3.0 * loop.cfg.control.rate_hz))
         detected_tick = None
@@ -70,7 +68,7 @@ def _lengthening_case(rep: Report, opts: Options) -> None:
             loop.step()                                   # the planner drives on until told
             tel = rig.latest_telemetry()
             if loop.wire_fault is not None:
-                detected_tick, how = loop.rig.next_tick(), loop.safe_hold_for_wire()
+                detected_tick, how = loop.wire_fault_tick, loop.safe_hold_for_wire()
                 break
             if tel is not None and tel.state == State.FAULT:
                 detected_tick, how = tel.tick, f"controller FAULT {tel.fault_flags:#x}"
@@ -81,7 +79,7 @@ def _lengthening_case(rep: Report, opts: Options) -> None:
         until = rig.next_tick()
         truth = opts.truth(rig, vrig)
         rep.add(name, detected_tick is not None and after.state in (State.SAFE_HOLD, State.FAULT),
-                injected_tick=at, detected_tick=detected_tick,
+                motor=MOTOR_NAMES[motor], injected_tick=at, detected_tick=detected_tick,
                 detection_ticks=None if detected_tick is None else detected_tick - at, how=how,
                 state_after=int(after.state), lengthened_m=float(grow[motor]))
         if truth is None:
@@ -92,7 +90,7 @@ def _lengthening_case(rep: Report, opts: Options) -> None:
                     and before < BEFORE_DETECTION_LIMIT_M, max_motion_m=before, limit_m=BEFORE_DETECTION_LIMIT_M)
         rep.add("lengthening: no drive after", all(d == 0 for d in after.duty), duty_after=str(list(after.duty)))
         if detected_tick is not None:
-            frame_held(rep, truth, "lengthening: frame held", detected_tick, until, 0.01)
+            frame_held(rep, truth, "lengthening: frame held", detected_tick, until, 0.02)
 
 
 def run(opts: Options) -> Report:

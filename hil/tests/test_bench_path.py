@@ -118,5 +118,7 @@ def test_a_fault_scenario_on_a_served_rig_lists_what_it_cannot_check(tmp_path: P
     rep = _report(report)
     assert rep["cases"] == [] and not rep["passed"]
     assert {c["name"] for c in rep["not_checked"]} == {"wire_break on M2 detected", "no drive after the fault",
-                                                       "frame held"}
+                                                       "frame held", "lengthening wire_break detected",
+                                                       "lengthening: frame motion before detection",
+                                                       "lengthening: no drive after", "lengthening: frame held"}
     assert all("virtual rig" in c["why"] for c in rep["not_checked"])
