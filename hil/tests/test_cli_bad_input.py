@@ -98,6 +98,11 @@ CASES = [
     ("move unreachable port", "host_tools move --rig tcp:127.0.0.1:1 --to 1.8 2.1 --start-pose 1.675 2.2 0", ["tcp:127.0.0.1:1"], True),
     ("move unknown address", "host_tools move --rig bogus:1 --to 1.8 2.1", ["bogus:1"], True),
     ("move no key", "host_tools move --rig {listener} --to 1.8 2.1", ["WALLBOT_LINK_KEY"], False),
+    ("calibrate no IMU pose", "host_tools calibrate --rig {listener}", ["--start-pose", "--calibration"], True),
+    ("calibrate travel too long", "host_tools calibrate --rig {listener} --start-pose 1.675 2.2 0 --travel 2",
+     ["--travel", "2"], True),
+    ("calibrate NaN start pose", "host_tools calibrate --rig {listener} --start-pose nan 2.2 0", ["--start-pose", "nan"], True),
+    ("calibrate no key", "host_tools calibrate --rig {listener} --start-pose 1.675 2.2 0", ["WALLBOT_LINK_KEY"], False),
     ("move invalid rig key", "host_tools move --rig {listener} --to 1.8 2.1 --rig-config {bad_key_value}", ["bad1.toml", "tension.min_n"], True),
 ]
 
