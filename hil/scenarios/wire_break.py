@@ -99,6 +99,10 @@ def run(opts: Options) -> Report:
     rig, vrig = opts.open_rig()
     with rig:
         loop = ClosedLoop(rig)
+        # This case is the controller's own slack check: the loop's length check (the lengthening
+        # case below) would safe-hold first where it sees the break (mock-up), and then nothing
+        # is driven for the controller to judge.
+        loop.lengths.limit = float("inf")
         # What the controller runs with (the rig file's [faults], set when the rig opened).
         configured = {"slack_current_a": rig.config_get(Param.SLACK_CURRENT_A),
                       "slack_force_n": rig.config_get(Param.SLACK_FORCE_N),

@@ -40,10 +40,13 @@ def _estimate_errors(use_lengths: bool) -> np.ndarray:
 
 def test_lengths_make_the_estimate_better_over_a_move() -> None:
     # Invariant: with the lengths the estimate's rms and worst error over the move are no larger
-    # than with the IMU angles alone (measured before the merge of the pay-out speed loop: rms 4.9 -> 2.7 mm, worst 17 -> 6 mm), and the
-    # final error stays within a few mm (the anchoring of the offsets keeps it consistent).
+    # than with the IMU angles alone, and the final error stays within a few mm (the anchoring
+    # of the offsets keeps it consistent). The figures are printed for docs/planner.md.
     imu_only, with_lengths = _estimate_errors(False), _estimate_errors(True)
     rms = lambda e: float(np.sqrt(np.mean(e ** 2)))    # noqa: E731
+    for label, e in (("IMU angles alone", imu_only), ("with wire lengths", with_lengths)):
+        print(f"estimate error, {label}: rms {1000 * rms(e):.1f} mm, worst {1000 * e.max():.1f} mm,"
+              f" final {1000 * e[-1]:.1f} mm")
     assert rms(with_lengths) <= rms(imu_only)
     assert with_lengths.max() <= imu_only.max()
     assert with_lengths[-1] <= 0.005
