@@ -40,6 +40,8 @@ def test_calibration_measures_the_plants_motors(rig_file: Path, seed: int, tmp_p
         result = calibrate(loop)
         end = vrig.truth().pose
     r, ke = result.resistance.resistance_ohm, result.back_emf.back_emf_v_s_per_rad
+    print(f"{rig_file.name} seed {seed}: R error {np.round(100 * (r / truth.resistance_ohm - 1), 2)} %,"
+          f" Ke error {np.round(100 * (ke / truth.kt_nm_per_a - 1), 2)} %")
     assert np.abs(r / truth.resistance_ohm - 1) == pytest.approx(np.zeros(5), abs=R_TOLERANCE)
     assert np.abs(ke / truth.kt_nm_per_a - 1) == pytest.approx(np.zeros(5), abs=KE_TOLERANCE)
     told = load_rig_config(rig_file).winch
