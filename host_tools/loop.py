@@ -228,10 +228,10 @@ class ClosedLoop:
         change = self.lengths.update(self.kf.tick, self.kf.x[:3], tel.paid_out_m)
         if self.lengths.faulty(change) is not None and self.wire_fault is None:
             off = ", ".join(f"{self.cfg.wires[k].name} {1000 * change[k]:+.0f} mm" for k in range(len(change))
-                            if abs(change[k]) > LENGTH_LIMIT_M)
+                            if abs(change[k]) > self.lengths.limit)
             self.wire_fault_tick = self.rig.next_tick()
             self.wire_fault = (f"slack or broken wire: paid-out length against the pose changed by {off} within"
-                               f" {LENGTH_WINDOW_TICKS * self.cfg.control.dt_s:g} s (limit {1000 * LENGTH_LIMIT_M:.0f} mm;"
+                               f" {self.lengths.window * self.cfg.control.dt_s:g} s (limit {1000 * self.lengths.limit:.0f} mm;"
                                " + more wire out than the pose needs)")
 
     def safe_hold_for_wire(self) -> str:
