@@ -232,16 +232,21 @@ class PoseKalmanFilter:
 
 
 class WireLengthMonitor:
-    """Each wire's paid-out length (telemetry) against its length at the estimated pose.
+    """Each wire's paid-out length (telemetry) against the estimated pose.
 
     A taut wire's length is geometry(pose) plus an offset fixed where the monitor starts (the
-    paid-out count starts anywhere). The disagreement d = paid-out + offset - geometry(pose) is
-    + where more wire is out than the pose needs (slack, or a broken wire's free drum paying
-    out), - where the pose needs more wire than is out (a broken wire's drum reeling in, or the
-    frame swung off a wire that no longer holds it). A sliding window takes out the slow drift
-    of an uncalibrated speed estimate (R or Ke off: mm/s) and the stretch of slowly changing
-    tension; what is left beyond `limit_m` within `window_ticks` is a wire not holding the
-    frame where the pose says, which the pose alone cannot show.
+    paid-out count starts anywhere): `disagreement` is paid-out + offset - geometry(pose), + where
+    more wire is out than the pose needs (slack), - where the pose needs more than is out.
+
+    The check (`update`) is on changes over a sliding window (`window_ticks`), which takes out
+    the slow drift of an uncalibrated count (R or Ke off: mm/s). Over the window the frame's
+    move as the lengths tell it is the least-squares pose change of the best four of the five
+    wires (leaving out the one that fits worst: a slack wire being reeled in, a broken one
+    spinning, change their count without moving the frame). Where the IMU estimate moved more
+    than `limit_m` away from that, the frame moved without its wires paying out or reeling
+    in: it swung off a wire that no longer holds it. (A wire reeling in slack changes its own
+    length by 3-5 cm in half a second in normal moves, so single-wire length changes are no
+    use as a break check; that is the controller's current check, over seconds.)
     """
 
     def __init__(self, rig: RigConfig, window_ticks: int, limit_m: float) -> None:
@@ -249,7 +254,7 @@ class WireLengthMonitor:
             raise ValueError(f"window_ticks must be >= 1 and limit_m > 0, got {window_ticks}, {limit_m}")
         self.rig, self.window, self.limit = rig, int(window_ticks), float(limit_m)
         self.offset: F64 | None = None
-        self.history: list[tuple[int, F64]] = []
+        self.history: list[tuple[int, F64, F64]] = []     # (tick, pose, paid-out)
 
     def start(self, pose: ArrayLike, paid_out_m: ArrayLike) -> None:
         """Fixes the offsets at a pose where every wire is taut (the start of a move or a hold)."""
@@ -261,19 +266,41 @@ class WireLengthMonitor:
         assert self.offset is not None, "call start() first"
         return np.asarray(paid_out_m, dtype=np.float64) + self.offset - wire_lengths(self.rig, pose)
 
-    def update(self, tick: int, pose: ArrayLike, paid_out_m: ArrayLike) -> F64:
-        """Adds the pose and lengths of `tick`; returns each wire's change of disagreement since the
-        oldest sample at most `window_ticks` before it (m, (5,))."""
-        d = self.disagreement(pose, paid_out_m)
-        self.history.append((int(tick), d))
+    def update(self, tick: int, pose: ArrayLike, paid_out_m: ArrayLike) -> tuple[float, int]:
+        """Adds the pose and lengths of `tick`; returns (how far, m, the estimated pose moved in x, y
+        from where the lengths say it moved since the oldest sample at most `window_ticks` before,
+        the wire the lengths' fit left out)."""
+        p = np.asarray(pose, dtype=np.float64).copy()
+        paid = np.asarray(paid_out_m, dtype=np.float64).copy()
+        self.history.append((int(tick), p, paid))
         while self.history[0][0] < tick - self.window:
             self.history.pop(0)
-        return d - self.history[0][1]
+        _, p0, paid0 = self.history[0]
+        moved, left_out = lengths_pose_change(self.rig, p, paid - paid0)
+        return float(np.hypot(*(p[:2] - p0[:2] - moved[:2]))), left_out
 
-    def faulty(self, change: F64) -> int | None:
-        """Index of the wire whose windowed disagreement is largest beyond the limit, else None."""
-        k = int(np.argmax(np.abs(change)))
-        return k if abs(float(change[k])) > self.limit else None
+    def faulty(self, gap_m: float) -> bool:
+        """The estimate moved more than the limit away from what the lengths say (strictly)."""
+        return gap_m > self.limit
+
+
+def lengths_pose_change(rig: RigConfig, pose: ArrayLike, paid_change_m: ArrayLike) -> tuple[F64, int]:
+    """The pose change (3,) that best explains the wires' paid-out changes (5,) at `pose` (a taut
+    wire's length change is its Jacobian row times the pose change), fitted to the four wires
+    that agree best; returns it and the index of the wire left out."""
+    p = np.asarray(pose, dtype=np.float64)
+    dl = np.asarray(paid_change_m, dtype=np.float64)
+    h = 1e-6
+    jac = (wire_lengths(rig, p[None, :] + np.eye(3) * h) - wire_lengths(rig, p)[None, :]).T / h
+    best: tuple[float, F64, int] | None = None
+    for drop in range(len(dl)):
+        keep = np.arange(len(dl)) != drop
+        dp, *_ = np.linalg.lstsq(jac[keep], dl[keep], rcond=None)
+        r = float(np.linalg.norm(jac[keep] @ dp - dl[keep]))
+        if best is None or r < best[0]:
+            best = (r, dp, drop)
+    assert best is not None
+    return best[1], best[2]
 
 
 class WireLengthObserver:

@@ -30,10 +30,10 @@ FRAME_NODE = 2          # IMU node ids of the sim and the bench: 0, 1 on the wir
 # (1 s at 10 Hz), or any other refusal, ends the move.
 TRANSIENT_REFUSALS = frozenset({Reason.START_TICK_PAST, Reason.BUFFER_BUSY})
 MAX_TRANSIENT_IN_A_ROW = 10
-# Wire lengths against the pose (host_tools.estimation.WireLengthMonitor): a wire whose paid-out
-# length disagrees with the pose by more than this within the window is slack or broken.
+# Wire lengths against the pose (host_tools.estimation.WireLengthMonitor): the estimate moving this
+# much further than the wires' lengths say within the window is a wire that stopped holding the frame.
 LENGTH_WINDOW_TICKS = 50
-LENGTH_LIMIT_M = 0.04        # normal moves reach 30 mm (a slack wire taken up, a locked one let go: full scale seed 1)
+LENGTH_LIMIT_M = 0.03
 PLANNER_CAUSE = 1       # SAFE_HOLD cause code: the planner
 # Wire lengths as observations of the pose (WireLengthObserver), where the winches' speed model is
 # calibrated: 1-sigma of a taut wire's length, and how slowly its offset follows the estimate.
@@ -223,16 +223,17 @@ class ClosedLoop:
             if self.observer is not None:
                 self.observer.start(self.kf.x[:3], tel.paid_out_m, self.kf.tick)
             return
-        if self.observer is not None:
-            self.lengths_used = self.observer.observe(self.kf, tel.paid_out_m)
-        change = self.lengths.update(self.kf.tick, self.kf.x[:3], tel.paid_out_m)
-        if self.lengths.faulty(change) is not None and self.wire_fault is None:
-            off = ", ".join(f"{self.cfg.wires[k].name} {1000 * change[k]:+.0f} mm" for k in range(len(change))
-                            if abs(change[k]) > self.lengths.limit)
+        gap, left_out = self.lengths.update(self.kf.tick, self.kf.x[:3], tel.paid_out_m)
+        if self.lengths.faulty(gap) and self.wire_fault is None:
             self.wire_fault_tick = self.rig.next_tick()
-            self.wire_fault = (f"slack or broken wire: paid-out length against the pose changed by {off} within"
-                               f" {self.lengths.window * self.cfg.control.dt_s:g} s (limit {1000 * self.lengths.limit:.0f} mm;"
-                               " + more wire out than the pose needs)")
+            d = self.lengths.disagreement(self.kf.x[:3], tel.paid_out_m)
+            self.wire_fault = (f"slack or broken wire: the frame moved {1000 * gap:.0f} mm in"
+                               f" {self.lengths.window * self.cfg.control.dt_s:g} s without its wires paying out or"
+                               f" reeling in (limit {1000 * self.lengths.limit:.0f} mm); wire lengths against the pose:"
+                               f" {', '.join(f'{w.name} {1000 * x:+.0f}' for w, x in zip(self.cfg.wires, d))} mm"
+                               f" (+ more out than the pose needs), least like the others {self.cfg.wires[left_out].name}")
+        if self.observer is not None:                 # after the check: it judges the IMUs' estimate
+            self.lengths_used = self.observer.observe(self.kf, tel.paid_out_m)
 
     def safe_hold_for_wire(self) -> str:
         """Safe-holds (the brakes hold every wire) after a length disagreement, once; the message."""

@@ -183,28 +183,37 @@ def test_length_update_gate_edge_and_missing(rig: RigConfig) -> None:
     assert kf.update_lengths(z, sigma_m=0.001, gate=3.0 + 1e-6)[0]
 
 
-def test_length_monitor_window_and_limit(rig: RigConfig) -> None:
-    # Invariant: the disagreement is zero at the start pose; a drum paying out 10 mm the pose does
-    # not follow shows +10 mm; the change is taken against the oldest sample within the window
-    # (drift older than the window is forgotten); the limit is strict.
+def test_length_monitor_disagreement_and_window(rig: RigConfig) -> None:
+    # Invariant: the disagreement is zero at the start pose and + by what a drum paid out that
+    # the pose does not follow; the check compares the estimate's move with the lengths' over
+    # the window only (an older move is forgotten); the limit is strict.
     mon = WireLengthMonitor(rig, window_ticks=50, limit_m=0.01)
     paid = np.zeros(5)
     mon.start(TRUE_POSE, paid)
-    assert mon.update(0, TRUE_POSE, paid) == pytest.approx(np.zeros(5), abs=1e-12)
+    assert mon.disagreement(TRUE_POSE, paid) == pytest.approx(np.zeros(5), abs=1e-12)
     paid[2] = 0.01
-    change = mon.update(50, TRUE_POSE, paid)
-    assert change == pytest.approx([0, 0, 0.01, 0, 0], abs=1e-12)
-    assert mon.faulty(change) is None                  # exactly at the limit: not beyond it
-    paid[2] = 0.0201
-    assert mon.faulty(mon.update(51, TRUE_POSE, paid)) == 2   # 20.1 mm against tick 1's window start
-    mon2 = WireLengthMonitor(rig, window_ticks=50, limit_m=0.01)
-    mon2.start(TRUE_POSE, np.zeros(5))
-    mon2.update(0, TRUE_POSE, np.zeros(5))
-    drift = np.array([0.0, 0.0, 0.03, 0.0, 0.0])
-    mon2.update(100, TRUE_POSE, drift)                 # 30 mm, but the last sample is 100 ticks old
-    assert mon2.update(101, TRUE_POSE, drift) == pytest.approx(np.zeros(5), abs=1e-12)
+    assert mon.disagreement(TRUE_POSE, paid) == pytest.approx([0, 0, 0.01, 0, 0], abs=1e-12)
+    assert mon.update(0, TRUE_POSE, paid)[0] == pytest.approx(0.0, abs=1e-12)
+    moved = TRUE_POSE + np.array([0.01, 0.0, 0.0])             # the estimate moves 10 mm, no wire does
+    gap, _ = mon.update(50, moved, paid)
+    assert gap == pytest.approx(0.01, rel=1e-3)
+    assert not mon.faulty(0.01) and mon.faulty(0.0100001)
+    assert mon.update(101, moved, paid)[0] == pytest.approx(0.0, abs=1e-12)   # tick 0 is out of the window
     with pytest.raises(ValueError):
         WireLengthMonitor(rig, window_ticks=0, limit_m=0.01)
+
+
+def test_length_monitor_follows_a_move_its_wires_make(rig: RigConfig) -> None:
+    # Invariant: a move the wires pay out and reel in for is no gap, even with one wire (M4)
+    # reeling in 40 mm of slack at the same time: the lengths' fit leaves that wire out.
+    mon = WireLengthMonitor(rig, window_ticks=50, limit_m=0.01)
+    mon.start(TRUE_POSE, np.zeros(5))
+    mon.update(0, TRUE_POSE, np.zeros(5))
+    moved = TRUE_POSE + np.array([0.02, -0.015, 0.003])
+    paid = wire_lengths(rig, moved) - wire_lengths(rig, TRUE_POSE)
+    paid[3] -= 0.04
+    gap, left_out = mon.update(50, moved, paid)
+    assert gap < 0.0005 and left_out == 3                       # linearised over 25 mm: 0.15 mm
 
 
 def test_length_observer_reanchors_offsets_at_its_time_constant(rig: RigConfig) -> None:
