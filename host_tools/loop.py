@@ -21,7 +21,8 @@ from host_tools.config import RigConfig, load_rig_config
 from host_tools.controller import MotionController
 from host_tools.planner import InfeasibleMoveError
 from host_tools.estimation import (DegenerateGeometryError, PoseEstimate, PoseFix, PoseKalmanFilter,
-                                   WireLengthMonitor, WireLengthObserver, least_squares_pose, wire_plane_angles)
+                                   WireLengthMonitor, WireLengthObserver, least_squares_pose, lengths_pose_change,
+                                   wire_plane_angles)
 from host_tools.session import BatchRecord, RigError, Session
 
 FRAME_NODE = 2          # IMU node ids of the sim and the bench: 0, 1 on the wires, 2 on the frame
@@ -30,10 +31,16 @@ FRAME_NODE = 2          # IMU node ids of the sim and the bench: 0, 1 on the wir
 # (1 s at 10 Hz), or any other refusal, ends the move.
 TRANSIENT_REFUSALS = frozenset({Reason.START_TICK_PAST, Reason.BUFFER_BUSY})
 MAX_TRANSIENT_IN_A_ROW = 10
-# Wire lengths against the pose (host_tools.estimation.WireLengthMonitor): the estimate moving this
-# much further than the wires' lengths say within the window is a wire that stopped holding the frame.
+# Wire lengths against the pose (host_tools.estimation.WireLengthMonitor): the estimate moving
+# LENGTH_LIMIT_M further than the wires' lengths say within the window safe-holds at once; the IMUs,
+# which read the frame's acceleration as tilt, show that for a jerk too (a slack wire snapping
+# taut: 50-65 mm for 0.3 s on the mock-up), so with the brakes on the loop waits VERIFY ticks and
+# looks again: still CONFIRM_M off where the lengths say the frame is, the wire is slack or
+# broken (the safe-hold stays); back, it was the IMUs, and the move goes on.
 LENGTH_WINDOW_TICKS = 50
 LENGTH_LIMIT_M = 0.03
+LENGTH_VERIFY_TICKS = 100
+LENGTH_CONFIRM_M = 0.01
 PLANNER_CAUSE = 1       # SAFE_HOLD cause code: the planner
 # Wire lengths as observations of the pose (WireLengthObserver), where the winches' speed model is
 # calibrated: 1-sigma of a taut wire's length, and how slowly its offset follows the estimate.
@@ -186,7 +193,9 @@ class ClosedLoop:
         self.lengths = WireLengthMonitor(self.cfg, LENGTH_WINDOW_TICKS, LENGTH_LIMIT_M)
         self.wire_fault: str | None = None       # why the loop safe-held, once it has
         self._wire_hold: str | None = None       # ... and what came of the safe-hold
-        self.wire_fault_tick: int | None = None  # the controller's tick when it was seen
+        self.wire_fault_tick: int | None = None  # the controller's tick when the loop safe-held for it
+        self._suspect: tuple[int, np.ndarray, np.ndarray, float] | None = None   # (tick, pose, paid, gap)
+        self.length_pauses = 0                   # safe-holds the verification released again
         # use_lengths: the paid-out lengths also correct the estimate (worth it once the winches'
         # R and Ke are calibrated: `python -m host_tools calibrate`); lengths_used: the last mask
         self.observer = WireLengthObserver(self.cfg, LENGTH_SIGMA_M, LENGTH_ANCHOR_S) if use_lengths else None
@@ -223,28 +232,55 @@ class ClosedLoop:
             if self.observer is not None:
                 self.observer.start(self.kf.x[:3], tel.paid_out_m, self.kf.tick)
             return
-        gap, left_out = self.lengths.update(self.kf.tick, self.kf.x[:3], tel.paid_out_m)
-        if self.lengths.faulty(gap) and self.wire_fault is None:
+        gap, _ = self.lengths.update(self.kf.tick, self.kf.x[:3], tel.paid_out_m)
+        if self.lengths.faulty(gap) and self._suspect is None and self.wire_fault is None:
+            _, pose0, paid0 = self.lengths.history[0]          # before it happened
+            self._suspect = (self.rig.next_tick(), pose0, paid0, gap)
             self.wire_fault_tick = self.rig.next_tick()
-            d = self.lengths.disagreement(self.kf.x[:3], tel.paid_out_m)
-            self.wire_fault = (f"slack or broken wire: the frame moved {1000 * gap:.0f} mm in"
-                               f" {self.lengths.window * self.cfg.control.dt_s:g} s without its wires paying out or"
-                               f" reeling in (limit {1000 * self.lengths.limit:.0f} mm); wire lengths against the pose:"
-                               f" {', '.join(f'{w.name} {1000 * x:+.0f}' for w, x in zip(self.cfg.wires, d))} mm"
-                               f" (+ more out than the pose needs), least like the others {self.cfg.wires[left_out].name}")
+            self._brakes(True)
         if self.observer is not None:                 # after the check: it judges the IMUs' estimate
             self.lengths_used = self.observer.observe(self.kf, tel.paid_out_m)
+
+    def _brakes(self, on: bool) -> str:
+        try:
+            ack = self.rig.safe_hold(on, cause=PLANNER_CAUSE)
+            return "safe-hold" if ack.reason == Reason.OK else f"safe-hold refused ({ack.reason.name})"
+        except RigError as exc:
+            return f"safe-hold NOT acknowledged ({exc})"
+
+    def _verify(self) -> None:
+        """VERIFY ticks after a suspicious move with the brakes on: confirm (wire_fault, the hold
+        stays) or release the hold and go on (the IMUs were reading a jerk)."""
+        assert self._suspect is not None and self.kf is not None
+        seen, pose0, paid0, gap = self._suspect
+        if self.rig.next_tick() - seen < LENGTH_VERIFY_TICKS:
+            return
+        tel = self._telemetry_at(self.kf.tick)
+        assert tel is not None
+        paid = np.asarray(tel.paid_out_m, dtype=float)
+        moved, left_out = lengths_pose_change(self.cfg, self.kf.x[:3], paid - paid0)
+        off = float(np.hypot(*(self.kf.x[:2] - pose0[:2] - moved[:2])))
+        self._suspect = None
+        if off > LENGTH_CONFIRM_M:
+            d = self.lengths.disagreement(self.kf.x[:3], paid)
+            self.wire_fault = (f"slack or broken wire: the frame moved {1000 * gap:.0f} mm in"
+                               f" {self.lengths.window * self.cfg.control.dt_s:g} s without its wires paying out or"
+                               f" reeling in and, held {LENGTH_VERIFY_TICKS * self.cfg.control.dt_s:g} s, stays"
+                               f" {1000 * off:.0f} mm from where they hold it (limits {1000 * self.lengths.limit:.0f},"
+                               f" {1000 * LENGTH_CONFIRM_M:.0f} mm); wire lengths against the pose: "
+                               + ", ".join(f"{w.name} {1000 * x:+.0f}" for w, x in zip(self.cfg.wires, d))
+                               + f" mm (+ more out than the pose needs), least like the others {self.cfg.wires[left_out].name}")
+            return
+        self._brakes(False)
+        self.length_pauses += 1
+        self.wire_fault_tick = None
+        self.lengths.start(self.kf.x[:3], paid)
 
     def safe_hold_for_wire(self) -> str:
         """Safe-holds (the brakes hold every wire) after a length disagreement, once; the message."""
         if self._wire_hold is not None:
             return self._wire_hold
-        try:
-            ack = self.rig.safe_hold(True, cause=PLANNER_CAUSE)
-            held = "safe-hold" if ack.reason == Reason.OK else f"safe-hold refused ({ack.reason.name})"
-        except RigError as exc:
-            held = f"safe-hold NOT acknowledged ({exc})"
-        self._wire_hold = f"{self.wire_fault}; {held}"
+        self._wire_hold = f"{self.wire_fault}; {self._brakes(True)}"
         return self._wire_hold
     # -- end of wire lengths -----------------------------------------------------------------
 
@@ -269,12 +305,15 @@ class ClosedLoop:
     def step(self) -> PoseEstimate:
         """One re-planning period: estimate, maybe send a batch, let the period pass.
         `refused` holds the reason of the last batch the controller refused (None: accepted),
-        `refused_in_a_row` how many batches in a row it refused. Once `wire_fault` is set it
-        safe-holds (safe_hold_for_wire) instead of sending a batch."""
+        `refused_in_a_row` how many batches in a row it refused. While a length disagreement is
+        being verified (the brakes on) and once `wire_fault` is set it sends no batch."""
         est = self.estimate()
         now = self.rig.next_tick()
-        if self.wire_fault is not None:            # a length disagreement: safe-hold at once, no batch
-            self.safe_hold_for_wire()
+        if self._suspect is not None:              # braked on a length disagreement: no batch
+            self._verify()
+        if self.wire_fault is not None or self._suspect is not None:
+            if self.wire_fault is not None:
+                self.safe_hold_for_wire()
             self.rig.wait_until_tick(now + self.controller.replan_ticks)
             return est
         batch = self.controller.update(est, now)
