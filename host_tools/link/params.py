@@ -71,11 +71,11 @@ PARAM_RANGES: dict[Param, tuple[float, float]] = {
     Param.ARMATURE_R_OHM_2: (0.0010000000474974513, 100.0),
     Param.ARMATURE_R_OHM_3: (0.0010000000474974513, 100.0),
     Param.ARMATURE_R_OHM_4: (0.0010000000474974513, 100.0),
-    Param.BACK_EMF_V_S_PER_RAD_0: (9.999999747378752e-06, 10.0),
-    Param.BACK_EMF_V_S_PER_RAD_1: (9.999999747378752e-06, 10.0),
-    Param.BACK_EMF_V_S_PER_RAD_2: (9.999999747378752e-06, 10.0),
-    Param.BACK_EMF_V_S_PER_RAD_3: (9.999999747378752e-06, 10.0),
-    Param.BACK_EMF_V_S_PER_RAD_4: (9.999999747378752e-06, 10.0),
+    Param.BACK_EMF_V_S_PER_RAD_0: (9.999999747378752e-05, 10.0),
+    Param.BACK_EMF_V_S_PER_RAD_1: (9.999999747378752e-05, 10.0),
+    Param.BACK_EMF_V_S_PER_RAD_2: (9.999999747378752e-05, 10.0),
+    Param.BACK_EMF_V_S_PER_RAD_3: (9.999999747378752e-05, 10.0),
+    Param.BACK_EMF_V_S_PER_RAD_4: (9.999999747378752e-05, 10.0),
 }
 
 PARAM_UNITS: dict[Param, str] = {
@@ -129,7 +129,7 @@ RIG_KEYS: dict[Param, tuple[str, float]] = {
     Param.SUPPLY_V: ('winch.supply_v', 1.0),
     Param.DRUM_RADIUS_M: ('winch.drum_diameter_m', 0.5),
     Param.GEAR_RATIO: ('winch.gear_ratio', 1.0),
-    Param.PAYOUT_N_PER_M_S: ('planner.payout_n_per_m_s', 1.0),
+    Param.PAYOUT_N_PER_M_S: ('planner.payout_controller_n_per_m_s', 1.0),
     Param.ARMATURE_R_OHM_0: ('winch_calibration.resistance_ohm[0]', 1.0),
     Param.ARMATURE_R_OHM_1: ('winch_calibration.resistance_ohm[1]', 1.0),
     Param.ARMATURE_R_OHM_2: ('winch_calibration.resistance_ohm[2]', 1.0),

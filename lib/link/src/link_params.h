@@ -23,17 +23,17 @@ typedef enum {
     LINK_PARAM_SUPPLY_V               = 18, /* bridge supply: DUTY_MAX + 1 duty steps apply all of it (the speed estimate's V = duty x SUPPLY_V / (DUTY_MAX + 1)); V: [1, 100] */
     LINK_PARAM_DRUM_RADIUS_M          = 19, /* drum radius (wire speed = motor speed x DRUM_RADIUS_M / GEAR_RATIO); m: [0.001, 1] */
     LINK_PARAM_GEAR_RATIO             = 20, /* winch gear ratio; motor turns per drum turn: [1, 10000] */
-    LINK_PARAM_PAYOUT_N_PER_M_S       = 21, /* pay-out effort per m/s: a set-point F < 0 pays out at |F| / PAYOUT_N_PER_M_S, closed on the estimated speed; N per m/s: [1, 1e+07] */
+    LINK_PARAM_PAYOUT_N_PER_M_S       = 21, /* pay-out effort per m/s: a set-point F < 0 pays out at |F| / PAYOUT_N_PER_M_S, closed on the estimated speed (the host sends planner.payout_n_per_m_s / planner.payout_speed_share); N per m/s: [1, 1e+07] */
     LINK_PARAM_ARMATURE_R_OHM_0       = 22, /* armature resistance of winch 0 (speed estimate); ohm: [0.001, 100] */
     LINK_PARAM_ARMATURE_R_OHM_1       = 23, /* armature resistance of winch 1 (speed estimate); ohm: [0.001, 100] */
     LINK_PARAM_ARMATURE_R_OHM_2       = 24, /* armature resistance of winch 2 (speed estimate); ohm: [0.001, 100] */
     LINK_PARAM_ARMATURE_R_OHM_3       = 25, /* armature resistance of winch 3 (speed estimate); ohm: [0.001, 100] */
     LINK_PARAM_ARMATURE_R_OHM_4       = 26, /* armature resistance of winch 4 (speed estimate); ohm: [0.001, 100] */
-    LINK_PARAM_BACK_EMF_V_S_PER_RAD_0 = 27, /* back-EMF constant of winch 0, motor side (speed estimate); V per rad/s: [1e-05, 10] */
-    LINK_PARAM_BACK_EMF_V_S_PER_RAD_1 = 28, /* back-EMF constant of winch 1, motor side (speed estimate); V per rad/s: [1e-05, 10] */
-    LINK_PARAM_BACK_EMF_V_S_PER_RAD_2 = 29, /* back-EMF constant of winch 2, motor side (speed estimate); V per rad/s: [1e-05, 10] */
-    LINK_PARAM_BACK_EMF_V_S_PER_RAD_3 = 30, /* back-EMF constant of winch 3, motor side (speed estimate); V per rad/s: [1e-05, 10] */
-    LINK_PARAM_BACK_EMF_V_S_PER_RAD_4 = 31 /* back-EMF constant of winch 4, motor side (speed estimate); V per rad/s: [1e-05, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_0 = 27, /* back-EMF constant of winch 0, motor side (speed estimate); V per rad/s: [0.0001, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_1 = 28, /* back-EMF constant of winch 1, motor side (speed estimate); V per rad/s: [0.0001, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_2 = 29, /* back-EMF constant of winch 2, motor side (speed estimate); V per rad/s: [0.0001, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_3 = 30, /* back-EMF constant of winch 3, motor side (speed estimate); V per rad/s: [0.0001, 10] */
+    LINK_PARAM_BACK_EMF_V_S_PER_RAD_4 = 31 /* back-EMF constant of winch 4, motor side (speed estimate); V per rad/s: [0.0001, 10] */
 } link_param_t;
 #define LINK_PARAM_FIRST 1u
 #define LINK_PARAM_LAST  31u

@@ -38,6 +38,11 @@
  * (drive_tension): 0.3 s, > 4 rotor time constants. Only then: a sensor at its rail also reads
  * as a drum running out, and must still latch over-current within overcurrent_ticks. */
 #define MC_COAST_TICKS 30u
+/* Largest wire speed a valid configuration can estimate, m/s: full duty without load plus the
+ * sensor's widest reading (sensor_supply_v / sensitivity) of I R drop. It keeps a tick's
+ * paid-out step (1e6 um at 100 m/s) far inside motor_model_length_add's range; the told winch
+ * stays below 0.2 m/s. */
+#define MC_SPEED_LIMIT_M_S 100.0f
 
 mc_config_t mc_config_default(void)
 {
@@ -172,7 +177,12 @@ mc_config_status_t mc_config_validate(const mc_config_t *cfg)
         uint32_t k;
         for (k = 0; k < MC_NUM_MOTORS; k++) {
             motor_model_speed_config_t v = speed_of(cfg, k);
-            if (!motor_model_speed_config_valid(&v)) return MC_CONFIG_ERR_WINCH;
+            motor_model_speed_f32_t e;
+            if (!motor_model_speed_init_f32(&e, &v)) return MC_CONFIG_ERR_WINCH;
+            if (!((float)cfg->duty_max * e.m_s_per_step +
+                      cfg->sensor_supply_v / cfg->sensitivity_v_per_a * e.m_s_per_a <=
+                  MC_SPEED_LIMIT_M_S))
+                return MC_CONFIG_ERR_WINCH;
         }
     }
     p = pi_of(cfg);
@@ -363,7 +373,6 @@ static void stage_sense(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc
                      : raw >= mid                                 ? MOTOR_DIR_REEL_IN
                                                                   : MOTOR_DIR_PAY_OUT;
         s->speed_m_s[m] = motor_model_speed_step_f32(&mo->speed, mc->telem.duty[m], mc->telem.direction[m], s->now_a[m]);
-        motor_model_length_add(&mo->paid_out, s->speed_m_s[m] * PAID_OUT_UM_PER_M_S);
     }
     if (mc->zero_request && !driving(mc->state) && moving_avg_full_u16(&mc->motor[0].filter)) {
         for (m = 0; m < MC_NUM_MOTORS; m++)
@@ -506,10 +515,10 @@ static uint8_t drive_tension(mc_core_t *mc, mc_motor_t *mo, uint32_t m, const mo
      * that is negative), or the current spikes past over-current as the tension stretch starts. */
     if (mo->coast_ticks != 0u) {
         mo->coast_ticks--;
-    }
-    if (mo->coast_ticks != 0u && speed_m_s < 0.0f) {
-        uint8_t limit = motor_model_duty_steps(&mc->model, motor_model_speed_duty_f32(&mo->speed, speed_m_s, cap));
-        if (duty > limit) duty = limit;
+        if (speed_m_s < 0.0f) {
+            uint8_t limit = motor_model_duty_steps(&mc->model, motor_model_speed_duty_f32(&mo->speed, speed_m_s, cap));
+            if (duty > limit) duty = limit;
+        }
     }
     /* The fresh ticks show the drive before: no evidence, the count stands still.
      * Driving at slack_reel_current_ratio x the target's current (or at the ceiling,
@@ -584,7 +593,9 @@ static void stage_telemetry(mc_core_t *mc, uint32_t tick, const mc_sense_t *s, c
         mc->telem.direction[m] = out->direction[m];
         mc->telem.target_force_n[m] = drive ? sp->force_n[m] : 0.0f;
         mc->telem.line_speed_m_s[m] = s->speed_m_s[m];
-        mc->telem.paid_out_m[m] = motor_model_length_m(&mc->motor[m].paid_out);
+        /* integrated here, inside the sequence window: mc_core_get_telemetry reads it there and
+         * makes metres of it (the conversion costs the reader, not the tick) */
+        motor_model_length_add(&mc->motor[m].paid_out, s->speed_m_s[m] * PAID_OUT_UM_PER_M_S);
     }
     mc->telem.batch_id = drive ? sp->pos.batch_id : 0u;
     mc->telem.batch_index = drive ? sp->pos.index : MC_NO_INDEX;
@@ -728,14 +739,17 @@ bool mc_core_get_telemetry(const mc_core_t *mc, mc_telemetry_t *out)
 {
     int attempt;
     for (attempt = 0; attempt < TELEMETRY_RETRIES; attempt++) {
-        uint32_t s1 = mc->telem_seq, s2;
+        uint32_t s1 = mc->telem_seq, s2, m;
         mc_telemetry_t copy;
+        motor_model_length_t paid[MC_NUM_MOTORS];
         if (s1 & 1u) continue;
         BARRIER();
         copy = mc->telem;
+        for (m = 0; m < MC_NUM_MOTORS; m++) paid[m] = mc->motor[m].paid_out;
         BARRIER();
         s2 = mc->telem_seq;
         if (s1 == s2) {
+            for (m = 0; m < MC_NUM_MOTORS; m++) copy.paid_out_m[m] = motor_model_length_m(&paid[m]);
             *out = copy;
             return true;
         }

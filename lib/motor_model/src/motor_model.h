@@ -160,9 +160,10 @@ bool motor_model_speed_init_f32(motor_model_speed_f32_t *s, const motor_model_sp
 static inline float motor_model_speed_step_f32(motor_model_speed_f32_t *s, uint8_t duty, int8_t dir,
                                                float current_a)
 {
-    float v = -current_a * s->m_s_per_a; /* the I R drop; all of V = 0 undriven */
-    if (duty != 0u && dir != MOTOR_DIR_NONE)
-        v += (float)dir * (float)duty * s->m_s_per_step;
+    const int steps = (int)dir * (int)duty; /* signed drive: one conversion, one test */
+    float v = -current_a * s->m_s_per_a;    /* the I R drop; all of V = 0 undriven */
+    if (steps != 0)
+        v += (float)steps * s->m_s_per_step;
     else if (!(fabsf(current_a) >= s->coast_current_a))
         v = 0.0f;
     s->line_speed_m_s = v;
@@ -189,13 +190,14 @@ typedef struct {
 /* Zero length. */
 void motor_model_length_init(motor_model_length_t *l);
 
-/* Adds delta_um (finite, |delta_um| < 2^31): length grows by it (negative shortens). Inline:
- * per motor every tick. */
+/* Adds delta_um (finite, |delta_um| < 2^30: mc_core's speeds are bounded far below, see
+ * MC_SPEED_LIMIT_M_S): length grows by it (negative shortens). The whole micrometres wrap at
+ * +-2147 m (unsigned arithmetic: defined, never undefined). Inline: per motor every tick. */
 static inline void motor_model_length_add(motor_model_length_t *l, float delta_um)
 {
     float x = l->frac_um + delta_um;
     int32_t w = (int32_t)x; /* toward zero: the rest keeps the sign of x, |rest| < 1 */
-    l->whole_um += w;
+    l->whole_um = (int32_t)((uint32_t)l->whole_um + (uint32_t)w);
     l->frac_um = x - (float)w;
 }
 
