@@ -196,6 +196,7 @@ class ClosedLoop:
         self.wire_fault_tick: int | None = None  # the controller's tick when the loop safe-held for it
         self._suspect: tuple[int, np.ndarray, np.ndarray, float] | None = None   # (tick, pose, paid, gap)
         self.length_pauses = 0                   # safe-holds the verification released again
+        self.length_events: list[tuple[int, float, float]] = []   # (tick, gap m, off m after the hold)
         # use_lengths: the paid-out lengths also correct the estimate (worth it once the winches'
         # R and Ke are calibrated: `python -m host_tools calibrate`); lengths_used: the last mask
         self.observer = WireLengthObserver(self.cfg, LENGTH_SIGMA_M, LENGTH_ANCHOR_S) if use_lengths else None
@@ -261,6 +262,7 @@ class ClosedLoop:
         moved, left_out = lengths_pose_change(self.cfg, self.kf.x[:3], paid - paid0)
         off = float(np.hypot(*(self.kf.x[:2] - pose0[:2] - moved[:2])))
         self._suspect = None
+        self.length_events.append((seen, gap, off))
         if off > LENGTH_CONFIRM_M:
             d = self.lengths.disagreement(self.kf.x[:3], paid)
             self.wire_fault = (f"slack or broken wire: the frame moved {1000 * gap:.0f} mm in"

@@ -81,7 +81,8 @@ def _lengthening_case(rep: Report, opts: Options) -> None:
         rep.add(name, detected_tick is not None and after.state in (State.SAFE_HOLD, State.FAULT),
                 motor=MOTOR_NAMES[motor], injected_tick=at, detected_tick=detected_tick,
                 detection_ticks=None if detected_tick is None else detected_tick - at, how=how,
-                state_after=int(after.state), lengthened_m=float(grow[motor]), length_pauses=loop.length_pauses)
+                state_after=int(after.state), lengthened_m=float(grow[motor]), length_pauses=loop.length_pauses,
+                length_events=str([(t - at, round(1000 * g, 1), round(1000 * o, 1)) for t, g, o in loop.length_events]))
         if truth is None:
             rep.skip("lengthening: frame motion before detection", "no truth")
         else:
