@@ -32,15 +32,19 @@ FRAME_NODE = 2          # IMU node ids of the sim and the bench: 0, 1 on the wir
 TRANSIENT_REFUSALS = frozenset({Reason.START_TICK_PAST, Reason.BUFFER_BUSY})
 MAX_TRANSIENT_IN_A_ROW = 10
 # Wire lengths against the pose (host_tools.estimation.WireLengthMonitor): the estimate moving
-# LENGTH_LIMIT_M further than the wires' lengths say within the window safe-holds at once; the IMUs,
-# which read the frame's acceleration as tilt, show that for a jerk too (a slack wire snapping
-# taut: 50-65 mm for 0.3 s on the mock-up), so with the brakes on the loop waits VERIFY ticks and
-# looks again: still CONFIRM_M off where the lengths say the frame is, the wire is slack or
-# broken (the safe-hold stays); back, it was the IMUs, and the move goes on.
+# LENGTH_LIMIT_M further than the wires' lengths say within the window stops the move at once:
+# for VERIFY ticks every wire gets a probe set-point, PROBE_SHARE of the slack check's arming
+# force (below every taut wire's tension: its self-locking drum holds, so the frame stays where
+# it is, as in the calibration's stall stage; a slack wire is reeled in until taut).
+# The IMUs read a jerk of the frame as tilt (a slack wire snapping taut makes the estimate jump
+# 30-65 mm for ~0.3 s while the frame moves a few mm), so that alone is no fault. A wire still
+# reeling in at the end of the hold, REEL_M in its last 0.5 s, pulls on nothing: broken (a slack
+# wire is taut again within ~2 s, docs/lib-mc_core.md): safe-hold. Otherwise the move goes on.
 LENGTH_WINDOW_TICKS = 50
 LENGTH_LIMIT_M = 0.03
-LENGTH_VERIFY_TICKS = 100
-LENGTH_CONFIRM_M = 0.01
+LENGTH_VERIFY_TICKS = 250
+LENGTH_REEL_M = 0.01
+LENGTH_PROBE_SHARE = 0.15
 PLANNER_CAUSE = 1       # SAFE_HOLD cause code: the planner
 # Wire lengths as observations of the pose (WireLengthObserver), where the winches' speed model is
 # calibrated: 1-sigma of a taut wire's length, and how slowly its offset follows the estimate.
@@ -194,9 +198,9 @@ class ClosedLoop:
         self.wire_fault: str | None = None       # why the loop safe-held, once it has
         self._wire_hold: str | None = None       # ... and what came of the safe-hold
         self.wire_fault_tick: int | None = None  # the controller's tick when the loop safe-held for it
-        self._suspect: tuple[int, np.ndarray, np.ndarray, float] | None = None   # (tick, pose, paid, gap)
-        self.length_pauses = 0                   # safe-holds the verification released again
-        self.length_events: list[tuple[int, float, float]] = []   # (tick, gap m, off m after the hold)
+        self._suspect: tuple[int, np.ndarray, float] | None = None   # (tick, hold tensions, gap)
+        self.length_pauses = 0                   # holds after which the move went on
+        self.length_events: list[tuple[int, float, float]] = []   # (tick, gap m, fastest reel-in m at the end)
         # use_lengths: the paid-out lengths also correct the estimate (worth it once the winches'
         # R and Ke are calibrated: `python -m host_tools calibrate`); lengths_used: the last mask
         self.observer = WireLengthObserver(self.cfg, LENGTH_SIGMA_M, LENGTH_ANCHOR_S) if use_lengths else None
@@ -235,10 +239,8 @@ class ClosedLoop:
             return
         gap, _ = self.lengths.update(self.kf.tick, self.kf.x[:3], tel.paid_out_m)
         if self.lengths.faulty(gap) and self._suspect is None and self.wire_fault is None:
-            _, pose0, paid0 = self.lengths.history[0]          # before it happened
-            self._suspect = (self.rig.next_tick(), pose0, paid0, gap)
-            self.wire_fault_tick = self.rig.next_tick()
-            self._brakes(True)
+            probe = np.full(len(self.cfg.wires), LENGTH_PROBE_SHARE * self.cfg.faults.slack_force_n)
+            self._suspect = (self.rig.next_tick(), probe, gap)
         if self.observer is not None:                 # after the check: it judges the IMUs' estimate
             self.lengths_used = self.observer.observe(self.kf, tel.paid_out_m)
 
@@ -250,33 +252,36 @@ class ClosedLoop:
             return f"safe-hold NOT acknowledged ({exc})"
 
     def _verify(self) -> None:
-        """VERIFY ticks after a suspicious move with the brakes on: confirm (wire_fault, the hold
-        stays) or release the hold and go on (the IMUs were reading a jerk)."""
+        """While a length disagreement is verified: probe batches; VERIFY ticks on, a wire still
+        reeling in is a wire fault (wire_fault, safe-hold), else the move goes on."""
         assert self._suspect is not None and self.kf is not None
-        seen, pose0, paid0, gap = self._suspect
-        if self.rig.next_tick() - seen < LENGTH_VERIFY_TICKS:
+        seen, hold, gap = self._suspect
+        now = self.rig.next_tick()
+        if now - seen < LENGTH_VERIFY_TICKS:
+            n = self.cfg.control.batch_points
+            self._submit_in_time(now + self.cfg.planner.lead_ticks,
+                                 np.repeat(hold[None, :], n, axis=0).astype(np.float32))
             return
-        tel = self._telemetry_at(self.kf.tick)
-        assert tel is not None
-        paid = np.asarray(tel.paid_out_m, dtype=float)
-        moved, left_out = lengths_pose_change(self.cfg, self.kf.x[:3], paid - paid0)
-        off = float(np.hypot(*(self.kf.x[:2] - pose0[:2] - moved[:2])))
+        recent = self.rig.telemetry_since(now - LENGTH_WINDOW_TICKS)
+        reeled = (np.asarray(recent[0].paid_out_m) - np.asarray(recent[-1].paid_out_m)) if len(recent) > 1 \
+            else np.zeros(len(self.cfg.wires))
+        k = int(np.argmax(reeled))
         self._suspect = None
-        self.length_events.append((seen, gap, off))
-        if off > LENGTH_CONFIRM_M:
-            d = self.lengths.disagreement(self.kf.x[:3], paid)
-            self.wire_fault = (f"slack or broken wire: the frame moved {1000 * gap:.0f} mm in"
+        self.length_events.append((seen, gap, float(reeled[k])))
+        if reeled[k] > LENGTH_REEL_M:
+            self.wire_fault_tick = now
+            self.wire_fault = (f"broken wire {self.cfg.wires[k].name}: the frame moved {1000 * gap:.0f} mm in"
                                f" {self.lengths.window * self.cfg.control.dt_s:g} s without its wires paying out or"
-                               f" reeling in and, held {LENGTH_VERIFY_TICKS * self.cfg.control.dt_s:g} s, stays"
-                               f" {1000 * off:.0f} mm from where they hold it (limits {1000 * self.lengths.limit:.0f},"
-                               f" {1000 * LENGTH_CONFIRM_M:.0f} mm); wire lengths against the pose: "
-                               + ", ".join(f"{w.name} {1000 * x:+.0f}" for w, x in zip(self.cfg.wires, d))
-                               + f" mm (+ more out than the pose needs), least like the others {self.cfg.wires[left_out].name}")
+                               f" reeling in (limit {1000 * self.lengths.limit:.0f} mm), and pulled gently for"
+                               f" {LENGTH_VERIFY_TICKS * self.cfg.control.dt_s:g} s {self.cfg.wires[k].name} still"
+                               f" reels in ({1000 * reeled[k]:.0f} mm in the last"
+                               f" {LENGTH_WINDOW_TICKS * self.cfg.control.dt_s:g} s, limit {1000 * LENGTH_REEL_M:.0f} mm):"
+                               " it pulls on nothing")
             return
-        self._brakes(False)
         self.length_pauses += 1
-        self.wire_fault_tick = None
-        self.lengths.start(self.kf.x[:3], paid)
+        tel = self._telemetry_at(self.kf.tick)
+        if tel is not None:
+            self.lengths.start(self.kf.x[:3], tel.paid_out_m)
 
     def safe_hold_for_wire(self) -> str:
         """Safe-holds (the brakes hold every wire) after a length disagreement, once; the message."""
@@ -308,10 +313,10 @@ class ClosedLoop:
         """One re-planning period: estimate, maybe send a batch, let the period pass.
         `refused` holds the reason of the last batch the controller refused (None: accepted),
         `refused_in_a_row` how many batches in a row it refused. While a length disagreement is
-        being verified (the brakes on) and once `wire_fault` is set it sends no batch."""
+        being verified it sends probe batches instead (_verify), and none once `wire_fault` is set."""
         est = self.estimate()
         now = self.rig.next_tick()
-        if self._suspect is not None:              # braked on a length disagreement: no batch
+        if self._suspect is not None:              # a length disagreement: hold batches, no move
             self._verify()
         if self.wire_fault is not None or self._suspect is not None:
             if self.wire_fault is not None:
