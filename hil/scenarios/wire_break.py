@@ -9,8 +9,9 @@ that the frame moves < 0.02 m from the break on.
 A second case breaks, on a fresh rig and the same move, the wire the move lengthens most
 (M5 on full scale). Losing it the frame swings at once (the other wires were pulling
 against it), so the controller's current check (seconds) comes too late; the closed loop
-sees the paid-out lengths disagree with the pose (host_tools.loop, WireLengthMonitor)
-and safe-holds. Checks that it is detected, that the frame moved < 0.02 m between the
+sees the estimate move further than the paid-out lengths say (host_tools.loop,
+WireLengthMonitor), stops the move, probes every wire gently and safe-holds on the one
+still reeling in. Checks that it is detected, that the frame moved < 0.02 m between the
 break and the detection, that nothing drives afterwards and the frame stays held.
 
 Set-up: none; the controller runs with the fault thresholds of the rig file's
