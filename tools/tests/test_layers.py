@@ -21,7 +21,7 @@ BOXES = {
               "host_tools.workspace", "host_tools.bench"),
     "session": ("host_tools.session",),
     "loop": ("host_tools.loop",),
-    "operator": ("host_tools.operator", "host_tools.__main__", "host_tools.cli"),
+    "operator": ("host_tools.operator", "host_tools.__main__", "host_tools.cli", "host_tools.calibration"),
     "plant": ("hil.plant",),
     "virtual_rig": ("hil.sim_process", "hil.virtual_rig", "hil.rig"),
     "scenarios": ("hil", "hil.scenarios", "hil.__main__", "hil.campaign", "hil.rig_generator", "hil.serve",
