@@ -184,7 +184,7 @@ class ClosedLoop:
     """Estimator + MotionController + Session: `move_to(x, y)` drives the frame there and holds."""
 
     def __init__(self, rig: Session, cfg: RigConfig | None = None, replan_hz: float | None = None,
-                 use_lengths: bool = False) -> None:
+                 use_lengths: bool | None = None) -> None:
         self.rig = rig
         self.cfg = cfg or load_rig_config(rig.rig_config)
         self.pose = PoseSource(rig, self.cfg)
@@ -201,8 +201,11 @@ class ClosedLoop:
         self._suspect: tuple[int, np.ndarray, float] | None = None   # (tick, hold tensions, gap)
         self.length_pauses = 0                   # holds after which the move went on
         self.length_events: list[tuple[int, float, float]] = []   # (tick, gap m, fastest reel-in m at the end)
-        # use_lengths: the paid-out lengths also correct the estimate (worth it once the winches'
-        # R and Ke are calibrated: `python -m host_tools calibrate`); lengths_used: the last mask
+        # use_lengths: the paid-out lengths also correct the estimate, worth it once the winches'
+        # R and Ke are calibrated (`python -m host_tools calibrate`): by default where the rig file
+        # has [winch_calibration]; lengths_used: the last mask
+        if use_lengths is None:
+            use_lengths = self.cfg.winch_calibration.measured
         self.observer = WireLengthObserver(self.cfg, LENGTH_SIGMA_M, LENGTH_ANCHOR_S) if use_lengths else None
         self.lengths_used: np.ndarray | None = None
 
