@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .config import RigConfig
-from .kinematics import rotated_attachments, wire_directions
+from .kinematics import rotated_attachments, wire_directions, wire_lengths
 
 F64 = NDArray[np.float64]
 
@@ -199,6 +199,141 @@ class PoseKalmanFilter:
         p = a @ self.p @ a.T + k @ fix.covariance @ k.T
         self.p = 0.5 * (p + p.T)
 
+    def update_lengths(self, lengths_m: ArrayLike, sigma_m: float, gate: float = 3.0) -> NDArray[np.bool_]:
+        """Correct with wire lengths taken at the filter's tick: lengths_m (5,) is each wire's
+        paid-out length plus its offset fixed at a known pose (WireLengthMonitor.offset), which
+        for a taut wire is geometry(pose); NaN for a wire not to use. A wire whose innovation
+        exceeds `gate` standard deviations (its own, with the pose's uncertainty) is left out:
+        slack or broken, it would pull the estimate off. Returns which wires were used."""
+        z = np.asarray(lengths_m, dtype=np.float64)
+        pose = self.x[:3]
+        h_step = 1e-6
+        base = wire_lengths(self.rig, pose)
+        jac = (wire_lengths(self.rig, pose[None, :] + np.eye(3) * h_step) - base[None, :]).T / h_step   # (5, 3)
+        innov = z - base
+        var = np.einsum("ij,jk,ik->i", jac, self.p[:3, :3], jac) + sigma_m ** 2
+        used = np.isfinite(innov) & (np.abs(innov) <= gate * np.sqrt(var))
+        if not used.any():
+            return used
+        h = np.zeros((int(used.sum()), 6))
+        h[:, :3] = jac[used]
+        r = np.eye(h.shape[0]) * sigma_m ** 2
+        s = h @ self.p @ h.T + r
+        k = np.linalg.solve(s, h @ self.p).T
+        self.x = self.x + k @ innov[used]
+        a = np.eye(6) - k @ h
+        p = a @ self.p @ a.T + k @ r @ k.T            # Joseph form, as update()
+        self.p = 0.5 * (p + p.T)
+        return used
+
     @property
     def estimate(self) -> PoseEstimate:
         return PoseEstimate(self.x[:3].copy(), self.x[3:].copy(), self.tick, self.p.copy())
+
+
+class WireLengthMonitor:
+    """Each wire's paid-out length (telemetry) against the estimated pose.
+
+    A taut wire's length is geometry(pose) plus an offset fixed where the monitor starts (the
+    paid-out count starts anywhere): `disagreement` is paid-out + offset - geometry(pose), + where
+    more wire is out than the pose needs (slack), - where the pose needs more than is out.
+
+    The check (`update`) is on changes over a sliding window (`window_ticks`), which takes out
+    the slow drift of an uncalibrated count (R or Ke off: mm/s). Over the window the frame's
+    move as the lengths tell it is the least-squares pose change of the best four of the five
+    wires (leaving out the one that fits worst: a slack wire being reeled in, a broken one
+    spinning, change their count without moving the frame). Where the IMU estimate moved more
+    than `limit_m` away from that, the frame moved without its wires paying out or reeling
+    in: it swung off a wire that no longer holds it. (A wire reeling in slack changes its own
+    length by 3-5 cm in half a second in normal moves, so single-wire length changes are no
+    use as a break check; that is the controller's current check, over seconds.)
+    """
+
+    def __init__(self, rig: RigConfig, window_ticks: int, limit_m: float) -> None:
+        if window_ticks < 1 or not limit_m > 0.0:
+            raise ValueError(f"window_ticks must be >= 1 and limit_m > 0, got {window_ticks}, {limit_m}")
+        self.rig, self.window, self.limit = rig, int(window_ticks), float(limit_m)
+        self.offset: F64 | None = None
+        self.history: list[tuple[int, F64, F64]] = []     # (tick, pose, paid-out)
+
+    def start(self, pose: ArrayLike, paid_out_m: ArrayLike) -> None:
+        """Fixes the offsets at a pose where every wire is taut (the start of a move or a hold)."""
+        self.offset = wire_lengths(self.rig, pose) - np.asarray(paid_out_m, dtype=np.float64)
+        self.history = []
+
+    def disagreement(self, pose: ArrayLike, paid_out_m: ArrayLike) -> F64:
+        """(5,) m: paid-out + offset - geometry(pose)."""
+        assert self.offset is not None, "call start() first"
+        return np.asarray(paid_out_m, dtype=np.float64) + self.offset - wire_lengths(self.rig, pose)
+
+    def update(self, tick: int, pose: ArrayLike, paid_out_m: ArrayLike) -> tuple[float, int]:
+        """Adds the pose and lengths of `tick`; returns (how far, m, the estimated pose moved in x, y
+        from where the lengths say it moved since the oldest sample at most `window_ticks` before,
+        the wire the lengths' fit left out)."""
+        p = np.asarray(pose, dtype=np.float64).copy()
+        paid = np.asarray(paid_out_m, dtype=np.float64).copy()
+        self.history.append((int(tick), p, paid))
+        while self.history[0][0] < tick - self.window:
+            self.history.pop(0)
+        _, p0, paid0 = self.history[0]
+        moved, left_out = lengths_pose_change(self.rig, p, paid - paid0)
+        return float(np.hypot(*(p[:2] - p0[:2] - moved[:2]))), left_out
+
+    def faulty(self, gap_m: float) -> bool:
+        """The estimate moved more than the limit away from what the lengths say (strictly)."""
+        return gap_m > self.limit
+
+
+def lengths_pose_change(rig: RigConfig, pose: ArrayLike, paid_change_m: ArrayLike) -> tuple[F64, int]:
+    """The pose change (3,) that best explains the wires' paid-out changes (5,) at `pose` (a taut
+    wire's length change is its Jacobian row times the pose change), fitted to the four wires
+    that agree best; returns it and the index of the wire left out."""
+    p = np.asarray(pose, dtype=np.float64)
+    dl = np.asarray(paid_change_m, dtype=np.float64)
+    h = 1e-6
+    jac = (wire_lengths(rig, p[None, :] + np.eye(3) * h) - wire_lengths(rig, p)[None, :]).T / h
+    best: tuple[float, F64, int] | None = None
+    for drop in range(len(dl)):
+        keep = np.arange(len(dl)) != drop
+        dp, *_ = np.linalg.lstsq(jac[keep], dl[keep], rcond=None)
+        r = float(np.linalg.norm(jac[keep] @ dp - dl[keep]))
+        if best is None or r < best[0]:
+            best = (r, dp, drop)
+    assert best is not None
+    return best[1], best[2]
+
+
+class WireLengthObserver:
+    """Paid-out lengths as pose observations for PoseKalmanFilter.update_lengths.
+
+    A taut wire's length is geometry(pose) + offset, the offset fixed at the start pose and then
+    re-anchored slowly to the filter's estimate (time constant `anchor_s`): the IMU angles keep
+    the pose's absolute level, the lengths its fast changes, as a complementary filter, so what
+    drifts slowly in a paid-out count (a speed estimate with R or Ke a little off, the rope's
+    stretch as its tension changes) cannot pull the estimate away. A wire outside the filter's
+    gate (slack, broken) is not used and its offset is not moved.
+    """
+
+    def __init__(self, rig: RigConfig, sigma_m: float, anchor_s: float) -> None:
+        if not (sigma_m > 0.0 and anchor_s > 0.0):
+            raise ValueError(f"sigma_m and anchor_s must be > 0, got {sigma_m}, {anchor_s}")
+        self.rig, self.sigma, self.anchor_s = rig, float(sigma_m), float(anchor_s)
+        self.offset: F64 | None = None
+        self.tick: int | None = None
+
+    def start(self, pose: ArrayLike, paid_out_m: ArrayLike, tick: int) -> None:
+        self.offset = wire_lengths(self.rig, pose) - np.asarray(paid_out_m, dtype=np.float64)
+        self.tick = int(tick)
+
+    def observe(self, kf: PoseKalmanFilter, paid_out_m: ArrayLike) -> NDArray[np.bool_]:
+        """Updates kf (at its tick) with the lengths; re-anchors the used wires' offsets. Returns
+        which wires were used."""
+        assert self.offset is not None and self.tick is not None, "call start() first"
+        paid = np.asarray(paid_out_m, dtype=np.float64)
+        used = kf.update_lengths(paid + self.offset, self.sigma)
+        dt = max(0, kf.tick - self.tick) * self.rig.control.dt_s
+        share = min(1.0, dt / self.anchor_s)
+        gap = wire_lengths(self.rig, kf.x[:3]) - (paid + self.offset)
+        self.offset = self.offset + np.where(used, share * gap, 0.0)
+        self.tick = kf.tick
+        return used

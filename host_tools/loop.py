@@ -15,13 +15,14 @@ from typing import Callable
 
 import numpy as np
 
-from host_tools.link import ImuSample, Reason, State
+from host_tools.link import ImuSample, Reason, State, Telemetry
 from host_tools.link.codec import IMU_KIND_TILT, IMU_MAGNITUDE_OK
 from host_tools.config import RigConfig, load_rig_config
 from host_tools.controller import MotionController
 from host_tools.planner import InfeasibleMoveError
 from host_tools.estimation import (DegenerateGeometryError, PoseEstimate, PoseFix, PoseKalmanFilter,
-                                   least_squares_pose, wire_plane_angles)
+                                   WireLengthMonitor, WireLengthObserver, least_squares_pose, lengths_pose_change,
+                                   wire_plane_angles)
 from host_tools.session import BatchRecord, RigError, Session
 
 FRAME_NODE = 2          # IMU node ids of the sim and the bench: 0, 1 on the wires, 2 on the frame
@@ -30,6 +31,25 @@ FRAME_NODE = 2          # IMU node ids of the sim and the bench: 0, 1 on the wir
 # (1 s at 10 Hz), or any other refusal, ends the move.
 TRANSIENT_REFUSALS = frozenset({Reason.START_TICK_PAST, Reason.BUFFER_BUSY})
 MAX_TRANSIENT_IN_A_ROW = 10
+# Wire lengths against the pose (host_tools.estimation.WireLengthMonitor): the estimate moving
+# LENGTH_LIMIT_M further than the wires' lengths say within the window stops the move at once:
+# for VERIFY ticks every wire gets a probe set-point, PROBE_SHARE of the slack check's arming
+# force (below every taut wire's tension: its self-locking drum holds, so the frame stays where
+# it is, as in the calibration's stall stage; a slack wire is reeled in until taut).
+# The IMUs read a jerk of the frame as tilt (a slack wire snapping taut makes the estimate jump
+# 30-65 mm for ~0.3 s while the frame moves a few mm), so that alone is no fault. A wire still
+# reeling in at the end of the hold, REEL_M in its last 0.5 s, pulls on nothing: broken (a slack
+# wire is taut again within ~2 s, docs/lib-mc_core.md): safe-hold. Otherwise the move goes on.
+LENGTH_WINDOW_TICKS = 50
+LENGTH_LIMIT_M = 0.03
+LENGTH_VERIFY_TICKS = 250
+LENGTH_REEL_M = 0.01
+LENGTH_PROBE_SHARE = 0.15
+PLANNER_CAUSE = 1       # SAFE_HOLD cause code: the planner
+# Wire lengths as observations of the pose (WireLengthObserver), where the winches' speed model is
+# calibrated: 1-sigma of a taut wire's length, and how slowly its offset follows the estimate.
+LENGTH_SIGMA_M = 0.005
+LENGTH_ANCHOR_S = 2.0
 
 
 def _wrap(a: float) -> float:
@@ -163,7 +183,8 @@ class MoveResult:
 class ClosedLoop:
     """Estimator + MotionController + Session: `move_to(x, y)` drives the frame there and holds."""
 
-    def __init__(self, rig: Session, cfg: RigConfig | None = None, replan_hz: float | None = None) -> None:
+    def __init__(self, rig: Session, cfg: RigConfig | None = None, replan_hz: float | None = None,
+                 use_lengths: bool | None = None) -> None:
         self.rig = rig
         self.cfg = cfg or load_rig_config(rig.rig_config)
         self.pose = PoseSource(rig, self.cfg)
@@ -172,6 +193,21 @@ class ClosedLoop:
         self.batches_sent = 0
         self.refused: Reason | None = None
         self.refused_in_a_row = 0
+        # -- wire lengths against the pose (slack or broken wire) --
+        self.lengths = WireLengthMonitor(self.cfg, LENGTH_WINDOW_TICKS, LENGTH_LIMIT_M)
+        self.wire_fault: str | None = None       # why the loop safe-held, once it has
+        self._wire_hold: str | None = None       # ... and what came of the safe-hold
+        self.wire_fault_tick: int | None = None  # the controller's tick when the loop safe-held for it
+        self._suspect: tuple[int, np.ndarray, float] | None = None   # (tick, hold tensions, gap)
+        self.length_pauses = 0                   # holds after which the move went on
+        self.length_events: list[tuple[int, float, float]] = []   # (tick, gap m, fastest reel-in m at the end)
+        # use_lengths: the paid-out lengths also correct the estimate, worth it once the winches'
+        # R and Ke are calibrated (`python -m host_tools calibrate`): by default where the rig file
+        # has [winch_calibration]; lengths_used: the last mask
+        if use_lengths is None:
+            use_lengths = self.cfg.winch_calibration.measured
+        self.observer = WireLengthObserver(self.cfg, LENGTH_SIGMA_M, LENGTH_ANCHOR_S) if use_lengths else None
+        self.lengths_used: np.ndarray | None = None
 
     def start(self, known_pose: np.ndarray | None = None, calibration: ImuCalibration | None = None) -> PoseEstimate:
         """Calibrates the IMUs at a known pose (or takes a stored calibration) and starts the estimator."""
@@ -184,7 +220,79 @@ class ClosedLoop:
             self.pose.collect(2)
         samples = self.rig.imu_latest()
         self.kf = PoseKalmanFilter(self.cfg, self.pose.fix(samples), self.pose.measured_tick(samples))
+        self._check_lengths(start=True)
         return self.kf.estimate
+
+    # -- wire lengths against the pose ---------------------------------------------------------
+    def _telemetry_at(self, tick: int) -> Telemetry | None:
+        got = self.rig.telemetry_since(tick)
+        return got[0] if got else self.rig.latest_telemetry()
+
+    def _check_lengths(self, start: bool = False) -> None:
+        """Compares the paid-out lengths of the estimate's tick with the estimated pose; a wire
+        that disagrees (WireLengthMonitor) sets `wire_fault` (move_to then safe-holds)."""
+        assert self.kf is not None
+        tel = self._telemetry_at(self.kf.tick)
+        if tel is None:
+            return
+        if start or self.lengths.offset is None:
+            self.lengths.start(self.kf.x[:3], tel.paid_out_m)
+            if self.observer is not None:
+                self.observer.start(self.kf.x[:3], tel.paid_out_m, self.kf.tick)
+            return
+        gap, _ = self.lengths.update(self.kf.tick, self.kf.x[:3], tel.paid_out_m)
+        if self.lengths.faulty(gap) and self._suspect is None and self.wire_fault is None:
+            probe = np.full(len(self.cfg.wires), LENGTH_PROBE_SHARE * self.cfg.faults.slack_force_n)
+            self._suspect = (self.rig.next_tick(), probe, gap)
+        if self.observer is not None:                 # after the check: it judges the IMUs' estimate
+            self.lengths_used = self.observer.observe(self.kf, tel.paid_out_m)
+
+    def _brakes(self, on: bool) -> str:
+        try:
+            ack = self.rig.safe_hold(on, cause=PLANNER_CAUSE)
+            return "safe-hold" if ack.reason == Reason.OK else f"safe-hold refused ({ack.reason.name})"
+        except RigError as exc:
+            return f"safe-hold NOT acknowledged ({exc})"
+
+    def _verify(self) -> None:
+        """While a length disagreement is verified: probe batches; VERIFY ticks on, a wire still
+        reeling in is a wire fault (wire_fault, safe-hold), else the move goes on."""
+        assert self._suspect is not None and self.kf is not None
+        seen, hold, gap = self._suspect
+        now = self.rig.next_tick()
+        if now - seen < LENGTH_VERIFY_TICKS:
+            n = self.cfg.control.batch_points
+            self._submit_in_time(now + self.cfg.planner.lead_ticks,
+                                 np.repeat(hold[None, :], n, axis=0).astype(np.float32))
+            return
+        recent = self.rig.telemetry_since(now - LENGTH_WINDOW_TICKS)
+        reeled = (np.asarray(recent[0].paid_out_m) - np.asarray(recent[-1].paid_out_m)) if len(recent) > 1 \
+            else np.zeros(len(self.cfg.wires))
+        k = int(np.argmax(reeled))
+        self._suspect = None
+        self.length_events.append((seen, gap, float(reeled[k])))
+        if reeled[k] > LENGTH_REEL_M:
+            self.wire_fault_tick = now
+            self.wire_fault = (f"broken wire {self.cfg.wires[k].name}: the frame moved {1000 * gap:.0f} mm in"
+                               f" {self.lengths.window * self.cfg.control.dt_s:g} s without its wires paying out or"
+                               f" reeling in (limit {1000 * self.lengths.limit:.0f} mm), and pulled gently for"
+                               f" {LENGTH_VERIFY_TICKS * self.cfg.control.dt_s:g} s {self.cfg.wires[k].name} still"
+                               f" reels in ({1000 * reeled[k]:.0f} mm in the last"
+                               f" {LENGTH_WINDOW_TICKS * self.cfg.control.dt_s:g} s, limit {1000 * LENGTH_REEL_M:.0f} mm):"
+                               " it pulls on nothing")
+            return
+        self.length_pauses += 1
+        tel = self._telemetry_at(self.kf.tick)
+        if tel is not None:
+            self.lengths.start(self.kf.x[:3], tel.paid_out_m)
+
+    def safe_hold_for_wire(self) -> str:
+        """Safe-holds (the brakes hold every wire) after a length disagreement, once; the message."""
+        if self._wire_hold is not None:
+            return self._wire_hold
+        self._wire_hold = f"{self.wire_fault}; {self._brakes(True)}"
+        return self._wire_hold
+    # -- end of wire lengths -----------------------------------------------------------------
 
     def estimate(self) -> PoseEstimate:
         """The filter's estimate at the tick of the newest IMU round (its `tick` says which; the
@@ -201,14 +309,23 @@ class ClosedLoop:
                 self.kf.update(self.pose.fix(samples, initial=self.kf.x[:3]))
             except DegenerateGeometryError:
                 pass                               # keep predicting; the caller sees the covariance grow
+            self._check_lengths()
         return self.kf.estimate
 
     def step(self) -> PoseEstimate:
         """One re-planning period: estimate, maybe send a batch, let the period pass.
         `refused` holds the reason of the last batch the controller refused (None: accepted),
-        `refused_in_a_row` how many batches in a row it refused."""
+        `refused_in_a_row` how many batches in a row it refused. While a length disagreement is
+        being verified it sends probe batches instead (_verify), and none once `wire_fault` is set."""
         est = self.estimate()
         now = self.rig.next_tick()
+        if self._suspect is not None:              # a length disagreement: hold batches, no move
+            self._verify()
+        if self.wire_fault is not None or self._suspect is not None:
+            if self.wire_fault is not None:
+                self.safe_hold_for_wire()
+            self.rig.wait_until_tick(now + self.controller.replan_ticks)
+            return est
         batch = self.controller.update(est, now)
         if batch is not None:
             # Waiting for the ack also keeps lock-step runs deterministic: the batch is in the
@@ -274,6 +391,9 @@ class ClosedLoop:
             if tel is not None and tel.state == State.FAULT:
                 message = f"controller in FAULT (flags {tel.fault_flags:#x}): nothing drives any more"
                 faulted = True
+                break
+            if self.wire_fault is not None:
+                message, faulted = self.safe_hold_for_wire(), True
                 break
             if self.controller.holding and arrived_at is None:
                 arrived_at = self.rig.next_tick()

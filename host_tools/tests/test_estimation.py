@@ -133,3 +133,110 @@ def test_kalman_covariance_stays_positive_definite_over_a_long_run(wide_wall: Ri
         assert np.array_equal(kf.p, kf.p.T)
         assert np.linalg.eigvalsh(kf.p).min() > 0.0, k
     assert np.abs(kf.x[:2] - truth[:2]).max() < 0.01
+
+
+# -- wire lengths as observations (PoseKalmanFilter.update_lengths, WireLengthMonitor) -------------
+from host_tools.estimation import PoseFix, WireLengthMonitor  # noqa: E402
+from host_tools.kinematics import wire_lengths  # noqa: E402
+
+TRUE_POSE = np.array([1.6, 2.1, 0.02])
+
+
+def _filter_off_by(rig: RigConfig, error: np.ndarray, sigma_m: float = 0.01) -> PoseKalmanFilter:
+    cov = np.diag([sigma_m ** 2, sigma_m ** 2, 0.01 ** 2])
+    return PoseKalmanFilter(rig, PoseFix(TRUE_POSE + error, cov, 1.0), tick=0)
+
+
+def test_length_update_improves_an_estimate_that_is_off(rig: RigConfig) -> None:
+    # Invariant: exact wire lengths pull a 10 mm-off estimate to within 1 mm of the pose, and
+    # the pose's variance shrinks.
+    kf = _filter_off_by(rig, np.array([0.01, -0.008, 0.0]))
+    before = np.trace(kf.p[:2, :2])
+    used = kf.update_lengths(wire_lengths(rig, TRUE_POSE), sigma_m=0.001)
+    assert used.all()
+    assert np.hypot(*(kf.x[:2] - TRUE_POSE[:2])) < 0.001
+    assert np.trace(kf.p[:2, :2]) < before / 10
+
+
+def test_length_update_leaves_out_a_slack_wire(rig: RigConfig) -> None:
+    # Invariant: a wire 50 mm longer than the geometry (slack) fails the gate and is not used;
+    # the others still correct the estimate.
+    kf = _filter_off_by(rig, np.array([0.005, 0.005, 0.0]))
+    z = wire_lengths(rig, TRUE_POSE)
+    z[3] += 0.05
+    used = kf.update_lengths(z, sigma_m=0.001)
+    assert list(used) == [True, True, True, False, True]
+    assert np.hypot(*(kf.x[:2] - TRUE_POSE[:2])) < 0.002
+
+
+def test_length_update_gate_edge_and_missing(rig: RigConfig) -> None:
+    # Invariant: an innovation at exactly the gate is used, one beyond it is not; NaN is never used
+    # and an update with nothing usable changes nothing.
+    kf = PoseKalmanFilter(rig, PoseFix(TRUE_POSE.copy(), np.eye(3) * 1e-18, 1.0), tick=0)
+    base = wire_lengths(rig, TRUE_POSE)
+    z = np.full(5, np.nan)
+    z[0] = base[0] + 0.003
+    assert not kf.update_lengths(z, sigma_m=0.001, gate=2.99)[0]
+    x0 = kf.x.copy()
+    assert not kf.update_lengths(np.full(5, np.nan), sigma_m=0.001).any()
+    assert np.array_equal(kf.x, x0)
+    assert kf.update_lengths(z, sigma_m=0.001, gate=3.0 + 1e-6)[0]
+
+
+def test_length_monitor_disagreement_and_window(rig: RigConfig) -> None:
+    # Invariant: the disagreement is zero at the start pose and + by what a drum paid out that
+    # the pose does not follow; the check compares the estimate's move with the lengths' over
+    # the window only (an older move is forgotten); the limit is strict.
+    mon = WireLengthMonitor(rig, window_ticks=50, limit_m=0.01)
+    paid = np.zeros(5)
+    mon.start(TRUE_POSE, paid)
+    assert mon.disagreement(TRUE_POSE, paid) == pytest.approx(np.zeros(5), abs=1e-12)
+    paid[2] = 0.01
+    assert mon.disagreement(TRUE_POSE, paid) == pytest.approx([0, 0, 0.01, 0, 0], abs=1e-12)
+    assert mon.update(0, TRUE_POSE, paid)[0] == pytest.approx(0.0, abs=1e-12)
+    moved = TRUE_POSE + np.array([0.01, 0.0, 0.0])             # the estimate moves 10 mm, no wire does
+    gap, _ = mon.update(50, moved, paid)
+    assert gap == pytest.approx(0.01, rel=1e-3)
+    assert not mon.faulty(0.01) and mon.faulty(0.0100001)
+    assert mon.update(101, moved, paid)[0] == pytest.approx(0.0, abs=1e-12)   # tick 0 is out of the window
+    with pytest.raises(ValueError):
+        WireLengthMonitor(rig, window_ticks=0, limit_m=0.01)
+
+
+def test_length_monitor_follows_a_move_its_wires_make(rig: RigConfig) -> None:
+    # Invariant: a move the wires pay out and reel in for is no gap, even with one wire (M4)
+    # reeling in 40 mm of slack at the same time: the lengths' fit leaves that wire out.
+    mon = WireLengthMonitor(rig, window_ticks=50, limit_m=0.01)
+    mon.start(TRUE_POSE, np.zeros(5))
+    mon.update(0, TRUE_POSE, np.zeros(5))
+    moved = TRUE_POSE + np.array([0.02, -0.015, 0.003])
+    paid = wire_lengths(rig, moved) - wire_lengths(rig, TRUE_POSE)
+    paid[3] -= 0.04
+    gap, left_out = mon.update(50, moved, paid)
+    assert gap < 0.0005 and left_out == 3                       # linearised over 25 mm: 0.15 mm
+
+
+def test_length_observer_reanchors_offsets_at_its_time_constant(rig: RigConfig) -> None:
+    # Invariant: a used wire's offset moves by dt / anchor_s of its gap to the estimate (all of it
+    # once dt >= anchor_s); a gated-out wire's offset does not move; the start offsets make the
+    # start pose's lengths exact.
+    from host_tools.estimation import WireLengthObserver
+    kf = PoseKalmanFilter(rig, PoseFix(TRUE_POSE.copy(), np.eye(3) * 1e-18, 1.0), tick=0)
+    obs = WireLengthObserver(rig, sigma_m=0.005, anchor_s=1.0)
+    paid = np.array([0.1, -0.2, 0.3, 0.0, 0.05])
+    obs.start(TRUE_POSE, paid, tick=0)
+    assert paid + obs.offset == pytest.approx(wire_lengths(rig, TRUE_POSE), abs=1e-12)
+    drifted = paid + np.array([0.002, 0.0, 0.0, 0.05, 0.0])      # M1 drifts 2 mm, M4 goes 50 mm slack
+    off0 = obs.offset.copy()
+    kf.predict(50)                                                # 0.5 s: half the time constant
+    kf.p = np.eye(6) * 1e-18                                      # a filter that trusts itself: the offsets do the work
+    used = obs.observe(kf, drifted)
+    assert list(used) == [True, True, True, False, True]
+    assert obs.offset[0] - off0[0] == pytest.approx(-0.001, abs=1e-6)
+    assert obs.offset[3] == off0[3]
+    kf.predict(250)
+    kf.p = np.eye(6) * 1e-18                                      # a filter that trusts itself: the offsets do the work
+    obs.observe(kf, drifted)                                      # 2 s >= anchor_s: all of the gap
+    assert (drifted + obs.offset)[0] == pytest.approx(wire_lengths(rig, kf.x[:3])[0], abs=1e-6)
+    with pytest.raises(ValueError):
+        WireLengthObserver(rig, sigma_m=0.0, anchor_s=1.0)
