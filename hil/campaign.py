@@ -126,8 +126,8 @@ def _worst(cases: list[dict[str, Any]]) -> dict[str, float]:
     return {k: (min(v) if any(w in k for w in WORST_IS_MIN) else max(v)) for k, v in values.items()}
 
 
-def run_one(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
-    """Runs one scenario on the lock-step virtual rig; writes and returns its row."""
+def run_one(spec: RunSpec, out_dir: Path, write: bool = True) -> dict[str, Any]:
+    """Runs one scenario on the lock-step virtual rig; returns its row (and writes it)."""
     from hil.scenarios import Options, scenario
     run_dir = out_dir / "runs" / spec.run_id
     opts = Options(address="sim", rig_config=Path(spec.rig_file), seed=spec.seed, quick=spec.quick,
@@ -145,8 +145,46 @@ def run_one(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
                            "error": error, "worst": _worst(cases), "report": rep,
                            "wall_s": round(time.monotonic() - t0, 2)}
     run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / ROW_FILE).write_text(json.dumps(row, indent=1) + "\n")
+    if write:
+        (run_dir / ROW_FILE).write_text(json.dumps(row, indent=1) + "\n")
     return row
+
+
+# Scenarios that drive the same move sequence with the same closed loop: a group of them on one rig
+# and seed runs in one worker with one drive (hil.scenarios.reach_goal.shared_drive), at the cost
+# of one run; lock-step determinism makes each report what a run of its own gives.
+SHARE_DRIVE = ("reach_goal", "follow_trajectory")
+
+
+def groups(specs: list[RunSpec]) -> list[list[RunSpec]]:
+    """The specs in their order, those of SHARE_DRIVE on the same rig file, seed and size together."""
+    out: list[list[RunSpec]] = []
+    by_key: dict[tuple[str, int, bool], list[RunSpec]] = {}
+    for s in specs:
+        if s.scenario in SHARE_DRIVE:
+            key = (s.rig_file, s.seed, s.quick)
+            if key in by_key:
+                by_key[key].append(s)
+                continue
+            by_key[key] = [s]
+            out.append(by_key[key])
+        else:
+            out.append([s])
+    return out
+
+
+def run_group(specs: list[RunSpec], out_dir: Path) -> list[dict[str, Any]]:
+    """Runs a group (one drive for all of it); each row's wall time is the group's share."""
+    from hil.scenarios.reach_goal import shared_drive
+    t0 = time.monotonic()
+    with shared_drive():
+        rows = [run_one(s, out_dir, write=False) for s in specs]
+    share = round((time.monotonic() - t0) / len(rows), 2)
+    for spec, row in zip(specs, rows):
+        row["wall_s"] = share
+        row["drive_shared_with"] = [s.run_id for s in specs if s is not spec]
+        (out_dir / "runs" / spec.run_id / ROW_FILE).write_text(json.dumps(row, indent=1) + "\n")
+    return rows
 
 
 def reproducible(row: dict[str, Any]) -> dict[str, Any]:
@@ -156,8 +194,9 @@ def reproducible(row: dict[str, Any]) -> dict[str, Any]:
 
 # ---- the pool -------------------------------------------------------------------------------
 def select_shard(specs: list[RunSpec], shard: tuple[int, int]) -> list[RunSpec]:
-    """Shard I of N: runs I, I + N, I + 2N, ... (1-based) of the fixed order."""
-    return [s for i, s in enumerate(specs) if i % shard[1] == shard[0] - 1]
+    """Shard I of N: groups I, I + N, I + 2N, ... (1-based) of the fixed order (`groups`: the
+    runs that share a drive stay in one shard)."""
+    return [s for i, g in enumerate(groups(specs)) if i % shard[1] == shard[0] - 1 for s in g]
 
 
 def run_campaign(specs: list[RunSpec], out_dir: Path, jobs: int,
@@ -172,19 +211,18 @@ def run_campaign(specs: list[RunSpec], out_dir: Path, jobs: int,
           f" out {out_dir}", file=log, flush=True)
     # spawn: workers start clean (no inherited threads or sockets of this process).
     with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-        pending = {pool.submit(run_one, s, out_dir): s for s in mine}
+        pending = {pool.submit(run_group, g, out_dir): g for g in groups(mine)}
         while pending:
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in done:
-                spec = pending.pop(fut)
-                row = fut.result()
-                rows.append(row)
-                if not row["passed"]:
-                    failed.append(spec.run_id)
-                status = "passed" if row["passed"] else f"FAILED{' (' + row['error'] + ')' if row['error'] else ''}"
-                print(f"campaign: {len(rows)}/{len(mine)} done, {len(failed)} failed so far;"
-                      f" {spec.run_id} {status} {row['cases_passed']}/{row['cases']} cases in {row['wall_s']:.0f} s"
-                      f" ({time.monotonic() - t0:.0f} s elapsed)", file=log, flush=True)
+                for spec, row in zip(pending.pop(fut), fut.result()):
+                    rows.append(row)
+                    if not row["passed"]:
+                        failed.append(spec.run_id)
+                    status = "passed" if row["passed"] else f"FAILED{' (' + row['error'] + ')' if row['error'] else ''}"
+                    print(f"campaign: {len(rows)}/{len(mine)} done, {len(failed)} failed so far;"
+                          f" {spec.run_id} {status} {row['cases_passed']}/{row['cases']} cases in {row['wall_s']:.0f} s"
+                          f" ({time.monotonic() - t0:.0f} s elapsed)", file=log, flush=True)
     return rows
 
 

@@ -76,6 +76,24 @@ def test_seed_and_shard_arguments():
             campaign.parse_shard(bad)
 
 
+def test_runs_that_share_a_drive_are_grouped_and_sharded_together():
+    # Invariant: reach_goal and follow_trajectory of one rig file, seed and size form one group (one
+    # drive), every other run is a group of its own, the fixed order is kept, and a shard never
+    # splits a group (each run still in exactly one shard).
+    other = TOP / "host_tools" / "rigs" / "mockup.toml"
+    specs = campaign.plan(["reach_goal", "stuck_sensor", "follow_trajectory"], [FULL, other], [1, 2], quick=True)
+    got = campaign.groups(specs)
+    assert [[s.run_id for s in g] for g in got][:3] == [
+        ["full_scale-s1-reach_goal", "full_scale-s1-follow_trajectory"], ["full_scale-s1-stuck_sensor"],
+        ["full_scale-s2-reach_goal", "full_scale-s2-follow_trajectory"]]
+    assert len(got) == 8 and sorted(s.run_id for g in got for s in g) == sorted(s.run_id for s in specs)
+    parts = [campaign.select_shard(specs, (i, 3)) for i in range(1, 4)]
+    assert sorted(s.run_id for p in parts for s in p) == sorted(s.run_id for s in specs)
+    for p in parts:
+        ids = {s.run_id for s in p}
+        assert all((s.run_id in ids) == (g[0].run_id in ids) for g in got for s in g)
+
+
 def test_worst_metric_and_docs_block(tmp_path):
     # Invariant: a run's worst in-band share is its smallest, every other metric's its largest;
     # a docs block is replaced by the tables of the campaign output (idempotently), and text
@@ -169,3 +187,21 @@ def test_same_rig_and_seed_give_the_same_report(tmp_path):
         a, b = pool.map(campaign.run_one, [spec, spec], [tmp_path / "a", tmp_path / "b"])
     assert a["report"]["cases"], "the run must have produced cases"
     assert campaign.reproducible(a) == campaign.reproducible(b)
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+def test_a_shared_drive_reports_as_a_run_of_its_own(tmp_path):
+    # Invariant: follow_trajectory evaluated on the drive it shares with reach_goal (run_group, what
+    # a campaign does) gives the row a follow_trajectory run of its own gives, every metric to its
+    # last digit; the shared one says whose drive it shared.
+    rg = campaign.RunSpec("full-scale", str(FULL), 1, "reach_goal", quick=True)
+    ft = campaign.RunSpec("full-scale", str(FULL), 1, "follow_trajectory", quick=True)
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        grouped = pool.submit(campaign.run_group, [rg, ft], tmp_path / "g")
+        alone = pool.submit(campaign.run_one, ft, tmp_path / "a")
+        (g_rg, g_ft), a_ft = grouped.result(), alone.result()
+    assert g_rg["report"]["cases"] and g_ft["report"]["cases"]
+    assert g_ft.pop("drive_shared_with") == [rg.run_id]
+    assert campaign.reproducible(g_ft) == campaign.reproducible(a_ft)
+    assert json.loads((tmp_path / "g" / "runs" / ft.run_id / "row.json").read_text())["wall_s"] == g_ft["wall_s"]
