@@ -76,6 +76,17 @@ def test_seed_and_shard_arguments():
             campaign.parse_shard(bad)
 
 
+def test_pace_counts_the_arrived_moves_only():
+    # Invariant: s per m moved is the arrived moves' seconds over their distance; a move that did not
+    # arrive, or a case without a distance (the median case), does not count; none arrived: None.
+    rep = {"cases": [{"metrics": {"arrived": True, "seconds": 90.0, "distance_m": 1.0}},
+                     {"metrics": {"arrived": True, "seconds": 30.0, "distance_m": 0.5}},
+                     {"metrics": {"arrived": False, "seconds": 500.0, "distance_m": 1.0}},
+                     {"metrics": {"median_error_m": 0.01}}]}
+    assert campaign.pace_s_per_m(rep) == pytest.approx(80.0)
+    assert campaign.pace_s_per_m({"cases": rep["cases"][2:]}) is None
+
+
 def test_runs_that_share_a_drive_are_grouped_and_sharded_together():
     # Invariant: reach_goal and follow_trajectory of one rig file, seed and size form one group (one
     # drive), every other run is a group of its own, the fixed order is kept, and a shard never
@@ -103,7 +114,7 @@ def test_worst_metric_and_docs_block(tmp_path):
     assert campaign._worst(cases) == {"true_tension_in_band_fraction": 0.95, "position_error_m": 0.03}
     out = tmp_path / "c"
     row = {"rig": "r", "rig_file": "r.toml", "seed": 1, "scenario": "reach_goal", "quick": True, "run": "r-s1",
-           "passed": False, "cases_passed": 1, "cases": 2, "error": None, "wall_s": 3.0,
+           "passed": False, "cases_passed": 1, "cases": 2, "error": None, "wall_s": 3.0, "commit": "abc1234567",
            "worst": campaign._worst(cases),
            "report": {"cases": [{"name": "move 1: a", "passed": True}, {"name": "move 2: b", "passed": False}]}}
     (out / "runs" / "r-s1").mkdir(parents=True)
@@ -115,6 +126,7 @@ def test_worst_metric_and_docs_block(tmp_path):
     text = doc.read_text()
     assert "old table" not in text and text.startswith("before\n") and text.endswith("after\n")
     assert "| r | 1 | **no**: move 2 | 1 / 2 | 30.0 | 0.95 |" in text
+    assert "Measured at commit abc1234567." in text          # a table says which tree it measured
     campaign.rewrite_docs(doc, out)
     assert doc.read_text() == text
     (tmp_path / "plain.md").write_text("no block\n")
