@@ -287,9 +287,16 @@ class SimLibrary:
 
     mode = "lockstep"
 
-    def __init__(self, link: str = "tcp:0", imu_hz: float = 10.0, extra_args: Sequence[str] = ()) -> None:
+    def __init__(self, link: str = "socketpair", imu_hz: float = 10.0, extra_args: Sequence[str] = ()) -> None:
+        """link: "socketpair" (a Unix socket pair: what one end writes the other reads at once, no
+        kernel thread between, which a pty or loopback TCP has and a loaded machine delays), or
+        the program's "pty" / "tcp:PORT"."""
         import ctypes
         import shutil
+        self._host_fd: int | None = None
+        if link == "socketpair":
+            host, sim = socket.socketpair()
+            self._host_fd, link = host.detach(), f"fd:{sim.detach()}"   # the library closes its end
         self._tmp = tempfile.TemporaryDirectory(prefix="wallbot-simlib-")
         copy = Path(self._tmp.name) / "libsim.so"
         shutil.copyfile(build_program("sim_lib"), copy)
@@ -305,8 +312,12 @@ class SimLibrary:
         rc = lib.sim_lib_open(len(args), argv)
         if rc != 0:
             self._unload()
+            if self._host_fd is not None:
+                os.close(self._host_fd)
             raise SimError(f"the sim library refused its arguments (status {rc}; the reason is on stderr): {args}")
-        self.link_address = ("serial:" if link == "pty" else "tcp:") + lib.sim_lib_link_name().decode()
+        name = lib.sim_lib_link_name().decode()
+        self.link_address = (f"fd:{self._host_fd}" if self._host_fd is not None
+                             else ("serial:" if link == "pty" else "tcp:") + name)
         self._step = lib.sim_lib_step
         self._serve = lib.sim_lib_service
         self._out = ctypes.create_string_buffer(OUTP.size)
@@ -340,6 +351,9 @@ class SimLibrary:
             self._lib.sim_lib_close()
             self._unload()
             self._lib = None                   # type: ignore[assignment]
+        if self._host_fd is not None:          # the session's transport holds its own copy
+            os.close(self._host_fd)
+            self._host_fd = None
         return 0
 
     def __enter__(self) -> "SimLibrary":

@@ -103,9 +103,10 @@ class VirtualRig:
         on_tick(self) runs after every plant tick, in the thread that steps the plant.
         in_process: lock-step only, the firmware as a library in this process (SimLibrary, the
         default in lock-step) instead of the sim program (SimProcess, always in real time); the
-        same results, without two context switches a tick. link: "pty" or "tcp:PORT"; default a
-        loopback TCP port in process (what is written there is readable at once; a pty hands it
-        on through a kernel worker) and a pty for the program."""
+        same results, without two context switches a tick. link: "pty" or "tcp:PORT"; in process
+        also (and by default) "socketpair", whose writes are readable at once (a pty hands them on
+        through a kernel worker, loopback TCP through softirqs, both late on a loaded machine);
+        a pty for the program."""
         if mode not in ("lockstep", "realtime"):
             raise VirtualRigError(f"mode must be 'lockstep' or 'realtime', got {mode!r}")
         if in_process is None:
@@ -113,7 +114,7 @@ class VirtualRig:
         if in_process and mode != "lockstep":
             raise VirtualRigError("the firmware runs in process in lock-step only")
         if link is None:
-            link = "tcp:0" if in_process else "pty"
+            link = "socketpair" if in_process else "pty"
         if speed != 1.0 and mode != "realtime":
             raise VirtualRigError("speed applies to real time only (lock-step runs as fast as it can)")
         self.mode = mode

@@ -150,7 +150,7 @@ static int parse_args(int argc, char **argv, sim_args_t *a)
             else { fprintf(stderr, "sim: --mode must be lockstep or realtime, not '%s'\n", v); return -1; }
         } else if (strcmp(o, "--link") == 0) {
             if (sim_port_parse(v, &a->link_kind, &a->link_port) != 0) {
-                fprintf(stderr, "sim: --link must be pty or tcp:PORT (0..65535), not '%s'\n", v);
+                fprintf(stderr, "sim: --link must be pty, tcp:PORT (0..65535) or fd:N (a connected socket), not '%s'\n", v);
                 return -1;
             }
         } else if (strcmp(o, "--imu-hz") == 0) {
@@ -561,7 +561,7 @@ int main(int argc, char **argv)
     signal(SIGPIPE, SIG_IGN);
     int rc = setup(&s, &a, argc, argv);
     if (rc != 0) return rc;
-    printf("LINK %s %s\n", a.link_kind == SIM_PORT_PTY ? "PTY" : "TCP", s.port.name);
+    printf("LINK %s %s\n", a.link_kind == SIM_PORT_PTY ? "PTY" : a.link_kind == SIM_PORT_TCP ? "TCP" : "FD", s.port.name);
     fflush(stdout);
     if (sim_step_connect(&s.step, a.step_path, 10000) != 0) return 1;
     rc = run(&s, &a);
