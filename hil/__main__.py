@@ -257,8 +257,9 @@ def _cpu_s(pid: int) -> float:
 
 
 def _bench_campaign(args: argparse.Namespace) -> int:
-    """A small real campaign (quick reach_goal and follow_trajectory, seeds 1-2, 2 workers): wall time
-    per run and runs per hour. A full run is ~10x a quick one in controller time (docs/virtual-rig.md)."""
+    """A small real campaign (quick reach_goal and follow_trajectory, seeds 1-2, 2 workers; each seed's
+    pair shares one drive): wall and CPU time per run and runs per hour. A full run is ~10x a quick
+    one in controller time (docs/virtual-rig.md)."""
     import tempfile
     from hil import campaign
     specs = campaign.plan(["reach_goal", "follow_trajectory"], [Path(args.rig_config)], [1, 2], quick=True)
@@ -267,6 +268,9 @@ def _bench_campaign(args: argparse.Namespace) -> int:
         rows = campaign.run_campaign(specs, Path(tmp), jobs=2)
         elapsed = time.monotonic() - t0
     print(f"campaign.wall_s_per_run {sum(r['wall_s'] for r in rows) / len(rows):.1f} s")
+    # CPU per run (the worker's, the firmware's included) changes little with the load: a dedicated
+    # 2-core machine runs 2 x 3600 / cpu_s of them an hour.
+    print(f"campaign.cpu_s_per_run {sum(r['cpu_s'] for r in rows) / len(rows):.1f} s")
     print(f"campaign.quick_runs_per_hour_2_jobs {3600 * len(rows) / elapsed:.0f} runs")
     print(f"campaign.quick_runs_passed {sum(r['passed'] for r in rows)} runs")
     return 0

@@ -34,7 +34,7 @@ from typing import Any
 TOP = Path(__file__).resolve().parent.parent
 ROW_FILE = "row.json"
 # Fields of a row that depend on the machine or the tree, not on the rig file and seed.
-WALL_CLOCK_FIELDS = ("wall_s", "commit")
+WALL_CLOCK_FIELDS = ("wall_s", "cpu_s", "commit")
 # Metrics whose worst value is the smallest (everything else: the largest).
 WORST_IS_MIN = ("in_band",)
 # Columns of a scenario's table (worst over its cases); metrics named true_* are added wherever
@@ -202,12 +202,15 @@ def groups(specs: list[RunSpec]) -> list[list[RunSpec]]:
 def run_group(specs: list[RunSpec], out_dir: Path) -> list[dict[str, Any]]:
     """Runs a group (one drive for all of it); each row's wall time is the group's share."""
     from hil.scenarios.reach_goal import shared_drive
-    t0 = time.monotonic()
+    t0, cpu0 = time.monotonic(), time.process_time()
     with shared_drive():
         rows = [run_one(s, out_dir, write=False) for s in specs]
     share = round((time.monotonic() - t0) / len(rows), 2)
+    # CPU seconds of this worker (the firmware runs in it in lock-step): what a run costs a
+    # machine whatever else runs there, where wall time depends on the load.
+    cpu = round((time.process_time() - cpu0) / len(rows), 2)
     for spec, row in zip(specs, rows):
-        row["wall_s"] = share
+        row["wall_s"], row["cpu_s"] = share, cpu
         row["drive_shared_with"] = [s.run_id for s in specs if s is not spec]
         (out_dir / "runs" / spec.run_id / ROW_FILE).write_text(json.dumps(row, indent=1) + "\n")
     return rows
@@ -338,8 +341,10 @@ def write_summary(out_dir: Path, command: list[str] | None = None) -> list[dict[
     if command is None and prior.is_file():
         command = json.loads(prior.read_text()).get("command")
     walls = [r["wall_s"] for r in rows]
+    cpus = [r["cpu_s"] for r in rows if "cpu_s" in r]
     meta = {"command": command, "runs": len(rows), "passed": sum(r["passed"] for r in rows),
-            "wall_s_per_run": round(statistics.mean(walls), 1) if walls else None}
+            "wall_s_per_run": round(statistics.mean(walls), 1) if walls else None,
+            "cpu_s_per_run": round(statistics.mean(cpus), 1) if cpus else None}
     (out_dir / "summary.json").write_text(json.dumps({**meta, "rows": rows}, indent=1) + "\n")
     (out_dir / "summary.md").write_text(f"# Campaign: {meta['passed']} of {len(rows)} runs passed\n\n"
                                         + (f"`{' '.join(command)}`\n\n" if command else "") + markdown(rows))
