@@ -167,9 +167,7 @@ def check_fit(cfg: RigConfig, res: ResistanceFit, emf: BackEmfFit) -> None:
         if not res.current_span_a[m] >= MIN_CURRENT_SPAN_A:
             raise CalibrationError(f"{name}: the stall levels spread its current by only"
                                    f" {res.current_span_a[m]:.2f} A (need {MIN_CURRENT_SPAN_A:g} A)")
-        if not (math.isfinite(r) and r_told / RANGE_FACTOR <= r <= r_told * RANGE_FACTOR):
-            raise CalibrationError(f"{name}: resistance {r:.4g} ohm outside [{r_told / RANGE_FACTOR:.4g},"
-                                   f" {r_told * RANGE_FACTOR:.4g}] (told {r_told:.4g})")
+        _check_near_told(name, "resistance", r, r_told, "ohm")
         if not res.residual_v[m] <= RESISTANCE_RESIDUAL_MAX_V:
             raise CalibrationError(f"{name}: stall points {res.residual_v[m]:.3f} V rms off their line"
                                    f" (limit {RESISTANCE_RESIDUAL_MAX_V:g} V): the drum did not stand still")
@@ -179,12 +177,17 @@ def check_fit(cfg: RigConfig, res: ResistanceFit, emf: BackEmfFit) -> None:
         if emf.equations[m] < MIN_EQUATIONS:
             raise CalibrationError(f"{name}: {int(emf.equations[m])} move(s) turned its drum by"
                                    f" {MIN_DRUM_TRAVEL_M * 1000:.0f} mm or more (need {MIN_EQUATIONS})")
-        if not (math.isfinite(ke) and ke_told / RANGE_FACTOR <= ke <= ke_told * RANGE_FACTOR):
-            raise CalibrationError(f"{name}: back-EMF {ke:.4g} V s/rad outside [{ke_told / RANGE_FACTOR:.4g},"
-                                   f" {ke_told * RANGE_FACTOR:.4g}] (told {ke_told:.4g})")
+        _check_near_told(name, "back-EMF", ke, ke_told, "V s/rad")
         if not emf.spread[m] <= BACK_EMF_SPREAD_MAX:
             raise CalibrationError(f"{name}: back-EMF of the moves spread {100 * emf.spread[m]:.1f} %"
                                    f" (limit {100 * BACK_EMF_SPREAD_MAX:g} %)")
+
+
+def _check_near_told(name: str, what: str, value: float, told: float, unit: str) -> None:
+    """CalibrationError unless value is finite and within RANGE_FACTOR of the told model's."""
+    if not (math.isfinite(value) and told / RANGE_FACTOR <= value <= told * RANGE_FACTOR):
+        raise CalibrationError(f"{name}: {what} {value:.4g} {unit} outside [{told / RANGE_FACTOR:.4g},"
+                               f" {told * RANGE_FACTOR:.4g}] (told {told:.4g})")
 
 
 def moving_mean(ticks: NDArray[np.int64], values: F64, window: int) -> F64:

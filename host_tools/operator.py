@@ -164,15 +164,9 @@ def move(conn: Connection, x: float, y: float, rotation_deg: float | None, start
         return EXIT_INTERRUPTED
     try:
         try:
-            tel = session.latest_telemetry()
-            if tel is not None and tel.state == State.FAULT:
-                return _report(as_json, EXIT_REFUSED, f"refused: controller in FAULT ({', '.join(fault_names(tel.fault_flags))});"
-                               " find the cause, then `clear-faults`", {"telemetry": telemetry_dict(tel)})
-            if tel is not None and tel.fault_flags & FaultBit.COMMANDED_HOLD:
-                print("releasing the commanded safe-hold", file=out, flush=True)
-                ack = session.safe_hold(False, cause=OPERATOR_CAUSE)
-                if ack.reason != Reason.OK:
-                    return _report(as_json, EXIT_REFUSED, f"refused: release of the safe-hold: {ack.reason.name}", {})
+            refused = _ready_to_drive(session, as_json, out, "move")
+            if refused is not None:
+                return refused
             loop = ClosedLoop(session, conn.cfg)
             est = loop.start(known_pose=known, calibration=cal)
             if known is not None and calibration is not None:
@@ -194,6 +188,21 @@ def move(conn: Connection, x: float, y: float, rotation_deg: float | None, start
         return _report(as_json, EXIT_OK, f"arrived: {_pose_text(result.final_estimate)}"
                        f" after {extra['seconds']:.1f} s", extra)
     return _report(as_json, EXIT_REFUSED, result.message or "not arrived", extra)
+
+
+def _ready_to_drive(session: Session, as_json: bool, out: TextIO, name: str) -> int | None:
+    """Before a command drives: refuses (the exit code) while the controller is in FAULT, and
+    releases an operator's commanded safe-hold (the command itself is the operator's intent)."""
+    tel = session.latest_telemetry()
+    if tel is not None and tel.state == State.FAULT:
+        return _report(as_json, EXIT_REFUSED, f"refused: controller in FAULT ({', '.join(fault_names(tel.fault_flags))});"
+                       " find the cause, then `clear-faults`", {"telemetry": telemetry_dict(tel)}, name)
+    if tel is not None and tel.fault_flags & FaultBit.COMMANDED_HOLD:
+        print("releasing the commanded safe-hold", file=out, flush=True)
+        ack = session.safe_hold(False, cause=OPERATOR_CAUSE)
+        if ack.reason != Reason.OK:
+            return _report(as_json, EXIT_REFUSED, f"refused: release of the safe-hold: {ack.reason.name}", {}, name)
+    return None
 
 
 def _report(as_json: bool, status: int, text: str, extra: dict[str, Any], name: str = "move") -> int:
@@ -239,15 +248,9 @@ def calibrate(conn: Connection, start_pose: list[float] | None, calibration: str
         return EXIT_INTERRUPTED
     try:
         try:
-            tel = session.latest_telemetry()
-            if tel is not None and tel.state == State.FAULT:
-                return _report(as_json, EXIT_REFUSED, f"refused: controller in FAULT ({', '.join(fault_names(tel.fault_flags))});"
-                               " find the cause, then `clear-faults`", {}, "calibrate")
-            if tel is not None and tel.fault_flags & FaultBit.COMMANDED_HOLD:
-                ack = session.safe_hold(False, cause=OPERATOR_CAUSE)
-                if ack.reason != Reason.OK:
-                    return _report(as_json, EXIT_REFUSED, f"refused: release of the safe-hold: {ack.reason.name}", {},
-                                   "calibrate")
+            refused = _ready_to_drive(session, as_json, out, "calibrate")
+            if refused is not None:
+                return refused
             loop = ClosedLoop(session, conn.cfg)
             loop.start(known_pose=known, calibration=cal)
             result = measure(loop, travel_m, say=lambda line: print(line, file=out, flush=True))
