@@ -21,7 +21,7 @@ from host_tools.config import RigConfig, load_rig_config
 from host_tools.controller import MotionController
 from host_tools.planner import InfeasibleMoveError
 from host_tools.estimation import (DegenerateGeometryError, PoseEstimate, PoseFix, PoseKalmanFilter,
-                                   WireLengthMonitor, WireLengthObserver, least_squares_pose, lengths_pose_change,
+                                   WireLengthMonitor, WireLengthObserver, least_squares_pose,
                                    wire_plane_angles)
 from host_tools.session import BatchRecord, RigError, Session
 
