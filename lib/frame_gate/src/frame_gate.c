@@ -16,25 +16,25 @@ size_t frame_gate_feed(frame_gate_t *g, uint8_t byte, link_reason_t *reason)
     g->stats.bytes_in++;
     if (reason != NULL) *reason = r;
     if (byte != 0u) {
-        if (g->len < sizeof g->buf) g->buf[g->len++] = byte;
-        else g->overflow = true;
+        if (g->len < sizeof g->buf) g->buf[g->len++] = byte; /* a longer frame is dropped whole below */
         return 0;
     }
-    /* Delimiter: release or drop what was buffered. Empty frames (idle
-       delimiters) are neither. */
+    /* Delimiter: release or drop what was buffered; empty frames (idle
+       delimiters) are neither. A frame that filled buf has no room for its
+       trailing delimiter; the decoder refuses those already (LINK_MAX_ENCODED
+       is the wire size of LINK_MAX_RAW), the n < sizeof buf here keeps buf[n]
+       in bounds without relying on that. */
     size_t n = g->len;
-    bool whole = !g->overflow && n + 1u <= sizeof g->buf;
     g->len = 1u;
-    g->overflow = false;
     if (r == LINK_PENDING) return 0;
-    if (r == LINK_OK && whole) {
+    if (r == LINK_OK && n < sizeof g->buf) {
         g->buf[n] = 0u;
         g->stats.passed++;
         return n + 1u;
     }
     if (r == LINK_OK) r = LINK_ERR_TOO_LONG;
     g->stats.dropped++;
-    if ((unsigned)r < sizeof g->stats.by_reason / sizeof g->stats.by_reason[0]) g->stats.by_reason[r]++;
+    if (r <= LINK_REASON_LAST) g->stats.by_reason[r]++;
     if (reason != NULL) *reason = r;
     return 0;
 }
@@ -43,7 +43,7 @@ bool frame_gate_follow_pong(const frame_gate_t *down, link_auth_t *auth, frame_g
 {
     link_pong_t p;
     bool new_session;
-    if (down->frame.type != LINK_MSG_PONG || link_parse_pong(&down->frame, &p) != LINK_OK) return false;
+    if (link_parse_pong(&down->frame, &p) != LINK_OK) return false; /* it checks the type too */
     new_session = auth->session != p.session;
     if (new_session) {
         link_auth_set_session(auth, p.session);

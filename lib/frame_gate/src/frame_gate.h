@@ -38,8 +38,7 @@ typedef struct {
     link_decoder_t dec;
     link_frame_t frame;                            /* the last accepted frame, decoded */
     uint8_t buf[LINK_MAX_ENCODED];                 /* the encoded frame being received */
-    size_t len;
-    bool overflow;                                 /* this frame outgrew buf: drop it */
+    size_t len;                                    /* bytes in buf; stops at sizeof buf */
     frame_gate_stats_t stats;
 } frame_gate_t;
 
