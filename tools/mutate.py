@@ -261,6 +261,8 @@ def mutate_c(target: str, files: list[Path], equivalents: dict[tuple[str, ...], 
     originals = {f: (TOP / f).read_text() for f in files}
     seen: set[str] = set()
     survivors_txt = []
+    surv_path = BUILD / f"{target}.survivors.txt"
+    surv_path.write_text("")  # filled as survivors appear, so a long run can be read before it ends
     t_start = time.monotonic()
     for n, (f, mpath) in enumerate(jobs, 1):
         text = mpath.read_text()
@@ -285,13 +287,15 @@ def mutate_c(target: str, files: list[Path], equivalents: dict[tuple[str, ...], 
                 sc.survived += 1
                 sc.survivors.append(f"{f}:{line}")
                 survivors_txt.append(f"{f}:{line}\n  was: {was}\n  now: {now}\n")
+                with surv_path.open("a") as fh:
+                    fh.write(survivors_txt[-1])
         finally:
             dst.write_text(originals[f])
         if n % 20 == 0 or n == len(jobs):
             rate = n / max(time.monotonic() - t_start, 1e-9)
             progress(f"{target} {n}/{len(jobs)} killed {sc.killed} survived {sc.survived} "
                      f"equivalent {sc.equivalent} ({rate:.1f} mutants/s)")
-    (BUILD / f"{target}.survivors.txt").write_text("".join(survivors_txt))
+    surv_path.write_text("".join(survivors_txt))
     shutil.rmtree(work, ignore_errors=True)
     return sc
 
