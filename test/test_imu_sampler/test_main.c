@@ -156,6 +156,63 @@ static void test_edges_and_empty_state(void)
     TEST_ASSERT_EQUAL_INT16(-32768, imu_sampler_counts_from_g(-INFINITY));
 }
 
+/* Invariant: the largest reading the sensor can give (every axis saturated, 2 sqrt(3) g) is reported
+ * as measured and is still a valid message (inside the protocol's [0, 16] g), flagged not OK. */
+static void test_saturated_reading_is_a_valid_message(void)
+{
+    const int16_t lo[3] = {-32768, -32768, -32768}, hi[3] = {32767, 32767, 32767};
+    uint8_t out[LINK_MAX_ENCODED];
+    link_tx_t tx;
+    link_tx_init(&tx, NULL, 1u);
+    TEST_ASSERT_TRUE(imu_sampler_init(&s, 4, LINK_IMU_KIND_WIRE_DIRECTION, 1));
+    push_g(0.0f, 1.0f, 0.0f, 1);
+    TEST_ASSERT_TRUE(imu_sampler_sample(&s, 0u, &m));
+    imu_sampler_push(&s, lo);
+    TEST_ASSERT_TRUE(imu_sampler_sample(&s, 0u, &m));
+    TEST_ASSERT_FLOAT_WITHIN(1e-5f, sqrtf(12.0f), m.magnitude_g);
+    TEST_ASSERT_EQUAL_HEX8(0u, m.flags);
+    TEST_ASSERT_TRUE(link_encode_imu_sample(&tx, &m, out, sizeof out) > 0u);
+    imu_sampler_push(&s, hi);
+    TEST_ASSERT_TRUE(imu_sampler_sample(&s, 0u, &m));
+    TEST_ASSERT_FLOAT_WITHIN(1e-3f, sqrtf(12.0f), m.magnitude_g);
+    TEST_ASSERT_TRUE(link_encode_imu_sample(&tx, &m, out, sizeof out) > 0u);
+}
+
+/* Invariant: tilt is signed (towards the wall normal positive) and exact over the accepted range, up to
+ * the steepest tilt wire_angle accepts (in-plane part 0.5 g: 1.047 rad). */
+static void test_tilt_sign_and_range(void)
+{
+    const float tilts[] = {-0.6f, 0.0f, 0.3f, 1.0f};
+    for (unsigned i = 0; i < sizeof tilts / sizeof tilts[0]; i++) {
+        float t = tilts[i], rot = 0.2f;
+        TEST_ASSERT_TRUE(imu_sampler_init(&s, 2, LINK_IMU_KIND_TILT, 1));
+        push_g(sinf(rot) * cosf(t), cosf(rot) * cosf(t), sinf(t), 1);
+        TEST_ASSERT_TRUE(imu_sampler_sample(&s, 0u, &m));
+        TEST_ASSERT_EQUAL_HEX8(LINK_IMU_MAGNITUDE_OK, m.flags);
+        TEST_ASSERT_FLOAT_WITHIN(1e-3f, t, m.v[0]);
+        TEST_ASSERT_FLOAT_WITHIN(1e-3f, rot, m.v[1]);
+    }
+}
+
+/* Invariant: tilt is measured in the corrected (body) frame: a sensor mounted turned 90 deg about x,
+ * once calibrated, reports the same tilt as an upright one (every row of the mounting matters). */
+static void test_tilt_uses_the_mounting(void)
+{
+    const float th1 = 0.0f, th2 = 0.8f, t = 0.25f, rot = -0.3f;
+    /* body b -> sensor a = (b0, -b2, b1) */
+    const float a1[3] = {sinf(th1), 0.0f, cosf(th1)}, a2[3] = {sinf(th2), 0.0f, cosf(th2)};
+    TEST_ASSERT_TRUE(imu_sampler_init(&s, 2, LINK_IMU_KIND_TILT, 1));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_calibrate(&s.wa, a1, th1, a2, th2));
+    float b0 = sinf(rot) * cosf(t), b1 = cosf(rot) * cosf(t), b2 = sinf(t);
+    push_g(b0, -b2, b1, 1);
+    TEST_ASSERT_TRUE(imu_sampler_sample(&s, 0u, &m));
+    TEST_ASSERT_FLOAT_WITHIN(2e-3f, t, m.v[0]);
+    TEST_ASSERT_FLOAT_WITHIN(2e-3f, rot, m.v[1]);
+    push_g(b0, b2, b1, 1); /* tilted the other way */
+    TEST_ASSERT_TRUE(imu_sampler_sample(&s, 0u, &m));
+    TEST_ASSERT_FLOAT_WITHIN(2e-3f, -t, m.v[0]);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -168,6 +225,9 @@ int main(void)
     RUN_TEST(test_counts_from_g);
     RUN_TEST(test_sample_encodes);
     RUN_TEST(test_edges_and_empty_state);
+    RUN_TEST(test_saturated_reading_is_a_valid_message);
+    RUN_TEST(test_tilt_sign_and_range);
+    RUN_TEST(test_tilt_uses_the_mounting);
     UNITY_END();
     return 0;
 }

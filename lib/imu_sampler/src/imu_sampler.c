@@ -34,12 +34,14 @@ void imu_sampler_accel_g(const imu_sampler_t *s, float a_g[3])
     }
 }
 
-/* Tilt out of the wall plane: angle between the corrected gravity vector and the plane, rad. */
-static float tilt_rad(const wire_angle_t *wa, const float a[3], float magnitude_g)
+/* Tilt out of the wall plane: the angle between the corrected gravity vector and the plane, rad.
+ * atan2 of the normal part over the in-plane part is in [-pi/2, pi/2] for any reading, so it needs
+ * no clamp (an asin of normal / |a| can leave asin's domain by a rounding). */
+static float tilt_rad(const wire_angle_t *wa, const float a[3])
 {
-    float z = wa->r[2][0] * a[0] + wa->r[2][1] * a[1] + wa->r[2][2] * a[2];
-    float q = magnitude_g > 0.0f ? z / magnitude_g : 0.0f;
-    return asinf(q > 1.0f ? 1.0f : (q < -1.0f ? -1.0f : q));
+    float b[3];
+    for (unsigned i = 0; i < 3u; i++) b[i] = wa->r[i][0] * a[0] + wa->r[i][1] * a[1] + wa->r[i][2] * a[2];
+    return atan2f(b[2], sqrtf(b[0] * b[0] + b[1] * b[1]));
 }
 
 bool imu_sampler_sample(imu_sampler_t *s, uint64_t timestamp_us, link_imu_sample_t *out)
@@ -54,7 +56,7 @@ bool imu_sampler_sample(imu_sampler_t *s, uint64_t timestamp_us, link_imu_sample
         if (s->kind == LINK_IMU_KIND_WIRE_DIRECTION) {
             memcpy(s->last_v, r.dir, sizeof s->last_v);
         } else {
-            s->last_v[0] = tilt_rad(&s->wa, a, mag);
+            s->last_v[0] = tilt_rad(&s->wa, a);
             s->last_v[1] = r.angle_rad;
             s->last_v[2] = 0.0f;
         }
@@ -67,7 +69,9 @@ bool imu_sampler_sample(imu_sampler_t *s, uint64_t timestamp_us, link_imu_sample
     out->timestamp_us = timestamp_us;
     out->kind = s->kind;
     memcpy(out->v, s->last_v, sizeof out->v);
-    out->magnitude_g = mag > 16.0f ? 16.0f : mag;
+    /* The sensor saturates at +-2 g per axis, so mag <= 2 sqrt(3) g: always inside the message's
+       [0, 16] g (test_saturated_reading_is_a_valid_message). */
+    out->magnitude_g = mag;
     out->flags = ok ? LINK_IMU_MAGNITUDE_OK : 0u;
     return true;
 }
