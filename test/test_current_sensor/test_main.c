@@ -24,6 +24,8 @@ static void test_defaults(void)
     TEST_ASSERT_EQUAL_FLOAT(0.040f, c.sensitivity_v_per_a);
     TEST_ASSERT_EQUAL_FLOAT(3.3f, c.supply_v);
     TEST_ASSERT_EQUAL_UINT16(4095, c.adc_max);
+    TEST_ASSERT_EQUAL_UINT16(8, c.rail_margin_counts);
+    TEST_ASSERT_EQUAL_FLOAT(0.15f, c.zero_tolerance_v);
     TEST_ASSERT_TRUE(current_sensor_config_valid(&c));
 }
 
@@ -122,11 +124,19 @@ static void test_config_rules_at_their_edges(void)
     TEST_ASSERT_FALSE(current_sensor_config_valid(&c));
     TEST_ASSERT_FALSE(current_sensor_config_valid(NULL));
     for (i = 0; i < 3u; i++) {
-        c = current_sensor_config_default();
-        f[0] = &c.sensitivity_v_per_a; f[1] = &c.supply_v; f[2] = &c.zero_tolerance_v;
-        *f[i] = NAN;
-        TEST_ASSERT_FALSE_MESSAGE(current_sensor_config_valid(&c), "a non-finite field was accepted");
+        const float bad[3] = {NAN, INFINITY, -INFINITY};
+        for (unsigned k = 0; k < 3u; k++) {
+            c = current_sensor_config_default();
+            f[0] = &c.sensitivity_v_per_a; f[1] = &c.supply_v; f[2] = &c.zero_tolerance_v;
+            *f[i] = bad[k];
+            TEST_ASSERT_FALSE_MESSAGE(current_sensor_config_valid(&c), "a non-finite field was accepted");
+        }
     }
+    /* a small supply is valid (nothing but tolerance < supply / 2 bounds it from below) */
+    c = current_sensor_config_default(); c.supply_v = 0.01f; c.zero_tolerance_v = 0.0f;
+    TEST_ASSERT_TRUE(current_sensor_config_valid(&c));
+    c.supply_v = -0.01f;
+    TEST_ASSERT_FALSE(current_sensor_config_valid(&c));
 }
 
 /* Guards: the zero calibration's tolerance inclusive on both sides (values

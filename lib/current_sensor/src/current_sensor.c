@@ -19,9 +19,9 @@ current_sensor_config_t current_sensor_config_default(void)
 bool current_sensor_config_valid(const current_sensor_config_t *cfg)
 {
     if (cfg == NULL) return false;
-    if (!isfinite(cfg->sensitivity_v_per_a) || !isfinite(cfg->supply_v) || !isfinite(cfg->zero_tolerance_v))
-        return false;
-    return cfg->sensitivity_v_per_a > 0.0f && cfg->supply_v > 0.0f && cfg->supply_v <= 6.5f &&
+    /* Every float finite: the sensitivity's own test; NaN and infinities of the other two fail their
+       ranges (supply <= 6.5 V, 0 <= tolerance < supply / 2, which also makes supply > 0). */
+    return isfinite(cfg->sensitivity_v_per_a) && cfg->sensitivity_v_per_a > 0.0f && cfg->supply_v <= 6.5f &&
            cfg->adc_max >= 255u && 2u * (uint32_t)cfg->rail_margin_counts < cfg->adc_max &&
            cfg->zero_tolerance_v >= 0.0f && cfg->zero_tolerance_v < 0.5f * cfg->supply_v;
 }
