@@ -219,6 +219,13 @@ def _judge(cb: CBuild, suites: list[str], path: Path, orig_path: Path, base: str
         exe = cb.obj_dir / "suite"
         if cb.link(s, objs, exe) or not csuite.run(s, exe, timeout_s=timeouts[s]).passed:
             return "killed"
+    # A survivor of the fast build gets the suites' real verdict: `pio test -e native` builds them
+    # with ASan/UBSan, which kill an out-of-bounds write or an overflow the plain build runs through.
+    exe = cb.obj_dir / "suite.san"
+    for s in suites:
+        if (csuite.build(s, exe, src_root=cb.root, sanitize=True)
+                or not csuite.run(s, exe, timeout_s=3 * timeouts[s]).passed):
+            return "killed"
     return "survived"
 
 
