@@ -167,19 +167,25 @@ static void test_saturated_reading_is_a_valid_message(void)
     TEST_ASSERT_TRUE(imu_sampler_init(&s, 4, LINK_IMU_KIND_WIRE_DIRECTION, 1));
     push_g(0.0f, 1.0f, 0.0f, 1);
     TEST_ASSERT_TRUE(imu_sampler_sample(&s, 0u, &m));
+    float a[3];
     imu_sampler_push(&s, lo);
+    imu_sampler_accel_g(&s, a);                    /* the signed range does not wrap through the offset */
+    for (unsigned k = 0; k < 3u; k++) TEST_ASSERT_EQUAL_FLOAT(-2.0f, a[k]);
     TEST_ASSERT_TRUE(imu_sampler_sample(&s, 0u, &m));
     TEST_ASSERT_FLOAT_WITHIN(1e-5f, sqrtf(12.0f), m.magnitude_g);
     TEST_ASSERT_EQUAL_HEX8(0u, m.flags);
     TEST_ASSERT_TRUE(link_encode_imu_sample(&tx, &m, out, sizeof out) > 0u);
     imu_sampler_push(&s, hi);
+    imu_sampler_accel_g(&s, a);
+    for (unsigned k = 0; k < 3u; k++) TEST_ASSERT_EQUAL_FLOAT(32767.0f / 16384.0f, a[k]);
     TEST_ASSERT_TRUE(imu_sampler_sample(&s, 0u, &m));
     TEST_ASSERT_FLOAT_WITHIN(1e-3f, sqrtf(12.0f), m.magnitude_g);
     TEST_ASSERT_TRUE(link_encode_imu_sample(&tx, &m, out, sizeof out) > 0u);
 }
 
 /* Invariant: tilt is signed (towards the wall normal positive) and exact over the accepted range, up to
- * the steepest tilt wire_angle accepts (in-plane part 0.5 g: 1.047 rad). */
+ * the steepest tilt wire_angle accepts (in-plane part 0.5 g: 1.047 rad); the magnitude counts every
+ * axis; sampling again without a new reading gives the same sample. */
 static void test_tilt_sign_and_range(void)
 {
     const float tilts[] = {-0.6f, 0.0f, 0.3f, 1.0f};
@@ -191,6 +197,11 @@ static void test_tilt_sign_and_range(void)
         TEST_ASSERT_EQUAL_HEX8(LINK_IMU_MAGNITUDE_OK, m.flags);
         TEST_ASSERT_FLOAT_WITHIN(1e-3f, t, m.v[0]);
         TEST_ASSERT_FLOAT_WITHIN(1e-3f, rot, m.v[1]);
+        TEST_ASSERT_EQUAL_FLOAT(0.0f, m.v[2]);
+        TEST_ASSERT_FLOAT_WITHIN(1e-3f, 1.0f, m.magnitude_g); /* |a| from all three axes */
+        TEST_ASSERT_TRUE(imu_sampler_sample(&s, 0u, &m));     /* the reading stays usable */
+        TEST_ASSERT_EQUAL_HEX8(LINK_IMU_MAGNITUDE_OK, m.flags);
+        TEST_ASSERT_FLOAT_WITHIN(1e-3f, t, m.v[0]);
     }
 }
 

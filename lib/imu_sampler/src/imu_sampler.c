@@ -48,7 +48,7 @@ bool imu_sampler_sample(imu_sampler_t *s, uint64_t timestamp_us, link_imu_sample
 {
     float a[3];
     wire_angle_result_t r;
-    if (s == NULL || out == NULL || !s->have_reading) return false;
+    if (s == NULL || out == NULL) return false; /* before a reading: a = 0, refused below, have_good false */
     imu_sampler_accel_g(s, a);
     float mag = sqrtf(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
     bool ok = wire_angle_from_accel(&s->wa, a, &r) == WIRE_ANGLE_OK;
