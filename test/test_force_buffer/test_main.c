@@ -256,6 +256,7 @@ static void test_sequence_wrap_skips_zero(void)
     TEST_ASSERT_NOT_EQUAL(0u, fb.published);
     TEST_ASSERT_TRUE(force_buffer_pending(&fb, &start));
     TEST_ASSERT_EQUAL_UINT32(10u, start);
+    TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_ERR_BUSY, force_buffer_begin(&fb, false)); /* a small pub is still new */
     expect(9, FORCE_BUFFER_POINT, 2, 4);
     expect(10, FORCE_BUFFER_POINT, 3, 0);
     TEST_ASSERT_FALSE(force_buffer_pending(&fb, NULL));
@@ -289,6 +290,52 @@ static void test_init_sets_every_field(void)
     ASSERT_INIT_DEFINES_EVERY_BYTE(force_buffer_t, force_buffer_init(x));
 }
 
+/* Invariant: begin with replace never picks the slot of the batch still waiting: until the new batch
+ * is published the waiting one stays intact and is read at its start tick, then the new one wins at its. */
+static void test_replace_leaves_the_waiting_slot_alone(void)
+{
+    uint16_t i;
+    uint32_t m;
+    force_buffer_init(&fb);
+    put_batch(1, 0, 100, false);
+    expect(0, FORCE_BUFFER_POINT, 1, 0);
+    put_batch(2, 50, 100, false);
+    TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_OK, force_buffer_begin(&fb, true));
+    TEST_ASSERT_TRUE(fb.filling != (fb.published & 3u));
+    TEST_ASSERT_TRUE(fb.filling != fb.active);
+    for (i = 0; i < 100; i++) {
+        float f[FORCE_BUFFER_MOTORS];
+        for (m = 0; m < FORCE_BUFFER_MOTORS; m++) f[m] = code(3, i, m);
+        TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_OK, force_buffer_write_point(&fb, i, f));
+    }
+    expect(50, FORCE_BUFFER_POINT, 2, 0);     /* batch 2, untouched by the filling */
+    TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_OK, force_buffer_publish(&fb, 3, 60, 100));
+    expect(59, FORCE_BUFFER_POINT, 2, 9);
+    expect(60, FORCE_BUFFER_POINT, 3, 0);
+}
+
+/* Invariant: a publish ends the filling: no write into, nor a second publish of, the slot just named
+ * (the consumer may be reading it). */
+static void test_publish_ends_the_filling(void)
+{
+    const float f[FORCE_BUFFER_MOTORS] = {1, 2, 3, 4, 5};
+    force_buffer_init(&fb);
+    put_batch(1, 0, 10, false);
+    TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_ERR_NOT_FILLING, force_buffer_write_point(&fb, 0, f));
+    TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_ERR_NOT_FILLING, force_buffer_publish(&fb, 2, 0, 10));
+    expect(0, FORCE_BUFFER_POINT, 1, 0);
+}
+
+/* Invariant: every index at or above FORCE_BUFFER_POINTS is refused, not only the first one. */
+static void test_far_index_refused(void)
+{
+    const float f[FORCE_BUFFER_MOTORS] = {1, 2, 3, 4, 5};
+    force_buffer_init(&fb);
+    TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_OK, force_buffer_begin(&fb, false));
+    TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_ERR_ARG, force_buffer_write_point(&fb, FORCE_BUFFER_POINTS + 1u, f));
+    TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_ERR_ARG, force_buffer_write_point(&fb, 0xFFFFu, f));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -304,6 +351,9 @@ int main(void)
     RUN_TEST(test_init_sets_every_field);
     RUN_TEST(test_sequence_wrap_skips_zero);
     RUN_TEST(test_point_limits_at_their_edges);
+    RUN_TEST(test_replace_leaves_the_waiting_slot_alone);
+    RUN_TEST(test_publish_ends_the_filling);
+    RUN_TEST(test_far_index_refused);
     UNITY_END();
     return 0;
 }

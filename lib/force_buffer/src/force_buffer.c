@@ -21,9 +21,10 @@ force_buffer_status_t force_buffer_begin(force_buffer_t *fb, bool replace)
 {
     uint32_t pub = fb->published;
     uint8_t active = fb->active;
-    uint8_t pub_slot = pub != 0u ? PUB_SLOT(pub) : FORCE_BUFFER_NONE;
+    uint8_t pub_slot = PUB_SLOT(pub); /* 0 while nothing is published: avoiding slot 0 then costs nothing */
     uint8_t s;
-    if (pub != 0u && pub != fb->taken && !replace) return FORCE_BUFFER_ERR_BUSY;
+    /* published == taken also while nothing is published (both 0 from init): not busy */
+    if (pub != fb->taken && !replace) return FORCE_BUFFER_ERR_BUSY;
     /* A slot neither read by the consumer nor published: with three slots
      * there is always one. */
     for (s = 0; s < FORCE_BUFFER_SLOTS; s++)
@@ -64,7 +65,7 @@ force_buffer_status_t force_buffer_publish(force_buffer_t *fb, uint32_t batch_id
 bool force_buffer_pending(const force_buffer_t *fb, uint32_t *start_tick)
 {
     uint32_t pub = fb->published;
-    if (pub == 0u || pub == fb->taken) return false;
+    if (pub == fb->taken) return false; /* taken, dropped, or nothing published (both 0) */
     if (start_tick != NULL) *start_tick = fb->slot[PUB_SLOT(pub)].start_tick;
     return true;
 }
@@ -77,7 +78,7 @@ force_buffer_read_t force_buffer_read(force_buffer_t *fb, uint32_t tick, float f
     bool fresh;
     pos->switched = false;
     FORCE_BUFFER_BARRIER(); /* read `published` before the slot it names */
-    if (pub != 0u && pub != fb->taken &&
+    if (pub != fb->taken && /* a publish not yet taken (0 == 0 before the first) */
         (int32_t)(tick - fb->slot[PUB_SLOT(pub)].start_tick) >= 0) {
         fb->active = PUB_SLOT(pub);
         fb->taken = pub;
