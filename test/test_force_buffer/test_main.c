@@ -28,15 +28,17 @@ static void put_batch(uint32_t id, uint32_t start, uint16_t n, bool replace)
     TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_OK, force_buffer_publish(&fb, id, start, n));
 }
 
-/* Reads tick t and checks the point is (id, index) for all five motors. */
+/* Reads tick t and checks the point is (id, index) for all five motors (EMPTY: no index, batch 0). */
 static void expect(uint32_t t, force_buffer_read_t kind, uint32_t id, uint32_t index)
 {
     float f[FORCE_BUFFER_MOTORS];
     force_buffer_position_t pos;
     uint32_t m;
+    memset(&pos, 0xA5, sizeof pos); /* whatever read leaves unset shows */
     TEST_ASSERT_EQUAL_INT(kind, force_buffer_read(&fb, t, f, &pos));
     if (kind == FORCE_BUFFER_EMPTY) {
         TEST_ASSERT_EQUAL_UINT16(FORCE_BUFFER_NO_INDEX, pos.index);
+        TEST_ASSERT_EQUAL_UINT32(0u, pos.batch_id);
         return;
     }
     TEST_ASSERT_EQUAL_UINT32(id, pos.batch_id);

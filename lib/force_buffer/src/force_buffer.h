@@ -68,7 +68,7 @@ typedef enum {
 } force_buffer_read_t;
 
 typedef struct {
-    uint32_t batch_id;           /* active batch (valid unless EMPTY) */
+    uint32_t batch_id;           /* active batch; 0 if EMPTY */
     uint16_t index;              /* point index, FORCE_BUFFER_NO_INDEX if EMPTY */
     bool switched;               /* this read made a new batch active */
 } force_buffer_position_t;
