@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "crc32.h"
 #include "link.h"
 #include "unity.h"
 #include "../helpers/init_check.h"
@@ -661,6 +662,76 @@ static void test_init_sets_every_field(void)
     ASSERT_INIT_DEFINES_EVERY_BYTE(link_tx_t, link_tx_init(x, &vec_auth, 9u));
 }
 
+/* Invariant: a gap below the newest accepted number stays open: after 10, 12 and 13 the skipped 11 is
+ * still accepted once (each newer frame shifts the window by its own step, marking only the old top). */
+static void test_replay_gap_stays_open(void)
+{
+    const uint8_t t = LINK_MSG_PING;
+    link_replay_t w;
+    link_replay_init(&w);
+    link_replay_accept(&w, t, 10);
+    link_replay_accept(&w, t, 12);
+    link_replay_accept(&w, t, 13);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, t, 10));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, t, 12));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, t, 11));
+    link_replay_accept(&w, t, 11);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, t, 11));
+}
+
+/* Invariant: a raise above a window that has already accepted frames moves it up too (a bridge that
+ * saw seq 5 learns the controller's top 40000 from a PONG): up to 40000 refused, 40001 accepted. */
+static void test_replay_raise_above_a_started_window(void)
+{
+    link_replay_t w;
+    link_replay_init(&w);
+    link_replay_accept(&w, LINK_MSG_SAFE_HOLD, 5);
+    link_replay_raise(&w, 40000u);
+    TEST_ASSERT_EQUAL_UINT32(40000u, link_replay_top(&w));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_PING, 40000u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_PING, 39999u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 40001u));
+}
+
+/* Wire form (0x00, COBS, 0x00) of raw bytes, for frames no encoder writes. */
+static size_t wire_from_raw(const uint8_t *raw, size_t n, uint8_t *out)
+{
+    size_t o = 1, code_at = 1;
+    uint8_t code = 1;
+    out[0] = 0u;
+    out[o++] = 0u; /* placeholder for the first code */
+    for (size_t i = 0; i < n; i++) {
+        if (raw[i] == 0u) {
+            out[code_at] = code; code = 1; code_at = o++;
+        } else {
+            out[o++] = raw[i];
+            if (++code == 0xFFu) { out[code_at] = code; code = 1; code_at = o++; }
+        }
+    }
+    out[code_at] = code;
+    out[o++] = 0u;
+    return o;
+}
+
+/* Invariant: a frame whose type byte names no message (0, or one past the last) is refused as
+ * UNKNOWN_TYPE even with a good CRC, version and length; the same frame with a known type decodes. */
+static void test_unknown_type_refused(void)
+{
+    const uint8_t types[] = {0x00u, (uint8_t)(LINK_MSG_CLEAR_FAULTS + 1u), LINK_MSG_PING};
+    link_rx_config_t cfg = {NULL, 0};
+    for (unsigned k = 0; k < sizeof types; k++) {
+        uint8_t raw[LINK_HEADER_BYTES + 8u + LINK_CRC_BYTES] = {LINK_VERSION, types[k], 0u, 7u, 0u, 0u, 0u, 8u, 0u,
+                                                                1, 2, 3, 4, 5, 6, 7, 8};
+        uint32_t crc = crc32_ieee(raw, sizeof raw - LINK_CRC_BYTES);
+        for (unsigned i = 0; i < 4u; i++) raw[sizeof raw - 4u + i] = (uint8_t)(crc >> (8u * i));
+        size_t n = wire_from_raw(raw, sizeof raw, wire);
+        link_reason_t got[2];
+        link_decoder_init(&dec, &cfg);
+        TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+        TEST_ASSERT_EQUAL_INT(types[k] == LINK_MSG_PING ? LINK_OK : LINK_ERR_UNKNOWN_TYPE, got[0]);
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -680,5 +751,8 @@ int main(void)
     RUN_TEST(test_rejection_names_the_frame);
     RUN_TEST(test_parse_message_unknown_type);
     RUN_TEST(test_init_sets_every_field);
+    RUN_TEST(test_replay_gap_stays_open);
+    RUN_TEST(test_replay_raise_above_a_started_window);
+    RUN_TEST(test_unknown_type_refused);
     return UNITY_END();
 }
