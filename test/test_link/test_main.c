@@ -732,6 +732,28 @@ static void test_unknown_type_refused(void)
     }
 }
 
+/* Invariant: a rejected frame never reads as authenticated, even in a frame struct that held an
+ * authenticated one just before (only authenticated frames may change anything). */
+static void test_rejected_frame_not_authenticated(void)
+{
+    link_safe_hold_t hold = {1, 0};
+    link_tx_t tx;
+    link_reason_t got[2];
+    init_auth();
+    link_tx_init(&tx, &auth, 5);
+    size_t n = link_encode_safe_hold(&tx, &hold, wire, sizeof wire);
+    link_rx_config_t cfg = {&auth, 0};
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, got[0]);
+    TEST_ASSERT_EQUAL_UINT8(1u, frame.authenticated);
+    wire[n / 2] ^= 0x10u;                                   /* the same frame, one bit flipped */
+    if (wire[n / 2] == 0u) wire[n / 2] = 0x10u;
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_TRUE(got[0] != LINK_OK);
+    TEST_ASSERT_EQUAL_UINT8(0u, frame.authenticated);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -754,5 +776,6 @@ int main(void)
     RUN_TEST(test_replay_gap_stays_open);
     RUN_TEST(test_replay_raise_above_a_started_window);
     RUN_TEST(test_unknown_type_refused);
+    RUN_TEST(test_rejected_frame_not_authenticated);
     return UNITY_END();
 }
