@@ -9,11 +9,11 @@
 
 static const uint8_t k_magic[4] = {'A', 'L', 'U', 'T'};
 
-/* Volts -> table units, rounded and limited to the uint16 range. */
+/* Volts (>= 0: build checks its sweep, init_linear's knots are) -> table units, rounded and
+ * limited to the uint16 range. u >= 0.5, so the conversion below is defined. */
 static uint16_t to_units(float volts)
 {
     float u = volts / ADC_LUT_UNIT_V + 0.5f;
-    if (u <= 0.0f) return 0u;
     if (u >= UNITS_MAX) return (uint16_t)UNITS_MAX;
     return (uint16_t)u;
 }
