@@ -5,6 +5,7 @@
  * reject each malformed stream with the same reasons.
  */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -754,6 +755,83 @@ static void test_rejected_frame_not_authenticated(void)
     TEST_ASSERT_EQUAL_UINT8(0u, frame.authenticated);
 }
 
+/* ---- every parser's own type and length, and telemetry's per-motor checks ---- */
+static link_reason_t parse_as(uint8_t type, const link_frame_t *f)
+{
+    static link_message_t m;
+    switch (type) {
+    case LINK_MSG_FORCE_BATCH: return link_parse_force_batch(f, 1000.0f, &m.force_batch);
+    case LINK_MSG_ACK: return link_parse_ack(f, &m.ack);
+    case LINK_MSG_TELEMETRY: return link_parse_telemetry(f, &m.telemetry);
+    case LINK_MSG_IMU_SAMPLE: return link_parse_imu_sample(f, &m.imu_sample);
+    case LINK_MSG_PING: return link_parse_ping(f, &m.ping);
+    case LINK_MSG_PONG: return link_parse_pong(f, &m.pong);
+    case LINK_MSG_CONFIG_GET: return link_parse_config_get(f, &m.config_get);
+    case LINK_MSG_CONFIG_SET: return link_parse_config_set(f, &m.config_set);
+    case LINK_MSG_CONFIG_VALUE: return link_parse_config_value(f, &m.config_set);
+    case LINK_MSG_SAFE_HOLD: return link_parse_safe_hold(f, &m.safe_hold);
+    default: return link_parse_clear_faults(f);
+    }
+}
+
+/* Invariant: each link_parse_* refuses a frame of another type (UNKNOWN_TYPE, whatever its length)
+ * and a frame of its own type with a length no message of that type has (BAD_LENGTH). */
+static void test_every_parser_checks_type_then_length(void)
+{
+    static link_frame_t f;
+    char which[24];
+    for (uint8_t t = LINK_MSG_FORCE_BATCH; t <= LINK_MSG_CLEAR_FAULTS; t++) {
+        snprintf(which, sizeof which, "parser of type %u", (unsigned)t);
+        memset(&f, 0, sizeof f);
+        f.type = (uint8_t)(t == LINK_MSG_CLEAR_FAULTS ? LINK_MSG_PING : t + 1u);
+        f.len = 0;
+        TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_ERR_UNKNOWN_TYPE, parse_as(t, &f), which);
+        f.type = t;
+        f.len = 5; /* no message has a 5-byte payload (a batch needs its 12-byte header) */
+        TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_ERR_BAD_LENGTH, parse_as(t, &f), which);
+    }
+}
+
+/* Invariant: telemetry checks every motor's current and target force for NaN (each list on its own)
+ * and every motor's duty and direction range, the last motor included. */
+static void test_telemetry_checks_every_motor(void)
+{
+    static link_telemetry_t tm, got;
+    static link_frame_t f;
+    link_tx_t tx;
+    link_reason_t res[2];
+    memset(&tm, 0, sizeof tm);
+    tm.batch_index = 0xFFFFu;
+    link_tx_init(&tx, NULL, 1);
+    size_t n = link_encode_telemetry(&tx, &tm, wire, sizeof wire);
+    TEST_ASSERT_TRUE(n > 0u);
+    link_rx_config_t cfg = {NULL, 0};
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, res, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, res[0]);
+    const float nan = NAN;
+    const struct { unsigned off, len; uint8_t byte; link_reason_t want; } bad[] = {
+        {12u + 4u * 4u, 4u, 0, LINK_ERR_NON_FINITE}, /* current_a[4] NaN */
+        {42u, 4u, 0, LINK_ERR_NON_FINITE},           /* target_force_n[0] NaN, currents fine */
+        {42u + 4u * 4u, 4u, 0, LINK_ERR_NON_FINITE}, /* target_force_n[4] NaN */
+        {32u + 4u, 1u, 255u, LINK_ERR_OUT_OF_RANGE}, /* duty[4] 255 */
+        {37u + 4u, 1u, 2u, LINK_ERR_OUT_OF_RANGE},   /* direction[4] +2 */
+        {37u + 4u, 1u, 0xFEu, LINK_ERR_OUT_OF_RANGE},/* direction[4] -2 */
+    };
+    for (unsigned k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        f = frame;
+        if (bad[k].len == 4u) memcpy(f.payload + bad[k].off, &nan, 4);
+        else f.payload[bad[k].off] = bad[k].byte;
+        TEST_ASSERT_EQUAL_INT(bad[k].want, link_parse_telemetry(&f, &got));
+    }
+    f = frame;
+    f.payload[32u + 4u] = 254u; /* the largest duty */
+    f.payload[37u + 4u] = 0xFFu; /* direction -1 */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_telemetry(&f, &got));
+    TEST_ASSERT_EQUAL_UINT8(254u, got.duty[4]);
+    TEST_ASSERT_EQUAL_INT8(-1, got.direction[4]);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -777,5 +855,7 @@ int main(void)
     RUN_TEST(test_replay_raise_above_a_started_window);
     RUN_TEST(test_unknown_type_refused);
     RUN_TEST(test_rejected_frame_not_authenticated);
+    RUN_TEST(test_every_parser_checks_type_then_length);
+    RUN_TEST(test_telemetry_checks_every_motor);
     return UNITY_END();
 }
