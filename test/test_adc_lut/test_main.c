@@ -67,6 +67,7 @@ static void test_linear_table(void)
     TEST_ASSERT_UINT32_WITHIN(1, 33000, adc_lut_apply(&lut, 4095));
     TEST_ASSERT_UINT32_WITHIN(1, 16496, adc_lut_apply(&lut, 2047)); /* 2047 * 3.3 / 4095 = 1.64960 V */
     TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_init_linear(&lut, 0.0f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_init_linear(&lut, -1.0f));
     TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_init_linear(&lut, NAN));
     TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VOLTAGE, adc_lut_init_linear(&lut, 7.0f));
     TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, adc_lut_init_linear(NULL, 3.3f));
@@ -351,6 +352,20 @@ static void test_init_sets_every_field(void)
     ASSERT_INIT_DEFINES_EVERY_BYTE(adc_lut_t, TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(x, 3.3f)));
 }
 
+/* Invariant: a knot between the first two fitted readings is interpolated on that first segment
+ * (not extrapolated from the next, steeper one): raw 32 lies 12/40 of the way from raw 20 (0 V) to
+ * raw 60 (0.1 V); raw 64 lies 4/40 along the next segment (0.1 V -> 0.4 V). */
+static void test_first_segment_interpolated(void)
+{
+    static const uint16_t raw[8] = {20, 60, 100, 140, 180, 220, 260, 300};
+    static const float v[8] = {0.0f, 0.1f, 0.4f, 0.5f, 0.6f, 0.7f, 0.8f, 0.9f};
+    adc_lut_t lut;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&lut, v, raw, 8));
+    TEST_ASSERT_EQUAL_UINT16(0u, lut.knot[0]);                    /* below the first reading: held */
+    TEST_ASSERT_UINT32_WITHIN(1u, 300u, lut.knot[1]);             /* 0.03 V */
+    TEST_ASSERT_UINT32_WITHIN(1u, 1300u, lut.knot[2]);            /* 0.13 V */
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -367,6 +382,7 @@ int main(void)
     RUN_TEST(test_non_monotonic_image_rejected);
     RUN_TEST(test_serialise_short_buffer);
     RUN_TEST(test_init_sets_every_field);
+    RUN_TEST(test_first_segment_interpolated);
     RUN_TEST(test_limits_at_their_edges);
     RUN_TEST(test_apply_rounds_half_up);
     RUN_TEST(test_ties_are_pooled);

@@ -53,6 +53,8 @@ static void test_init_rejects_bad_config_and_keeps_state(void)
     TEST_ASSERT_FALSE(pi_ctrl_init_f32(&pi, &bad));
     TEST_ASSERT_FALSE(pi_ctrl_init_f32(&pi, NULL));
     TEST_ASSERT_FALSE(pi_ctrl_init_f32(NULL, &bad));
+    bad = pi_ctrl_config_default_f32();
+    TEST_ASSERT_FALSE(pi_ctrl_init_f32(NULL, &bad)); /* a NULL controller with a valid config */
     TEST_ASSERT_EQUAL_FLOAT(integral, pi.integral);
     TEST_ASSERT_EQUAL_FLOAT(0.0065f, pi.cfg.kp);
 }
@@ -261,11 +263,14 @@ static void test_config_rules_at_their_edges(void)
     TEST_ASSERT_FALSE(pi_ctrl_config_valid_f32(&c));
     TEST_ASSERT_FALSE(pi_ctrl_config_valid_f32(NULL));
     for (i = 0; i < 7u; i++) {
-        c = pi_ctrl_config_default_f32();
-        fields[0] = &c.kp; fields[1] = &c.ki; fields[2] = &c.ts_s; fields[3] = &c.integral_min;
-        fields[4] = &c.integral_max; fields[5] = &c.out_min; fields[6] = &c.out_max;
-        *fields[i] = (i == 5u) ? -INFINITY : (i == 3u ? NAN : INFINITY);
-        TEST_ASSERT_FALSE_MESSAGE(pi_ctrl_config_valid_f32(&c), "a non-finite field was accepted");
+        const float bad[3] = {NAN, INFINITY, -INFINITY}; /* each one: -inf passes "<= 0", +inf ">= 0" */
+        for (unsigned k = 0; k < 3u; k++) {
+            c = pi_ctrl_config_default_f32();
+            fields[0] = &c.kp; fields[1] = &c.ki; fields[2] = &c.ts_s; fields[3] = &c.integral_min;
+            fields[4] = &c.integral_max; fields[5] = &c.out_min; fields[6] = &c.out_max;
+            *fields[i] = bad[k];
+            TEST_ASSERT_FALSE_MESSAGE(pi_ctrl_config_valid_f32(&c), "a non-finite field was accepted");
+        }
     }
 }
 
