@@ -726,10 +726,13 @@ static void test_unknown_type_refused(void)
         uint32_t crc = crc32_ieee(raw, sizeof raw - LINK_CRC_BYTES);
         for (unsigned i = 0; i < 4u; i++) raw[sizeof raw - 4u + i] = (uint8_t)(crc >> (8u * i));
         size_t n = wire_from_raw(raw, sizeof raw, wire);
-        link_reason_t got[2];
+        link_reason_t r = LINK_PENDING;
         link_decoder_init(&dec, &cfg);
-        TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
-        TEST_ASSERT_EQUAL_INT(types[k] == LINK_MSG_PING ? LINK_OK : LINK_ERR_UNKNOWN_TYPE, got[0]);
+        for (size_t i = 0; i < n; i++) {          /* the decoder's own verdict, no payload parse after it */
+            link_reason_t ri = link_decoder_feed(&dec, wire[i], &frame);
+            if (ri != LINK_PENDING) r = ri;
+        }
+        TEST_ASSERT_EQUAL_INT(types[k] == LINK_MSG_PING ? LINK_OK : LINK_ERR_UNKNOWN_TYPE, r);
     }
 }
 
