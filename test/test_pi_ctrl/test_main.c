@@ -351,6 +351,24 @@ static void test_init_sets_every_field(void)
     ASSERT_INIT_DEFINES_EVERY_BYTE(pi_ctrl_f32_t, TEST_ASSERT_TRUE(pi_ctrl_init_f32(x, &cfg)));
 }
 
+/* Invariant (conditional integration): while the output is saturated, an error of the sign that leads
+ * out of the limit, however small, advances the integral at once (only an error pushing further into
+ * the limit holds it), at both limits. */
+static void test_small_error_out_of_saturation_integrates(void)
+{
+    pi_ctrl_f32_t pi = make(-1.0f, 1.0f);
+    const float step = pi.cfg.ki * pi.cfg.ts_s * 0.5f;
+    pi.integral = 50.0f;                                  /* far above out_max: saturated high */
+    TEST_ASSERT_EQUAL_FLOAT(1.0f, pi_ctrl_step_f32(&pi, 0.0f, 0.5f)); /* e = -0.5 */
+    TEST_ASSERT_EQUAL_FLOAT(50.0f - step, pi.integral);
+    pi.integral = -50.0f;                                 /* saturated low */
+    TEST_ASSERT_EQUAL_FLOAT(-1.0f, pi_ctrl_step_f32(&pi, 0.5f, 0.0f)); /* e = +0.5 */
+    TEST_ASSERT_EQUAL_FLOAT(-50.0f + step, pi.integral);
+    pi.integral = -50.0f;
+    (void)pi_ctrl_step_f32(&pi, 0.05f, 0.0f);             /* e = +0.05: still integrates */
+    TEST_ASSERT_EQUAL_FLOAT(-50.0f + step / 10.0f, pi.integral);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -372,6 +390,7 @@ int main(void)
     RUN_TEST(test_clamp_edges);
     RUN_TEST(test_conditional_integration_edges);
     RUN_TEST(test_restart_terms);
+    RUN_TEST(test_small_error_out_of_saturation_integrates);
     UNITY_END();
     return 0;
 }
