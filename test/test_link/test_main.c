@@ -835,6 +835,63 @@ static void test_telemetry_checks_every_motor(void)
     TEST_ASSERT_EQUAL_INT8(-1, got.direction[4]);
 }
 
+/* Invariant: an IMU sample's magnitude must lie in [0, 16] g and a tilt sample's angles in [-pi, pi],
+ * each bound on its own (the edges themselves are valid). */
+static void test_imu_ranges_at_their_edges(void)
+{
+    static link_imu_sample_t im, got;
+    static link_frame_t f;
+    link_tx_t tx;
+    link_reason_t res[2];
+    memset(&im, 0, sizeof im);
+    im.kind = LINK_IMU_KIND_TILT;
+    im.magnitude_g = 1.0f;
+    link_tx_init(&tx, NULL, 1);
+    size_t n = link_encode_imu_sample(&tx, &im, wire, sizeof wire);
+    TEST_ASSERT_TRUE(n > 0u);
+    link_rx_config_t cfg = {NULL, 0};
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, res, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, res[0]);
+    const struct { unsigned off; float v; link_reason_t want; } cases[] = {
+        {26u, 16.0f, LINK_OK}, {26u, nextafterf(16.0f, 17.0f), LINK_ERR_OUT_OF_RANGE},
+        {26u, 0.0f, LINK_OK}, {26u, -1e-30f, LINK_ERR_OUT_OF_RANGE},
+        {14u, 3.14159265f, LINK_OK}, {14u, 3.2f, LINK_ERR_OUT_OF_RANGE},
+        {22u, -3.2f, LINK_ERR_OUT_OF_RANGE},
+    };
+    for (unsigned k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        f = frame;
+        memcpy(f.payload + cases[k].off, &cases[k].v, 4);
+        TEST_ASSERT_EQUAL_INT(cases[k].want, link_parse_imu_sample(&f, &got));
+    }
+}
+
+/* Invariant: a frame whose raw bytes end in 0x00 (its CRC's top byte) is encoded with exactly one
+ * closing empty COBS block and decodes back: every one of 3000 PINGs round-trips, and some of them
+ * do end in 0x00 (about one in 256). */
+static void test_frames_ending_in_zero_round_trip(void)
+{
+    link_tx_t tx;
+    link_rx_config_t cfg = {NULL, 0};
+    unsigned ending_in_zero = 0;
+    link_tx_init(&tx, NULL, 1);
+    link_decoder_init(&dec, &cfg);
+    for (uint64_t t = 0; t < 3000u; t++) {
+        link_ping_t pg = {t}, back;
+        size_t n = link_encode_ping(&tx, &pg, wire, sizeof wire);
+        link_reason_t r = LINK_PENDING;
+        for (size_t i = 0; i < n; i++) {
+            link_reason_t ri = link_decoder_feed(&dec, wire[i], &frame);
+            if (ri != LINK_PENDING) r = ri;
+        }
+        TEST_ASSERT_EQUAL_INT(LINK_OK, r);
+        TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_ping(&frame, &back));
+        TEST_ASSERT_EQUAL_UINT64(t, back.host_time_us);
+        if (dec.raw[LINK_HEADER_BYTES + 8u + LINK_CRC_BYTES - 1u] == 0u) ending_in_zero++;
+    }
+    TEST_ASSERT_TRUE(ending_in_zero > 0u);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -860,5 +917,7 @@ int main(void)
     RUN_TEST(test_rejected_frame_not_authenticated);
     RUN_TEST(test_every_parser_checks_type_then_length);
     RUN_TEST(test_telemetry_checks_every_motor);
+    RUN_TEST(test_imu_ranges_at_their_edges);
+    RUN_TEST(test_frames_ending_in_zero_round_trip);
     return UNITY_END();
 }
