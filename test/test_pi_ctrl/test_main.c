@@ -353,7 +353,7 @@ static void test_init_sets_every_field(void)
 
 /* Invariant (conditional integration): while the output is saturated, an error of the sign that leads
  * out of the limit, however small, advances the integral at once (only an error pushing further into
- * the limit holds it), at both limits. */
+ * the limit holds it, however small too), at both limits. */
 static void test_small_error_out_of_saturation_integrates(void)
 {
     pi_ctrl_f32_t pi = make(-1.0f, 1.0f);
@@ -367,6 +367,12 @@ static void test_small_error_out_of_saturation_integrates(void)
     pi.integral = -50.0f;
     (void)pi_ctrl_step_f32(&pi, 0.05f, 0.0f);             /* e = +0.05: still integrates */
     TEST_ASSERT_EQUAL_FLOAT(-50.0f + step / 10.0f, pi.integral);
+    pi.integral = 50.0f;
+    (void)pi_ctrl_step_f32(&pi, 0.05f, 0.0f);             /* e = +0.05 further into the high limit: held */
+    TEST_ASSERT_EQUAL_FLOAT(50.0f, pi.integral);
+    pi.integral = -50.0f;
+    (void)pi_ctrl_step_f32(&pi, 0.0f, 0.05f);             /* e = -0.05 further into the low limit: held */
+    TEST_ASSERT_EQUAL_FLOAT(-50.0f, pi.integral);
 }
 
 int main(void)
