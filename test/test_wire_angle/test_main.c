@@ -289,6 +289,30 @@ static void test_init_sets_every_field(void)
     ASSERT_INIT_DEFINES_EVERY_BYTE(wire_angle_t, wire_angle_init(x));
 }
 
+/* Invariant: every axis of a sample is checked for NaN on its own (y here), and the calibration's
+ * angle check wraps any number of turns: angles given several turns away (theta2 + 4 pi, theta2 - 2 pi)
+ * name the same calibration. */
+static void test_y_checked_and_wrap_many_turns(void)
+{
+    wire_angle_t wa;
+    wire_angle_result_t res;
+    float a1[3], a2[3], r[3][3];
+    const float y_nan[3] = {0.0f, NAN, 1.0f};
+    const float turns[3] = {4.0f * 3.14159265f, -2.0f * 3.14159265f, -4.0f * 3.14159265f};
+    wire_angle_init(&wa);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NON_FINITE, wire_angle_from_accel(&wa, y_nan, &res));
+    rotation(0.4f, -0.2f, 0.3f, r);
+    sensor_reading(r, 20.0f * DEG, 1.0f, a1);
+    sensor_reading(r, 60.0f * DEG, 1.0f, a2);
+    for (unsigned k = 0; k < 3u; k++) {
+        wire_angle_init(&wa);
+        TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_calibrate(&wa, a1, 20.0f * DEG, a2, 60.0f * DEG + turns[k]));
+    }
+    /* a wrong claim (0.3 rad off) a turn away stays wrong: the wrapped difference is -0.3, not 0 */
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_CALIBRATION,
+                          wire_angle_calibrate(&wa, a1, 20.0f * DEG, a2, 60.0f * DEG + 0.3f - 2.0f * 3.14159265f));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -304,6 +328,7 @@ int main(void)
     RUN_TEST(test_limit_rules_at_their_edges);
     RUN_TEST(test_sample_checks_at_their_edges);
     RUN_TEST(test_calibration_tolerances);
+    RUN_TEST(test_y_checked_and_wrap_many_turns);
     UNITY_END();
     return 0;
 }
