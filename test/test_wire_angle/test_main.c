@@ -168,6 +168,11 @@ static void test_limits(void)
     wire_angle_init(&wa);
     TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, 0.0f, 0.5f));
     TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, 0.1f, NAN));
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, 0.1f, -0.5f));      /* a negative minimum */
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, NAN, 0.5f));
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, INFINITY, 0.5f));
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, 0.1f, INFINITY));
+    TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, -INFINITY, -INFINITY));
     TEST_ASSERT_FALSE(wire_angle_set_limits(&wa, 1.5f, 0.5f));
     TEST_ASSERT_TRUE(wire_angle_set_limits(&wa, 0.02f, 0.5f));
     body_reading(0.5f, 1.05f, a);

@@ -46,7 +46,8 @@ void wire_angle_init(wire_angle_t *wa)
 
 bool wire_angle_set_limits(wire_angle_t *wa, float magnitude_tol_g, float min_in_plane_g)
 {
-    if (wa == NULL || !isfinite(magnitude_tol_g) || !isfinite(min_in_plane_g)) return false;
+    if (wa == NULL) return false;
+    /* the ranges refuse NaN and both infinities too */
     if (!(magnitude_tol_g > 0.0f && magnitude_tol_g < 1.0f && min_in_plane_g > 0.0f && min_in_plane_g <= 1.0f))
         return false;
     wa->magnitude_tol_g = magnitude_tol_g;
