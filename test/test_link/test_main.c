@@ -5,9 +5,11 @@
  * reject each malformed stream with the same reasons.
  */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "crc32.h"
 #include "link.h"
 #include "unity.h"
 #include "../helpers/init_check.h"
@@ -663,6 +665,235 @@ static void test_init_sets_every_field(void)
     ASSERT_INIT_DEFINES_EVERY_BYTE(link_tx_t, link_tx_init(x, &vec_auth, 9u));
 }
 
+/* Invariant: a gap below the newest accepted number stays open: after 10, 12 and 13 the skipped 11 is
+ * still accepted once (each newer frame shifts the window by its own step, marking only the old top). */
+static void test_replay_gap_stays_open(void)
+{
+    const uint8_t t = LINK_MSG_PING;
+    link_replay_t w;
+    link_replay_init(&w);
+    link_replay_accept(&w, t, 10);
+    link_replay_accept(&w, t, 12);
+    link_replay_accept(&w, t, 13);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, t, 10));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, t, 12));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, t, 11));
+    link_replay_accept(&w, t, 11);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, t, 11));
+}
+
+/* Invariant: a raise above a window that has already accepted frames moves it up too (a bridge that
+ * saw seq 5 learns the controller's top 40000 from a PONG): up to 40000 refused, 40001 accepted. */
+static void test_replay_raise_above_a_started_window(void)
+{
+    link_replay_t w;
+    link_replay_init(&w);
+    link_replay_accept(&w, LINK_MSG_SAFE_HOLD, 5);
+    link_replay_raise(&w, 40000u);
+    TEST_ASSERT_EQUAL_UINT32(40000u, link_replay_top(&w));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_PING, 40000u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_PING, 39999u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 40001u));
+}
+
+/* Wire form (0x00, COBS, 0x00) of raw bytes, for frames no encoder writes. */
+static size_t wire_from_raw(const uint8_t *raw, size_t n, uint8_t *out)
+{
+    size_t o = 1, code_at = 1;
+    uint8_t code = 1;
+    out[0] = 0u;
+    out[o++] = 0u; /* placeholder for the first code */
+    for (size_t i = 0; i < n; i++) {
+        if (raw[i] == 0u) {
+            out[code_at] = code; code = 1; code_at = o++;
+        } else {
+            out[o++] = raw[i];
+            if (++code == 0xFFu) { out[code_at] = code; code = 1; code_at = o++; }
+        }
+    }
+    out[code_at] = code;
+    out[o++] = 0u;
+    return o;
+}
+
+/* Invariant: a frame whose type byte names no message (0, or one past the last) is refused as
+ * UNKNOWN_TYPE even with a good CRC, version and length; the same frame with a known type decodes. */
+static void test_unknown_type_refused(void)
+{
+    const uint8_t types[] = {0x00u, (uint8_t)(LINK_MSG_CLEAR_FAULTS + 1u), LINK_MSG_PING};
+    link_rx_config_t cfg = {NULL, 0};
+    for (unsigned k = 0; k < sizeof types; k++) {
+        uint8_t raw[LINK_HEADER_BYTES + 8u + LINK_CRC_BYTES] = {LINK_VERSION, types[k], 0u, 7u, 0u, 0u, 0u, 8u, 0u,
+                                                                1, 2, 3, 4, 5, 6, 7, 8};
+        uint32_t crc = crc32_ieee(raw, sizeof raw - LINK_CRC_BYTES);
+        for (unsigned i = 0; i < 4u; i++) raw[sizeof raw - 4u + i] = (uint8_t)(crc >> (8u * i));
+        size_t n = wire_from_raw(raw, sizeof raw, wire);
+        link_reason_t r = LINK_PENDING;
+        link_decoder_init(&dec, &cfg);
+        for (size_t i = 0; i < n; i++) {          /* the decoder's own verdict, no payload parse after it */
+            link_reason_t ri = link_decoder_feed(&dec, wire[i], &frame);
+            if (ri != LINK_PENDING) r = ri;
+        }
+        TEST_ASSERT_EQUAL_INT(types[k] == LINK_MSG_PING ? LINK_OK : LINK_ERR_UNKNOWN_TYPE, r);
+    }
+}
+
+/* Invariant: a rejected frame never reads as authenticated, even in a frame struct that held an
+ * authenticated one just before (only authenticated frames may change anything). */
+static void test_rejected_frame_not_authenticated(void)
+{
+    link_safe_hold_t hold = {1, 0};
+    link_tx_t tx;
+    link_reason_t got[2];
+    init_auth();
+    link_tx_init(&tx, &auth, 5);
+    size_t n = link_encode_safe_hold(&tx, &hold, wire, sizeof wire);
+    link_rx_config_t cfg = {&auth, 0};
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, got[0]);
+    TEST_ASSERT_EQUAL_UINT8(1u, frame.authenticated);
+    wire[n / 2] ^= 0x10u;                                   /* the same frame, one bit flipped */
+    if (wire[n / 2] == 0u) wire[n / 2] = 0x10u;
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_TRUE(got[0] != LINK_OK);
+    TEST_ASSERT_EQUAL_UINT8(0u, frame.authenticated);
+}
+
+/* ---- every parser's own type and length, and telemetry's per-motor checks ---- */
+static link_reason_t parse_as(uint8_t type, const link_frame_t *f)
+{
+    static link_message_t m;
+    switch (type) {
+    case LINK_MSG_FORCE_BATCH: return link_parse_force_batch(f, 1000.0f, &m.force_batch);
+    case LINK_MSG_ACK: return link_parse_ack(f, &m.ack);
+    case LINK_MSG_TELEMETRY: return link_parse_telemetry(f, &m.telemetry);
+    case LINK_MSG_IMU_SAMPLE: return link_parse_imu_sample(f, &m.imu_sample);
+    case LINK_MSG_PING: return link_parse_ping(f, &m.ping);
+    case LINK_MSG_PONG: return link_parse_pong(f, &m.pong);
+    case LINK_MSG_CONFIG_GET: return link_parse_config_get(f, &m.config_get);
+    case LINK_MSG_CONFIG_SET: return link_parse_config_set(f, &m.config_set);
+    case LINK_MSG_CONFIG_VALUE: return link_parse_config_value(f, &m.config_set);
+    case LINK_MSG_SAFE_HOLD: return link_parse_safe_hold(f, &m.safe_hold);
+    default: return link_parse_clear_faults(f);
+    }
+}
+
+/* Invariant: each link_parse_* refuses a frame of another type (UNKNOWN_TYPE, whatever its length)
+ * and a frame of its own type with a length no message of that type has (BAD_LENGTH). */
+static void test_every_parser_checks_type_then_length(void)
+{
+    static link_frame_t f;
+    char which[24];
+    for (uint8_t t = LINK_MSG_FORCE_BATCH; t <= LINK_MSG_CLEAR_FAULTS; t++) {
+        snprintf(which, sizeof which, "parser of type %u", (unsigned)t);
+        memset(&f, 0, sizeof f);
+        f.type = (uint8_t)(t == LINK_MSG_CLEAR_FAULTS ? LINK_MSG_PING : t + 1u);
+        f.len = 0;
+        TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_ERR_UNKNOWN_TYPE, parse_as(t, &f), which);
+        f.type = t;
+        f.len = 5; /* no message has a 5-byte payload (a batch needs its 12-byte header) */
+        TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_ERR_BAD_LENGTH, parse_as(t, &f), which);
+    }
+}
+
+/* Invariant: telemetry checks every motor's current and target force for NaN (each list on its own)
+ * and every motor's duty and direction range, the last motor included. */
+static void test_telemetry_checks_every_motor(void)
+{
+    static link_telemetry_t tm, got;
+    static link_frame_t f;
+    link_tx_t tx;
+    link_reason_t res[2];
+    memset(&tm, 0, sizeof tm);
+    tm.batch_index = 0xFFFFu;
+    link_tx_init(&tx, NULL, 1);
+    size_t n = link_encode_telemetry(&tx, &tm, wire, sizeof wire);
+    TEST_ASSERT_TRUE(n > 0u);
+    link_rx_config_t cfg = {NULL, 0};
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, res, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, res[0]);
+    const float nan = NAN;
+    const struct { unsigned off, len; uint8_t byte; link_reason_t want; } bad[] = {
+        {12u + 4u * 4u, 4u, 0, LINK_ERR_NON_FINITE}, /* current_a[4] NaN */
+        {42u, 4u, 0, LINK_ERR_NON_FINITE},           /* target_force_n[0] NaN, currents fine */
+        {42u + 4u * 4u, 4u, 0, LINK_ERR_NON_FINITE}, /* target_force_n[4] NaN */
+        {32u + 4u, 1u, 255u, LINK_ERR_OUT_OF_RANGE}, /* duty[4] 255 */
+        {37u + 4u, 1u, 2u, LINK_ERR_OUT_OF_RANGE},   /* direction[4] +2 */
+        {37u + 4u, 1u, 0xFEu, LINK_ERR_OUT_OF_RANGE},/* direction[4] -2 */
+    };
+    for (unsigned k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        f = frame;
+        if (bad[k].len == 4u) memcpy(f.payload + bad[k].off, &nan, 4);
+        else f.payload[bad[k].off] = bad[k].byte;
+        TEST_ASSERT_EQUAL_INT(bad[k].want, link_parse_telemetry(&f, &got));
+    }
+    f = frame;
+    f.payload[32u + 4u] = 254u; /* the largest duty */
+    f.payload[37u + 4u] = 0xFFu; /* direction -1 */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_telemetry(&f, &got));
+    TEST_ASSERT_EQUAL_UINT8(254u, got.duty[4]);
+    TEST_ASSERT_EQUAL_INT8(-1, got.direction[4]);
+}
+
+/* Invariant: an IMU sample's magnitude must lie in [0, 16] g and a tilt sample's angles in [-pi, pi],
+ * each bound on its own (the edges themselves are valid). */
+static void test_imu_ranges_at_their_edges(void)
+{
+    static link_imu_sample_t im, got;
+    static link_frame_t f;
+    link_tx_t tx;
+    link_reason_t res[2];
+    memset(&im, 0, sizeof im);
+    im.kind = LINK_IMU_KIND_TILT;
+    im.magnitude_g = 1.0f;
+    link_tx_init(&tx, NULL, 1);
+    size_t n = link_encode_imu_sample(&tx, &im, wire, sizeof wire);
+    TEST_ASSERT_TRUE(n > 0u);
+    link_rx_config_t cfg = {NULL, 0};
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, res, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, res[0]);
+    const struct { unsigned off; float v; link_reason_t want; } cases[] = {
+        {26u, 16.0f, LINK_OK}, {26u, nextafterf(16.0f, 17.0f), LINK_ERR_OUT_OF_RANGE},
+        {26u, 0.0f, LINK_OK}, {26u, -1e-30f, LINK_ERR_OUT_OF_RANGE},
+        {14u, 3.14159265f, LINK_OK}, {14u, 3.2f, LINK_ERR_OUT_OF_RANGE},
+        {22u, -3.2f, LINK_ERR_OUT_OF_RANGE},
+    };
+    for (unsigned k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        f = frame;
+        memcpy(f.payload + cases[k].off, &cases[k].v, 4);
+        TEST_ASSERT_EQUAL_INT(cases[k].want, link_parse_imu_sample(&f, &got));
+    }
+}
+
+/* Invariant: a frame whose raw bytes end in 0x00 (its CRC's top byte) is encoded with exactly one
+ * closing empty COBS block and decodes back: every one of 3000 PINGs round-trips, and some of them
+ * do end in 0x00 (about one in 256). */
+static void test_frames_ending_in_zero_round_trip(void)
+{
+    link_tx_t tx;
+    link_rx_config_t cfg = {NULL, 0};
+    unsigned ending_in_zero = 0;
+    link_tx_init(&tx, NULL, 1);
+    link_decoder_init(&dec, &cfg);
+    for (uint64_t t = 0; t < 3000u; t++) {
+        link_ping_t pg = {t}, back;
+        size_t n = link_encode_ping(&tx, &pg, wire, sizeof wire);
+        link_reason_t r = LINK_PENDING;
+        for (size_t i = 0; i < n; i++) {
+            link_reason_t ri = link_decoder_feed(&dec, wire[i], &frame);
+            if (ri != LINK_PENDING) r = ri;
+        }
+        TEST_ASSERT_EQUAL_INT(LINK_OK, r);
+        TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_ping(&frame, &back));
+        TEST_ASSERT_EQUAL_UINT64(t, back.host_time_us);
+        if (dec.raw[LINK_HEADER_BYTES + 8u + LINK_CRC_BYTES - 1u] == 0u) ending_in_zero++;
+    }
+    TEST_ASSERT_TRUE(ending_in_zero > 0u);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -682,5 +913,13 @@ int main(void)
     RUN_TEST(test_rejection_names_the_frame);
     RUN_TEST(test_parse_message_unknown_type);
     RUN_TEST(test_init_sets_every_field);
+    RUN_TEST(test_replay_gap_stays_open);
+    RUN_TEST(test_replay_raise_above_a_started_window);
+    RUN_TEST(test_unknown_type_refused);
+    RUN_TEST(test_rejected_frame_not_authenticated);
+    RUN_TEST(test_every_parser_checks_type_then_length);
+    RUN_TEST(test_telemetry_checks_every_motor);
+    RUN_TEST(test_imu_ranges_at_their_edges);
+    RUN_TEST(test_frames_ending_in_zero_round_trip);
     return UNITY_END();
 }

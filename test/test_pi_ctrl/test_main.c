@@ -53,6 +53,8 @@ static void test_init_rejects_bad_config_and_keeps_state(void)
     TEST_ASSERT_FALSE(pi_ctrl_init_f32(&pi, &bad));
     TEST_ASSERT_FALSE(pi_ctrl_init_f32(&pi, NULL));
     TEST_ASSERT_FALSE(pi_ctrl_init_f32(NULL, &bad));
+    bad = pi_ctrl_config_default_f32();
+    TEST_ASSERT_FALSE(pi_ctrl_init_f32(NULL, &bad)); /* a NULL controller with a valid config */
     TEST_ASSERT_EQUAL_FLOAT(integral, pi.integral);
     TEST_ASSERT_EQUAL_FLOAT(0.0065f, pi.cfg.kp);
 }
@@ -261,11 +263,14 @@ static void test_config_rules_at_their_edges(void)
     TEST_ASSERT_FALSE(pi_ctrl_config_valid_f32(&c));
     TEST_ASSERT_FALSE(pi_ctrl_config_valid_f32(NULL));
     for (i = 0; i < 7u; i++) {
-        c = pi_ctrl_config_default_f32();
-        fields[0] = &c.kp; fields[1] = &c.ki; fields[2] = &c.ts_s; fields[3] = &c.integral_min;
-        fields[4] = &c.integral_max; fields[5] = &c.out_min; fields[6] = &c.out_max;
-        *fields[i] = (i == 5u) ? -INFINITY : (i == 3u ? NAN : INFINITY);
-        TEST_ASSERT_FALSE_MESSAGE(pi_ctrl_config_valid_f32(&c), "a non-finite field was accepted");
+        const float bad[3] = {NAN, INFINITY, -INFINITY}; /* each one: -inf passes "<= 0", +inf ">= 0" */
+        for (unsigned k = 0; k < 3u; k++) {
+            c = pi_ctrl_config_default_f32();
+            fields[0] = &c.kp; fields[1] = &c.ki; fields[2] = &c.ts_s; fields[3] = &c.integral_min;
+            fields[4] = &c.integral_max; fields[5] = &c.out_min; fields[6] = &c.out_max;
+            *fields[i] = bad[k];
+            TEST_ASSERT_FALSE_MESSAGE(pi_ctrl_config_valid_f32(&c), "a non-finite field was accepted");
+        }
     }
 }
 
@@ -346,6 +351,30 @@ static void test_init_sets_every_field(void)
     ASSERT_INIT_DEFINES_EVERY_BYTE(pi_ctrl_f32_t, TEST_ASSERT_TRUE(pi_ctrl_init_f32(x, &cfg)));
 }
 
+/* Invariant (conditional integration): while the output is saturated, an error of the sign that leads
+ * out of the limit, however small, advances the integral at once (only an error pushing further into
+ * the limit holds it, however small too), at both limits. */
+static void test_small_error_out_of_saturation_integrates(void)
+{
+    pi_ctrl_f32_t pi = make(-1.0f, 1.0f);
+    const float step = pi.cfg.ki * pi.cfg.ts_s * 0.5f;
+    pi.integral = 50.0f;                                  /* far above out_max: saturated high */
+    TEST_ASSERT_EQUAL_FLOAT(1.0f, pi_ctrl_step_f32(&pi, 0.0f, 0.5f)); /* e = -0.5 */
+    TEST_ASSERT_EQUAL_FLOAT(50.0f - step, pi.integral);
+    pi.integral = -50.0f;                                 /* saturated low */
+    TEST_ASSERT_EQUAL_FLOAT(-1.0f, pi_ctrl_step_f32(&pi, 0.5f, 0.0f)); /* e = +0.5 */
+    TEST_ASSERT_EQUAL_FLOAT(-50.0f + step, pi.integral);
+    pi.integral = -50.0f;
+    (void)pi_ctrl_step_f32(&pi, 0.05f, 0.0f);             /* e = +0.05: still integrates */
+    TEST_ASSERT_EQUAL_FLOAT(-50.0f + step / 10.0f, pi.integral);
+    pi.integral = 50.0f;
+    (void)pi_ctrl_step_f32(&pi, 0.05f, 0.0f);             /* e = +0.05 further into the high limit: held */
+    TEST_ASSERT_EQUAL_FLOAT(50.0f, pi.integral);
+    pi.integral = -50.0f;
+    (void)pi_ctrl_step_f32(&pi, 0.0f, 0.05f);             /* e = -0.05 further into the low limit: held */
+    TEST_ASSERT_EQUAL_FLOAT(-50.0f, pi.integral);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -367,6 +396,7 @@ int main(void)
     RUN_TEST(test_clamp_edges);
     RUN_TEST(test_conditional_integration_edges);
     RUN_TEST(test_restart_terms);
+    RUN_TEST(test_small_error_out_of_saturation_integrates);
     UNITY_END();
     return 0;
 }
