@@ -95,7 +95,8 @@ fuzz: setup
 	FUZZ_RUNS=$(FUZZ_RUNS) bash tools/fuzz.sh
 
 # Mutation testing (tools/mutate.py; not part of `make test`, it takes long).
-# MUTATE_TARGETS="pi_ctrl tension" limits it; MUTATE_MAX=N samples N mutants per C library.
+# MUTATE_TARGETS="pi_ctrl tension" limits it; MUTATE_MAX=N samples N mutants per C library;
+# MUTATE_JOBS=N judges N C mutants at a time (default 1; the same counts for any N).
 $(VENV)/.mutate-stamp: requirements-mutate.txt $(VENV)/.stamp
 	@$(PY) -m pip install -q --disable-pip-version-check -r requirements-mutate.txt
 	@touch $@

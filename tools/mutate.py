@@ -24,11 +24,17 @@ survivors (file, line, was/now) in build/mutate/<target>.survivors.txt.
 
     MUTATE_TARGETS="pi_ctrl tension" python tools/mutate.py   # a subset
     MUTATE_MAX=200 ...  # C: at most 200 mutants per target, evenly spread (a quick estimate, marked sampled)
+    MUTATE_JOBS=2 ...   # C: judge 2 mutants at a time (each worker its own tree copy); default 1
+
+The verdicts and counts do not depend on MUTATE_JOBS: each worker judges its
+mutants as a serial run would, and a mutant whose object code equals an
+earlier one's (in the mutants' order) is redundant whichever worker ran it.
 """
 from __future__ import annotations
 
 import hashlib
 import json
+import multiprocessing
 import os
 import re
 import shutil
@@ -176,18 +182,23 @@ def _suites_for(files: list[Path], own: str) -> list[str]:
     return sorted(users, key=lambda s: (s != f"test_{own}", s))
 
 
-def _digest(objs: dict[Path, Path]) -> str:
+def _digest(root: Path, objs: dict[Path, Path]) -> str:
+    """Of the objects and their sources' paths below root (every worker has its own tree
+    copy; -g0 objects do not name it)."""
     h = hashlib.sha256()
     for src in sorted(objs):
-        h.update(str(src).encode())
+        h.update(str(src.relative_to(root)).encode())
         h.update(objs[src].read_bytes())
     return h.hexdigest()
 
 
 def _judge(cb: CBuild, suites: list[str], path: Path, orig_path: Path, base: str, seen: set[str],
-           timeouts: dict[str, float], listed: bool) -> str:
-    """Verdict for the mutant now on disk at path. Compiles lazily, suite by suite (own suite
-    first), so a mutant the first suite kills costs only that suite's sources."""
+           timeouts: dict[str, float], listed: bool) -> tuple[str, str | None]:
+    """Verdict for the mutant now on disk at path, and the digest of all the objects it
+    touches when they were all built (None otherwise: it takes no part in redundancy).
+    Compiles lazily, suite by suite (own suite first), so a mutant the first suite kills
+    costs only that suite's sources. seen: the digests this process judged before."""
+    digest: str | None = None
     touched = set(cb.touched_by(path))
     objs: dict[Path, Path] = {}
     for s in suites:
@@ -195,56 +206,99 @@ def _judge(cb: CBuild, suites: list[str], path: Path, orig_path: Path, base: str
         for src in need:
             obj = cb._obj(src, "mut." + src.parent.name)
             if cb.compile(src, obj):
-                return "stillborn"
+                return "stillborn", None
             objs[src] = obj
         if s == suites[0]:
             # the rest of the touched sources, only to tell equivalent/redundant from the rest when
             # the first suite's own objects are unchanged (otherwise the mutant is real: run it)
             own = {src: objs[src] for src in objs}
-            if _digest(own) == _digest({src: cb.base_obj[src] for src in own}):
+            if _digest(cb.root, own) == _digest(cb.root, {src: cb.base_obj[src] for src in own}):
                 for src in sorted(touched - set(objs)):
                     obj = cb._obj(src, "mut." + src.parent.name)
                     if cb.compile(src, obj):
-                        return "stillborn"
+                        return "stillborn", None
                     objs[src] = obj
-                if _digest(objs) == base:
-                    return "equivalent"
+                if _digest(cb.root, objs) == base:
+                    return "equivalent", None
             if len(objs) == len(touched):
-                d = _digest(objs)
-                if d in seen:
-                    return "redundant"
-                seen.add(d)
+                digest = _digest(cb.root, objs)
+                if digest in seen:
+                    return "redundant", digest
+                seen.add(digest)
             if listed:
-                return "listed"
+                return "listed", digest
         exe = cb.obj_dir / "suite"
         if cb.link(s, objs, exe) or not csuite.run(s, exe, timeout_s=timeouts[s]).passed:
-            return "killed"
-    return "survived"
+            return "killed", digest
+    return "survived", digest
 
 
-def mutate_c(target: str, files: list[Path], equivalents: dict[tuple[str, ...], str], max_mutants: int) -> Score:
+class _Judge:
+    """Judges mutants one at a time in its own tree copy (a mutant is written into the tree,
+    judged, and the original put back): one per worker process."""
+
+    def __init__(self, work: Path, name: str, suites: list[str], files: list[Path],
+                 equivalents: dict[tuple[str, ...], str], timeouts: dict[str, float]) -> None:
+        self.root = work / name
+        if not self.root.exists():
+            for part in ("lib", "test"):
+                shutil.copytree(TOP / part, self.root / part)
+        (work / f"obj-{name}").mkdir(exist_ok=True)
+        self.cb = CBuild(self.root, suites, work / f"obj-{name}")
+        self.suites, self.equivalents, self.timeouts = suites, equivalents, timeouts
+        self.originals = {f: (TOP / f).read_text() for f in files}
+        self.base_digest = {f: _digest(self.root, {src: self.cb.base_obj[src] for src in self.cb.touched_by(self.root / f)})
+                            for f in files}
+        self.seen: set[str] = set()
+
+    def __call__(self, job: tuple[Path, Path]) -> tuple[str, str | None, int, str, str]:
+        """(verdict, digest, line, was, now) of one mutant (file, mutant text path)."""
+        f, mpath = job
+        text = mpath.read_text()
+        line, was, now = _changed_line(self.originals[f].splitlines(), text.splitlines())
+        dst = self.root / f
+        dst.write_text(text)
+        try:
+            verdict, digest = _judge(self.cb, self.suites, dst, dst, self.base_digest[f], self.seen, self.timeouts,
+                                     (str(f), was, now) in self.equivalents)
+        finally:
+            dst.write_text(self.originals[f])
+        return verdict, digest, line, was, now
+
+
+_WORKER: _Judge | None = None  # in a MUTATE_JOBS worker process
+
+
+def _worker_init(work: Path, suites: list[str], files: list[Path], equivalents: dict[tuple[str, ...], str],
+                 timeouts: dict[str, float]) -> None:
+    global _WORKER
+    _WORKER = _Judge(work, f"tree-{os.getpid()}", suites, files, equivalents, timeouts)
+
+
+def _worker_judge(job: tuple[Path, Path]) -> tuple[str, str | None, int, str, str]:
+    assert _WORKER is not None
+    return _WORKER(job)
+
+
+def mutate_c(target: str, files: list[Path], equivalents: dict[tuple[str, ...], str], max_mutants: int,
+             n_jobs: int = 1) -> Score:
     sc = Score(target)
     work = BUILD / f"c-{target}"
     shutil.rmtree(work, ignore_errors=True)
-    root = work / "tree"
-    for part in ("lib", "test"):
-        shutil.copytree(TOP / part, root / part)
-    (work / "obj").mkdir()
-    exe = work / "suite"
+    work.mkdir(parents=True)
     suites = _suites_for(files, target)
     if not suites:
         raise SystemExit(f"mutate: no Unity suite links {target} ({', '.join(map(str, files))})")
-    cb = CBuild(root, suites, work / "obj")
+    judge = _Judge(work, "tree", suites, files, equivalents, {})
+    exe = work / "suite"
     # Baseline: every suite passes unmutated; its time sets the timeout (10x, at least 10 s).
-    timeouts: dict[str, float] = {}
     for s in suites:
-        err = cb.link(s, {}, exe)
+        err = judge.cb.link(s, {}, exe)
         t0 = time.monotonic()
         r = csuite.run(s, exe) if not err else csuite.Result(s, False, err)
         if not r.passed:
             raise SystemExit(f"mutate: {s} fails before any mutation: {r.detail}")
-        timeouts[s] = max(10.0, 10 * (time.monotonic() - t0))
-    base_digest = {f: _digest({src: cb.base_obj[src] for src in cb.touched_by(root / f)}) for f in files}
+        judge.timeouts[s] = max(10.0, 10 * (time.monotonic() - t0))
     mutate_bin = Path(sys.executable).with_name("mutate")
     jobs: list[tuple[Path, Path]] = []
     for f in files:
@@ -258,18 +312,24 @@ def mutate_c(target: str, files: list[Path], equivalents: dict[tuple[str, ...], 
         step = len(jobs) / max_mutants
         jobs = [jobs[int(i * step)] for i in range(max_mutants)]
         sc.sampled = True
-    originals = {f: (TOP / f).read_text() for f in files}
+    pool = None
+    if n_jobs > 1:
+        # Each worker its own tree; imap hands the mutants out in order and yields their verdicts
+        # in order, so a worker's own "redundant" always names a mutant judged before.
+        pool = multiprocessing.get_context("fork").Pool(
+            n_jobs, _worker_init, (work, suites, files, equivalents, judge.timeouts))
+        verdicts = pool.imap(_worker_judge, jobs, chunksize=1)
+    else:
+        verdicts = map(judge, jobs)
     seen: set[str] = set()
     survivors_txt = []
     t_start = time.monotonic()
-    for n, (f, mpath) in enumerate(jobs, 1):
-        text = mpath.read_text()
-        line, was, now = _changed_line(originals[f].splitlines(), text.splitlines())
-        dst = root / f
-        dst.write_text(text)
-        try:
-            verdict = _judge(cb, suites, dst, root / f, base_digest[f], seen, timeouts,
-                             (str(f), was, now) in equivalents)
+    try:
+        for n, ((f, _), (verdict, digest, line, was, now)) in enumerate(zip(jobs, verdicts), 1):
+            if digest is not None:  # redundant: the same object code as an earlier mutant, in any worker
+                if digest in seen:
+                    verdict = "redundant"
+                seen.add(digest)
             if verdict == "stillborn":
                 sc.stillborn += 1
             elif verdict == "equivalent":
@@ -285,12 +345,14 @@ def mutate_c(target: str, files: list[Path], equivalents: dict[tuple[str, ...], 
                 sc.survived += 1
                 sc.survivors.append(f"{f}:{line}")
                 survivors_txt.append(f"{f}:{line}\n  was: {was}\n  now: {now}\n")
-        finally:
-            dst.write_text(originals[f])
-        if n % 20 == 0 or n == len(jobs):
-            rate = n / max(time.monotonic() - t_start, 1e-9)
-            progress(f"{target} {n}/{len(jobs)} killed {sc.killed} survived {sc.survived} "
-                     f"equivalent {sc.equivalent} ({rate:.1f} mutants/s)")
+            if n % 20 == 0 or n == len(jobs):
+                rate = n / max(time.monotonic() - t_start, 1e-9)
+                progress(f"{target} {n}/{len(jobs)} killed {sc.killed} survived {sc.survived} "
+                         f"equivalent {sc.equivalent} ({rate:.1f} mutants/s, {n_jobs} job{'s' if n_jobs > 1 else ''})")
+    finally:
+        if pool is not None:
+            pool.terminate()
+            pool.join()
     (BUILD / f"{target}.survivors.txt").write_text("".join(survivors_txt))
     shutil.rmtree(work, ignore_errors=True)
     return sc
@@ -363,6 +425,10 @@ def main() -> int:
     BUILD.mkdir(parents=True, exist_ok=True)
     wanted = os.environ.get("MUTATE_TARGETS", "").replace(",", " ").split()
     max_mutants = int(os.environ.get("MUTATE_MAX", "0") or 0)
+    n_jobs = int(os.environ.get("MUTATE_JOBS", "1") or 1)
+    if n_jobs < 1:
+        print(f"mutate: MUTATE_JOBS must be at least 1, got {n_jobs}", file=sys.stderr)
+        return 2
     ctargets = c_targets()
     known = list(ctargets) + list(PY_TARGETS)
     bad = [t for t in wanted if t not in known]
@@ -374,7 +440,7 @@ def main() -> int:
     results: dict[str, dict[str, object]] = json.loads(out.read_text()) if out.exists() and wanted else {}
     for t in (wanted or known):
         t0 = time.monotonic()
-        sc = (mutate_c(t, ctargets[t], equivalents, max_mutants) if t in ctargets
+        sc = (mutate_c(t, ctargets[t], equivalents, max_mutants, n_jobs) if t in ctargets
               else mutate_py(t, PY_TARGETS[t], equivalents))
         d = asdict(sc)
         d["score"] = round(sc.score, 4)
