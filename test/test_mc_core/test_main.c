@@ -1,6 +1,8 @@
 /* Unit tests of lib/mc_core: the 100 Hz motor-controller core, driven
  * against a small first-order winch/sensor model. */
+#include <float.h>
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 #include "mc_core.h"
 #include "mc_hal.h"
@@ -660,8 +662,9 @@ static void test_underrun_holds_then_safe_hold_then_resumes(void)
 }
 
 /* Guards: link silence not ending the drive, or a fed link being dropped.
- * Timeout 30 ticks: fed every 10 ticks it keeps running; silent, it is in
- * safe-hold (flag LINK_LOSS, no drive) 31 ticks after the last frame. */
+ * Timeout 30 ticks: fed every 10 ticks it keeps running; silent, it still runs
+ * 30 ticks after the last frame and is in safe-hold (flag LINK_LOSS, no drive)
+ * at 31, not a tick sooner or later. */
 static void test_link_watchdog(void)
 {
     mc_config_t c = mc_config_default();
@@ -676,9 +679,9 @@ static void test_link_watchdog(void)
         mc_core_feed_watchdog(&mc);
     }
     TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state); /* tick 59, last fed at 60 */
-    ticks(30);                                                 /* ticks 60..89: 29 ticks old */
+    ticks(31);                                                 /* ticks 60..90: tick 90 is 30 old */
     TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
-    ticks(2);
+    tick();                                                    /* tick 91: 31 old */
     t = telem();
     TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, t.state);
     TEST_ASSERT_TRUE((t.fault_flags & MC_FLAG_LINK_LOSS) != 0u);
@@ -1096,6 +1099,797 @@ static void test_resume_from_holding(void)
     TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
 }
 
+/* ------------------------------------------ each rule at its exact limit, on both sides */
+
+/* The current the core reads from raw count `raw` on motor m: the sense stage's own table and
+ * sensor arithmetic, so a threshold set to it is met exactly (not within a rounding). */
+static float amps_at_raw(int m, uint16_t raw)
+{
+    return current_sensor_amps(&mc.motor[m].sensor, (float)adc_lut_apply(&mc.lut, raw) * ADC_LUT_UNIT_V);
+}
+
+/* Invariant: every float field of the configuration is checked for NaN and both infinities
+ * first, whatever later check it would also fail (MC_CONFIG_ERR_NON_FINITE names it).
+ * Guards: a field dropped from the finite check (then NaN passes the range checks that NaN
+ * fails silently, e.g. a NaN ratio or slack current read as a valid threshold). */
+static void test_config_every_float_field_checked_finite(void)
+{
+    static const size_t fields[] = {
+        offsetof(mc_config_t, k_tau_n_per_a), offsetof(mc_config_t, stall_current_a),
+        offsetof(mc_config_t, k_pwm_a_per_step), offsetof(mc_config_t, max_current_a),
+        offsetof(mc_config_t, tension_max_n), offsetof(mc_config_t, kp), offsetof(mc_config_t, ki),
+        offsetof(mc_config_t, integral_clamp), offsetof(mc_config_t, sensitivity_v_per_a),
+        offsetof(mc_config_t, sensor_supply_v), offsetof(mc_config_t, overcurrent_a),
+        offsetof(mc_config_t, slack_force_n), offsetof(mc_config_t, slack_current_a),
+        offsetof(mc_config_t, slack_reel_current_ratio)};
+    const float bad[3] = {NAN, INFINITY, -INFINITY};
+    size_t k, b;
+    for (k = 0; k < sizeof fields / sizeof fields[0]; k++)
+        for (b = 0; b < 3; b++) {
+            mc_config_t c = mc_config_default();
+            float v = bad[b];
+            memcpy((char *)&c + fields[k], &v, sizeof v);
+            TEST_ASSERT_EQUAL_INT_MESSAGE(MC_CONFIG_ERR_NON_FINITE, mc_config_validate(&c), "a float field");
+        }
+}
+
+/* Invariant: each range the validation names holds at its bound and fails one step past it
+ * (the next float, or the next integer): windows 1..MOVING_AVG_MAX_WINDOW, tick counts from 1
+ * (hold_ticks from 0), over-current strictly above the largest target current, slack force
+ * 0..tension_max_n, slack current strictly above the stall current, ratio > 0, gains and clamp
+ * >= 0, the rail margin below half the ADC range. Guards: a bound moved by one (> for >=), or
+ * a field the core hands its sub-models (model_of, sensor_of, pi_of) lost on the way. */
+static void test_config_bounds_on_both_sides(void)
+{
+    const mc_config_t d = mc_config_default();
+    const float largest_a = d.stall_current_a + d.tension_max_n / d.k_tau_n_per_a;
+    mc_config_t c;
+    c = d; c.filter_window = 1u;                    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.filter_window = MOVING_AVG_MAX_WINDOW; TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.link_timeout_ticks = 1u;               TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.max_lead_ticks = 1u;                   TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.max_lead_ticks = 0u;                   TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_TIMING, mc_config_validate(&c));
+    c = d; c.overcurrent_ticks = 1u;                TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.overcurrent_ticks = 0u;                TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_TIMING, mc_config_validate(&c));
+    c = d; c.stuck_ticks = 1u;                      TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.stuck_ticks = 0u;                      TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_TIMING, mc_config_validate(&c));
+    c = d; c.slack_ticks = 1u;                      TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.hold_ticks = 0u;                       TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.overcurrent_a = largest_a;             TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
+    c = d; c.overcurrent_a = nextafterf(largest_a, INFINITY);
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.slack_force_n = 0.0f;                  TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.slack_force_n = -FLT_MIN;              TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
+    c = d; c.slack_force_n = nextafterf(d.tension_max_n, INFINITY);
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
+    c = d; c.slack_current_a = nextafterf(d.stall_current_a, INFINITY);
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.slack_current_a = 1.0f;                TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
+    c = d; c.slack_reel_current_ratio = FLT_MIN;    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.slack_reel_current_ratio = -1.0f;      TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_FAULTS, mc_config_validate(&c));
+    c = d; c.kp = 0.0f; c.ki = 0.0f; c.integral_clamp = 0.0f;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.ki = -FLT_MIN;                         TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_CONTROL, mc_config_validate(&c));
+    c = d; c.integral_clamp = -FLT_MIN;             TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_CONTROL, mc_config_validate(&c));
+    /* The winch: duty_max 1 works; a table whose largest force needs more than max_current_a does not. */
+    c = d; c.duty_max = 1u;                         TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.max_current_a = nextafterf(largest_a, 0.0f);
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+    c = d; c.stall_current_a = -FLT_MIN;            TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+    c = d; c.k_pwm_a_per_step = 0.0f;               TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+    /* The sensor: a margin of (adc_max - 1) / 2 still leaves a reading between the rails. */
+    c = d; c.rail_margin_counts = 2047u;            TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c = d; c.rail_margin_counts = 2048u;            TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_SENSOR, mc_config_validate(&c));
+    c = d; c.adc_max = 254u;                        TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_SENSOR, mc_config_validate(&c));
+    c = d; c.sensor_supply_v = 6.6f;                TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_SENSOR, mc_config_validate(&c));
+    /* The first reason found: a NaN before a zero window, a zero window before a zero timeout. */
+    c = d; c.filter_window = 0u; c.kp = NAN;        TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_NON_FINITE, mc_config_validate(&c));
+    c = d; c.filter_window = 0u; c.link_timeout_ticks = 0u;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_CONTROL, mc_config_validate(&c));
+}
+
+/* Invariant: a fresh core (NULL: the default configuration) reads as IDLE at tick 0 with no
+ * batch (batch_index MC_NO_INDEX) and no fault before its first tick, and drives nothing at
+ * its first. Guards: init leaving the telemetry's "no batch" marker at index 0. */
+static void test_init_state_before_first_tick(void)
+{
+    mc_config_t def = mc_config_default(), got;
+    mc_telemetry_t t;
+    start(NULL);
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, t.state);
+    TEST_ASSERT_EQUAL_UINT16(MC_NO_INDEX, t.batch_index);
+    TEST_ASSERT_EQUAL_UINT32(0, t.batch_id);
+    TEST_ASSERT_EQUAL_UINT32(0, t.fault_flags);
+    TEST_ASSERT_EQUAL_UINT32(0, mc_core_next_tick(&mc));
+    mc_core_get_config(&mc, &got);
+    TEST_ASSERT_EQUAL_MEMORY(&def, &got, sizeof def);
+}
+
+/* Invariant: paying out (open-loop duty, so the reading does not change the drive), a current of
+ * exactly overcurrent_a in the drive direction (negative) latches over-current after exactly
+ * overcurrent_ticks ticks; overcurrent_ticks - 1 ticks of it do not, nor does the next count
+ * inside the threshold for 50 ticks. Guards: >= becoming >, the count off by one, or the sign
+ * of the drive direction lost (a pay-out reads negative). */
+static void test_overcurrent_at_exact_threshold_paying_out(void)
+{
+    const uint16_t r = 1055u; /* about -20 A */
+    mc_config_t c = mc_config_default();
+    int m;
+    start(NULL);
+    c.tension_max_n = 1000.0f; /* largest target 15 A */
+    c.overcurrent_a = -amps_at_raw(2, r);
+    start(&c);
+    fill(-900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(10);
+    plant.forced_raw[2] = r;
+    ticks((int)c.overcurrent_ticks - 1);
+    plant.forced_raw[2] = -1;
+    tick();
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    plant.forced_raw[2] = r + 1;
+    ticks(50);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+    plant.forced_raw[2] = r;
+    ticks((int)c.overcurrent_ticks - 1);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(2), telem().fault_flags);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(0, out.duty[m]);
+}
+
+/* Invariant: reeling in, exactly overcurrent_a latches after overcurrent_ticks ticks, one count
+ * below it for as long never does. Guards: the threshold exclusive, or compared on the wrong side. */
+static void test_overcurrent_at_exact_threshold_reeling_in(void)
+{
+    const uint16_t r = 3040u; /* about +20 A */
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    c.tension_max_n = 1000.0f;
+    c.overcurrent_a = amps_at_raw(1, r);
+    start(&c);
+    fill(900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(20);
+    plant.forced_raw[1] = r - 1;
+    ticks((int)c.overcurrent_ticks);
+    plant.forced_raw[1] = -1;
+    ticks(20);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    plant.forced_raw[1] = r;
+    ticks((int)c.overcurrent_ticks);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(1), telem().fault_flags);
+}
+
+/* Invariant: without drive, a reading at the rail margin (raw <= margin, raw >= adc_max - margin)
+ * is a stuck sensor after stuck_ticks; one count inside either margin never is; and an
+ * interrupted stretch starts its count again. Guards: the margin test off by one count, or the
+ * persistence count not reset by a good reading. */
+static void test_stuck_sensor_at_rail_margin(void)
+{
+    const mc_config_t c = mc_config_default();
+    const uint16_t low = c.rail_margin_counts, high = (uint16_t)(c.adc_max - c.rail_margin_counts);
+    start(NULL);
+    plant.forced_raw[0] = low + 1;
+    plant.forced_raw[4] = high - 1;
+    ticks(3 * (int)c.stuck_ticks);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    plant.forced_raw[0] = low;
+    plant.forced_raw[4] = high;
+    ticks((int)c.stuck_ticks - 1);
+    plant.forced_raw[0] = -1;
+    plant.forced_raw[4] = -1;
+    tick();
+    plant.forced_raw[0] = low;
+    plant.forced_raw[4] = high;
+    ticks((int)c.stuck_ticks - 1);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(0) | MC_FAULT_STUCK_SENSOR(4), telem().fault_flags);
+}
+
+/* Invariant: paying out, the low rail (the drive direction's) is over-current after
+ * overcurrent_ticks and the high rail a stuck sensor after stuck_ticks (never over-current).
+ * Guards: the rail compared with the wrong direction (the reel-in tests alone cannot tell). */
+static void test_payout_rails_overcurrent_and_stuck(void)
+{
+    const mc_config_t c = mc_config_default();
+    start(NULL);
+    fill(-900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(10);
+    plant.forced_raw[3] = 0;
+    ticks((int)c.overcurrent_ticks);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(3), telem().fault_flags);
+    start(NULL);
+    fill(-900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(10);
+    plant.forced_raw[3] = 4095;
+    ticks((int)c.stuck_ticks - 1);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(3), telem().fault_flags);
+}
+
+/* Invariant: a saturated reading sits at the rail it is near: raw <= rail_margin_counts is the
+ * low (pay-out) rail even when the margin reaches mid-scale ((adc_max - 1) / 2, the largest
+ * valid), raw >= adc_max - margin the high one. Paying out, a reading of 2047 (adc_max / 2, inside
+ * the low margin) is over-current; 2048 (inside the high margin) counts as a stuck sensor.
+ * Guards: raw == adc_max / 2 classed as the high rail (it was: >= instead of >). */
+static void test_rail_of_a_reading_at_mid_scale(void)
+{
+    mc_config_t c = mc_config_default();
+    int i;
+    c.rail_margin_counts = 2047u; /* every reading is at one rail or the other */
+    c.stuck_ticks = 1000u;
+    c.tension_max_n = 1000.0f;
+    c.overcurrent_a = 20.0f;
+    start(&c);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++) {
+        int m;
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = m == 2 ? -900.0f : 0.0f;
+    }
+    plant.forced_raw[2] = 2047;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(1 + (int)c.overcurrent_ticks);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(2), telem().fault_flags);
+    start(&c);
+    plant.forced_raw[2] = 2048;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(50);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+    TEST_ASSERT_EQUAL_UINT16(50, mc.motor[2].stuck_count);
+}
+
+/* Invariant: the link watchdog never ends a state without drive: IDLE stays IDLE through any
+ * silence, with no LINK_LOSS flag. Guards: the watchdog running outside RUNNING/HOLDING. */
+static void test_watchdog_only_while_driving(void)
+{
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    ticks(3 * (int)c.link_timeout_ticks);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+}
+
+/* Invariant: the inclusive ends of a batch's limits are accepted: 1 point, MC_BATCH_POINTS points,
+ * |F| == tension_max_n in both directions (checked up to the last point's last motor), a start
+ * exactly max_lead_ticks ahead; a batch starting at the same tick as the waiting one replaces it.
+ * Guards: an inclusive limit made exclusive, a check that stops before the last value, or an
+ * equal start taken as a later one (BUSY). */
+static void test_submit_accepts_inclusive_bounds(void)
+{
+    const mc_config_t c = mc_config_default();
+    start(NULL);
+    ticks(10);
+    fill(600.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(10u + c.max_lead_ticks, 100));
+    start(NULL);
+    ticks(10);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(10, 1));
+    batch[99][4] = nextafterf(-c.tension_max_n, -INFINITY);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_RANGE, submit(10, 100));
+    batch[99][4] = NAN;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_NON_FINITE, submit(10, 100));
+    batch[99][4] = -c.tension_max_n;
+    batch[98][3] = c.tension_max_n;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(10, MC_BATCH_POINTS));
+    tick();
+    TEST_ASSERT_EQUAL_UINT32(next_id - 1u, telem().batch_id); /* the equal-start one replaced the first */
+    TEST_ASSERT_EQUAL_UINT32(2, telem().rejected_batches);
+}
+
+static mc_submit_status_t submit_id(uint32_t id)
+{
+    return mc_core_submit_batch(&mc, id, mc_core_next_tick(&mc) + 5u, 100, (const float (*)[MC_NUM_MOTORS])batch);
+}
+
+/* Invariant: batch ids are compared wrap-safe (serial-number order over 2^32): the first batch
+ * may carry any id, 0 included; after id L, L + 1 .. L + 2^31 - 1 are newer and L, L - 1 and
+ * L + 2^31 are stale; 0xFFFFFFFF -> 0 is newer. Guards: an id check that is plain unsigned
+ * (a batch after the wrap refused for ever) or that refuses a first batch numbered 0. */
+static void test_batch_id_wrap_and_stale(void)
+{
+    start(NULL);
+    fill(600.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit_id(0u));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_STALE_ID, submit_id(0u));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_STALE_ID, submit_id(0xFFFFFFFFu));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_STALE_ID, submit_id(0x80000000u));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit_id(0x7FFFFFFFu));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_STALE_ID, submit_id(0x7FFFFFFEu));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit_id(0xC0000000u));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit_id(0xFFFFFFFFu));
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit_id(0u)); /* across the wrap */
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit_id(1u));
+    TEST_ASSERT_EQUAL_UINT32(4, mc.rejected_batches);
+    start(NULL);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit_id(0x80000000u)); /* any first id */
+}
+
+/* Invariant: an accepted batch feeds the link watchdog (its frame is the host's), a rejected one
+ * does not: with a 30-tick timeout, the drive outlives 30 silent ticks only with the accepted one.
+ * Guards: a refused frame keeping a drive alive, or an accepted one not counting. */
+static void test_only_accepted_batches_feed_watchdog(void)
+{
+    mc_config_t c = mc_config_default();
+    c.link_timeout_ticks = 30u;
+    start(&c);
+    fill(900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, mc_core_submit_batch(&mc, 10u, 0u, 100, (const float (*)[MC_NUM_MOTORS])batch));
+    ticks(20);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_STALE_ID, mc_core_submit_batch(&mc, 10u, 90u, 100, (const float (*)[MC_NUM_MOTORS])batch));
+    ticks(11); /* tick 30: 30 ticks after the last feed */
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, telem().state);
+    start(&c);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, mc_core_submit_batch(&mc, 10u, 0u, 100, (const float (*)[MC_NUM_MOTORS])batch));
+    ticks(20);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, mc_core_submit_batch(&mc, 11u, 90u, 100, (const float (*)[MC_NUM_MOTORS])batch));
+    ticks(31); /* tick 50: 30 ticks after the accepted batch fed it */
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, telem().state);
+    TEST_ASSERT_EQUAL_HEX32(MC_FLAG_LINK_LOSS, telem().fault_flags);
+}
+
+/* Invariant: only a commanded hold (in force or requested) refuses batches; a pending release
+ * with no hold in force does not. Guards: any pending request read as a hold. */
+static void test_pending_release_does_not_refuse_batches(void)
+{
+    start(NULL);
+    fill(600.0f);
+    mc_core_safe_hold(&mc, false);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+}
+
+/* Invariant: a batch waiting to start when the drive stops (commanded hold, link loss) is
+ * forgotten: after the release its start tick passes with no drive. Guards: a plan submitted
+ * before a safe-hold driving the motors after it, unasked. */
+static void test_waiting_batch_forgotten_when_drive_stops(void)
+{
+    mc_config_t c = mc_config_default();
+    int m;
+    start(NULL);
+    fill(900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    tick();
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(60, 100));
+    ticks(29);
+    mc_core_safe_hold(&mc, true);
+    ticks(5);
+    mc_core_safe_hold(&mc, false);
+    ticks(60);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(0, out.duty[m]);
+    c.link_timeout_ticks = 20u;
+    start(&c);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    tick();
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(60, 100));
+    ticks(99);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, telem().state);
+    TEST_ASSERT_EQUAL_UINT16(MC_NO_INDEX, telem().batch_index);
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[0]);
+}
+
+/* Invariant: a commanded hold requested in FAULT keeps FAULT (the fault bits stay; no drive);
+ * clearing the faults then leaves it in SAFE_HOLD flagged COMMANDED_HOLD (batches still
+ * refused), and the release returns it to IDLE. Guards: a hold hiding a latched fault, or a
+ * clear dropping a hold the operator asked for. */
+static void test_hold_commanded_during_fault(void)
+{
+    const mc_config_t c = mc_config_default();
+    start(NULL);
+    plant.forced_raw[1] = 0;
+    ticks((int)c.stuck_ticks);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    mc_core_safe_hold(&mc, true);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(1), telem().fault_flags);
+    plant.forced_raw[1] = -1;
+    mc_core_clear_faults(&mc);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, telem().state);
+    TEST_ASSERT_EQUAL_HEX32(MC_FLAG_COMMANDED_HOLD, telem().fault_flags);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_SAFE_HOLD, submit(mc_core_next_tick(&mc), 100));
+    mc_core_safe_hold(&mc, false);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+}
+
+/* Invariant: a release in FAULT drops the commanded hold but not the fault; the clear then goes
+ * to IDLE, not SAFE_HOLD. Guards: the release not reaching a faulted core. */
+static void test_release_during_fault_then_clear_goes_idle(void)
+{
+    const mc_config_t c = mc_config_default();
+    start(NULL);
+    mc_core_safe_hold(&mc, true);
+    tick();
+    plant.forced_raw[1] = 4095;
+    ticks((int)c.stuck_ticks);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(1) | MC_FLAG_COMMANDED_HOLD, telem().fault_flags);
+    mc_core_safe_hold(&mc, false);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(1), telem().fault_flags);
+    plant.forced_raw[1] = -1;
+    mc_core_clear_faults(&mc);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+}
+
+/* Invariant: a clear restarts every fault count: a stuck reading counted for stuck_ticks - 1
+ * ticks before the clear needs stuck_ticks full ticks after it; the clear also drops the
+ * safe-hold reasons (LINK_LOSS) without leaving SAFE_HOLD. Guards: a count surviving the clear
+ * (a fault latched early), or a stale reason flag. */
+static void test_clear_restarts_fault_counts(void)
+{
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    plant.forced_raw[0] = 0;
+    ticks((int)c.stuck_ticks - 1);
+    mc_core_clear_faults(&mc);
+    ticks((int)c.stuck_ticks - 1);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(0), telem().fault_flags);
+    /* over-current: two ticks at the rail while reeling in, a clear, two more: no fault */
+    start(NULL);
+    fill(900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(20);
+    plant.forced_raw[3] = 4095;
+    ticks((int)c.overcurrent_ticks - 1);
+    mc_core_clear_faults(&mc);
+    ticks((int)c.overcurrent_ticks - 1);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    /* a link loss's flag goes with the clear; the state stays SAFE_HOLD */
+    c.link_timeout_ticks = 10u;
+    start(&c);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(20);
+    TEST_ASSERT_EQUAL_HEX32(MC_FLAG_LINK_LOSS, telem().fault_flags);
+    mc_core_clear_faults(&mc);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, telem().state);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+}
+
+/* Invariant: a limit lowered below a count already running takes effect at once: a stuck reading
+ * counted for 15 ticks latches at the first tick after stuck_ticks becomes 10. Guards: the
+ * persistence test for "count reached limit" made an equality (never true past it). */
+static void test_lowered_limit_trips_a_running_count(void)
+{
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    plant.forced_raw[2] = 4095;
+    ticks(15);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    c.stuck_ticks = 10u;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_set_config(&mc, &c));
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(2), telem().fault_flags);
+}
+
+/* Invariant: a zero calibration waits for a full filter (window samples since init) and for no
+ * drive, is done once, and then stands: asked at tick 0 it is not done by tick 98, is done at
+ * tick 99 (the 100th sample), and a later offset change is read, not calibrated away; asked
+ * while driving it is not done while the drive lasts. Guards: a zero from a partial or driven average,
+ * or a request that never clears. */
+static void test_zero_calibration_waits_and_runs_once(void)
+{
+    const mc_config_t c = mc_config_default();
+    int m;
+    start(NULL);
+    plant.zero_v = 1.70f;
+    mc_core_calibrate_zero(&mc);
+    ticks((int)c.filter_window - 1);
+    TEST_ASSERT_EQUAL_FLOAT(1.65f, mc.motor[0].sensor.zero_v);
+    tick();
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_FLOAT_WITHIN(0.001f, 1.70f, mc.motor[m].sensor.zero_v);
+    plant.zero_v = 1.65f;
+    ticks(2 * (int)c.filter_window);
+    TEST_ASSERT_FLOAT_WITHIN(0.001f, 1.70f, mc.motor[0].sensor.zero_v);
+    TEST_ASSERT_FLOAT_WITHIN(0.05f, -1.25f, telem().current_a[0]);
+    /* while driving: not before the drive ends */
+    start(NULL);
+    plant.zero_v = 1.70f;
+    ticks((int)c.filter_window);
+    fill(-1.0f); /* pay-out at the stall current: the plant draws it, the filter moves */
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    tick();
+    mc_core_calibrate_zero(&mc);
+    ticks(50);
+    TEST_ASSERT_EQUAL_FLOAT(1.65f, mc.motor[0].sensor.zero_v);
+}
+
+/* Invariant: a calibrated zero survives a configuration change (filters and loops restart,
+ * the sensor's zero stays while inside the tolerance). Guards: set_config undoing a zero. */
+static void test_calibrated_zero_survives_config_change(void)
+{
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    plant.zero_v = 1.70f;
+    ticks((int)c.filter_window);
+    mc_core_calibrate_zero(&mc);
+    tick();
+    TEST_ASSERT_FLOAT_WITHIN(0.001f, 1.70f, mc.motor[3].sensor.zero_v);
+    c.filter_window = 20u;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_set_config(&mc, &c));
+    ticks(25);
+    TEST_ASSERT_FLOAT_WITHIN(0.001f, 1.70f, mc.motor[3].sensor.zero_v);
+    TEST_ASSERT_FLOAT_WITHIN(0.05f, 0.0f, telem().current_a[3]);
+}
+
+/* Invariant: a drive stop forgets a slack hold: a wire held (slack) when a commanded hold stops the
+ * drive pays out at the first tick of the next pay-out batch. Guards: a hold carried over a
+ * safe-hold into an unrelated later move. */
+static void test_drive_stop_forgets_slack_hold(void)
+{
+    int i, m;
+    start(NULL);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 ? 800.0f : -1000.0f;
+    plant.broken[1] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(20);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[1]); /* held */
+    mc_core_safe_hold(&mc, true);
+    tick();
+    mc_core_safe_hold(&mc, false);
+    tick();
+    plant.broken[1] = false;
+    fill(-1000.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    tick();
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[1]);
+    TEST_ASSERT_EQUAL_UINT8(58, out.duty[1]);
+}
+
+/* Invariant: a slack stretch ends with a zero set-point (no drive) and with a pay-out that is
+ * driven (the hold over): the count starts again, so two stretches of 14 counted ticks each never
+ * pass a 25-tick limit with a zero point or a driven pay-out between them. (A held pay-out carries the count:
+ * test_slack_count_carries_across_held_payout.) Guards: the HOLD or the driven pay-out path not
+ * resetting the count, which flags a healthy wire that was slack twice. */
+static void test_slack_count_reset_by_zero_point_and_driven_payout(void)
+{
+    mc_config_t c = mc_config_default();
+    int i, m;
+    c.slack_ticks = 25u;
+    start(&c);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 || i >= 20 ? 800.0f : 0.0f;
+    plant.broken[3] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 35));
+    ticks(35);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    start(&c);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 ? 800.0f : -1000.0f;
+    plant.broken[3] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100)); /* 15 tension, 85 pay-out */
+    tick();
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 20 ? -1000.0f : 800.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(100, 35)); /* 20 pay-out (the last 5 driven), 15 tension */
+    for (i = 0; i < 134; i++) { /* a host's heartbeat: the whole run drives */
+        tick();
+        mc_core_feed_watchdog(&mc);
+    }
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+}
+
+/* Invariant: the tension loop's ceiling stays within the configured integral_clamp: a slack wire
+ * at 500 N with integral_clamp 10 A is driven at 10 A (duty 38), not at the 32.8 A reel-in
+ * ceiling (duty 126). Guards: the ceiling ignoring the clamp. */
+static void test_integral_ceiling_within_clamp(void)
+{
+    mc_config_t c = mc_config_default();
+    c.integral_clamp = 10.0f;
+    start(&c);
+    fill(500.0f);
+    plant.broken[0] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(30);
+    TEST_ASSERT_EQUAL_UINT8(38, out.duty[0]); /* 10 A / 0.2606 = 38.4 */
+}
+
+/* Invariant: a winch that needs 1.67 x its target's current to hold it (a weak drive: the plant
+ * delivers 60 % of the model) is not reeling and never slack at the default ratio 2, but is at a
+ * configured ratio of 1.5; at 45 % (2.2 x) it is slack at ratio 2. Guards: the ratio ignored, or
+ * "reeling" judged against the ceiling alone. */
+static void test_slack_reel_ratio_is_the_configured_one(void)
+{
+    mc_config_t c = mc_config_default();
+    int n;
+    c.slack_force_n = 120.0f;
+    c.slack_ticks = 50u;
+    start(&c);
+    plant.ratio = 0.6f;
+    fill(150.0f);
+    for (n = 0; n < 3; n++) {
+        TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+        ticks(100);
+    }
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    c.slack_reel_current_ratio = 1.5f;
+    start(&c);
+    plant.ratio = 0.6f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(100);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    c.slack_reel_current_ratio = 2.0f;
+    start(&c);
+    plant.ratio = 0.45f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(100);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+}
+
+/* Invariant: "pulls nothing" is a reading strictly below slack_current_a: a wire reading exactly
+ * slack_current_a under a 1000 N target is never slack however hard the loop drives; one count
+ * lower it is, after exactly slack_ticks settled ticks (the first MC_FRESH_TICKS - 1 ticks of a
+ * tension stretch do not count). Guards: < made <=, or the fresh ticks counted. */
+static void test_slack_current_threshold_exact(void)
+{
+    const uint16_t r = 2395u; /* about 7 A, below the 15 A target */
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    c.slack_current_a = amps_at_raw(4, r);
+    c.slack_ticks = 20u;
+    start(&c);
+    fill(1000.0f);
+    plant.forced_raw[4] = r;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(90);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    start(&c);
+    plant.forced_raw[4] = r - 1;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks((int)c.slack_ticks);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(4), telem().fault_flags);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[4]);     /* stopped in the tick that found it */
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[0]);
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, telem().target_force_n[0]);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().batch_id);
+    TEST_ASSERT_EQUAL_UINT16(MC_NO_INDEX, telem().batch_index);
+}
+
+/* Invariant: the immediate reel-in (restart at the ceiling) is only for a target above
+ * slack_current_a: a wire pulling nothing under a target exactly at it ramps on the integral
+ * instead (its duty after the fresh ticks is below the ceiling's). Guards: > made >=. */
+static void test_reel_at_once_only_above_slack_current(void)
+{
+    mc_config_t c = mc_config_default();
+    const float f = 400.0f;
+    c.slack_current_a = c.stall_current_a + f / c.k_tau_n_per_a; /* the target's current exactly */
+    start(&c);
+    fill(f);
+    plant.broken[0] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(3);
+    TEST_ASSERT_TRUE(out.duty[0] < 100u); /* the ceiling: 0.8 x 41 A -> duty 126 */
+    c.slack_current_a = nextafterf(c.slack_current_a, 0.0f);
+    start(&c);
+    fill(f);
+    plant.broken[0] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(3);
+    TEST_ASSERT_EQUAL_UINT8(126, out.duty[0]);
+}
+
+/* Invariant: after an underrun's safe-hold the telemetry shows no set-point, no batch and no
+ * index; a core fed nothing since init reports underruns 0. Guards: telemetry claiming a
+ * set-point the controller no longer follows. */
+static void test_telemetry_without_drive_shows_no_setpoint(void)
+{
+    const mc_config_t c = mc_config_default();
+    mc_telemetry_t t;
+    int m;
+    start(NULL);
+    fill(700.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 10));
+    ticks(10 + (int)c.hold_ticks + 1);
+    t = telem();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, t.state);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        TEST_ASSERT_EQUAL_FLOAT(0.0f, t.target_force_n[m]);
+        TEST_ASSERT_EQUAL_FLOAT(0.0f, t.target_current_a[m]);
+        TEST_ASSERT_EQUAL_UINT8(0, t.duty[m]);
+    }
+    TEST_ASSERT_EQUAL_UINT32(0, t.batch_id);
+    TEST_ASSERT_EQUAL_UINT16(MC_NO_INDEX, t.batch_index);
+    TEST_ASSERT_EQUAL_UINT32(c.hold_ticks + 1u, t.underruns);
+    ticks(20);
+    TEST_ASSERT_EQUAL_UINT32(c.hold_ticks + 1u, telem().underruns); /* no batch: no more underruns */
+}
+
+/* Invariant: a snapshot being written (odd sequence) is never returned: get_telemetry says false
+ * and leaves *out alone; fault_causes then reports none, and NULL arguments are refused.
+ * Guards: a torn snapshot handed to the link. */
+static void test_telemetry_refused_while_written(void)
+{
+    mc_telemetry_t t;
+    start(NULL);
+    tick();
+    memset(&t, 0xA5, sizeof t);
+    mc.telem_seq |= 1u;
+    TEST_ASSERT_FALSE(mc_core_get_telemetry(&mc, &t));
+    TEST_ASSERT_EQUAL_HEX8(0xA5, ((uint8_t *)&t)[0]);
+    TEST_ASSERT_EQUAL_HEX32(0, mc_core_fault_causes(&mc));
+    mc.telem_seq++;
+    TEST_ASSERT_TRUE(mc_core_get_telemetry(&mc, &t));
+    TEST_ASSERT_EQUAL_UINT32(0, t.tick);
+    TEST_ASSERT_EQUAL_HEX32(0, mc_core_fault_causes(NULL));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, mc_core_load_adc_table(NULL, NULL, 0));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, mc_core_load_adc_table_from_storage(NULL));
+}
+
+/* Invariant: an over-current's cause, after a pay-out fault with the bridge still conducting, is
+ * judged on the current's magnitude: a filtered -oc exactly persists, one count less does not.
+ * Guards: the sign dropped (a reverse current never persisting) or >= made >. */
+static void test_overcurrent_cause_on_magnitude_at_threshold(void)
+{
+    const uint16_t r = 1055u;
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    c.tension_max_n = 1000.0f;
+    c.overcurrent_a = -amps_at_raw(2, r);
+    start(&c);
+    fill(-900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(10);
+    plant.forced_raw[2] = r;
+    ticks((int)c.overcurrent_ticks + (int)c.filter_window);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    TEST_ASSERT_EQUAL_FLOAT(-c.overcurrent_a, telem().current_a[2]);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(2), mc_core_fault_causes(&mc));
+    plant.forced_raw[2] = r + 1;
+    ticks((int)c.filter_window);
+    TEST_ASSERT_EQUAL_HEX32(0, mc_core_fault_causes(&mc));
+    TEST_ASSERT_EQUAL_INT(MC_CLEAR_OK, mc_core_request_clear_faults(&mc));
+}
+
+/* Invariant: the weak HAL gives a quiet board: every reading mid-scale (no current, no rail, so
+ * no fault however long), a clock advancing exactly 10 ms per call, no storage either way.
+ * Guards: a default that faults a board without sensors, or a clock that stalls. */
+static void test_default_hal_is_quiet(void)
+{
+    const mc_config_t c = mc_config_default();
+    uint8_t img[4] = {0};
+    uint16_t raw[MC_NUM_MOTORS];
+    uint64_t t0, t1;
+    int i, m;
+    start(NULL);
+    for (i = 0; i < 2 * (int)c.stuck_ticks; i++) mc_core_run_tick(&mc);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    mc_hal_read_adc(raw);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        TEST_ASSERT_EQUAL_UINT16(2048, raw[m]);
+        TEST_ASSERT_FLOAT_WITHIN(0.05f, 0.0f, telem().current_a[m]);
+    }
+    t0 = mc_hal_micros();
+    t1 = mc_hal_micros();
+    TEST_ASSERT_EQUAL_UINT64(10000u, t1 - t0);
+    TEST_ASSERT_FALSE(mc_hal_storage_save(img, sizeof img));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1140,6 +1934,36 @@ int main(void)
     RUN_TEST(test_tick_wrap);
     RUN_TEST(test_waiting_batch_replaced_only_by_earlier_start);
     RUN_TEST(test_resume_from_holding);
+    RUN_TEST(test_config_every_float_field_checked_finite);
+    RUN_TEST(test_config_bounds_on_both_sides);
+    RUN_TEST(test_init_state_before_first_tick);
+    RUN_TEST(test_overcurrent_at_exact_threshold_paying_out);
+    RUN_TEST(test_overcurrent_at_exact_threshold_reeling_in);
+    RUN_TEST(test_stuck_sensor_at_rail_margin);
+    RUN_TEST(test_payout_rails_overcurrent_and_stuck);
+    RUN_TEST(test_rail_of_a_reading_at_mid_scale);
+    RUN_TEST(test_watchdog_only_while_driving);
+    RUN_TEST(test_submit_accepts_inclusive_bounds);
+    RUN_TEST(test_batch_id_wrap_and_stale);
+    RUN_TEST(test_only_accepted_batches_feed_watchdog);
+    RUN_TEST(test_pending_release_does_not_refuse_batches);
+    RUN_TEST(test_waiting_batch_forgotten_when_drive_stops);
+    RUN_TEST(test_hold_commanded_during_fault);
+    RUN_TEST(test_release_during_fault_then_clear_goes_idle);
+    RUN_TEST(test_clear_restarts_fault_counts);
+    RUN_TEST(test_lowered_limit_trips_a_running_count);
+    RUN_TEST(test_zero_calibration_waits_and_runs_once);
+    RUN_TEST(test_calibrated_zero_survives_config_change);
+    RUN_TEST(test_drive_stop_forgets_slack_hold);
+    RUN_TEST(test_slack_count_reset_by_zero_point_and_driven_payout);
+    RUN_TEST(test_integral_ceiling_within_clamp);
+    RUN_TEST(test_slack_reel_ratio_is_the_configured_one);
+    RUN_TEST(test_slack_current_threshold_exact);
+    RUN_TEST(test_reel_at_once_only_above_slack_current);
+    RUN_TEST(test_telemetry_without_drive_shows_no_setpoint);
+    RUN_TEST(test_telemetry_refused_while_written);
+    RUN_TEST(test_overcurrent_cause_on_magnitude_at_threshold);
+    RUN_TEST(test_default_hal_is_quiet);
     UNITY_END();
     return 0;
 }

@@ -282,7 +282,7 @@ static void stage_sense(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc
         s->now_a[m] = current_sensor_amps(&mo->sensor, (float)units * ADC_LUT_UNIT_V);
         s->filtered_a[m] = current_sensor_amps(&mo->sensor, moving_avg_step_u16(&mo->filter, units) * ADC_LUT_UNIT_V);
         s->rail[m] = !current_sensor_saturated(&mo->sensor, raw) ? MOTOR_DIR_NONE
-                     : raw >= mid                                 ? MOTOR_DIR_REEL_IN
+                     : raw > mid                                  ? MOTOR_DIR_REEL_IN
                                                                   : MOTOR_DIR_PAY_OUT;
     }
     if (mc->zero_request && !driving(mc->state) && moving_avg_full_u16(&mc->motor[0].filter)) {
