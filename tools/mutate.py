@@ -346,6 +346,7 @@ def mutate_c(target: str, files: list[Path], equivalents: dict[tuple[str, ...], 
                 sc.survivors.append(f"{f}:{line}")
                 survivors_txt.append(f"{f}:{line}\n  was: {was}\n  now: {now}\n")
             if n % 20 == 0 or n == len(jobs):
+                (BUILD / f"{target}.survivors.txt").write_text("".join(survivors_txt))  # so far
                 rate = n / max(time.monotonic() - t_start, 1e-9)
                 progress(f"{target} {n}/{len(jobs)} killed {sc.killed} survived {sc.survived} "
                          f"equivalent {sc.equivalent} ({rate:.1f} mutants/s, {n_jobs} job{'s' if n_jobs > 1 else ''})")
