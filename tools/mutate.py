@@ -164,6 +164,12 @@ class CBuild:
                               capture_output=True, text=True)
         return "" if proc.returncode == 0 else (proc.stderr.strip().splitlines() or ["compile failed"])[0]
 
+    def syntax_ok(self, src: Path) -> bool:
+        """The front end alone (-fsyntax-only: no code generation, ~1/5 of a compile): a mutant
+        it refuses would fail the full compile too, so it is stillborn at a fifth of the cost."""
+        return subprocess.run(["cc", *csuite.strict_flags(), *self.inc, "-fsyntax-only", str(src)],
+                              capture_output=True).returncode == 0
+
     def touched_by(self, path: Path) -> list[Path]:
         """Sources whose object a change to path changes."""
         if path.suffix == ".c":
@@ -201,6 +207,8 @@ def _judge(cb: CBuild, suites: list[str], path: Path, orig_path: Path, base: str
     digest: str | None = None
     touched = set(cb.touched_by(path))
     objs: dict[Path, Path] = {}
+    if touched and not cb.syntax_ok(path if path.suffix == ".c" else min(touched)):
+        return "stillborn", None
     for s in suites:
         need = [src for src in cb.sources[s] if src in touched and src not in objs]
         for src in need:

@@ -1,5 +1,6 @@
 /* Unity tests of lib/mc_link: the controller's end of the link, between lib/link and lib/mc_core. */
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 #include "link.h"
@@ -797,6 +798,370 @@ static void test_no_key_refuses_commands(void)
     TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.batches_accepted);
 }
 
+/* ---- boundaries, budgets and the less travelled paths ------------------------------------ */
+
+/* Invariant: the ms parameters are kept as ticks of 10 ms and read back as exactly ticks x 10;
+ * a SET rounds to the nearest tick (x.5 up), the integer fields to the nearest integer. Guards:
+ * a wrong tick length or rounding in the generated map (read-back within a tick hides them). */
+static void test_param_units_and_rounding_exact(void)
+{
+    static const struct { uint16_t id; float set, get; } cases[] = {
+        {LINK_PARAM_HOLD_TIMEOUT_MS, 1234.0f, 1230.0f},  {LINK_PARAM_HOLD_TIMEOUT_MS, 1235.0f, 1240.0f},
+        {LINK_PARAM_LINK_TIMEOUT_MS, 1234.0f, 1230.0f},  {LINK_PARAM_LINK_TIMEOUT_MS, 1235.0f, 1240.0f},
+        {LINK_PARAM_SLACK_TIME_MS, 1234.0f, 1230.0f},    {LINK_PARAM_SLACK_TIME_MS, 1235.0f, 1240.0f},
+        {LINK_PARAM_DUTY_MAX, 100.49f, 100.0f},          {LINK_PARAM_DUTY_MAX, 100.5f, 101.0f},
+        {LINK_PARAM_FILTER_WINDOW, 20.49f, 20.0f},       {LINK_PARAM_FILTER_WINDOW, 20.5f, 21.0f},
+    };
+    const mc_config_t def = mc_config_default();
+    float v;
+    unsigned k;
+    TEST_ASSERT_TRUE(mc_link_param_get(&def, LINK_PARAM_HOLD_TIMEOUT_MS, &v));
+    TEST_ASSERT_EQUAL_FLOAT(500.0f, v);
+    TEST_ASSERT_TRUE(mc_link_param_get(&def, LINK_PARAM_LINK_TIMEOUT_MS, &v));
+    TEST_ASSERT_EQUAL_FLOAT(1000.0f, v);
+    TEST_ASSERT_TRUE(mc_link_param_get(&def, LINK_PARAM_SLACK_TIME_MS, &v));
+    TEST_ASSERT_EQUAL_FLOAT(3000.0f, v);
+    for (k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        mc_config_t c = def;
+        TEST_ASSERT_TRUE(mc_link_param_set(&c, cases[k].id, cases[k].set));
+        TEST_ASSERT_TRUE(mc_link_param_get(&c, cases[k].id, &v));
+        TEST_ASSERT_EQUAL_FLOAT(cases[k].get, v);
+    }
+    {
+        mc_config_t c = def;
+        TEST_ASSERT_TRUE(mc_link_param_set(&c, LINK_PARAM_HOLD_TIMEOUT_MS, 1235.0f));
+        TEST_ASSERT_EQUAL_UINT32(124u, c.hold_ticks);
+        TEST_ASSERT_TRUE(mc_link_param_set(&c, LINK_PARAM_SLACK_TIME_MS, 60000.0f));
+        TEST_ASSERT_EQUAL_UINT16(6000u, c.slack_ticks);
+    }
+}
+
+/* Invariant: a signed frame of a type no controller takes (an ACK, a TELEMETRY) is answered
+ * UNKNOWN_TYPE naming its type and seq; it is the host's (authenticated), so it counts and feeds
+ * the watchdog like any. Guards: the handler's default branch answering OK or nothing. */
+static void test_signed_foreign_type_refused(void)
+{
+    link_ack_t a = {LINK_MSG_PING, LINK_OK, 1u, 0u};
+    uint32_t seq = host_tx.next_seq;
+    tick(5);
+    mc_link_feed(&ml, buf, link_encode_ack(&host_tx, &a, buf, sizeof buf));
+    link_ack_t got = last_ack();
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_TYPE, got.reason);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_ACK, got.acked_type);
+    TEST_ASSERT_EQUAL_UINT32(seq, got.acked_seq);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.frames_ok);
+    TEST_ASSERT_EQUAL_UINT32(5u, core.feed_tick);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.rejects[LINK_ERR_UNKNOWN_TYPE]);
+}
+
+/* Invariant: a rejection whose header passed its CRC names the frame (a replay: its type and seq);
+ * an over-long run of bytes (TOO_LONG) names none, even right after a good frame whose header is
+ * still in the scratch frame. Guards: an untrusted header echoed, or a trusted one dropped. */
+static void test_rejection_names_the_frame_only_when_trusted(void)
+{
+    static uint8_t junk[LINK_MAX_ENCODED + 64u];
+    uint32_t seq = host_tx.next_seq;
+    fill_batch(3u, 5u, 700.0f);
+    size_t n = link_encode_force_batch(&host_tx, &batch, 3000.0f, buf, sizeof buf);
+    mc_link_feed(&ml, buf, n);
+    mc_link_feed(&ml, buf, n);
+    link_ack_t a = last_ack();
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_STALE_SEQUENCE, a.reason);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_FORCE_BATCH, a.acked_type);
+    TEST_ASSERT_EQUAL_UINT32(seq, a.acked_seq);
+    TEST_ASSERT_EQUAL_UINT32(0u, a.batch_id);
+    send_ping(&host_tx, 1u);
+    memset(junk, 0x55, sizeof junk);
+    junk[sizeof junk - 1u] = 0x00u;
+    mc_link_feed(&ml, junk, sizeof junk);
+    a = last_ack();
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_TOO_LONG, a.reason);
+    TEST_ASSERT_EQUAL_UINT8(0u, a.acked_type);
+    TEST_ASSERT_EQUAL_UINT32(0u, a.acked_seq);
+}
+
+/* Invariant: the answer budget for rejections is MC_LINK_REJECTS_PER_TICK per tick and starts
+ * again at the next tick, whichever budget is taken first there; an accepted frame's ACK is never
+ * counted as a rejection. Guards: a budget that is never refilled (a host that once flooded the
+ * port never learns a reason again) or refilled for one kind only. */
+static void test_reject_budget_refills_each_tick(void)
+{
+    unsigned k;
+    fill_batch(1u, 3u, 800.0f);
+    send_batch(&host_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.frames_rejected);
+    for (k = 0; k < MC_LINK_REJECTS_PER_TICK + 1u; k++) mc_link_reject(&ml, LINK_ERR_BAD_SEGMENT);
+    TEST_ASSERT_EQUAL_UINT(1u + MC_LINK_REJECTS_PER_TICK, answers_count());
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.rejects_unanswered);
+    tick(1);
+    send_ping(&plain_tx, 5u);                 /* the pong budget notices the new tick first */
+    TEST_ASSERT_EQUAL_UINT(2u + MC_LINK_REJECTS_PER_TICK, answers_count());
+    mc_link_reject(&ml, LINK_ERR_BAD_SEGMENT);
+    TEST_ASSERT_EQUAL_UINT(3u + MC_LINK_REJECTS_PER_TICK, answers_count());
+    tick(1);
+    mc_link_reject(&ml, LINK_ERR_BAD_SEGMENT); /* the reject budget notices it first */
+    send_ping(&plain_tx, 6u);
+    TEST_ASSERT_EQUAL_UINT(5u + MC_LINK_REJECTS_PER_TICK, answers_count());
+    TEST_ASSERT_EQUAL_UINT32(MC_LINK_REJECTS_PER_TICK + 3u, ml.stats.frames_rejected);
+    TEST_ASSERT_EQUAL_UINT32(answers_count(), ml.stats.tx_frames);
+}
+
+/* Invariant: an untagged PING with a payload of the wrong length is refused BAD_LENGTH (answered:
+ * the frame is larger than the ACK); a valid one over the tick's pong budget gets no answer and
+ * counts as no rejection. Guards: a bad PING answered with a PONG, or a budget miss taken as a
+ * rejection. */
+static void test_untagged_ping_bad_length_and_budget(void)
+{
+    uint8_t payload[20] = {0};
+    mc_link_feed(&ml, buf, link_encode_frame(&plain_tx, LINK_MSG_PING, payload, sizeof payload, buf, sizeof buf));
+    link_ack_t a = last_ack();
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_BAD_LENGTH, a.reason);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PING, a.acked_type);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.frames_rejected);
+    send_ping(&plain_tx, 1u);
+    send_ping(&plain_tx, 2u);                  /* over the budget: silent */
+    TEST_ASSERT_EQUAL_UINT(2u, answers_count());
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.frames_rejected);
+    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.rejects_unanswered);
+    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.frames_ok);
+}
+
+/* Invariant: a signed PING with a payload of the wrong length is answered BAD_LENGTH, not PONG. */
+static void test_signed_ping_bad_length(void)
+{
+    uint8_t payload[9] = {0};
+    mc_link_feed(&ml, buf, link_encode_frame(&host_tx, LINK_MSG_PING, payload, sizeof payload, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT(1u, answers_count());
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_BAD_LENGTH, last_ack().reason);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PING, last_ack().acked_type);
+}
+
+/* Invariant: a batch is parsed against the core's tension_max_n in force (set over the link), not
+ * the encoder's: with 2000 N a point of 2000.5 N is refused OUT_OF_RANGE (the ACK then names no
+ * batch id) and 2000 N is accepted. Guards: the link taking set-points the core's limit forbids. */
+static void test_batch_parsed_against_core_limit(void)
+{
+    link_config_set_t s = {LINK_PARAM_TENSION_MAX_N, 2000.0f};
+    mc_link_feed(&ml, buf, link_encode_config_set(&host_tx, &s, buf, sizeof buf));
+    tick(1);
+    TEST_ASSERT_EQUAL_FLOAT(2000.0f, core.cfg.tension_max_n);
+    fill_batch(4u, 3u, 1500.0f);
+    batch.force_n[99][4] = 2000.5f;
+    send_batch(&host_tx);
+    link_ack_t a = last_ack();
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_OUT_OF_RANGE, a.reason);
+    TEST_ASSERT_EQUAL_UINT32(0u, a.batch_id);
+    batch.force_n[99][4] = 2000.0f;
+    send_batch(&host_tx);
+    a = last_ack();
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, a.reason);
+    TEST_ASSERT_EQUAL_UINT32(4u, a.batch_id);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.batches_accepted);
+}
+
+/* Invariant: while the core drives, CONFIG_SET and CLEAR_FAULTS are refused BUFFER_BUSY and change
+ * nothing. Guards: a configuration or a clear slipping under a running loop. */
+static void test_config_and_clear_busy_while_driving(void)
+{
+    link_config_set_t s = {LINK_PARAM_KP, 0.02f};
+    fill_batch(2u, 1u, 800.0f);
+    send_batch(&host_tx);
+    tick(3);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, core.state);
+    mc_link_feed(&ml, buf, link_encode_config_set(&host_tx, &s, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_BUFFER_BUSY, last_ack().reason);
+    mc_link_feed(&ml, buf, link_encode_clear_faults(&host_tx, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_BUFFER_BUSY, last_ack().reason);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_CLEAR_FAULTS, last_ack().acked_type);
+    tick(1);
+    TEST_ASSERT_EQUAL_FLOAT(mc_config_default().kp, core.cfg.kp);
+    TEST_ASSERT_EQUAL_UINT8(0u, core.config_pending);
+}
+
+/* Invariant: SAFE_HOLD with hold 0 releases a commanded hold (IDLE at the next tick, batches
+ * taken again); hold 1 enters it. Guards: the hold byte read the wrong way round. */
+static void test_safe_hold_release_over_the_link(void)
+{
+    send_hold(&host_tx, 1u);
+    tick(1);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, core.state);
+    send_hold(&host_tx, 0u);
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+    tick(1);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, core.state);
+    fill_batch(3u, mc_core_next_tick(&core), 800.0f);
+    send_batch(&host_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+}
+
+/* Invariant: a snapshot the caller took goes out field for field (every motor's current, duty,
+ * direction and set-point, tick, timestamp, batch, index, underruns, state, flags); one the
+ * encoder refuses (a NaN current) sends nothing and counts no frame; NULL sends nothing. Guards:
+ * a field dropped on the way to the host, or half a frame on the wire. */
+static void test_snapshot_sent_field_for_field(void)
+{
+    mc_telemetry_t s;
+    link_telemetry_t t;
+    unsigned m;
+    memset(&s, 0, sizeof s);
+    s.tick = 0x01020304u;
+    s.state = MC_STATE_HOLDING;
+    s.fault_flags = MC_FLAG_UNDERRUN | MC_FAULT_SLACK_WIRE(2);
+    for (m = 0; m < MC_NUM_MOTORS; m++) {
+        s.current_a[m] = 1.5f + (float)m;
+        s.duty[m] = (uint8_t)(10u + m);
+        s.direction[m] = (int8_t)((int)(m % 3u) - 1);
+        s.target_force_n[m] = -100.0f * (float)m;
+    }
+    s.batch_id = 77u;
+    s.batch_index = 42u;
+    s.underruns = 1234u;
+    mc_link_send_snapshot(&ml, &s, 555u);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_TELEMETRY, answer(0));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_telemetry(&frame, &t));
+    TEST_ASSERT_EQUAL_UINT32(s.tick, t.tick);
+    TEST_ASSERT_EQUAL_UINT64(555u, t.timestamp_us);
+    TEST_ASSERT_EQUAL_FLOAT_ARRAY(s.current_a, t.current_a, MC_NUM_MOTORS);
+    TEST_ASSERT_EQUAL_UINT8_ARRAY(s.duty, t.duty, MC_NUM_MOTORS);
+    for (m = 0; m < MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_INT8(s.direction[m], t.direction[m]);
+    TEST_ASSERT_EQUAL_FLOAT_ARRAY(s.target_force_n, t.target_force_n, MC_NUM_MOTORS);
+    TEST_ASSERT_EQUAL_UINT32(77u, t.batch_id);
+    TEST_ASSERT_EQUAL_UINT16(42u, t.batch_index);
+    TEST_ASSERT_EQUAL_UINT32(1234u, t.underruns);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_HOLDING, t.state);
+    TEST_ASSERT_EQUAL_HEX32(s.fault_flags, t.fault_flags);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.tx_frames);
+    s.current_a[3] = NAN;
+    mc_link_send_snapshot(&ml, &s, 556u);
+    mc_link_send_snapshot(&ml, NULL, 557u);
+    TEST_ASSERT_EQUAL_UINT(1u, answers_count());
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.tx_frames);
+}
+
+/* Invariant: no telemetry while the core is writing its snapshot (odd sequence): false, nothing
+ * sent. Guards: a torn snapshot on the wire. */
+static void test_send_telemetry_refused_while_written(void)
+{
+    tick(1);
+    core.telem_seq |= 1u;
+    TEST_ASSERT_FALSE(mc_link_send_telemetry(&ml, 1u));
+    TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
+    core.telem_seq++;
+    TEST_ASSERT_TRUE(mc_link_send_telemetry(&ml, 1u));
+    TEST_ASSERT_EQUAL_UINT(1u, answers_count());
+}
+
+/* Invariant: the discovery PONG is built only for a valid PING frame and within the tick's budget,
+ * counting the PINGs it is asked about; anything else (NULL, another type) gets 0 and changes
+ * nothing. Guards: a discovery answer to a non-PING, or one past the budget. */
+static void test_discovery_pong_direct(void)
+{
+    link_frame_t f;
+    link_decoder_t d;
+    link_ping_t p = {99u};
+    link_pong_t o;
+    uint8_t out[64];
+    size_t n = link_encode_ping(&plain_tx, &p, buf, sizeof buf);
+    link_decoder_init(&d, &(link_rx_config_t){NULL, 0u});
+    for (size_t i = 0; i < n; i++) (void)link_decoder_feed(&d, buf[i], &f);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PING, f.type);
+    TEST_ASSERT_EQUAL_UINT(0u, mc_link_discovery_pong(NULL, &f, out, sizeof out));
+    TEST_ASSERT_EQUAL_UINT(0u, mc_link_discovery_pong(&ml, NULL, out, sizeof out));
+    f.type = LINK_MSG_SAFE_HOLD;
+    TEST_ASSERT_EQUAL_UINT(0u, mc_link_discovery_pong(&ml, &f, out, sizeof out));
+    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.untagged_pings);
+    f.type = LINK_MSG_PING;
+    n = mc_link_discovery_pong(&ml, &f, out, sizeof out);
+    TEST_ASSERT_TRUE(n > 0u);
+    link_decoder_init(&answers, &(link_rx_config_t){NULL, 0u});
+    for (size_t i = 0; i < n; i++) (void)link_decoder_feed(&answers, out[i], &frame);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_pong(&frame, &o));
+    TEST_ASSERT_EQUAL_UINT64(99u, o.host_time_us);
+    TEST_ASSERT_EQUAL_UINT(0u, mc_link_discovery_pong(&ml, &f, out, sizeof out)); /* budget spent */
+    TEST_ASSERT_EQUAL_UINT32(2u, ml.stats.untagged_pings);
+    TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
+}
+
+/* Invariant: a port with no key still names its session in a PONG, and the PONG's device time is
+ * the board's clock (the weak HAL's: 10 ms per reading). Guards: the session kept only with a key,
+ * or a device time that is not the clock's. */
+static void test_pong_session_without_key_and_device_time(void)
+{
+    link_pong_t o1, o2;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, mc_link_init(&ml, &core, NULL, 0u, 0x1234u, true, capture, NULL));
+    send_ping(&plain_tx, 1u);
+    send_ping(&plain_tx, 2u);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(0));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_pong(&frame, &o1));
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(1));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_pong(&frame, &o2));
+    TEST_ASSERT_EQUAL_UINT32(0x1234u, o1.session);
+    TEST_ASSERT_EQUAL_UINT64(10000u, o2.device_time_us - o1.device_time_us);
+}
+
+/* Invariant: after mc_link_restart_input the bytes the old peer sent no longer count toward the
+ * size of the next rejected frame: a 17-byte refused frame after 30 torn bytes gets no answer.
+ * Guards: a reject answered because of bytes another client sent. */
+static void test_restart_input_forgets_torn_bytes(void)
+{
+    uint8_t torn[30];
+    memset(torn, 0x44, sizeof torn);
+    mc_link_feed(&ml, torn, sizeof torn);
+    mc_link_restart_input(&ml);
+    size_t n = link_encode_clear_faults(&plain_tx, buf, sizeof buf);
+    TEST_ASSERT_TRUE(n < 26u);
+    mc_link_feed(&ml, buf, n);
+    TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.rejects_unanswered);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.rejects[LINK_ERR_MAC_REQUIRED]);
+}
+
+/* Invariant: a reason outside the link's codes (a caller's bug) is counted as a rejection but
+ * nothing is sent (the ACK encoder refuses it) and no per-reason counter outside the table is
+ * written. Guards: an out-of-bounds write in the statistics. */
+static void test_reject_unknown_reason_counted_only(void)
+{
+    static mc_link_t before;
+    memcpy(&before, &ml, sizeof ml);
+    mc_link_reject(&ml, (link_reason_t)(LINK_REASON_LAST + 1u));
+    TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.frames_rejected);
+    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.tx_frames);
+    before.stats.frames_rejected = 1u;
+    before.reply_tick = ml.reply_tick;
+    before.rejects_this_tick = ml.rejects_this_tick;
+    TEST_ASSERT_EQUAL_MEMORY(&before, &ml, offsetof(mc_link_t, frame));
+}
+
+/* Invariant: a key pointer without a length, or a length without a key, is refused like a key of
+ * the wrong size. Guards: a port that silently runs without the key it was given. */
+static void test_init_key_and_length_must_agree(void)
+{
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, mc_link_init(&ml, &core, NULL, 16u, 1u, false, capture, NULL));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, mc_link_init(&ml, &core, KEY, 0u, 1u, false, capture, NULL));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE,
+                          mc_link_init(&ml, &core, KEY, LINK_KEY_MIN_BYTES - 1u, 1u, false, capture, NULL));
+}
+
+static void *seen_ctx;
+static void capture_ctx(void *ctx, const uint8_t *bytes, size_t len)
+{
+    seen_ctx = ctx;
+    capture(NULL, bytes, len);
+}
+
+/* Invariant: the write function gets the context it was registered with. */
+static void test_write_gets_its_context(void)
+{
+    static int port;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, mc_link_init(&ml, &core, KEY, sizeof KEY, SESSION, false, capture_ctx, &port));
+    seen_ctx = NULL;
+    send_ping(&plain_tx, 3u);
+    TEST_ASSERT_EQUAL_UINT(1u, answers_count());
+    TEST_ASSERT_TRUE(seen_ctx == &port);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -832,6 +1197,23 @@ int main(void)
     RUN_TEST(test_telemetry_matches_core);
     RUN_TEST(test_init_rejects_bad_arguments);
     RUN_TEST(test_no_key_refuses_commands);
+    RUN_TEST(test_param_units_and_rounding_exact);
+    RUN_TEST(test_signed_foreign_type_refused);
+    RUN_TEST(test_rejection_names_the_frame_only_when_trusted);
+    RUN_TEST(test_reject_budget_refills_each_tick);
+    RUN_TEST(test_untagged_ping_bad_length_and_budget);
+    RUN_TEST(test_signed_ping_bad_length);
+    RUN_TEST(test_batch_parsed_against_core_limit);
+    RUN_TEST(test_config_and_clear_busy_while_driving);
+    RUN_TEST(test_safe_hold_release_over_the_link);
+    RUN_TEST(test_snapshot_sent_field_for_field);
+    RUN_TEST(test_send_telemetry_refused_while_written);
+    RUN_TEST(test_discovery_pong_direct);
+    RUN_TEST(test_pong_session_without_key_and_device_time);
+    RUN_TEST(test_restart_input_forgets_torn_bytes);
+    RUN_TEST(test_reject_unknown_reason_counted_only);
+    RUN_TEST(test_init_key_and_length_must_agree);
+    RUN_TEST(test_write_gets_its_context);
     UNITY_END();
     return 0;
 }
