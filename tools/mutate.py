@@ -11,7 +11,8 @@ verdict is the mutant's verdict.
   Mutants that do not compile under the strict flags are stillborn (not
 counted). A mutant whose -O1 object code (of every source it touches, for a
 header all that include it) equals the original's is equivalent by construction (trivial compiler
-equivalence: comments, dead stores, `x + 0`); one identical to an earlier
+equivalence: comments, dead stores, `x + 0`; a mutant whose preprocessed sources are the original's,
+a comment's change, is that without compiling); one identical to an earlier
 mutant is redundant (not run twice). Any other equivalent mutant must be
 listed, with a one-line reason, in test/mutation-equivalents.txt.
 
@@ -147,6 +148,7 @@ class CBuild:
         self.all_sources = sorted({src for v in self.sources.values() for src in v})
         self.deps: dict[Path, set[Path]] = {}
         self.base_obj: dict[Path, Path] = {}
+        self.base_pp: dict[Path, bytes] = {src: self.preprocess(src) for src in self.all_sources}
         for src in self.all_sources:
             obj = self._obj(src, "base")
             err = self.compile(src, obj)
@@ -163,6 +165,11 @@ class CBuild:
         proc = subprocess.run(["cc", *csuite.strict_flags(), *self.inc, "-O1", "-g0", "-c", str(src), "-o", str(obj)],
                               capture_output=True, text=True)
         return "" if proc.returncode == 0 else (proc.stderr.strip().splitlines() or ["compile failed"])[0]
+
+    def preprocess(self, src: Path) -> bytes:
+        """What the compiler proper reads (comments gone, line markers kept)."""
+        return subprocess.run(["cc", *csuite.strict_flags(), *self.inc, "-E", str(src)],
+                              capture_output=True).stdout
 
     def syntax_ok(self, src: Path) -> bool:
         """The front end alone (-fsyntax-only: no code generation, ~1/5 of a compile): a mutant
@@ -207,6 +214,10 @@ def _judge(cb: CBuild, suites: list[str], path: Path, orig_path: Path, base: str
     digest: str | None = None
     touched = set(cb.touched_by(path))
     objs: dict[Path, Path] = {}
+    # Equivalent by construction, without compiling: every touched source preprocesses to the
+    # original's bytes (a comment's change), so every object is the original's.
+    if all(cb.preprocess(src) == cb.base_pp[src] for src in sorted(touched)):
+        return "equivalent", None
     if touched and not cb.syntax_ok(path if path.suffix == ".c" else min(touched)):
         return "stillborn", None
     for s in suites:
