@@ -130,6 +130,13 @@ static void test_config_default_matches_rig(void)
     TEST_ASSERT_EQUAL_FLOAT(6.75f, c.slack_current_a);
     TEST_ASSERT_EQUAL_FLOAT(400.0f, c.slack_force_n);
     TEST_ASSERT_EQUAL_UINT16(300, c.slack_ticks); /* slack_time_s 3.0 */
+    TEST_ASSERT_EQUAL_UINT16(8, c.rail_margin_counts);
+    TEST_ASSERT_EQUAL_FLOAT(2.0f, c.slack_reel_current_ratio);
+    TEST_ASSERT_EQUAL_UINT32(100, c.link_timeout_ticks);
+    TEST_ASSERT_EQUAL_UINT32(50, c.hold_ticks);
+    TEST_ASSERT_EQUAL_UINT32(1000, c.max_lead_ticks);
+    TEST_ASSERT_EQUAL_UINT16(3, c.overcurrent_ticks);
+    TEST_ASSERT_EQUAL_UINT16(20, c.stuck_ticks);
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
 }
 
@@ -1890,6 +1897,61 @@ static void test_default_hal_is_quiet(void)
     TEST_ASSERT_FALSE(mc_hal_storage_save(img, sizeof img));
 }
 
+/* Invariant: the default configuration has every byte defined (padding zero), so two
+ * configurations compare equal with memcmp exactly when their fields do (the link tests and
+ * mc_core_get_config's users compare them so). Guards: padding left as stack garbage. */
+static void test_config_default_padding_is_zero(void)
+{
+    const mc_config_t d = mc_config_default();
+    mc_config_t z;
+    memset(&z, 0, sizeof z);
+    z.k_tau_n_per_a = d.k_tau_n_per_a;
+    z.stall_current_a = d.stall_current_a;
+    z.k_pwm_a_per_step = d.k_pwm_a_per_step;
+    z.duty_max = d.duty_max;
+    z.max_current_a = d.max_current_a;
+    z.tension_max_n = d.tension_max_n;
+    z.kp = d.kp;
+    z.ki = d.ki;
+    z.integral_clamp = d.integral_clamp;
+    z.filter_window = d.filter_window;
+    z.sensitivity_v_per_a = d.sensitivity_v_per_a;
+    z.sensor_supply_v = d.sensor_supply_v;
+    z.adc_max = d.adc_max;
+    z.rail_margin_counts = d.rail_margin_counts;
+    z.link_timeout_ticks = d.link_timeout_ticks;
+    z.hold_ticks = d.hold_ticks;
+    z.max_lead_ticks = d.max_lead_ticks;
+    z.overcurrent_a = d.overcurrent_a;
+    z.overcurrent_ticks = d.overcurrent_ticks;
+    z.stuck_ticks = d.stuck_ticks;
+    z.slack_force_n = d.slack_force_n;
+    z.slack_current_a = d.slack_current_a;
+    z.slack_reel_current_ratio = d.slack_reel_current_ratio;
+    z.slack_ticks = d.slack_ticks;
+    TEST_ASSERT_EQUAL_MEMORY(&z, &d, sizeof d);
+}
+
+/* Invariant: a slack wire's loop commands exactly the reel-in ceiling: the model's current + 30 A
+ * at 20 N (MC_REEL_HEADROOM_MAX_A), 80 % of overcurrent_a at 500 N (MC_REEL_CEILING_SHARE), the
+ * model's current + 15 A at 1500 N (MC_REEL_HEADROOM_A), to 20 mA, not to a duty step. Guards: a headroom constant drifting by less than a duty step (0.26 A). */
+static void test_reel_ceiling_exact(void)
+{
+    static const struct { float f, room; } cases[] = {{20.0f, 30.0f}, {500.0f, -1.0f}, {1500.0f, 15.0f}};
+    unsigned k;
+    for (k = 0; k < 3; k++) {
+        const mc_config_t c = mc_config_default();
+        const float target = c.stall_current_a + cases[k].f / c.k_tau_n_per_a;
+        const float ceiling = cases[k].room > 0.0f ? target + cases[k].room : 0.8f * c.overcurrent_a;
+        start(NULL);
+        fill(cases[k].f);
+        plant.broken[0] = true;
+        TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+        ticks(60);
+        TEST_ASSERT_FLOAT_WITHIN(0.02f, ceiling, mc.motor[0].pi.out); /* plus kp x e < 0.015 A at 20 N */
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1964,6 +2026,8 @@ int main(void)
     RUN_TEST(test_telemetry_refused_while_written);
     RUN_TEST(test_overcurrent_cause_on_magnitude_at_threshold);
     RUN_TEST(test_default_hal_is_quiet);
+    RUN_TEST(test_config_default_padding_is_zero);
+    RUN_TEST(test_reel_ceiling_exact);
     UNITY_END();
     return 0;
 }

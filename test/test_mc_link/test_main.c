@@ -1162,6 +1162,19 @@ static void test_write_gets_its_context(void)
     TEST_ASSERT_TRUE(seen_ctx == &port);
 }
 
+/* Invariant: the controller numbers its own frames 1, 2, 3, ... in the order it sends them (they
+ * are untagged, so a host uses the numbers only to see an answer lost or reordered). Guards: the
+ * numbering starting anywhere else after init. */
+static void test_answers_numbered_from_one(void)
+{
+    unsigned k;
+    for (k = 0; k < 3u; k++) send_ping(&host_tx, k);
+    for (k = 0; k < 3u; k++) {
+        TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(k));
+        TEST_ASSERT_EQUAL_UINT32(k + 1u, frame.seq);
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1214,6 +1227,7 @@ int main(void)
     RUN_TEST(test_reject_unknown_reason_counted_only);
     RUN_TEST(test_init_key_and_length_must_agree);
     RUN_TEST(test_write_gets_its_context);
+    RUN_TEST(test_answers_numbered_from_one);
     UNITY_END();
     return 0;
 }
