@@ -1952,6 +1952,58 @@ static void test_reel_ceiling_exact(void)
     }
 }
 
+/* Invariant: each loop's PI gets the configuration's gains, the 10 ms period, the integral clamp
+ * on both sides (-integral_clamp .. integral_clamp) and an output of 0 .. duty_max x k_pwm, at
+ * init and after a change. Guards: a PI field left unset (the lower clamp is not reached in
+ * normal use, so only its hand-over shows it). */
+static void test_pi_gets_the_configuration(void)
+{
+    mc_config_t c = mc_config_default();
+    int m;
+    c.integral_clamp = 10.0f;
+    c.kp = 0.01f;
+    c.ki = 20.0f;
+    c.duty_max = 200u;
+    start(&c);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        const pi_ctrl_config_f32_t *p = &mc.motor[m].pi.cfg;
+        TEST_ASSERT_EQUAL_FLOAT(-10.0f, p->integral_min);
+        TEST_ASSERT_EQUAL_FLOAT(10.0f, p->integral_max);
+        TEST_ASSERT_EQUAL_FLOAT(0.01f, p->kp);
+        TEST_ASSERT_EQUAL_FLOAT(20.0f, p->ki);
+        TEST_ASSERT_EQUAL_FLOAT(MC_TICK_S, p->ts_s);
+        TEST_ASSERT_EQUAL_FLOAT(0.0f, p->out_min);
+        TEST_ASSERT_EQUAL_FLOAT(200.0f * c.k_pwm_a_per_step, p->out_max);
+    }
+    c.integral_clamp = 20.0f;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_set_config(&mc, &c));
+    tick();
+    TEST_ASSERT_EQUAL_FLOAT(-20.0f, mc.motor[4].pi.cfg.integral_min);
+    TEST_ASSERT_EQUAL_FLOAT(20.0f, mc.motor[4].pi.cfg.integral_max);
+}
+
+/* Invariant: the slack hold is the verdict of the tension stretch just before the pay-out: a
+ * one-point tension stretch (its only tick is a fresh one: no evidence) clears an earlier hold,
+ * so the pay-out after it drives at once. Guards: a hold carried across a tension stretch into
+ * a later pay-out (the wire, taut by then, brakes the frame). */
+static void test_fresh_tension_stretch_clears_slack_hold(void)
+{
+    int i, m;
+    start(NULL);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 || i == 25 ? 800.0f : -1000.0f;
+    plant.broken[2] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(25);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[2]); /* held after the slack stretch */
+    plant.broken[2] = false;
+    tick();                                                   /* point 25: one fresh tension tick */
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[2]);
+    tick();
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[2]);
+    TEST_ASSERT_EQUAL_UINT8(58, out.duty[2]);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -2028,6 +2080,8 @@ int main(void)
     RUN_TEST(test_default_hal_is_quiet);
     RUN_TEST(test_config_default_padding_is_zero);
     RUN_TEST(test_reel_ceiling_exact);
+    RUN_TEST(test_pi_gets_the_configuration);
+    RUN_TEST(test_fresh_tension_stretch_clears_slack_hold);
     UNITY_END();
     return 0;
 }
