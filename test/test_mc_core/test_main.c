@@ -2004,6 +2004,26 @@ static void test_fresh_tension_stretch_clears_slack_hold(void)
     TEST_ASSERT_EQUAL_UINT8(58, out.duty[2]);
 }
 
+/* Invariant: fault_causes looks at every motor, the first and the last included: stuck sensors on
+ * motors 0 and 4 both persist while they read their rails, and each clears on its own. Guards: a
+ * cause check that skips an end motor (its fault cleared while its sensor is dead). */
+static void test_fault_causes_cover_every_motor(void)
+{
+    const mc_config_t c = mc_config_default();
+    start(NULL);
+    plant.forced_raw[0] = 0;
+    plant.forced_raw[4] = 4095;
+    ticks((int)c.stuck_ticks);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(0) | MC_FAULT_STUCK_SENSOR(4), mc_core_fault_causes(&mc));
+    plant.forced_raw[0] = -1;
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(4), mc_core_fault_causes(&mc));
+    plant.forced_raw[4] = -1;
+    plant.forced_raw[0] = 4095;
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(0), mc_core_fault_causes(&mc));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -2082,6 +2102,7 @@ int main(void)
     RUN_TEST(test_reel_ceiling_exact);
     RUN_TEST(test_pi_gets_the_configuration);
     RUN_TEST(test_fresh_tension_stretch_clears_slack_hold);
+    RUN_TEST(test_fault_causes_cover_every_motor);
     UNITY_END();
     return 0;
 }
