@@ -2024,6 +2024,102 @@ static void test_fault_causes_cover_every_motor(void)
     TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(0), mc_core_fault_causes(&mc));
 }
 
+/* Invariant: a clear, even while driving (mc_core_clear_faults takes it at the next tick), restarts
+ * the slack count too: 15 counted ticks, a clear, and the fault needs slack_ticks counted ticks
+ * after it - not one fewer. Guards: a slack count the clear leaves standing. */
+static void test_clear_restarts_slack_count(void)
+{
+    mc_config_t c = mc_config_default();
+    const uint16_t r = 2000u; /* about -1.2 A: pulls nothing */
+    c.slack_ticks = 20u;
+    start(&c);
+    fill(1000.0f);
+    plant.forced_raw[4] = r;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(16); /* the fresh tick and 15 counted */
+    mc_core_clear_faults(&mc);
+    ticks((int)c.slack_ticks - 1);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(4), telem().fault_flags);
+}
+
+/* Invariant: a configuration change is applied once: the filters it restarts then fill, so a zero
+ * calibration asked after it is done once window samples are in. Guards: a pending change applied
+ * again at every tick (the filters restarting for ever, the calibration never done). */
+static void test_config_applied_once(void)
+{
+    mc_config_t c = mc_config_default();
+    start(NULL);
+    plant.zero_v = 1.70f;
+    c.filter_window = 10u;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_set_config(&mc, &c));
+    mc_core_calibrate_zero(&mc);
+    ticks(10);
+    TEST_ASSERT_FLOAT_WITHIN(0.001f, 1.70f, mc.motor[1].sensor.zero_v);
+}
+
+/* Invariant: a persistence count never wraps: a stuck sensor latched under a limit lowered below
+ * its running count still shows as a cause 70,000 ticks later (past a uint16 count's range).
+ * Guards: a count that keeps counting past its limit and wraps to 0. */
+static void test_fault_count_never_wraps(void)
+{
+    mc_config_t c = mc_config_default();
+    long k;
+    start(NULL);
+    plant.forced_raw[3] = 4095;
+    ticks(15);
+    c.stuck_ticks = 10u;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_set_config(&mc, &c));
+    for (k = 0; k < 70000L; k++) {
+        uint16_t raw[MC_NUM_MOTORS] = {2048, 2048, 2048, 4095, 2048};
+        mc_core_tick(&mc, raw, &out);
+        if (mc_core_fault_causes(&mc) != MC_FAULT_STUCK_SENSOR(3)) break;
+    }
+    TEST_ASSERT_EQUAL_INT32(70000, (int32_t)k);
+}
+
+/* Invariant: over-current is checked at every duty above 0, the smallest included: paying out at
+ * duty 1 (k_pwm 2 A/step: 2.01 A rounds to one step) with the sensor at the pay-out rail latches
+ * over-current after overcurrent_ticks. Guards: a drive threshold above duty 0. */
+static void test_overcurrent_checked_at_duty_one(void)
+{
+    mc_config_t c = mc_config_default();
+    c.k_pwm_a_per_step = 2.0f;
+    start(&c);
+    fill(-1.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(1, out.duty[0]);
+    plant.forced_raw[0] = 0;
+    ticks((int)c.overcurrent_ticks);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(0), telem().fault_flags);
+}
+
+/* Invariant: the sensor at the rail of the drive direction is over-current even where the rail's
+ * reading (about 41 A) is below overcurrent_a (60 A here): the true current is beyond the sensor's
+ * range. Reeling in and paying out alike. Guards: the rail test reduced to the current comparison
+ * (then a saturated sensor under a high threshold is only a stuck sensor, after stuck_ticks). */
+static void test_drive_rail_is_overcurrent_below_threshold(void)
+{
+    mc_config_t c = mc_config_default();
+    c.overcurrent_a = 60.0f;
+    start(&c);
+    fill(900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(10);
+    plant.forced_raw[1] = 4095;
+    ticks((int)c.overcurrent_ticks);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(1), telem().fault_flags);
+    start(&c);
+    fill(-900.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(10);
+    plant.forced_raw[1] = 0;
+    ticks((int)c.overcurrent_ticks);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(1), telem().fault_flags);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -2103,6 +2199,11 @@ int main(void)
     RUN_TEST(test_pi_gets_the_configuration);
     RUN_TEST(test_fresh_tension_stretch_clears_slack_hold);
     RUN_TEST(test_fault_causes_cover_every_motor);
+    RUN_TEST(test_clear_restarts_slack_count);
+    RUN_TEST(test_config_applied_once);
+    RUN_TEST(test_fault_count_never_wraps);
+    RUN_TEST(test_overcurrent_checked_at_duty_one);
+    RUN_TEST(test_drive_rail_is_overcurrent_below_threshold);
     UNITY_END();
     return 0;
 }

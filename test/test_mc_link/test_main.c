@@ -1175,6 +1175,32 @@ static void test_answers_numbered_from_one(void)
     }
 }
 
+/* Invariant: a SAFE_HOLD or CONFIG_GET the parser refuses (hold byte 2, a wrong length) is answered
+ * with the parser's reason and changes nothing: a running drive keeps running, a hold in force
+ * stays. Guards: a refused frame acted on anyway (its fields are not defined then). */
+static void test_refused_hold_and_get_change_nothing(void)
+{
+    uint8_t bad_hold[2] = {2u, 0u};
+    uint8_t bad_get[3] = {LINK_PARAM_KP, 0u, 0u};
+    fill_batch(2u, 1u, 800.0f);
+    send_batch(&host_tx);
+    tick(3);
+    mc_link_feed(&ml, buf, link_encode_frame(&host_tx, LINK_MSG_SAFE_HOLD, bad_hold, 2, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_OUT_OF_RANGE, last_ack().reason);
+    tick(1);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, core.state);
+    send_hold(&host_tx, 1u);
+    tick(1);
+    mc_link_feed(&ml, buf, link_encode_frame(&host_tx, LINK_MSG_SAFE_HOLD, bad_hold, 2, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_OUT_OF_RANGE, last_ack().reason);
+    tick(1);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, core.state);
+    TEST_ASSERT_EQUAL_UINT8(1u, core.hold_commanded);
+    mc_link_feed(&ml, buf, link_encode_frame(&host_tx, LINK_MSG_CONFIG_GET, bad_get, 3, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_BAD_LENGTH, last_ack().reason);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_CONFIG_GET, last_ack().acked_type);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1228,6 +1254,7 @@ int main(void)
     RUN_TEST(test_init_key_and_length_must_agree);
     RUN_TEST(test_write_gets_its_context);
     RUN_TEST(test_answers_numbered_from_one);
+    RUN_TEST(test_refused_hold_and_get_change_nothing);
     UNITY_END();
     return 0;
 }
