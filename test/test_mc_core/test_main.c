@@ -2120,6 +2120,68 @@ static void test_drive_rail_is_overcurrent_below_threshold(void)
     TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(1), telem().fault_flags);
 }
 
+/* Invariant: every resumption restarts the underrun hold: after 30 ticks of HOLDING, a batch that
+ * resumes the drive and runs out again is held for the full hold_ticks before the safe-hold.
+ * Guards: the hold count carried across a resumption (a later underrun cut short). */
+static void test_resume_restarts_hold_count(void)
+{
+    const mc_config_t c = mc_config_default();
+    int i;
+    start(NULL);
+    fill(700.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 10));
+    for (i = 0; i < 40; i++) { tick(); mc_core_feed_watchdog(&mc); } /* 10 points, 30 held */
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_HOLDING, telem().state);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 10));
+    for (i = 0; i < 10 + (int)c.hold_ticks; i++) { tick(); mc_core_feed_watchdog(&mc); }
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_HOLDING, telem().state);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, telem().state);
+}
+
+/* Publishes n points of batch straight into the force buffer, as submit does after its checks:
+ * how a batch arrives when the tick latched a fault between submit's state check and its
+ * publish (the tick preempts the main context). */
+static void publish_raw(uint32_t id, uint32_t start_tick, uint16_t n)
+{
+    uint16_t i;
+    TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_OK, force_buffer_begin(&mc.buffer, true));
+    for (i = 0; i < n; i++) TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_OK, force_buffer_write_point(&mc.buffer, i, batch[i]));
+    TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_OK, force_buffer_publish(&mc.buffer, id, start_tick, n));
+}
+
+/* Invariant: a latched fault ignores the force buffer, and the clear that ends it starts from no
+ * batch: one that reached the buffer as the fault latched never drives, neither during the fault
+ * (even after a silence longer than the link timeout: FAULT every tick, no duty) nor after the
+ * clear (IDLE through its start tick). Guards: FAULT read like IDLE, and a stale plan resuming
+ * the moment the operator clears the fault (it did: the clear did not drop the buffer). */
+static void test_fault_ignores_batch_published_after_latch(void)
+{
+    const mc_config_t c = mc_config_default();
+    int i, m;
+    start(NULL);
+    plant.forced_raw[3] = 0;
+    ticks((int)c.stuck_ticks);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    ticks((int)c.link_timeout_ticks + 50);
+    fill(900.0f);
+    publish_raw(99u, mc_core_next_tick(&mc), 10);
+    for (i = 0; i < 20; i++) {
+        tick();
+        TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+        TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(3), telem().fault_flags);
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(0, out.duty[m]);
+    }
+    TEST_ASSERT_EQUAL_UINT32(0, telem().underruns);
+    publish_raw(100u, mc_core_next_tick(&mc) + 3u, 50);
+    plant.forced_raw[3] = -1;
+    tick();
+    TEST_ASSERT_EQUAL_INT(MC_CLEAR_OK, mc_core_request_clear_faults(&mc));
+    ticks(10);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(0, out.duty[m]);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -2204,6 +2266,8 @@ int main(void)
     RUN_TEST(test_fault_count_never_wraps);
     RUN_TEST(test_overcurrent_checked_at_duty_one);
     RUN_TEST(test_drive_rail_is_overcurrent_below_threshold);
+    RUN_TEST(test_resume_restarts_hold_count);
+    RUN_TEST(test_fault_ignores_batch_published_after_latch);
     UNITY_END();
     return 0;
 }

@@ -1201,6 +1201,26 @@ static void test_refused_hold_and_get_change_nothing(void)
     TEST_ASSERT_EQUAL_UINT8(LINK_MSG_CONFIG_GET, last_ack().acked_type);
 }
 
+/* Invariant: an unusable port (init refused: no core) ignores even a complete frame that would
+ * be answered, and a NULL buffer is ignored on a good port. Guards: the feed's guards dropped
+ * (a NULL core or NULL bytes dereferenced). */
+static void test_feed_guards(void)
+{
+    uint8_t junk[40];
+    memset(junk, 0x27, sizeof junk);
+    junk[0] = 0x00u;
+    junk[1] = 38u;     /* decodes, fails its CRC: a reject that would be answered */
+    junk[39] = 0x00u;
+    mc_link_feed(&ml, NULL, 10u);
+    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.frames_rejected);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, mc_link_init(&ml, NULL, KEY, 16, 1u, false, capture, NULL));
+    mc_link_feed(&ml, junk, sizeof junk);
+    mc_link_reject(&ml, LINK_ERR_BAD_SEGMENT);
+    mc_link_restart_input(&ml);
+    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.frames_rejected);
+    TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1255,6 +1275,7 @@ int main(void)
     RUN_TEST(test_write_gets_its_context);
     RUN_TEST(test_answers_numbered_from_one);
     RUN_TEST(test_refused_hold_and_get_change_nothing);
+    RUN_TEST(test_feed_guards);
     UNITY_END();
     return 0;
 }

@@ -212,7 +212,12 @@ static void take_requests(mc_core_t *mc)
             mc->motor[m].stuck_count = 0u;
             mc->motor[m].slack_count = 0u;
         }
-        if (mc->state == MC_STATE_FAULT) mc->state = mc->hold_commanded ? MC_STATE_SAFE_HOLD : MC_STATE_IDLE;
+        if (mc->state == MC_STATE_FAULT) {
+            /* A batch that reached the buffer as the fault latched (submit checks the state
+             * first, and the tick may preempt it) is no plan to resume after the clear. */
+            force_buffer_drop(&mc->buffer);
+            mc->state = mc->hold_commanded ? MC_STATE_SAFE_HOLD : MC_STATE_IDLE;
+        }
     }
     if (driving(mc->state)) return;
     /* Changes that must not happen under a running loop. */

@@ -300,7 +300,8 @@ void mc_core_feed_watchdog(mc_core_t *mc);
  * false releases it (IDLE, batches accepted again). Effective next tick. */
 void mc_core_safe_hold(mc_core_t *mc, bool hold);
 
-/* Clears latched faults and flags; FAULT -> IDLE at the next tick. */
+/* Clears latched faults and flags; FAULT -> IDLE at the next tick, with no batch
+ * (one that reached the buffer as the fault latched is dropped). */
 void mc_core_clear_faults(mc_core_t *mc);
 
 /* The latched faults (MC_FAULT_*) whose cause the sensors still show, as of the
