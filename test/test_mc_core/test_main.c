@@ -2182,6 +2182,22 @@ static void test_fault_ignores_batch_published_after_latch(void)
     for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(0, out.duty[m]);
 }
 
+/* Invariant: a tension loop's integral ceiling never passes what full duty delivers: with duty_max
+ * 100 (26.06 A) a slack wire at 1500 N (reel-in ceiling 36.5 A) has its ceiling at 26.06 A.
+ * Guards: a ceiling above the output range (a wound-up integral that holds full duty). */
+static void test_integral_ceiling_within_full_duty(void)
+{
+    mc_config_t c = mc_config_default();
+    c.duty_max = 100u;
+    start(&c);
+    fill(1500.0f);
+    plant.broken[0] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(10);
+    TEST_ASSERT_EQUAL_FLOAT(100.0f * c.k_pwm_a_per_step, mc.motor[0].pi.cfg.integral_max);
+    TEST_ASSERT_EQUAL_UINT8(100, out.duty[0]);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -2268,6 +2284,7 @@ int main(void)
     RUN_TEST(test_drive_rail_is_overcurrent_below_threshold);
     RUN_TEST(test_resume_restarts_hold_count);
     RUN_TEST(test_fault_ignores_batch_published_after_latch);
+    RUN_TEST(test_integral_ceiling_within_full_duty);
     UNITY_END();
     return 0;
 }

@@ -1117,20 +1117,21 @@ static void test_restart_input_forgets_torn_bytes(void)
     TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.rejects[LINK_ERR_MAC_REQUIRED]);
 }
 
-/* Invariant: a reason outside the link's codes (a caller's bug) is counted as a rejection but
- * nothing is sent (the ACK encoder refuses it) and no per-reason counter outside the table is
- * written. Guards: an out-of-bounds write in the statistics. */
+/* Invariant: a reason outside the link's codes (a caller's bug: 24, or 256, which an 8-bit ACK
+ * field would carry as OK) is counted as an unanswered rejection and nothing else: no ACK, no
+ * answer budget spent, no per-reason counter outside the table written. Guards: an ACK saying
+ * OK for a rejection, or an out-of-bounds write in the statistics. */
 static void test_reject_unknown_reason_counted_only(void)
 {
     static mc_link_t before;
     memcpy(&before, &ml, sizeof ml);
     mc_link_reject(&ml, (link_reason_t)(LINK_REASON_LAST + 1u));
+    mc_link_reject(&ml, (link_reason_t)256);
     TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
-    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.frames_rejected);
-    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.tx_frames);
-    before.stats.frames_rejected = 1u;
-    before.reply_tick = ml.reply_tick;
-    before.rejects_this_tick = ml.rejects_this_tick;
+    TEST_ASSERT_EQUAL_UINT32(2u, ml.stats.frames_rejected);
+    TEST_ASSERT_EQUAL_UINT32(2u, ml.stats.rejects_unanswered);
+    before.stats.frames_rejected = 2u;
+    before.stats.rejects_unanswered = 2u;
     TEST_ASSERT_EQUAL_MEMORY(&before, &ml, offsetof(mc_link_t, frame));
 }
 
@@ -1219,6 +1220,60 @@ static void test_feed_guards(void)
     mc_link_restart_input(&ml);
     TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.frames_rejected);
     TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
+    mc_link_feed(NULL, junk, sizeof junk);
+    mc_link_restart_input(NULL);
+    mc_link_reject(NULL, LINK_ERR_BAD_SEGMENT);
+    mc_link_send_snapshot(NULL, NULL, 0u);
+    TEST_ASSERT_FALSE(mc_link_send_telemetry(NULL, 0u));
+    TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
+}
+
+/* Invariant: every frame in one chunk of bytes is handled, in order, whatever kind it is: a
+ * signed PING, an untagged PING, a corrupt frame and a signed SAFE_HOLD fed in one call get a
+ * PONG, a PONG, a BAD_CRC and an OK. Guards: the feed loop stopping or skipping after a frame. */
+static void test_several_frames_in_one_feed(void)
+{
+    static uint8_t chunk[4 * 64];
+    size_t n = 0;
+    link_ping_t p = {1u};
+    link_safe_hold_t h = {1u, 0u};
+    link_ack_t a;
+    n += link_encode_ping(&host_tx, &p, chunk + n, sizeof chunk - n);
+    n += link_encode_ping(&plain_tx, &p, chunk + n, sizeof chunk - n);
+    memset(chunk + n, 0x27, 40);
+    chunk[n] = 0x00u;
+    chunk[n + 1] = 38u;
+    chunk[n + 39] = 0x00u;
+    n += 40;
+    n += link_encode_safe_hold(&host_tx, &h, chunk + n, sizeof chunk - n);
+    mc_link_feed(&ml, chunk, n);
+    TEST_ASSERT_EQUAL_UINT(4u, answers_count());
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(0));
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(1));
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_ACK, answer(2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_ack(&frame, &a));
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_BAD_CRC, a.reason);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_ACK, answer(3));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_ack(&frame, &a));
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, a.reason);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_SAFE_HOLD, a.acked_type);
+}
+
+/* Invariant: after mc_link_restart_input the next frame's size is counted from zero: a rejected
+ * frame of 25 bytes (one short of an ACK) right after it gets no answer. Guards: a leftover
+ * count (even of one byte) tipping a small reject into an answer. */
+static void test_restart_input_counts_from_zero(void)
+{
+    uint8_t junk[25];
+    memset(junk, 0x31, sizeof junk);
+    junk[0] = 0x00u;
+    junk[1] = 23u;
+    junk[24] = 0x00u;
+    mc_link_feed(&ml, junk, 10u);
+    mc_link_restart_input(&ml);
+    mc_link_feed(&ml, junk, sizeof junk);
+    TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.rejects_unanswered);
 }
 
 int main(void)
@@ -1276,6 +1331,8 @@ int main(void)
     RUN_TEST(test_answers_numbered_from_one);
     RUN_TEST(test_refused_hold_and_get_change_nothing);
     RUN_TEST(test_feed_guards);
+    RUN_TEST(test_several_frames_in_one_feed);
+    RUN_TEST(test_restart_input_counts_from_zero);
     UNITY_END();
     return 0;
 }

@@ -250,6 +250,12 @@ void mc_link_restart_input(mc_link_t *ml)
 void mc_link_reject(mc_link_t *ml, link_reason_t reason)
 {
     if (ml == NULL || ml->core == NULL || reason == LINK_OK || reason == LINK_PENDING) return;
+    if ((unsigned)reason > LINK_REASON_LAST) { /* no code on the wire (a caller's bug): an ACK
+                                                  would carry it cut to 8 bits, 256 as OK */
+        count_reject(ml, reason);
+        ml->stats.rejects_unanswered++;
+        return;
+    }
     /* The dropped transfer's size is not known here: only the tick budget applies. */
     reject(ml, 0u, 0u, reason, ACK_WIRE_BYTES);
 }
