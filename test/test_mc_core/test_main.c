@@ -1005,7 +1005,8 @@ static void test_adc_table_load(void)
 }
 
 /* Guards: the weak HAL defaults not linking or not giving a quiet
- * (zero-current, no storage) board; run_tick must advance the core. */
+ * (zero-current, no storage) board; run_tick must advance the core. (The output
+ * stage is this suite's own: mc_hal_write_outputs below, as a board's.) */
 static void test_run_tick_with_default_hal(void)
 {
     uint8_t buf[4];
@@ -2198,6 +2199,47 @@ static void test_integral_ceiling_within_full_duty(void)
     TEST_ASSERT_EQUAL_UINT8(100, out.duty[0]);
 }
 
+/* The board's output stage, as a board overrides the weak default: records the last outputs. */
+static mc_outputs_t hal_written;
+static unsigned hal_writes;
+void mc_hal_write_outputs(const mc_outputs_t *o)
+{
+    hal_written = *o;
+    hal_writes++;
+}
+
+/* Invariant: mc_core_run_tick hands the tick's outputs to the board once per tick, the same the
+ * telemetry reports (a batch driving motor 0 at 800 N). Guards: outputs computed but never
+ * written to the bridge. */
+static void test_run_tick_writes_its_outputs(void)
+{
+    unsigned before;
+    int m;
+    start(NULL);
+    fill(800.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    before = hal_writes;
+    mc_core_run_tick(&mc);
+    mc_core_run_tick(&mc);
+    TEST_ASSERT_EQUAL_UINT(before + 2u, hal_writes);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        TEST_ASSERT_EQUAL_UINT8(telem().duty[m], hal_written.duty[m]);
+        TEST_ASSERT_EQUAL_INT8(telem().direction[m], hal_written.direction[m]);
+    }
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, hal_written.direction[0]);
+    TEST_ASSERT_TRUE(hal_written.duty[0] > 0u);
+}
+
+/* Invariant: every tick publishes its snapshot under a new even sequence number (2 per tick), so a
+ * reader that sees the same even number before and after its copy knows no tick wrote between.
+ * Guards: a sequence that returns to where it was (a torn copy would pass as whole). */
+static void test_telemetry_sequence_advances(void)
+{
+    start(NULL);
+    ticks(7);
+    TEST_ASSERT_EQUAL_UINT32(14u, mc.telem_seq);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -2285,6 +2327,8 @@ int main(void)
     RUN_TEST(test_resume_restarts_hold_count);
     RUN_TEST(test_fault_ignores_batch_published_after_latch);
     RUN_TEST(test_integral_ceiling_within_full_duty);
+    RUN_TEST(test_run_tick_writes_its_outputs);
+    RUN_TEST(test_telemetry_sequence_advances);
     UNITY_END();
     return 0;
 }
