@@ -1218,6 +1218,12 @@ static void test_feed_guards(void)
     mc_link_feed(&ml, junk, sizeof junk);
     mc_link_reject(&ml, LINK_ERR_BAD_SEGMENT);
     mc_link_restart_input(&ml);
+    {
+        mc_telemetry_t snap;
+        memset(&snap, 0, sizeof snap);
+        snap.batch_index = MC_NO_INDEX;
+        mc_link_send_snapshot(&ml, &snap, 0u); /* a valid snapshot, but no port to send it on */
+    }
     TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.frames_rejected);
     TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
     mc_link_feed(NULL, junk, sizeof junk);
