@@ -5,6 +5,7 @@
 
 #include "link.h"
 #include "mc_core.h"
+#include "mc_hal.h"
 #include "mc_link.h"
 #include "mc_link_params.h"
 #include "unity.h"
@@ -1282,6 +1283,43 @@ static void test_restart_input_counts_from_zero(void)
     TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.rejects_unanswered);
 }
 
+/* The board's storage, as a board overrides the weak default (this suite only: test_mc_core keeps
+ * the weak "nothing stored"): stored_len bytes of stored, or nothing when stored_len is 0. */
+static uint8_t stored[ADC_LUT_IMAGE_BYTES + 8u];
+static size_t stored_len;
+static size_t storage_cap_seen;
+bool mc_hal_storage_load(uint8_t *dst, size_t cap, size_t *len)
+{
+    storage_cap_seen = cap;
+    if (stored_len == 0u) return false;
+    *len = stored_len < cap ? stored_len : cap;
+    memcpy(dst, stored, *len);
+    return true;
+}
+
+/* Invariant: the table stored on the board is loaded whole and installed at the next tick without
+ * drive; the buffer offered to the storage is one byte longer than an image, so an over-long
+ * stored image is refused (IMAGE_LENGTH), not cut to size and taken; nothing stored is
+ * IMAGE_LENGTH too. Guards: a truncated or padded flash image installed as the sensor table. */
+static void test_adc_table_from_storage(void)
+{
+    adc_lut_t lut;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.0f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, stored, ADC_LUT_IMAGE_BYTES));
+    stored_len = 0u;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_IMAGE_LENGTH, mc_core_load_adc_table_from_storage(&core));
+    stored_len = ADC_LUT_IMAGE_BYTES + 1u;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_IMAGE_LENGTH, mc_core_load_adc_table_from_storage(&core));
+    TEST_ASSERT_EQUAL_UINT(ADC_LUT_IMAGE_BYTES + 1u, storage_cap_seen);
+    tick(1);
+    TEST_ASSERT_FALSE(core.lut.knot[64] == lut.knot[64]);
+    stored_len = ADC_LUT_IMAGE_BYTES;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, mc_core_load_adc_table_from_storage(&core));
+    tick(1);
+    TEST_ASSERT_EQUAL_UINT16(lut.knot[64], core.lut.knot[64]);
+    stored_len = 0u;
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1339,6 +1377,7 @@ int main(void)
     RUN_TEST(test_feed_guards);
     RUN_TEST(test_several_frames_in_one_feed);
     RUN_TEST(test_restart_input_counts_from_zero);
+    RUN_TEST(test_adc_table_from_storage);
     UNITY_END();
     return 0;
 }
