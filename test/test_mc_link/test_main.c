@@ -908,8 +908,8 @@ static void test_reject_budget_refills_each_tick(void)
     TEST_ASSERT_EQUAL_UINT32(answers_count(), ml.stats.tx_frames);
 }
 
-/* Invariant: an untagged PING with a payload of the wrong length is refused BAD_LENGTH (answered:
- * the frame is larger than the ACK); a valid one over the tick's pong budget gets no answer and
+/* Invariant: an untagged PING with a payload of the wrong length, longer or shorter, is refused
+ * BAD_LENGTH (answered when the frame is larger than the ACK, else counted); a valid one over the tick's pong budget gets no answer and
  * counts as no rejection. Guards: a bad PING answered with a PONG, or a budget miss taken as a
  * rejection. */
 static void test_untagged_ping_bad_length_and_budget(void)
@@ -920,11 +920,14 @@ static void test_untagged_ping_bad_length_and_budget(void)
     TEST_ASSERT_EQUAL_UINT8(LINK_ERR_BAD_LENGTH, a.reason);
     TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PING, a.acked_type);
     TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.frames_rejected);
+    mc_link_feed(&ml, buf, link_encode_frame(&plain_tx, LINK_MSG_PING, payload, 4u, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT32(2u, ml.stats.rejects[LINK_ERR_BAD_LENGTH]); /* a short one too (too small to answer) */
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.rejects_unanswered);
     send_ping(&plain_tx, 1u);
     send_ping(&plain_tx, 2u);                  /* over the budget: silent */
     TEST_ASSERT_EQUAL_UINT(2u, answers_count());
-    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.frames_rejected);
-    TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.rejects_unanswered);
+    TEST_ASSERT_EQUAL_UINT32(2u, ml.stats.frames_rejected);
+    TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.rejects_unanswered);
     TEST_ASSERT_EQUAL_UINT32(0u, ml.stats.frames_ok);
 }
 
@@ -954,10 +957,13 @@ static void test_batch_parsed_against_core_limit(void)
     TEST_ASSERT_EQUAL_UINT8(LINK_ERR_OUT_OF_RANGE, a.reason);
     TEST_ASSERT_EQUAL_UINT32(0u, a.batch_id);
     batch.force_n[99][4] = 2000.0f;
+    uint32_t seq = host_tx.next_seq;
     send_batch(&host_tx);
     a = last_ack();
     TEST_ASSERT_EQUAL_UINT8(LINK_OK, a.reason);
     TEST_ASSERT_EQUAL_UINT32(4u, a.batch_id);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_FORCE_BATCH, a.acked_type); /* the ACK names the frame it answers */
+    TEST_ASSERT_EQUAL_UINT32(seq, a.acked_seq);
     TEST_ASSERT_EQUAL_UINT32(1u, ml.stats.batches_accepted);
 }
 
