@@ -929,7 +929,7 @@ static void test_request_clear_refused_while_overcurrent_flows(void)
     TEST_ASSERT_EQUAL_INT(MC_CLEAR_ERR_PERSISTS, mc_core_request_clear_faults(&mc));
     plant.forced_raw[1] = 4095;                        /* the sensor at a rail: still persists */
     ticks(2);
-    TEST_ASSERT_TRUE((mc_core_fault_causes(&mc) & MC_FAULT_OVERCURRENT(1)) != 0u);
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(1), mc_core_fault_causes(&mc)); /* not a stuck sensor: none latched */
     plant.forced_raw[1] = -1;                          /* no current any more */
     ticks(150);
     TEST_ASSERT_EQUAL_HEX32(0, mc_core_fault_causes(&mc));
@@ -1774,6 +1774,8 @@ static void test_slack_current_threshold_exact(void)
     TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
     TEST_ASSERT_EQUAL_UINT8(0, out.duty[4]);     /* stopped in the tick that found it */
     TEST_ASSERT_EQUAL_UINT8(0, out.duty[0]);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[4]);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[0]);
     TEST_ASSERT_EQUAL_FLOAT(0.0f, telem().target_force_n[0]);
     TEST_ASSERT_EQUAL_UINT32(0, telem().batch_id);
     TEST_ASSERT_EQUAL_UINT16(MC_NO_INDEX, telem().batch_index);
@@ -2240,6 +2242,22 @@ static void test_telemetry_sequence_advances(void)
     TEST_ASSERT_EQUAL_UINT32(14u, mc.telem_seq);
 }
 
+/* Invariant: a batch whose points all lie in the past when the tick first reads it (published late:
+ * the main context was preempted between submit's checks and its publish) never drives: an IDLE
+ * core stays IDLE, it only counts underruns. Guards: an underrun read outside a drive taken as
+ * HOLDING (the stale last point driven). */
+static void test_stale_batch_never_drives(void)
+{
+    int m;
+    start(NULL);
+    ticks(20);
+    fill(900.0f);
+    publish_raw(5u, 10u, 3); /* points for ticks 10..12, first read at tick 20 */
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(0, out.duty[m]);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -2329,6 +2347,7 @@ int main(void)
     RUN_TEST(test_integral_ceiling_within_full_duty);
     RUN_TEST(test_run_tick_writes_its_outputs);
     RUN_TEST(test_telemetry_sequence_advances);
+    RUN_TEST(test_stale_batch_never_drives);
     UNITY_END();
     return 0;
 }

@@ -1326,6 +1326,28 @@ static void test_adc_table_from_storage(void)
     stored_len = 0u;
 }
 
+/* Invariant: the core's states and fault bits are the link's (mc_link sends them as they are):
+ * every state value, every motor's three fault bits and the three reason flags. Guards: a bit
+ * moved on one side only (the host would name the wrong fault or motor). */
+static void test_core_codes_are_the_links(void)
+{
+    unsigned m;
+    TEST_ASSERT_EQUAL_INT(LINK_STATE_IDLE, MC_STATE_IDLE);
+    TEST_ASSERT_EQUAL_INT(LINK_STATE_RUNNING, MC_STATE_RUNNING);
+    TEST_ASSERT_EQUAL_INT(LINK_STATE_HOLDING, MC_STATE_HOLDING);
+    TEST_ASSERT_EQUAL_INT(LINK_STATE_SAFE_HOLD, MC_STATE_SAFE_HOLD);
+    TEST_ASSERT_EQUAL_INT(LINK_STATE_FAULT, MC_STATE_FAULT);
+    for (m = 0; m < MC_NUM_MOTORS; m++) {
+        TEST_ASSERT_EQUAL_HEX32(1ul << (LINK_FAULT_OVERCURRENT_BASE + m), MC_FAULT_OVERCURRENT(m));
+        TEST_ASSERT_EQUAL_HEX32(1ul << (LINK_FAULT_STUCK_SENSOR_BASE + m), MC_FAULT_STUCK_SENSOR(m));
+        TEST_ASSERT_EQUAL_HEX32(1ul << (LINK_FAULT_SLACK_WIRE_BASE + m), MC_FAULT_SLACK_WIRE(m));
+    }
+    TEST_ASSERT_EQUAL_HEX32(LINK_FAULT_LINK_LOSS, MC_FLAG_LINK_LOSS);
+    TEST_ASSERT_EQUAL_HEX32(LINK_FAULT_UNDERRUN, MC_FLAG_UNDERRUN);
+    TEST_ASSERT_EQUAL_HEX32(LINK_FAULT_COMMANDED_HOLD, MC_FLAG_COMMANDED_HOLD);
+    TEST_ASSERT_EQUAL_HEX32(0x7FFFul, MC_FAULT_LATCHED_MASK);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1384,6 +1406,7 @@ int main(void)
     RUN_TEST(test_several_frames_in_one_feed);
     RUN_TEST(test_restart_input_counts_from_zero);
     RUN_TEST(test_adc_table_from_storage);
+    RUN_TEST(test_core_codes_are_the_links);
     UNITY_END();
     return 0;
 }
