@@ -995,6 +995,7 @@ static void test_safe_hold_release_over_the_link(void)
     TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, core.state);
     send_hold(&host_tx, 0u);
     TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+    TEST_ASSERT_EQUAL_UINT32(0u, last_ack().batch_id); /* only a FORCE_BATCH's ACK names a batch */
     tick(1);
     TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, core.state);
     fill_batch(3u, mc_core_next_tick(&core), 800.0f);
@@ -1139,7 +1140,7 @@ static void test_reject_unknown_reason_counted_only(void)
     TEST_ASSERT_EQUAL_UINT32(2u, ml.stats.rejects_unanswered);
     before.stats.frames_rejected = 2u;
     before.stats.rejects_unanswered = 2u;
-    TEST_ASSERT_EQUAL_MEMORY(&before, &ml, offsetof(mc_link_t, frame));
+    TEST_ASSERT_EQUAL_MEMORY(&before, &ml, sizeof ml);
 }
 
 /* Invariant: a key pointer without a length, or a length without a key, is refused like a key of
@@ -1348,6 +1349,28 @@ static void test_core_codes_are_the_links(void)
     TEST_ASSERT_EQUAL_HEX32(0x7FFFul, MC_FAULT_LATCHED_MASK);
 }
 
+/* Invariant: CLEAR_FAULTS with a payload is refused BAD_LENGTH and clears nothing; an untagged
+ * frame of a non-command type other than PING (a PONG) is refused UNKNOWN_TYPE, not taken for a
+ * malformed PING. Guards: the clear acting without its check, or the PING test made a range. */
+static void test_clear_with_payload_and_untagged_pong_refused(void)
+{
+    static const uint16_t rail[MC_NUM_MOTORS] = {2048, 2048, 4095, 2048, 2048};
+    static const uint16_t mid[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
+    uint8_t extra[1] = {0u};
+    link_pong_t o = {1u, 2u, 3u, 4u, 5u};
+    mc_outputs_t out;
+    for (unsigned i = 0; i <= core.cfg.stuck_ticks; i++) mc_core_tick(&core, rail, &out);
+    mc_core_tick(&core, mid, &out);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, core.state);
+    mc_link_feed(&ml, buf, link_encode_frame(&host_tx, LINK_MSG_CLEAR_FAULTS, extra, 1, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_BAD_LENGTH, last_ack().reason);
+    mc_core_tick(&core, mid, &out);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, core.state);
+    mc_link_feed(&ml, buf, link_encode_pong(&plain_tx, &o, buf, sizeof buf));
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_UNKNOWN_TYPE, last_ack().reason);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, last_ack().acked_type);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1407,6 +1430,7 @@ int main(void)
     RUN_TEST(test_restart_input_counts_from_zero);
     RUN_TEST(test_adc_table_from_storage);
     RUN_TEST(test_core_codes_are_the_links);
+    RUN_TEST(test_clear_with_payload_and_untagged_pong_refused);
     UNITY_END();
     return 0;
 }
