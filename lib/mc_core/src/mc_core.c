@@ -294,7 +294,12 @@ static void take_requests(mc_core_t *mc)
             mc->motor[m].stuck_count = 0u;
             mc->motor[m].slack_count = 0u;
         }
-        if (mc->state == MC_STATE_FAULT) mc->state = mc->hold_commanded ? MC_STATE_SAFE_HOLD : MC_STATE_IDLE;
+        if (mc->state == MC_STATE_FAULT) {
+            /* A batch that reached the buffer as the fault latched (submit checks the state
+             * first, and the tick may preempt it) is no plan to resume after the clear. */
+            force_buffer_drop(&mc->buffer);
+            mc->state = mc->hold_commanded ? MC_STATE_SAFE_HOLD : MC_STATE_IDLE;
+        }
     }
     if (driving(mc->state)) return;
     /* Changes that must not happen under a running loop. */
@@ -370,7 +375,7 @@ static void stage_sense(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc
         s->now_a[m] = current_sensor_amps(&mo->sensor, (float)units * ADC_LUT_UNIT_V);
         s->filtered_a[m] = current_sensor_amps(&mo->sensor, moving_avg_step_u16(&mo->filter, units) * ADC_LUT_UNIT_V);
         s->rail[m] = !current_sensor_saturated(&mo->sensor, raw) ? MOTOR_DIR_NONE
-                     : raw >= mid                                 ? MOTOR_DIR_REEL_IN
+                     : raw > mid                                  ? MOTOR_DIR_REEL_IN
                                                                   : MOTOR_DIR_PAY_OUT;
         s->speed_m_s[m] = motor_model_speed_step_f32(&mo->speed, mc->telem.duty[m], mc->telem.direction[m], s->now_a[m]);
     }
