@@ -198,6 +198,7 @@ class _ReferenceWindow:
 
 
 PING, HOLD = int(MsgType.PING), int(MsgType.SAFE_HOLD)   # one unordered, one ordered type
+_PI = float(np.float32(3.14159265))  # the tilt limit, float32 as on the wire
 
 
 def test_replay_window_edges() -> None:
@@ -240,3 +241,195 @@ def test_replay_window_matches_the_rule(frames: list[tuple[int, int]]) -> None:
         if got == Reason.OK:
             w.accept(t, s)
             ref.accept(t, s)
+
+
+# ---- exact edges and error paths: each refusal names its reason and says what was wrong, in one line ----
+
+def _refusal(fn) -> LinkError:  # noqa: ANN001
+    with pytest.raises(LinkError) as e:
+        fn()
+    return e.value
+
+
+def test_unsigned_fields_round_trip_at_their_maximum() -> None:
+    # Invariant: every counter is unsigned on the wire: the largest u32 / u64 values come back as
+    # themselves (a signed format would turn them negative or refuse to pack them).
+    big32, big64 = 2**32 - 1, 2**64 - 1
+    msgs = [ForceBatch(big32, big32, np.ones((1, 5), np.float32)), Ping(big64), Pong(big64, big64, big32, big32, big32),
+            Ack(255, Reason.OK, big32, big32)]
+    for msg in msgs:
+        (frame,) = Decoder(AUTH).feed(Encoder(AUTH, 1).encode(msg))
+        assert frame.message() == msg, msg
+
+
+def test_force_batch_equality_compares_every_field() -> None:
+    # Invariant: two batches are equal only if id, start tick, period, shape and every force match; a
+    # batch never equals something that is not a batch.
+    f = np.ones((2, 5), np.float32)
+    b = ForceBatch(1, 10, f)
+    assert b == ForceBatch(1, 10, f.copy())
+    assert b != ForceBatch(2, 10, f) and b != ForceBatch(1, 11, f) and b != ForceBatch(1, 10, f, period_ms=20)
+    assert b != ForceBatch(1, 10, f.reshape(10)) and b != ForceBatch(1, 10, f * 2)
+    assert b != "a batch" and b != None  # noqa: E711
+
+
+def test_force_limit_is_inclusive_and_travels_with_the_batch() -> None:
+    # Invariant: |F| <= max_force_n passes, a float32 step above is OUT_OF_RANGE; the parsers default
+    # to 3000 N and a batch parsed with another limit keeps it (it re-packs under that limit).
+    above = float(np.nextafter(np.float32(3000.0), np.float32(4000.0)))
+    at = Encoder(AUTH, 1).encode(ForceBatch(1, 0, np.full((1, 5), -3000.0, np.float32)))
+    assert Decoder(AUTH).decode(at).message() == ForceBatch(1, 0, np.full((1, 5), -3000.0, np.float32))
+    payload = ForceBatch(1, 0, np.full((1, 5), above, np.float32), max_force_n=4000.0).pack()
+    assert _refusal(lambda: ForceBatch.unpack(payload)).reason == Reason.OUT_OF_RANGE
+    frame = Frame(MsgType.FORCE_BATCH, 5, payload)
+    e = _refusal(frame.message)
+    assert (e.reason, e.msg_type, e.seq) == (Reason.OUT_OF_RANGE, MsgType.FORCE_BATCH, 5)
+    assert str(e) == f"OUT_OF_RANGE: OUT_OF_RANGE: value 0 = {np.float32(above)} N beyond +-3000.0 N"
+    parsed = frame.message(4000.0)
+    assert isinstance(parsed, ForceBatch) and parsed.max_force_n == 4000.0 and parsed.pack() == payload
+    assert ForceBatch.unpack(payload, 4000.0).pack() == payload
+
+
+@pytest.mark.parametrize("payload,reason,text", [
+    (b"\x00" * 11, Reason.BAD_LENGTH, "shorter than a batch header"),
+    (bytes(8) + b"\x0a\x00\x00\x00", Reason.OUT_OF_RANGE, "n_points 0"),
+    (bytes(8) + b"\x0a\x00\x65\x00" + bytes(101 * 20), Reason.OUT_OF_RANGE, "n_points 101"),
+    (bytes(8) + b"\x0a\x00\x01\x00" + bytes(19), Reason.BAD_LENGTH, "payload 31 bytes, expected 32"),
+])
+def test_force_batch_parse_errors_say_what_is_wrong(payload: bytes, reason: Reason, text: str) -> None:
+    # Invariant: a malformed batch payload is refused with its reason and one line naming the value.
+    e = _refusal(lambda: ForceBatch.unpack(payload))
+    assert (e.reason, str(e)) == (reason, f"{reason.name}: {text}")
+
+
+def test_header_errors_carry_type_and_sequence_and_frame_errors_carry_none() -> None:
+    # Invariant: a rejection read from a readable header names the frame's type and sequence; one
+    # before the header could be read (CRC) carries type 0, sequence 0 and just the reason's name.
+    bad_mac = Encoder(Auth(b"another key, 16 bytes or more", AUTH.session), 77).encode(SafeHold(1, 0))
+    (e,) = Decoder(AUTH).feed(bad_mac)
+    assert isinstance(e, LinkError) and (e.reason, e.msg_type, e.seq, str(e)) == (Reason.BAD_MAC, MsgType.SAFE_HOLD,
+                                                                                77, "BAD_MAC")
+    wire = bytearray(Encoder(AUTH, 3).encode(Ping(1)))
+    wire[-2] ^= 0x01                                   # the CRC's last byte
+    (e,) = Decoder(AUTH).feed(bytes(wire))
+    assert isinstance(e, LinkError) and (e.reason, e.msg_type, e.seq, str(e)) == (Reason.BAD_CRC, 0, 0, "BAD_CRC")
+    e = _refusal(lambda: Frame(MsgType.PING, 9, b"\x00" * 7).message())
+    assert (e.reason, e.msg_type, e.seq) == (Reason.BAD_LENGTH, MsgType.PING, 9)
+    assert str(e) == "BAD_LENGTH: BAD_LENGTH: payload 7 bytes, expected 8"
+
+
+def test_ack_reason_must_be_known() -> None:
+    # Invariant: an ACK with a reason code the protocol does not define is refused both ways.
+    e = _refusal(lambda: Ack.unpack(bytes([1, 99]) + bytes(8)))
+    assert (e.reason, str(e)) == (Reason.OUT_OF_RANGE, "OUT_OF_RANGE: reason 99")
+    e = _refusal(lambda: Ack(1, 99, 0).pack())  # type: ignore[arg-type]
+    assert (e.reason, str(e)) == (Reason.OUT_OF_RANGE, "OUT_OF_RANGE: reason 99")
+
+
+def test_safe_hold_flag_is_zero_or_one() -> None:
+    # Invariant: SAFE_HOLD's hold byte is 0 (leave) or 1 (enter); 2 is refused both ways, naming it.
+    for hold in (0, 1):
+        assert SafeHold.unpack(SafeHold(hold, 2).pack()) == SafeHold(hold, 2)
+    for fn in (SafeHold(2).pack, lambda: SafeHold.unpack(b"\x02\x00")):
+        e = _refusal(fn)
+        assert (e.reason, str(e)) == (Reason.OUT_OF_RANGE, "OUT_OF_RANGE: hold 2")
+
+
+def _telemetry(**kw: object) -> Telemetry:
+    base: dict[str, object] = dict(tick=1, timestamp_us=2, current_a=(1.0,) * 5, duty=(0,) * 5, direction=(0,) * 5,
+                                   target_force_n=(500.0,) * 5, batch_id=3, batch_index=0, underruns=0,
+                                   state=State.RUNNING, fault_flags=0, link_flags=0)
+    base.update(kw)
+    return Telemetry(**base)  # type: ignore[arg-type]
+
+
+def test_telemetry_field_ranges_at_their_edges() -> None:
+    # Invariant: duty 0..254, direction -1/0/1, batch_index 0..99 or 0xFFFF (none), a known state and
+    # finite floats; each rule refuses on its own (OUT_OF_RANGE, NaN: NON_FINITE), both ways.
+    for ok in (_telemetry(duty=(254, 0, 0, 0, 0)), _telemetry(batch_index=99), _telemetry(batch_index=0xFFFF),
+               _telemetry(direction=(-1, 1, 0, 0, 0))):
+        assert Telemetry.unpack(ok.pack()) == ok
+    nan = float("nan")
+    cases = [(dict(duty=(255, 0, 0, 0, 0)), Reason.OUT_OF_RANGE), (dict(direction=(2, 0, 0, 0, 0)), Reason.OUT_OF_RANGE),
+             (dict(batch_index=100), Reason.OUT_OF_RANGE), (dict(batch_index=0xFFFE), Reason.OUT_OF_RANGE),
+             (dict(state=5), Reason.OUT_OF_RANGE), (dict(current_a=(nan, 0, 0, 0, 0)), Reason.NON_FINITE),
+             (dict(target_force_n=(0, 0, 0, 0, nan)), Reason.NON_FINITE)]
+    for kw, reason in cases:
+        t = _telemetry(**kw)
+        e = _refusal(t.pack)
+        expect = "OUT_OF_RANGE: telemetry field out of range" if reason == Reason.OUT_OF_RANGE else "NON_FINITE"
+        assert (e.reason, str(e)) == (reason, expect), kw
+        raw = Telemetry._S.pack(t.tick, t.timestamp_us, *t.current_a, *t.duty, *t.direction, *t.target_force_n,
+                                t.batch_id, t.batch_index, t.underruns, t.state, t.fault_flags, t.link_flags)
+        assert _refusal(lambda: Telemetry.unpack(raw)).reason == reason, kw
+    e = _refusal(_telemetry(duty=(0,) * 4).pack)
+    assert (e.reason, str(e)) == (Reason.BAD_LENGTH, "BAD_LENGTH: per-motor fields need 5 values")
+
+
+def _imu(kind: int = 0, v: tuple[float, float, float] = (1.0, 0.0, 0.0), magnitude: float = 1.0,
+         node: int = 1) -> ImuSample:
+    return ImuSample(node, 0, 0, kind, v, magnitude, 1)
+
+
+def test_imu_sample_rules_at_their_edges() -> None:
+    # Invariant: node 0..254 (0xFF is no node), kind wire direction or tilt, magnitude 0..16 g inclusive,
+    # a wire direction of unit length (every component counts), tilt angles within pi; NaN is NON_FINITE.
+    above16 = float(np.nextafter(np.float32(16.0), np.float32(17.0)))
+    for ok in (_imu(node=254), _imu(magnitude=16.0), _imu(magnitude=0.0), _imu(v=(0.6, 0.8, 0.0)),
+               _imu(v=(0.0, 0.6, 0.8)), _imu(v=(0.8, 0.0, -0.6)), _imu(v=(0.0, 0.0, -1.0)),
+               _imu(kind=1, v=(_PI, -_PI, 0.0))):
+        assert ImuSample.unpack(ok.pack()) == ok
+    cases = [(dict(node=255), "node id or kind"), (dict(kind=2), "node id or kind"),
+             (dict(magnitude=above16), "magnitude"), (dict(magnitude=-0.0001), "magnitude"),
+             (dict(v=(0.5, 0.0, 0.0)), "|v| = 0.5, not a unit vector"),
+             (dict(v=(0.0, 0.5, 0.0)), "|v| = 0.5, not a unit vector"),
+             (dict(v=(0.0, 0.0, 0.5)), "|v| = 0.5, not a unit vector"),
+             (dict(kind=1, v=(0.0, float(np.nextafter(np.float32(_PI), np.float32(4))), 0.0)), "angle beyond pi")]
+    for kw, text in cases:
+        e = _refusal(_imu(**kw).pack)   # type: ignore[arg-type]
+        assert (e.reason, str(e)) == (Reason.OUT_OF_RANGE, f"OUT_OF_RANGE: {text}"), kw
+    for kw in (dict(v=(float("nan"), 0.0, 0.0)), dict(v=(0.0, 0.0, float("nan"))), dict(magnitude=float("nan"))):
+        e = _refusal(_imu(**kw).pack)   # type: ignore[arg-type]
+        assert (e.reason, str(e)) == (Reason.NON_FINITE, "NON_FINITE"), kw
+
+
+def test_unit_vector_check_is_float32_as_the_c_side() -> None:
+    # Invariant: |v| is computed in float32 (lib/link does): these float32 components have a float32
+    # norm within 0.01 of 1, so both sides accept them, although their exact norm is just beyond it.
+    for v in ((0.45244476199150085, 0.890801191329956, -0.14787501096725464),
+              (0.779343843460083, 0.39822933077812195, 0.4627488851547241)):
+        exact = float(np.sqrt(sum(np.float64(c) ** 2 for c in v)))
+        assert abs(exact - 1.0) > float(np.float32(0.01))    # the premise
+        assert ImuSample.unpack(_imu(v=v).pack()).v == v
+
+
+def test_parameter_ids_are_unsigned_and_named_in_the_refusal() -> None:
+    # Invariant: an unknown parameter id is UNKNOWN_PARAM naming the id as sent (u16, 65535 not -1),
+    # in CONFIG_GET and CONFIG_SET alike; a value outside its range names parameter, value and range.
+    e = _refusal(lambda: ConfigGet.unpack(b"\xff\xff"))
+    assert (e.reason, str(e)) == (Reason.UNKNOWN_PARAM, "UNKNOWN_PARAM: parameter 65535")
+    e = _refusal(lambda: ConfigSet.unpack(b"\xff\xff" + bytes(4)))
+    assert (e.reason, str(e)) == (Reason.UNKNOWN_PARAM, "UNKNOWN_PARAM: parameter 65535")
+    lo, hi = PARAM_RANGES[Param.KP]
+    e = _refusal(ConfigSet(Param.KP, hi + 1.0).pack)
+    assert (e.reason, str(e)) == (Reason.OUT_OF_RANGE, f"OUT_OF_RANGE: KP = {hi + 1.0} not in [{lo}, {hi}]")
+    assert ConfigSet.unpack(ConfigSet(Param.KP, hi).pack()) == ConfigSet(Param.KP, hi)
+
+
+def test_key_length_limits_are_inclusive() -> None:
+    # Invariant: a link key of 16..64 bytes is taken, 15 or 65 bytes is refused with one line naming both.
+    for n in (16, 64):
+        assert len(Auth(bytes(n)).key) == n
+    for n in (15, 65):
+        e = _refusal(lambda: Auth(bytes(n)))
+        assert (e.reason, str(e)) == (Reason.OUT_OF_RANGE, f"OUT_OF_RANGE: link key is {n} bytes; it must be 16..64")
+
+
+def test_decode_takes_exactly_one_frame() -> None:
+    # Invariant: decode() accepts one frame with or without its delimiters and refuses none or two.
+    wire = Encoder(AUTH, 1).encode(Ping(5))
+    for form in (wire, wire[1:], wire[:-1], wire[1:-1]):
+        assert Decoder(AUTH).decode(form).message() == Ping(5)
+    for bad in (b"", b"\x00", b"\x00\x00", wire + wire, wire[1:-1] + b"\x00" + wire[1:-1]):
+        e = _refusal(lambda: Decoder(AUTH).decode(bad))
+        assert (e.reason, str(e)) == (Reason.BAD_COBS, "BAD_COBS: not exactly one frame"), bad

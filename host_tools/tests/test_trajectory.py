@@ -2,10 +2,12 @@
 Peaks are re-measured here independently (exact polynomial roots and dense sampling)."""
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
-from host_tools.trajectory import (USE_FRACTION, TrajectoryError, plan_trajectory, quintic_coefficients,
+from host_tools.trajectory import (USE_FRACTION, Trajectory, TrajectoryError, plan_trajectory, quintic_coefficients,
                                    rest_state)
 
 A_MAX = np.array([0.05, 0.05, 0.05])
@@ -92,3 +94,108 @@ def test_duration_hint_is_kept_only_when_it_meets_the_rule() -> None:
     assert kept.duration_s == plain.duration_s
     for bad in (0.5 * plain.duration_s, 2.0 * plain.duration_s):
         assert plan_trajectory(s, e, A_MAX, V_MAX, hint_s=bad).duration_s == pytest.approx(plain.duration_s)
+
+
+# ---- exact edges, the duration rule's figures and error paths ----
+
+def test_duration_must_be_positive() -> None:
+    # Invariant: the coefficients exist only for T > 0; 0, a negative and a NaN duration are refused,
+    # naming the value.
+    s, e = rest_state([0.0, 0.0, 0.0]), rest_state([1.0, 0.0, 0.0])
+    assert quintic_coefficients(s, e, 1e-3).shape == (3, 6)
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match=f"^duration must be > 0, got {bad}$"):
+            quintic_coefficients(s, e, bad)
+
+
+def test_rest_to_rest_duration_is_the_analytic_optimum_plus_a_tenth_of_a_percent() -> None:
+    # Invariant: a rest-to-rest quintic over distance d peaks at |acc| = 10 / sqrt(3) d / T^2 and
+    # |vel| = 15 / 8 d / T; the planner lands on 1.001 x the shortest T both limits allow, for an
+    # acceleration-bound, a velocity-bound and a rotation-bound move (the binding axis decides).
+    for end, axis in (([1.02, 1.01, 0.0], 0), ([2.4, 3.0, 0.1], 1), ([1.0, 1.0, 0.12], 2)):
+        d = np.abs(np.array(end) - [1.0, 1.0, 0.0])
+        t_opt = float(np.max(np.maximum(np.sqrt(10 / np.sqrt(3) * d / A_MAX), 15 / 8 * d / V_MAX)))
+        traj = plan_trajectory(rest_state([1.0, 1.0, 0.0]), rest_state(end), A_MAX, V_MAX)
+        assert traj.duration_s == pytest.approx(1.001 * t_opt, rel=1e-6), end
+        ratio = np.maximum(_exact_peak(traj.coefficients, traj.duration_s, 2) / A_MAX,
+                           _exact_peak(traj.coefficients, traj.duration_s, 1) / V_MAX)
+        assert int(np.argmax(ratio)) == axis
+
+
+def test_peak_ratio_is_exact_not_sampled() -> None:
+    # Invariant: Trajectory.peak_ratio equals the exact peaks (polynomial roots) to 1e-9, for random
+    # moving boundary states, where a 65-point sample alone would miss by up to a few per cent.
+    rng = np.random.default_rng(4)
+    for _ in range(40):
+        s, e = rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
+        duration = float(rng.uniform(0.5, 5.0))
+        traj = Trajectory(quintic_coefficients(s, e, duration), duration)
+        exact = max(np.max(_exact_peak(traj.coefficients, duration, 2) / A_MAX),
+                    np.max(_exact_peak(traj.coefficients, duration, 1) / V_MAX))
+        assert traj.peak_ratio(A_MAX, V_MAX) == pytest.approx(exact, rel=1e-9)
+
+
+def test_evaluate_holds_the_end_state_only_after_the_end() -> None:
+    # Invariant: at t = T the trajectory has its end state (a moving end keeps its velocity and
+    # acceleration); after T it rests at the end position; before 0 it is at the start position.
+    s = rest_state([0.0, 0.0, 0.0])
+    e = np.array([[1.0, 2.0, 0.1], [0.2, -0.1, 0.01], [0.05, 0.02, -0.01]])
+    traj = Trajectory(quintic_coefficients(s, e, 4.0), 4.0)
+    p, v, a = traj.evaluate([-1.0, 4.0, 4.5])
+    assert p[0] == pytest.approx(s[0], abs=1e-12) and v[0] == pytest.approx(np.zeros(3), abs=1e-12)
+    assert p[1] == pytest.approx(e[0]) and v[1] == pytest.approx(e[1]) and a[1] == pytest.approx(e[2])
+    assert p[2] == pytest.approx(e[0]) and np.all(v[2] == 0.0) and np.all(a[2] == 0.0)
+
+
+@pytest.mark.parametrize("duration,n", [(0.07, 8), (0.3, 31), (0.075, 9)])
+def test_sampling_ends_at_t_exactly_once(duration: float, n: int) -> None:
+    # Invariant: sample(dt) gives 0, dt, 2 dt, ... and T itself as the last point, once: a T that is a
+    # whole number of steps but divides to just above it (0.07 / 0.01 = 7.000000000000001) adds no
+    # duplicate point, and a T between steps (0.075) ends with a short step.
+    traj = Trajectory(quintic_coefficients(rest_state([0, 0, 0]), rest_state([1, 0, 0]), duration), duration)
+    t, p, _, _ = traj.sample(0.01)
+    assert len(t) == n and t[-1] == duration and np.all(np.diff(t) > 0)
+    assert p[-1] == pytest.approx([1.0, 0.0, 0.0])
+
+
+def test_minimum_duration_stretches_a_move_and_is_ignored_when_shorter() -> None:
+    # Invariant: min_duration_s longer than the limits need is the duration exactly (the move is
+    # stretched, under 99 % of the limits); a shorter one changes nothing about the 99 % rule.
+    s, e = rest_state([1.0, 1.0, 0.0]), rest_state([1.02, 1.01, 0.0])
+    plain = plan_trajectory(s, e, A_MAX, V_MAX)
+    slow = plan_trajectory(s, e, A_MAX, V_MAX, min_duration_s=10.0)
+    assert slow.duration_s == 10.0 and slow.peak_ratio(A_MAX, V_MAX) < USE_FRACTION
+    short = plan_trajectory(s, e, A_MAX, V_MAX, min_duration_s=0.5 * plain.duration_s)
+    assert USE_FRACTION <= short.peak_ratio(A_MAX, V_MAX) <= 1.0
+    assert plain.duration_s <= short.duration_s <= plain.duration_s / np.sqrt(USE_FRACTION)
+
+
+def test_hint_at_or_below_the_minimum_is_not_taken() -> None:
+    # Invariant: a hint is only a first guess above min_duration_s (and above 0): a zero or negative
+    # hint, or one not above the minimum, leaves the result to the search.
+    s, e = rest_state([1.0, 1.0, 0.0]), rest_state([1.02, 1.01, 0.0])
+    plain = plan_trajectory(s, e, A_MAX, V_MAX)
+    for hint in (0.0, -plain.duration_s):
+        assert plan_trajectory(s, e, A_MAX, V_MAX, hint_s=hint).duration_s == plain.duration_s
+    stretched = plan_trajectory(s, e, A_MAX, V_MAX, min_duration_s=plain.duration_s, hint_s=plain.duration_s)
+    assert stretched.duration_s == plain.duration_s
+
+
+def test_bad_shapes_states_and_limits_are_refused_one_rule_at_a_time() -> None:
+    # Invariant: each input rule refuses on its own with a ValueError that says which: shapes (3, 3)
+    # and (3,), finite states, limits > 0 on every axis.
+    s, e = rest_state([1.0, 1.0, 0.0]), rest_state([1.5, 1.0, 0.0])
+    shape = "start/end must be (3, 3) and limits (3,)"
+    for args in ((s[:2], e, A_MAX, V_MAX), (s, e[:, :2], A_MAX, V_MAX), (s, e, A_MAX[:2], V_MAX),
+                 (s, e, A_MAX, V_MAX[:2])):
+        with pytest.raises(ValueError, match=re.escape(shape)):
+            plan_trajectory(*args)
+    for bad_s, bad_e in ((rest_state([np.inf, 1.0, 0.0]), e), (s, rest_state([1.0, np.nan, 0.0]))):
+        with pytest.raises(ValueError, match="start and end states must be finite"):
+            plan_trajectory(bad_s, bad_e, A_MAX, V_MAX)
+    for a, v in ((np.array([0.05, 0.0, 0.05]), V_MAX), (A_MAX, np.array([0.03, 0.03, -0.05]))):
+        with pytest.raises(ValueError, match="limits must be > 0"):
+            plan_trajectory(s, e, a, v)
+    start = np.array([[1.0, 1.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    with pytest.raises(TrajectoryError, match=r"^no duration up to 4096 s keeps within the limits \(start state"):
+        plan_trajectory(start, e, A_MAX, V_MAX)
