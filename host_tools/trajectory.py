@@ -122,7 +122,8 @@ def plan_trajectory(start: ArrayLike, end: ArrayLike, accel_limit: ArrayLike,
 
     start, end: (3, 3) rows position, velocity, acceleration; columns x, y, rotation.
     accel_limit, speed_limit: (3,) per-axis limits (m/s^2, rad/s^2; m/s, rad/s).
-    The duration is at least min_duration_s (used to stretch a move). hint_s (e.g. the
+    The duration is at least min_duration_s (used to stretch a move), and is min_duration_s
+    itself when the limits allow that. hint_s (e.g. the
     time left on the previous plan when re-planning) is tried first and kept when it
     already meets the 99 % rule; otherwise the search runs as usual.
     """
@@ -145,26 +146,29 @@ def plan_trajectory(start: ArrayLike, end: ArrayLike, accel_limit: ArrayLike,
         r = ratio(hint_s)
         if USE_FRACTION <= r <= 1.0:
             return Trajectory(quintic_coefficients(s, e, hint_s), float(hint_s))
+    if min_duration_s > 0.0 and ratio(min_duration_s) <= 1.0:
+        # The limits allow the minimum itself: it is the shortest duration >= min_duration_s
+        # (a stretched move, under 99 % of its limits).
+        return Trajectory(quintic_coefficients(s, e, min_duration_s), float(min_duration_s))
     # Start the doubling at half the rest-to-rest optimum (peak |acc| = 5.77 d / T^2,
-    # peak |vel| = 1.875 d / T): one doubling then brackets typical moves.
+    # peak |vel| = 1.875 d / T): one doubling then brackets typical moves. lo always fails
+    # the limits (min_duration_s does, or is 0), hi keeps them once the doubling stops.
     dist = np.abs(e[0] - s[0])
     guess = 1.001 * float(np.max(np.maximum(np.sqrt(5.7735 * dist / a_max), 1.875 * dist / v_max)))
-    lo, hi = 0.0, max(0.5 * guess, _T_START_S, min_duration_s)
+    lo, hi = max(min_duration_s, 0.0), max(0.5 * guess, _T_START_S, min_duration_s)
     while ratio(hi) > 1.0:               # doubling
         lo, hi = hi, hi * 2.0
         if hi > _T_MAX_S:
             raise TrajectoryError(f"no duration up to {_T_MAX_S:.0f} s keeps within the limits"
                                   f" (start state {s.tolist()})")
-    if lo > 0.0 or min_duration_s <= 0.0:
-        for _ in range(100):             # bisection to the 99 % band
-            r = ratio(hi)
-            if r >= USE_FRACTION or hi - lo < 1e-9 * hi or hi <= min_duration_s:
-                break
-            mid = 0.5 * (lo + hi)
-            if ratio(mid) > 1.0:
-                lo = mid
-            else:
-                hi = mid
+    for _ in range(100):                 # bisection to the 99 % band
+        if ratio(hi) >= USE_FRACTION or hi - lo < 1e-9 * hi:
+            break
+        mid = 0.5 * (lo + hi)
+        if ratio(mid) > 1.0:
+            lo = mid
+        else:
+            hi = mid
     return Trajectory(quintic_coefficients(s, e, hi), hi)
 
 

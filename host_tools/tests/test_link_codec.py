@@ -1,6 +1,8 @@
 """Property tests of host_tools.link.codec and the CAN segmentation (hypothesis)."""
 from __future__ import annotations
 
+from unittest import mock
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -359,8 +361,8 @@ def test_telemetry_field_ranges_at_their_edges() -> None:
         e = _refusal(t.pack)
         expect = "OUT_OF_RANGE: telemetry field out of range" if reason == Reason.OUT_OF_RANGE else "NON_FINITE"
         assert (e.reason, str(e)) == (reason, expect), kw
-        raw = Telemetry._S.pack(t.tick, t.timestamp_us, *t.current_a, *t.duty, *t.direction, *t.target_force_n,
-                                t.batch_id, t.batch_index, t.underruns, t.state, t.fault_flags, t.link_flags)
+        with mock.patch.object(Telemetry, "_check", lambda self: None):   # the bad bytes, as a sender could
+            raw = t.pack()
         assert _refusal(lambda: Telemetry.unpack(raw)).reason == reason, kw
     e = _refusal(_telemetry(duty=(0,) * 4).pack)
     assert (e.reason, str(e)) == (Reason.BAD_LENGTH, "BAD_LENGTH: per-motor fields need 5 values")
@@ -433,3 +435,16 @@ def test_decode_takes_exactly_one_frame() -> None:
     for bad in (b"", b"\x00", b"\x00\x00", wire + wire, wire[1:-1] + b"\x00" + wire[1:-1]):
         e = _refusal(lambda: Decoder(AUTH).decode(bad))
         assert (e.reason, str(e)) == (Reason.BAD_COBS, "BAD_COBS: not exactly one frame"), bad
+
+
+def test_force_batch_takes_any_numbers_as_float32_rows_of_five() -> None:
+    # Invariant: forces given as a list of Python floats (float64) go on the wire as float32, 20 bytes a
+    # point; forces that are not n_points x 5 are refused before packing, naming the rule.
+    b = ForceBatch(1, 0, [[1.5, -2.0, 0.0, 3000.0, 0.1]])
+    assert len(b.pack()) == 12 + 20 and ForceBatch.unpack(b.pack()) == b
+    for shape in ((5,), (2, 4), (0, 5)):
+        e = _refusal(ForceBatch(1, 0, np.zeros(shape, np.float32)).pack)
+        assert e.reason == Reason.OUT_OF_RANGE
+    assert str(_refusal(ForceBatch(1, 0, np.zeros(5, np.float32)).pack)) == "OUT_OF_RANGE: forces must be n_points x 5"
+    assert str(_refusal(ForceBatch(1, 0, np.zeros((2, 4), np.float32)).pack)) == \
+        "OUT_OF_RANGE: (2, 4) points, need 1..100 x 5"

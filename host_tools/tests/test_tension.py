@@ -272,3 +272,60 @@ def test_gradient_descent_stays_inside_the_limits_where_it_cannot_converge(rig: 
                                          LO, hi, max_iterations=500)
     assert not ok and LO <= t.min() and t.max() <= hi
     assert np.isclose(t.max(), hi), "the upper limit must bind for this to mean much"
+
+
+# ---- the tolerance rules at their exact boundary (structure matrices whose SVD is exact) ----
+
+def _axis_matrix(s3: float = 1.0) -> np.ndarray:
+    """A = [diag(1, 1, s3) | 0]: wires 1-3 carry Fx, Fy, Mz alone (their tensions fixed by w), wires 4-5
+    carry nothing (the null space is theirs). LAPACK's SVD of it is exact, so a rule's boundary is hit
+    exactly, not to within rounding."""
+    a = np.zeros((3, 5))
+    a[0, 0], a[1, 1], a[2, 2] = 1.0, 1.0, s3
+    return a
+
+
+def test_rank_rule_is_inclusive_at_exactly_1e9() -> None:
+    # Invariant: singular iff s3 <= 1e-9 * s1, inclusive: singular values exactly (1, 1, 1e-9) are
+    # singular, (1, 1, 2e-9) are not.
+    flags = [bool(distribute_tensions(_axis_matrix(s3), np.array([600.0, 600.0, 600.0 * s3]), LO, HI).singular[0])
+             for s3 in (1e-9, 2e-9)]
+    assert flags == [True, False]
+
+
+def test_box_tolerance_is_inclusive_at_exactly_1e9_of_t_max() -> None:
+    # Invariant: a tension may sit up to 1e-9 * t_max outside the box (rounding), inclusive: wire 1 fixed
+    # at exactly t_min - 1e-9 * t_max is inside (the polygon exists, the solution clips it to t_min);
+    # one float further it is not.
+    t_max = 3000.0
+    edge = 0.0 - 1e-9 * t_max
+    for w0, inside in ((edge, True), (float(np.nextafter(edge, -1.0)), False)):
+        w = np.array([w0, 600.0, 700.0])
+        t_p, _, _, valid, _ = feasible_polygons(_axis_matrix(), w, 0.0, t_max)
+        assert t_p[0, 0] == w0                                    # the premise: exact
+        assert bool(valid.any()) == inside
+        sol = distribute_tensions(_axis_matrix(), w, 0.0, t_max)
+        assert bool(sol.feasible[0]) == inside and (not inside or sol.tensions[0, 0] == 0.0)
+
+
+def test_residual_limit_is_exclusive() -> None:
+    # Invariant: a solution is kept only if its relative residual is below RESIDUAL_LIMIT: wire 1 fixed
+    # RESIDUAL_LIMIT below t_min = 0 (inside the box tolerance) is clipped to 0, a residual of exactly
+    # the limit (||w|| < 1 N, so it is not scaled): refused; one float less: kept.
+    for miss, kept in ((RESIDUAL_LIMIT, False), (float(np.nextafter(RESIDUAL_LIMIT, 0.0)), True)):
+        sol = distribute_tensions(_axis_matrix(), np.array([-miss, 0.5, 0.5]), 0.0, HI)
+        assert bool(sol.feasible[0]) == kept
+        if kept:
+            assert sol.residual[0] == miss and sol.tensions[0].tolist() == [0.0, 0.5, 0.5, 0.0, 0.0]
+
+
+def test_gradient_descent_tolerance_is_exclusive() -> None:
+    # Invariant: converged means |w - A t| < tol on every axis, strictly: a start whose discrepancies are
+    # exactly the tolerances (1, 0.5, 0.25) takes a step (and reports not converged with no iterations
+    # left); with tolerances one float larger it has converged before any step.
+    a, w, tol = _axis_matrix(), np.array([LO + 1.0, LO + 0.5, LO + 0.25]), (1.0, 0.5, 0.25)
+    looser = tuple(float(x) for x in np.nextafter(tol, np.inf))
+    assert gradient_descent_tensions(a, w, LO, HI, tol=tol, max_iterations=0)[1:] == (False, 0)
+    assert gradient_descent_tensions(a, w, LO, HI, tol=looser, max_iterations=0)[1:] == (True, 0)
+    assert gradient_descent_tensions(a, w, LO, HI, tol=tol)[1:] == (True, 1)
+    assert gradient_descent_tensions(a, w, LO, HI, tol=looser)[1:] == (True, 0)

@@ -165,7 +165,7 @@ def test_minimum_duration_stretches_a_move_and_is_ignored_when_shorter() -> None
     plain = plan_trajectory(s, e, A_MAX, V_MAX)
     slow = plan_trajectory(s, e, A_MAX, V_MAX, min_duration_s=10.0)
     assert slow.duration_s == 10.0 and slow.peak_ratio(A_MAX, V_MAX) < USE_FRACTION
-    short = plan_trajectory(s, e, A_MAX, V_MAX, min_duration_s=0.5 * plain.duration_s)
+    short = plan_trajectory(s, e, A_MAX, V_MAX, min_duration_s=0.7 * plain.duration_s)
     assert USE_FRACTION <= short.peak_ratio(A_MAX, V_MAX) <= 1.0
     assert plain.duration_s <= short.duration_s <= plain.duration_s / np.sqrt(USE_FRACTION)
 
@@ -188,14 +188,112 @@ def test_bad_shapes_states_and_limits_are_refused_one_rule_at_a_time() -> None:
     shape = "start/end must be (3, 3) and limits (3,)"
     for args in ((s[:2], e, A_MAX, V_MAX), (s, e[:, :2], A_MAX, V_MAX), (s, e, A_MAX[:2], V_MAX),
                  (s, e, A_MAX, V_MAX[:2])):
-        with pytest.raises(ValueError, match=re.escape(shape)):
+        with pytest.raises(ValueError, match=f"^{re.escape(shape)}$"):
             plan_trajectory(*args)
     for bad_s, bad_e in ((rest_state([np.inf, 1.0, 0.0]), e), (s, rest_state([1.0, np.nan, 0.0]))):
-        with pytest.raises(ValueError, match="start and end states must be finite"):
+        with pytest.raises(ValueError, match="^start and end states must be finite$"):
             plan_trajectory(bad_s, bad_e, A_MAX, V_MAX)
-    for a, v in ((np.array([0.05, 0.0, 0.05]), V_MAX), (A_MAX, np.array([0.03, 0.03, -0.05]))):
-        with pytest.raises(ValueError, match="limits must be > 0"):
+    for a, v in ((np.array([0.05, 0.0, 0.05]), V_MAX), (np.array([-0.05, 0.05, 0.05]), V_MAX),
+                 (A_MAX, np.array([0.03, 0.03, 0.0])), (A_MAX, np.array([0.03, 0.03, -0.05]))):
+        with pytest.raises(ValueError, match="^limits must be > 0$"):
             plan_trajectory(s, e, a, v)
     start = np.array([[1.0, 1.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.0, 0.0]])
     with pytest.raises(TrajectoryError, match=r"^no duration up to 4096 s keeps within the limits \(start state"):
         plan_trajectory(start, e, A_MAX, V_MAX)
+
+
+def test_single_precision_inputs_are_planned_and_evaluated_in_double() -> None:
+    # Invariant: states, limits and times are converted to float64 first, so float32 inputs (telemetry)
+    # give exactly the float64 result of the same values: the duration, and positions, velocities and
+    # accelerations at float32 times (at float32(T), just past T, the end state is held).
+    start = np.array([[1.0, 2.0, 0.05], [0.013, -0.011, 0.007], [0.001, 0.002, -0.001]], np.float32)
+    end = rest_state([1.61, 1.73, 0.1]).astype(np.float32)
+    a32, v32 = A_MAX.astype(np.float32), V_MAX.astype(np.float32)
+    t32 = plan_trajectory(start, end, a32, v32)
+    t64 = plan_trajectory(start.astype(np.float64), end.astype(np.float64), a32.astype(np.float64),
+                          v32.astype(np.float64))
+    assert t32.duration_s == t64.duration_s
+    moving_end = np.array([[1.0, 2.0, 0.1], [0.2, -0.1, 0.01], [0.05, 0.02, -0.01]])
+    traj = Trajectory(quintic_coefficients(rest_state([0.0, 0.0, 0.0]), moving_end, 0.07), 0.07)
+    times = np.array([0.0, 0.035, 0.07, 0.1], np.float32)            # float32(0.07) > 0.07
+    assert float(times[2]) > 0.07                                      # the premise
+    for got, want in zip(traj.evaluate(times), traj.evaluate(times.astype(np.float64))):
+        np.testing.assert_array_equal(got, want)
+    assert np.all(traj.evaluate(times)[1][2] == 0.0)
+
+
+def test_default_sampling_step_is_the_10_ms_tick() -> None:
+    # Invariant: sample() without a step samples every control tick (10 ms).
+    traj = plan_trajectory(rest_state([1.0, 1.0, 0.0]), rest_state([1.02, 1.01, 0.0]), A_MAX, V_MAX)
+    t, _, _, _ = traj.sample()
+    assert np.allclose(np.diff(t)[:-1], 0.01) and t[-1] == traj.duration_s
+
+
+def _meets_the_99_percent_rule(traj: Trajectory) -> bool:
+    """0.99 <= the larger of the exact peaks over the limits <= 1 (independent of the planner's own ratio)."""
+    r = max(np.max(_exact_peak(traj.coefficients, traj.duration_s, 2) / A_MAX),
+            np.max(_exact_peak(traj.coefficients, traj.duration_s, 1) / V_MAX))
+    return bool(USE_FRACTION - 1e-9 <= r <= 1.0 + 1e-9)
+
+
+def test_moving_boundary_states_meet_the_rule_by_their_exact_peaks() -> None:
+    # Invariant: the search judges the polynomial it returns: with start and end velocities and
+    # accelerations on every axis (each of T v_s, T v_e, T^2 a_s, T^2 a_e enters), the exact peaks of
+    # the result use 99..100 % of the binding limit.
+    start = np.array([[1.0, 2.0, 0.05], [0.01, -0.008, 0.01], [2e-3, 3e-3, -2e-3]])
+    end = np.array([[1.3, 1.9, 0.0], [-0.006, 0.012, 0.02], [-3e-4, 2e-4, 4e-4]])
+    for s, e in ((start, end), (start, rest_state(end[0])), (rest_state(start[0]), end)):
+        assert _meets_the_99_percent_rule(plan_trajectory(s, e, A_MAX, V_MAX))
+
+
+def test_moves_shorter_than_the_search_start_still_meet_the_rule() -> None:
+    # Invariant: the search starts at 20 ms at least; a move that needs less (a 1 um step: ~11 ms) is
+    # bisected down to the 99 % band, not left at 20 ms, also when a smaller min_duration_s is given
+    # (the bug: with min_duration_s > 0 the start was returned unrefined).
+    s, e = rest_state([1.0, 1.0, 0.0]), rest_state([1.0 + 1e-6, 1.0, 0.0])
+    plain = plan_trajectory(s, e, A_MAX, V_MAX)
+    assert plain.duration_s < 0.02 and _meets_the_99_percent_rule(plain)
+    floor = plan_trajectory(s, e, A_MAX, V_MAX, min_duration_s=0.001)
+    assert floor.duration_s == pytest.approx(plain.duration_s, rel=0.01) and _meets_the_99_percent_rule(floor)
+
+
+def test_minimum_duration_between_search_start_and_optimum_is_the_duration() -> None:
+    # Invariant: a min_duration_s the limits allow is the duration exactly, whatever the search would
+    # start from (here above the 1 um step's optimum, below the 20 ms start).
+    s, e = rest_state([1.0, 1.0, 0.0]), rest_state([1.0 + 1e-6, 1.0, 0.0])
+    assert plan_trajectory(s, e, A_MAX, V_MAX, min_duration_s=0.015).duration_s == 0.015
+
+
+def test_a_move_to_where_the_frame_rests_is_planned_in_place() -> None:
+    # Invariant: start = end at rest is not an error: the trajectory stays at the pose, at rest.
+    pose = rest_state([1.2, 2.0, 0.03])
+    traj = plan_trajectory(pose, pose, A_MAX, V_MAX)
+    p, v, a = traj.evaluate(np.linspace(0.0, 1.0, 11))
+    assert np.all(p == pose[0]) and np.all(v == 0.0) and np.all(a == 0.0)
+
+
+def test_a_good_hint_is_kept_exactly_and_a_short_one_never() -> None:
+    # Invariant: a hint inside the 99 % band is the duration exactly (also below 1 s), although the
+    # search alone would give another; a hint that exceeds a limit (by up to 2x) is never taken.
+    s, e = rest_state([1.0, 1.0, 0.0]), rest_state([1.004, 1.0, 0.0])
+    plain = plan_trajectory(s, e, A_MAX, V_MAX)
+    assert plain.duration_s < 1.0
+    hint = 1.003 * plain.duration_s
+    kept = plan_trajectory(s, e, A_MAX, V_MAX, hint_s=hint)
+    assert kept.duration_s == hint and _meets_the_99_percent_rule(kept)
+    for short in (0.8, 0.95):
+        assert plan_trajectory(s, e, A_MAX, V_MAX, hint_s=short * plain.duration_s).duration_s == plain.duration_s
+
+
+def test_coefficients_are_double_for_any_input_and_one_axis_works_alone() -> None:
+    # Invariant: quintic_coefficients converts its states to float64 (float32 states give exactly the
+    # coefficients of the same values in double), and a single axis given as (3,) states gets its 6
+    # coefficients, the same as that axis inside a batch.
+    s32 = np.array([[1.0, 2.0, 0.05], [0.013, -0.011, 0.007], [0.0013, 0.0021, -0.0011]], np.float32)
+    e32 = np.array([[1.61, 1.73, 0.1], [0.011, 0.017, -0.013], [-0.0017, 0.0012, 0.0019]], np.float32)
+    batch = quintic_coefficients(s32, e32, 7.3)
+    np.testing.assert_array_equal(batch, quintic_coefficients(s32.astype(np.float64), e32.astype(np.float64), 7.3))
+    assert batch.dtype == np.float64 and batch.shape == (3, 6)
+    one = quintic_coefficients(s32[:, 1], e32[:, 1], 7.3)
+    assert one.shape == (6,)
+    np.testing.assert_array_equal(one, batch[1])
