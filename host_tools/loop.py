@@ -198,6 +198,7 @@ class ClosedLoop:
         self.wire_fault: str | None = None       # why the loop safe-held, once it has
         self._wire_hold: str | None = None       # ... and what came of the safe-hold
         self.wire_fault_tick: int | None = None  # the controller's tick when the loop safe-held for it
+        self.wire_fault_seen_tick: int | None = None  # ... and when it saw the disagreement and stopped the move
         self._suspect: tuple[int, np.ndarray, float] | None = None   # (tick, hold tensions, gap)
         self.length_pauses = 0                   # holds after which the move went on
         self.length_events: list[tuple[int, float, float]] = []   # (tick, gap m, fastest reel-in m at the end)
@@ -272,7 +273,7 @@ class ClosedLoop:
         self._suspect = None
         self.length_events.append((seen, gap, float(reeled[k])))
         if reeled[k] > LENGTH_REEL_M:
-            self.wire_fault_tick = now
+            self.wire_fault_tick, self.wire_fault_seen_tick = now, seen
             self.wire_fault = (f"broken wire {self.cfg.wires[k].name}: the frame moved {1000 * gap:.0f} mm in"
                                f" {self.lengths.window * self.cfg.control.dt_s:g} s without its wires paying out or"
                                f" reeling in (limit {1000 * self.lengths.limit:.0f} mm), and pulled gently for"

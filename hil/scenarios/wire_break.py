@@ -63,16 +63,17 @@ def _lengthening_case(rep: Report, opts: Options) -> None:
         vrig.inject("wire_break", motor, None)
         opts.say(f"wire_break: lengthening wire {MOTOR_NAMES[motor]} breaks at tick {at}")
         end = at + int(round(3.0 * loop.cfg.control.rate_hz))
-        detected_tick = None
+        detected_tick = seen_tick = None
         how = ""
         while rig.next_tick() < end:
             loop.step()                                   # the planner drives on until told
             tel = rig.latest_telemetry()
             if loop.wire_fault is not None:
-                detected_tick, how = loop.wire_fault_tick, loop.safe_hold_for_wire()
+                detected_tick, seen_tick, how = loop.wire_fault_tick, loop.wire_fault_seen_tick, loop.safe_hold_for_wire()
                 break
             if tel is not None and tel.state == State.FAULT:
-                detected_tick, how = tel.tick, f"controller FAULT {tel.fault_flags:#x}"
+                detected_tick = seen_tick = tel.tick
+                how = f"controller FAULT {tel.fault_flags:#x}"
                 break
         rig.wait_ticks(300)
         after = rig.latest_telemetry()
@@ -87,9 +88,15 @@ def _lengthening_case(rep: Report, opts: Options) -> None:
         if truth is None:
             rep.skip("lengthening: frame motion before detection", "no truth")
         else:
-            before = max_motion(truth, at, detected_tick if detected_tick is not None else until)
+            # Detection is where the loop saw the disagreement and stopped the move (confirmed by the
+            # probe that follows, else it does not count); the swing on the four wires left goes on
+            # through the probe and is reported beside it, up to the safe-hold.
+            before = max_motion(truth, at, seen_tick if seen_tick is not None else until)
             rep.add("lengthening: frame motion before detection", detected_tick is not None
-                    and before < BEFORE_DETECTION_LIMIT_M, max_motion_m=before, limit_m=BEFORE_DETECTION_LIMIT_M)
+                    and before < BEFORE_DETECTION_LIMIT_M, max_motion_m=before, limit_m=BEFORE_DETECTION_LIMIT_M,
+                    seen_ticks_after_break=None if seen_tick is None else seen_tick - at,
+                    max_motion_until_safe_hold_m=max_motion(truth, at, detected_tick) if detected_tick is not None
+                    else None)
         rep.add("lengthening: no drive after", all(d == 0 for d in after.duty), duty_after=str(list(after.duty)))
         if detected_tick is not None:
             frame_held(rep, truth, "lengthening: frame held", detected_tick, until, 0.02)
