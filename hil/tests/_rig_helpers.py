@@ -52,3 +52,36 @@ def other_rig(tmp_path: Path) -> Path:
 
 def quick(address: str, tmp_path: Path, rig_config: Path = FULL, seed: int = 1) -> Options:
     return Options(address=address, rig_config=rig_config, seed=seed, quick=True, out_dir=tmp_path)
+
+
+def loaded_full_scale(tmp_path: Path) -> Path:
+    """full_scale.toml with a 9-tick planner lead for real-time streaming on a loaded 2-core
+    machine: the 5-tick (50 ms) lead is for the bench; a host stalled longer by other jobs sends a
+    batch for a tick already past (refused, not spliced). 9 ticks stay below the 10-tick replan
+    period at 10 Hz, so a batch is not superseded before it starts."""
+    import re
+    loaded = tmp_path / "full_scale_loaded.toml"
+    text, n = re.subn(r"(?m)^lead_ticks = 5\b", "lead_ticks = 9", FULL.read_text())
+    assert n == 1, "full_scale.toml's planner.lead_ticks moved: update this helper"
+    loaded.write_text(text)
+    return loaded
+
+
+def assert_streaming_spliced(cases: list[dict]) -> None:
+    """The streaming report's verdicts that hold on a loaded machine: every batch at 1 Hz and 10 Hz
+    took effect at exactly its stated tick, none refused, no telemetry lost; the tick clock keeps
+    10 ms on average; jitter is reported (its size is the bench figure sim.rt_tick_late_p99, and
+    the scenario's own zero-underrun rule is a host-pace figure under load)."""
+    import math
+    splices = [c for c in cases if c["name"].endswith("splices")]
+    timing = [c for c in cases if c["name"].endswith("timing")]
+    assert len(splices) == len(timing) == 2
+    for c in splices:
+        m = c["metrics"]
+        assert m["splices_checked"] >= 2 and m["splices_exact"] == m["splices_checked"], (c["name"], m)
+        assert m["rejected"] == 0 and m["apply_minus_start_ticks_max"] == 0 and m["missing_telemetry"] == 0, (c["name"], m)
+    for c in timing:
+        m = c["metrics"]
+        assert m["clock"] == "wall"
+        assert abs(m["tick_period_ms"] - 10.0) <= 0.5
+        assert math.isfinite(m["tick_jitter_p99_ms"]) and m["tick_jitter_p99_ms"] >= 0.0, m

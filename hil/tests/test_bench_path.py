@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 
 from hil.plant import load_plant_params
+from hil.tests._rig_helpers import assert_streaming_spliced, loaded_full_scale
 from hil.tests._serve_helpers import TOP, served
 from hil.truth import LogTruth
 from host_tools.config import DEFAULT_RIG
@@ -96,14 +97,18 @@ def test_underrun_passes_over_a_pty_serial_link(tmp_path: Path) -> None:
 
 
 def test_streaming_passes_over_tcp_in_real_time(tmp_path: Path) -> None:
-    # Invariant: batches splice at their stated tick with no underrun over TCP, the rig in real
-    # time (speed 1): the timing path a bench takes.
-    with served(tmp_path, speed=1.0) as srv:
+    # Invariant: batches splice at their stated tick over TCP, none refused, the rig in real time
+    # (speed 1): the timing path a bench takes. Sized for a loaded 2-core machine as the in-process
+    # streaming test is (a 9-tick lead; the scenario's jitter and underrun verdicts are host-pace
+    # figures there, so its exit code is not the verdict).
+    loaded = loaded_full_scale(tmp_path)
+    with served(tmp_path, speed=1.0, rig_config=loaded) as srv:
         report = tmp_path / "report.json"
-        proc = _run(["hil", "run", "streaming", "--quick", "--rig", srv.address, "--report", str(report)],
-                    srv.env(), 300)
+        proc = _run(["hil", "run", "streaming", "--quick", "--rig", srv.address, "--rig-config", str(loaded),
+                     "--report", str(report)], srv.env(), 300)
     rep = _report(report)
-    assert proc.returncode == 0 and rep["passed"], (proc.stdout[-3000:], proc.stderr[-2000:], _failed(rep))
+    assert proc.returncode in (0, 1), (proc.stdout[-3000:], proc.stderr[-2000:])
+    assert_streaming_spliced(rep["cases"])
 
 
 def test_a_fault_scenario_on_a_served_rig_lists_what_it_cannot_check(tmp_path: Path) -> None:

@@ -2,13 +2,12 @@
 from __future__ import annotations
 
 import json
-import math
-import re
 
 import pytest
 
 from hil.scenarios import scenario
-from hil.tests._rig_helpers import FULL, MOCKUP, check_report_shape, other_rig, quick
+from hil.tests._rig_helpers import (MOCKUP, assert_streaming_spliced, check_report_shape,
+                                    loaded_full_scale, other_rig, quick)
 
 pytestmark = pytest.mark.sim
 
@@ -42,30 +41,13 @@ def test_streaming_splices_exactly_in_real_time(tmp_path):
     # the tick clock keeps 10 ms on average. Jitter is not a verdict here (a loaded 2-core machine
     # sees spikes of several ticks): the sim's tick lateness is the `make bench` figure
     # sim.rt_tick_late_p99; the test only checks the figure is reported.
-    # Sized for a loaded 2-core machine: the planner's 5-tick (50 ms) lead is for the bench; a host
-    # stalled longer by other jobs sends a batch for a tick already past (refused, not spliced), so
-    # this run gives each batch 9 ticks (90 ms; below the 10-tick replan period at 10 Hz, so a batch
-    # is not superseded before it starts) of lead. Splicing must still be exact.
-    loaded = tmp_path / "full_scale_loaded.toml"
-    text, n = re.subn(r"(?m)^lead_ticks = 5\b", "lead_ticks = 9", FULL.read_text())
-    assert n == 1, "full_scale.toml's planner.lead_ticks moved: update this test"
-    loaded.write_text(text)
-    rep = scenario("streaming")(quick("sim:realtime", tmp_path, rig_config=loaded))
+    # Sized for a loaded 2-core machine (loaded_full_scale: a 9-tick lead). Not the scenario's own
+    # verdict, which also wants zero underruns: at 1 Hz a host that other jobs stall past the lead
+    # delivers the next batch a tick after the last one ran out, and the firmware rightly holds the
+    # last point for that tick. Whether the host keeps pace is a timing figure.
+    rep = scenario("streaming")(quick("sim:realtime", tmp_path, rig_config=loaded_full_scale(tmp_path)))
     check_report_shape(rep)
-    splices = [c for c in rep.cases if c.name.endswith("splices")]
-    timing = [c for c in rep.cases if c.name.endswith("timing")]
-    assert len(splices) == len(timing) == 2
-    # Not the scenario's own verdict, which also wants zero underruns: at 1 Hz a host that other jobs
-    # stall past the lead delivers the next batch a tick after the last one ran out, and the firmware
-    # rightly holds the last point for that tick. Whether the host keeps pace is a timing figure.
-    for c in splices:
-        m = c.metrics
-        assert m["splices_checked"] >= 2 and m["splices_exact"] == m["splices_checked"], (c.name, m)
-        assert m["rejected"] == 0 and m["apply_minus_start_ticks_max"] == 0 and m["missing_telemetry"] == 0, (c.name, m)
-    for c in timing:
-        assert c.metrics["clock"] == "wall"
-        assert abs(c.metrics["tick_period_ms"] - 10.0) <= 0.5
-        assert math.isfinite(c.metrics["tick_jitter_p99_ms"]) and c.metrics["tick_jitter_p99_ms"] >= 0.0, c.metrics
+    assert_streaming_spliced([{"name": c.name, "metrics": c.metrics} for c in rep.cases])
     assert rep.plots and rep.plots[0].stat().st_size > 1000
 
 
