@@ -222,8 +222,8 @@ class Session:
         self._tx_lock = threading.RLock()
         self._stop = threading.Event()
         # Batch ids must rise across sessions too (the controller refuses one not above the last
-        # it took): they start from the clock, at 100 a second, as fast as batches can go.
-        self._next_batch_id = max(1, int(time.time() * 100) & 0x3FFFFFFF)
+        # it took): numbered from the discovery PONG's batch_top, never a clock that may be behind.
+        self._next_batch_id = 1
         self.batches: list[BatchRecord] = []
         self._batch_by_id: dict[int, BatchRecord] = {}
         # A ticker's frames are read in the caller's own thread while it lets ticks pass (a
@@ -338,13 +338,14 @@ class Session:
 
     def _discover(self, timeout_s: float = 2.0) -> Pong:
         """The untagged discovery PING: its PONG names the controller's session (the MAC covers
-        it) and the highest sequence number it accepted, so this session numbers its frames from
-        the one after and a new session opens at once after any earlier one or a reboot. Then a
-        signed PING; returns its PONG."""
+        it), the highest sequence number and the last batch id it accepted, so this session
+        numbers its frames and batches from the ones after and a new session opens and drives
+        at once after any earlier one or a reboot. Then a signed PING; returns its PONG."""
         pong = self.ping(timeout_s)
         with self._tx_lock:
             self._auth.session = pong.session
             self._encoder.next_seq = pong.seq_top + 1
+            self._next_batch_id = (pong.batch_top + 1) & 0xFFFFFFFF
             self._discovered = True
         # The first signed frame: it proves the key, which on TCP makes this connection the
         # controller's host (a connection that has sent none gets no telemetry and is closed).
@@ -401,7 +402,9 @@ class Session:
         forces = np.asarray(setpoints, dtype=np.float32)
         if batch_id is None:
             batch_id = self._next_batch_id
-        self._next_batch_id = max(self._next_batch_id, batch_id + 1)
+        after = (batch_id + 1) & 0xFFFFFFFF
+        if (after - self._next_batch_id) & 0xFFFFFFFF < 0x80000000:  # not behind, as the controller compares
+            self._next_batch_id = after
         msg = ForceBatch(batch_id, int(start_tick), forces)
         sent_tick = self.next_tick()
         with self._tx_lock:               # filed before it is sent: the ack can come back at once

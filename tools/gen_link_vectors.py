@@ -87,7 +87,7 @@ def values(msg: Message) -> list[object]:
     if isinstance(msg, Ping):
         return [msg.host_time_us]
     if isinstance(msg, Pong):
-        return [msg.host_time_us, msg.device_time_us, msg.device_tick, msg.session, msg.seq_top]
+        return [msg.host_time_us, msg.device_time_us, msg.device_tick, msg.session, msg.seq_top, msg.batch_top]
     if isinstance(msg, ConfigGet):
         return [msg.param_id]
     if isinstance(msg, ConfigSet):  # and ConfigValue
@@ -136,7 +136,7 @@ def valid_messages() -> list[tuple[str, Message, bool]]:
         ("imu_wire", ImuSample(2, 77, 5_000_000, 0, (0.6, 0.0, -0.8), 1.0, 1), False),
         ("imu_tilt", ImuSample(3, 78, 5_000_100, 1, (0.125, -0.0625, 0.0), 0.98, 0), True),
         ("ping", Ping(1_700_000_000_000_123), False),
-        ("pong", Pong(1_700_000_000_000_123, 987_654_321, 98765, SESSION, 0xFEDC_BA98), True),
+        ("pong", Pong(1_700_000_000_000_123, 987_654_321, 98765, SESSION, 0xFEDC_BA98, 0x7654_3210), True),
         ("config_get", ConfigGet(codec.Param.KI), True),
         ("config_set", ConfigSet(codec.Param.KP, 0.0065), True),
         ("config_value", ConfigValue(codec.Param.KI, 1.3072), False),

@@ -1,8 +1,11 @@
 """Reconnects (issue 12 item 3): a new host session opens at once after any earlier one and after a
 controller reboot, because it numbers its frames from the controller's discovery PONG (seq_top),
-never from the wall clock."""
+and its batches from the PONG's batch_top, never from the wall clock."""
 from __future__ import annotations
 
+import time
+
+import numpy as np
 import pytest
 
 from host_tools.link import Param, Reason
@@ -55,6 +58,24 @@ def test_session_after_controller_reboot_starts_from_its_new_window():
             assert rig.auth.session != old_session
             assert rig.take_seq() == 2 < old_next   # 1 was the discovery's signed PING
             _session_traffic(rig)
+
+
+def test_batches_after_a_host_whose_clock_was_ahead(monkeypatch):
+    # Invariant: a host numbers its batches from the last id the controller accepted (the PONG's
+    # batch_top), so it drives at once after a host that used far higher ids, even with its own
+    # clock set back to 1970. Guards: batch ids taken from the clock (every batch refused as
+    # STALE_BATCH_ID until the clock caught up).
+    with VirtualRig(mode="realtime", link="tcp:0") as vr:
+        with Session(vr.link_address, vr.key, configure=False) as rig:
+            hold = np.tile(vr.truth().tension_n.astype(np.float32), (100, 1))
+            first = rig.submit_batch(rig.next_tick() + 20, hold, batch_id=0x7000_0000)
+            assert first.ack is not None and first.ack.reason == Reason.OK, first.ack
+            rig.wait_until_tick(first.start_tick + 1)          # active: the buffer has room for the next
+        monkeypatch.setattr(time, "time", lambda: 1.0)
+        with Session(vr.link_address, vr.key, configure=False) as rig:
+            rec = rig.submit_batch(rig.next_tick() + 30, hold)
+            assert rec.ack is not None and rec.ack.reason == Reason.OK, rec.ack
+            assert rec.batch_id == 0x7000_0001
 
 
 def test_short_key_refused_before_any_frame(monkeypatch):

@@ -19,7 +19,7 @@ from cobs import cobs
 
 from host_tools.link.params import PARAM_RANGES, Param
 
-VERSION = 3  # 3: TELEMETRY carries line speed and paid-out length; 2: PONG carries seq_top, ordered commands, bounded jump
+VERSION = 4  # 4: PONG carries batch_top; 3: TELEMETRY carries line speed and paid-out length; 2: PONG carries seq_top, ordered commands, bounded jump
 MOTORS = 5
 BATCH_MAX_POINTS = 100
 BATCH_PERIOD_MS = 10
@@ -360,17 +360,20 @@ class Ping(Message):
 @dataclass
 class Pong(Message):
     """seq_top: the highest sequence number the device accepted from its host this session
-    (0 if none); a new host numbers its frames from seq_top + 1."""
+    (0 if none); a new host numbers its frames from seq_top + 1. batch_top: the last batch id
+    the controller accepted since boot (0 if none); a new host numbers its batches from it + 1."""
     TYPE: ClassVar[MsgType] = MsgType.PONG
     host_time_us: int
     device_time_us: int
     device_tick: int
     session: int
     seq_top: int = 0
-    _S: ClassVar[struct.Struct] = struct.Struct("<QQIII")
+    batch_top: int = 0
+    _S: ClassVar[struct.Struct] = struct.Struct("<QQIIII")
 
     def pack(self) -> bytes:
-        return self._S.pack(self.host_time_us, self.device_time_us, self.device_tick, self.session, self.seq_top)
+        return self._S.pack(self.host_time_us, self.device_time_us, self.device_tick, self.session, self.seq_top,
+                            self.batch_top)
 
     @classmethod
     def unpack(cls, payload: bytes) -> "Pong":

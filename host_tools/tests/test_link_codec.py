@@ -257,7 +257,7 @@ def test_unsigned_fields_round_trip_at_their_maximum() -> None:
     # Invariant: every counter is unsigned on the wire: the largest u32 / u64 values come back as
     # themselves (a signed format would turn them negative or refuse to pack them).
     big32, big64 = 2**32 - 1, 2**64 - 1
-    msgs = [ForceBatch(big32, big32, np.ones((1, 5), np.float32)), Ping(big64), Pong(big64, big64, big32, big32, big32),
+    msgs = [ForceBatch(big32, big32, np.ones((1, 5), np.float32)), Ping(big64), Pong(big64, big64, big32, big32, big32, big32),
             Ack(255, Reason.OK, big32, big32)]
     for msg in msgs:
         (frame,) = Decoder(AUTH).feed(Encoder(AUTH, 1).encode(msg))

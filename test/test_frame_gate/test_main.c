@@ -153,7 +153,7 @@ static void test_follows_pong(void)
     link_tx_init(&signed_tx, &auth, 5u);
     size_t n = safe_hold(&signed_tx);                 /* the up gate has seen seq 5 in session 77 */
     TEST_ASSERT_EQUAL_INT(LINK_OK, feed(buf, n));
-    link_pong_t p = {1u, 2u, 3u, 0xABCDu, 40000u};
+    link_pong_t p = {1u, 2u, 3u, 0xABCDu, 40000u, 0u};
     n = link_encode_pong(&plain_tx, &p, buf, sizeof buf);
     size_t k = 0;
     for (size_t i = 0; i < n; i++) k = frame_gate_feed(&down, buf[i], NULL);
@@ -192,12 +192,13 @@ static void feed_down(frame_gate_t *down, const uint8_t *p, size_t n)
     for (size_t i = 0; i < n; i++) frame_gate_feed(down, p[i], NULL);
 }
 
-/* A PONG payload (28 bytes, the wire layout link_parse_pong reads). */
+/* A PONG payload (32 bytes, the wire layout link_parse_pong reads). */
 static void pong_payload(uint8_t *pl, uint32_t session, uint32_t seq_top)
 {
     memset(pl, 0x01, 20);                        /* host time, device time, tick: any */
     for (int i = 0; i < 4; i++) pl[20 + i] = (uint8_t)(session >> (8 * i));
     for (int i = 0; i < 4; i++) pl[24 + i] = (uint8_t)(seq_top >> (8 * i));
+    memset(pl + 28, 0x02, 4);                    /* batch_top: not the gate's business */
 }
 
 /* Invariant: every byte fed is counted, delimiters and dropped bytes included. */
@@ -281,7 +282,7 @@ static void test_only_valid_pong_followed(void)
     static frame_gate_t down;
     link_rx_config_t down_cfg = {NULL, 0u};
     frame_gate_init(&down, &down_cfg);
-    uint8_t pl[28];
+    uint8_t pl[32];
     pong_payload(pl, 0x5555u, 900u);
     size_t n = link_encode_frame(&plain_tx, LINK_MSG_ACK, pl, sizeof pl, buf, sizeof buf);
     TEST_ASSERT_TRUE(n > 0u);
@@ -307,7 +308,7 @@ static void test_lower_session_is_new_and_restarts_window(void)
     link_tx_init(&signed_tx, &auth, 5u);
     size_t n = safe_hold(&signed_tx);
     TEST_ASSERT_EQUAL_INT(LINK_OK, feed(buf, n));   /* up gate's window: top 5 in session 77 */
-    link_pong_t p = {1u, 2u, 3u, 12u, 0u};
+    link_pong_t p = {1u, 2u, 3u, 12u, 0u, 0u};
     n = link_encode_pong(&plain_tx, &p, buf, sizeof buf);
     feed_down(&down, buf, n);
     TEST_ASSERT_TRUE(frame_gate_follow_pong(&down, &auth, &g));
@@ -325,7 +326,7 @@ static void test_repeated_pong_keeps_window(void)
     static frame_gate_t down;
     link_rx_config_t down_cfg = {NULL, 0u};
     frame_gate_init(&down, &down_cfg);
-    link_pong_t p = {1u, 2u, 3u, 77u, 100u};
+    link_pong_t p = {1u, 2u, 3u, 77u, 100u, 0u};
     size_t pn = link_encode_pong(&plain_tx, &p, buf, sizeof buf);
     feed_down(&down, buf, pn);
     TEST_ASSERT_FALSE(frame_gate_follow_pong(&down, &auth, &g)); /* session 77 already */

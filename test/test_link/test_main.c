@@ -143,6 +143,7 @@ static void fill_message(uint8_t type, values_t *v, link_message_t *m)
         m->pong.device_tick = (uint32_t)next_u64(v);
         m->pong.session = (uint32_t)next_u64(v);
         m->pong.seq_top = (uint32_t)next_u64(v);
+        m->pong.batch_top = (uint32_t)next_u64(v);
         break;
     case LINK_MSG_CONFIG_GET: m->config_get.param_id = (uint16_t)next_u64(v); break;
     case LINK_MSG_CONFIG_SET:

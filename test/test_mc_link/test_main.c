@@ -375,6 +375,34 @@ static void test_pong_tells_a_new_host_where_to_start(void)
     TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
 }
 
+/* Invariant: a PONG reports the last batch id the controller accepted (0 before any), a refused batch
+ * leaves it as it was, and a new host numbering its batches from batch_top + 1 is accepted at once:
+ * batch ids never depend on a host's clock. */
+static void test_pong_tells_a_new_host_its_next_batch_id(void)
+{
+    link_pong_t o;
+    unsigned before = answers_count();
+    send_ping(&plain_tx, 1u);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(before));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_pong(&frame, &o));
+    TEST_ASSERT_EQUAL_UINT32(0u, o.batch_top);
+    fill_batch(0x9000u, 5u, 800.0f);
+    send_batch(&host_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+    fill_batch(0x8FFFu, 50u, 800.0f);                           /* below the last: refused */
+    send_batch(&host_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_STALE_BATCH_ID, last_ack().reason);
+    tick(10);                                                   /* 0x9000 active: room for the next */
+    before = answers_count();
+    send_ping(&plain_tx, 2u);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, answer(before));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_pong(&frame, &o));
+    TEST_ASSERT_EQUAL_UINT32(0x9000u, o.batch_top);
+    fill_batch(o.batch_top + 1u, 150u, 800.0f);
+    send_batch(&host_tx);
+    TEST_ASSERT_EQUAL_UINT8(LINK_OK, last_ack().reason);
+}
+
 /* Invariant: a flood of untagged PINGs in one tick gets at most MC_LINK_UNTAGGED_PONGS_PER_TICK
  * PONGs, the next tick one more; they never move the window or count as host frames. */
 static void test_untagged_pings_rate_limited(void)
@@ -1357,7 +1385,7 @@ static void test_clear_with_payload_and_untagged_pong_refused(void)
     static const uint16_t rail[MC_NUM_MOTORS] = {2048, 2048, 4095, 2048, 2048};
     static const uint16_t mid[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
     uint8_t extra[1] = {0u};
-    link_pong_t o = {1u, 2u, 3u, 4u, 5u};
+    link_pong_t o = {1u, 2u, 3u, 4u, 5u, 6u};
     mc_outputs_t out;
     for (unsigned i = 0; i <= core.cfg.stuck_ticks; i++) mc_core_tick(&core, rail, &out);
     mc_core_tick(&core, mid, &out);
@@ -1388,6 +1416,7 @@ int main(void)
     RUN_TEST(test_reordered_release_refused);
     RUN_TEST(test_sequence_space_not_exhausted_by_one_frame);
     RUN_TEST(test_pong_tells_a_new_host_where_to_start);
+    RUN_TEST(test_pong_tells_a_new_host_its_next_batch_id);
     RUN_TEST(test_untagged_pings_rate_limited);
     RUN_TEST(test_reject_answers_bounded_by_input);
     RUN_TEST(test_reject_answered_only_when_no_larger);

@@ -28,7 +28,7 @@ static float get_f32(const uint8_t *p) { uint32_t u = get_u32(p); float v; memcp
 #define TELEMETRY_BYTES 118u
 #define IMU_BYTES 31u
 #define PING_BYTES 8u
-#define PONG_BYTES 28u
+#define PONG_BYTES 32u
 #define CONFIG_GET_BYTES 2u
 #define CONFIG_SET_BYTES 6u
 #define SAFE_HOLD_BYTES 2u
@@ -420,6 +420,7 @@ link_reason_t link_parse_pong(const link_frame_t *f, link_pong_t *out)
     out->device_tick = get_u32(f->payload + 16);
     out->session = get_u32(f->payload + 20);
     out->seq_top = get_u32(f->payload + 24);
+    out->batch_top = get_u32(f->payload + 28);
     return LINK_OK;
 }
 
@@ -689,6 +690,7 @@ static void ser_pong(uint8_t *p, const void *m)
     put_u32(p + 16, g->device_tick);
     put_u32(p + 20, g->session);
     put_u32(p + 24, g->seq_top);
+    put_u32(p + 28, g->batch_top);
 }
 
 size_t link_encode_pong(link_tx_t *tx, const link_pong_t *m, uint8_t *out, size_t cap)

@@ -32,7 +32,8 @@ extern "C" {
 #endif
 
 /* ---- sizes (bytes) ------------------------------------------------------ */
-#define LINK_VERSION            3u   /* 3: TELEMETRY carries line speed and paid-out length (118 bytes);
+#define LINK_VERSION            4u   /* 4: PONG carries batch_top;
+                                        3: TELEMETRY carries line speed and paid-out length (118 bytes);
                                         2: PONG carries seq_top; ordered commands, bounded jump */
 #define LINK_MOTORS             5u
 #define LINK_BATCH_MAX_POINTS   100u
@@ -189,6 +190,8 @@ typedef struct {
     uint32_t session;         /* the device's session id (mixed into every MAC) */
     uint32_t seq_top;         /* highest sequence number accepted from the host this session, 0 if none:
                                  a new host numbers its frames from seq_top + 1 */
+    uint32_t batch_top;       /* the last batch id the controller accepted since boot, 0 if none:
+                                 a new host numbers its batches from batch_top + 1 */
 } link_pong_t;
 
 typedef struct {

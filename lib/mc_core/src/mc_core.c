@@ -767,6 +767,11 @@ uint32_t mc_core_next_tick(const mc_core_t *mc)
     return mc->tick;
 }
 
+uint32_t mc_core_batch_top(const mc_core_t *mc)
+{
+    return mc->have_batch_id ? mc->last_batch_id : 0u;
+}
+
 uint32_t mc_core_fault_causes(const mc_core_t *mc)
 {
     mc_telemetry_t t;

@@ -380,6 +380,9 @@ bool mc_core_get_telemetry(const mc_core_t *mc, mc_telemetry_t *out);
 
 /* Index of the next tick to run (the tick a batch submitted now could start at). */
 uint32_t mc_core_next_tick(const mc_core_t *mc);
+/* The last batch id accepted since init, 0 if none (a PONG reports it: a new host numbers its
+ * batches from it + 1, so they are never refused as stale whatever the host's clock says). */
+uint32_t mc_core_batch_top(const mc_core_t *mc);
 
 #ifdef __cplusplus
 }

@@ -129,7 +129,7 @@ static link_reason_t config_set(mc_link_t *ml, const link_config_set_t *m)
 static size_t encode_pong(mc_link_t *ml, uint64_t host_time_us, uint8_t *out, size_t cap)
 {
     link_pong_t o = {host_time_us, mc_hal_micros(), mc_core_next_tick(ml->core), ml->auth.session,
-                     link_replay_top(&ml->dec.replay)};
+                     link_replay_top(&ml->dec.replay), mc_core_batch_top(ml->core)};
     return link_encode_pong(&ml->tx, &o, out, cap);
 }
 

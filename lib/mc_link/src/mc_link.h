@@ -6,7 +6,7 @@
  *
  * Per valid frame (lib/link checked COBS, CRC, version, MAC, sequence):
  *   FORCE_BATCH  -> link_parse_force_batch -> mc_core_submit_batch -> ACK (reason)
- *   PING         -> PONG (host time echoed, device time and tick, session, seq_top)
+ *   PING         -> PONG (host time echoed, device time and tick, session, seq_top, batch_top)
  *   CONFIG_GET   -> CONFIG_VALUE (mc_core_get_config: a SET not yet applied included), or ACK UNKNOWN_PARAM
  *   CONFIG_SET   -> mc_core_get_config, change one field, mc_core_set_config -> CONFIG_VALUE
  *                   (the value in force from the next tick), or ACK (reason)
