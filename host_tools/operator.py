@@ -13,9 +13,10 @@ import math
 import signal
 import sys
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, TextIO
+from typing import Any, Callable, Iterator, TextIO
 
 import numpy as np
 
@@ -130,17 +131,17 @@ def drive(session: Session, loop: ClosedLoop, x: float, y: float, rotation_rad: 
     return result
 
 
-def _interrupted(session: Session, out: TextIO) -> int:
+def _interrupted(session: Session, out: TextIO, name: str) -> int:
     """Ctrl-C: safe-hold (no drive, the brakes hold the wires), wait for its ack, exit 130."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # a second Ctrl-C must not stop the safe-hold
     print("interrupted: sending safe-hold", file=out, flush=True)
     try:
         ack = session.safe_hold(True, cause=OPERATOR_CAUSE)
     except RigError as exc:
-        print(f"move: safe-hold NOT acknowledged: {exc}", file=sys.stderr)
+        print(f"{name}: safe-hold NOT acknowledged: {exc}", file=sys.stderr)
         return EXIT_REFUSED
     if ack.reason != Reason.OK:
-        print(f"move: safe-hold refused: {ack.reason.name}", file=sys.stderr)
+        print(f"{name}: safe-hold refused: {ack.reason.name}", file=sys.stderr)
         return EXIT_REFUSED
     print("safe-hold acknowledged; `python -m host_tools move` releases it", file=out, flush=True)
     return EXIT_INTERRUPTED
@@ -155,30 +156,17 @@ def move(conn: Connection, x: float, y: float, rotation_deg: float | None, start
         finite("--rotation", rotation_deg)
     if not (math.isfinite(timeout_s) and timeout_s > 0):
         raise BadInput(f"--timeout must be > 0 s, got {timeout_s:g}")
-    known, cal = _imu_start(conn, start_pose, calibration)
     out = sys.stderr if as_json else sys.stdout
     try:
-        session = open_session(conn, configure=True)
-    except KeyboardInterrupt:
-        print("move: interrupted while opening the rig; nothing was driven", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    try:
-        try:
-            refused = _ready_to_drive(session, as_json, out, "move")
-            if refused is not None:
-                return refused
-            loop = ClosedLoop(session, conn.cfg)
-            est = loop.start(known_pose=known, calibration=cal)
-            if known is not None and calibration is not None:
+        with _driving(conn, "move", start_pose, calibration, as_json, out) as (session, loop, est):
+            if start_pose is not None and calibration is not None:
                 loop.pose.cal.save(calibration, conn.cfg.name)
                 print(f"calibration written to {calibration}", file=out, flush=True)
             print(f"from {_pose_text(est.pose)} to x {x:.3f} m, y {y:.3f} m", file=out, flush=True)
             result = drive(session, loop, x, y, None if rotation_deg is None else math.radians(rotation_deg),
                            timeout_s, out)
-        except KeyboardInterrupt:
-            return _interrupted(session, out)
-    finally:
-        session.close()
+    except _Ended as ended:
+        return ended.code
     extra = {"goal": [float(result.goal[0]), float(result.goal[1]), math.degrees(float(result.goal[2]))]
              if np.all(np.isfinite(result.goal)) else None,
              "final_estimate": [float(result.final_estimate[0]), float(result.final_estimate[1]),
@@ -188,6 +176,40 @@ def move(conn: Connection, x: float, y: float, rotation_deg: float | None, start
         return _report(as_json, EXIT_OK, f"arrived: {_pose_text(result.final_estimate)}"
                        f" after {extra['seconds']:.1f} s", extra)
     return _report(as_json, EXIT_REFUSED, result.message or "not arrived", extra)
+
+
+class _Ended(Exception):
+    """A driving command ended before its own work: refused, or interrupted (the exit code)."""
+
+    def __init__(self, code: int) -> None:
+        super().__init__(code)
+        self.code = code
+
+
+@contextmanager
+def _driving(conn: Connection, name: str, start_pose: list[float] | None, calibration: str | None,
+             as_json: bool, out: TextIO) -> Iterator[tuple[Session, ClosedLoop, PoseEstimate]]:
+    """What every command that drives does around its work: checks the IMU start (BadInput),
+    opens the rig, refuses or releases as `_ready_to_drive` says, starts the closed loop; a
+    Ctrl-C anywhere ends in an acknowledged safe-hold; the session is closed either way.
+    Raises _Ended with the exit code when the command cannot go on."""
+    known, cal = _imu_start(conn, start_pose, calibration)
+    try:
+        session = open_session(conn, configure=True)
+    except KeyboardInterrupt:
+        print(f"{name}: interrupted while opening the rig; nothing was driven", file=sys.stderr)
+        raise _Ended(EXIT_INTERRUPTED) from None
+    try:
+        try:
+            refused = _ready_to_drive(session, as_json, out, name)
+            if refused is not None:
+                raise _Ended(refused)
+            loop = ClosedLoop(session, conn.cfg)
+            yield session, loop, loop.start(known_pose=known, calibration=cal)
+        except KeyboardInterrupt:
+            raise _Ended(_interrupted(session, out, name)) from None
+    finally:
+        session.close()
 
 
 def _ready_to_drive(session: Session, as_json: bool, out: TextIO, name: str) -> int | None:
@@ -239,27 +261,15 @@ def calibrate(conn: Connection, start_pose: list[float] | None, calibration: str
 
     if not (math.isfinite(travel_m) and 0.02 <= travel_m <= 0.5):
         raise BadInput(f"--travel must be within 0.02-0.5 m, got {travel_m:g}")
-    known, cal = _imu_start(conn, start_pose, calibration)
     out = sys.stderr if as_json else sys.stdout
     try:
-        session = open_session(conn, configure=True)
-    except KeyboardInterrupt:
-        print("calibrate: interrupted while opening the rig; nothing was driven", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    try:
-        try:
-            refused = _ready_to_drive(session, as_json, out, "calibrate")
-            if refused is not None:
-                return refused
-            loop = ClosedLoop(session, conn.cfg)
-            loop.start(known_pose=known, calibration=cal)
-            result = measure(loop, travel_m, say=lambda line: print(line, file=out, flush=True))
-        except KeyboardInterrupt:
-            return _interrupted(session, out)
-        except CalibrationError as exc:
-            return _report(as_json, EXIT_REFUSED, f"not written: {exc}", {}, "calibrate")
-    finally:
-        session.close()
+        with _driving(conn, "calibrate", start_pose, calibration, as_json, out) as (_, loop, _est):
+            try:
+                result = measure(loop, travel_m, say=lambda line: print(line, file=out, flush=True))
+            except CalibrationError as exc:
+                return _report(as_json, EXIT_REFUSED, f"not written: {exc}", {}, "calibrate")
+    except _Ended as ended:
+        return ended.code
     try:
         write_winch_calibration(conn.rig_config, result.resistance.resistance_ohm,
                                 result.back_emf.back_emf_v_s_per_rad)
