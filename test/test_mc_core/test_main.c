@@ -1977,6 +1977,47 @@ static void test_zero_calibration_waits_and_runs_once(void)
     TEST_ASSERT_EQUAL_FLOAT(1.65f, mc.motor[0].sensor.zero_v);
 }
 
+/* Invariant: a zero calibration asked right after a drive stopped waits until every sample in the
+ * filters was taken with no motor driven (filter_window samples after the last driven one; the
+ * sample a tick takes shows the drive of the tick before), then takes the undriven zero. Guards: a
+ * zero from a full filter that still holds driven samples (amperes off for every later reading). */
+static void test_zero_calibration_after_a_drive_waits_for_undriven_samples(void)
+{
+    const mc_config_t c = mc_config_default();
+    int k;
+    start(NULL);
+    plant.zero_v = 1.70f;
+    ticks((int)c.filter_window);                        /* full, undriven */
+    fill(900.0f);                                       /* reel in: the plant draws amperes */
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    ticks(30);
+    TEST_ASSERT_GREATER_THAN(0, out.duty[0]);
+    mc_core_safe_hold(&mc, true);
+    tick();                                             /* outputs off from this tick on */
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[0]);
+    mc_core_calibrate_zero(&mc);
+    for (k = 0; k < (int)c.filter_window - 1; k++) {
+        tick();
+        TEST_ASSERT_EQUAL_FLOAT(1.65f, mc.motor[0].sensor.zero_v);
+    }
+    tick();                                             /* the window-th undriven sample */
+    for (k = 0; k < (int)MC_NUM_MOTORS; k++) TEST_ASSERT_FLOAT_WITHIN(0.001f, 1.70f, mc.motor[k].sensor.zero_v);
+}
+
+/* Invariant: the count of undriven samples saturates rather than wraps: after more than 65535 idle
+ * ticks a requested zero is taken at the next tick. Guards: a wrap to 0 that would hold a zero
+ * calibration back for another filter_window ticks after a long idle. */
+static void test_zero_calibration_after_a_long_idle_is_immediate(void)
+{
+    long k;
+    start(NULL);
+    plant.zero_v = 1.70f;
+    for (k = 0; k < 65536L; k++) tick();
+    mc_core_calibrate_zero(&mc);
+    tick();
+    TEST_ASSERT_FLOAT_WITHIN(0.001f, 1.70f, mc.motor[0].sensor.zero_v);
+}
+
 /* Invariant: a calibrated zero survives a configuration change (filters and loops restart,
  * the sensor's zero stays while inside the tolerance). Guards: set_config undoing a zero. */
 static void test_calibrated_zero_survives_config_change(void)
@@ -2689,6 +2730,8 @@ int main(void)
     RUN_TEST(test_clear_restarts_fault_counts);
     RUN_TEST(test_lowered_limit_trips_a_running_count);
     RUN_TEST(test_zero_calibration_waits_and_runs_once);
+    RUN_TEST(test_zero_calibration_after_a_drive_waits_for_undriven_samples);
+    RUN_TEST(test_zero_calibration_after_a_long_idle_is_immediate);
     RUN_TEST(test_calibrated_zero_survives_config_change);
     RUN_TEST(test_drive_stop_forgets_slack_hold);
     RUN_TEST(test_slack_count_reset_by_zero_point_and_driven_payout);

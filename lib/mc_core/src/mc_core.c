@@ -363,7 +363,8 @@ typedef struct {
 /* Sense: raw counts -> table -> amperes, the moving average, which rail a
  * sensor sits at, the drum speed from the unfiltered current and the drive
  * that made it (the last tick's outputs, still in telem) and its integral;
- * then a requested zero calibration (no drive, full filters). */
+ * then a requested zero calibration, once every sample in the filters was
+ * taken with no motor driven (a driven one would shift the zero by amperes). */
 static void stage_sense(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc_sense_t *s)
 {
     const uint16_t mid = (uint16_t)(mc->cfg.adc_max / 2u);
@@ -379,7 +380,15 @@ static void stage_sense(mc_core_t *mc, const uint16_t adc_raw[MC_NUM_MOTORS], mc
                                                                   : MOTOR_DIR_PAY_OUT;
         s->speed_m_s[m] = motor_model_speed_step_f32(&mo->speed, mc->telem.duty[m], mc->telem.direction[m], s->now_a[m]);
     }
-    if (mc->zero_request && !driving(mc->state) && moving_avg_full_u16(&mc->motor[0].filter)) {
+#if MC_NUM_MOTORS != 5u
+#error "the undriven check below names five motors"
+#endif
+    if ((mc->telem.duty[0] | mc->telem.duty[1] | mc->telem.duty[2] | mc->telem.duty[3] | mc->telem.duty[4]) != 0u)
+        mc->undriven_samples = 0u;
+    else if (mc->undriven_samples < UINT16_MAX)
+        mc->undriven_samples++;
+    if (mc->zero_request && !driving(mc->state) && moving_avg_full_u16(&mc->motor[0].filter)
+        && mc->undriven_samples >= mc->motor[0].filter.window) {
         for (m = 0; m < MC_NUM_MOTORS; m++)
             (void)current_sensor_calibrate_zero(&mc->motor[m].sensor,
                                                 moving_avg_mean_u16(&mc->motor[m].filter) * ADC_LUT_UNIT_V);

@@ -273,6 +273,7 @@ typedef struct {
     volatile uint8_t state;
     uint32_t fault_flags;
     uint32_t hold_count;                  /* ticks spent HOLDING */
+    uint16_t undriven_samples;            /* samples in a row taken with no motor driven (saturates) */
     /* main-context state */
     uint32_t last_batch_id;
     bool have_batch_id;
