@@ -247,14 +247,26 @@ class WireLengthMonitor:
     in: it swung off a wire that no longer holds it. (A wire reeling in slack changes its own
     length by 3-5 cm in half a second in normal moves, so single-wire length changes are no
     use as a break check; that is the controller's current check, over seconds.)
+
+    The estimate's own noise sets how far is too far (`threshold`): at least `limit_m`, at least
+    the `floor_m` the caller gives (its pose fixes' noise), and where `noise_ratio` > 0 at least
+    that many times the median gap of the last `noise_ticks` (the IMUs read every jolt of the
+    frame as tilt: 3-4 mm typical, 20-45 mm at a slack wire snapping taut in healthy moves, so
+    a fixed figure either misses a break that swings the frame by 5-15 mm or stops healthy
+    moves). The median follows the estimate's noise of the moment, and one jolt moves it little.
     """
 
-    def __init__(self, rig: RigConfig, window_ticks: int, limit_m: float) -> None:
-        if window_ticks < 1 or not limit_m > 0.0:
-            raise ValueError(f"window_ticks must be >= 1 and limit_m > 0, got {window_ticks}, {limit_m}")
+    def __init__(self, rig: RigConfig, window_ticks: int, limit_m: float, noise_ratio: float = 0.0,
+                 noise_ticks: int = 500) -> None:
+        if window_ticks < 1 or not limit_m > 0.0 or not noise_ratio >= 0.0 or noise_ticks < 1:
+            raise ValueError(f"window_ticks and noise_ticks must be >= 1, limit_m > 0 and noise_ratio >= 0,"
+                             f" got {window_ticks}, {noise_ticks}, {limit_m}, {noise_ratio}")
         self.rig, self.window, self.limit = rig, int(window_ticks), float(limit_m)
+        self.noise_ratio, self.noise_ticks = float(noise_ratio), int(noise_ticks)
         self.offset: F64 | None = None
         self.history: list[tuple[int, F64, F64]] = []     # (tick, pose, paid-out)
+        self.gaps: list[tuple[int, float]] = []           # (tick, gap) of the last noise_ticks, kept over starts
+        self.noise_m = 0.0                                # median of those before the newest
 
     def start(self, pose: ArrayLike, paid_out_m: ArrayLike) -> None:
         """Fixes the offsets at a pose where every wire is taut (the start of a move or a hold)."""
@@ -277,11 +289,21 @@ class WireLengthMonitor:
             self.history.pop(0)
         _, p0, paid0 = self.history[0]
         moved, left_out = lengths_pose_change(self.rig, p, paid - paid0)
-        return float(np.hypot(*(p[:2] - p0[:2] - moved[:2]))), left_out
+        gap = float(np.hypot(*(p[:2] - p0[:2] - moved[:2])))
+        while self.gaps and self.gaps[0][0] < tick - self.noise_ticks:
+            self.gaps.pop(0)
+        self.noise_m = float(np.median([g for _, g in self.gaps])) if self.gaps else 0.0
+        self.gaps.append((int(tick), gap))
+        return gap, left_out
 
-    def faulty(self, gap_m: float) -> bool:
-        """The estimate moved more than the limit away from what the lengths say (strictly)."""
-        return gap_m > self.limit
+    def threshold(self, floor_m: float = 0.0) -> float:
+        """The gap (m) above which `faulty` says so: the largest of limit_m, floor_m and noise_ratio x
+        the median gap before the newest."""
+        return max(self.limit, float(floor_m), self.noise_ratio * self.noise_m)
+
+    def faulty(self, gap_m: float, floor_m: float = 0.0) -> bool:
+        """The estimate moved more than the threshold away from what the lengths say (strictly)."""
+        return gap_m > self.threshold(floor_m)
 
 
 def lengths_pose_change(rig: RigConfig, pose: ArrayLike, paid_change_m: ArrayLike) -> tuple[F64, int]:

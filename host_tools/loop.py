@@ -32,24 +32,47 @@ FRAME_NODE = 2          # IMU node ids of the sim and the bench: 0, 1 on the wir
 TRANSIENT_REFUSALS = frozenset({Reason.START_TICK_PAST, Reason.BUFFER_BUSY})
 MAX_TRANSIENT_IN_A_ROW = 10
 # Wire lengths against the pose (host_tools.estimation.WireLengthMonitor): the estimate moving
-# LENGTH_LIMIT_M further than the wires' lengths say within the window stops the move at once:
+# further than the wires' lengths say within the window stops the move at once. How far is too
+# far comes from the estimate's noise: LENGTH_KF_SIGMAS x the filter's 1-sigma position (its
+# covariance: the rig's geometry and IMU noise, 1.8-2.9 mm in moves on the rigs tested), or
+# LENGTH_NOISE_RATIO x the median gap of the last LENGTH_NOISE_TICKS where the estimate is noisier
+# than that, and never below LENGTH_LIMIT_M. (A fixed 30 mm missed a break that swings the frame
+# by 5-15 mm on lighter and smaller rigs: 18-28 mm of gap; the median gap is 2-4 mm in a move.)
 # for VERIFY ticks every wire gets a probe set-point, PROBE_SHARE of the slack check's arming
 # force (below every taut wire's tension: its self-locking drum holds, so the frame stays where
 # it is, as in the calibration's stall stage; a slack wire is reeled in until taut).
 # The IMUs read a jerk of the frame as tilt (a slack wire snapping taut makes the estimate jump
-# 30-65 mm for ~0.3 s while the frame moves a few mm), so that alone is no fault. A wire still
-# reeling in at the end of the hold, REEL_M in its last 0.5 s, pulls on nothing: broken (a slack
-# wire is taut again within ~2 s, docs/lib-mc_core.md): safe-hold. Otherwise the move goes on.
+# 30-65 mm for ~0.3 s while the frame moves a few mm), so that alone is no fault. A broken wire's
+# drum pulls on nothing: under the probe's pull it spins up all through the hold (measured: ~2
+# cm/s after 2.5 s on the mock-up, ~3.5 on full scale, rising the whole time), where a slack
+# wire's drum slows down once its slack is in (taut again within ~2 s, docs/lib-mc_core.md). At
+# the end of the hold the wire that reeled in most in the last window is broken when it reeled
+# in more than LENGTH_REEL_STEPS x the speed one duty step of bridge voltage stands for (what a
+# stalled drum's speed estimate can be off by: the bridge's resolution; measured: 0.1 mm per
+# window on the healthy moves' holds) and at least LENGTH_SPIN_SHARE of what it reeled in the
+# window before (still speeding up, or at its reel ceiling): safe-hold. Otherwise the move goes on.
 LENGTH_WINDOW_TICKS = 50
-LENGTH_LIMIT_M = 0.03
+LENGTH_LIMIT_M = 0.005
+LENGTH_KF_SIGMAS = 4.5
+LENGTH_NOISE_RATIO = 6.0
+LENGTH_NOISE_TICKS = 500
 LENGTH_VERIFY_TICKS = 250
-LENGTH_REEL_M = 0.01
+LENGTH_REEL_STEPS = 10.0
+LENGTH_SPIN_SHARE = 0.9
 LENGTH_PROBE_SHARE = 0.15
 PLANNER_CAUSE = 1       # SAFE_HOLD cause code: the planner
 # Wire lengths as observations of the pose (WireLengthObserver), where the winches' speed model is
 # calibrated: 1-sigma of a taut wire's length, and how slowly its offset follows the estimate.
 LENGTH_SIGMA_M = 0.005
 LENGTH_ANCHOR_S = 2.0
+
+
+def reel_floor_m(cfg: RigConfig, ticks: int) -> float:
+    """Least reel-in (m) over `ticks` that says a drum turns: LENGTH_REEL_STEPS x the line speed one
+    duty step of bridge voltage stands for in the speed estimate (back-EMF constant, gear, drum)."""
+    w = cfg.winch
+    step_m_s = w.supply_v / (w.duty_max + 1) / w.back_emf_v_s_per_rad * (w.drum_diameter_m / 2.0) / w.gear_ratio
+    return LENGTH_REEL_STEPS * step_m_s * ticks * cfg.control.dt_s
 
 
 def _wrap(a: float) -> float:
@@ -194,12 +217,13 @@ class ClosedLoop:
         self.refused: Reason | None = None
         self.refused_in_a_row = 0
         # -- wire lengths against the pose (slack or broken wire) --
-        self.lengths = WireLengthMonitor(self.cfg, LENGTH_WINDOW_TICKS, LENGTH_LIMIT_M)
+        self.lengths = WireLengthMonitor(self.cfg, LENGTH_WINDOW_TICKS, LENGTH_LIMIT_M, LENGTH_NOISE_RATIO,
+                                         LENGTH_NOISE_TICKS)
         self.wire_fault: str | None = None       # why the loop safe-held, once it has
         self._wire_hold: str | None = None       # ... and what came of the safe-hold
         self.wire_fault_tick: int | None = None  # the controller's tick when the loop safe-held for it
         self.wire_fault_seen_tick: int | None = None  # ... and when it saw the disagreement and stopped the move
-        self._suspect: tuple[int, np.ndarray, float] | None = None   # (tick, hold tensions, gap)
+        self._suspect: tuple[int, np.ndarray, float, float] | None = None   # (tick, hold tensions, gap, limit)
         self.length_pauses = 0                   # holds after which the move went on
         self.length_events: list[tuple[int, float, float]] = []   # (tick, gap m, fastest reel-in m at the end)
         # use_lengths: the paid-out lengths also correct the estimate, worth it once the winches'
@@ -242,9 +266,10 @@ class ClosedLoop:
                 self.observer.start(self.kf.x[:3], tel.paid_out_m, self.kf.tick)
             return
         gap, _ = self.lengths.update(self.kf.tick, self.kf.x[:3], tel.paid_out_m)
-        if self.lengths.faulty(gap) and self._suspect is None and self.wire_fault is None:
+        floor = LENGTH_KF_SIGMAS * math.sqrt(max(0.0, float(np.trace(self.kf.p[:2, :2]))))
+        if self.lengths.faulty(gap, floor) and self._suspect is None and self.wire_fault is None:
             probe = np.full(len(self.cfg.wires), LENGTH_PROBE_SHARE * self.cfg.faults.slack_force_n)
-            self._suspect = (self.rig.next_tick(), probe, gap)
+            self._suspect = (self.rig.next_tick(), probe, gap, self.lengths.threshold(floor))
         if self.observer is not None:                 # after the check: it judges the IMUs' estimate
             self.lengths_used = self.observer.observe(self.kf, tel.paid_out_m)
 
@@ -256,36 +281,50 @@ class ClosedLoop:
             return f"safe-hold NOT acknowledged ({exc})"
 
     def _verify(self) -> None:
-        """While a length disagreement is verified: probe batches; VERIFY ticks on, a wire still
-        reeling in is a wire fault (wire_fault, safe-hold), else the move goes on."""
+        """While a length disagreement is verified: probe batches; VERIFY ticks on, a wire whose drum
+        still spins up is a wire fault (wire_fault, safe-hold), else the move goes on."""
         assert self._suspect is not None and self.kf is not None
-        seen, hold, gap = self._suspect
+        seen, hold, gap, limit = self._suspect
         now = self.rig.next_tick()
         if now - seen < LENGTH_VERIFY_TICKS:
             n = self.cfg.control.batch_points
             self._submit_in_time(now + self.cfg.planner.lead_ticks,
                                  np.repeat(hold[None, :], n, axis=0).astype(np.float32))
             return
-        recent = self.rig.telemetry_since(now - LENGTH_WINDOW_TICKS)
-        reeled = (np.asarray(recent[0].paid_out_m) - np.asarray(recent[-1].paid_out_m)) if len(recent) > 1 \
-            else np.zeros(len(self.cfg.wires))
-        k = int(np.argmax(reeled))
+        reel_last, reel_before = self._reeled(now)
+        floor = reel_floor_m(self.cfg, LENGTH_WINDOW_TICKS)
+        spinning = (reel_last > floor) & (reel_last >= LENGTH_SPIN_SHARE * reel_before)
+        k = int(np.argmax(np.where(spinning, reel_last, -np.inf)))
         self._suspect = None
-        self.length_events.append((seen, gap, float(reeled[k])))
-        if reeled[k] > LENGTH_REEL_M:
+        self.length_events.append((seen, gap, float(reel_last[k])))
+        if spinning[k]:
             self.wire_fault_tick, self.wire_fault_seen_tick = now, seen
+            window_s = LENGTH_WINDOW_TICKS * self.cfg.control.dt_s
             self.wire_fault = (f"broken wire {self.cfg.wires[k].name}: the frame moved {1000 * gap:.0f} mm in"
                                f" {self.lengths.window * self.cfg.control.dt_s:g} s without its wires paying out or"
-                               f" reeling in (limit {1000 * self.lengths.limit:.0f} mm), and pulled gently for"
+                               f" reeling in (limit {1000 * limit:.0f} mm), and pulled gently for"
                                f" {LENGTH_VERIFY_TICKS * self.cfg.control.dt_s:g} s {self.cfg.wires[k].name} still"
-                               f" reels in ({1000 * reeled[k]:.0f} mm in the last"
-                               f" {LENGTH_WINDOW_TICKS * self.cfg.control.dt_s:g} s, limit {1000 * LENGTH_REEL_M:.0f} mm):"
-                               " it pulls on nothing")
+                               f" spins up ({1000 * reel_last[k]:.1f} mm reeled in in the last {window_s:g} s,"
+                               f" {1000 * reel_before[k]:.1f} mm in the {window_s:g} s before; limit"
+                               f" {1000 * floor:.1f} mm): it pulls on nothing")
             return
         self.length_pauses += 1
         tel = self._telemetry_at(self.kf.tick)
         if tel is not None:
             self.lengths.start(self.kf.x[:3], tel.paid_out_m)
+
+    def _reeled(self, now: int) -> tuple[np.ndarray, np.ndarray]:
+        """(5,) m each wire reeled in over the last window and over the window before it."""
+        w = LENGTH_WINDOW_TICKS
+        tel = self.rig.telemetry_since(now - 2 * w)
+        zero = np.zeros(len(self.cfg.wires))
+        if len(tel) < 3:
+            return zero, zero
+        ticks = np.array([t.tick for t in tel])
+        paid = np.array([t.paid_out_m for t in tel], dtype=np.float64)
+        mid = int(np.searchsorted(ticks, ticks[-1] - w))
+        mid = min(max(mid, 1), len(tel) - 1)
+        return paid[mid] - paid[-1], paid[0] - paid[mid]
 
     def safe_hold_for_wire(self) -> str:
         """Safe-holds (the brakes hold every wire) after a length disagreement, once; the message."""
