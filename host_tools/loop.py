@@ -38,9 +38,14 @@ MAX_TRANSIENT_IN_A_ROW = 10
 # LENGTH_NOISE_RATIO x the median gap of the last LENGTH_NOISE_TICKS where the estimate is noisier
 # than that, and never below LENGTH_LIMIT_M. (A fixed 30 mm missed a break that swings the frame
 # by 5-15 mm on lighter and smaller rigs: 18-28 mm of gap; the median gap is 2-4 mm in a move.)
-# for VERIFY ticks every wire gets a probe set-point, PROBE_SHARE of the slack check's arming
-# force (below every taut wire's tension: its self-locking drum holds, so the frame stays where
-# it is, as in the calibration's stall stage; a slack wire is reeled in until taut).
+# Then, for VERIFY ticks, the wires paid out last (a lengthening wire's break is
+# what this check is for) get a probe set-point and the others none (their self-locking drums
+# hold: the probe pulling them too reeled slack ones in and moved the frame 10-30 mm more before
+# the hold). The probe (probe_tension_n) is the pull of a free drum beyond its told friction
+# (k_tau x stall current) by LENGTH_PROBE_FRICTION_SHARE of it, so a broken wire's drum turns even
+# with its motor's constants 15 % off the told ones (Kt -15 % and friction +15 % need 0.35 of it;
+# the 0.15 x slack_force_n of before, 30 N on the mock-up, left such a drum standing), and below a
+# taut wire's tension: its drum holds; a slack one is reeled in until taut.
 # The IMUs read a jerk of the frame as tilt (a slack wire snapping taut makes the estimate jump
 # 30-65 mm for ~0.3 s while the frame moves a few mm), so that alone is no fault. A broken wire's
 # drum pulls on nothing: under the probe's pull it spins up all through the hold (measured: ~2
@@ -59,7 +64,7 @@ LENGTH_NOISE_TICKS = 500
 LENGTH_VERIFY_TICKS = 250
 LENGTH_REEL_STEPS = 10.0
 LENGTH_SPIN_SHARE = 0.9
-LENGTH_PROBE_SHARE = 0.15
+LENGTH_PROBE_FRICTION_SHARE = 0.5
 PLANNER_CAUSE = 1       # SAFE_HOLD cause code: the planner
 # Wire lengths as observations of the pose (WireLengthObserver), where the winches' speed model is
 # calibrated: 1-sigma of a taut wire's length, and how slowly its offset follows the estimate.
@@ -73,6 +78,13 @@ def reel_floor_m(cfg: RigConfig, ticks: int) -> float:
     w = cfg.winch
     step_m_s = w.supply_v / (w.duty_max + 1) / w.back_emf_v_s_per_rad * (w.drum_diameter_m / 2.0) / w.gear_ratio
     return LENGTH_REEL_STEPS * step_m_s * ticks * cfg.control.dt_s
+
+
+def probe_tension_n(cfg: RigConfig) -> float:
+    """The length check's probe set-point (N): LENGTH_PROBE_FRICTION_SHARE of the told friction
+    above it, and below the slack check's arming force (the controller must not judge it)."""
+    w = cfg.winch
+    return min(LENGTH_PROBE_FRICTION_SHARE * w.k_tau_n_per_a * w.stall_current_a, 0.9 * cfg.faults.slack_force_n)
 
 
 def _wrap(a: float) -> float:
@@ -268,10 +280,24 @@ class ClosedLoop:
         gap, _ = self.lengths.update(self.kf.tick, self.kf.x[:3], tel.paid_out_m)
         floor = LENGTH_KF_SIGMAS * math.sqrt(max(0.0, float(np.trace(self.kf.p[:2, :2]))))
         if self.lengths.faulty(gap, floor) and self._suspect is None and self.wire_fault is None:
-            probe = np.full(len(self.cfg.wires), LENGTH_PROBE_SHARE * self.cfg.faults.slack_force_n)
+            probe = np.where(self._paying_out(), probe_tension_n(self.cfg), 0.0)
             self._suspect = (self.rig.next_tick(), probe, gap, self.lengths.threshold(floor))
         if self.observer is not None:                 # after the check: it judges the IMUs' estimate
             self.lengths_used = self.observer.observe(self.kf, tel.paid_out_m)
+
+    def _paying_out(self) -> np.ndarray:
+        """(5,) bool: the wires the controller paid out (set-point < 0) in the window up to the
+        newest pay-out within the last pay-out period (the planner pauses every pay-out for its
+        take-up, planner.payout_period_ticks), the ones whose break the length check is for (a
+        shortening wire's is the controller's current check); every wire where none did."""
+        back = max(LENGTH_WINDOW_TICKS, self.cfg.planner.payout_period_ticks)
+        recent = self.rig.telemetry_since(self.rig.next_tick() - back)
+        paying = [t for t in recent if min(t.target_force_n) < 0.0]
+        out = np.zeros(len(self.cfg.wires), dtype=bool)
+        for t in paying:
+            if t.tick > paying[-1].tick - LENGTH_WINDOW_TICKS:
+                out |= np.asarray(t.target_force_n) < 0.0
+        return out if out.any() else np.ones(len(self.cfg.wires), dtype=bool)
 
     def _brakes(self, on: bool) -> str:
         try:
