@@ -216,6 +216,34 @@ def test_length_monitor_follows_a_move_its_wires_make(rig: RigConfig) -> None:
     assert gap < 0.0005 and left_out == 3                       # linearised over 25 mm: 0.15 mm
 
 
+def test_length_monitor_threshold_follows_the_median_gap_before_the_newest(rig: RigConfig) -> None:
+    # Invariant: with noise_ratio the threshold is the largest of limit_m, the caller's floor and
+    # noise_ratio x the median gap of the last noise_ticks before the newest (the newest, a
+    # break's jump, does not raise its own threshold; gaps older than noise_ticks are forgotten;
+    # the noise history outlives start(), a new move); the check stays strict.
+    mon = WireLengthMonitor(rig, window_ticks=50, limit_m=0.005, noise_ratio=6.0, noise_ticks=100)
+    mon.start(TRUE_POSE, np.zeros(5))
+    for k, dx in enumerate([0.0, 0.002, 0.004, 0.006]):     # gaps 0, 2, 4, 6 mm (window reaches tick 0)
+        mon.update(10 * k, TRUE_POSE + np.array([dx, 0.0, 0.0]), np.zeros(5))
+    assert mon.noise_m == pytest.approx(0.002, rel=1e-3)     # median of 0, 2, 4 mm: not the 6 mm
+    assert mon.threshold() == pytest.approx(0.012, rel=1e-3)
+    assert mon.threshold(floor_m=0.02) == 0.02
+    assert not mon.faulty(mon.threshold()) and mon.faulty(mon.threshold() * (1 + 1e-6))
+    mon.start(TRUE_POSE, np.zeros(5))                        # a new move: the noise history stays
+    mon.update(40, TRUE_POSE, np.zeros(5))
+    assert mon.noise_m == pytest.approx(0.003, rel=1e-3)     # median of 0, 2, 4, 6 mm
+    mon.update(200, TRUE_POSE, np.zeros(5))                  # all older than noise_ticks: forgotten
+    assert mon.noise_m == 0.0 and mon.threshold() == 0.005   # limit_m, the least threshold
+    quiet = WireLengthMonitor(rig, window_ticks=50, limit_m=0.01)   # noise_ratio 0: the fixed limit
+    quiet.start(TRUE_POSE, np.zeros(5))
+    quiet.update(0, TRUE_POSE, np.zeros(5))
+    quiet.update(10, TRUE_POSE + np.array([0.05, 0.0, 0.0]), np.zeros(5))
+    quiet.update(20, TRUE_POSE, np.zeros(5))
+    assert quiet.threshold() == 0.01
+    with pytest.raises(ValueError):
+        WireLengthMonitor(rig, window_ticks=50, limit_m=0.01, noise_ratio=-1.0)
+
+
 def test_length_observer_reanchors_offsets_at_its_time_constant(rig: RigConfig) -> None:
     # Invariant: a used wire's offset moves by dt / anchor_s of its gap to the estimate (all of it
     # once dt >= anchor_s); a gated-out wire's offset does not move; the start offsets make the
