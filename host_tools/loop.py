@@ -38,10 +38,10 @@ MAX_TRANSIENT_IN_A_ROW = 10
 # LENGTH_NOISE_RATIO x the median gap of the last LENGTH_NOISE_TICKS where the estimate is noisier
 # than that, and never below LENGTH_LIMIT_M. (A fixed 30 mm missed a break that swings the frame
 # by 5-15 mm on lighter and smaller rigs: 18-28 mm of gap; the median gap is 2-4 mm in a move.)
-# Then, for VERIFY ticks, the wires paid out last (a lengthening wire's break is
-# what this check is for) get a probe set-point and the others none (their self-locking drums
-# hold: the probe pulling them too reeled slack ones in and moved the frame 10-30 mm more before
-# the hold). The probe (probe_tension_n) is the pull of a free drum beyond its told friction
+# Then, for VERIFY ticks, the wires paid out last (a lengthening wire's break is what this check
+# is for) and those reeling in (slack, or broken under tension) get a probe set-point, the others
+# none (taut and held: their self-locking drums hold; the probe pulling them too reeled slack in
+# and moved the frame 10-30 mm more before the hold). The probe (probe_tension_n) is the pull of a free drum beyond its told friction
 # (k_tau x stall current) by LENGTH_PROBE_FRICTION_SHARE of it, so a broken wire's drum turns even
 # with its motor's constants 15 % off the told ones (Kt -15 % and friction +15 % need 0.35 of it;
 # the 0.15 x slack_force_n of before, 30 N on the mock-up, left such a drum standing), and below a
@@ -280,16 +280,17 @@ class ClosedLoop:
         gap, _ = self.lengths.update(self.kf.tick, self.kf.x[:3], tel.paid_out_m)
         floor = LENGTH_KF_SIGMAS * math.sqrt(max(0.0, float(np.trace(self.kf.p[:2, :2]))))
         if self.lengths.faulty(gap, floor) and self._suspect is None and self.wire_fault is None:
-            probe = np.where(self._paying_out(), probe_tension_n(self.cfg), 0.0)
+            probe = np.where(self._probe_wires(), probe_tension_n(self.cfg), 0.0)
             self._suspect = (self.rig.next_tick(), probe, gap, self.lengths.threshold(floor))
         if self.observer is not None:                 # after the check: it judges the IMUs' estimate
             self.lengths_used = self.observer.observe(self.kf, tel.paid_out_m)
 
-    def _paying_out(self) -> np.ndarray:
-        """(5,) bool: the wires the controller paid out (set-point < 0) in the window up to the
-        newest pay-out within the last pay-out period (the planner pauses every pay-out for its
-        take-up, planner.payout_period_ticks), the ones whose break the length check is for (a
-        shortening wire's is the controller's current check); every wire where none did."""
+    def _probe_wires(self) -> np.ndarray:
+        """(5,) bool: the wires the probe pulls: those the controller paid out (set-point < 0) in
+        the window up to the newest pay-out within the last pay-out period (the planner pauses
+        every pay-out for its take-up, planner.payout_period_ticks) and those reeling in now (a
+        slack or a broken wire under tension: the controller restarts its loop at the reel
+        ceiling); every wire where that leaves none. The rest are taut and held: not broken."""
         back = max(LENGTH_WINDOW_TICKS, self.cfg.planner.payout_period_ticks)
         recent = self.rig.telemetry_since(self.rig.next_tick() - back)
         paying = [t for t in recent if min(t.target_force_n) < 0.0]
@@ -297,6 +298,9 @@ class ClosedLoop:
         for t in paying:
             if t.tick > paying[-1].tick - LENGTH_WINDOW_TICKS:
                 out |= np.asarray(t.target_force_n) < 0.0
+        if recent:
+            floor_m_s = reel_floor_m(self.cfg, LENGTH_WINDOW_TICKS) / (LENGTH_WINDOW_TICKS * self.cfg.control.dt_s)
+            out |= np.asarray(recent[-1].line_speed_m_s) > floor_m_s
         return out if out.any() else np.ones(len(self.cfg.wires), dtype=bool)
 
     def _brakes(self, on: bool) -> str:

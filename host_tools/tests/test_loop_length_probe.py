@@ -19,6 +19,7 @@ class _Tel:
     tick: int
     target_force_n: tuple[float, ...]
     paid_out_m: tuple[float, ...]
+    line_speed_m_s: tuple[float, ...] = (0.0,) * 5
 
 
 @dataclass
@@ -89,23 +90,27 @@ def test_a_drum_creeping_below_the_speed_estimates_resolution_is_no_fault() -> N
     assert loop.wire_fault is None and loop.length_pauses == 1
 
 
-def test_the_hold_probes_only_the_wires_paid_out_last() -> None:
+def test_the_hold_probes_only_the_wires_paid_out_last_or_reeling_in() -> None:
     # Invariant: the probe pulls the wires paid out in the newest pay-out stretch, even when the
-    # check fires in the take-up pause after it (every wire in tension then); the others get no
-    # set-point (their drums hold: pulling them reeled slack in and moved the frame).
+    # check fires in the take-up pause after it (every wire in tension then), and a wire reeling
+    # in now (M3: slack, or broken under tension); the others, taut and held, get no set-point
+    # (their drums hold: pulling them reeled slack in and moved the frame).
     rig = _FakeRig()
     for tick in range(300):
         pause = tick % 200 >= 150
         f = (300.0, 300.0, 300.0, 300.0, 300.0) if pause else (-50.0, 300.0, 300.0, 300.0, -90.0)
         rig.tel.append(_Tel(tick, f, (0.0,) * 5))
     rig.tel = rig.tel[:190]                           # in the pause after ticks 0-149's pay-out
-    assert list(_loop(rig)._paying_out()) == [True, False, False, False, True]
+    assert list(_loop(rig)._probe_wires()) == [True, False, False, False, True]
+    rig.tel[-1].line_speed_m_s = (0.0, 0.002, 0.02, 0.0, 0.0)   # M2 below the floor's speed (3 mm/s)
+    assert list(_loop(rig)._probe_wires()) == [True, False, True, False, True]
 
 
-def test_the_hold_probes_every_wire_where_none_was_paid_out() -> None:
-    # Invariant: with no pay-out in the last period (a hold, a pure reel-in) every wire is probed.
+def test_the_hold_probes_every_wire_where_none_was_paid_out_or_reels() -> None:
+    # Invariant: with no pay-out in the last period and nothing reeling in (a hold) every wire is
+    # probed.
     rig = _FakeRig([_Tel(t, (300.0,) * 5, (0.0,) * 5) for t in range(300)])
-    assert _loop(rig)._paying_out().all()
+    assert _loop(rig)._probe_wires().all()
 
 
 @pytest.mark.parametrize("path", ["host_tools/rigs/full_scale.toml", "host_tools/rigs/mockup.toml"])
