@@ -43,7 +43,8 @@ HEADLINE = {
     "reach_goal": ("median_error_m", "position_error_m", "rotation_error_deg", "seconds"),
     "follow_trajectory": ("max_cross_track_m", "rms_cross_track_m", "final_error_m", "seconds"),
     "pose_estimation": (),
-    "wire_break": ("detection_ticks", "max_motion_after_fault_m"),
+    "wire_break": ("detection_ticks", "max_motion_after_fault_m", "seen_ticks_after_break",
+                   "motion_before_detection_m", "max_motion_until_safe_hold_m"),
 }
 
 

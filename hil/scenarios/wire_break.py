@@ -10,8 +10,9 @@ A second case breaks, on a fresh rig and the same move, the wire the move length
 (M5 on full scale). Losing it the frame swings at once (the other wires were pulling
 against it), so the controller's current check (seconds) comes too late; the closed loop
 sees the estimate move further than the paid-out lengths say (host_tools.loop,
-WireLengthMonitor), stops the move, probes every wire gently and safe-holds on the one
-still reeling in. Checks that it is detected, that the frame moved < 0.02 m between the
+WireLengthMonitor: further than the estimate's noise allows), stops the move, pulls the wires
+paid out last and those reeling in with a probe and safe-holds on the one whose drum still
+spins up (it pulls on nothing). Checks that it is detected, that the frame moved < 0.02 m between the
 break and the detection, that nothing drives afterwards and the frame stays held.
 
 Set-up: none; the controller runs with the fault thresholds of the rig file's
@@ -93,7 +94,8 @@ def _lengthening_case(rep: Report, opts: Options) -> None:
             # through the probe and is reported beside it, up to the safe-hold.
             before = max_motion(truth, at, seen_tick if seen_tick is not None else until)
             rep.add("lengthening: frame motion before detection", detected_tick is not None
-                    and before < BEFORE_DETECTION_LIMIT_M, max_motion_m=before, limit_m=BEFORE_DETECTION_LIMIT_M,
+                    and before < BEFORE_DETECTION_LIMIT_M, motion_before_detection_m=before,
+                    limit_m=BEFORE_DETECTION_LIMIT_M,
                     seen_ticks_after_break=None if seen_tick is None else seen_tick - at,
                     max_motion_until_safe_hold_m=max_motion(truth, at, detected_tick) if detected_tick is not None
                     else None)
