@@ -43,9 +43,9 @@ def run(rig_configs: list[Path], seeds: list[int], out: Path, quick: bool = Fals
             cache: dict[str, Any] = {}
             real = reach_goal.drive
 
-            def shared(opts: Options, order: tuple[int, ...]) -> Any:
+            def shared(opts: Options, name: str, order: tuple[int, ...]) -> Any:
                 if "legs" not in cache:
-                    cache["legs"] = real(opts, order)
+                    cache["legs"] = real(opts, "reach_goal and follow_trajectory", order)
                 return cache["legs"]
 
             reach_goal.drive = follow_trajectory.drive = shared   # type: ignore[assignment]
