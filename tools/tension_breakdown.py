@@ -7,7 +7,7 @@
 tools/control_figures.py run does, so DIR also gets the reach_goal and
 follow_trajectory reports; `--moves K` drives only the first K counted moves) and
 writes DIR/trace_<rig file stem>_<seed>.npz: the plant's per-tick truth (pose,
-tensions, drum line speed), the firmware's drive, the set-point the host sent for
+tensions, unstretched length and drum line speed), the firmware's drive, the set-point the host sent for
 each tick (the newest batch covering it) and whether that batch was a hold.
 
 `table` classifies every tick of the counted moves and every wire-tick outside
@@ -42,6 +42,7 @@ REEL_M_S = 1e-5                       # drum speed above which a wire counts as 
 def record(rig_configs: list[Path], seeds: list[int], out: Path, moves: int | None) -> int:
     import control_figures
     from hil import virtual_rig
+    from hil.plant import _kernel as _k
     from hil.scenarios import _goals, reach_goal
     from host_tools import controller
 
@@ -53,7 +54,7 @@ def record(rig_configs: list[Path], seeds: list[int], out: Path, moves: int | No
 
     def apply(self: Any, outp: Any) -> None:           # the drum speeds beside the rig's own trace
         real_apply(self, outp)
-        state["speed"].append(self.plant._wires[2].copy())   # _kernel's S row: line speed, + reel in
+        state["unstretched"].append(self.plant._wires[_k.L0].copy())   # drum speed from its change
 
     def update(self: Any, est: Any, now: int) -> Any:  # every batch the host made, with its mode
         b = real_update(self, est, now)
@@ -82,7 +83,7 @@ def record(rig_configs: list[Path], seeds: list[int], out: Path, moves: int | No
         for cfg in rig_configs:
             for seed in seeds:
                 state.clear()
-                state.update(speed=[], batches=[], path=out / f"trace_{cfg.stem}_{seed}.npz")
+                state.update(unstretched=[], batches=[], path=out / f"trace_{cfg.stem}_{seed}.npz")
                 failed += control_figures.run([cfg], [seed], out)
     finally:
         virtual_rig.VirtualRig._apply, virtual_rig.VirtualRig.close = real_apply, real_close  # type: ignore[method-assign]
@@ -105,9 +106,11 @@ def _save(state: dict[str, Any], vrig: Any) -> None:
             setpoint[a:b] = sp[a - lo:b - lo]
             setpoint[b:] = np.nan                      # nothing beyond this batch is known yet
             hold[a:b] = is_hold
-    speed = np.array(state["speed"]).reshape(-1, 5)[:len(ticks)]
+    l0 = np.array(state["unstretched"]).reshape(-1, 5)[:len(ticks)]
+    # + reeling in: the drum shortens the wire's unstretched length (m/s over the 10 ms tick)
+    speed = np.vstack([np.zeros((min(len(l0), 1), 5)), -np.diff(l0, axis=0) / 0.01])
     np.savez_compressed(state["path"], tick=ticks, pose=tr["pose"], tension=tr["tension"], duty=tr["duty"],
-                        direction=tr["direction"], line_speed=speed, setpoint=setpoint, hold=hold,
+                        direction=tr["direction"], line_speed=speed, unstretched=l0, setpoint=setpoint, hold=hold,
                         legs=np.array(state.get("legs", []), dtype=np.int64).reshape(-1, 2),
                         rig_config=str(vrig.rig_config))
 
