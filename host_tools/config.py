@@ -74,6 +74,12 @@ class WinchConfig:
     k_pwm_a_per_step: float
     duty_max: int
     back_emf_v_s_per_rad: float   # motor back-EMF constant (V per rad/s of the armature)
+    rotor_inertia_kg_m2: float = 0.0  # armature inertia (datasheet); 0: the drums' inertia is not fed forward
+
+    @property
+    def line_mass_kg(self) -> float:
+        """The armature's inertia referred to the wire: rotor inertia x (gear ratio / drum radius)^2."""
+        return self.rotor_inertia_kg_m2 * (self.gear_ratio / (self.drum_diameter_m / 2.0)) ** 2
 
     @property
     def resistance_ohm(self) -> float:
@@ -142,6 +148,7 @@ class PlannerConfig:
     feedback_max_force_n: float
     feedback_max_moment_nm: float
     process_accel_sigma_m_s2: float
+    payout_ramp_ticks: int = 0     # pay-out effort ramps up over the first and down over the last this many ticks of a stretch
 
 
 @dataclass(frozen=True)
@@ -339,7 +346,8 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
                         s.number("k_tau_n_per_a", positive=True),
                         s.number("stall_current_a", non_negative=True),
                         s.number("k_pwm_a_per_step", positive=True), s.integer("duty_max"),
-                        s.number("back_emf_v_s_per_rad", positive=True))
+                        s.number("back_emf_v_s_per_rad", positive=True),
+                        rotor_inertia_kg_m2=s.number("rotor_inertia_kg_m2", non_negative=True, default=0.0))
     s.done()
 
     s = section("faults")
@@ -385,7 +393,8 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
         s.number("feedback_moment_nm_per_rad", non_negative=True),
         s.number("feedback_max_force_n", non_negative=True),
         s.number("feedback_max_moment_nm", non_negative=True),
-        s.number("process_accel_sigma_m_s2", positive=True))
+        s.number("process_accel_sigma_m_s2", positive=True),
+        payout_ramp_ticks=s.integer("payout_ramp_ticks", minimum=0, default=0))
     s.done()
     if planner.replan_hz > control.rate_hz:
         raise RigConfigError(f"{path}: planner.replan_hz ({planner.replan_hz}) cannot exceed"
@@ -396,6 +405,10 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
     if planner.payout_take_up_ticks >= planner.payout_period_ticks:
         raise RigConfigError(f"{path}: planner.payout_take_up_ticks ({planner.payout_take_up_ticks}) must be"
                              f" below planner.payout_period_ticks ({planner.payout_period_ticks})")
+    if 2 * planner.payout_ramp_ticks >= planner.payout_period_ticks - planner.payout_take_up_ticks:
+        raise RigConfigError(f"{path}: planner.payout_ramp_ticks ({planner.payout_ramp_ticks}) must be below half"
+                             " of planner.payout_period_ticks less planner.payout_take_up_ticks"
+                             f" ({planner.payout_period_ticks} - {planner.payout_take_up_ticks})")
     if planner.lead_ticks >= control.batch_points:
         raise RigConfigError(f"{path}: planner.lead_ticks ({planner.lead_ticks}) must be below"
                              f" control.batch_points ({control.batch_points})")

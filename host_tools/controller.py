@@ -27,7 +27,7 @@ from .config import PlannerConfig, RigConfig
 from .estimation import PoseEstimate
 from .kinematics import wire_lengths
 from .planner import (InfeasibleMoveError, Move, Samples, best_rotation, describe_pose, motion_limits,
-                      plan_move, rotation_margin_rad, sample_motion, solve_points)
+                      payout_running_share, plan_move, rotation_margin_rad, sample_motion, solve_points)
 from .trajectory import Trajectory, TrajectoryError, plan_trajectory, rest_state
 
 F64 = NDArray[np.float64]
@@ -50,32 +50,68 @@ class Batch:
     message: str = ""
 
 
+def payout_profile(planner: PlannerConfig, ticks: NDArray[np.int64]) -> F64:
+    """(n,) share of its wanted pay-out speed each tick gets, 0..1, on absolute ticks (so re-plans
+    agree): 0 in the take-up pause (the last `payout_take_up_ticks` of every
+    `payout_period_ticks`), ramping up over the first and down over the last `payout_ramp_ticks`
+    of the stretch between pauses, 1 between. Why the ramps: a pause locks every paid wire at
+    once while the reeling drums, ~4.4 t of line inertia each, run on and stretch the wires
+    (a self-locking drum keeps that stretch: 1.1-1.4 kN on 500-630 N targets), and a stretch
+    that starts at full effort pays out faster than those drums can accelerate the frame
+    (wires below 250 N in 62 % of the ticks 0.25-0.75 s after a pause; docs/planner.md,
+    "True tensions")."""
+    pl = planner
+    run = pl.payout_period_ticks - pl.payout_take_up_ticks
+    phase = np.asarray(ticks) % pl.payout_period_ticks
+    if pl.payout_ramp_ticks == 0:
+        return (phase < run).astype(np.float64)
+    r = float(pl.payout_ramp_ticks)
+    up, down = (phase + 0.5) / r, (run - phase - 0.5) / r
+    return np.where(phase < run, np.clip(np.minimum(up, down), 0.0, 1.0), 0.0)
+
+
 def payout_efforts(rates: F64, error: F64, planner: PlannerConfig, ticks: NDArray[np.int64]) -> F64:
     """Pay-out effort (N, >= 0; 0 means no pay-out) of each point and wire: (n, 5).
 
     rates: (n, 5) planned lengthening rates (m/s) of the batch points; error: (5,) reference
     length minus length at the estimate (m); ticks: (n,) controller ticks of the points. The
-    wanted wire speed is the rate, scaled up for the take-up pause below, plus
-    `payout_gain_per_s` times the error (capped at `payout_max_error_m`); where it is positive
-    the firmware drives backwards at a speed ~ |F| (docs/force-setpoints.md), so the effort is
-    `payout_breakaway_n` plus speed times
+    wanted wire speed is the rate, scaled up by the inverse of the pay-out profile's mean
+    (`payout_running_share`) so it holds on average, plus `payout_gain_per_s` times the error
+    (capped at `payout_max_error_m`), all times the profile (`payout_profile`: the take-up pause
+    and the ramps). Where it is positive the firmware drives backwards at a speed ~ |F|
+    (docs/force-setpoints.md), so the effort is `payout_breakaway_n` plus speed times
     `payout_n_per_m_s`, at most `payout_max_n`. Elsewhere the wire keeps its tension (locked,
-    or reeling in). The last `payout_take_up_ticks` of every `payout_period_ticks` carry
-    tension on every wire: a wire paid out faster than the frame moves went slack, which the
-    pose cannot show; its tension reels the slack in while a taut wire just locks, and the
-    firmware holds a wire still reeling at the pause's end for up to 1 s of the next pay-out
-    (docs/lib-mc_core.md).
+    or reeling in). The take-up pause carries tension on every wire: a wire paid out faster
+    than the frame moves went slack, which the pose cannot show; its tension reels the slack in
+    while a taut wire just locks, and the firmware holds a wire still reeling at the pause's end
+    for up to 1 s of the next pay-out (docs/lib-mc_core.md).
     """
     err = np.clip(error, -planner.payout_max_error_m, planner.payout_max_error_m)
-    # Paid out only outside the take-up pause, a wire must run faster while it is, to keep
-    # its planned rate on average: period / (period - take-up) times the rate.
-    pause_factor = planner.payout_period_ticks / (planner.payout_period_ticks - planner.payout_take_up_ticks)
-    speed = rates * pause_factor + planner.payout_gain_per_s * err[None, :]
+    profile = payout_profile(planner, ticks)[:, None]
+    speed = (rates / payout_running_share(planner) + planner.payout_gain_per_s * err[None, :]) * profile
     effort = planner.payout_breakaway_n + speed * planner.payout_n_per_m_s
-    phase = np.asarray(ticks) % planner.payout_period_ticks
-    paying = (speed > PAYOUT_MIN_SPEED_M_S) & (phase < planner.payout_period_ticks
-                                                 - planner.payout_take_up_ticks)[:, None]
+    paying = speed > PAYOUT_MIN_SPEED_M_S
     return np.where(paying, np.minimum(effort, planner.payout_max_n), 0.0)
+
+
+def drum_inertia_pull(rig: RigConfig, rates: F64, ticks: NDArray[np.int64]) -> F64:
+    """(n, 5) extra pull (N) a reeling wire needs to accelerate its drum with the frame.
+
+    rates: (n, 5) planned lengthening rates (m/s) of the batch points at `ticks`. The frame
+    moves as the paid-out wires let it: at the planned rate times the pay-out profile over its
+    mean (`payout_profile`, `payout_running_share`), so it starts and stops with every take-up
+    pause. A wire that shortens is reeled in by a current-controlled drum whose armature is
+    `winch.line_mass_kg` (~4.4 t on the shipped winches) referred to the wire: to follow the
+    frame it must pull that mass times its line acceleration more than its tension (less while
+    the frame slows), else the tension sags as the frame sets off (to ~250 N on a 500 N
+    target) and the drum runs on and stretches the wires when it stops. Zero where a wire
+    lengthens (its drum is paid out or locked, not reeled) and with no rotor inertia told."""
+    mass = rig.winch.line_mass_kg
+    if mass == 0.0 or len(rates) < 2:
+        return np.zeros_like(rates)
+    reel = -rates * (payout_profile(rig.planner, ticks) / payout_running_share(rig.planner))[:, None]
+    accel = np.gradient(reel, rig.control.dt_s, axis=0)       # + : the drum reels in faster
+    return np.where(rates < 0.0, mass * accel, 0.0)
 
 
 class MotionController:
@@ -258,7 +294,11 @@ class MotionController:
         efforts = payout_efforts(rates, self._reference_lengths(start_tick) - wire_lengths(rig, p0),
                                  rig.planner, start_tick + np.arange(n))
         paying = efforts > 0.0
-        setpoints = np.where(paying, -efforts, sol.tensions).astype(np.float32)
+        # A reeling drum's inertia is fed forward; a pull never drops below half the minimum
+        # (it still reels in) nor exceeds the cap.
+        pull = np.clip(sol.tensions + drum_inertia_pull(rig, rates, start_tick + np.arange(n)),
+                       0.5 * rig.tension.min_n, rig.tension.max_n)
+        setpoints = np.where(paying, -efforts, pull).astype(np.float32)
         return Batch(start_tick, setpoints, "move", sol.tensions, smp.poses[:n], smp.velocities[:n],
                      smp.accels[:n], traj.duration_s, paying.sum(axis=0).astype(np.int64), message)
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .config import RigConfig
+from .config import PlannerConfig, RigConfig
 from .kinematics import required_wrench, structure_matrix, wire_lengths
 from .tension import TensionSolution, distribute_tensions
 from .trajectory import Trajectory, TrajectoryError, plan_trajectory, rest_state
@@ -197,12 +197,18 @@ def reel_in_speed_m_s(rig: RigConfig, tension_n: ArrayLike) -> F64:
     return np.maximum(volts, 0.0) / w.back_emf_v_s_per_rad * (w.drum_diameter_m / 2.0) / w.gear_ratio
 
 
+def payout_running_share(pl: PlannerConfig) -> float:
+    """Mean of the pay-out profile over a period (host_tools.controller.payout_profile): a wire
+    pays out only in period - take-up of every period ticks, ramped up and down over
+    payout_ramp_ticks at each end (each ramp counts half)."""
+    return (pl.payout_period_ticks - pl.payout_take_up_ticks - pl.payout_ramp_ticks) / pl.payout_period_ticks
+
+
 def payout_speed_m_s(rig: RigConfig) -> float:
     """Line speed (m/s) of the largest pay-out the planner commands (payout_max_n), averaged over
-    the take-up pause (a wire pays out only in period - take-up of every period ticks)."""
+    the pay-out profile (payout_running_share: the take-up pause and the ramps)."""
     pl = rig.planner
-    running = (pl.payout_period_ticks - pl.payout_take_up_ticks) / pl.payout_period_ticks
-    return (pl.payout_max_n - pl.payout_breakaway_n) / pl.payout_n_per_m_s * running
+    return (pl.payout_max_n - pl.payout_breakaway_n) / pl.payout_n_per_m_s * payout_running_share(pl)
 
 
 def line_speed_ratio(rig: RigConfig, poses: F64, tensions: F64, dt: float) -> float:

@@ -6,10 +6,13 @@ import numpy as np
 import pytest
 
 from host_tools.config import RigConfig
-from host_tools.controller import PAYOUT_MIN_SPEED_M_S, Batch, MotionController, payout_efforts
+import dataclasses
+
+from host_tools.controller import (PAYOUT_MIN_SPEED_M_S, Batch, MotionController, drum_inertia_pull, payout_efforts,
+                                   payout_profile)
 from host_tools.estimation import PoseEstimate, PoseKalmanFilter, least_squares_pose, wire_plane_angles
 from host_tools.kinematics import wire_lengths
-from host_tools.planner import InfeasibleMoveError, solve_points
+from host_tools.planner import InfeasibleMoveError, payout_running_share, solve_points
 
 START = np.array([1.675, 2.2, 0.0])
 
@@ -66,8 +69,8 @@ def test_payout_effort_follows_speed_and_length_error(rig: RigConfig) -> None:
     rates = np.array([[0.01, -0.01, 0.0, 0.0, 0.5]])
     err = np.array([0.0, 0.0, 0.005, -0.005, 0.0])
     e = payout_efforts(rates, err, pl, at)[0]
-    share = (pl.payout_period_ticks - pl.payout_take_up_ticks) / pl.payout_period_ticks
-    assert share < 1.0
+    share = payout_running_share(pl)
+    assert share < 1.0 and payout_profile(pl, at)[0] == 1.0
     assert e[0] == pytest.approx(pl.payout_breakaway_n + 0.01 / share * pl.payout_n_per_m_s)
     assert e[1] == 0.0 and e[3] == 0.0
     assert e[2] == pytest.approx(pl.payout_breakaway_n + pl.payout_gain_per_s * 0.005 * pl.payout_n_per_m_s)
@@ -89,6 +92,53 @@ def test_payout_pauses_for_slack_take_up_on_absolute_ticks(rig: RigConfig) -> No
     pause = (ticks % pl.payout_period_ticks) >= pl.payout_period_ticks - pl.payout_take_up_ticks
     assert np.all(e[pause] == 0.0) and np.all(e[~pause] > 0.0)
     assert pause.sum() == 3 * pl.payout_take_up_ticks
+
+
+@pytest.mark.parametrize("ramp", [0, 1, 40, 74])
+def test_payout_profile_ramps_inside_the_stretch_and_keeps_the_mean(rig: RigConfig, ramp: int) -> None:
+    # Invariant: the profile is 0 in the take-up pause and 0..1 elsewhere, rises over the first
+    # and falls over the last payout_ramp_ticks of a stretch (symmetric: the frame starts as
+    # gently as it stops), is 1 between, and its mean over a period is payout_running_share,
+    # the share the feed-forward divides by and the planner's pay-out speed uses.
+    pl = dataclasses.replace(rig.planner, payout_period_ticks=200, payout_take_up_ticks=50, payout_ramp_ticks=ramp)
+    ticks = 400 + np.arange(200, dtype=np.int64)
+    f = payout_profile(pl, ticks)
+    run = f[:150]
+    assert np.all(f[150:] == 0.0) and np.all((run > 0.0) & (run <= 1.0))
+    assert np.allclose(run, run[::-1])
+    if ramp:
+        assert np.all(np.diff(run[:ramp]) > 0) and np.all(run[ramp:150 - ramp] == 1.0) and run[0] < 1.0
+    else:
+        assert np.all(run == 1.0)
+    assert f.mean() == pytest.approx(payout_running_share(pl))
+    # a constant planned rate is paid out at that rate on average over a period (within the
+    # ramp ends' few ticks below PAYOUT_MIN_SPEED_M_S, which hold instead)
+    rate = 0.01
+    e = payout_efforts(np.full((200, 5), rate), np.zeros(5), pl, ticks)
+    speed = np.where(e > 0, (e - pl.payout_breakaway_n) / pl.payout_n_per_m_s, 0.0)
+    assert np.all(e < pl.payout_max_n) and speed[:, 0].mean() == pytest.approx(rate, rel=0.01)
+
+
+def test_drum_inertia_is_fed_forward_on_reeling_wires_only(rig: RigConfig) -> None:
+    # Invariant: a shortening wire's pull gets line mass x the line acceleration the pay-out
+    # profile gives the frame: + while the frame sets off (ramp up), - while it slows (ramp
+    # down), 0 at a steady pace and in the pause; a lengthening wire (paid out or locked) gets
+    # nothing, and without a told rotor inertia nothing is added anywhere.
+    pl = dataclasses.replace(rig.planner, payout_period_ticks=200, payout_take_up_ticks=50, payout_ramp_ticks=40)
+    told = dataclasses.replace(rig, planner=pl, winch=dataclasses.replace(rig.winch, rotor_inertia_kg_m2=3.0e-5))
+    ticks = 1000 + np.arange(200, dtype=np.int64)          # phase 0..199 of a period
+    rate = 0.012
+    rates = np.tile([-rate, rate, 0.0, -rate, rate], (200, 1))
+    ff = drum_inertia_pull(told, rates, ticks)
+    mass = told.winch.line_mass_kg
+    assert mass == pytest.approx(3.0e-5 * (153.0 / 0.0127) ** 2, rel=1e-3)      # ~4.35 t
+    slope = mass * rate / payout_running_share(pl) / (pl.payout_ramp_ticks * rig.control.dt_s)
+    assert ff[10:30, 0] == pytest.approx(slope) and ff[10:30, 3] == pytest.approx(slope)
+    assert ff[120:140, 0] == pytest.approx(-slope)
+    assert np.all(ff[50:100, 0] == 0.0) and np.all(ff[160:, 0] == 0.0)
+    assert np.all(ff[:, [1, 2, 4]] == 0.0)
+    untold = dataclasses.replace(told, winch=dataclasses.replace(rig.winch, rotor_inertia_kg_m2=0.0))
+    assert np.all(drum_inertia_pull(untold, rates, ticks) == 0.0)
 
 
 def test_goal_outside_the_workspace_is_refused_and_the_old_goal_kept(rig: RigConfig) -> None:
