@@ -99,8 +99,8 @@ def test_wrong_wire_count_is_refused(n: int) -> None:
     ("planner", "replan_hz", 200.0, "cannot exceed control.rate_hz"),
     ("planner", "payout_max_n", 3500.0, "cannot exceed tension.max_n"),
     ("planner", "payout_n_per_m_s", -1.0, "must be > 0"),
-    ("planner", "payout_take_up_ticks", 200, "must be below planner.payout_period_ticks"),
-    ("planner", "payout_ramp_ticks", 75, "must be below half of planner.payout_period_ticks"),
+    ("planner", "payout_take_up_ticks", 300, "must be below planner.payout_period_ticks"),
+    ("planner", "payout_ramp_ticks", 125, "must be below half of planner.payout_period_ticks"),
     ("planner", "payout_ramp_ticks", -1, "payout_ramp_ticks"),
     ("frame", "outline_m", [0.1, -0.3, 0.4, 0.3], "x_min < 0 < x_max"),
 ])

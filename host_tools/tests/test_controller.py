@@ -50,7 +50,10 @@ def test_setpoints_follow_the_convention(rig: RigConfig) -> None:
         b = mc.update(_at(mc._reference_pose(t + rig.planner.lead_ticks), t), t)
         assert b is not None and np.all(np.isfinite(b.setpoints))
         pos = b.setpoints[b.setpoints > 0]
-        assert np.all(pos >= np.float32(rig.tension.min_n)) and np.all(pos <= np.float32(rig.tension.max_n))
+        # a reeling drum's pull may drop below the planned minimum while the frame slows (its
+        # inertia fed forward), never below half of it; the planned tensions keep the limits
+        assert np.all(pos >= np.float32(0.5 * rig.tension.min_n)) and np.all(pos <= np.float32(rig.tension.max_n))
+        assert np.all(b.tensions >= rig.tension.min_n - 1e-6) and np.all(b.tensions <= rig.tension.max_n + 1e-6)
         assert np.all(b.setpoints >= -np.float32(rig.planner.payout_max_n))
         lengthening = np.diff(wire_lengths(rig, b.poses), axis=0) > 0
         assert not np.any((b.setpoints[:-1] < 0) & ~lengthening)
@@ -65,7 +68,7 @@ def test_payout_effort_follows_speed_and_length_error(rig: RigConfig) -> None:
     # PAYOUT_MIN_SPEED_M_S) gets 0 (it keeps its tension); a lagging wire pays out faster, one
     # ahead slower.
     pl = rig.planner
-    at = np.zeros(1, dtype=np.int64)                   # tick 0: a pay-out phase
+    at = np.array([pl.payout_ramp_ticks], dtype=np.int64)   # past the ramp: full pay-out
     rates = np.array([[0.01, -0.01, 0.0, 0.0, 0.5]])
     err = np.array([0.0, 0.0, 0.005, -0.005, 0.0])
     e = payout_efforts(rates, err, pl, at)[0]
@@ -90,7 +93,11 @@ def test_payout_pauses_for_slack_take_up_on_absolute_ticks(rig: RigConfig) -> No
     ticks = 1234 + np.arange(n, dtype=np.int64)
     e = payout_efforts(np.full((n, 5), 0.01), np.zeros(5), pl, ticks)
     pause = (ticks % pl.payout_period_ticks) >= pl.payout_period_ticks - pl.payout_take_up_ticks
-    assert np.all(e[pause] == 0.0) and np.all(e[~pause] > 0.0)
+    # outside it every point pays out but the ramps' first and last ticks, whose share of the
+    # wanted speed is below PAYOUT_MIN_SPEED_M_S
+    fast = payout_profile(pl, ticks) * 0.01 / payout_running_share(pl) > PAYOUT_MIN_SPEED_M_S
+    assert np.all(e[pause] == 0.0) and np.all(e[~pause & fast] > 0.0) and np.all(e[~fast] == 0.0)
+    assert np.sum(~pause & ~fast) <= 3 * 2 * max(pl.payout_ramp_ticks // 10, 1)
     assert pause.sum() == 3 * pl.payout_take_up_ticks
 
 
