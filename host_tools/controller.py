@@ -25,9 +25,10 @@ from numpy.typing import NDArray
 
 from .config import PlannerConfig, RigConfig
 from .estimation import PoseEstimate
-from .kinematics import wire_lengths
+from .kinematics import structure_matrix, wire_lengths
 from .planner import (InfeasibleMoveError, Move, Samples, best_rotation, describe_pose, motion_limits,
                       payout_running_share, plan_move, rotation_margin_rad, sample_motion, solve_points)
+from .tension import distribute_tensions
 from .trajectory import Trajectory, TrajectoryError, plan_trajectory, rest_state
 
 F64 = NDArray[np.float64]
@@ -92,6 +93,23 @@ def payout_efforts(rates: F64, error: F64, planner: PlannerConfig, ticks: NDArra
     effort = planner.payout_breakaway_n + speed * planner.payout_n_per_m_s
     paying = speed > PAYOUT_MIN_SPEED_M_S
     return np.where(paying, np.minimum(effort, planner.payout_max_n), 0.0)
+
+
+def commanded_tensions(rig: RigConfig, poses: F64, planned: F64) -> F64:
+    """(n, 5) tensions to command for the planned ones (n, 5) at poses (n, 3): the same wrench
+    with every wire at least `planner.tension_floor_margin_n` above `tension.min_n` where the
+    wires can hold that, else the planned tensions. The plan's feasibility still counts from
+    tension.min_n (the workspace does not shrink); the margin is for the winches: a reeling
+    drum pulls its target times its torque constant's error (+-15 %) less friction, and a
+    paid-out wire loses tension to its drum's speed error, so a wire planned at min_n runs
+    at 0.6-0.8 of it and dips below half of it as the frame sets off (docs/planner.md)."""
+    margin = rig.planner.tension_floor_margin_n
+    if margin == 0.0 or len(planned) == 0:
+        return planned
+    a = structure_matrix(rig, poses)
+    wrench = np.einsum("nij,nj->ni", a, planned)
+    raised = distribute_tensions(a, wrench, rig.tension.min_n + margin, rig.tension.max_n)
+    return np.where(raised.feasible[:, None], raised.tensions, planned)
 
 
 def drum_inertia_pull(rig: RigConfig, rates: F64, ticks: NDArray[np.int64]) -> F64:
@@ -197,7 +215,8 @@ class MotionController:
             sol = solve_points(self.rig, pose)
             why += f"; tensions of rotation {np.degrees(rot[0]):+.2f} deg (the estimate's is outside the band)"
         t = np.repeat(sol.tensions, n, axis=0)
-        return Batch(start_tick, t.astype(np.float32), "hold", t, np.repeat(pose[None], n, axis=0),
+        cmd = np.repeat(commanded_tensions(self.rig, pose[None], sol.tensions), n, axis=0)
+        return Batch(start_tick, cmd.astype(np.float32), "hold", t, np.repeat(pose[None], n, axis=0),
                      np.zeros((n, 3)), np.zeros((n, 3)), 0.0, np.zeros(5, dtype=np.int64), why)
 
     def _feedback_accel(self, pose: F64, tick: int) -> F64:
@@ -296,7 +315,8 @@ class MotionController:
         paying = efforts > 0.0
         # A reeling drum's inertia is fed forward; a pull never drops below half the minimum
         # (it still reels in) nor exceeds the cap.
-        pull = np.clip(sol.tensions + drum_inertia_pull(rig, rates, start_tick + np.arange(n)),
+        pull = np.clip(commanded_tensions(rig, smp.poses[:n], sol.tensions)
+                       + drum_inertia_pull(rig, rates, start_tick + np.arange(n)),
                        0.5 * rig.tension.min_n, rig.tension.max_n)
         setpoints = np.where(paying, -efforts, pull).astype(np.float32)
         return Batch(start_tick, setpoints, "move", sol.tensions, smp.poses[:n], smp.velocities[:n],

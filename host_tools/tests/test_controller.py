@@ -8,8 +8,9 @@ import pytest
 from host_tools.config import RigConfig
 import dataclasses
 
-from host_tools.controller import (PAYOUT_MIN_SPEED_M_S, Batch, MotionController, drum_inertia_pull, payout_efforts,
-                                   payout_profile)
+from host_tools.controller import (PAYOUT_MIN_SPEED_M_S, Batch, MotionController, commanded_tensions,
+                                   drum_inertia_pull, payout_efforts, payout_profile)
+from host_tools.kinematics import structure_matrix
 from host_tools.estimation import PoseEstimate, PoseKalmanFilter, least_squares_pose, wire_plane_angles
 from host_tools.kinematics import wire_lengths
 from host_tools.planner import InfeasibleMoveError, payout_running_share, solve_points
@@ -124,6 +125,27 @@ def test_payout_profile_ramps_inside_the_stretch_and_keeps_the_mean(rig: RigConf
     e = payout_efforts(np.full((200, 5), rate), np.zeros(5), pl, ticks)
     speed = np.where(e > 0, (e - pl.payout_breakaway_n) / pl.payout_n_per_m_s, 0.0)
     assert np.all(e < pl.payout_max_n) and speed[:, 0].mean() == pytest.approx(rate, rel=0.01)
+
+
+def test_commanded_tensions_keep_the_wrench_above_the_floor_where_they_can(rig: RigConfig) -> None:
+    # Invariant: the commanded tensions make the planned wrench exactly (A t equal), keep every
+    # wire at least tension.min_n + tension_floor_margin_n where the wires can hold that, fall
+    # back to the plan where they cannot (the workspace does not shrink), never exceed
+    # tension.max_n, and with no margin are the plan itself.
+    poses = np.array([START, [1.5, 1.9, 0.0], [1.9, 2.4, 0.0], [2.1, 1.7, 0.0]])
+    sol = solve_points(rig, poses)
+    assert np.all(sol.feasible)
+    for margin in (150.0, 1700.0):
+        told = dataclasses.replace(rig, planner=dataclasses.replace(rig.planner, tension_floor_margin_n=margin))
+        t = commanded_tensions(told, poses, sol.tensions)
+        a = structure_matrix(rig, poses)
+        assert np.einsum("nij,nj->ni", a, t) == pytest.approx(np.einsum("nij,nj->ni", a, sol.tensions), abs=1e-3)
+        raised = np.all(t >= rig.tension.min_n + margin - 1e-6, axis=1)
+        kept = np.all(t == sol.tensions, axis=1)
+        assert np.all(raised | kept) and np.all(t <= rig.tension.max_n + 1e-6)
+        assert raised.all() if margin == 150.0 else kept.all()   # 2200 N on every wire holds no pose
+    untold = dataclasses.replace(rig, planner=dataclasses.replace(rig.planner, tension_floor_margin_n=0.0))
+    assert commanded_tensions(untold, poses, sol.tensions) is sol.tensions
 
 
 def test_drum_inertia_is_fed_forward_on_reeling_wires_only(rig: RigConfig) -> None:
