@@ -145,10 +145,40 @@ def classify(d: dict[str, np.ndarray], min_n: float, max_n: float, period: int, 
     out["phase_ticks"] = {p: int(np.sum(phase == p)) for p in ("pay-out stretch", "take-up pause", "hold")}
     out["phase_out"] = {p: float(np.mean(np.any(low | high, axis=1)[phase == p])) if np.any(phase == p) else None
                         for p in ("pay-out stretch", "take-up pause", "hold")}
+    # by time since the last take-up pause ended (move batches only)
+    ph = tick % period
+    bins = {"0-0.25 s": (0, 25), "0.25-0.75 s": (25, 75), "0.75 s-pause": (75, period - take_up),
+            "pause": (period - take_up, period)}
+    anyout = np.any(low | high, axis=1)
+    out["since_pause"] = {k: float(np.mean(anyout[~hold & (ph >= a) & (ph < b)])) if np.any(~hold & (ph >= a) & (ph < b))
+                          else None for k, (a, b) in bins.items()}
     out["paid_ticks"] = {k: int(np.sum(n_paid == k)) for k in range(6)}
     out["paid_out"] = {k: float(np.mean(np.any(low | high, axis=1)[n_paid == k])) if np.any(n_paid == k) else None
                        for k in range(6)}
     return out
+
+
+class NpzTruth:
+    """A recorded trace read through hil.truth's Truth interface, so the per-move figures are
+    the scenarios' own (hil.scenarios._common.true_tension_metrics)."""
+
+    label = "recorded virtual-rig trace"
+
+    def __init__(self, d: dict[str, np.ndarray]) -> None:
+        self.d = d
+
+    def samples(self, start_tick: int, end_tick: int) -> dict[str, np.ndarray]:
+        sel = (self.d["tick"] >= start_tick) & (self.d["tick"] < end_tick)
+        return {k: self.d[k][sel] for k in ("tick", "pose", "tension", "duty", "direction")}
+
+    def pose_at(self, tick: int) -> np.ndarray:
+        return self.d["pose"][np.nonzero(self.d["tick"] <= tick)[0][-1]]
+
+
+def per_move(d: dict[str, np.ndarray], rig_config: str) -> list[dict[str, float | None]]:
+    from hil.scenarios._common import true_tension_metrics
+    truth = NpzTruth(d)
+    return [true_tension_metrics(truth, rig_config, int(a), int(b)) for a, b in d["legs"]]
 
 
 def _pct(v: float | None) -> str:
@@ -164,36 +194,49 @@ def table(dirs: list[Path]) -> str:
     for d in dirs:
         for f in sorted(d.glob("trace_*.npz")):
             z = dict(np.load(f, allow_pickle=False))
-            cfg = load_rig_config(str(z.pop("rig_config")))
+            path = str(z.pop("rig_config"))
+            cfg = load_rig_config(path)
             pl = cfg.planner
             rig, _, seed = f.stem[len("trace_"):].rpartition("_")
-            res.append((rig, int(seed), cfg.tension.max_n,
-                        classify(z, cfg.tension.min_n, cfg.tension.max_n, pl.payout_period_ticks,
-                                 pl.payout_take_up_ticks)))
+            r = classify(z, cfg.tension.min_n, cfg.tension.max_n, pl.payout_period_ticks, pl.payout_take_up_ticks)
+            r["moves"] = per_move(z, path)
+            res.append((rig, int(seed), cfg.tension.max_n, r))
     res.sort(key=lambda r: (r[0], r[1]))
     phases = ("pay-out stretch", "take-up pause", "hold")
     a = ["| rig, seed | move ticks | in band | some wire < 50 N | max / max_n | ticks with a wire out of band:"
-         " pay-out stretch / take-up pause / hold |",
-         "|---|---|---|---|---|---|"]
+         " pay-out stretch / take-up pause / hold | ... by time since the last pause ended: 0-0.25 s / 0.25-0.75 s"
+         " / 0.75 s to the next pause / in the pause |",
+         "|---|---|---|---|---|---|---|"]
     b = ["| rig, seed | wire-ticks below the band | ... paying out / reeling in / locked | ... in pay-out stretch"
          " / take-up pause / hold | wire-ticks above the band | ... paying out / reeling in / locked |"
          " ... in pay-out stretch / take-up pause / hold |",
          "|---|---|---|---|---|---|---|"]
+    m = ["| rig, seed | moves | in band, worst move / median move | max / max_n, worst move | some wire < 50 N,"
+         " worst move / median move | moves meeting the goal (in band >= 0.98, max <= 1.25 max_n) |",
+         "|---|---|---|---|---|---|"]
     c = ["| rig, seed | share of move ticks with 0 / 1 / 2 / 3 / 4 wires paid out |"
          " ... of those, share with a wire out of band |", "|---|---|---|"]
     for rig, seed, max_n, r in res:
         name = f"{rig}, {seed}"
         a.append(f"| {name} | {r['ticks']} | {r['in_band']:.2f} | {r['slack']:.2f} | {r['max_n'] / max_n:.2f} | "
-                 + " / ".join(_pct(r["phase_out"][p]) for p in phases) + " |")
+                 + " / ".join(_pct(r["phase_out"][p]) for p in phases) + " | "
+                 + " / ".join(_pct(v) for v in r["since_pause"].values()) + " |")
         cells = [name]
         for k in ("low", "high"):
             cells += [str(r[f"{k}_wire_ticks"]),
                       " / ".join(_pct(r[f"{k}_wire"][w]) for w in ("paying out", "reeling in", "locked")),
                       " / ".join(_pct(r[f"{k}_phase"][p]) for p in phases)]
         b.append("| " + " | ".join(cells) + " |")
+        mv = r["moves"]
+        band = [x["true_tension_in_band_fraction"] for x in mv]
+        top = [x["true_tension_max_n"] / max_n for x in mv]
+        slack = [x["true_slack_fraction"] for x in mv]
+        ok = sum(1 for b_, t_ in zip(band, top) if b_ >= 0.98 and t_ <= 1.25)
+        m.append(f"| {name} | {len(mv)} | {min(band):.2f} / {float(np.median(band)):.2f} | {max(top):.2f} |"
+                 f" {max(slack):.2f} / {float(np.median(slack)):.2f} | {ok} of {len(mv)} |")
         c.append(f"| {name} | " + " / ".join(_pct(r["paid_ticks"][k] / max(r["ticks"], 1)) for k in range(5))
                  + " | " + " / ".join(_pct(r["paid_out"][k]) for k in range(5)) + " |")
-    return "\n".join(a) + "\n\n" + "\n".join(b) + "\n\n" + "\n".join(c)
+    return "\n\n".join("\n".join(x) for x in (m, a, b, c))
 
 
 def main(argv: list[str] | None = None) -> int:
