@@ -56,6 +56,21 @@ def test_reach_goal_meets_the_goal(reach_report):
     assert reach_report.passed, [(c.name, c.metrics) for c in reach_report.cases if not c.passed]
 
 
+def test_reach_goal_keeps_true_tensions_in_band(reach_report):
+    # Invariant (issue 13 item 2, as far as this design gets it): in every quick move on full
+    # scale, seed 1, all five true wire tensions are inside [0.5 min_n, 1.1 max_n] for at least
+    # 90 % of the move's ticks, no wire ever exceeds 1.1 max_n (2530 N), and some wire is below
+    # 50 N for at most 3 % of the ticks. Measured with the pay-out ramps, the drums' inertia fed
+    # forward and the 100 N floor margin: 0.947 / 2033 N / 0.007 (worst move); before them
+    # (pay-out steps, no feed-forward, no margin) 0.71 / 1924 N / 0.129, which this fails.
+    moves = [c.metrics for c in reach_report.cases if c.name.startswith("move")]
+    assert len(moves) == 2
+    for m in moves:
+        assert m["true_tension_in_band_fraction"] >= 0.90, m
+        assert m["true_tension_max_n"] <= 1.1 * 2300.0, m
+        assert m["true_slack_fraction"] <= 0.03, m
+
+
 def test_follow_trajectory_meets_the_goal(tmp_path):
     # Invariant: each straight move keeps its maximum cross-track error under 0.05 m and arrives.
     rep = scenario("follow_trajectory")(quick("sim", tmp_path))
