@@ -150,6 +150,7 @@ class PlannerConfig:
     process_accel_sigma_m_s2: float
     payout_ramp_ticks: int = 0     # pay-out effort ramps up over the first and down over the last this many ticks of a stretch
     tension_floor_margin_n: float = 0.0  # commanded tensions keep this far above tension.min_n where the wires can hold that
+    payout_rate_share: float = 1.0  # share of its planned rate a wire is paid out at (the length feedback tops it up)
 
 
 @dataclass(frozen=True)
@@ -396,7 +397,8 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
         s.number("feedback_max_moment_nm", non_negative=True),
         s.number("process_accel_sigma_m_s2", positive=True),
         payout_ramp_ticks=s.integer("payout_ramp_ticks", minimum=0, default=0),
-        tension_floor_margin_n=s.number("tension_floor_margin_n", non_negative=True, default=0.0))
+        tension_floor_margin_n=s.number("tension_floor_margin_n", non_negative=True, default=0.0),
+        payout_rate_share=s.number("payout_rate_share", positive=True, default=1.0))
     s.done()
     if planner.replan_hz > control.rate_hz:
         raise RigConfigError(f"{path}: planner.replan_hz ({planner.replan_hz}) cannot exceed"
@@ -407,6 +409,9 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
     if planner.payout_take_up_ticks >= planner.payout_period_ticks:
         raise RigConfigError(f"{path}: planner.payout_take_up_ticks ({planner.payout_take_up_ticks}) must be"
                              f" below planner.payout_period_ticks ({planner.payout_period_ticks})")
+    if planner.payout_rate_share > 1.0:
+        raise RigConfigError(f"{path}: planner.payout_rate_share ({planner.payout_rate_share}) must be in (0, 1]:"
+                             " a wire paid out faster than planned goes slack where the pose cannot show it")
     if tension.min_n + planner.tension_floor_margin_n >= tension.max_n:
         raise RigConfigError(f"{path}: planner.tension_floor_margin_n ({planner.tension_floor_margin_n}) must leave"
                              f" tension.min_n + it below tension.max_n ({tension.min_n} + it >= {tension.max_n})")

@@ -76,8 +76,9 @@ def payout_efforts(rates: F64, error: F64, planner: PlannerConfig, ticks: NDArra
 
     rates: (n, 5) planned lengthening rates (m/s) of the batch points; error: (5,) reference
     length minus length at the estimate (m); ticks: (n,) controller ticks of the points. The
-    wanted wire speed is the rate, scaled up by the inverse of the pay-out profile's mean
-    (`payout_running_share`) so it holds on average, plus `payout_gain_per_s` times the error
+    wanted wire speed is `payout_rate_share` of the rate (below 1 biases a wire taut: with a
+    closed-loop pay-out speed the firmware pays out exactly what is asked), scaled up by the
+    inverse of the pay-out profile's mean (`payout_running_share`) so it holds on average, plus `payout_gain_per_s` times the error
     (capped at `payout_max_error_m`), all times the profile (`payout_profile`: the take-up pause
     and the ramps). Where it is positive the firmware drives backwards at a speed ~ |F|
     (docs/force-setpoints.md), so the effort is `payout_breakaway_n` plus speed times
@@ -89,7 +90,8 @@ def payout_efforts(rates: F64, error: F64, planner: PlannerConfig, ticks: NDArra
     """
     err = np.clip(error, -planner.payout_max_error_m, planner.payout_max_error_m)
     profile = payout_profile(planner, ticks)[:, None]
-    speed = (rates / payout_running_share(planner) + planner.payout_gain_per_s * err[None, :]) * profile
+    speed = (rates * (planner.payout_rate_share / payout_running_share(planner))
+             + planner.payout_gain_per_s * err[None, :]) * profile
     effort = planner.payout_breakaway_n + speed * planner.payout_n_per_m_s
     paying = speed > PAYOUT_MIN_SPEED_M_S
     return np.where(paying, np.minimum(effort, planner.payout_max_n), 0.0)

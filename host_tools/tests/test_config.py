@@ -102,6 +102,9 @@ def test_wrong_wire_count_is_refused(n: int) -> None:
     ("planner", "payout_take_up_ticks", 300, "must be below planner.payout_period_ticks"),
     ("planner", "payout_ramp_ticks", 125, "must be below half of planner.payout_period_ticks"),
     ("planner", "payout_ramp_ticks", -1, "payout_ramp_ticks"),
+    ("planner", "payout_rate_share", 1.2, "must be in (0, 1]"),
+    ("planner", "payout_rate_share", 0.0, "must be > 0"),
+    ("planner", "tension_floor_margin_n", 1800.0, "must leave tension.min_n + it below tension.max_n"),
     ("frame", "outline_m", [0.1, -0.3, 0.4, 0.3], "x_min < 0 < x_max"),
 ])
 def test_bad_values_are_refused(section: str, key: str, value: Any, fragment: str) -> None:

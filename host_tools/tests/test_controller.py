@@ -125,6 +125,11 @@ def test_payout_profile_ramps_inside_the_stretch_and_keeps_the_mean(rig: RigConf
     e = payout_efforts(np.full((200, 5), rate), np.zeros(5), pl, ticks)
     speed = np.where(e > 0, (e - pl.payout_breakaway_n) / pl.payout_n_per_m_s, 0.0)
     assert np.all(e < pl.payout_max_n) and speed[:, 0].mean() == pytest.approx(rate, rel=0.01)
+    # payout_rate_share scales the planned rate's part (the length feedback's is not scaled)
+    biased = dataclasses.replace(pl, payout_rate_share=0.8)
+    e = payout_efforts(np.full((200, 5), rate), np.zeros(5), biased, ticks)
+    speed = np.where(e > 0, (e - pl.payout_breakaway_n) / pl.payout_n_per_m_s, 0.0)
+    assert speed[:, 0].mean() == pytest.approx(0.8 * rate, rel=0.01)
 
 
 def test_commanded_tensions_keep_the_wrench_above_the_floor_where_they_can(rig: RigConfig) -> None:
