@@ -8,19 +8,23 @@
  *   moving average -> filtered current (telemetry, zero calibration) -> set-point
  *   from the force buffer -> motor_model target ->
  *   tension (F > 0): PI on (target - unfiltered current) -> duty, reel in;
- *   pay-out (F < 0): open-loop duty of the model's current for |F|, reverse
- *   (docs/force-setpoints.md).
+ *   pay-out (F < 0): speed |F| / payout_n_per_m_s, closed on the drum's estimated
+ *   speed (motor_model_speed_*: duty, supply, unfiltered current, the winch's R
+ *   and Ke), reverse (docs/force-setpoints.md).
  *
  * Stages of a tick, in order (each a function in mc_core.c, state in the
  * structs below, as SimpleFOC splits CurrentSense, loopFOC and move):
- *   sense      ADC -> amperes (unfiltered and filtered), sensor rails, zero
- *              calibration (mc_motor_t: sensor, filter)
+ *   sense      ADC -> amperes (unfiltered and filtered), sensor rails, the drum
+ *              speed under the last tick's outputs, zero calibration
+ *              (mc_motor_t: sensor, filter, speed)
  *   faults     over-current and stuck sensor from the readings and the last
  *              drive; a latched fault stops the drive (mc_motor_t counters)
  *   set-point  force buffer, state machine, underrun hold, link watchdog
- *   drive      per motor: tension loop (PI), pay-out drive or none; the slack
- *              check, which needs the loop's own output (mc_motor_t: pi, mode)
- *   telemetry  one snapshot under the sequence counter
+ *   drive      per motor: tension loop (PI), pay-out speed loop (PI) or none; the
+ *              slack check, which needs the loop's own output (mc_motor_t: pi,
+ *              speed_pi, mode)
+ *   telemetry  one snapshot under the sequence counter, and the paid-out sums
+ *              (mc_motor_t: paid_out)
  *
  * Contexts: mc_core_tick / mc_core_run_tick run in the tick context: every
  * 10 ms, run to completion, never preempted by the main context. On the ESP32
@@ -67,14 +71,16 @@
  * reeled in at a bounded speed, so the stall current when it comes taut stays
  * below the over-current threshold at low targets, below target + 15 A at
  * high ones; a wire drawing less than slack_current_a under a target above it
- * is driven at that ceiling at once. Pay-out
- * is open-loop voltage drive at the model's duty for |F| (speed ~ |F|,
- * nearly independent of the load; a current loop would let the unresisted
- * winch run away) and never steps the PI; a wire whose loop was still
- * reeling at the end of the tension stretch before is held instead (slack:
- * the frame's motion takes it up, more pay-out would only add to it).
+ * is driven at that ceiling at once; for MC_COAST_TICKS after a pay-out, no
+ * more than drives the ceiling's current at the drum's (coasting) speed. Pay-out
+ * is a speed, |F| / payout_n_per_m_s, closed on the estimated drum speed: the
+ * model's duty for it plus a speed PI's trim, never more current than the
+ * model's for |F| (a current loop would let the unresisted winch run away); it
+ * never steps the tension PI; a wire whose loop was still reeling at the end of
+ * the tension stretch before is held instead (slack: the frame's motion takes
+ * it up, more pay-out would only add to it).
  * Units: N, A, V, duty steps 0..254, ticks of 10 ms (uint32, wrap-safe).
- * No heap; every buffer is fixed; mc_core_t is about 10 kB.
+ * No heap; every buffer is fixed; mc_core_t is about 9 kB.
  */
 #ifndef MC_CORE_H
 #define MC_CORE_H
@@ -159,13 +165,25 @@ typedef struct {
     float slack_reel_current_ratio; /* 2.0: a settled loop driving at least this x its target's
                                        current (or at its ceiling) is reeling the drum in */
     uint16_t slack_ticks;         /* 300 (3 s: a slack wire reeled in is not a broken one) */
+    /* sensorless speed ([winch], per winch [winch_calibration]; motor_model_speed_*) */
+    float supply_v;               /* 12: the bridge supply; duty_max + 1 steps are all of it */
+    float drum_radius_m;          /* 0.0127 */
+    float gear_ratio;             /* 153 */
+    float armature_r_ohm[MC_NUM_MOTORS];       /* R per winch; default the current model's
+                                                  supply_v / ((duty_max + 1) x k_pwm) = 0.1806 */
+    float back_emf_v_s_per_rad[MC_NUM_MOTORS]; /* Ke per winch, motor side; default 0.0128 */
+    /* pay-out ([planner]) */
+    float payout_n_per_m_s;       /* 52000: a set-point F < 0 pays out at |F| / this, m/s */
 } mc_config_t;
 
 typedef enum {
     MC_CONFIG_OK = 0,
     MC_CONFIG_ERR_NULL,
     MC_CONFIG_ERR_NON_FINITE,  /* a float field is NaN or infinite */
-    MC_CONFIG_ERR_WINCH,       /* winch/tension fields fail motor_model_config_valid */
+    MC_CONFIG_ERR_WINCH,       /* winch/tension fields fail motor_model_config_valid, a winch's speed
+                                  model fails motor_model_speed_config_valid or could estimate more
+                                  than 100 m/s (full duty plus the sensor's widest reading of I R),
+                                  or payout_n_per_m_s is not > 0 */
     MC_CONFIG_ERR_CONTROL,     /* gains or clamp negative, or window out of 1..128 */
     MC_CONFIG_ERR_SENSOR,      /* sensor fields fail current_sensor_config_valid */
     MC_CONFIG_ERR_TIMING,      /* a tick count of 0 where >= 1 is needed */
@@ -214,6 +232,11 @@ typedef struct {
     uint16_t batch_index;                 /* 0..99, MC_NO_INDEX if none */
     uint32_t underruns;                   /* ticks without a fresh point, since init */
     uint32_t rejected_batches;            /* submissions refused, since init */
+    float line_speed_m_s[MC_NUM_MOTORS];  /* estimated wire speed at the drum, m/s (+ reel in), over
+                                             the last tick's drive (motor_model_speed_step_f32) */
+    float paid_out_m[MC_NUM_MOTORS];      /* wire paid out since init, m: the sum of -speed x tick
+                                             (filled by mc_core_get_telemetry from the motors'
+                                             exact sums; mc_core_t.telem leaves it 0) */
 } mc_telemetry_t;
 
 /* One winch's loop state, owned by the tick (sense: sensor, filter; faults:
@@ -222,11 +245,18 @@ typedef struct {
     current_sensor_t sensor;
     moving_avg_u16_t filter;
     pi_ctrl_f32_t pi;
+    pi_ctrl_f32_t speed_pi;               /* drive: the pay-out speed loop's trim, m/s */
+    motor_model_speed_f32_t speed;        /* sense: the drum speed estimate (its winch's R and Ke) */
+    motor_model_length_t paid_out;        /* telemetry: its integral since init (kept across configs),
+                                             updated inside the telemetry sequence window */
     uint16_t overcurrent_count;           /* consecutive over-current ticks, up to overcurrent_ticks */
     uint16_t stuck_count;                 /* consecutive unexplained-rail ticks, up to stuck_ticks */
     uint16_t slack_count;                 /* counted slack ticks, up to slack_ticks */
     uint16_t drive_ticks;                 /* ticks since tension mode (re)started, up to MC_FRESH_TICKS */
     uint8_t mode;                         /* motor_mode_t of the last tick */
+    uint8_t payout_ticks;                 /* ticks since pay-out (re)started, up to MC_PAYOUT_SPINUP_TICKS */
+    uint8_t coast_ticks;                  /* tension ticks left in which a drum still coasting out
+                                             after a pay-out limits the drive (MC_COAST_TICKS) */
     uint8_t slack_hold_ticks;             /* pay-out ticks still to hold: MC_SLACK_HOLD_TICKS when
                                              the loop was reeling at the last settled tick of
                                              tension mode */
