@@ -509,11 +509,11 @@ static void fill_take_up_pattern(void)
         for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = (i % 50) < 15 ? 800.0f : -1000.0f;
 }
 
-/* Invariant: a wire still reeling (slack) at the end of a tension stretch is held (no drive)
- * through the pay-out stretch after it, while a taut wire pays out at its open-loop duty; once a tension
- * stretch finds it taut again it pays out again. Guards: a slack lengthening wire being paid
- * out on and on (the pose cannot show its slack, so the planner keeps asking): 42 cm of slack
- * and a broken-wire fault on the virtual rig (full-scale, seed 2). */
+/* Invariant: a wire still reeling (slack) at the end of a tension stretch is not paid out but
+ * taken up (reeled in at its ceiling) through the pay-out stretch after it, while a taut wire
+ * pays out at its duty; once the take-up finds it taut it pays out again. Guards: a slack
+ * lengthening wire being paid out on and on (the pose cannot show its slack, so the planner
+ * keeps asking): 42 cm of slack and a broken-wire fault on the virtual rig (full-scale, seed 2). */
 static void test_slack_wire_not_paid_out(void)
 {
     int k;
@@ -525,8 +525,8 @@ static void test_slack_wire_not_paid_out(void)
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
     for (k = 15; k < 50; k++) {
         tick();
-        TEST_ASSERT_EQUAL_UINT8(0, out.duty[0]);
-        TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[0]);
+        TEST_ASSERT_EQUAL_UINT8(126, out.duty[0]);   /* its ceiling for 800 N: 0.8 x 41 A / 0.2606 */
+        TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
         TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[1]);
         TEST_ASSERT_UINT32_WITHIN(1, 58, out.duty[1]); /* standing: the current limit, (2 + 1000 / 77) A / 0.2606 = 57.5 */
     }
@@ -538,10 +538,10 @@ static void test_slack_wire_not_paid_out(void)
     TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
 }
 
-/* Invariant: a wire found slack is held for MC_SLACK_HOLD_TICKS pay-out ticks, not longer,
- * then pays out at its duty (the next take-up pause decides again). Guards: a hold through
- * a whole long pay-out stretch, in which a wire that came taut again brakes the frame. */
-static void test_slack_hold_is_bounded(void)
+/* Invariant: a wire found slack is taken up for MC_SLACK_HOLD_TICKS pay-out ticks, not longer,
+ * even while it stays slack, then pays out (the next take-up pause decides again). Guards: a
+ * take-up through a whole long pay-out stretch, in which a wire that came taut brakes the frame. */
+static void test_slack_take_up_is_bounded(void)
 {
     int i, m, k;
     start(NULL);
@@ -550,17 +550,38 @@ static void test_slack_hold_is_bounded(void)
     plant.broken[1] = true;
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
     ticks(15);
-    plant.broken[1] = false;
     fill(-1000.0f);
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(100, 100));
     for (k = 0; k < (int)MC_SLACK_HOLD_TICKS; k++) {
         tick();
-        TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[1]);
+        TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[1]);
         TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[0]);
     }
-    tick();
+    for (k = 0; k < 20; k++) { /* the pay-out's (the test plant's free drum reads as racing: its duty may be 0) */
+        tick();
+        TEST_ASSERT_NOT_EQUAL(MOTOR_DIR_REEL_IN, out.direction[1]);
+    }
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags & MC_FAULT_LATCHED_MASK); /* 13 + 100 counted ticks, below slack_ticks */
+}
+
+/* Invariant: a take-up ends at the first settled tick that finds the wire taut (its loop no
+ * longer reeling): the wire pays out well before MC_SLACK_HOLD_TICKS. Guards: a take-up that
+ * runs its whole bound on a taut wire, locking it while the frame moves (the frame braked
+ * off its path). */
+static void test_slack_take_up_ends_when_taut(void)
+{
+    int i, m, k;
+    start(NULL);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 ? 800.0f : -1000.0f;
+    plant.broken[1] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(16);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[1]); /* taking up */
+    plant.broken[1] = false;                                      /* taut again */
+    for (k = 0; k < 20 && out.direction[1] != MOTOR_DIR_PAY_OUT; k++) tick();
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[1]);
-    TEST_ASSERT_UINT32_WITHIN(1, 58, out.duty[1]);
+    TEST_ASSERT_TRUE(out.duty[1] > 0u);
 }
 
 /* Invariant: a taut wire that reels in only at the start of a tension stretch (a little below
@@ -582,10 +603,12 @@ static void test_brief_reel_in_still_pays_out(void)
     TEST_ASSERT_UINT32_WITHIN(1, 58, out.duty[2]);
 }
 
-/* Invariant: a wire that breaks while the frame moves is still found: its slack count carries
- * across the held pay-out stretches (14 + 14 counted tension ticks pass a 25-tick limit). Guards: the
- * pay-out path resetting the count, so that a break during a move is never flagged. */
-static void test_slack_count_carries_across_held_payout(void)
+/* Invariant: a wire that breaks while the frame moves is still found: its slack count goes on
+ * through the take-up of the pay-out stretch after the tension one (13 counted tension ticks
+ * then take-up ticks pass a 25-tick limit before the pay-out stretch ends). Guards: the pay-out
+ * path resetting the count, or stopping the drum (it spins up again at its target current,
+ * which reads as a load), so that a break during a move is never flagged. */
+static void test_slack_count_carries_through_take_up(void)
 {
     mc_config_t c = mc_config_default();
     c.slack_ticks = 25u;
@@ -593,9 +616,9 @@ static void test_slack_count_carries_across_held_payout(void)
     fill_take_up_pattern();
     plant.broken[3] = true;
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
-    ticks(50);
+    ticks(20);
     TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
-    ticks(50);
+    ticks(20);
     TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(3), telem().fault_flags);
     TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
 }
@@ -1995,9 +2018,9 @@ static void test_calibrated_zero_survives_config_change(void)
     TEST_ASSERT_FLOAT_WITHIN(0.05f, 0.0f, telem().current_a[3]);
 }
 
-/* Invariant: a drive stop forgets a slack hold: a wire held (slack) when a commanded hold stops the
- * drive pays out at the first tick of the next pay-out batch. Guards: a hold carried over a
- * safe-hold into an unrelated later move. */
+/* Invariant: a drive stop forgets a slack take-up: a wire being taken up (slack) when a commanded
+ * hold stops the drive pays out at the first tick of the next pay-out batch. Guards: a take-up
+ * carried over a safe-hold into an unrelated later move. */
 static void test_drive_stop_forgets_slack_hold(void)
 {
     int i, m;
@@ -2007,7 +2030,7 @@ static void test_drive_stop_forgets_slack_hold(void)
     plant.broken[1] = true;
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
     ticks(20);
-    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[1]); /* held */
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[1]); /* taken up */
     mc_core_safe_hold(&mc, true);
     tick();
     mc_core_safe_hold(&mc, false);
@@ -2021,9 +2044,10 @@ static void test_drive_stop_forgets_slack_hold(void)
 }
 
 /* Invariant: a slack stretch ends with a zero set-point (no drive) and with a pay-out that is
- * driven (the hold over): the count starts again, so two stretches of 14 counted ticks each never
- * pass a 25-tick limit with a zero point or a driven pay-out between them. (A held pay-out carries the count:
- * test_slack_count_carries_across_held_payout.) Guards: the HOLD or the driven pay-out path not
+ * driven (the take-up over): the count starts again, so two slack stretches never pass a limit
+ * their sum would (13 + 13 counted ticks and a 25-tick limit with a zero point between them;
+ * 13 + 100 take-up and 13 ticks and a 120-tick limit with 5 driven pay-out ticks between). (A take-up carries the count:
+ * test_slack_count_carries_through_take_up.) Guards: the HOLD or the driven pay-out path not
  * resetting the count, which flags a healthy wire that was slack twice. */
 static void test_slack_count_reset_by_zero_point_and_driven_payout(void)
 {
@@ -2037,15 +2061,16 @@ static void test_slack_count_reset_by_zero_point_and_driven_payout(void)
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 35));
     ticks(35);
     TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    c.slack_ticks = 120u;
     start(&c);
     for (i = 0; i < (int)MC_BATCH_POINTS; i++)
         for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 ? 800.0f : -1000.0f;
     plant.broken[3] = true;
-    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100)); /* 15 tension, 85 pay-out */
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100)); /* 15 tension, 85 pay-out (taken up) */
     tick();
     for (i = 0; i < (int)MC_BATCH_POINTS; i++)
         for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 20 ? -1000.0f : 800.0f;
-    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(100, 35)); /* 20 pay-out (the last 5 driven), 15 tension */
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(100, 35)); /* 20 pay-out (the first 15 taken up, the last 5 driven), 15 tension */
     for (i = 0; i < 134; i++) { /* a host's heartbeat: the whole run drives */
         tick();
         mc_core_feed_watchdog(&mc);
@@ -2345,26 +2370,29 @@ static void test_pi_gets_the_configuration(void)
     TEST_ASSERT_EQUAL_FLOAT(20.0f, mc.motor[4].pi.cfg.integral_max);
 }
 
-/* Invariant: the slack hold is the verdict of the tension stretch just before the pay-out: a
- * one-point tension stretch (its only tick is a fresh one: no evidence) clears an earlier hold,
- * so the pay-out after it drives at once. Guards: a hold carried across a tension stretch into
- * a later pay-out (the wire, taut by then, brakes the frame). */
-static void test_fresh_tension_stretch_clears_slack_hold(void)
+/* Invariant: a take-up is the verdict of the tension stretch just before the pay-out: a
+ * one-point tension stretch after a driven pay-out (its only tick is a fresh one: no evidence)
+ * leaves no take-up behind, so the pay-out after it drives at once. Guards: a take-up carried
+ * across a driven pay-out and a tension stretch into a later pay-out (the wire, taut by then,
+ * locked while the frame moves). */
+static void test_fresh_tension_stretch_leaves_no_take_up(void)
 {
     int i, m;
     start(NULL);
     for (i = 0; i < (int)MC_BATCH_POINTS; i++)
-        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 || i == 25 ? 800.0f : -1000.0f;
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 || i == 40 ? 800.0f : -1000.0f;
     plant.broken[2] = true;
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
     ticks(25);
-    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[2]); /* held after the slack stretch */
-    plant.broken[2] = false;
-    tick();                                                   /* point 25: one fresh tension tick */
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[2]); /* taken up after the slack stretch */
+    plant.broken[2] = false;                                      /* taut: the take-up ends */
+    ticks(15);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[2]);
+    tick();                                                   /* point 40: one fresh tension tick */
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[2]);
     tick();
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[2]);
-    TEST_ASSERT_TRUE(out.duty[2] > 0u);                       /* drives at once, not held */
+    TEST_ASSERT_TRUE(out.duty[2] > 0u);                       /* drives at once, no take-up */
 }
 
 /* Invariant: fault_causes looks at every motor, the first and the last included: stuck sensors on
@@ -2634,9 +2662,10 @@ int main(void)
     RUN_TEST(test_reel_in_headroom_between_its_bounds);
     RUN_TEST(test_slack_wire_reeled_at_once);
     RUN_TEST(test_slack_wire_not_paid_out);
-    RUN_TEST(test_slack_hold_is_bounded);
+    RUN_TEST(test_slack_take_up_is_bounded);
+    RUN_TEST(test_slack_take_up_ends_when_taut);
     RUN_TEST(test_brief_reel_in_still_pays_out);
-    RUN_TEST(test_slack_count_carries_across_held_payout);
+    RUN_TEST(test_slack_count_carries_through_take_up);
     RUN_TEST(test_payout_pulse_drives_at_once);
     RUN_TEST(test_payout_follows_speed_target);
     RUN_TEST(test_payout_current_limited_and_trim_clamped);
@@ -2703,7 +2732,7 @@ int main(void)
     RUN_TEST(test_config_default_padding_is_zero);
     RUN_TEST(test_reel_ceiling_exact);
     RUN_TEST(test_pi_gets_the_configuration);
-    RUN_TEST(test_fresh_tension_stretch_clears_slack_hold);
+    RUN_TEST(test_fresh_tension_stretch_leaves_no_take_up);
     RUN_TEST(test_fault_causes_cover_every_motor);
     RUN_TEST(test_clear_restarts_slack_count);
     RUN_TEST(test_config_applied_once);

@@ -440,12 +440,9 @@ static void stage_setpoint(mc_core_t *mc, uint32_t tick, mc_setpoint_t *sp)
  * trim against a friction current of stall_current_a (the feed-forward: within
  * the winch's spread of the target before the loop acts); the trim restarts at 0
  * with every pay-out stretch and integrates after MC_PAYOUT_SPINUP_TICKS.
- * A wire the tension stretch before found slack is held instead, for up to
- * MC_SLACK_HOLD_TICKS: the frame's motion takes its slack up, and paying it
- * out more would only add to it (the pose cannot show a slack wire, so the
- * planner's length feedback keeps asking). Its slack count stands still:
- * holding is no evidence either way (nor is the speed loop stepped). Returns
- * the duty; *dir the direction. */
+ * (A wire the tension stretch before found slack is not paid out but taken up:
+ * stage_drive.) A pay-out restarts the slack count. Returns the duty; *dir the
+ * direction. */
 static uint8_t drive_payout(mc_core_t *mc, mc_motor_t *mo, const motor_target_t *t, float force_n, float speed_m_s,
                             int8_t *dir)
 {
@@ -455,10 +452,6 @@ static uint8_t drive_payout(mc_core_t *mc, mc_motor_t *mo, const motor_target_t 
         pi_ctrl_reset_f32(&mo->speed_pi);
         pi_ctrl_hold_integral_f32(&mo->speed_pi, true);
         mo->payout_ticks = 0u;
-    }
-    if (mo->slack_hold_ticks != 0u) {
-        mo->slack_hold_ticks--;
-        return 0u;
     }
     if (mo->payout_ticks < MC_PAYOUT_SPINUP_TICKS && ++mo->payout_ticks == MC_PAYOUT_SPINUP_TICKS)
         pi_ctrl_hold_integral_f32(&mo->speed_pi, false);
@@ -481,7 +474,7 @@ static uint8_t drive_payout(mc_core_t *mc, mc_motor_t *mo, const motor_target_t 
  * into over-current), its integral capped at the reel-in ceiling; then the
  * slack check on what the loop did. Returns the duty; *dir the direction. */
 static uint8_t drive_tension(mc_core_t *mc, mc_motor_t *mo, uint32_t m, const motor_target_t *t, float meas,
-                             float speed_m_s, float force_n, float cap_max)
+                             float speed_m_s, float force_n, float cap_max, bool taking_up)
 {
     const mc_config_t *c = &mc->cfg;
     float e = t->current_a - meas;
@@ -532,7 +525,14 @@ static uint8_t drive_tension(mc_core_t *mc, mc_motor_t *mo, uint32_t m, const mo
     if (settled) {
         float reel_a = c->slack_reel_current_ratio * t->current_a;
         bool reeling = drive_a >= (reel_a < cap ? reel_a : cap);
-        mo->slack_hold_ticks = reeling ? MC_SLACK_HOLD_TICKS : 0u;
+        /* The verdict for a pay-out that follows: still reeling, take it up for at most
+         * MC_SLACK_HOLD_TICKS; a take-up's own ticks only end it (taut: pay out), never extend it. */
+        if (!reeling) {
+            mo->slack_hold_ticks = 0u;
+        } else if (!taking_up) {
+            mo->slack_hold_ticks = MC_SLACK_HOLD_TICKS;
+            mo->take_up_force_n = force_n;
+        }
         if (persist(&mo->slack_count, pulls_nothing && reeling, c->slack_ticks))
             mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);
     }
@@ -555,11 +555,26 @@ static void stage_drive(mc_core_t *mc, const mc_sense_t *s, const mc_setpoint_t 
         int8_t dir = MOTOR_DIR_NONE;
         d->target_a[m] = 0.0f;
         if (sp->drive) {
-            motor_target_t t = motor_model_target(&mc->model, sp->force_n[m]);
+            float force_n = sp->force_n[m];
+            motor_target_t t = motor_model_target(&mc->model, force_n);
+            bool taking_up = false;
+            if (t.mode == MOTOR_MODE_PAYOUT && mo->slack_hold_ticks != 0u) {
+                /* A wire the tension stretch before found slack (its loop still reeling at the
+                 * end) is not paid out: the pose cannot show its slack, so the planner's length
+                 * feedback keeps asking, and paying out would only add to it. It goes on being
+                 * reeled in at that stretch's set-point until it comes taut (the loop stops
+                 * reeling), for at most MC_SLACK_HOLD_TICKS: a free drum keeps turning, so a broken
+                 * wire's slack count goes on (a stopped drum spins up again at its target current,
+                 * which reads as a load and restarted the count). */
+                mo->slack_hold_ticks--;
+                force_n = mo->take_up_force_n;
+                t = motor_model_target(&mc->model, force_n);
+                taking_up = true;
+            }
             if (t.mode == MOTOR_MODE_PAYOUT) {
-                duty = drive_payout(mc, mo, &t, sp->force_n[m], s->speed_m_s[m], &dir);
+                duty = drive_payout(mc, mo, &t, force_n, s->speed_m_s[m], &dir);
             } else if (t.mode == MOTOR_MODE_TENSION) {
-                duty = drive_tension(mc, mo, m, &t, s->now_a[m], s->speed_m_s[m], sp->force_n[m], cap_max);
+                duty = drive_tension(mc, mo, m, &t, s->now_a[m], s->speed_m_s[m], force_n, cap_max, taking_up);
                 dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
             } else {
                 mo->slack_count = 0u;

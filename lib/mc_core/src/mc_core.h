@@ -56,8 +56,8 @@
  *     loop reeling (driving at least min(slack_reel_current_ratio x the
  *     target's current, the loop's ceiling)), yet the unfiltered current below
  *     slack_current_a, for slack_ticks counted ticks (a free-spinning winch
- *     draws no current); the fresh ticks of a tension stretch and a held
- *     pay-out neither count nor reset.
+ *     draws no current); the fresh ticks of a tension stretch neither count
+ *     nor reset; a take-up (below) counts as tension.
  * PI per motor, tension mode only: e = target current - unfiltered current
  * (A), output a current command in [0, duty_max * k_pwm] A; ki 50 /s closes
  * half the error per tick: the armature settles within a tick, and a loop on
@@ -77,8 +77,11 @@
  * model's duty for it plus a speed PI's trim, never more current than the
  * model's for |F| (a current loop would let the unresisted winch run away); it
  * never steps the tension PI; a wire whose loop was still reeling at the end of
- * the tension stretch before is held instead (slack: the frame's motion takes
- * it up, more pay-out would only add to it).
+ * the tension stretch before is taken up instead: reeled in at that stretch's
+ * set-point until the loop stops reeling (taut) or MC_SLACK_HOLD_TICKS pass
+ * (more pay-out would only add to its slack; a broken wire's drum keeps
+ * turning, so its slack evidence goes on: a stopped drum spinning up again at
+ * its target current reads as a load and restarted the count).
  * Units: N, A, V, duty steps 0..254, ticks of 10 ms (uint32, wrap-safe).
  * No heap; every buffer is fixed; mc_core_t is about 9 kB.
  */
@@ -104,10 +107,10 @@ extern "C" {
 #define MC_BATCH_POINTS 100u
 #define MC_TICK_S       0.01f   /* control period, s */
 #define MC_NO_INDEX     0xFFFFu /* telemetry batch_index when no batch is active */
-/* Pay-out ticks a wire found slack is held for, at most, before it pays out again: the
- * frame's motion takes up a few cm meanwhile; held longer, a wire that came taut brakes
- * the frame off its path (0.15 m measured holding whole 1.5 s stretches; 41 mm at 50,
- * 32 mm at 100 ticks, full-scale seed 3, docs/lib-mc_core.md). */
+/* Pay-out ticks a wire found slack is taken up (reeled in) for, at most, before it pays out
+ * again (it pays out as soon as the take-up finds it taut); held longer, a wire that came
+ * taut brakes the frame off its path (0.15 m measured holding whole 1.5 s stretches; 41 mm
+ * at 50, 32 mm at 100 ticks of a duty-0 hold, full-scale seed 3, docs/lib-mc_core.md). */
 #define MC_SLACK_HOLD_TICKS 100u
 
 typedef enum {
@@ -257,9 +260,10 @@ typedef struct {
     uint8_t payout_ticks;                 /* ticks since pay-out (re)started, up to MC_PAYOUT_SPINUP_TICKS */
     uint8_t coast_ticks;                  /* tension ticks left in which a drum still coasting out
                                              after a pay-out limits the drive (MC_COAST_TICKS) */
-    uint8_t slack_hold_ticks;             /* pay-out ticks still to hold: MC_SLACK_HOLD_TICKS when
-                                             the loop was reeling at the last settled tick of
-                                             tension mode */
+    uint8_t slack_hold_ticks;             /* pay-out ticks still to take up instead: MC_SLACK_HOLD_TICKS
+                                             when the loop was reeling at the last settled tick of
+                                             tension mode, 0 once a take-up finds the wire taut */
+    float take_up_force_n;                /* the last tension set-point, N: what a take-up reels at */
 } mc_motor_t;
 
 typedef struct {
