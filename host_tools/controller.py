@@ -133,6 +133,17 @@ def drum_inertia_pull(rig: RigConfig, rates: F64, ticks: NDArray[np.int64]) -> F
     return np.where(rates < 0.0, mass * accel, 0.0)
 
 
+def reeling_pulls(rig: RigConfig, commanded: F64, inertia: F64) -> F64:
+    """(n, 5) tension set-points: the commanded tensions plus the drums' inertia fed forward
+    (`drum_inertia_pull`), at most `tension.max_n`, and, while the frame slows, never below half
+    of `tension.min_n` (the drum still reels in) nor below `faults.slack_force_n`, where the
+    firmware's broken-wire check arms (a commanded tension already below it is left as it is).
+    Below that the check's count restarts: without the ramps the feed-forward's dips at every
+    pause did that on the mock-up's broken M2 each period, and it was never flagged."""
+    floor = np.minimum(commanded, max(0.5 * rig.tension.min_n, rig.faults.slack_force_n))
+    return np.clip(commanded + inertia, floor, rig.tension.max_n)
+
+
 class MotionController:
     """Plans a move to a goal and turns it into batches at `replan_hz` (default from the rig)."""
 
@@ -314,11 +325,8 @@ class MotionController:
         efforts = payout_efforts(rates, self._reference_lengths(start_tick) - wire_lengths(rig, p0),
                                  rig.planner, start_tick + np.arange(n))
         paying = efforts > 0.0
-        # A reeling drum's inertia is fed forward; a pull never drops below half the minimum
-        # (it still reels in) nor exceeds the cap.
-        pull = np.clip(commanded_tensions(rig, smp.poses[:n], sol.tensions)
-                       + drum_inertia_pull(rig, rates, start_tick + np.arange(n)),
-                       0.5 * rig.tension.min_n, rig.tension.max_n)
+        pull = reeling_pulls(rig, commanded_tensions(rig, smp.poses[:n], sol.tensions),
+                             drum_inertia_pull(rig, rates, start_tick + np.arange(n)))
         setpoints = np.where(paying, -efforts, pull).astype(np.float32)
         return Batch(start_tick, setpoints, "move", sol.tensions, smp.poses[:n], smp.velocities[:n],
                      smp.accels[:n], traj.duration_s, paying.sum(axis=0).astype(np.int64), message)

@@ -9,7 +9,7 @@ from host_tools.config import RigConfig
 import dataclasses
 
 from host_tools.controller import (PAYOUT_MIN_SPEED_M_S, Batch, MotionController, commanded_tensions,
-                                   drum_inertia_pull, payout_efforts, payout_profile)
+                                   drum_inertia_pull, payout_efforts, payout_profile, reeling_pulls)
 from host_tools.kinematics import structure_matrix
 from host_tools.estimation import PoseEstimate, PoseKalmanFilter, least_squares_pose, wire_plane_angles
 from host_tools.kinematics import wire_lengths
@@ -52,8 +52,10 @@ def test_setpoints_follow_the_convention(rig: RigConfig) -> None:
         assert b is not None and np.all(np.isfinite(b.setpoints))
         pos = b.setpoints[b.setpoints > 0]
         # a reeling drum's pull may drop below the planned minimum while the frame slows (its
-        # inertia fed forward), never below half of it; the planned tensions keep the limits
-        assert np.all(pos >= np.float32(0.5 * rig.tension.min_n)) and np.all(pos <= np.float32(rig.tension.max_n))
+        # inertia fed forward), never below half of it nor where the slack check arms; the planned
+        # tensions keep the limits
+        floor = max(0.5 * rig.tension.min_n, rig.faults.slack_force_n)
+        assert np.all(pos >= np.float32(floor)) and np.all(pos <= np.float32(rig.tension.max_n))
         assert np.all(b.tensions >= rig.tension.min_n - 1e-6) and np.all(b.tensions <= rig.tension.max_n + 1e-6)
         assert np.all(b.setpoints >= -np.float32(rig.planner.payout_max_n))
         lengthening = np.diff(wire_lengths(rig, b.poses), axis=0) > 0
@@ -168,6 +170,20 @@ def test_drum_inertia_is_fed_forward_on_reeling_wires_only(rig: RigConfig) -> No
     assert np.all(ff[:, [1, 2, 4]] == 0.0)
     untold = dataclasses.replace(told, winch=dataclasses.replace(rig.winch, rotor_inertia_kg_m2=0.0))
     assert np.all(drum_inertia_pull(untold, rates, ticks) == 0.0)
+
+
+def test_reeling_pulls_keep_the_slack_check_armed(rig: RigConfig) -> None:
+    # Invariant: the inertia feed-forward never takes a tension set-point below
+    # faults.slack_force_n (nor half of tension.min_n), where the firmware's broken-wire check
+    # stops counting, nor above tension.max_n; a commanded tension already below that floor is
+    # kept, and without feed-forward the commanded tensions pass unchanged.
+    floor = max(0.5 * rig.tension.min_n, rig.faults.slack_force_n)
+    commanded = np.array([[rig.tension.min_n, 1000.0, 0.5 * floor, 2000.0, rig.tension.max_n]])
+    slowing = np.full((1, 5), -5000.0)
+    got = reeling_pulls(rig, commanded, slowing)[0]
+    assert got == pytest.approx([floor, floor, 0.5 * floor, floor, floor])
+    assert np.all(reeling_pulls(rig, commanded, -slowing) <= rig.tension.max_n)
+    assert np.array_equal(reeling_pulls(rig, commanded, np.zeros((1, 5))), commanded)
 
 
 def test_goal_outside_the_workspace_is_refused_and_the_old_goal_kept(rig: RigConfig) -> None:
