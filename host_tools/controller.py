@@ -89,8 +89,11 @@ def payout_efforts(rates: F64, error: F64, planner: PlannerConfig, ticks: NDArra
     """
     err = np.clip(error, -planner.payout_max_error_m, planner.payout_max_error_m)
     profile = payout_profile(planner, ticks)[:, None]
-    speed = (rates / payout_running_share(planner)
-             + planner.payout_gain_per_s * err[None, :]) * profile
+    # P / (P - U - R), the inverse of payout_running_share, written as main wrote P / (P - U):
+    # without ramps the set-points are main's to the bit (lock-step runs are that sensitive).
+    pl = planner
+    scale = pl.payout_period_ticks / (pl.payout_period_ticks - pl.payout_take_up_ticks - pl.payout_ramp_ticks)
+    speed = (rates * scale + pl.payout_gain_per_s * err[None, :]) * profile
     effort = planner.payout_breakaway_n + speed * planner.payout_n_per_m_s
     paying = speed > PAYOUT_MIN_SPEED_M_S
     return np.where(paying, np.minimum(effort, planner.payout_max_n), 0.0)

@@ -60,10 +60,11 @@ def test_reach_goal_keeps_true_tensions_in_band(reach_report):
     # Invariant (issue 13 item 2, as far as this design gets it): in every quick move on full
     # scale, seed 1, all five true wire tensions are inside [0.5 min_n, 1.1 max_n] for at least
     # 85 % of the move's ticks, no wire ever exceeds 1.1 max_n (2530 N), and some wire is below
-    # 50 N for at most 3 % of the ticks. Measured (worst move): 0.896 / 2060 N / 0.012 with the
-    # pay-out ramps, the drums' inertia fed forward, the 100 N floor margin and the firmware's
-    # closed-loop pay-out speed; 0.947 / 2033 N / 0.007 with the open-loop pay-out; before the
-    # ramps, feed-forward and margin 0.71 / 1924 N / 0.129, which this fails.
+    # 50 N for at most 3 % of the ticks. Measured (worst move): 0.95 / 1829 N / 0.02 with the
+    # pay-out ramps, the drums' inertia fed forward, the 100 N floor margin, the firmware's
+    # closed-loop pay-out speed and slack take-up (python tools/true_tension_table.py over the
+    # quick campaign, docs/planner.md "Campaign figures"); before the ramps, feed-forward and
+    # margin 0.71 / 1924 N / 0.129, which this fails.
     moves = [c.metrics for c in reach_report.cases if c.name.startswith("move")]
     assert len(moves) == 2
     for m in moves:
