@@ -84,8 +84,8 @@ def payout_efforts(rates: F64, error: F64, planner: PlannerConfig, ticks: NDArra
     `payout_n_per_m_s`, at most `payout_max_n`. Elsewhere the wire keeps its tension (locked,
     or reeling in). The take-up pause carries tension on every wire: a wire paid out faster
     than the frame moves went slack, which the pose cannot show; its tension reels the slack in
-    while a taut wire just locks, and the firmware holds a wire still reeling at the pause's end
-    for up to 1 s of the next pay-out (docs/lib-mc_core.md).
+    while a taut wire just locks, and the firmware keeps reeling in a wire still reeling at the
+    pause's end, until taut, for up to 1 s of the next pay-out (docs/lib-mc_core.md).
     """
     err = np.clip(error, -planner.payout_max_error_m, planner.payout_max_error_m)
     profile = payout_profile(planner, ticks)[:, None]
