@@ -74,6 +74,12 @@ class WinchConfig:
     k_pwm_a_per_step: float
     duty_max: int
     back_emf_v_s_per_rad: float   # motor back-EMF constant (V per rad/s of the armature)
+    rotor_inertia_kg_m2: float = 0.0  # armature inertia (datasheet); 0: the drums' inertia is not fed forward
+
+    @property
+    def line_mass_kg(self) -> float:
+        """The armature's inertia referred to the wire: rotor inertia x (gear ratio / drum radius)^2."""
+        return self.rotor_inertia_kg_m2 * (self.gear_ratio / (self.drum_diameter_m / 2.0)) ** 2
 
     @property
     def resistance_ohm(self) -> float:
@@ -154,6 +160,8 @@ class PlannerConfig:
     feedback_max_moment_nm: float
     process_accel_sigma_m_s2: float
     payout_speed_share: float = 1.0  # share of the planned pay-out speed the controller is asked for
+    payout_ramp_ticks: int = 0     # pay-out effort ramps up over the first and down over the last this many ticks of a stretch
+    tension_floor_margin_n: float = 0.0  # commanded tensions keep this far above tension.min_n where the wires can hold that
 
     @property
     def payout_controller_n_per_m_s(self) -> float:
@@ -358,7 +366,8 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
                         s.number("k_tau_n_per_a", positive=True),
                         s.number("stall_current_a", non_negative=True),
                         s.number("k_pwm_a_per_step", positive=True), s.integer("duty_max"),
-                        s.number("back_emf_v_s_per_rad", positive=True))
+                        s.number("back_emf_v_s_per_rad", positive=True),
+                        rotor_inertia_kg_m2=s.number("rotor_inertia_kg_m2", non_negative=True, default=0.0))
     s.done()
     calibration = _read_winch_calibration(path, data, winch)
 
@@ -406,7 +415,9 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
         s.number("feedback_max_force_n", non_negative=True),
         s.number("feedback_max_moment_nm", non_negative=True),
         s.number("process_accel_sigma_m_s2", positive=True),
-        s.number("payout_speed_share", positive=True, default=1.0))
+        s.number("payout_speed_share", positive=True, default=1.0),
+        payout_ramp_ticks=s.integer("payout_ramp_ticks", minimum=0, default=0),
+        tension_floor_margin_n=s.number("tension_floor_margin_n", non_negative=True, default=0.0))
     s.done()
     if planner.payout_speed_share > 1.0:
         raise RigConfigError(f"{path}: planner.payout_speed_share: must be within (0, 1], got"
@@ -420,6 +431,13 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
     if planner.payout_take_up_ticks >= planner.payout_period_ticks:
         raise RigConfigError(f"{path}: planner.payout_take_up_ticks ({planner.payout_take_up_ticks}) must be"
                              f" below planner.payout_period_ticks ({planner.payout_period_ticks})")
+    if tension.min_n + planner.tension_floor_margin_n >= tension.max_n:
+        raise RigConfigError(f"{path}: planner.tension_floor_margin_n ({planner.tension_floor_margin_n}) must leave"
+                             f" tension.min_n + it below tension.max_n ({tension.min_n} + it >= {tension.max_n})")
+    if 2 * planner.payout_ramp_ticks >= planner.payout_period_ticks - planner.payout_take_up_ticks:
+        raise RigConfigError(f"{path}: planner.payout_ramp_ticks ({planner.payout_ramp_ticks}) must be below half"
+                             " of planner.payout_period_ticks less planner.payout_take_up_ticks"
+                             f" ({planner.payout_period_ticks} - {planner.payout_take_up_ticks})")
     if planner.lead_ticks >= control.batch_points:
         raise RigConfigError(f"{path}: planner.lead_ticks ({planner.lead_ticks}) must be below"
                              f" control.batch_points ({control.batch_points})")
