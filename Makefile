@@ -18,7 +18,7 @@ export PLATFORMIO_SETTING_CHECK_PLATFORMIO_INTERVAL := 3650
 export PLATFORMIO_SETTING_CHECK_PRUNE_SYSTEM_THRESHOLD := 0
 
 .PHONY: setup test test-native test-order test-portability test-qemu test-qemu-m4f test-qemu-rv32 test-glue \
-        test-fuzz test-py demo bench fuzz mutate clean
+        test-fuzz test-py demo bench docs-tables fuzz mutate clean
 
 build/.apt-stamp: tools/apt-packages.txt tools/setup_apt.sh
 	@bash tools/setup_apt.sh
@@ -90,6 +90,16 @@ demo: setup
 
 bench: setup
 	$(PY) tools/bench.py
+
+# Every results table in docs/planner.md and docs/virtual-rig.md, from one campaign on this tree
+# (each table then names the commit it measured). Exit 1 of the campaign (some run failed) is a
+# result, not an error: the tables show it.
+DOCS_CAMPAIGN := build/campaign-docs
+docs-tables: setup
+	$(PY) -m hil campaign --scenarios reach_goal,follow_trajectory --rig-configs host_tools/rigs/full_scale.toml \
+	    host_tools/rigs/mockup.toml host_tools/tests/rigs/wide_wall.toml --seeds 1-3 --jobs 2 \
+	    --out $(DOCS_CAMPAIGN) || test $$? -eq 1
+	$(PY) -m hil campaign-table $(DOCS_CAMPAIGN) --docs docs/planner.md docs/virtual-rig.md
 
 fuzz: setup
 	FUZZ_RUNS=$(FUZZ_RUNS) bash tools/fuzz.sh

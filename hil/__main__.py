@@ -206,32 +206,48 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     """Lock-step speed of the virtual rig itself: plant + sim + link, every telemetry frame and IMU
     sample read and decoded, a 100-point batch submitted (and acked) every 10 ticks. The batch is
-    the planner's hold at the start, computed once, so the planner's own cost is not counted."""
+    the planner's hold at the start, computed once, so the planner's own cost is not counted.
+    The firmware in process (the default, `rig.lockstep_*`) and as the sim program
+    (`rig.lockstep_program_*`), in turns, so their ratio is measured at the same load."""
+    if args.campaign:
+        return _bench_campaign(args)
+    runs: dict[bool, list[tuple[float, float, float]]] = {True: [], False: []}
+    for in_process in (True, False, True, False):
+        runs[in_process].append(_bench_lockstep(args, in_process))
+    for in_process, prefix in ((True, "rig.lockstep"), (False, "rig.lockstep_program")):
+        factor, host_us, sim_us = (float(np.median(col)) for col in zip(*runs[in_process]))
+        print(f"{prefix}_realtime_factor {factor:.1f} ratio")
+        # CPU time per tick of each side (the figures a loaded machine changes least): where the time goes.
+        print(f"{prefix}_host_cpu_us_per_tick {host_us:.0f} us")
+        if not in_process:
+            print(f"{prefix}_sim_cpu_us_per_tick {sim_us:.0f} us")
+    return 0
+
+
+def _bench_lockstep(args: argparse.Namespace, in_process: bool) -> tuple[float, float, float]:
+    """(controller s per wall s, this process's CPU us per tick, the sim program's CPU us per tick)."""
     from hil.rig import open_rig
     from hil.scenarios._common import start_holding
 
-    if args.campaign:
-        return _bench_campaign(args)
-    rig, _ = open_rig("sim", rig_config=Path(args.rig_config), seed=args.seed)
+    rig, vrig = open_rig("sim", rig_config=Path(args.rig_config), seed=args.seed, sim_in_process=in_process)
+    assert vrig is not None
     with rig:
         loop = start_holding(rig, seconds=0.2)
         hold = loop.controller.update(loop.estimate(), rig.next_tick() + 1000)
         assert hold is not None
         ticks = int(args.seconds * 100)
-        sim_pid = rig.virtual.sim.proc.pid              # type: ignore[union-attr]
-        t0, cpu0, sim0 = time.perf_counter(), time.process_time(), _cpu_s(sim_pid)
+        sim_pid = None if in_process else vrig.sim.proc.pid      # type: ignore[union-attr]
+        t0, cpu0 = time.perf_counter(), time.process_time()
+        sim0 = _cpu_s(sim_pid) if sim_pid else 0.0
         end = rig.next_tick() + ticks
         while rig.next_tick() < end:
             now = rig.next_tick()
             rig.submit_batch(now + 5, hold.setpoints)
             rig.wait_until_tick(now + 10)
-        wall, cpu, sim_cpu = time.perf_counter() - t0, time.process_time() - cpu0, _cpu_s(sim_pid) - sim0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+        sim_cpu = _cpu_s(sim_pid) - sim0 if sim_pid else 0.0
         assert rig.latest_telemetry().underruns == 0    # type: ignore[union-attr]
-    print(f"rig.lockstep_realtime_factor {ticks / 100.0 / wall:.1f} ratio")
-    # CPU time per tick of each side (the figures a loaded machine changes least): where the time goes.
-    print(f"rig.lockstep_host_cpu_us_per_tick {1e6 * cpu / ticks:.0f} us")
-    print(f"rig.lockstep_sim_cpu_us_per_tick {1e6 * sim_cpu / ticks:.0f} us")
-    return 0
+    return ticks / 100.0 / wall, 1e6 * cpu / ticks, 1e6 * sim_cpu / ticks
 
 
 def _cpu_s(pid: int) -> float:
@@ -241,8 +257,9 @@ def _cpu_s(pid: int) -> float:
 
 
 def _bench_campaign(args: argparse.Namespace) -> int:
-    """A small real campaign (quick reach_goal and follow_trajectory, seeds 1-2, 2 workers): wall time
-    per run and runs per hour. A full run is ~10x a quick one in controller time (docs/virtual-rig.md)."""
+    """A small real campaign (quick reach_goal and follow_trajectory, seeds 1-2, 2 workers; each seed's
+    pair shares one drive): wall and CPU time per run and runs per hour. A full run is ~10x a quick
+    one in controller time (docs/virtual-rig.md)."""
     import tempfile
     from hil import campaign
     specs = campaign.plan(["reach_goal", "follow_trajectory"], [Path(args.rig_config)], [1, 2], quick=True)
@@ -251,6 +268,9 @@ def _bench_campaign(args: argparse.Namespace) -> int:
         rows = campaign.run_campaign(specs, Path(tmp), jobs=2)
         elapsed = time.monotonic() - t0
     print(f"campaign.wall_s_per_run {sum(r['wall_s'] for r in rows) / len(rows):.1f} s")
+    # CPU per run (the worker's, the firmware's included) changes little with the load: a dedicated
+    # 2-core machine runs 2 x 3600 / cpu_s of them an hour.
+    print(f"campaign.cpu_s_per_run {sum(r['cpu_s'] for r in rows) / len(rows):.1f} s")
     print(f"campaign.quick_runs_per_hour_2_jobs {3600 * len(rows) / elapsed:.0f} runs")
     print(f"campaign.quick_runs_passed {sum(r['passed'] for r in rows)} runs")
     return 0
@@ -281,7 +301,7 @@ def main(argv: list[str] | None = None) -> int:
     demo = sub.choices["demo"]  # type: ignore[attr-defined]
     demo.add_argument("--plot", default=str(TOP / "build" / "demo_trajectory.png"))
     bench = sub.choices["bench"]  # type: ignore[attr-defined]
-    bench.add_argument("--seconds", type=float, default=30.0, help="controller seconds to run")
+    bench.add_argument("--seconds", type=float, default=15.0, help="controller seconds of each of the 4 runs")
     bench.add_argument("--campaign", action="store_true", help="time a small campaign instead (campaign.* figures)")
     from hil import campaign
     campaign.add_arguments(sub.add_parser("campaign", help="every scenario x rig x seed, in parallel"))

@@ -33,14 +33,14 @@ from typing import Any
 
 TOP = Path(__file__).resolve().parent.parent
 ROW_FILE = "row.json"
-# Fields of a row that depend on the machine, not on the rig file and seed.
-WALL_CLOCK_FIELDS = ("wall_s",)
+# Fields of a row that depend on the machine or the tree, not on the rig file and seed.
+WALL_CLOCK_FIELDS = ("wall_s", "cpu_s", "commit")
 # Metrics whose worst value is the smallest (everything else: the largest).
 WORST_IS_MIN = ("in_band",)
 # Columns of a scenario's table (worst over its cases); metrics named true_* are added wherever
 # a scenario reports them. Scenarios not listed show every numeric metric.
 HEADLINE = {
-    "reach_goal": ("median_error_m", "position_error_m", "rotation_error_deg", "seconds"),
+    "reach_goal": ("median_error_m", "position_error_m", "rotation_error_deg", "seconds", "s_per_m_moved"),
     "follow_trajectory": ("max_cross_track_m", "rms_cross_track_m", "final_error_m", "seconds"),
     "pose_estimation": (),
     "wire_break": ("detection_ticks", "max_motion_after_fault_m"),
@@ -126,8 +126,31 @@ def _worst(cases: list[dict[str, Any]]) -> dict[str, float]:
     return {k: (min(v) if any(w in k for w in WORST_IS_MIN) else max(v)) for k, v in values.items()}
 
 
-def run_one(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
-    """Runs one scenario on the lock-step virtual rig; writes and returns its row."""
+def tree_commit() -> str:
+    """The commit the code under test is at (`-dirty` with uncommitted changes), for the tables'
+    notes; "unknown" outside a git checkout."""
+    import subprocess
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short=10", "HEAD"], cwd=TOP, capture_output=True,
+                              text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=TOP,
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("-dirty" if dirty else "")
+
+
+def pace_s_per_m(report: dict[str, Any]) -> float | None:
+    """Seconds per metre of the moves that arrived (each to the controller's arrival plus its
+    settle, over its distance): how close to the winches' speed a run's moves are."""
+    moves = [c["metrics"] for c in report.get("cases", []) if c["metrics"].get("arrived")
+             and isinstance(c["metrics"].get("distance_m"), (int, float))]
+    metres = sum(m["distance_m"] for m in moves)
+    return sum(m["seconds"] for m in moves) / metres if metres > 0 else None
+
+
+def run_one(spec: RunSpec, out_dir: Path, write: bool = True) -> dict[str, Any]:
+    """Runs one scenario on the lock-step virtual rig; returns its row (and writes it)."""
     from hil.scenarios import Options, scenario
     run_dir = out_dir / "runs" / spec.run_id
     opts = Options(address="sim", rig_config=Path(spec.rig_file), seed=spec.seed, quick=spec.quick,
@@ -143,10 +166,54 @@ def run_one(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
     row: dict[str, Any] = {**asdict(spec), "run": spec.run_id, "passed": bool(rep["passed"]),
                            "cases_passed": sum(bool(c["passed"]) for c in cases), "cases": len(cases),
                            "error": error, "worst": _worst(cases), "report": rep,
-                           "wall_s": round(time.monotonic() - t0, 2)}
+                           "wall_s": round(time.monotonic() - t0, 2), "commit": tree_commit()}
+    pace = pace_s_per_m(rep)
+    if pace is not None:
+        row["worst"]["s_per_m_moved"] = pace      # a run-level figure, shown beside the worst ones
     run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / ROW_FILE).write_text(json.dumps(row, indent=1) + "\n")
+    if write:
+        (run_dir / ROW_FILE).write_text(json.dumps(row, indent=1) + "\n")
     return row
+
+
+# Scenarios that drive the same move sequence with the same closed loop: a group of them on one rig
+# and seed runs in one worker with one drive (hil.scenarios.reach_goal.shared_drive), at the cost
+# of one run; lock-step determinism makes each report what a run of its own gives.
+SHARE_DRIVE = ("reach_goal", "follow_trajectory")
+
+
+def groups(specs: list[RunSpec]) -> list[list[RunSpec]]:
+    """The specs in their order, those of SHARE_DRIVE on the same rig file, seed and size together."""
+    out: list[list[RunSpec]] = []
+    by_key: dict[tuple[str, int, bool], list[RunSpec]] = {}
+    for s in specs:
+        if s.scenario in SHARE_DRIVE:
+            key = (s.rig_file, s.seed, s.quick)
+            if key in by_key:
+                by_key[key].append(s)
+                continue
+            by_key[key] = [s]
+            out.append(by_key[key])
+        else:
+            out.append([s])
+    return out
+
+
+def run_group(specs: list[RunSpec], out_dir: Path) -> list[dict[str, Any]]:
+    """Runs a group (one drive for all of it); each row's wall time is the group's share."""
+    from hil.scenarios.reach_goal import shared_drive
+    t0, cpu0 = time.monotonic(), time.process_time()
+    with shared_drive():
+        rows = [run_one(s, out_dir, write=False) for s in specs]
+    share = round((time.monotonic() - t0) / len(rows), 2)
+    # CPU seconds of this worker (the firmware runs in it in lock-step): what a run costs a
+    # machine whatever else runs there, where wall time depends on the load.
+    cpu = round((time.process_time() - cpu0) / len(rows), 2)
+    for spec, row in zip(specs, rows):
+        row["wall_s"], row["cpu_s"] = share, cpu
+        row["drive_shared_with"] = [s.run_id for s in specs if s is not spec]
+        (out_dir / "runs" / spec.run_id / ROW_FILE).write_text(json.dumps(row, indent=1) + "\n")
+    return rows
 
 
 def reproducible(row: dict[str, Any]) -> dict[str, Any]:
@@ -156,8 +223,9 @@ def reproducible(row: dict[str, Any]) -> dict[str, Any]:
 
 # ---- the pool -------------------------------------------------------------------------------
 def select_shard(specs: list[RunSpec], shard: tuple[int, int]) -> list[RunSpec]:
-    """Shard I of N: runs I, I + N, I + 2N, ... (1-based) of the fixed order."""
-    return [s for i, s in enumerate(specs) if i % shard[1] == shard[0] - 1]
+    """Shard I of N: groups I, I + N, I + 2N, ... (1-based) of the fixed order (`groups`: the
+    runs that share a drive stay in one shard)."""
+    return [s for i, g in enumerate(groups(specs)) if i % shard[1] == shard[0] - 1 for s in g]
 
 
 def run_campaign(specs: list[RunSpec], out_dir: Path, jobs: int,
@@ -172,19 +240,18 @@ def run_campaign(specs: list[RunSpec], out_dir: Path, jobs: int,
           f" out {out_dir}", file=log, flush=True)
     # spawn: workers start clean (no inherited threads or sockets of this process).
     with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-        pending = {pool.submit(run_one, s, out_dir): s for s in mine}
+        pending = {pool.submit(run_group, g, out_dir): g for g in groups(mine)}
         while pending:
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in done:
-                spec = pending.pop(fut)
-                row = fut.result()
-                rows.append(row)
-                if not row["passed"]:
-                    failed.append(spec.run_id)
-                status = "passed" if row["passed"] else f"FAILED{' (' + row['error'] + ')' if row['error'] else ''}"
-                print(f"campaign: {len(rows)}/{len(mine)} done, {len(failed)} failed so far;"
-                      f" {spec.run_id} {status} {row['cases_passed']}/{row['cases']} cases in {row['wall_s']:.0f} s"
-                      f" ({time.monotonic() - t0:.0f} s elapsed)", file=log, flush=True)
+                for spec, row in zip(pending.pop(fut), fut.result()):
+                    rows.append(row)
+                    if not row["passed"]:
+                        failed.append(spec.run_id)
+                    status = "passed" if row["passed"] else f"FAILED{' (' + row['error'] + ')' if row['error'] else ''}"
+                    print(f"campaign: {len(rows)}/{len(mine)} done, {len(failed)} failed so far;"
+                          f" {spec.run_id} {status} {row['cases_passed']}/{row['cases']} cases in {row['wall_s']:.0f} s"
+                          f" ({time.monotonic() - t0:.0f} s elapsed)", file=log, flush=True)
     return rows
 
 
@@ -274,8 +341,10 @@ def write_summary(out_dir: Path, command: list[str] | None = None) -> list[dict[
     if command is None and prior.is_file():
         command = json.loads(prior.read_text()).get("command")
     walls = [r["wall_s"] for r in rows]
+    cpus = [r["cpu_s"] for r in rows if "cpu_s" in r]
     meta = {"command": command, "runs": len(rows), "passed": sum(r["passed"] for r in rows),
-            "wall_s_per_run": round(statistics.mean(walls), 1) if walls else None}
+            "wall_s_per_run": round(statistics.mean(walls), 1) if walls else None,
+            "cpu_s_per_run": round(statistics.mean(cpus), 1) if cpus else None}
     (out_dir / "summary.json").write_text(json.dumps({**meta, "rows": rows}, indent=1) + "\n")
     (out_dir / "summary.md").write_text(f"# Campaign: {meta['passed']} of {len(rows)} runs passed\n\n"
                                         + (f"`{' '.join(command)}`\n\n" if command else "") + markdown(rows))
@@ -289,7 +358,9 @@ BLOCK = re.compile(r"(<!-- campaign-table(?P<args>[^>]*)-->\n)(?P<body>.*?)(<!--
 
 def rewrite_docs(doc: Path, out_dir: Path) -> int:
     """Replaces each campaign-table block's body in doc with tables from out_dir; returns how many.
-    A block names its scenarios: <!-- campaign-table scenarios=reach_goal,follow_trajectory -->."""
+    A block names its scenarios and may narrow the rows to seeds and rig names:
+    <!-- campaign-table scenarios=reach_goal,follow_trajectory seeds=1 rigs=full-scale,mockup -->.
+    A block that selects no row is refused (and the file left as it was)."""
     rows = load_rows(out_dir)
     meta = json.loads((out_dir / "summary.json").read_text()) if (out_dir / "summary.json").is_file() else {}
     cmd = " ".join(meta.get("command") or ["python -m hil campaign", "..."])
@@ -297,10 +368,19 @@ def rewrite_docs(doc: Path, out_dir: Path) -> int:
     def body(m: re.Match[str]) -> str:
         args = dict(kv.split("=", 1) for kv in m.group("args").split())
         scenarios = args["scenarios"].split(",") if "scenarios" in args else None
-        table = markdown(rows, scenarios)
-        note = (f"Generated by `python -m hil campaign-table {out_dir.relative_to(TOP) if out_dir.is_relative_to(TOP) else out_dir}"
+        seeds = parse_seeds(args["seeds"]) if "seeds" in args else None
+        rigs = args["rigs"].split(",") if "rigs" in args else None
+        sel = [r for r in rows if (scenarios is None or r["scenario"] in scenarios)
+               and (seeds is None or r["seed"] in seeds) and (rigs is None or r["rig"] in rigs)]
+        if not sel:
+            raise CampaignError(f"--docs: {doc}: block{m.group('args').rstrip()} selects no row of {out_dir}")
+        table = markdown(sel, scenarios)
+        commits = sorted({str(r.get("commit", "unknown")) for r in sel}) or ["unknown"]
+        note = (f"Measured at commit {', '.join(commits)}. Generated by `python -m hil campaign-table"
+                f" {out_dir.relative_to(TOP) if out_dir.is_relative_to(TOP) else out_dir}"
                 f" --docs {doc.relative_to(TOP) if doc.is_relative_to(TOP) else doc}` from `{cmd}`"
-                f" ({meta.get('wall_s_per_run')} s of wall time per run); do not edit by hand.\n\n")
+                f" ({meta.get('wall_s_per_run')} s of wall time per run); `make docs-tables` refreshes"
+                " every such table; do not edit by hand.\n\n")
         return m.group(1) + note + table + m.group(4)
 
     text = doc.read_text()

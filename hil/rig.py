@@ -24,23 +24,23 @@ MODES = ("lockstep", "realtime")
 
 def _open_virtual(rest: str, *, rig_config: Path, telemetry_every: int, seed: int = 1,
                   start_pose: tuple[float, float, float] | None = None, mismatch_scale: float = 1.0,
-                  imu_hz: float = 10.0, sim_link: str = "pty") -> Endpoint:
+                  imu_hz: float = 10.0, sim_link: str | None = None, sim_in_process: bool | None = None) -> Endpoint:
     mode = rest or "lockstep"
     if mode not in MODES:
         raise RigError(f"bad address 'sim:{rest}': sim, sim:lockstep or sim:realtime")
     vr = VirtualRig(rig_config, seed=seed, mode=mode, start_pose=start_pose, mismatch_scale=mismatch_scale,
-                    imu_hz=imu_hz, telemetry_every=telemetry_every, link=sim_link)
+                    imu_hz=imu_hz, telemetry_every=telemetry_every, link=sim_link, in_process=sim_in_process)
     return Endpoint(vr.link_address, vr.key, ticker=vr if mode == "lockstep" else None, backend=vr)
 
 
 register_scheme("sim", _open_virtual)
 
-SIM_OPTIONS = ("seed", "start_pose", "mismatch_scale", "imu_hz", "sim_link")
+SIM_OPTIONS = ("seed", "start_pose", "mismatch_scale", "imu_hz", "sim_link", "sim_in_process")
 
 
 def open_rig(address: str, rig_config: str | Path | None = None, **kw: object) -> tuple[Session, VirtualRig | None]:
     """The session for an address and, on the virtual rig, its handle (truth, faults, trace).
-    The virtual rig's options (seed, start_pose, mismatch_scale, imu_hz, sim_link) are dropped
+    The virtual rig's options (seed, start_pose, mismatch_scale, imu_hz, sim_link, sim_in_process) are dropped
     for a bench, so one scenario runs on both."""
     if address.partition(":")[0] != "sim":
         kw = {k: v for k, v in kw.items() if k not in SIM_OPTIONS}

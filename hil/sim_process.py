@@ -117,17 +117,24 @@ def program_path() -> Path:
     return _build_dir() / "sim" / "program"
 
 
+def library_path() -> Path:
+    """Where `pio run -e sim_lib` puts the sim as a shared library (SimLibrary)."""
+    return _build_dir() / "sim_lib" / "libsim.so"
+
+
 def _newest_source_mtime() -> float:
-    files = [TOP / "platformio.ini", *TOP.glob("src/sim/*"), *TOP.glob("lib/*/src/*")]
+    files = [TOP / "platformio.ini", TOP / "tools" / "platformio" / "shared_library.py", *TOP.glob("src/sim/*"),
+             *TOP.glob("lib/*/src/*")]
     return max(f.stat().st_mtime for f in files if f.is_file())
 
 
-def build_program() -> Path:
-    """Runs `pio run -e sim` if the program is missing or older than its sources; returns its path.
+def build_program(env_name: str = "sim") -> Path:
+    """Runs `pio run -e sim` (or `-e sim_lib`: the library) if its output is missing or older than
+    its sources; returns its path.
 
     A lock file keeps parallel test processes from building at the same time.
     """
-    prog = program_path()
+    prog = library_path() if env_name == "sim_lib" else program_path()
     prog.parent.mkdir(parents=True, exist_ok=True)
     with open(prog.parent / ".build.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -135,10 +142,10 @@ def build_program() -> Path:
             return prog
         env = dict(os.environ, PLATFORMIO_SETTING_ENABLE_TELEMETRY="no",
                    PLATFORMIO_SETTING_CHECK_PLATFORMIO_INTERVAL="3650")
-        proc = subprocess.run([sys.executable, "-m", "platformio", "run", "-e", "sim"], cwd=TOP, env=env,
+        proc = subprocess.run([sys.executable, "-m", "platformio", "run", "-e", env_name], cwd=TOP, env=env,
                               capture_output=True, text=True)
         if proc.returncode != 0 or not prog.exists():
-            raise SimError("`pio run -e sim` failed:\n" + (proc.stdout + proc.stderr)[-4000:])
+            raise SimError(f"`pio run -e {env_name}` failed:\n" + (proc.stdout + proc.stderr)[-4000:])
         return prog
 
 
@@ -261,6 +268,95 @@ class SimProcess:
         return self.proc.returncode
 
     def __enter__(self) -> "SimProcess":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class SimLibrary:
+    """The sim firmware as a shared library in this process, lock-step only: the same sources,
+    link and step records as SimProcess (`-DSIM_LIBRARY`, src/sim/main.c), stepped by a call
+    instead of a socket round trip (two context switches and four syscalls a tick).
+
+    The firmware reads the host's frames before every tick and whenever the host lets it
+    (`service`, which the session calls while it waits for an answer in lock-step), so each
+    tick sees what SimProcess's lock-step gives it: the same results, bit for bit. Each instance
+    loads its own copy of the library, as each board has its own memory (its state is static).
+    """
+
+    mode = "lockstep"
+
+    def __init__(self, link: str = "socketpair", imu_hz: float = 10.0, extra_args: Sequence[str] = ()) -> None:
+        """link: "socketpair" (a Unix socket pair: what one end writes the other reads at once, no
+        kernel thread between, which a pty or loopback TCP has and a loaded machine delays), or
+        the program's "pty" / "tcp:PORT"."""
+        import ctypes
+        import shutil
+        self._host_fd: int | None = None
+        if link == "socketpair":
+            host, sim = socket.socketpair()
+            self._host_fd, link = host.detach(), f"fd:{sim.detach()}"   # the library closes its end
+        self._tmp = tempfile.TemporaryDirectory(prefix="wallbot-simlib-")
+        copy = Path(self._tmp.name) / "libsim.so"
+        shutil.copyfile(build_program("sim_lib"), copy)
+        lib = ctypes.CDLL(str(copy), mode=os.RTLD_LOCAL)
+        lib.sim_lib_open.argtypes = [ctypes.c_int, ctypes.POINTER(ctypes.c_char_p)]
+        lib.sim_lib_link_name.restype = ctypes.c_char_p
+        lib.sim_lib_step.argtypes = [ctypes.c_char_p, ctypes.c_char_p]
+        lib.sim_lib_dropped_tx_bytes.restype = ctypes.c_uint
+        self._lib = lib
+        self._ctypes = ctypes
+        args = ["sim", "--mode", "lockstep", "--link", link, "--imu-hz", f"{imu_hz:g}", *extra_args]
+        argv = (ctypes.c_char_p * len(args))(*(a.encode() for a in args))
+        rc = lib.sim_lib_open(len(args), argv)
+        if rc != 0:
+            self._unload()
+            if self._host_fd is not None:
+                os.close(self._host_fd)
+            raise SimError(f"the sim library refused its arguments (status {rc}; the reason is on stderr): {args}")
+        name = lib.sim_lib_link_name().decode()
+        self.link_address = (f"fd:{self._host_fd}" if self._host_fd is not None
+                             else ("serial:" if link == "pty" else "tcp:") + name)
+        self._step = lib.sim_lib_step
+        self._serve = lib.sim_lib_service
+        self._out = ctypes.create_string_buffer(OUTP.size)
+        self._seq = 0
+        self.stderr_lines: list[str] = []      # the library writes to this process's stderr
+
+    def step(self, adc_raw: Sequence[int] | npt.NDArray[np.integer],
+             accel_g: Sequence[Sequence[float]] | npt.NDArray[np.floating]) -> Outputs:
+        """One lock-step tick on these readings; the outputs that answer it (as SimProcess.step)."""
+        seq = self._seq
+        if self._step(encode_step(seq, adc_raw, accel_g), self._out) != 0:
+            raise SimError("the sim library refused a STEP record (or is closed)")
+        self._seq += 1
+        return decode_outp(self._out.raw)
+
+    def service(self) -> None:
+        """Lets the firmware read and answer what the host sent, without a tick."""
+        self._serve()
+
+    def stats(self) -> dict[str, str]:
+        return {"mode": "lockstep-library", "ticks": str(self._seq),
+                "dropped_tx_bytes": str(self._lib.sim_lib_dropped_tx_bytes())}
+
+    def _unload(self) -> None:
+        import _ctypes
+        _ctypes.dlclose(self._lib._handle)
+        self._tmp.cleanup()
+
+    def close(self, timeout_s: float = 5.0) -> int | None:
+        if getattr(self, "_lib", None) is not None:
+            self._lib.sim_lib_close()
+            self._unload()
+            self._lib = None                   # type: ignore[assignment]
+        if self._host_fd is not None:          # the session's transport holds its own copy
+            os.close(self._host_fd)
+            self._host_fd = None
+        return 0
+
+    def __enter__(self) -> "SimLibrary":
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -33,7 +33,7 @@ import numpy as np
 from host_tools.config import DEFAULT_RIG
 from hil.plant import Plant, PlantState, load_plant_params
 from hil.plant.adc_calibration import calibration_image
-from hil.sim_process import Outputs, SimProcess
+from hil.sim_process import Outputs, SimLibrary, SimProcess
 
 FAULTS = ("wire_break", "stuck_sensor", "short_leads")
 
@@ -54,12 +54,35 @@ class Trace:
     state: list[int] = field(default_factory=list)
     fault_flags: list[int] = field(default_factory=list)
 
+    # The arrays of the entries converted so far: a scenario asks for them after every move, and
+    # converting a whole run's lists each time cost more than the run's plant (7 % of a full run).
+    _done: dict[str, np.ndarray] | None = field(default=None, repr=False, compare=False)
+
+    @staticmethod
+    def _convert(tick: list[int], pose: list[tuple[float, float, float]], tension: list[tuple[float, ...]],
+                 duty: list[bytes], direction: list[bytes], state: list[int],
+                 fault_flags: list[int]) -> dict[str, np.ndarray]:
+        return {"tick": np.array(tick, dtype=np.int64), "pose": np.array(pose, dtype=np.float64).reshape(-1, 3),
+                "tension": np.array(tension, dtype=np.float64).reshape(-1, 5),
+                "duty": np.frombuffer(b"".join(duty), np.uint8).reshape(-1, 5),
+                "direction": np.frombuffer(b"".join(direction), np.uint8).reshape(-1, 5),
+                "state": np.array(state, dtype=np.int64), "fault_flags": np.array(fault_flags, np.int64)}
+
     def arrays(self) -> dict[str, np.ndarray]:
-        return {"tick": np.array(self.tick, dtype=np.int64), "pose": np.array(self.pose).reshape(-1, 3),
-                "tension": np.array(self.tension).reshape(-1, 5),
-                "duty": np.frombuffer(b"".join(self.duty), np.uint8).reshape(-1, 5),
-                "direction": np.frombuffer(b"".join(self.direction), np.uint8).reshape(-1, 5),
-                "state": np.array(self.state, dtype=np.int64), "fault_flags": np.array(self.fault_flags, np.int64)}
+        """Every entry as arrays (fresh copies: a caller may change them). Entries are only ever
+        appended, so the ones converted by an earlier call are kept and only the new ones converted."""
+        n = len(self.tick)
+        done = self._done
+        k = 0 if done is None else len(done["tick"])
+        if done is None or k > n:
+            done = self._convert(self.tick, self.pose, self.tension, self.duty, self.direction, self.state,
+                                 self.fault_flags)
+        elif k < n:
+            new = self._convert(self.tick[k:], self.pose[k:], self.tension[k:], self.duty[k:],
+                                self.direction[k:], self.state[k:], self.fault_flags[k:])
+            done = {name: np.concatenate([done[name], new[name]]) for name in done}
+        self._done = done
+        return {name: a.copy() for name, a in done.items()}
 
 
 class VirtualRig:
@@ -67,18 +90,31 @@ class VirtualRig:
     lock-step the VirtualRig is that session's Ticker (host_tools.session)."""
 
     def __init__(self, rig_config: str | Path = DEFAULT_RIG, seed: int = 1, mode: str = "lockstep",
-                 link: str = "pty", imu_hz: float = 10.0, telemetry_every: int = 1,
+                 link: str | None = None, imu_hz: float = 10.0, telemetry_every: int = 1,
                  start_pose: tuple[float, float, float] | None = None, mismatch_scale: float = 1.0,
                  calibrate_adc: bool = True, speed: float = 1.0, wait_plant: bool = False,
                  key: bytes | None = None,
-                 keep_trace: bool = True, on_tick: Callable[["VirtualRig"], None] | None = None) -> None:
+                 keep_trace: bool = True, on_tick: Callable[["VirtualRig"], None] | None = None,
+                 in_process: bool | None = None) -> None:
         """speed: real time only, controller seconds per wall second. wait_plant: real time only,
         each firmware tick waits for the plant's answer to the previous one (sensors never stale;
         a plant that cannot keep up makes ticks late rather than stale). key: the link key (default a
         fresh random one). keep_trace=False keeps no per-tick Trace (a long-running bench);
-        on_tick(self) runs after every plant tick, in the thread that steps the plant."""
+        on_tick(self) runs after every plant tick, in the thread that steps the plant.
+        in_process: lock-step only, the firmware as a library in this process (SimLibrary, the
+        default in lock-step) instead of the sim program (SimProcess, always in real time); the
+        same results, without two context switches a tick. link: "pty" or "tcp:PORT"; in process
+        also (and by default) "socketpair", whose writes are readable at once (a pty hands them on
+        through a kernel worker, loopback TCP through softirqs, both late on a loaded machine);
+        a pty for the program."""
         if mode not in ("lockstep", "realtime"):
             raise VirtualRigError(f"mode must be 'lockstep' or 'realtime', got {mode!r}")
+        if in_process is None:
+            in_process = mode == "lockstep"
+        if in_process and mode != "lockstep":
+            raise VirtualRigError("the firmware runs in process in lock-step only")
+        if link is None:
+            link = "socketpair" if in_process else "pty"
         if speed != 1.0 and mode != "realtime":
             raise VirtualRigError("speed applies to real time only (lock-step runs as fast as it can)")
         self.mode = mode
@@ -110,7 +146,8 @@ class VirtualRig:
         self.last_outputs: Outputs | None = None
         self.ticks = 0                       # ticks the sim has run with this plant
         try:
-            self.sim = SimProcess(mode=mode, link=link, imu_hz=imu_hz, extra_args=args)
+            self.sim: SimProcess | SimLibrary = (SimLibrary(link=link, imu_hz=imu_hz, extra_args=args) if in_process
+                                                 else SimProcess(mode=mode, link=link, imu_hz=imu_hz, extra_args=args))
         except BaseException:
             self._tmp.cleanup()
             raise
@@ -161,6 +198,12 @@ class VirtualRig:
                 self._error = exc
             with self._tick_cv:
                 self._tick_cv.notify_all()
+
+    def service_link(self) -> None:
+        """Lock-step in process: lets the firmware answer what the host sent, without a tick (the
+        session calls it while it waits; the program reads its link by itself)."""
+        if isinstance(self.sim, SimLibrary):
+            self.sim.service()
 
     @property
     def imu_period_ticks(self) -> int:

@@ -27,15 +27,32 @@ def _poses(poses: ArrayLike) -> tuple[F64, bool]:
     return p, single
 
 
-def rotated_attachments(rig: RigConfig, poses: ArrayLike) -> F64:
-    """Attachment points relative to the COM, rotated into the wall frame: (N, 5, 3) m."""
-    p, single = _poses(poses)
+# Each public function checks its poses once (`_poses`) and computes through the unchecked
+# `_rotated` ... `_directions` below: the estimator and the planner call these thousands of
+# times a minute, and the checks repeated at every layer cost as much as the arithmetic.
+def _rotated(rig: RigConfig, p: F64) -> F64:
     c, s = np.cos(p[:, 2]), np.sin(p[:, 2])
     r = rig.attachments
     out = np.empty((p.shape[0], r.shape[0], 3))
     out[:, :, 0] = c[:, None] * r[:, 0] - s[:, None] * r[:, 1]
     out[:, :, 1] = s[:, None] * r[:, 0] + c[:, None] * r[:, 1]
     out[:, :, 2] = r[:, 2]
+    return out
+
+
+def _vectors(rig: RigConfig, p: F64, rotated: F64) -> F64:
+    com = np.column_stack([p[:, 0], p[:, 1], np.full(p.shape[0], rig.frame.com_standoff_m)])
+    return rig.anchors[None, :, :] - (rotated + com[:, None, :])
+
+
+def _directions(v: F64) -> F64:
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def rotated_attachments(rig: RigConfig, poses: ArrayLike) -> F64:
+    """Attachment points relative to the COM, rotated into the wall frame: (N, 5, 3) m."""
+    p, single = _poses(poses)
+    out = _rotated(rig, p)
     return out[0] if single else out
 
 
@@ -43,14 +60,14 @@ def attachment_points(rig: RigConfig, poses: ArrayLike) -> F64:
     """Attachment points in the wall frame (report eq. 4.1, plus the standoff): (N, 5, 3) m."""
     p, single = _poses(poses)
     com = np.column_stack([p[:, 0], p[:, 1], np.full(p.shape[0], rig.frame.com_standoff_m)])
-    out = rotated_attachments(rig, p) + com[:, None, :]
+    out = _rotated(rig, p) + com[:, None, :]
     return out[0] if single else out
 
 
 def wire_vectors(rig: RigConfig, poses: ArrayLike) -> F64:
     """Vectors from each attachment point to its anchor: (N, 5, 3) m."""
     p, single = _poses(poses)
-    out = rig.anchors[None, :, :] - attachment_points(rig, p)
+    out = _vectors(rig, p, _rotated(rig, p))
     return out[0] if single else out
 
 
@@ -61,8 +78,9 @@ def wire_lengths(rig: RigConfig, poses: ArrayLike) -> F64:
 
 def wire_directions(rig: RigConfig, poses: ArrayLike) -> F64:
     """Unit vectors along each wire, from the frame towards the anchor (eq. 4.6): (N, 5, 3)."""
-    v = wire_vectors(rig, poses)
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+    p, single = _poses(poses)
+    out = _directions(_vectors(rig, p, _rotated(rig, p)))
+    return out[0] if single else out
 
 
 def structure_matrix(rig: RigConfig, poses: ArrayLike) -> F64:
@@ -72,8 +90,8 @@ def structure_matrix(rig: RigConfig, poses: ArrayLike) -> F64:
     the COM, (r x u)_z = r_x u_y - r_y u_x. The wall takes Fz, Mx and My.
     """
     p, single = _poses(poses)
-    u = wire_directions(rig, p)
-    r = rotated_attachments(rig, p)
+    r = _rotated(rig, p)
+    u = _directions(_vectors(rig, p, r))
     a = np.stack([u[..., 0], u[..., 1], r[..., 0] * u[..., 1] - r[..., 1] * u[..., 0]], axis=1)
     return a[0] if single else a
 

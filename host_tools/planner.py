@@ -20,7 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from .config import RigConfig
 from .kinematics import required_wrench, structure_matrix, wire_lengths
-from .tension import TensionSolution, distribute_tensions
+from .tension import TensionSolution
+from .tension_kernel import distribute_tensions   # tension.distribute_tensions, compiled
 from .trajectory import Trajectory, TrajectoryError, plan_trajectory, rest_state
 
 F64 = NDArray[np.float64]

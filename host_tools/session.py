@@ -146,6 +146,11 @@ class Ticker(Protocol):
         """Runs every tick before `tick`, calling on_ticks now and then (the session reads its link there)."""
         ...
 
+    def service_link(self) -> None:
+        """Lets the controller read and answer what the host sent without a tick (a simulator in
+        the host's own process reads its link only when let; others do nothing)."""
+        ...
+
 
 class Backend(Protocol):
     """Whatever stands behind an address besides its link (a simulator): closed with the session."""
@@ -328,6 +333,7 @@ class Session:
                 if self._reader is not None:
                     self._cv.wait(min(left, 0.2))
             if self._reader is None:
+                self._ticker.service_link()  # type: ignore[union-attr]
                 self._pump(min(left, 0.005))
 
     # ---- sending ----------------------------------------------------------------------------

@@ -138,9 +138,14 @@ def plan_trajectory(start: ArrayLike, end: ArrayLike, accel_limit: ArrayLike,
     if not (np.all(a_max > 0) and np.all(v_max > 0)):
         raise ValueError("limits must be > 0")
 
+    seen: dict[float, float] = {}
+
     def ratio(t: float) -> float:
-        u = np.stack([s[0], e[0], t * s[1], t * e[1], t * t * s[2], t * t * e[2]])
-        return _ratio_tau(_BASIS @ u, t, a_max, v_max)
+        # Memoised: the bisection asks again for the duration it has just moved to.
+        if t not in seen:
+            u = np.stack([s[0], e[0], t * s[1], t * e[1], t * t * s[2], t * t * e[2]])
+            seen[t] = _ratio_tau(_BASIS @ u, t, a_max, v_max)
+        return seen[t]
 
     if hint_s is not None and hint_s > max(min_duration_s, 0.0):
         r = ratio(hint_s)

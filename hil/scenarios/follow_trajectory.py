@@ -15,7 +15,7 @@ import numpy as np
 from hil.scenarios import Options, Report
 from hil.scenarios._common import true_tension_metrics
 from hil.scenarios._goals import batches_refused, cross_track
-from hil.scenarios.reach_goal import drive, leg_name, plot_legs, refused_case, worst_of
+from hil.scenarios.reach_goal import drive, leg_name, plot_legs, refused_case, release, worst_of
 from hil.truth import label, path
 
 MAX_CROSS_TRACK_M = 0.05
@@ -49,5 +49,5 @@ def run(opts: Options) -> Report:
         plot_legs(rep, opts, "follow_trajectory", truth, legs, pts,
                   f"follow trajectory: worst cross-track {1000 * max(worst, default=float('nan')):.1f} mm")
     finally:
-        rig.close()
+        release(rig)
     return rep

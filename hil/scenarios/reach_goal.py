@@ -14,6 +14,8 @@ moves on a smaller square.
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
+from typing import Iterator
 
 import numpy as np
 
@@ -29,10 +31,45 @@ ROT_LIMIT_DEG = 7.5
 MEDIAN_LIMIT_M = 0.02
 
 
-def drive(opts: Options, name: str, quick_order: tuple[int, ...]
-          ) -> tuple[list[Leg], np.ndarray, Session, Truth | None]:
+Drive = tuple[list[Leg], np.ndarray, Session, "Truth | None"]
+# Drives kept for the scenarios that run this move sequence (reach_goal, follow_trajectory) inside
+# `shared_drive()`: in lock-step one rig file and seed drive the same moves, so one drive serves both.
+_shared: dict[tuple[object, ...], Drive] | None = None
+
+
+@contextmanager
+def shared_drive() -> Iterator[None]:
+    """Within it, reach_goal and follow_trajectory on the same address, rig file, seed and size
+    share one drive (the campaign's runs of one rig and seed); its sessions close on leaving."""
+    global _shared
+    _shared = {}
+    try:
+        yield
+    finally:
+        drives, _shared = _shared, None
+        for _, _, rig, _ in drives.values():
+            rig.close()
+
+
+def release(rig: Session) -> None:
+    """A scenario is done with the drive's session: closes it, unless a shared drive keeps it."""
+    if _shared is None:
+        rig.close()
+
+
+def drive(opts: Options, name: str, quick_order: tuple[int, ...]) -> Drive:
     """Opens the rig, calibrates, runs the sequence; returns the legs, the points, the session
-    (the caller closes it) and where its truth comes from (None on a bench)."""
+    (the caller hands it to `release`) and where its truth comes from (None on a bench)."""
+    key = (opts.address, str(opts.rig_config), opts.seed, opts.quick, quick_order)
+    if _shared is not None and key in _shared:
+        return _shared[key]
+    got = _drive(opts, name, quick_order)
+    if _shared is not None:
+        _shared[key] = got
+    return got
+
+
+def _drive(opts: Options, name: str, quick_order: tuple[int, ...]) -> Drive:
     rig, vrig = opts.open_rig(telemetry_every=10)
     try:
         truth = opts.truth(rig, vrig)
@@ -122,5 +159,5 @@ def run(opts: Options) -> Report:
                 moves=len(errors), moves_refused=len(legs) - len(errors), **worst_of(truths))
         plot_legs(rep, opts, "reach_goal", truth, legs, pts, f"reach goal: median final error {1000 * med:.1f} mm")
     finally:
-        rig.close()
+        release(rig)
     return rep

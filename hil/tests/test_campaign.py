@@ -76,6 +76,35 @@ def test_seed_and_shard_arguments():
             campaign.parse_shard(bad)
 
 
+def test_pace_counts_the_arrived_moves_only():
+    # Invariant: s per m moved is the arrived moves' seconds over their distance; a move that did not
+    # arrive, or a case without a distance (the median case), does not count; none arrived: None.
+    rep = {"cases": [{"metrics": {"arrived": True, "seconds": 90.0, "distance_m": 1.0}},
+                     {"metrics": {"arrived": True, "seconds": 30.0, "distance_m": 0.5}},
+                     {"metrics": {"arrived": False, "seconds": 500.0, "distance_m": 1.0}},
+                     {"metrics": {"median_error_m": 0.01}}]}
+    assert campaign.pace_s_per_m(rep) == pytest.approx(80.0)
+    assert campaign.pace_s_per_m({"cases": rep["cases"][2:]}) is None
+
+
+def test_runs_that_share_a_drive_are_grouped_and_sharded_together():
+    # Invariant: reach_goal and follow_trajectory of one rig file, seed and size form one group (one
+    # drive), every other run is a group of its own, the fixed order is kept, and a shard never
+    # splits a group (each run still in exactly one shard).
+    other = TOP / "host_tools" / "rigs" / "mockup.toml"
+    specs = campaign.plan(["reach_goal", "stuck_sensor", "follow_trajectory"], [FULL, other], [1, 2], quick=True)
+    got = campaign.groups(specs)
+    assert [[s.run_id for s in g] for g in got][:3] == [
+        ["full_scale-s1-reach_goal", "full_scale-s1-follow_trajectory"], ["full_scale-s1-stuck_sensor"],
+        ["full_scale-s2-reach_goal", "full_scale-s2-follow_trajectory"]]
+    assert len(got) == 8 and sorted(s.run_id for g in got for s in g) == sorted(s.run_id for s in specs)
+    parts = [campaign.select_shard(specs, (i, 3)) for i in range(1, 4)]
+    assert sorted(s.run_id for p in parts for s in p) == sorted(s.run_id for s in specs)
+    for p in parts:
+        ids = {s.run_id for s in p}
+        assert all((s.run_id in ids) == (g[0].run_id in ids) for g in got for s in g)
+
+
 def test_worst_metric_and_docs_block(tmp_path):
     # Invariant: a run's worst in-band share is its smallest, every other metric's its largest;
     # a docs block is replaced by the tables of the campaign output (idempotently), and text
@@ -85,7 +114,7 @@ def test_worst_metric_and_docs_block(tmp_path):
     assert campaign._worst(cases) == {"true_tension_in_band_fraction": 0.95, "position_error_m": 0.03}
     out = tmp_path / "c"
     row = {"rig": "r", "rig_file": "r.toml", "seed": 1, "scenario": "reach_goal", "quick": True, "run": "r-s1",
-           "passed": False, "cases_passed": 1, "cases": 2, "error": None, "wall_s": 3.0,
+           "passed": False, "cases_passed": 1, "cases": 2, "error": None, "wall_s": 3.0, "commit": "abc1234567",
            "worst": campaign._worst(cases),
            "report": {"cases": [{"name": "move 1: a", "passed": True}, {"name": "move 2: b", "passed": False}]}}
     (out / "runs" / "r-s1").mkdir(parents=True)
@@ -97,6 +126,7 @@ def test_worst_metric_and_docs_block(tmp_path):
     text = doc.read_text()
     assert "old table" not in text and text.startswith("before\n") and text.endswith("after\n")
     assert "| r | 1 | **no**: move 2 | 1 / 2 | 30.0 | 0.95 |" in text
+    assert "Measured at commit abc1234567." in text          # a table says which tree it measured
     campaign.rewrite_docs(doc, out)
     assert doc.read_text() == text
     (tmp_path / "plain.md").write_text("no block\n")
@@ -169,3 +199,21 @@ def test_same_rig_and_seed_give_the_same_report(tmp_path):
         a, b = pool.map(campaign.run_one, [spec, spec], [tmp_path / "a", tmp_path / "b"])
     assert a["report"]["cases"], "the run must have produced cases"
     assert campaign.reproducible(a) == campaign.reproducible(b)
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+def test_a_shared_drive_reports_as_a_run_of_its_own(tmp_path):
+    # Invariant: follow_trajectory evaluated on the drive it shares with reach_goal (run_group, what
+    # a campaign does) gives the row a follow_trajectory run of its own gives, every metric to its
+    # last digit; the shared one says whose drive it shared.
+    rg = campaign.RunSpec("full-scale", str(FULL), 1, "reach_goal", quick=True)
+    ft = campaign.RunSpec("full-scale", str(FULL), 1, "follow_trajectory", quick=True)
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        grouped = pool.submit(campaign.run_group, [rg, ft], tmp_path / "g")
+        alone = pool.submit(campaign.run_one, ft, tmp_path / "a")
+        (g_rg, g_ft), a_ft = grouped.result(), alone.result()
+    assert g_rg["report"]["cases"] and g_ft["report"]["cases"]
+    assert g_ft.pop("drive_shared_with") == [rg.run_id]
+    assert campaign.reproducible(g_ft) == campaign.reproducible(a_ft)
+    assert json.loads((tmp_path / "g" / "runs" / ft.run_id / "row.json").read_text())["wall_s"] == g_ft["wall_s"]

@@ -2,6 +2,8 @@
 
     serial:PORT_OR_URL       pyserial serial_for_url (a device path, socket://host:port, loop://, ...)
     tcp:HOST:PORT            a TCP connection (as to the WiFi bridge)
+    fd:N                     a connected stream socket this process already holds (the
+                             in-process virtual rig's socketpair)
     can:INTERFACE:CHANNEL    python-can bus; frames segmented as wallbot.dbc maps them
 
 Transports move whole link frames as wire bytes (COBS + 0x00); host_tools.link.codec
@@ -149,7 +151,8 @@ class TcpTransport(_StreamTransport):
         super().__init__()
         self._sock = sock or socket.create_connection((host, port), timeout=connect_timeout)
         self._sock.settimeout(None)  # blocking, once: the reader waits in select(), never via settimeout
-        self._sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        if self._sock.family in (socket.AF_INET, socket.AF_INET6):
+            self._sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 
     def _send(self, frame: bytes) -> None:
         self._sock.sendall(frame)
@@ -254,8 +257,12 @@ def _enlarge_rcvbuf(bus: object, size: int = 4 << 20) -> None:
 
 
 def open_transport(address: str, *, node: str = "HOST") -> Transport:
-    """Opens serial:PORT_OR_URL, tcp:HOST:PORT or can:INTERFACE:CHANNEL (node: CAN only)."""
+    """Opens serial:PORT_OR_URL, tcp:HOST:PORT or can:INTERFACE:CHANNEL (node: CAN only); also
+    fd:N, a connected stream socket this process holds (its own copy of N: the in-process virtual
+    rig's socketpair end)."""
     kind, _, rest = address.partition(":")
+    if kind == "fd" and rest.isdigit():
+        return TcpTransport("", 0, sock=socket.socket(fileno=os.dup(int(rest))))
     if kind == "serial" and rest:
         return SerialTransport(rest)
     if kind == "tcp":

@@ -150,7 +150,7 @@ static int parse_args(int argc, char **argv, sim_args_t *a)
             else { fprintf(stderr, "sim: --mode must be lockstep or realtime, not '%s'\n", v); return -1; }
         } else if (strcmp(o, "--link") == 0) {
             if (sim_port_parse(v, &a->link_kind, &a->link_port) != 0) {
-                fprintf(stderr, "sim: --link must be pty or tcp:PORT (0..65535), not '%s'\n", v);
+                fprintf(stderr, "sim: --link must be pty, tcp:PORT (0..65535) or fd:N (a connected socket), not '%s'\n", v);
                 return -1;
             }
         } else if (strcmp(o, "--imu-hz") == 0) {
@@ -185,7 +185,9 @@ static int parse_args(int argc, char **argv, sim_args_t *a)
             return -1;
         }
     }
+#ifndef SIM_LIBRARY
     if (a->step_path == NULL) { fprintf(stderr, "sim: --step PATH is required\n"); return -1; }
+#endif
     if ((a->key_file == NULL) == (a->unauthenticated == 0)) {
         fprintf(stderr, "sim: give exactly one of --key-file PATH (hex link key) and --unauthenticated\n");
         return -1;
@@ -236,6 +238,7 @@ typedef struct {
     sim_jitter_t jitter;
 } sim_t;
 
+#ifndef SIM_LIBRARY
 static volatile sig_atomic_t g_stop;
 
 static void on_signal(int sig)
@@ -243,6 +246,7 @@ static void on_signal(int sig)
     (void)sig;
     g_stop = 1;
 }
+#endif
 
 static void port_write(void *ctx, const uint8_t *bytes, size_t len) { sim_port_write((sim_port_t *)ctx, bytes, len); }
 
@@ -348,13 +352,14 @@ static int run_tick(sim_t *s)
         g_out.state = t.state;
         g_out.fault_flags = t.fault_flags;
     }
-    if (sim_step_send(&s->step, &g_out) != 0) return -2;
+    if (s->step.fd >= 0 && sim_step_send(&s->step, &g_out) != 0) return -2; /* the library has no socket */
     if (tick % s->telemetry_every == 0) (void)mc_link_send_telemetry(&s->link, t_us);
     if (s->imu_every != 0 && tick % s->imu_every == 0) send_imu_samples(s, t_us);
     sim_port_flush(&s->port);
     return 0;
 }
 
+#ifndef SIM_LIBRARY /* the program's own loops (the library is stepped by its caller) */
 static void print_stats(const sim_t *s, int lockstep, int64_t start_ns)
 {
     double wall_s = (double)(sim_clock_now_ns() - start_ns) * 1e-9;
@@ -498,55 +503,142 @@ static int run(sim_t *s, const sim_args_t *a)
     return r == -2 ? 1 : 0;
 }
 
-int main(int argc, char **argv)
+#endif
+
+/* Everything before the first tick: arguments, key, core, ADC table, link, IMU samplers, port.
+   Returns 0, or the exit status (2 bad input, 1 error). */
+static int setup(sim_t *s, sim_args_t *a, int argc, char **argv)
 {
-    static sim_t s; /* about 40 kB: static, not on the stack */
-    sim_args_t a;
     uint8_t key[LINK_KEY_MAX_BYTES];
     size_t key_len = 0;
     uint32_t session;
 
-    if (parse_args(argc, argv, &a) != 0) { usage(); return 2; }
-    if (a.key_file != NULL && read_key(a.key_file, key, &key_len) != 0) return 2;
-    g_lockstep = a.lockstep;
-    g_tick_clock = a.wait_plant;
-    g_tick_ns = (int64_t)((float)TICK_NS / a.speed);
-    g_storage_path = a.storage_path;
-    signal(SIGTERM, on_signal);
-    signal(SIGINT, on_signal);
-    signal(SIGPIPE, SIG_IGN);
+    if (parse_args(argc, argv, a) != 0) { usage(); return 2; }
+    if (a->key_file != NULL && read_key(a->key_file, key, &key_len) != 0) return 2;
+    g_lockstep = a->lockstep;
+    g_tick_clock = a->wait_plant;
+    g_tick_ns = (int64_t)((float)TICK_NS / a->speed);
+    g_storage_path = a->storage_path;
+    g_ticks_run = 0;
 
-    if (mc_core_init(&s.core, NULL) != MC_CONFIG_OK) { fprintf(stderr, "sim: mc_core_init failed\n"); return 1; }
-    if (a.storage_path != NULL) {
-        adc_lut_status_t st = mc_core_load_adc_table_from_storage(&s.core);
+    if (mc_core_init(&s->core, NULL) != MC_CONFIG_OK) { fprintf(stderr, "sim: mc_core_init failed\n"); return 1; }
+    if (a->storage_path != NULL) {
+        adc_lut_status_t st = mc_core_load_adc_table_from_storage(&s->core);
         if (st != ADC_LUT_OK) {
-            fprintf(stderr, "sim: ADC table in %s rejected (adc_lut status %d); nothing applied\n", a.storage_path,
+            fprintf(stderr, "sim: ADC table in %s rejected (adc_lut status %d); nothing applied\n", a->storage_path,
                     (int)st);
             return 2;
         }
     }
     if (getrandom(&session, sizeof session, 0) != (ssize_t)sizeof session) session = (uint32_t)sim_clock_now_ns();
-    if (mc_link_init(&s.link, &s.core, key_len ? key : NULL, key_len, session, a.unauthenticated != 0, port_write,
-                     &s.port) != LINK_OK) {
+    if (mc_link_init(&s->link, &s->core, key_len ? key : NULL, key_len, session, a->unauthenticated != 0, port_write,
+                     &s->port) != LINK_OK) {
         fprintf(stderr, "sim: link setup failed (key length %zu)\n", key_len);
         return 2;
     }
-    s.pending_cfg = (link_rx_config_t){&s.link.auth, s.link.unauth_allowed};
+    s->pending_cfg = (link_rx_config_t){&s->link.auth, s->link.unauth_allowed};
     for (unsigned i = 0; i < SIM_IMUS; i++) {
         uint8_t kind = i == SIM_IMUS - 1 ? LINK_IMU_KIND_TILT : LINK_IMU_KIND_WIRE_DIRECTION;
-        if (!imu_sampler_init(&s.imu[i], (uint8_t)i, kind, 10)) return 1;
+        if (!imu_sampler_init(&s->imu[i], (uint8_t)i, kind, 10)) return 1;
     }
-    s.imu_every = a.imu_hz > 0.0f ? (unsigned)(100.0f / a.imu_hz + 0.5f) : 0u;
-    s.telemetry_every = a.telemetry_every;
-    sim_jitter_init(&s.jitter);
+    s->imu_every = a->imu_hz > 0.0f ? (unsigned)(100.0f / a->imu_hz + 0.5f) : 0u;
+    s->telemetry_every = a->telemetry_every;
+    sim_jitter_init(&s->jitter);
+    s->step.fd = -1;
+    if (sim_port_open(&s->port, a->link_kind, a->link_port) != 0) return 1;
+    if (a->unauthenticated) fprintf(stderr, "sim: WARNING: link accepts UNAUTHENTICATED commands (bench mode)\n");
+    return 0;
+}
 
-    if (sim_port_open(&s.port, a.link_kind, a.link_port) != 0) return 1;
-    printf("LINK %s %s\n", a.link_kind == SIM_PORT_PTY ? "PTY" : "TCP", s.port.name);
+#ifndef SIM_LIBRARY
+int main(int argc, char **argv)
+{
+    static sim_t s; /* about 40 kB: static, not on the stack */
+    sim_args_t a;
+
+    signal(SIGTERM, on_signal);
+    signal(SIGINT, on_signal);
+    signal(SIGPIPE, SIG_IGN);
+    int rc = setup(&s, &a, argc, argv);
+    if (rc != 0) return rc;
+    printf("LINK %s %s\n", a.link_kind == SIM_PORT_PTY ? "PTY" : a.link_kind == SIM_PORT_TCP ? "TCP" : "FD", s.port.name);
     fflush(stdout);
-    if (a.unauthenticated) fprintf(stderr, "sim: WARNING: link accepts UNAUTHENTICATED commands (bench mode)\n");
     if (sim_step_connect(&s.step, a.step_path, 10000) != 0) return 1;
-    int rc = run(&s, &a);
+    rc = run(&s, &a);
     sim_step_close(&s.step);
     sim_port_close(&s.port);
     return rc;
 }
+#else
+/* ---- the sim as a library: lock-step inside the plant's own process -----
+   (hil/sim_process.py SimLibrary). The same firmware and link as the program; the step
+   interface is a call instead of a socket round trip (two context switches a tick), and the
+   host's frames are read when it lets the sim look (sim_lib_service) and before every tick,
+   so what the firmware sees at each tick is what the program's lock-step gives it. One
+   instance per loaded copy of the library (its state is static, as on the board). */
+static sim_t g_lib;
+static sim_args_t g_lib_args;
+static int g_lib_open;
+
+int sim_lib_open(int argc, char **argv);
+const char *sim_lib_link_name(void);
+void sim_lib_service(void);
+int sim_lib_step(const uint8_t rec[SIM_STEP_BYTES], uint8_t outp[SIM_OUTP_BYTES]);
+unsigned sim_lib_dropped_tx_bytes(void);
+void sim_lib_close(void);
+
+/* Arguments as the program's, less --step (lock-step only). Returns 0 or the program's exit status. */
+int sim_lib_open(int argc, char **argv)
+{
+    if (g_lib_open) { fprintf(stderr, "sim: this copy of the library is already open\n"); return 1; }
+    signal(SIGPIPE, SIG_IGN); /* a host that left: the write fails, the process goes on */
+    int rc = setup(&g_lib, &g_lib_args, argc, argv);
+    if (rc == 0 && !g_lib_args.lockstep) {
+        fprintf(stderr, "sim: the library runs lock-step only\n");
+        rc = 2;
+    }
+    g_lib_open = rc == 0;
+    return rc;
+}
+
+const char *sim_lib_link_name(void) { return g_lib.port.name; }
+
+/* Serves the link if it has anything (or bytes to send), without waiting: wait_io's rule. */
+void sim_lib_service(void)
+{
+    sim_t *s = &g_lib;
+    int host_fd = s->port.kind == SIM_PORT_TCP || sim_port_connected(&s->port) ? s->port.fd : -1;
+    struct pollfd p[3];
+    nfds_t nfds = 0;
+    if (host_fd >= 0) p[nfds++] = (struct pollfd){host_fd, (short)(POLLIN | (s->port.tx_len > 0 ? POLLOUT : 0)), 0};
+    if (s->port.listen_fd >= 0) p[nfds++] = (struct pollfd){s->port.listen_fd, POLLIN, 0};
+    if (s->port.pending_fd >= 0) p[nfds++] = (struct pollfd){s->port.pending_fd, POLLIN, 0};
+    int link_ready = nfds == 0 || s->port.tx_len > 0;
+    if (nfds > 0 && poll(p, nfds, 0) > 0)
+        for (nfds_t i = 0; i < nfds; i++) link_ready |= p[i].revents != 0;
+    if (link_ready) service_link(s);
+    else if (s->port.kind == SIM_PORT_TCP) drop_idle_claims(s);
+}
+
+/* One lock-step tick on a STEP record; writes its OUTP record. Returns 0, or -1 on a malformed
+   STEP record or an unopened library (nothing run). */
+int sim_lib_step(const uint8_t rec[SIM_STEP_BYTES], uint8_t outp[SIM_OUTP_BYTES])
+{
+    sim_step_in_t in;
+    if (!g_lib_open || sim_step_decode(rec, &in) != 0) return -1;
+    sim_lib_service();
+    g_in = in;
+    if (run_tick(&g_lib) != 0) return -1;
+    sim_outp_encode(&g_out, outp);
+    return 0;
+}
+
+unsigned sim_lib_dropped_tx_bytes(void) { return g_lib.port.dropped_tx_bytes; }
+
+void sim_lib_close(void)
+{
+    if (!g_lib_open) return;
+    sim_port_close(&g_lib.port);
+    g_lib_open = 0;
+}
+#endif

@@ -26,11 +26,13 @@ int sim_port_parse(const char *addr, sim_port_kind_t *kind, uint16_t *port)
         *port = 0;
         return 0;
     }
-    if (strncmp(addr, "tcp:", 4) == 0 && addr[4] != '\0') {
+    int tcp = strncmp(addr, "tcp:", 4) == 0, fd = strncmp(addr, "fd:", 3) == 0;
+    const char *num = addr + (tcp ? 4 : 3);
+    if ((tcp || fd) && *num != '\0') {
         char *end = NULL;
-        long v = strtol(addr + 4, &end, 10);
+        long v = strtol(num, &end, 10);
         if (*end != '\0' || v < 0 || v > 65535) return -1;
-        *kind = SIM_PORT_TCP;
+        *kind = tcp ? SIM_PORT_TCP : SIM_PORT_FD;
         *port = (uint16_t)v;
         return 0;
     }
@@ -99,6 +101,12 @@ int sim_port_open(sim_port_t *p, sim_port_kind_t kind, uint16_t port)
     p->fd = -1;
     p->listen_fd = -1;
     p->pending_fd = -1;
+    if (kind == SIM_PORT_FD) {
+        set_nonblock(port);
+        p->fd = port;
+        snprintf(p->name, sizeof p->name, "fd:%u", (unsigned)port);
+        return 0;
+    }
     return kind == SIM_PORT_PTY ? open_pty(p) : open_tcp(p, port);
 }
 
@@ -161,6 +169,7 @@ void sim_port_write_pending(sim_port_t *p, const uint8_t *buf, size_t len)
 int sim_port_connected(const sim_port_t *p)
 {
     if (p->fd < 0) return 0;
+    if (p->kind == SIM_PORT_FD) return p->fd_heard;
     if (p->kind == SIM_PORT_TCP) return 1;
     /* A pty master reports POLLHUP while no process has the slave open. */
     struct pollfd q = {p->fd, POLLOUT, 0};
@@ -169,10 +178,10 @@ int sim_port_connected(const sim_port_t *p)
 
 void sim_port_drop_host(sim_port_t *p)
 {
-    if (p->kind == SIM_PORT_TCP && p->fd >= 0) {
+    if (p->kind != SIM_PORT_PTY && p->fd >= 0) {
         close(p->fd);
         p->fd = -1;
-        sim_port_promote(p); /* the pending client, if any, is the host now */
+        if (p->kind == SIM_PORT_TCP) sim_port_promote(p); /* the pending client, if any, is the host now */
     }
     p->tx_len = 0;
 }
@@ -181,13 +190,16 @@ long sim_port_read(sim_port_t *p, uint8_t *buf, size_t cap)
 {
     if (p->fd < 0) return 0;
     ssize_t n = read(p->fd, buf, cap);
-    if (n > 0) return (long)n;
-    if (n == 0 && p->kind == SIM_PORT_TCP) {
+    if (n > 0) {
+        p->fd_heard = 1;
+        return (long)n;
+    }
+    if (n == 0 && p->kind != SIM_PORT_PTY) {
         sim_port_drop_host(p);
         return -1;
     }
     if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
-        if (p->kind == SIM_PORT_TCP) {
+        if (p->kind != SIM_PORT_PTY) {
             sim_port_drop_host(p);
             return -1;
         }

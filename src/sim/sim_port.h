@@ -12,26 +12,31 @@
 /** Transmit buffer: about 0.7 s of 100 Hz telemetry, so a reader that pauses briefly loses nothing. */
 #define SIM_PORT_TX_BYTES 65536u
 
-typedef enum { SIM_PORT_PTY, SIM_PORT_TCP } sim_port_kind_t;
+/* FD: a connected stream socket the caller already holds (the library's host in the same
+   process: one end of a socketpair, whose writes are readable at once, no kernel thread between). */
+typedef enum { SIM_PORT_PTY, SIM_PORT_TCP, SIM_PORT_FD } sim_port_kind_t;
 
 /** What sim_port_accept did with a waiting TCP client. */
 typedef enum { SIM_ACCEPT_NONE, SIM_ACCEPT_HOST, SIM_ACCEPT_PENDING } sim_accept_t;
 
 typedef struct {
     sim_port_kind_t kind;
-    int fd;          /**< pty master, or the current TCP host (-1 if none) */
+    int fd;          /**< pty master, the current TCP host, or the given socket (-1 if none) */
     int listen_fd;   /**< TCP listening socket (-1 for a pty) */
     int pending_fd;  /**< TCP: a newer client that has not yet proved it holds the key (-1 if none) */
     int64_t host_since_ns;    /**< when the current TCP host connected (CLOCK_MONOTONIC) */
     int64_t pending_since_ns; /**< when the pending client connected */
-    char name[128];  /**< slave path (/dev/pts/N) or "127.0.0.1:PORT" */
+    char name[128];  /**< slave path (/dev/pts/N), "127.0.0.1:PORT" or "fd:N" */
     uint32_t dropped_tx_bytes; /**< bytes not sent because no reader or a full buffer */
+    int fd_heard;    /**< FD: the host has sent something; until then output is dropped, as for a
+                          pty nobody opened (so a run's link traffic is the pty's, byte for byte) */
     uint8_t tx[SIM_PORT_TX_BYTES]; /**< bytes accepted but not yet taken by the kernel */
     size_t tx_len;
 } sim_port_t;
 
 /**
- * Parses a link address: "pty" or "tcp:PORT" (PORT 0 picks a free one).
+ * Parses a link address: "pty", "tcp:PORT" (PORT 0 picks a free one) or "fd:N" (a connected
+ * socket, N 0..65535, returned in *port).
  * @return 0 and sets *kind and *port, or -1 on anything else
  */
 int sim_port_parse(const char *addr, sim_port_kind_t *kind, uint16_t *port);

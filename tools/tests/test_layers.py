@@ -17,7 +17,8 @@ DOC = TOP / "docs" / "architecture.md"
 BOXES = {
     "link": ("host_tools.link",),
     "model": ("host_tools", "host_tools.config", "host_tools.kinematics", "host_tools.estimation",
-              "host_tools.trajectory", "host_tools.tension", "host_tools.planner", "host_tools.controller",
+              "host_tools.trajectory", "host_tools.tension", "host_tools.tension_kernel", "host_tools.planner",
+              "host_tools.controller",
               "host_tools.workspace", "host_tools.bench"),
     "session": ("host_tools.session",),
     "loop": ("host_tools.loop",),
