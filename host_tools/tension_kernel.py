@@ -25,7 +25,16 @@ _N_CAND = 1 + 10 + 45          # the origin, its foot on each of the ten lines, 
 _PAIRS = (_PAIR_I.astype(np.int64), _PAIR_J.astype(np.int64))
 
 
-@njit(cache=True)
+# Compiled when the module is imported (an explicit signature: numba compiles, or loads its cache,
+# at decoration), never at the first call: that call comes in the planner's first batch, and a
+# real-time stream has planner.lead_ticks (50 ms) to get it to the controller. Compiling there
+# (~7 s without the cache, ~0.5-1.5 s loading it) made the first batch late and refused
+# (test_bench_path's streaming over TCP in real time).
+_ROWS_SIGNATURE = ("Tuple((f8[:, ::1], b1[::1], b1[::1]))"
+                   "(f8[:, :, ::1], f8[:, ::1], f8[:, :, ::1], f8[:, ::1], f8, f8, i8[::1], i8[::1])")
+
+
+@njit(_ROWS_SIGNATURE, cache=True)
 def _rows(u: F64, s: F64, vt: F64, w: F64, t_min: float, t_max: float, pair_i: NDArray[np.int64],
           pair_j: NDArray[np.int64]) -> tuple[F64, NDArray[np.bool_], NDArray[np.bool_]]:
     """Per row: the chosen tensions (clipped, before the residual check), whether any candidate
@@ -98,9 +107,9 @@ def distribute_tensions(a: ArrayLike, w: ArrayLike, t_min: float, t_max: float) 
     a3, w3, _ = _batch(a, w)
     if not (0.0 <= t_min < t_max) or not np.isfinite(t_max):
         raise ValueError(f"tension limits must satisfy 0 <= t_min < t_max, got {t_min}, {t_max}")
-    u, s, vt = np.linalg.svd(a3)
-    t, feasible, singular = _rows(u, s, vt, np.ascontiguousarray(w3), float(t_min), float(t_max), _PAIRS[0],
-                                  _PAIRS[1])
+    u, s, vt = (np.ascontiguousarray(m, dtype=np.float64) for m in np.linalg.svd(a3))
+    t, feasible, singular = _rows(u, s, vt, np.ascontiguousarray(w3, dtype=np.float64), float(t_min),
+                                  float(t_max), _PAIRS[0], _PAIRS[1])
     # The residual check as the reference makes it (numpy's products), so it rejects the same rows.
     residual = equilibrium_residual(a3, w3, t)
     feasible &= residual < RESIDUAL_LIMIT
