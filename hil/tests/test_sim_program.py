@@ -125,7 +125,9 @@ def test_step_records_are_the_documented_layout() -> None:
 @pytest.mark.parametrize("args, message", [
     (["--step", "/x", "--mode", "fast", "--unauthenticated"], "--mode must be lockstep or realtime"),
     (["--step", "/x"], "exactly one of --key-file"),
-    (["--step", "/x", "--link", "tcp:70000", "--unauthenticated"], "--link must be pty or tcp:PORT"),
+    (["--step", "/x", "--link", "tcp:70000", "--unauthenticated"],
+     "--link must be pty, tcp:PORT (0..65535) or fd:N (a connected socket), not 'tcp:70000'"),
+    (["--step", "/x", "--link", "fd:", "--unauthenticated"], "--link must be pty, tcp:PORT (0..65535) or fd:N"),
     (["--mode", "lockstep", "--unauthenticated"], "--step PATH is required"),
     (["--step", "/x", "--imu-hz", "-1", "--unauthenticated"], "--imu-hz must be"),
     (["--step", "/x", "--speed", "0", "--unauthenticated"], "--speed must be 0.1..100"),

@@ -3,11 +3,11 @@
  * node role (lib/imu_sampler) built for the host, with a simulated HAL.
  * See docs/sim.md.
  *
- *   sim --step PATH [--mode lockstep|realtime] [--link pty|tcp:PORT]
+ *   sim --step PATH [--mode lockstep|realtime] [--link pty|tcp:PORT|fd:N]
  *       (--key-file PATH | --unauthenticated) [--imu-hz HZ] [--storage PATH]
  *       [--telemetry-every N] [--stats-s S] [--rt-priority P] [--speed X] [--wait-plant]
  *
- * stdout, first line: `LINK PTY /dev/pts/N` or `LINK TCP 127.0.0.1:PORT`.
+ * stdout, first line: `LINK PTY /dev/pts/N`, `LINK TCP 127.0.0.1:PORT` or `LINK FD fd:N`.
  * stderr: `SIM STATS key=value ...` lines (tick jitter in real time,
  * speed in lock-step), every --stats-s seconds and at exit.
  */
@@ -109,7 +109,7 @@ bool mc_hal_storage_save(const uint8_t *buf, size_t len)
 /* ---- command line -------------------------------------------------------- */
 static void usage(void)
 {
-    fprintf(stderr, "usage: sim --step PATH [--mode lockstep|realtime] [--link pty|tcp:PORT]\n"
+    fprintf(stderr, "usage: sim --step PATH [--mode lockstep|realtime] [--link pty|tcp:PORT|fd:N]\n"
                     "           (--key-file PATH | --unauthenticated) [--imu-hz HZ] [--storage PATH]\n"
                     "           [--telemetry-every N] [--stats-s S] [--rt-priority P] [--speed X]\n"
                     "           [--wait-plant]\n");
