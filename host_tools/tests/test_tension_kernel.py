@@ -1,6 +1,10 @@
 """The compiled tension distribution (host_tools.tension_kernel) against its reference, tension.py."""
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -70,3 +74,15 @@ def test_bad_limits_and_shapes_are_refused_as_by_the_reference(rig: RigConfig) -
             tension_kernel.distribute_tensions(a, w, lo, hi)
     with pytest.raises(ValueError, match="need A"):
         tension_kernel.distribute_tensions(a[:, :2], w, 500.0, 3000.0)
+
+
+def test_the_kernel_is_compiled_when_imported_not_at_its_first_call() -> None:
+    # Invariant: importing the module leaves the kernel compiled (or loaded from numba's cache),
+    # so the planner's first call in a real-time stream is not a 0.5-7 s compile that makes its
+    # batch late and refused (test_bench_path's streaming over TCP). A fresh process: this one's
+    # earlier calls would hide a lazy compile.
+    code = ("from host_tools import tension_kernel as k; d = k._rows; print(len(d.signatures)); "
+            "import numpy as np; k.distribute_tensions(np.eye(3, 5), np.ones(3), 1.0, 9.0); print(len(d.signatures))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True,
+                         cwd=Path(tension_kernel.__file__).parent.parent)
+    assert out.stdout.split() == ["1", "1"], out.stdout + out.stderr
