@@ -142,8 +142,27 @@ def _f32(v: float) -> float:
     return float(np.float32(v))
 
 
+def _f32s(values: Iterable[float]) -> tuple[float, ...]:
+    """Each value rounded to float32 as _f32 does, in one struct round trip (the decoder's hot path:
+    a telemetry frame a tick); a value struct refuses (beyond float32's range, where numpy gives
+    inf) takes _f32's way, so the result is _f32's for every input."""
+    values = tuple(values)
+    st = _F32_STRUCTS.get(len(values))
+    if st is None:
+        st = _F32_STRUCTS[len(values)] = struct.Struct(f"<{len(values)}f")
+    try:
+        return st.unpack(st.pack(*values))
+    except (OverflowError, struct.error):
+        return tuple(_f32(v) for v in values)
+
+
+_F32_STRUCTS: dict[int, struct.Struct] = {}
+
+
 def _finite(*values: float) -> None:
-    if not all(math.isfinite(v) for v in values):
+    """NON_FINITE unless every value is finite. The values are float32 (the messages round them):
+    their sum cannot overflow a double, so it is non-finite exactly when one of them is."""
+    if not math.isfinite(sum(values)):
         raise LinkError(Reason.NON_FINITE)
 
 
@@ -244,6 +263,9 @@ class Ack(Message):
         return cls(t, Reason(r), seq, bid)
 
 
+_DIRECTIONS = frozenset((-1, 0, 1))
+
+
 @dataclass
 class Telemetry(Message):
     TYPE: ClassVar[MsgType] = MsgType.TELEMETRY
@@ -266,15 +288,16 @@ class Telemetry(Message):
     _S: ClassVar[struct.Struct] = struct.Struct("<IQ5f5B5b5fIHIBIB5f5f")
 
     def __post_init__(self) -> None:  # floats as the wire holds them, so equality is exact
-        self.current_a = tuple(_f32(v) for v in self.current_a)
-        self.target_force_n = tuple(_f32(v) for v in self.target_force_n)
-        self.line_speed_m_s = tuple(_f32(v) for v in self.line_speed_m_s)
-        self.paid_out_m = tuple(_f32(v) for v in self.paid_out_m)
+        self.current_a = _f32s(self.current_a)
+        self.target_force_n = _f32s(self.target_force_n)
+        self.line_speed_m_s = _f32s(self.line_speed_m_s)
+        self.paid_out_m = _f32s(self.paid_out_m)
         self.duty, self.direction = tuple(self.duty), tuple(self.direction)
 
     def _check(self) -> None:
         _finite(*self.current_a, *self.target_force_n, *self.line_speed_m_s, *self.paid_out_m)
-        if (any(not 0 <= d <= 254 for d in self.duty) or any(d not in (-1, 0, 1) for d in self.direction)
+        if ((self.duty and not (min(self.duty) >= 0 and max(self.duty) <= 254))
+                or not _DIRECTIONS.issuperset(self.direction)
                 or not (self.batch_index < BATCH_MAX_POINTS or self.batch_index == 0xFFFF)
                 or self.state not in State._value2member_map_):
             raise LinkError(Reason.OUT_OF_RANGE, "telemetry field out of range")
@@ -295,7 +318,7 @@ class Telemetry(Message):
         t = cls(v[0], v[1], v[2:7], v[7:12], v[12:17], v[17:22], v[22], v[23], v[24], v[25], v[26], v[27],
                 v[28:33], v[33:38])
         t._check()
-        t.state = State(t.state)
+        t.state = State._value2member_map_[t.state]   # State(t.state), checked just above
         return t
 
 
@@ -486,7 +509,7 @@ class Auth:
                             f"link key is {len(self.key)} bytes; it must be {KEY_MIN_BYTES}..{KEY_MAX_BYTES}")
 
     def tag(self, body: bytes) -> bytes:
-        return hmac.new(self.key, struct.pack("<I", self.session) + body, hashlib.sha256).digest()[:TAG_BYTES]
+        return hmac.digest(self.key, struct.pack("<I", self.session) + body, hashlib.sha256)[:TAG_BYTES]
 
 
 @dataclass
@@ -615,12 +638,22 @@ class Decoder:
         return self._frame(encoded, len(encoded) > _BUF_CAP)
 
     def _frame(self, encoded: bytes, overflow: bool) -> Frame:
-        decoded_len, complete = _cobs_extent(encoded)
-        if overflow or decoded_len > MAX_RAW:
-            raise LinkError(Reason.TOO_LONG, f"{decoded_len} bytes")
-        if not complete:
-            raise LinkError(Reason.BAD_COBS)
-        raw = cobs.decode(encoded)
+        raw = None
+        if not overflow and len(encoded) <= MAX_RAW:
+            # COBS never decodes to more bytes than it has, so this frame cannot be TOO_LONG and
+            # only its completeness is in question: cobs.decode (C) answers that at once, where
+            # counting the blocks in Python cost more than the rest of the decode.
+            try:
+                raw = cobs.decode(encoded)
+            except cobs.DecodeError:
+                raw = None
+        if raw is None:
+            decoded_len, complete = _cobs_extent(encoded)
+            if overflow or decoded_len > MAX_RAW:
+                raise LinkError(Reason.TOO_LONG, f"{decoded_len} bytes")
+            if not complete:
+                raise LinkError(Reason.BAD_COBS)
+            raw = cobs.decode(encoded)
         if len(raw) < HEADER_BYTES + CRC_BYTES:
             raise LinkError(Reason.BAD_LENGTH, "shorter than header + CRC")
         if zlib.crc32(raw[:-CRC_BYTES]) != struct.unpack_from("<I", raw, len(raw) - CRC_BYTES)[0]:
