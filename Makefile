@@ -18,7 +18,7 @@ export PLATFORMIO_SETTING_CHECK_PLATFORMIO_INTERVAL := 3650
 export PLATFORMIO_SETTING_CHECK_PRUNE_SYSTEM_THRESHOLD := 0
 
 .PHONY: setup test test-native test-order test-portability test-qemu test-qemu-m4f test-qemu-rv32 test-glue \
-        test-fuzz test-py demo bench docs-tables fuzz mutate clean
+        test-fuzz test-py demo bench docs-tables docs-tables-quick fuzz mutate clean
 
 build/.apt-stamp: tools/apt-packages.txt tools/setup_apt.sh
 	@bash tools/setup_apt.sh
@@ -100,6 +100,15 @@ docs-tables: setup
 	    host_tools/rigs/mockup.toml host_tools/tests/rigs/wide_wall.toml --seeds 1-3 --jobs 2 \
 	    --out $(DOCS_CAMPAIGN) || test $$? -eq 1
 	$(PY) -m hil campaign-table $(DOCS_CAMPAIGN) --docs docs/planner.md docs/virtual-rig.md
+
+# The same tables from the quick campaign (the scenarios' --quick versions, full_scale and mockup,
+# seeds 1-3, wire_break too): ~10 min on a loaded 2-core machine where the full one takes hours.
+DOCS_QUICK_CAMPAIGN := build/campaign-docs-quick
+docs-tables-quick: setup
+	nice -n 10 $(PY) -m hil campaign --scenarios reach_goal,follow_trajectory,wire_break \
+	    --rig-configs host_tools/rigs/full_scale.toml host_tools/rigs/mockup.toml --seeds 1-3 --quick --jobs 2 \
+	    --out $(DOCS_QUICK_CAMPAIGN) || test $$? -eq 1
+	$(PY) -m hil campaign-table $(DOCS_QUICK_CAMPAIGN) --docs docs/planner.md docs/virtual-rig.md
 
 fuzz: setup
 	FUZZ_RUNS=$(FUZZ_RUNS) bash tools/fuzz.sh

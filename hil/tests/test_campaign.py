@@ -127,6 +127,7 @@ def test_worst_metric_and_docs_block(tmp_path):
     assert "old table" not in text and text.startswith("before\n") and text.endswith("after\n")
     assert "| r | 1 | **no**: move 2 | 1 / 2 | 30.0 | 0.95 |" in text
     assert "Measured at commit abc1234567." in text          # a table says which tree it measured
+    assert "`make docs-tables-quick` refreshes" in text     # and which target remakes it (quick rows)
     campaign.rewrite_docs(doc, out)
     assert doc.read_text() == text
     (tmp_path / "plain.md").write_text("no block\n")
