@@ -103,6 +103,9 @@ class _Inbox:
     imu_clock_offset: dict[int, float] = field(default_factory=dict)  # node -> controller ticks - node ticks
     rx_errors: collections.Counter[str] = field(default_factory=collections.Counter)
     telemetry_steps_seen: int = 0                            # built-in link: tick steps seen between frames
+    # Every telemetry tick so far at or above the one before it (a controller's ticks only count
+    # up): telemetry_since then reads back from the newest instead of the whole deque.
+    telemetry_in_order: bool = True
 
 
 def load_key(key_file: str | Path | None = None) -> bytes:
@@ -298,6 +301,8 @@ class Session:
                 if step > 0 and (box.telemetry_steps_seen == 0 or step < self.telemetry_every):
                     self.telemetry_every = step
                 box.telemetry_steps_seen += 1
+            if box.telemetry and msg.tick < box.telemetry[-1][1].tick:
+                box.telemetry_in_order = False
             box.telemetry.append((now, msg))
             rec = self._batch_by_id.get(msg.batch_id)
             if rec is not None and rec.applied_tick is None:
@@ -552,8 +557,21 @@ class Session:
 
     # ---- readings ---------------------------------------------------------------------------
     def telemetry_since(self, tick: int) -> list[Telemetry]:
+        """Every telemetry frame kept whose tick is >= tick, in arrival order."""
         with self._cv:
-            return [t for _, t in self._inbox.telemetry if t.tick >= tick]
+            box = self._inbox
+            if not box.telemetry_in_order:
+                return [t for _, t in box.telemetry if t.tick >= tick]
+            # In tick order: the frames asked for are the newest ones. The loop asks ten times a
+            # second for a few recent ticks; scanning the whole deque (up to TELEMETRY_KEEP frames)
+            # made a full run's cost grow with the square of its length.
+            out = []
+            for _, t in reversed(box.telemetry):
+                if t.tick < tick:
+                    break
+                out.append(t)
+            out.reverse()
+            return out
 
     def imu_latest(self) -> dict[int, ImuSample]:
         with self._cv:

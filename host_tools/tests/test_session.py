@@ -59,3 +59,32 @@ def test_a_plug_in_scheme_cannot_shadow_a_built_in_link() -> None:
     # Invariant: a plug-in adds an address form; it cannot take over serial/tcp/can.
     with pytest.raises(ValueError, match="built-in"):
         register_scheme("tcp", lambda rest, **kw: None)  # type: ignore[arg-type,return-value]
+
+
+def test_telemetry_since_is_every_kept_frame_from_a_tick_in_or_out_of_order() -> None:
+    # Invariant: telemetry_since(tick) is exactly the kept frames with tick >= tick, in arrival
+    # order, whether it reads back from the newest (ticks in order) or scans them all (a tick
+    # went backwards, e.g. a controller that restarted): the fast read changes no answer.
+    import threading
+
+    from host_tools.link.codec import State, Telemetry
+    from host_tools.session import _Inbox
+
+    def frame(tick: int) -> Telemetry:
+        return Telemetry(tick, 10_000 * tick, (0.0,) * 5, (0,) * 5, (0,) * 5, (0.0,) * 5, 0, 0xFFFF, 0, State.IDLE,
+                         0, 0)
+
+    rig = object.__new__(Session)         # the receive side only: no link, no controller
+    rig._cv, rig._inbox, rig._learn_period, rig._batch_by_id = threading.Condition(), _Inbox(), False, {}
+
+    def since(tick: int) -> list[int]:
+        return [t.tick for t in rig.telemetry_since(tick)]
+
+    for k in (1, 2, 3, 5, 5, 7):
+        rig._dispatch(0.0, frame(k))
+    assert rig._inbox.telemetry_in_order
+    assert (since(5), since(4), since(8), since(0)) == ([5, 5, 7], [5, 5, 7], [], [1, 2, 3, 5, 5, 7])
+    for k in (2, 6):                      # the ticks start again lower: every frame is looked at
+        rig._dispatch(0.0, frame(k))
+    assert not rig._inbox.telemetry_in_order
+    assert (since(5), since(3)) == ([5, 5, 7, 6], [3, 5, 5, 7, 6])
