@@ -3,9 +3,9 @@
     python tools/tension_breakdown.py record --rig-configs F... --seeds 1-3 --out DIR [--moves K]
     python tools/tension_breakdown.py table DIR... [--into FILE.md --name NAME]
 
-`record` drives the reach_goal move sequence on the lock-step virtual rig (as
-tools/control_figures.py run does, so DIR also gets the reach_goal and
-follow_trajectory reports; `--moves K` drives only the first K counted moves) and
+`record` drives the reach_goal move sequence on the lock-step virtual rig (one
+drive for reach_goal and follow_trajectory, as a campaign does, so DIR also gets
+their reports; `--moves K` drives only the first K counted moves) and
 writes DIR/trace_<rig file stem>_<seed>.npz: the plant's per-tick truth (pose,
 tensions, unstretched length and drum line speed), the firmware's drive, the set-point the host sent for
 each tick (the newest batch covering it) and whether that batch was a hold.
@@ -39,8 +39,22 @@ LOW_SHARE, HIGH_SHARE = 0.5, 1.1      # hil/scenarios/_common.py's band (importe
 REEL_M_S = 1e-5                       # drum speed above which a wire counts as reeling in
 
 
+def _run_both(cfg: Path, seed: int, out: Path) -> int:
+    """reach_goal and follow_trajectory on one shared drive; their reports into out; failures."""
+    from hil.scenarios import Options, follow_trajectory, reach_goal
+
+    failed = 0
+    with reach_goal.shared_drive():
+        opts = Options(rig_config=cfg, seed=seed, quick=False, out_dir=out / f"{cfg.stem}_{seed}")
+        for name, mod in (("reach_goal", reach_goal), ("follow_trajectory", follow_trajectory)):
+            rep = mod.run(opts)
+            rep.write(out / f"{name}_{cfg.stem}_{seed}.json")
+            failed += not rep.passed
+            print(f"{name} {cfg.stem} seed {seed}: {'PASSED' if rep.passed else 'FAILED'}", flush=True)
+    return failed
+
+
 def record(rig_configs: list[Path], seeds: list[int], out: Path, moves: int | None) -> int:
-    import control_figures
     from hil import virtual_rig
     from hil.plant import _kernel as _k
     from hil.scenarios import _goals, reach_goal
@@ -84,7 +98,7 @@ def record(rig_configs: list[Path], seeds: list[int], out: Path, moves: int | No
             for seed in seeds:
                 state.clear()
                 state.update(unstretched=[], batches=[], path=out / f"trace_{cfg.stem}_{seed}.npz")
-                failed += control_figures.run([cfg], [seed], out)
+                failed += _run_both(cfg, seed, out)
     finally:
         virtual_rig.VirtualRig._apply, virtual_rig.VirtualRig.close = real_apply, real_close  # type: ignore[method-assign]
         controller.MotionController.update = real_update  # type: ignore[method-assign]
@@ -252,13 +266,18 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--into", type=Path)
     t.add_argument("--name", default="before")
     args = ap.parse_args(argv)
-    import control_figures
+    from hil.campaign import CampaignError, parse_seeds
     if args.cmd == "record":
         for f in args.rig_configs:
             if not f.is_file():
                 print(f"tension_breakdown: --rig-configs: no such file {f}", file=sys.stderr)
                 return 2
-        return record(args.rig_configs, control_figures._seeds(args.seeds), args.out, args.moves)
+        try:
+            seeds = parse_seeds(args.seeds)
+        except CampaignError as exc:
+            print(f"tension_breakdown: {exc}", file=sys.stderr)
+            return 2
+        return record(args.rig_configs, seeds, args.out, args.moves)
     text = table(args.dirs)
     if args.into is None:
         print(text)
