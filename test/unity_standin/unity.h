@@ -38,6 +38,10 @@
  * tools/csuite.py --reverse): RUN_TEST only records its test and UNITY_END()
  * runs them last-first, so a test that leans on state an earlier test left
  * behind fails.
+ *
+ * -DUNITY_STANDIN_FAILFAST (not a Unity option; tools/mutate.py): the first
+ * failing test ends the run (summary printed, exit status 1), so a mutant's
+ * verdict, "some test fails", costs only the tests up to the first failure.
  */
 #ifndef UNITY_STANDIN_H
 #define UNITY_STANDIN_H
@@ -47,6 +51,9 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
+#ifdef UNITY_STANDIN_FAILFAST
+#include <stdlib.h> /* exit */
+#endif
 
 #define UNITY_FLOAT_PRECISION (0.00001f)
 #define UNITY_WEAK __attribute__((weak))
@@ -153,6 +160,12 @@ UNITY_WEAK void UnityRunOne(void (*func)(void), const char *name, long line)
         Unity.ignored++;
     } else if (Unity.current_failed) {
         Unity.failures++;
+#ifdef UNITY_STANDIN_FAILFAST
+        printf("\n-----------------------\n%u Tests %u Failures %u Ignored \nFAIL (fail-fast)\n", Unity.tests,
+               Unity.failures, Unity.ignored);
+        fflush(stdout);
+        exit(1);
+#endif
     } else {
         printf("%s:%ld:%s:PASS\n", Unity.file, line, name);
     }
