@@ -170,7 +170,10 @@ class CBuild:
                 raise SystemExit(f"mutate: {src.relative_to(root)} does not compile unmutated: {err}")
             self.base_obj[src] = obj
             mm = subprocess.run(["cc", *self.inc, "-MM", str(src)], capture_output=True, text=True, check=True)
-            self.deps[src] = {Path(t) for t in mm.stdout.replace("\\\n", " ").split()[1:] if t.endswith(".h")}
+            # headers and .c files it includes (test_crc32 builds lib/crc32's crc32.c twice more
+            # through crc32_byte.c and crc32_nibble.c: a mutant of crc32.c changes those too)
+            self.deps[src] = {Path(t).resolve() for t in mm.stdout.replace("\\\n", " ").split()[1:]
+                              if t.endswith((".h", ".c"))} - {src.resolve()}
 
     def _obj(self, src: Path, tag: str) -> Path:
         return self.obj_dir / f"{src.parent.name}.{src.stem}.{tag}.o"
@@ -214,10 +217,9 @@ class CBuild:
         return "" if proc.returncode == 0 else (proc.stderr.strip().splitlines() or ["link failed"])[0]
 
     def touched_by(self, path: Path) -> list[Path]:
-        """Sources whose object a change to path changes."""
-        if path.suffix == ".c":
-            return [path]
-        return [src for src in self.all_sources if path in self.deps[src] or path.resolve() in self.deps[src]]
+        """Sources whose object a change to path changes: itself (a .c) and every source that
+        includes it."""
+        return [src for src in self.all_sources if src == path or path.resolve() in self.deps[src]]
 
     def link(self, suite: str, objs: dict[Path, Path], exe: Path) -> str:
         files = [str(objs.get(src, self.base_obj[src])) for src in self.sources[suite]]
