@@ -8,3 +8,5 @@
 #define crc32_ieee crc32_ieee_byte
 #define crc32_ieee_update crc32_ieee_update_byte
 #include "../../lib/crc32/src/crc32.c"
+#include "crc32_rows.h"
+CRC32_ENTRIES_COMPILED(crc32_entries_byte)

@@ -14,6 +14,8 @@ uint32_t crc32_ieee_byte(const uint8_t *data, size_t n);
 uint32_t crc32_ieee_update_byte(uint32_t crc, const uint8_t *data, size_t n);
 uint32_t crc32_ieee_nibble(const uint8_t *data, size_t n);
 uint32_t crc32_ieee_update_nibble(uint32_t crc, const uint8_t *data, size_t n);
+/* The u32 table entries each build compiled (crc32_rows.h; crc32_slice4.c is the host default's). */
+extern const unsigned crc32_entries_slice4, crc32_entries_byte, crc32_entries_nibble;
 
 void setUp(void) {}
 void tearDown(void) {}
@@ -114,6 +116,18 @@ static void test_single_bit_errors_detected(void)
     }
 }
 
+/* Invariant: each build compiles the table it is named for, and the host default is
+ * slicing-by-4 (crc32.h). All three give the same CRC, so only this sees a build that
+ * silently takes another table: the nibble table's 64 bytes are why the embedded default
+ * fits its flash, and a byte build carrying 4 KiB (or 1 KiB that nothing reads) would not. */
+static void test_each_build_compiles_its_own_table(void)
+{
+    TEST_ASSERT_EQUAL_INT(CRC32_TABLE_SLICE4, CRC32_TABLE);
+    TEST_ASSERT_EQUAL_UINT(1024u, crc32_entries_slice4);
+    TEST_ASSERT_EQUAL_UINT(256u, crc32_entries_byte);
+    TEST_ASSERT_EQUAL_UINT(16u, crc32_entries_nibble);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -121,6 +135,7 @@ int main(void)
     RUN_TEST(test_every_table_entry_matches_bitwise_definition);
     RUN_TEST(test_incremental_equals_one_shot);
     RUN_TEST(test_single_bit_errors_detected);
+    RUN_TEST(test_each_build_compiles_its_own_table);
     UNITY_END();
     return 0;
 }
