@@ -366,6 +366,45 @@ static void test_first_segment_interpolated(void)
     TEST_ASSERT_UINT32_WITHIN(1u, 1300u, lut.knot[2]);            /* 0.13 V */
 }
 
+/* Invariant: a sweep's voltages must rise strictly at every pair, the first pair
+ * included: a fall (not only a repeat) and a fall or repeat between points 0 and 1
+ * are NOT_SORTED; the smallest rise a float can make is accepted. */
+static void test_sweep_order_checked_at_every_pair(void)
+{
+    adc_lut_t lut;
+    make_sweep(0.0f);
+    volts[100] = volts[99] - 0.001f; /* falls */
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NOT_SORTED, adc_lut_build(&lut, volts, raws, N_SWEEP));
+    make_sweep(0.0f);
+    volts[1] = volts[0]; /* the first pair repeats */
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NOT_SORTED, adc_lut_build(&lut, volts, raws, N_SWEEP));
+    make_sweep(0.0f);
+    volts[0] = 0.02f; /* the first pair falls: 0.02 V, then 3.3 / 255 V = 0.0129 V */
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NOT_SORTED, adc_lut_build(&lut, volts, raws, N_SWEEP));
+    make_sweep(0.0f);
+    volts[100] = nextafterf(volts[99], 4.0f); /* the smallest rise */
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&lut, volts, raws, N_SWEEP));
+}
+
+/* Invariant: pooling cascades. A reading far below the ones before it pools with its
+ * neighbour, and the pooled block keeps pooling backwards while the block before has a
+ * mean reading >= its own (compared as exact cross-multiplied integers, blocks of unequal
+ * size): raws 0, 512, 600, 700, 100 at 0 .. 0.4 V end as one block of four, mean raw
+ * (512 + 600 + 700 + 100) / 4 = 478 at 0.25 V, then 1500, 1600, 1700 at 0.5 .. 0.7 V. One
+ * merge per reading, or a sum instead of a product, leaves a block of mean 400 after one
+ * of 600: the table would not be the isotonic fit. */
+static void test_pooling_cascades_backwards(void)
+{
+    adc_lut_t lut;
+    const float v[8] = {0.0f, 0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f, 0.7f};
+    const uint16_t r[8] = {0, 512, 600, 700, 100, 1500, 1600, 1700};
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&lut, v, r, 8));
+    assert_monotonic(&lut);
+    TEST_ASSERT_UINT32_WITHIN(1, 1339, lut.knot[8]);  /* raw 256: 0.25 V x 256 / 478 */
+    TEST_ASSERT_UINT32_WITHIN(1, 2343, lut.knot[14]); /* raw 448: 0.25 V x 448 / 478 */
+    TEST_ASSERT_UINT32_WITHIN(1, 3679, lut.knot[30]); /* raw 960: 0.25 V + 0.25 V x 482 / 1022 */
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -383,6 +422,8 @@ int main(void)
     RUN_TEST(test_serialise_short_buffer);
     RUN_TEST(test_init_sets_every_field);
     RUN_TEST(test_first_segment_interpolated);
+    RUN_TEST(test_sweep_order_checked_at_every_pair);
+    RUN_TEST(test_pooling_cascades_backwards);
     RUN_TEST(test_limits_at_their_edges);
     RUN_TEST(test_apply_rounds_half_up);
     RUN_TEST(test_ties_are_pooled);
