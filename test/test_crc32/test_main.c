@@ -126,6 +126,10 @@ static void test_each_build_compiles_its_own_table(void)
     TEST_ASSERT_EQUAL_UINT(1024u, crc32_entries_slice4);
     TEST_ASSERT_EQUAL_UINT(256u, crc32_entries_byte);
     TEST_ASSERT_EQUAL_UINT(16u, crc32_entries_nibble);
+    /* crc32.h: each choice's value is its table's entries */
+    TEST_ASSERT_EQUAL_UINT(CRC32_TABLE_SLICE4, crc32_entries_slice4);
+    TEST_ASSERT_EQUAL_UINT(CRC32_TABLE_BYTE, crc32_entries_byte);
+    TEST_ASSERT_EQUAL_UINT(CRC32_TABLE_NIBBLE, crc32_entries_nibble);
 }
 
 int main(void)
