@@ -326,7 +326,8 @@ class _Judge:
         dst.write_text(text)
         try:
             verdict, digest = _judge(self.cb, self.suites, dst, dst, self.base_digest[f], self.seen, self.timeouts,
-                                     (str(f), was, now) in self.equivalents)
+                                     ((str(f), was, now) in self.equivalents
+                                      or (f"{f}:{line}", was, now) in self.equivalents))
         finally:
             dst.write_text(self.originals[f])
         return verdict, digest, line, was, now
