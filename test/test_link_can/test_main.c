@@ -263,6 +263,56 @@ static void test_overlong_stream_refused(void)
     TEST_ASSERT_EQUAL_UINT(0u, link_can_tx_remaining(&tx));
 }
 
+/* Invariant: the longest stream link_can takes is LINK_MAX_ENCODED bytes (after its leading
+ * delimiters): exactly that many is started and sent to its last byte, one more is TOO_LONG. */
+static void test_stream_length_at_its_edge(void)
+{
+    static uint8_t s[LINK_MAX_ENCODED + 1u];
+    link_can_frame_t f;
+    unsigned count = 0;
+    memset(s, 0x11, sizeof s);
+    s[0] = 0xFFu; /* a first COBS block of 254 data bytes: raw[1], the type, is s[2] */
+    s[2] = LINK_MSG_PING;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_init(&tx, LINK_CAN_NODE_HOST));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_TOO_LONG, link_can_tx_start(&tx, s, LINK_MAX_ENCODED + 1u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_start(&tx, s, LINK_MAX_ENCODED));
+    TEST_ASSERT_EQUAL_UINT((LINK_MAX_ENCODED + 5u) / 6u, link_can_tx_remaining(&tx));
+    while (link_can_tx_next(&tx, &f)) count++;
+    TEST_ASSERT_EQUAL_UINT((LINK_MAX_ENCODED + 5u) / 6u, count);
+    TEST_ASSERT_EQUAL_UINT8(0x11u, f.data[2 + (LINK_MAX_ENCODED - 1u) % 6u]); /* the last byte sent */
+}
+
+/* Invariant: a start abandons the frame before it, wherever that one stood: a refused start
+ * leaves nothing to send, and the next frame is sent from its own first byte, segment 0. */
+static void test_start_abandons_previous_frame(void)
+{
+    static uint8_t a[40], b[20];
+    static const uint8_t delims[2] = {0, 0};
+    link_can_frame_t f;
+    memset(a, 0x22, sizeof a);
+    a[0] = 0xFFu;
+    a[2] = LINK_MSG_PING;
+    memset(b, 0x33, sizeof b);
+    b[0] = 0xFFu;
+    b[2] = LINK_MSG_PONG;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_init(&tx, LINK_CAN_NODE_HOST));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_start(&tx, a, sizeof a));
+    TEST_ASSERT_TRUE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_TRUE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_LENGTH, link_can_tx_start(&tx, delims, sizeof delims));
+    TEST_ASSERT_EQUAL_UINT(0u, link_can_tx_remaining(&tx));
+    TEST_ASSERT_FALSE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_start(&tx, a, sizeof a));
+    TEST_ASSERT_TRUE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_start(&tx, b, sizeof b));
+    TEST_ASSERT_EQUAL_UINT((sizeof b + 5u) / 6u, link_can_tx_remaining(&tx));
+    TEST_ASSERT_TRUE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_EQUAL_HEX16(link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_PONG), f.id);
+    TEST_ASSERT_EQUAL_HEX8(0u, f.data[0]);           /* segment index 0 (low byte) */
+    TEST_ASSERT_EQUAL_HEX8(0u, f.data[1] & 0x07u);   /* segment index 0 (high bits) */
+    TEST_ASSERT_EQUAL_MEMORY(b, f.data + 2, 6);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -272,6 +322,8 @@ int main(void)
     RUN_TEST(test_ids_and_bad_input);
     RUN_TEST(test_id_ranges_at_their_edges);
     RUN_TEST(test_overlong_stream_refused);
+    RUN_TEST(test_stream_length_at_its_edge);
+    RUN_TEST(test_start_abandons_previous_frame);
     UNITY_END();
     return 0;
 }
