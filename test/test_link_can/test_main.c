@@ -313,6 +313,29 @@ static void test_start_abandons_previous_frame(void)
     TEST_ASSERT_EQUAL_MEMORY(b, f.data + 2, 6);
 }
 
+/* Invariant: the type is read as raw[1], wire[2], only when the first COBS block holds it (code
+ * byte wire[0] >= 3) and the stream has three bytes: {3, x, PING} (three bytes, the shortest
+ * stream with a type) starts and goes as one segment; {2, x, PING} (wire[2] is the next block's
+ * code, not the type) and {3, PING} (two bytes; the byte after them is not read) are UNKNOWN_TYPE. */
+static void test_type_read_only_from_the_first_block(void)
+{
+    static const uint8_t shortest[3] = {3u, 0x01u, LINK_MSG_PING}, one_byte_block[3] = {2u, 0x01u, LINK_MSG_PING};
+    static const uint8_t two_bytes[3] = {3u, 0x01u, LINK_MSG_PING}; /* only 2 of them passed */
+    link_can_frame_t f;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_init(&tx, LINK_CAN_NODE_HOST));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_start(&tx, shortest, sizeof shortest));
+    TEST_ASSERT_EQUAL_UINT(1u, link_can_tx_remaining(&tx));
+    TEST_ASSERT_TRUE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_EQUAL_HEX16(link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_PING), f.id);
+    TEST_ASSERT_EQUAL_HEX8(0x80u, f.data[1] & 0x80u); /* the last (only) segment */
+    TEST_ASSERT_EQUAL_MEMORY(shortest, f.data + 2, 3);
+    TEST_ASSERT_EQUAL_HEX8(0u, f.data[5]);            /* padding */
+    TEST_ASSERT_FALSE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_UNKNOWN_TYPE, link_can_tx_start(&tx, one_byte_block, sizeof one_byte_block));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_UNKNOWN_TYPE, link_can_tx_start(&tx, two_bytes, 2u));
+    TEST_ASSERT_EQUAL_UINT(0u, link_can_tx_remaining(&tx));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -324,6 +347,7 @@ int main(void)
     RUN_TEST(test_overlong_stream_refused);
     RUN_TEST(test_stream_length_at_its_edge);
     RUN_TEST(test_start_abandons_previous_frame);
+    RUN_TEST(test_type_read_only_from_the_first_block);
     UNITY_END();
     return 0;
 }
