@@ -405,6 +405,23 @@ static void test_pooling_cascades_backwards(void)
     TEST_ASSERT_UINT32_WITHIN(1, 3679, lut.knot[30]); /* raw 960: 0.25 V + 0.25 V x 482 / 1022 */
 }
 
+/* Invariant: every entry point refuses each NULL pointer it takes (ERR_NULL), and a refused
+ * call writes nothing: serialise with no table or no image, deserialise with no table. */
+static void test_every_null_refused(void)
+{
+    adc_lut_t lut;
+    uint8_t image[ADC_LUT_IMAGE_BYTES], before[ADC_LUT_IMAGE_BYTES];
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.3f));
+    memset(image, 0xA5, sizeof image);
+    memcpy(before, image, sizeof image);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, adc_lut_serialise(NULL, image, sizeof image));
+    TEST_ASSERT_EQUAL_MEMORY(before, image, sizeof image);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, adc_lut_serialise(&lut, NULL, sizeof image));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, image, sizeof image));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, adc_lut_deserialise(NULL, image, sizeof image));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, adc_lut_deserialise(&lut, NULL, sizeof image));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -424,6 +441,7 @@ int main(void)
     RUN_TEST(test_first_segment_interpolated);
     RUN_TEST(test_sweep_order_checked_at_every_pair);
     RUN_TEST(test_pooling_cascades_backwards);
+    RUN_TEST(test_every_null_refused);
     RUN_TEST(test_limits_at_their_edges);
     RUN_TEST(test_apply_rounds_half_up);
     RUN_TEST(test_ties_are_pooled);
