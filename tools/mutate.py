@@ -14,7 +14,16 @@ header all that include it) equals the original's is equivalent by construction 
 equivalence: comments, dead stores, `x + 0`; a mutant whose preprocessed sources are the original's,
 a comment's change, is that without compiling); one identical to an earlier
 mutant is redundant (not run twice). Any other equivalent mutant must be
-listed, with a one-line reason, in test/mutation-equivalents.txt.
+listed, with a one-line reason, in test/mutation-equivalents.txt (by file and
+line text; `path:LINE` when the same change elsewhere in the file is not
+equivalent). Generated data files (NOT_MUTATED) are not mutated.
+  Cost: the unchanged sources and test mains are compiled once; a mutant
+costs a front-end check (most of universalmutator's mutants are stillborn),
+then one compile per source it touches (the mutated .c, or every source that
+includes the mutated header or .c) and one link per suite, its own suite
+first; the suites are built with the stand-in's fail-fast option, so a killed
+mutant stops at its first failing test. A survivor of that build is rebuilt
+with ASan/UBSan from sanitized objects of the unchanged sources built once.
 
 Python: mutmut runs each module's own tests (PY_TESTS) in a scratch copy
 (build/mutate/py-<target>); listed equivalents are mutmut's mutant names.
