@@ -10,6 +10,7 @@
 #include "link_can.h"
 #include "unity.h"
 #include "../vectors/vector_text.h"
+#include "../helpers/init_check.h"
 
 void setUp(void) {}
 void tearDown(void) {}
@@ -336,6 +337,78 @@ static void test_type_read_only_from_the_first_block(void)
     TEST_ASSERT_EQUAL_UINT(0u, link_can_tx_remaining(&tx));
 }
 
+/* One hand-made segment from the host (as link_can_tx_next lays it out) into rx. */
+static link_reason_t push_segment(uint16_t idx, uint8_t transfer, bool last, uint8_t fill, uint8_t dlc)
+{
+    uint8_t d[16];
+    const uint8_t *out;
+    size_t len;
+    uint16_t head = (uint16_t)((idx & 0x7FFu) | ((uint16_t)transfer << 11) | (last ? 0x8000u : 0u));
+    memset(d, fill, sizeof d);
+    d[0] = (uint8_t)head;
+    d[1] = (uint8_t)(head >> 8);
+    return link_can_rx_push(&rx, link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_FORCE_BATCH), d, dlc, &out, &len);
+}
+
+/* Invariant: both inits define every byte of their state whatever it held (a reused rx or tx
+ * starts as a fresh one). */
+static void test_inits_define_every_byte(void)
+{
+    ASSERT_INIT_DEFINES_EVERY_BYTE(link_can_rx_t, (void)link_can_rx_init(x, LINK_CAN_NODE_CONTROLLER));
+    ASSERT_INIT_DEFINES_EVERY_BYTE(link_can_tx_t, (void)link_can_tx_init(x, LINK_CAN_NODE_HOST));
+}
+
+/* Invariant: the segment header's fields are read at their bits: the 11-bit index (a segment
+ * numbered 512 or 1024 is not segment 0), the 4-bit transfer (transfer 8 is not transfer 0,
+ * and a lower transfer is as foreign as a higher one), the last flag in bit 15 only (transfer
+ * 8's bit 14 is not it). */
+static void test_segment_header_fields_at_their_bits(void)
+{
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_SEGMENT, push_segment(512u, 0u, false, 0x11u, 8u)); /* nothing open */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_SEGMENT, push_segment(1024u, 0u, false, 0x11u, 8u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    TEST_ASSERT_EQUAL_INT(LINK_PENDING, push_segment(0u, 0u, false, 0x11u, 8u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_SEGMENT, push_segment(1u, 8u, false, 0x11u, 8u)); /* another transfer */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    TEST_ASSERT_EQUAL_INT(LINK_PENDING, push_segment(0u, 5u, false, 0x11u, 8u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_SEGMENT, push_segment(1u, 4u, false, 0x11u, 8u)); /* a lower transfer */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    TEST_ASSERT_EQUAL_INT(LINK_PENDING, push_segment(0u, 8u, false, 0x11u, 8u)); /* not last: no delimiter sought */
+    TEST_ASSERT_EQUAL_INT(LINK_PENDING, push_segment(1u, 8u, false, 0x11u, 8u));
+}
+
+/* Invariant: a short CAN frame (dlc < 8) reads as zero-padded, whatever the caller's buffer holds
+ * past dlc, and a dlc above 8 reads 8 bytes: a last segment of 5 bytes ends at the padding's 0. */
+static void test_short_and_long_dlc(void)
+{
+    const uint8_t *out;
+    size_t len;
+    uint8_t d[16];
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    memset(d, 0xEE, sizeof d);
+    d[0] = 0u;
+    d[1] = 0x80u; /* segment 0, transfer 0, last */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_push(&rx, link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_PING), d, 5u,
+                                                    &out, &len));
+    TEST_ASSERT_EQUAL_UINT(4u, len); /* 3 data bytes, then the padding's delimiter */
+    TEST_ASSERT_EQUAL_HEX8(0u, out[3]);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_SEGMENT, link_can_rx_push(&rx, link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_PING),
+                                                                 d, 12u, &out, &len)); /* 8 bytes: no delimiter */
+}
+
+/* Invariant: a transfer is taken up to LINK_CAN_RX_CAP bytes (LINK_MAX_ENCODED and one segment):
+ * its 343rd segment still fits, the 344th is TOO_LONG. */
+static void test_reassembly_cap_at_its_edge(void)
+{
+    unsigned i, fits = LINK_CAN_RX_CAP / LINK_CAN_SEGMENT_BYTES;
+    TEST_ASSERT_EQUAL_UINT(343u, fits);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    for (i = 0; i < fits; i++) TEST_ASSERT_EQUAL_INT(LINK_PENDING, push_segment((uint16_t)i, 3u, false, 0x11u, 8u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_TOO_LONG, push_segment((uint16_t)fits, 3u, false, 0x11u, 8u));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -348,6 +421,10 @@ int main(void)
     RUN_TEST(test_stream_length_at_its_edge);
     RUN_TEST(test_start_abandons_previous_frame);
     RUN_TEST(test_type_read_only_from_the_first_block);
+    RUN_TEST(test_inits_define_every_byte);
+    RUN_TEST(test_segment_header_fields_at_their_bits);
+    RUN_TEST(test_short_and_long_dlc);
+    RUN_TEST(test_reassembly_cap_at_its_edge);
     UNITY_END();
     return 0;
 }
