@@ -422,6 +422,35 @@ static void test_every_null_refused(void)
     TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, adc_lut_deserialise(&lut, NULL, sizeof image));
 }
 
+/* Invariant: each header field is checked for its exact value, off by one either way: every
+ * magic byte (all four positions) is ERR_MAGIC, version 0 and 2 ERR_VERSION, 128 and 130 knots
+ * ERR_KNOT_COUNT; and the monotonic check starts at the first pair (knot 1 below knot 0). */
+static void test_image_header_checked_on_both_sides(void)
+{
+    static const uint8_t magic[4] = {'A', 'L', 'U', 'T'};
+    adc_lut_t lut;
+    uint8_t img[ADC_LUT_IMAGE_BYTES];
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.3f));
+    for (unsigned k = 0; k < 4u; k++) {
+        for (int d = -1; d <= 1; d += 2) {
+            TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, img, sizeof img));
+            img[k] = (uint8_t)(magic[k] + d);
+            TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_MAGIC, adc_lut_deserialise(&lut, img, sizeof img));
+        }
+    }
+    for (int d = -1; d <= 1; d += 2) {
+        TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, img, sizeof img));
+        img[4] = (uint8_t)(ADC_LUT_VERSION + d);
+        TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_VERSION, adc_lut_deserialise(&lut, img, sizeof img));
+        TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, img, sizeof img));
+        img[6] = (uint8_t)(ADC_LUT_KNOTS + d);
+        TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_KNOT_COUNT, adc_lut_deserialise(&lut, img, sizeof img));
+    }
+    lut.knot[0] = (uint16_t)(lut.knot[1] + 1u);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, img, sizeof img));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NOT_MONOTONIC, adc_lut_deserialise(&lut, img, sizeof img));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -442,6 +471,7 @@ int main(void)
     RUN_TEST(test_sweep_order_checked_at_every_pair);
     RUN_TEST(test_pooling_cascades_backwards);
     RUN_TEST(test_every_null_refused);
+    RUN_TEST(test_image_header_checked_on_both_sides);
     RUN_TEST(test_limits_at_their_edges);
     RUN_TEST(test_apply_rounds_half_up);
     RUN_TEST(test_ties_are_pooled);
