@@ -10,6 +10,7 @@
 #include "link_can.h"
 #include "unity.h"
 #include "../vectors/vector_text.h"
+#include "../helpers/init_check.h"
 
 void setUp(void) {}
 void tearDown(void) {}
@@ -263,6 +264,151 @@ static void test_overlong_stream_refused(void)
     TEST_ASSERT_EQUAL_UINT(0u, link_can_tx_remaining(&tx));
 }
 
+/* Invariant: the longest stream link_can takes is LINK_MAX_ENCODED bytes (after its leading
+ * delimiters): exactly that many is started and sent to its last byte, one more is TOO_LONG. */
+static void test_stream_length_at_its_edge(void)
+{
+    static uint8_t s[LINK_MAX_ENCODED + 1u];
+    link_can_frame_t f;
+    unsigned count = 0;
+    memset(s, 0x11, sizeof s);
+    s[0] = 0xFFu; /* a first COBS block of 254 data bytes: raw[1], the type, is s[2] */
+    s[2] = LINK_MSG_PING;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_init(&tx, LINK_CAN_NODE_HOST));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_TOO_LONG, link_can_tx_start(&tx, s, LINK_MAX_ENCODED + 1u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_start(&tx, s, LINK_MAX_ENCODED));
+    TEST_ASSERT_EQUAL_UINT((LINK_MAX_ENCODED + 5u) / 6u, link_can_tx_remaining(&tx));
+    while (link_can_tx_next(&tx, &f)) count++;
+    TEST_ASSERT_EQUAL_UINT((LINK_MAX_ENCODED + 5u) / 6u, count);
+    TEST_ASSERT_EQUAL_UINT8(0x11u, f.data[2 + (LINK_MAX_ENCODED - 1u) % 6u]); /* the last byte sent */
+}
+
+/* Invariant: a start abandons the frame before it, wherever that one stood: a refused start
+ * leaves nothing to send, and the next frame is sent from its own first byte, segment 0. */
+static void test_start_abandons_previous_frame(void)
+{
+    static uint8_t a[40], b[20];
+    static const uint8_t delims[2] = {0, 0};
+    link_can_frame_t f;
+    memset(a, 0x22, sizeof a);
+    a[0] = 0xFFu;
+    a[2] = LINK_MSG_PING;
+    memset(b, 0x33, sizeof b);
+    b[0] = 0xFFu;
+    b[2] = LINK_MSG_PONG;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_init(&tx, LINK_CAN_NODE_HOST));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_start(&tx, a, sizeof a));
+    TEST_ASSERT_TRUE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_TRUE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_LENGTH, link_can_tx_start(&tx, delims, sizeof delims));
+    TEST_ASSERT_EQUAL_UINT(0u, link_can_tx_remaining(&tx));
+    TEST_ASSERT_FALSE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_start(&tx, a, sizeof a));
+    TEST_ASSERT_TRUE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_start(&tx, b, sizeof b));
+    TEST_ASSERT_EQUAL_UINT((sizeof b + 5u) / 6u, link_can_tx_remaining(&tx));
+    TEST_ASSERT_TRUE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_EQUAL_HEX16(link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_PONG), f.id);
+    TEST_ASSERT_EQUAL_HEX8(0u, f.data[0]);           /* segment index 0 (low byte) */
+    TEST_ASSERT_EQUAL_HEX8(0u, f.data[1] & 0x07u);   /* segment index 0 (high bits) */
+    TEST_ASSERT_EQUAL_MEMORY(b, f.data + 2, 6);
+}
+
+/* Invariant: the type is read as raw[1], wire[2], only when the first COBS block holds it (code
+ * byte wire[0] >= 3) and the stream has three bytes: {3, x, PING} (three bytes, the shortest
+ * stream with a type) starts and goes as one segment; {2, x, PING} (wire[2] is the next block's
+ * code, not the type) and {3, PING} (two bytes; the byte after them is not read) are UNKNOWN_TYPE. */
+static void test_type_read_only_from_the_first_block(void)
+{
+    static const uint8_t shortest[3] = {3u, 0x01u, LINK_MSG_PING}, one_byte_block[3] = {2u, 0x01u, LINK_MSG_PING};
+    static const uint8_t two_bytes[3] = {3u, 0x01u, LINK_MSG_PING}; /* only 2 of them passed */
+    link_can_frame_t f;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_init(&tx, LINK_CAN_NODE_HOST));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_tx_start(&tx, shortest, sizeof shortest));
+    TEST_ASSERT_EQUAL_UINT(1u, link_can_tx_remaining(&tx));
+    TEST_ASSERT_TRUE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_EQUAL_HEX16(link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_PING), f.id);
+    TEST_ASSERT_EQUAL_HEX8(0x80u, f.data[1] & 0x80u); /* the last (only) segment */
+    TEST_ASSERT_EQUAL_MEMORY(shortest, f.data + 2, 3);
+    TEST_ASSERT_EQUAL_HEX8(0u, f.data[5]);            /* padding */
+    TEST_ASSERT_FALSE(link_can_tx_next(&tx, &f));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_UNKNOWN_TYPE, link_can_tx_start(&tx, one_byte_block, sizeof one_byte_block));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_UNKNOWN_TYPE, link_can_tx_start(&tx, two_bytes, 2u));
+    TEST_ASSERT_EQUAL_UINT(0u, link_can_tx_remaining(&tx));
+}
+
+/* One hand-made segment from the host (as link_can_tx_next lays it out) into rx. */
+static link_reason_t push_segment(uint16_t idx, uint8_t transfer, bool last, uint8_t fill, uint8_t dlc)
+{
+    uint8_t d[16];
+    const uint8_t *out;
+    size_t len;
+    uint16_t head = (uint16_t)((idx & 0x7FFu) | ((uint16_t)transfer << 11) | (last ? 0x8000u : 0u));
+    memset(d, fill, sizeof d);
+    d[0] = (uint8_t)head;
+    d[1] = (uint8_t)(head >> 8);
+    return link_can_rx_push(&rx, link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_FORCE_BATCH), d, dlc, &out, &len);
+}
+
+/* Invariant: both inits define every byte of their state whatever it held (a reused rx or tx
+ * starts as a fresh one). */
+static void test_inits_define_every_byte(void)
+{
+    ASSERT_INIT_DEFINES_EVERY_BYTE(link_can_rx_t, (void)link_can_rx_init(x, LINK_CAN_NODE_CONTROLLER));
+    ASSERT_INIT_DEFINES_EVERY_BYTE(link_can_tx_t, (void)link_can_tx_init(x, LINK_CAN_NODE_HOST));
+}
+
+/* Invariant: the segment header's fields are read at their bits: the 11-bit index (a segment
+ * numbered 512 or 1024 is not segment 0), the 4-bit transfer (transfer 8 is not transfer 0,
+ * and a lower transfer is as foreign as a higher one), the last flag in bit 15 only (transfer
+ * 8's bit 14 is not it). */
+static void test_segment_header_fields_at_their_bits(void)
+{
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_SEGMENT, push_segment(512u, 0u, false, 0x11u, 8u)); /* nothing open */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_SEGMENT, push_segment(1024u, 0u, false, 0x11u, 8u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    TEST_ASSERT_EQUAL_INT(LINK_PENDING, push_segment(0u, 0u, false, 0x11u, 8u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_SEGMENT, push_segment(1u, 8u, false, 0x11u, 8u)); /* another transfer */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    TEST_ASSERT_EQUAL_INT(LINK_PENDING, push_segment(0u, 5u, false, 0x11u, 8u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_SEGMENT, push_segment(1u, 4u, false, 0x11u, 8u)); /* a lower transfer */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    TEST_ASSERT_EQUAL_INT(LINK_PENDING, push_segment(0u, 8u, false, 0x11u, 8u)); /* not last: no delimiter sought */
+    TEST_ASSERT_EQUAL_INT(LINK_PENDING, push_segment(1u, 8u, false, 0x11u, 8u));
+}
+
+/* Invariant: a short CAN frame (dlc < 8) reads as zero-padded, whatever the caller's buffer holds
+ * past dlc, and a dlc above 8 reads 8 bytes: a last segment of 5 bytes ends at the padding's 0. */
+static void test_short_and_long_dlc(void)
+{
+    const uint8_t *out;
+    size_t len;
+    uint8_t d[16];
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    memset(d, 0xEE, sizeof d);
+    d[0] = 0u;
+    d[1] = 0x80u; /* segment 0, transfer 0, last */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_push(&rx, link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_PING), d, 5u,
+                                                    &out, &len));
+    TEST_ASSERT_EQUAL_UINT(4u, len); /* 3 data bytes, then the padding's delimiter */
+    TEST_ASSERT_EQUAL_HEX8(0u, out[3]);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_SEGMENT, link_can_rx_push(&rx, link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_PING),
+                                                                 d, 12u, &out, &len)); /* 8 bytes: no delimiter */
+}
+
+/* Invariant: a transfer is taken up to LINK_CAN_RX_CAP bytes (LINK_MAX_ENCODED and one segment):
+ * its 343rd segment still fits, the 344th is TOO_LONG. */
+static void test_reassembly_cap_at_its_edge(void)
+{
+    unsigned i, fits = LINK_CAN_RX_CAP / LINK_CAN_SEGMENT_BYTES;
+    TEST_ASSERT_EQUAL_UINT(343u, fits);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
+    for (i = 0; i < fits; i++) TEST_ASSERT_EQUAL_INT(LINK_PENDING, push_segment((uint16_t)i, 3u, false, 0x11u, 8u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_TOO_LONG, push_segment((uint16_t)fits, 3u, false, 0x11u, 8u));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -272,6 +418,13 @@ int main(void)
     RUN_TEST(test_ids_and_bad_input);
     RUN_TEST(test_id_ranges_at_their_edges);
     RUN_TEST(test_overlong_stream_refused);
+    RUN_TEST(test_stream_length_at_its_edge);
+    RUN_TEST(test_start_abandons_previous_frame);
+    RUN_TEST(test_type_read_only_from_the_first_block);
+    RUN_TEST(test_inits_define_every_byte);
+    RUN_TEST(test_segment_header_fields_at_their_bits);
+    RUN_TEST(test_short_and_long_dlc);
+    RUN_TEST(test_reassembly_cap_at_its_edge);
     UNITY_END();
     return 0;
 }
