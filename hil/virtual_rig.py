@@ -119,8 +119,10 @@ class VirtualRig:
         if mode == "realtime":
             self._thread = threading.Thread(target=self._realtime_loop, name="virtual-rig", daemon=True)
             self._thread.start()
-        else:
-            self._step_once()                # the sim's first tick needs a STEP record
+        # Lock-step: the first tick runs at the first run_until, when the session has opened the
+        # link (the sim serves it before its first STEP record). Run here, tick 0's telemetry and
+        # IMU round reached the host or were lost (a pty with no reader drops them, as a UART does)
+        # by a race with the host opening its end, and every later decision followed that race.
 
     # ---- stepping -----------------------------------------------------------------------
     def _apply(self, out: Outputs) -> None:

@@ -302,7 +302,11 @@ class Session:
             box.imu_log.append((now, msg))
             if box.telemetry:           # the controller's tick at arrival, for sample_tick
                 t_now, t = box.telemetry[-1]
-                seen = t.tick + (now - t_now) * 1e6 / TICK_US - msg.timestamp_us / TICK_US
+                # A ticker's time passes only when the host lets it: the wall time since that
+                # telemetry is how busy this machine was, not controller ticks (it made lock-step
+                # estimates depend on the machine's load).
+                since = 0.0 if self._ticker is not None else (now - t_now) * 1e6 / TICK_US
+                seen = t.tick + since - msg.timestamp_us / TICK_US
                 box.imu_clock_offset[msg.node_id] = min(box.imu_clock_offset.get(msg.node_id, seen), seen)
         elif isinstance(msg, Ack):
             box.acks[msg.acked_seq] = (now, msg)
