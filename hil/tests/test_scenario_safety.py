@@ -51,16 +51,7 @@ def test_streaming_splices_exactly_in_real_time(tmp_path):
     assert rep.plots and rep.plots[0].stat().st_size > 1000
 
 
-# A known miss, kept visible (strict: it fails the day it passes, so this line goes then): on the
-# generated rig the lengthening wire's break moves the frame 24 mm without the loop's length check
-# ever seeing a disagreement (issue 13; docs/scenarios.md, wire_break).
-LENGTHENING_MISS = pytest.mark.xfail(strict=True, reason="lengthening-wire break not seen by the length check"
-                                     " on the generated rig (24 mm, no length event)")
-
-
-@pytest.mark.parametrize("rig,name", [(rig, name) if (rig, name) != ("generated", "wire_break")
-                                      else pytest.param(rig, name, marks=LENGTHENING_MISS)
-                                      for name in ["underrun", "link_loss", "wire_break"]
+@pytest.mark.parametrize("rig,name", [(rig, name) for name in ["underrun", "link_loss", "wire_break"]
                                       for rig in ["generated", "mockup"]])
 def test_fault_scenarios_pass_on_other_rigs(name, rig, tmp_path):
     # Invariant: the scenarios and the fault thresholds come from the rig file, so they hold on
