@@ -591,6 +591,17 @@ void sim_lib_close(void);
 int sim_lib_open(int argc, char **argv)
 {
     if (g_lib_open) { fprintf(stderr, "sim: this copy of the library is already open\n"); return 1; }
+    /* Every run starts from the same state, whatever an earlier run of this copy left behind
+     * (setup() sets most of it, not all: the link's counters, the last outputs). */
+    memset(&g_lib, 0, sizeof g_lib);
+    memset(&g_lib_args, 0, sizeof g_lib_args);
+    memset(&g_in, 0, sizeof g_in);
+    memset(&g_out, 0, sizeof g_out);
+    g_lockstep = g_tick_clock = 0;
+    g_ticks_run = 0u;
+    g_t0_ns = 0;
+    g_tick_ns = TICK_NS;
+    g_storage_path = NULL;
     signal(SIGPIPE, SIG_IGN); /* a host that left: the write fails, the process goes on */
     int rc = setup(&g_lib, &g_lib_args, argc, argv);
     if (rc == 0 && !g_lib_args.lockstep) {
