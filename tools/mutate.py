@@ -386,6 +386,24 @@ def mutate_c(target: str, files: list[Path], equivalents: dict[tuple[str, ...], 
 
 
 # ---- Python ------------------------------------------------------------------------------------
+PY_JOBS = 2   # mutmut workers: the machine is shared (mutmut's default is one per core)
+
+# A root conftest.py in the scratch copy: mutmut runs each mutant's tests (those that reach the
+# mutated function) with -x, so running them fastest first (durations from mutmut's clean stats
+# run) kills most mutants in their cheapest test. Only the order changes: a survivor still runs
+# every test that reaches it, and a killed mutant fails whichever test fails first.
+_FASTEST_FIRST = '''"""Written by tools/mutate.py: the mutant's tests run fastest first."""
+import json
+from pathlib import Path
+
+
+def pytest_collection_modifyitems(items):
+    stats = Path("mutmut-stats.json")
+    if stats.exists():
+        seconds = json.loads(stats.read_text()).get("duration_by_test", {})
+        items.sort(key=lambda item: seconds.get(item.nodeid, float("inf")))
+'''
+
 def mutate_py(target: str, module: str, equivalents: dict[tuple[str, ...], str]) -> Score:
     sc = Score(target)
     work = BUILD / f"py-{target}"
@@ -397,15 +415,16 @@ def mutate_py(target: str, module: str, equivalents: dict[tuple[str, ...], str])
     (work / "tools").mkdir()
     shutil.copy2(TOP / "tools" / "gen_link_vectors.py", work / "tools")  # test_link_vectors regenerates with it
     shutil.copy2(TOP / "pyproject.toml", work)
+    (work / "conftest.py").write_text(_FASTEST_FIRST)
     (work / "setup.cfg").write_text(
         "[mutmut]\n"
         f"source_paths = {module}\n"
         "pytest_add_cli_args_test_selection =\n" + "".join(f"    {t}\n" for t in PY_TESTS[target].split()) +
-        "also_copy =\n    host_tools\n    test\n    tools\n")
+        "also_copy =\n    host_tools\n    test\n    tools\n    conftest.py\n")
     mutmut = Path(sys.executable).with_name("mutmut")
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
     progress(f"{target}: mutmut run on {module} (tests: {PY_TESTS[target]})")
-    args = [str(mutmut), "run"]
+    args = [str(mutmut), "run", "--max-children", str(PY_JOBS)]
     proc = subprocess.Popen(args, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     assert proc.stdout is not None
     last = 0.0
