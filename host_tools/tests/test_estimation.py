@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from host_tools.config import RigConfig
-from host_tools.estimation import (DegenerateGeometryError, PoseKalmanFilter, least_squares_pose,
+from host_tools.estimation import (DegenerateGeometryError, PoseFix, PoseKalmanFilter, least_squares_pose,
                                    two_wire_intersection, wire_plane_angles)
 
 
@@ -114,17 +114,20 @@ def test_kalman_filter_tracks_position_and_velocity(rig: RigConfig) -> None:
 
 def test_kalman_covariance_stays_positive_definite_over_a_long_run(wide_wall: RigConfig) -> None:
     # Invariant: thousands of fixes (2500 at 10 Hz: a 4-minute move) leave the covariance symmetric
-    # and positive definite, and the estimate with the fixes. The short update form
-    # P = (I - K H) P went indefinite here after ~1700 fixes (a negative rotation variance) and the
-    # estimate then ran away from correct fixes (issue 13's wide wall, move 1, 13 cm and growing).
+    # and positive definite, and the estimate with the fixes (issue 13's wide wall, move 1: there the
+    # short update form P = (I - K H) P went indefinite and the estimate ran away from correct fixes;
+    # unsymmetrised, it fails here at the first fix). The fixes are the least-squares covariance at
+    # the pose and noise drawn from it (what least_squares_pose's fixes are, to first order), so the
+    # filter alone is timed here, not 2500 Gauss-Newton solves.
     rng = np.random.default_rng(1)
     have = np.array([w.name in wide_wall.imu.wire_imus for w in wide_wall.wires])
     truth = np.array([3.0, 1.6, 0.1])
+    cov = least_squares_pose(wide_wall, np.where(have, wire_plane_angles(wide_wall, truth), np.nan),
+                             truth[2]).covariance
+    spread = np.linalg.cholesky(cov)
 
-    def fix():  # noqa: ANN202
-        th = np.where(have, wire_plane_angles(wide_wall, truth)
-                      + rng.normal(0, wide_wall.imu.wire_angle_sigma_rad, 5), np.nan)
-        return least_squares_pose(wide_wall, th, truth[2] + rng.normal(0, wide_wall.imu.frame_rotation_sigma_rad))
+    def fix() -> PoseFix:
+        return PoseFix(truth + spread @ rng.standard_normal(3), cov, 1.0)
 
     kf = PoseKalmanFilter(wide_wall, fix(), 0)
     for k in range(1, 2501):
@@ -136,7 +139,7 @@ def test_kalman_covariance_stays_positive_definite_over_a_long_run(wide_wall: Ri
 
 
 # -- wire lengths as observations (PoseKalmanFilter.update_lengths, WireLengthMonitor) -------------
-from host_tools.estimation import PoseFix, WireLengthMonitor  # noqa: E402
+from host_tools.estimation import WireLengthMonitor  # noqa: E402
 from host_tools.kinematics import wire_lengths  # noqa: E402
 
 TRUE_POSE = np.array([1.6, 2.1, 0.02])
