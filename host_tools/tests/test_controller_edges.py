@@ -1,0 +1,162 @@
+"""host_tools.controller at its exact edges: the stop rule's tolerances, the re-start band, what a
+hold batch carries, the rotation an out-of-band hold takes, and the one-line refusals. Through the
+public API (MotionController, Batch) so these hold whatever else the controller gains."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from host_tools.config import RigConfig
+from host_tools.controller import MotionController
+from host_tools.estimation import PoseEstimate
+from host_tools.planner import InfeasibleMoveError, describe_pose, rotation_candidates, solve_points
+
+START = np.array([1.675, 2.2, 0.0])
+GOAL = (1.8, 2.1)
+
+
+def _at(pose: np.ndarray, tick: int = 0, velocity: np.ndarray | None = None) -> PoseEstimate:
+    return PoseEstimate(np.asarray(pose, dtype=float), np.zeros(3) if velocity is None else velocity, tick)
+
+
+def _offset_exactly(base: float, d: float) -> float:
+    """A float x with x - base == d exactly (so a difference computed from it is exactly d)."""
+    x = base + d
+    for _ in range(8):
+        if x - base == d:
+            return float(x)
+        x = np.nextafter(x, np.inf if x - base < d else -np.inf)
+    raise AssertionError(f"no float at exactly {d} from {base}")
+
+
+def _beyond(base: float, d: float) -> float:
+    """The next float past base + d, away from base: just beyond the edge."""
+    x = float(np.nextafter(_offset_exactly(base, d), np.inf if d > 0 else -np.inf))
+    assert abs(x - base) > abs(d)
+    return x
+
+
+def _at_distance(goal: np.ndarray, d: float) -> tuple[np.ndarray, np.ndarray]:
+    """(a pose at exactly d from goal in x, y as the controller measures it, np.hypot of the
+    difference; the pose one float further in y). A coordinate difference of exactly d is not a
+    float near 2 m, so y sits just inside d and a small x offset makes up the rest."""
+    y = goal[1] + d
+    while y - goal[1] >= d:
+        y = np.nextafter(y, -np.inf)
+    dy = y - goal[1]
+    x = goal[0] + np.sqrt((d - dy) * (d + dy))
+    at = np.array([x, y, goal[2]])
+    past = np.array([x, np.nextafter(y, np.inf), goal[2]])
+    assert np.hypot(*(at[:2] - goal[:2])) == d and np.hypot(*(past[:2] - goal[:2])) > d    # the premise
+    return at, past
+
+
+def _controller(rig: RigConfig) -> MotionController:
+    mc = MotionController(rig)
+    mc.set_goal(_at(START), *GOAL)
+    assert mc.goal is not None
+    return mc
+
+
+def test_stop_rule_edges_are_inclusive(rig: RigConfig) -> None:
+    # Invariant: the frame has arrived when it is within position_tolerance_m of the goal, within
+    # rotation_tolerance_deg of its rotation and at most stop_speed_m_s fast, each limit itself
+    # included; one float beyond any of them is not arrival.
+    mc = _controller(rig)
+    pl, g = rig.planner, mc.goal
+    assert g is not None
+    tol, rot_tol, v_stop = pl.position_tolerance_m, float(np.radians(pl.rotation_tolerance_deg)), pl.stop_speed_m_s
+    at_xy, past_xy = _at_distance(g, tol)
+    at_r, past_r = np.array([g[0], g[1], _offset_exactly(g[2], -rot_tol)]), np.array([g[0], g[1], _beyond(g[2], -rot_tol)])
+    assert mc.at_goal(_at(at_xy)) and mc.at_goal(_at(at_r))
+    assert not mc.at_goal(_at(past_xy)) and not mc.at_goal(_at(past_r))
+    assert mc.at_goal(_at(g, velocity=np.array([0.0, v_stop, 0.0])))
+    assert mc.at_goal(_at(g, velocity=np.array([-v_stop, 0.0, 5.0])))          # the angular speed is not the rule
+    assert not mc.at_goal(_at(g, velocity=np.array([float(np.nextafter(v_stop, 1.0)), 0.0, 0.0])))
+    assert not mc.at_goal(_at(g, velocity=np.array([0.0, -float(np.nextafter(v_stop, 1.0)), 0.0])))
+    assert MotionController(rig).at_goal(_at(START))                           # no goal: nothing to reach
+
+
+def test_a_holding_controller_moves_again_beyond_twice_the_tolerance(rig: RigConfig) -> None:
+    # Invariant: once holding at its goal, the controller keeps holding while the estimate stays
+    # within 2 x position_tolerance_m of the goal (that distance included) and starts moving back
+    # beyond it.
+    tol = rig.planner.position_tolerance_m
+    mc = _controller(rig)
+    g = mc.goal
+    assert g is not None
+    b = mc.update(_at(g), 0)
+    assert b is not None and b.mode == "hold" and mc.holding
+    edge, past = _at_distance(g, 2.0 * tol)
+    t = mc.replan_ticks
+    b = mc.update(_at(edge, t), t)
+    assert b is not None and b.mode == "hold" and mc.holding
+    b = mc.update(_at(past, 2 * t), 2 * t)
+    assert b is not None and b.mode == "move" and not mc.holding
+
+
+def test_hold_batch_holds_still_at_the_pose(rig: RigConfig) -> None:
+    # Invariant: a hold batch is the pose's static tensions on every point (set-points their float32),
+    # at that pose, with zero velocity and acceleration, no duration and no pay-out; it says why.
+    n = rig.control.batch_points
+    idle = MotionController(rig)
+    b = idle.update(_at(START, 7), 7)
+    assert b is not None and b.mode == "hold" and b.message == "no goal"
+    assert b.start_tick == 7 + rig.planner.lead_ticks
+    static = solve_points(rig, START).tensions
+    assert np.array_equal(b.tensions, np.repeat(static, n, axis=0))
+    assert np.array_equal(b.setpoints, b.tensions.astype(np.float32)) and b.setpoints.dtype == np.float32
+    assert np.array_equal(b.poses, np.repeat(START[None], n, axis=0))
+    assert np.array_equal(b.velocities, np.zeros((n, 3))) and np.array_equal(b.accels, np.zeros((n, 3)))
+    assert b.duration_s == 0.0 and np.array_equal(b.payout_points, np.zeros(5, dtype=np.int64))
+    mc = _controller(rig)
+    assert mc.goal is not None
+    arrived = mc.update(_at(mc.goal), 0)
+    assert arrived is not None and arrived.mode == "hold" and arrived.message == "at goal"
+
+
+@pytest.mark.parametrize("rotation_deg,held_deg", [(0.0, 4.75), (11.0, 5.5)])
+def test_out_of_band_hold_takes_the_nearest_rotation_with_margin(wide_wall: RigConfig, rotation_deg: float,
+                                                                 held_deg: float) -> None:
+    # Invariant: a frame outside the feasible rotation band is held with the tensions of the rotation
+    # nearest its own that keeps rotation_tolerance_deg (2 deg) from the band's edge: at (2.5, 2.2) on
+    # the wide wall the candidates (0.25 deg apart) hold 2.75..7.50 deg, a margin counts from the
+    # first rotation that does not hold less one step, so from below that is 2.50 + 0.25 + 2 = 4.75
+    # deg, from above 7.75 - 0.25 - 2 = 5.50 deg; x and y stay the estimate's, and the message says so.
+    xy = np.array([2.5, 2.2])
+    rots = rotation_candidates(wide_wall)
+    feasible = solve_points(wide_wall, np.column_stack([np.repeat(xy[None], rots.size, 0), rots])).feasible
+    assert np.degrees(rots[feasible][[0, -1]]) == pytest.approx([2.75, 7.5])        # the premise
+    assert np.all(feasible[(rots >= rots[feasible][0]) & (rots <= rots[feasible][-1])])
+    b = MotionController(wide_wall).update(_at(np.array([*xy, np.radians(rotation_deg)])), 0)
+    assert b is not None and b.mode == "hold"
+    held = b.poses[0]
+    assert held[:2].tolist() == xy.tolist() and np.degrees(held[2]) == pytest.approx(held_deg, abs=1e-9)
+    assert np.array_equal(b.poses, np.repeat(held[None], wide_wall.control.batch_points, axis=0))
+    assert np.array_equal(b.tensions[0], solve_points(wide_wall, held).tensions[0])
+    assert b.message == (f"no goal; tensions of rotation {np.degrees(held[2]):+.2f} deg"
+                         " (the estimate's is outside the band)")
+
+
+def test_a_pose_no_rotation_holds_is_refused_in_one_line(rig: RigConfig) -> None:
+    # Invariant: where no rotation in the tolerance is wrench-feasible, holding raises
+    # InfeasibleMoveError naming the pose, instead of sending tensions the wires cannot give.
+    pose = np.array([0.3, 0.3, 0.0])
+    rots = rotation_candidates(rig)
+    assert not solve_points(rig, np.column_stack([np.repeat(pose[None, :2], rots.size, 0), rots])).feasible.any()
+    with pytest.raises(InfeasibleMoveError) as e:
+        MotionController(rig).update(_at(pose), 0)
+    assert str(e.value) == (f"cannot hold at {describe_pose(pose)}: no rotation in the tolerance is"
+                            " wrench-feasible there")
+
+
+def test_replan_rate_is_checked_and_sets_the_batch_cadence(rig: RigConfig) -> None:
+    # Invariant: replan_hz must lie in (0, rate_hz] (rate_hz itself allowed: a batch every tick);
+    # the default is the rig's; the cadence is rate_hz / replan_hz ticks, rounded.
+    rate = rig.control.rate_hz
+    assert MotionController(rig).replan_ticks == round(rate / rig.planner.replan_hz)
+    assert MotionController(rig, replan_hz=rate).replan_ticks == 1
+    assert MotionController(rig, replan_hz=rate / 7).replan_ticks == 7
+    for bad in (0.0, -1.0, float(np.nextafter(rate, np.inf)), float("nan")):
+        with pytest.raises(ValueError, match=rf"^replan_hz must be in \(0, {rate}\], got {bad}$"):
+            MotionController(rig, replan_hz=bad)
