@@ -26,6 +26,7 @@ survivors (file, line, was/now) in build/mutate/<target>.survivors.txt.
     MUTATE_TARGETS="pi_ctrl tension" python tools/mutate.py   # a subset
     MUTATE_MAX=200 ...  # C: at most 200 mutants per target, evenly spread (a quick estimate, marked sampled)
     MUTATE_JOBS=2 ...   # C: judge 2 mutants at a time (each worker its own tree copy); default 1
+    MUTATE_RESUME=1 ... # Python: go on with the last run's scratch copy (survivors judged again)
 
 The verdicts and counts do not depend on MUTATE_JOBS: each worker judges its
 mutants as a serial run would, and a mutant whose object code equals an
@@ -89,6 +90,7 @@ class Score:
     redundant: int = 0           # same object code as an earlier mutant (C)
     generated: int = 0
     sampled: bool = False
+    earlier_seconds: float = 0.0  # Python, MUTATE_RESUME: wall time of the runs this one went on from
     survivors: list[str] = field(default_factory=list)
 
     @property
@@ -404,15 +406,13 @@ def pytest_collection_modifyitems(items):
         items.sort(key=lambda item: seconds.get(item.nodeid, float("inf")))
 '''
 
-def mutate_py(target: str, module: str, equivalents: dict[tuple[str, ...], str]) -> Score:
-    sc = Score(target)
-    work = BUILD / f"py-{target}"
-    shutil.rmtree(work, ignore_errors=True)
-    work.mkdir(parents=True)
-    shutil.copytree(TOP / "host_tools", work / "host_tools", ignore=shutil.ignore_patterns("__pycache__"))
-    (work / "test").mkdir()
-    shutil.copytree(TOP / "test" / "vectors", work / "test" / "vectors")
-    (work / "tools").mkdir()
+def _py_tree(work: Path, module: str, target: str) -> None:
+    """The scratch copy mutmut works in: host_tools, the link vectors and their generator, and
+    its setup.cfg. Refreshed in place on a resume (mutmut keeps its verdicts in work/mutants)."""
+    shutil.copytree(TOP / "host_tools", work / "host_tools", ignore=shutil.ignore_patterns("__pycache__"),
+                    dirs_exist_ok=True)
+    shutil.copytree(TOP / "test" / "vectors", work / "test" / "vectors", dirs_exist_ok=True)
+    (work / "tools").mkdir(exist_ok=True)
     shutil.copy2(TOP / "tools" / "gen_link_vectors.py", work / "tools")  # test_link_vectors regenerates with it
     shutil.copy2(TOP / "pyproject.toml", work)
     (work / "conftest.py").write_text(_FASTEST_FIRST)
@@ -421,11 +421,12 @@ def mutate_py(target: str, module: str, equivalents: dict[tuple[str, ...], str])
         f"source_paths = {module}\n"
         "pytest_add_cli_args_test_selection =\n" + "".join(f"    {t}\n" for t in PY_TESTS[target].split()) +
         "also_copy =\n    host_tools\n    test\n    tools\n    conftest.py\n")
-    mutmut = Path(sys.executable).with_name("mutmut")
-    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
-    progress(f"{target}: mutmut run on {module} (tests: {PY_TESTS[target]})")
-    args = [str(mutmut), "run", "--max-children", str(PY_JOBS)]
-    proc = subprocess.Popen(args, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+
+
+def _mutmut(target: str, work: Path, args: list[str], env: dict[str, str]) -> None:
+    """One `mutmut run`, with a progress line every 30 s."""
+    proc = subprocess.Popen([str(Path(sys.executable).with_name("mutmut")), "run", "--max-children", str(PY_JOBS),
+                             *args], cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     assert proc.stdout is not None
     last = 0.0
     buf = ""
@@ -442,11 +443,44 @@ def mutate_py(target: str, module: str, equivalents: dict[tuple[str, ...], str])
             last = time.monotonic()
     if proc.wait() != 0:
         raise SystemExit(f"mutate: mutmut run failed for {target}: {buf[-300:]}")
-    res = subprocess.run([str(mutmut), "results", "--all", "true"], cwd=work, capture_output=True, text=True, env=env)
-    statuses = dict(re.findall(r"^\s*(\S+__mutmut_\d+): (\S[^\n]*)$", res.stdout, re.M))
+
+
+def _py_statuses(work: Path, env: dict[str, str]) -> dict[str, str]:
+    res = subprocess.run([str(Path(sys.executable).with_name("mutmut")), "results", "--all", "true"], cwd=work,
+                         capture_output=True, text=True, env=env)
+    return {k: v.strip() for k, v in re.findall(r"^\s*(\S+__mutmut_\d+): (\S[^\n]*)$", res.stdout, re.M)}
+
+
+def mutate_py(target: str, module: str, equivalents: dict[tuple[str, ...], str], resume: bool = False) -> Score:
+    """mutmut on one module. With resume (MUTATE_RESUME=1) an earlier, possibly interrupted run
+    in the same scratch copy goes on against the current tree: mutants of functions that changed
+    are new, its survivors are judged again first, the ones it did not reach are run, and a kill
+    stands (for tests that were only added or strengthened since; anything else needs a fresh run)."""
+    sc = Score(target)
+    work = BUILD / f"py-{target}"
+    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
+    resume = resume and (work / "mutants").is_dir()
+    if not resume:
+        shutil.rmtree(work, ignore_errors=True)
+        work.mkdir(parents=True)
+    spent = work / "seconds"          # wall time of every run in this scratch copy so far
+    sc.earlier_seconds = float(spent.read_text()) if resume and spent.exists() else 0.0
+    t0 = time.monotonic()
+    _py_tree(work, module, target)
+    progress(f"{target}: mutmut {'resumed' if resume else 'run'} on {module} (tests: {PY_TESTS[target]})")
+    try:
+        if resume:
+            again = sorted(n for n, st in _py_statuses(work, env).items() if st in ("survived", "no tests"))
+            if again:
+                progress(f"{target}: judging {len(again)} survivors of the earlier run again")
+                _mutmut(target, work, again, env)
+        _mutmut(target, work, [], env)
+    finally:
+        spent.write_text(f"{sc.earlier_seconds + time.monotonic() - t0:.1f}\n")
+    statuses = _py_statuses(work, env)
     sc.generated = len(statuses)
     for name in sorted(statuses):
-        status = statuses[name].strip()
+        status = statuses[name]
         if (target, name) in equivalents:
             sc.equivalent += 1
             sc.listed_equivalent += 1
@@ -460,11 +494,11 @@ def mutate_py(target: str, module: str, equivalents: dict[tuple[str, ...], str])
             sc.survivors.append(f"{name} ({status})")
     diffs = []
     for name in sc.survivors[:400]:
-        d = subprocess.run([str(mutmut), "show", name.split()[0]], cwd=work, capture_output=True, text=True, env=env)
+        d = subprocess.run([str(Path(sys.executable).with_name("mutmut")), "show", name.split()[0]], cwd=work,
+                           capture_output=True, text=True, env=env)
         diffs.append(f"{name}\n{d.stdout}\n")
     (BUILD / f"{target}.survivors.txt").write_text("".join(diffs))
-    shutil.rmtree(work, ignore_errors=True)
-    return sc
+    return sc   # the scratch copy stays, for MUTATE_RESUME
 
 
 def main() -> int:
@@ -487,7 +521,7 @@ def main() -> int:
     for t in (wanted or known):
         t0 = time.monotonic()
         sc = (mutate_c(t, ctargets[t], equivalents, max_mutants, n_jobs) if t in ctargets
-              else mutate_py(t, PY_TARGETS[t], equivalents))
+              else mutate_py(t, PY_TARGETS[t], equivalents, os.environ.get("MUTATE_RESUME") == "1"))
         d = asdict(sc)
         d["score"] = round(sc.score, 4)
         d["seconds"] = round(time.monotonic() - t0, 1)
