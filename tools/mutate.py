@@ -65,7 +65,7 @@ PY_TESTS = {
     "estimation": "host_tools/tests/test_estimation.py host_tools/tests/test_estimation_edges.py",
     "trajectory": "host_tools/tests/test_trajectory.py",
     "controller": "host_tools/tests/test_controller.py host_tools/tests/test_controller_edges.py",
-    "codec": "host_tools/tests/test_link_codec.py host_tools/tests/test_link_vectors.py",
+    "codec": "host_tools/tests/test_link_codec.py host_tools/tests/test_link_codec_edges.py host_tools/tests/test_link_vectors.py",
 }
 
 
