@@ -62,7 +62,7 @@ PY_TARGETS = {
 # Each module's own tests (the whole host_tools suite per mutant is too slow on a shared machine).
 PY_TESTS = {
     "tension": "host_tools/tests/test_tension.py",
-    "estimation": "host_tools/tests/test_estimation.py host_tools/tests/test_estimation_edges.py",
+    "estimation": "host_tools/tests/test_estimation.py host_tools/tests/test_estimation_edges.py host_tools/tests/test_estimation_exact.py",
     "trajectory": "host_tools/tests/test_trajectory.py",
     "controller": "host_tools/tests/test_controller.py host_tools/tests/test_controller_edges.py",
     "codec": "host_tools/tests/test_link_codec.py host_tools/tests/test_link_codec_edges.py host_tools/tests/test_link_vectors.py",
