@@ -160,3 +160,111 @@ def test_replan_rate_is_checked_and_sets_the_batch_cadence(rig: RigConfig) -> No
     for bad in (0.0, -1.0, float(np.nextafter(rate, np.inf)), float("nan")):
         with pytest.raises(ValueError, match=rf"^replan_hz must be in \(0, {rate}\], got {bad}$"):
             MotionController(rig, replan_hz=bad)
+
+
+def _moving(rig: RigConfig) -> tuple[MotionController, int]:
+    """A controller 4 s into its move, the estimate on the checked move; (it, the next tick due)."""
+    mc = _controller(rig)
+    t = 40 * mc.replan_ticks
+    b = mc.update(_at(mc._reference_pose(t + rig.planner.lead_ticks), t), t)
+    assert b is not None and b.mode == "move"
+    return mc, t + mc.replan_ticks
+
+
+def test_a_new_goal_is_moved_to_even_when_it_is_near(rig: RigConfig) -> None:
+    # Invariant: setting a goal starts a move at once (the next update gives a batch whatever the
+    # re-plan cadence), also to a goal within the 2 x tolerance re-start band but beyond the stop rule.
+    tol = rig.planner.position_tolerance_m
+    mc = MotionController(rig)
+    assert mc.update(_at(START), 0) is not None and mc.update(_at(START, 1), 1) is None
+    mc.set_goal(_at(START, 1), START[0] + 1.5 * tol, START[1])
+    b = mc.update(_at(START, 2), 2)
+    assert b is not None and b.mode == "move" and not mc.holding
+
+
+def test_the_batch_starts_where_the_estimate_will_be_at_its_first_tick(rig: RigConfig) -> None:
+    # Invariant: a batch is planned from the estimate extrapolated at its velocity to the batch's start
+    # tick (lead_ticks after the call, plus the estimate's own age), not from where the estimate was.
+    mc = _controller(rig)
+    v = np.array([0.004, -0.003, 0.0])
+    est = _at(START, 3, velocity=v)
+    b = mc.update(est, 10)
+    assert b is not None and b.mode == "move"
+    lead_s = (10 + rig.planner.lead_ticks - 3) * rig.control.dt_s
+    assert b.poses[0, :2] == pytest.approx(START[:2] + v[:2] * lead_s, abs=1e-12)
+    assert b.velocities[0, :2] == pytest.approx(v[:2], abs=1e-12)
+
+
+def test_a_replan_carries_the_last_plan_on_and_keeps_its_arrival(rig: RigConfig) -> None:
+    # Invariant: re-planned from an estimate on the last plan, a batch continues that plan: it starts with
+    # the last batch's velocity and acceleration at its start tick (not the measured velocity, here 0) and
+    # arrives when the last one would have.
+    mc, t = _moving(rig)
+    b1 = mc.last_batch
+    assert b1 is not None
+    k = t + rig.planner.lead_ticks - b1.start_tick
+    b2 = mc.update(_at(b1.poses[k], t + rig.planner.lead_ticks), t)
+    assert b2 is not None and b2.mode == "move"
+    assert np.array_equal(b2.velocities[0, :2], b1.velocities[k, :2])
+    assert np.array_equal(b2.accels[0, :2], b1.accels[k, :2])
+    assert np.linalg.norm(b1.velocities[k, :2]) > 0.0 and np.linalg.norm(b1.accels[k, :2]) > 0.0
+    assert b2.duration_s == pytest.approx(b1.duration_s - k * rig.control.dt_s, abs=1e-9)
+
+
+@pytest.mark.parametrize("late,carried", [(99, True), (100, False)])
+def test_the_last_plan_is_carried_only_while_its_batch_lasts(rig: RigConfig, late: int, carried: bool) -> None:
+    # Invariant: a re-plan whose start tick is still inside the last batch (its point batch_points - 1
+    # at the latest) starts from that plan's velocity; one starting at or after the batch's end starts
+    # from the measured velocity.
+    assert rig.control.batch_points == 100
+    mc, _ = _moving(rig)
+    b1 = mc.last_batch
+    assert b1 is not None
+    now = b1.start_tick + late - rig.planner.lead_ticks
+    measured = np.array([0.0005, -0.0003, 0.0])
+    b2 = mc.update(_at(b1.poses[min(late, 99)], now + rig.planner.lead_ticks, velocity=measured), now)
+    assert b2 is not None and b2.mode == "move"
+    if carried:
+        assert np.array_equal(b2.velocities[0, :2], b1.velocities[late, :2])
+    else:
+        assert b2.velocities[0, :2] == pytest.approx(measured[:2], abs=1e-15)
+        assert np.array_equal(b2.accels[0, :2], np.zeros(2))
+
+
+def test_move_setpoints_are_tensions_or_the_payout_efforts(rig: RigConfig) -> None:
+    # Invariant: in a move batch each point's set-point is minus the pay-out effort (payout_efforts of the
+    # planned lengthening rate, the length error against the checked move at the start tick and the
+    # point's tick) where that effort is positive, else the planned tension, as float32; payout_points
+    # counts the paying points of each wire.
+    from host_tools.controller import payout_efforts
+    from host_tools.kinematics import wire_lengths
+    mc, t = _moving(rig)
+    lag = np.array([-0.004, 0.003, 0.0])               # the estimate lags the checked move: a length error
+    est = _at(mc._reference_pose(t + rig.planner.lead_ticks) + lag, t + rig.planner.lead_ticks)
+    b = mc.update(est, t)
+    assert b is not None and b.mode == "move"
+    n = rig.control.batch_points
+    rates = np.diff(wire_lengths(rig, b.poses), axis=0) / rig.control.dt_s           # points 0..n-2
+    error = wire_lengths(rig, mc._reference_pose(b.start_tick)) - wire_lengths(rig, b.poses[0])
+    efforts = payout_efforts(rates, error, rig.planner, b.start_tick + np.arange(n - 1))
+    expect = np.where(efforts > 0.0, -efforts, b.tensions[:-1]).astype(np.float32)
+    assert np.array_equal(b.setpoints[:-1], expect)
+    assert (efforts > 0.0).any() and (efforts == 0.0).any()
+    assert np.array_equal(b.payout_points, (b.setpoints < 0).sum(axis=0))
+
+
+def test_feedback_is_the_configured_gain_below_saturation(rig: RigConfig) -> None:
+    # Invariant: a small offset from where the checked move is at that tick gives the feedback
+    # acceleration gain * error / mass (x, y) and moment gain * error / inertia (rotation), exactly;
+    # the reference is the move's start before it began and its end after it ended.
+    mc = _controller(rig)
+    pl, fr = rig.planner, rig.frame
+    assert mc.samples is not None
+    poses = mc.samples.poses
+    d = np.array([0.001, -0.002, 0.003])
+    for tick, ref in ((-50, poses[0]), (0, poses[0]), (37, poses[37]), (len(poses) - 1, poses[-1]), (10 ** 6, poses[-1])):
+        fb = mc._feedback_accel(ref + d, tick)
+        assert fb == pytest.approx([-pl.feedback_force_n_per_m * d[0] / fr.mass_kg,
+                                    -pl.feedback_force_n_per_m * d[1] / fr.mass_kg,
+                                    -pl.feedback_moment_nm_per_rad * d[2] / fr.inertia_zz_kg_m2], rel=1e-9), tick
+    assert np.array_equal(MotionController(rig)._feedback_accel(START, 0), np.zeros(3))
