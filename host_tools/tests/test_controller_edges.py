@@ -97,7 +97,8 @@ def test_a_holding_controller_moves_again_beyond_twice_the_tolerance(rig: RigCon
 
 def test_hold_batch_holds_still_at_the_pose(rig: RigConfig) -> None:
     # Invariant: a hold batch is the pose's static tensions on every point (set-points their float32),
-    # at that pose, with zero velocity and acceleration, no duration and no pay-out; it says why.
+    # at that pose, with zero velocity and acceleration, no duration and no pay-out (counted in
+    # int64, as in a move batch); it says why.
     n = rig.control.batch_points
     idle = MotionController(rig)
     b = idle.update(_at(START, 7), 7)
@@ -109,6 +110,7 @@ def test_hold_batch_holds_still_at_the_pose(rig: RigConfig) -> None:
     assert np.array_equal(b.poses, np.repeat(START[None], n, axis=0))
     assert np.array_equal(b.velocities, np.zeros((n, 3))) and np.array_equal(b.accels, np.zeros((n, 3)))
     assert b.duration_s == 0.0 and np.array_equal(b.payout_points, np.zeros(5, dtype=np.int64))
+    assert b.payout_points.dtype == np.int64         # counts, as a move batch's are
     mc = _controller(rig)
     assert mc.goal is not None
     arrived = mc.update(_at(mc.goal), 0)
