@@ -123,3 +123,38 @@ def test_two_wire_intersection_defaults_to_the_first_two_wire_imus(rig: RigConfi
                           two_wire_intersection(three, th, POSE[2], wires=("M2", "M3")))
     assert not np.array_equal(two_wire_intersection(three, th, POSE[2]),
                               two_wire_intersection(three, th, POSE[2], wires=("M3", "M1")))
+
+
+def test_length_checks_refuse_a_non_positive_limit_or_time_constant(rig: RigConfig) -> None:
+    # Invariant: a wire-length monitor needs a window of at least one tick and a positive limit, an
+    # observer a positive sigma and a positive re-anchoring time constant; the smallest valid values pass,
+    # and a refusal names both values.
+    from host_tools.estimation import WireLengthMonitor, WireLengthObserver
+    WireLengthMonitor(rig, window_ticks=1, limit_m=1e-9)
+    with pytest.raises(ValueError, match=r"^window_ticks must be >= 1 and limit_m > 0, got 5, 0\.0$"):
+        WireLengthMonitor(rig, window_ticks=5, limit_m=0.0)
+    with pytest.raises(ValueError, match=r"^window_ticks must be >= 1 and limit_m > 0, got 5, nan$"):
+        WireLengthMonitor(rig, window_ticks=5, limit_m=float("nan"))
+    WireLengthObserver(rig, sigma_m=1e-9, anchor_s=1e-9)
+    with pytest.raises(ValueError, match=r"^sigma_m and anchor_s must be > 0, got 0\.005, 0\.0$"):
+        WireLengthObserver(rig, sigma_m=0.005, anchor_s=0.0)
+
+
+def test_observer_reanchors_nothing_without_time_passing(rig: RigConfig) -> None:
+    # Invariant: the offsets re-anchor by elapsed time only: observing twice at the same filter tick moves
+    # them the second time by nothing.
+    from host_tools.estimation import WireLengthObserver
+    from host_tools.kinematics import wire_lengths
+    kf = PoseKalmanFilter(rig, PoseFix(POSE.copy(), np.eye(3) * 1e-18, 1.0), tick=0)
+    obs = WireLengthObserver(rig, sigma_m=0.005, anchor_s=1.0)
+    paid = np.zeros(5)
+    obs.start(POSE, paid, tick=0)
+    drifted = paid + np.array([0.002, 0.0, 0.0, 0.0, 0.0])
+    kf.predict(50)
+    kf.p = np.eye(6) * 1e-18
+    obs.observe(kf, drifted)
+    before = obs.offset.copy()
+    assert not np.array_equal(before, wire_lengths(rig, POSE) - paid)   # the first observation moved them
+    kf.p = np.eye(6) * 1e-18
+    obs.observe(kf, drifted)
+    assert np.array_equal(obs.offset, before)
