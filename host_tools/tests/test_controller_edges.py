@@ -270,3 +270,17 @@ def test_feedback_is_the_configured_gain_below_saturation(rig: RigConfig) -> Non
                                     -pl.feedback_force_n_per_m * d[1] / fr.mass_kg,
                                     -pl.feedback_moment_nm_per_rad * d[2] / fr.inertia_zz_kg_m2], rel=1e-9), tick
     assert np.array_equal(MotionController(rig)._feedback_accel(START, 0), np.zeros(3))
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_a_replan_from_a_too_fast_estimate_starts_inside_the_speed_limits(rig: RigConfig, sign: float) -> None:
+    # Invariant: a carried or measured velocity beyond the move's speed limits is clipped to 0.98 of
+    # them, in either direction, before re-planning, so the plan can keep its limits.
+    from host_tools.planner import motion_limits
+    mc = _controller(rig)
+    assert mc.move is not None
+    _, v_max = motion_limits(rig, mc.move.speed_limit_m_s)
+    v = np.array([10 * v_max[0] * sign, -10 * v_max[1] * sign, 0.0])
+    b = mc.update(_at(START, 5, velocity=v), 0)
+    assert b is not None and b.mode == "move"
+    assert b.velocities[0, :2] == pytest.approx([0.98 * v_max[0] * sign, -0.98 * v_max[1] * sign], rel=1e-12)
