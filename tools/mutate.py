@@ -40,6 +40,7 @@ import multiprocessing
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -502,6 +503,8 @@ def mutate_py(target: str, module: str, equivalents: dict[tuple[str, ...], str],
 
 
 def main() -> int:
+    # Stopped with SIGTERM (to go on later with MUTATE_RESUME), still record the time spent.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     BUILD.mkdir(parents=True, exist_ok=True)
     wanted = os.environ.get("MUTATE_TARGETS", "").replace(",", " ").split()
     max_mutants = int(os.environ.get("MUTATE_MAX", "0") or 0)
