@@ -284,3 +284,27 @@ def test_a_replan_from_a_too_fast_estimate_starts_inside_the_speed_limits(rig: R
     b = mc.update(_at(START, 5, velocity=v), 0)
     assert b is not None and b.mode == "move"
     assert b.velocities[0, :2] == pytest.approx([0.98 * v_max[0] * sign, -0.98 * v_max[1] * sign], rel=1e-12)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_a_carried_acceleration_is_clipped_into_the_limits(rig: RigConfig, sign: float) -> None:
+    # Invariant: a re-plan starts with the last plan's acceleration clipped to 0.98 of the move's
+    # acceleration limits, in either direction: a short move (3 cm in x, rotation kept) whose plan
+    # peaks above that (it may use 99-100 % of the limit) is re-planned from the clipped value.
+    from host_tools.planner import motion_limits
+    lead = rig.planner.lead_ticks
+    mc = MotionController(rig)
+    mc.set_goal(_at(START), START[0] + sign * 0.03, START[1], 0.0)
+    assert mc.move is not None
+    a_max, _ = motion_limits(rig, mc.move.speed_limit_m_s)
+    b = mc.update(_at(START, lead), 0)
+    assert b is not None and b.mode == "move"
+    clipped = 0
+    for now in range(mc.replan_ticks, 300, mc.replan_ticks):
+        k = now + lead - b.start_tick
+        carried = b.accels[k, 0]
+        b = mc.update(_at(b.poses[k], now + lead), now)
+        assert b is not None and b.mode == "move"
+        assert b.accels[0, 0] == pytest.approx(np.clip(carried, -0.98 * a_max[0], 0.98 * a_max[0]), rel=1e-12)
+        clipped += abs(carried) > 0.98 * a_max[0]
+    assert clipped > 0                                   # the premise: the plan did go above 0.98
