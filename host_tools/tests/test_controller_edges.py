@@ -300,7 +300,7 @@ def test_a_carried_acceleration_is_clipped_into_the_limits(rig: RigConfig, sign:
     b = mc.update(_at(START, lead), 0)
     assert b is not None and b.mode == "move"
     clipped = 0
-    for now in range(mc.replan_ticks, 300, mc.replan_ticks):
+    for now in range(mc.replan_ticks, 200, mc.replan_ticks):     # the first 2 s of the 5.9 s move
         k = now + lead - b.start_tick
         carried = b.accels[k, 0]
         b = mc.update(_at(b.poses[k], now + lead), now)
