@@ -308,3 +308,26 @@ def test_a_carried_acceleration_is_clipped_into_the_limits(rig: RigConfig, sign:
         assert b.accels[0, 0] == pytest.approx(np.clip(carried, -0.98 * a_max[0], 0.98 * a_max[0]), rel=1e-12)
         clipped += abs(carried) > 0.98 * a_max[0]
     assert clipped > 0                                   # the premise: the plan did go above 0.98
+
+
+def test_a_carried_state_no_plan_can_keep_restarts_the_acceleration_at_zero(rig: RigConfig) -> None:
+    # Invariant: when the last plan's state (here 0.98 of the speed limit and still accelerating towards
+    # the goal at half the limit) leaves no quintic to rest within the limits, the re-plan keeps its
+    # velocity but restarts its acceleration at zero (a tension step of m * a) instead of failing.
+    import dataclasses
+    from host_tools.planner import motion_limits
+    lead = rig.planner.lead_ticks
+    mc = MotionController(rig)
+    mc.set_goal(_at(START), START[0] + 0.1, START[1], 0.0)
+    assert mc.move is not None
+    a_max, v_max = motion_limits(rig, mc.move.speed_limit_m_s)
+    b = mc.update(_at(START, lead), 0)
+    assert b is not None and b.mode == "move"
+    n = len(b.velocities)
+    mc.last_batch = dataclasses.replace(b, velocities=np.tile([0.98 * v_max[0], 0.0, 0.0], (n, 1)),
+                                        accels=np.tile([0.5 * a_max[0], 0.0, 0.0], (n, 1)))
+    b2 = mc.update(_at(START, lead + mc.replan_ticks), mc.replan_ticks)
+    assert b2 is not None and b2.mode == "move" and 0.0 < b2.duration_s < np.inf
+    assert np.array_equal(b2.accels[0, :2], np.zeros(2))
+    assert b2.velocities[0, :2] == pytest.approx([0.98 * v_max[0], 0.0], abs=1e-15)
+    assert b2.poses[0, :2] == pytest.approx(START[:2], abs=1e-15)
