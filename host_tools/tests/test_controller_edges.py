@@ -331,3 +331,36 @@ def test_a_carried_state_no_plan_can_keep_restarts_the_acceleration_at_zero(rig:
     assert np.array_equal(b2.accels[0, :2], np.zeros(2))
     assert b2.velocities[0, :2] == pytest.approx([0.98 * v_max[0], 0.0], abs=1e-15)
     assert b2.poses[0, :2] == pytest.approx(START[:2], abs=1e-15)
+
+
+def test_a_replan_follows_the_checked_moves_rotation_profile(wide_wall: RigConfig) -> None:
+    # Invariant: where the checked move bends its rotation along a profile (the wide wall's narrow band),
+    # re-plans sample that profile too: from an estimate on the checked move, every point's rotation is
+    # the profile's at its position, so no point needs adjusting.
+    mc = MotionController(wide_wall)
+    mc.set_goal(_at(np.array([2.5, 2.2, 0.0])), 3.25, 2.4)
+    assert mc.move is not None and mc.move.profile is not None           # the premise
+    t, lead = 300, wide_wall.planner.lead_ticks
+    b = mc.update(_at(mc._reference_pose(t + lead), t + lead), t)
+    assert b is not None and b.mode == "move" and b.message == ""
+    assert b.poses[:, 2] == pytest.approx(mc.move.profile.at(b.poses[:, :2]), abs=1e-9)
+
+
+@pytest.mark.parametrize("sign", [-1.0, 1.0])
+def test_a_replan_never_leaves_the_rotation_tolerance(mockup: RigConfig, sign: float) -> None:
+    # Invariant: an estimate spinning fast (10 rad/s) at the edge of the rotation tolerance extrapolates
+    # beyond it; the re-planned rotation is clipped to the tolerance on either side. Near (0.49, 3.58) on
+    # the mock-up only -7.50..-4.75 deg hold: at -7.5 deg the points hold without the pose feedback
+    # (dropped, said so); at +7.5 deg every point is moved into the band (said so).
+    tol = mockup.frame.rotation_tolerance_rad
+    xy = np.array([0.49375, 3.5833333333333335])
+    mc = MotionController(mockup)
+    mc.set_goal(_at(np.array([*xy, -0.05])), 0.52, 3.55)
+    b = mc.update(_at(np.array([*xy, sign * (tol - 0.001)]), 0, velocity=np.array([0.0, 0.0, sign * 10.0])), 0)
+    assert b is not None and b.mode == "move"
+    assert np.all(np.abs(b.poses[:, 2]) <= tol)
+    if sign < 0:
+        assert np.all(b.poses[:, 2] == -tol) and b.message == "feedback dropped (infeasible with it)"
+    else:
+        assert b.message == f"rotation adjusted at {mockup.control.batch_points} points"
+        assert np.all(np.degrees(b.poses[:, 2]) <= -4.75 + 1e-9)
