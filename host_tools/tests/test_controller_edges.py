@@ -356,11 +356,26 @@ def test_a_replan_never_leaves_the_rotation_tolerance(mockup: RigConfig, sign: f
     xy = np.array([0.49375, 3.5833333333333335])
     mc = MotionController(mockup)
     mc.set_goal(_at(np.array([*xy, -0.05])), 0.52, 3.55)
-    b = mc.update(_at(np.array([*xy, sign * (tol - 0.001)]), 0, velocity=np.array([0.0, 0.0, sign * 10.0])), 0)
+    off = np.array([0.001, -0.001])                   # off the reference in x and y too: no feedback axis is 0
+    b = mc.update(_at(np.array([*(xy + off), sign * (tol - 0.001)]), 0, velocity=np.array([0.0, 0.0, sign * 10.0])), 0)
     assert b is not None and b.mode == "move"
+    assert np.all(mc._feedback_accel(b.poses[0], b.start_tick) != 0.0)
     assert np.all(np.abs(b.poses[:, 2]) <= tol)
     if sign < 0:
         assert np.all(b.poses[:, 2] == -tol) and b.message == "feedback dropped (infeasible with it)"
     else:
         assert b.message == f"rotation adjusted at {mockup.control.batch_points} points"
         assert np.all(np.degrees(b.poses[:, 2]) <= -4.75 + 1e-9)
+
+
+def test_move_tensions_carry_the_planned_acceleration_and_the_feedback(rig: RigConfig) -> None:
+    # Invariant: a move batch's tensions are the wrench-feasible tensions for the planned acceleration
+    # plus the pose feedback towards the checked move (every axis of it here), when those are feasible
+    # (then nothing is dropped and nothing said).
+    mc, t = _moving(rig)
+    lag = np.array([-0.004, 0.003, 0.002])
+    b = mc.update(_at(mc._reference_pose(t + rig.planner.lead_ticks) + lag, t + rig.planner.lead_ticks), t)
+    assert b is not None and b.mode == "move" and b.message == ""
+    fb = mc._feedback_accel(b.poses[0], b.start_tick)
+    assert np.all(fb != 0.0)
+    assert np.array_equal(b.tensions, solve_points(rig, b.poses, b.accels + fb).tensions)
