@@ -431,19 +431,24 @@ def _mutmut(target: str, work: Path, args: list[str], env: dict[str, str]) -> No
     assert proc.stdout is not None
     last = 0.0
     buf = ""
-    while True:
-        ch = proc.stdout.read(256)
-        if not ch:
-            break
-        buf = (buf + ch)[-400:]
-        if time.monotonic() - last > 30:
-            m = re.findall(r"(\d+)/(\d+)\s+🎉 (\d+).*?🙁 (\d+)", buf)
-            if m:
-                done, total, k, s = m[-1]
-                progress(f"{target} {done}/{total} killed {k} survived {s}")
-            last = time.monotonic()
-    if proc.wait() != 0:
-        raise SystemExit(f"mutate: mutmut run failed for {target}: {buf[-300:]}")
+    try:
+        while True:
+            ch = proc.stdout.read(256)
+            if not ch:
+                break
+            buf = (buf + ch)[-400:]
+            if time.monotonic() - last > 30:
+                m = re.findall(r"(\d+)/(\d+)\s+🎉 (\d+).*?🙁 (\d+)", buf)
+                if m:
+                    done, total, k, s = m[-1]
+                    progress(f"{target} {done}/{total} killed {k} survived {s}")
+                last = time.monotonic()
+        if proc.wait() != 0:
+            raise SystemExit(f"mutate: mutmut run failed for {target}: {buf[-300:]}")
+    finally:
+        if proc.poll() is None:       # interrupted (SIGTERM): stop mutmut too
+            proc.terminate()
+            proc.wait()
 
 
 def _py_statuses(work: Path, env: dict[str, str]) -> dict[str, str]:
