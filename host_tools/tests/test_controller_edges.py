@@ -351,7 +351,8 @@ def test_a_replan_never_leaves_the_rotation_tolerance(mockup: RigConfig, sign: f
     # Invariant: an estimate spinning fast (10 rad/s) at the edge of the rotation tolerance extrapolates
     # beyond it; the re-planned rotation is clipped to the tolerance on either side. Near (0.49, 3.58) on
     # the mock-up only -7.50..-4.75 deg hold: at -7.5 deg the points hold without the pose feedback
-    # (dropped, said so); at +7.5 deg every point is moved into the band (said so).
+    # (dropped, said so); at +7.5 deg every point is moved to the nearest rotation that holds, -4.75 deg
+    # (said so).
     tol = mockup.frame.rotation_tolerance_rad
     xy = np.array([0.49375, 3.5833333333333335])
     mc = MotionController(mockup)
@@ -365,7 +366,7 @@ def test_a_replan_never_leaves_the_rotation_tolerance(mockup: RigConfig, sign: f
         assert np.all(b.poses[:, 2] == -tol) and b.message == "feedback dropped (infeasible with it)"
     else:
         assert b.message == f"rotation adjusted at {mockup.control.batch_points} points"
-        assert np.all(np.degrees(b.poses[:, 2]) <= -4.75 + 1e-9)
+        assert np.degrees(b.poses[:, 2]) == pytest.approx(np.full(len(b.poses), -4.75), abs=1e-9)   # the nearest that holds
 
 
 def test_move_tensions_carry_the_planned_acceleration_and_the_feedback(rig: RigConfig) -> None:
