@@ -158,3 +158,124 @@ def test_observer_reanchors_nothing_without_time_passing(rig: RigConfig) -> None
     kf.p = np.eye(6) * 1e-18
     obs.observe(kf, drifted)
     assert np.array_equal(obs.offset, before)
+
+
+def _fd_jacobian(rig: RigConfig, pose: np.ndarray) -> np.ndarray:
+    """(5, 3) d(wire length)/d(pose) by central differences (accurate to ~1e-9 relative)."""
+    from host_tools.kinematics import wire_lengths
+    h = 1e-5
+    return np.column_stack([(wire_lengths(rig, pose + h * e) - wire_lengths(rig, pose - h * e)) / (2 * h)
+                            for e in np.eye(3)])
+
+
+def test_length_update_is_the_kalman_correction_of_the_wire_lengths(rig: RigConfig) -> None:
+    # Invariant: wire lengths correct the pose as a Kalman update with H the lengths' Jacobian and R =
+    # sigma^2 I: x += P H^T (H P H^T + R)^-1 innovation, P = (I - K H) P (I - K H)^T + K R K^T (Joseph),
+    # exactly symmetric; checked against the textbook formulas (to 1e-5, the finite-difference Jacobian).
+    from host_tools.kinematics import wire_lengths
+    p0 = np.diag([4e-6, 9e-6, 1e-6])
+    kf = PoseKalmanFilter(rig, PoseFix(POSE.copy(), p0, 1.0), tick=0)
+    kf.p[3:, 3:] = np.eye(3) * 1e-4
+    sigma = 0.002
+    z = wire_lengths(rig, POSE + np.array([0.001, -0.0005, 0.0005]))
+    z[[1, 4]] = np.nan
+    used = kf.update_lengths(z, sigma)
+    assert list(used) == [True, False, True, True, False]
+    h = np.zeros((3, 6))
+    h[:, :3] = _fd_jacobian(rig, POSE)[used]
+    p = np.zeros((6, 6))
+    p[:3, :3], p[3:, 3:] = p0, np.eye(3) * 1e-4
+    r = np.eye(3) * sigma ** 2
+    k = p @ h.T @ np.linalg.inv(h @ p @ h.T + r)
+    x = np.concatenate([POSE, np.zeros(3)]) + k @ (z[used] - wire_lengths(rig, POSE)[used])
+    a = np.eye(6) - k @ h
+    assert kf.x == pytest.approx(x, rel=1e-5, abs=1e-10)
+    assert kf.p == pytest.approx(a @ p @ a.T + k @ r @ k.T, rel=1e-5, abs=1e-14)
+    assert np.array_equal(kf.p, kf.p.T)
+
+
+def test_length_gate_is_inclusive_at_exactly_gate_sigmas(rig: RigConfig) -> None:
+    # Invariant: with no pose uncertainty a wire's gate is gate * sigma_m: an innovation of exactly that is
+    # used, the next float below the gate leaves it out.
+    from host_tools.kinematics import wire_lengths
+    kf = PoseKalmanFilter(rig, PoseFix(POSE.copy(), np.zeros((3, 3)), 1.0), tick=0)
+    sigma = 0.001
+    z = np.full(5, np.nan)
+    z[0] = wire_lengths(rig, POSE)[0] + 0.003
+    innov = z[0] - wire_lengths(rig, POSE)[0]
+    gate = innov / np.sqrt(sigma ** 2)
+    for _ in range(8):
+        if gate * np.sqrt(sigma ** 2) == abs(innov):
+            break
+        gate = np.nextafter(gate, np.inf if gate * np.sqrt(sigma ** 2) < abs(innov) else 0.0)
+    assert gate * np.sqrt(sigma ** 2) == abs(innov)                    # the premise
+    assert kf.update_lengths(z, sigma, gate=float(gate))[0]
+    assert not kf.update_lengths(z, sigma, gate=float(np.nextafter(gate, 0.0)))[0]
+
+
+def test_length_monitor_offsets_and_window_start_with_wire_already_paid_out(rig: RigConfig) -> None:
+    # Invariant: the monitor works from any paid-out count: started with wire already out, the
+    # disagreement there is 0; the window's move is the change since its oldest sample, not the count
+    # itself; before start() the disagreement is refused ("call start() first"), while the window check
+    # needs no offsets.
+    from host_tools.estimation import WireLengthMonitor
+    from host_tools.kinematics import wire_lengths
+    mon = WireLengthMonitor(rig, window_ticks=50, limit_m=0.01)
+    with pytest.raises(AssertionError, match="^call start\\(\\) first$"):
+        mon.disagreement(POSE, np.zeros(5))
+    paid0 = np.array([0.3, -0.2, 0.5, 1.0, -0.4])
+    assert mon.update(0, POSE, paid0)[0] == pytest.approx(0.0, abs=1e-12)     # no start() needed
+    mon.start(POSE, paid0)
+    assert mon.disagreement(POSE, paid0) == pytest.approx(np.zeros(5), abs=1e-12)
+    mon.update(0, POSE, paid0)
+    moved = POSE + np.array([0.01, -0.005, 0.0])
+    paid = paid0 + wire_lengths(rig, moved) - wire_lengths(rig, POSE)
+    gap, _ = mon.update(20, moved, paid)
+    assert gap < 0.0005                                  # the wires paid out for the move: no gap
+
+
+def test_lengths_fit_leaves_out_the_inconsistent_wire_and_keeps_the_first_of_equal_fits(rig: RigConfig) -> None:
+    # Invariant: the wire left out is the one whose change the other four cannot explain (here M3, 10 mm
+    # of slack reeled in during a 3 mm move); when every fit is equally good (nothing changed) it is the
+    # first wire.
+    from host_tools.estimation import lengths_pose_change
+    from host_tools.kinematics import wire_lengths
+    moved = POSE + np.array([0.003, 0.002, 0.0])
+    dl = wire_lengths(rig, moved) - wire_lengths(rig, POSE)
+    dl[2] -= 0.010
+    dp, left_out = lengths_pose_change(rig, POSE, dl)
+    assert left_out == 2 and dp[:2] == pytest.approx([0.003, 0.002], abs=5e-5)
+    assert lengths_pose_change(rig, POSE, np.zeros(5))[1] == 0
+
+
+def test_observer_reanchors_at_its_own_time_constant_and_needs_start(rig: RigConfig) -> None:
+    # Invariant: over dt a used wire's offset moves by dt / anchor_s of its gap (a quarter after 0.5 s
+    # with anchor_s = 2 s); before start() observing is refused ("call start() first").
+    from host_tools.estimation import WireLengthObserver
+    from host_tools.kinematics import wire_lengths
+    kf = PoseKalmanFilter(rig, PoseFix(POSE.copy(), np.eye(3) * 1e-18, 1.0), tick=0)
+    obs = WireLengthObserver(rig, sigma_m=0.005, anchor_s=2.0)
+    with pytest.raises(AssertionError, match="^call start\\(\\) first$"):
+        obs.observe(kf, np.zeros(5))
+    paid = np.array([0.1, -0.2, 0.3, 0.0, 0.05])
+    obs.start(POSE, paid, tick=0)
+    off0 = obs.offset.copy()
+    kf.predict(50)
+    kf.p = np.eye(6) * 1e-18
+    obs.observe(kf, paid + np.array([0.002, 0.0, 0.0, 0.0, 0.0]))
+    gap = wire_lengths(rig, kf.x[:3])[0] - (paid[0] + 0.002 + off0[0])
+    assert obs.offset[0] - off0[0] == pytest.approx(0.25 * gap, rel=1e-6)
+
+
+def test_length_monitor_takes_float32_samples_at_their_value(rig: RigConfig) -> None:
+    # Invariant: poses and counts given as float32 are taken at their exact values (the window's changes
+    # are computed in float64): the gap equals the one from the same values given as float64.
+    from host_tools.estimation import WireLengthMonitor
+    p0, p1 = np.array([0.1, 2.0, 0.0], np.float32), np.array([3.3, 2.0, 0.0], np.float32)
+    c0, c1 = np.full(5, 0.1, np.float32), np.array([3.3, 1.7, 0.9, 2.5, 0.3], np.float32)
+    gaps = []
+    for cast in (lambda a: a, lambda a: a.astype(np.float64)):
+        mon = WireLengthMonitor(rig, window_ticks=50, limit_m=0.01)
+        mon.update(0, cast(p0), cast(c0))
+        gaps.append(mon.update(1, cast(p1), cast(c1)))
+    assert gaps[0] == gaps[1]
