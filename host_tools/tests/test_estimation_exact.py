@@ -279,3 +279,24 @@ def test_length_monitor_takes_float32_samples_at_their_value(rig: RigConfig) -> 
         mon.update(0, cast(p0), cast(c0))
         gaps.append(mon.update(1, cast(p1), cast(c1)))
     assert gaps[0] == gaps[1]
+
+
+def test_two_wire_refusals_say_what_is_wrong_in_full(rig: RigConfig) -> None:
+    # Invariant: each two-wire refusal is one exact line: the missing rotation, parallel wires (with both
+    # angles) and angles that cross behind an anchor (naming both wires).
+    th = wire_plane_angles(rig, POSE)
+    from host_tools.estimation import DegenerateGeometryError
+    with pytest.raises(DegenerateGeometryError) as e:
+        two_wire_intersection(rig, th, float("nan"))
+    assert str(e.value) == "two-wire intersection needs the frame rotation (frame IMU)"
+    par = th.copy()
+    par[2] = par[0] + np.pi
+    with pytest.raises(DegenerateGeometryError) as e:
+        two_wire_intersection(rig, par, 0.0)
+    assert str(e.value) == (f"wires M1 and M3 are within 2 deg of parallel ({np.degrees(par[0]):.2f} vs"
+                            f" {np.degrees(par[2]):.2f} deg): their crossing point is undetermined")
+    behind = th.copy()
+    behind[0], behind[2] = th[0] + np.pi - 0.3, th[2] + np.pi + 0.3
+    with pytest.raises(DegenerateGeometryError) as e:
+        two_wire_intersection(rig, behind, 0.0)
+    assert str(e.value) == "wire angles of M1 and M3 cross behind an anchor: inconsistent measurements"
