@@ -300,3 +300,13 @@ def test_two_wire_refusals_say_what_is_wrong_in_full(rig: RigConfig) -> None:
     with pytest.raises(DegenerateGeometryError) as e:
         two_wire_intersection(rig, behind, 0.0)
     assert str(e.value) == "wire angles of M1 and M3 cross behind an anchor: inconsistent measurements"
+
+
+def test_too_few_measurements_counts_the_rotation_in_the_refusal(rig: RigConfig) -> None:
+    # Invariant: the refusal says how many wire angles there were and whether the rotation was one of them.
+    th = np.full(5, np.nan)
+    th[0] = wire_plane_angles(rig, POSE)[0]
+    from host_tools.estimation import DegenerateGeometryError
+    with pytest.raises(DegenerateGeometryError) as e:
+        least_squares_pose(rig, th, POSE[2])
+    assert str(e.value) == "1 wire angle(s) and the rotation cannot fix 3 unknowns"
