@@ -3,16 +3,28 @@ hold batch carries, the rotation an out-of-band hold takes, and the one-line ref
 public API (MotionController, Batch) so these hold whatever else the controller gains."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from host_tools.config import RigConfig
+from host_tools.config import DEFAULT_RIG, RigConfig, load_rig_config
 from host_tools.controller import MotionController
 from host_tools.estimation import PoseEstimate
 from host_tools.planner import InfeasibleMoveError, describe_pose, rotation_candidates, solve_points
 
 START = np.array([1.675, 2.2, 0.0])
 GOAL = (1.8, 2.1)
+
+
+@pytest.fixture(scope="module")
+def rig() -> RigConfig:
+    """The shipped rig without the pay-out ramps, the tension floor margin and the drums' inertia
+    feed-forward (test_controller.py tests those): the base convention these edges pin."""
+    told = load_rig_config(DEFAULT_RIG)
+    return dataclasses.replace(
+        told, planner=dataclasses.replace(told.planner, payout_ramp_ticks=0, tension_floor_margin_n=0.0),
+        winch=dataclasses.replace(told.winch, rotor_inertia_kg_m2=0.0))
 
 
 def _at(pose: np.ndarray, tick: int = 0, velocity: np.ndarray | None = None) -> PoseEstimate:

@@ -130,11 +130,18 @@ def test_length_checks_refuse_a_non_positive_limit_or_time_constant(rig: RigConf
     # observer a positive sigma and a positive re-anchoring time constant; the smallest valid values pass,
     # and a refusal names both values.
     from host_tools.estimation import WireLengthMonitor, WireLengthObserver
-    WireLengthMonitor(rig, window_ticks=1, limit_m=1e-9)
-    with pytest.raises(ValueError, match=r"^window_ticks must be >= 1 and limit_m > 0, got 5, 0\.0$"):
+    WireLengthMonitor(rig, window_ticks=1, limit_m=1e-9, noise_ratio=0.0, noise_ticks=1)
+    refused = r"^window_ticks and noise_ticks must be >= 1, limit_m > 0 and noise_ratio >= 0, got "
+    with pytest.raises(ValueError, match=refused + r"5, 500, 0\.0, 0\.0$"):
         WireLengthMonitor(rig, window_ticks=5, limit_m=0.0)
-    with pytest.raises(ValueError, match=r"^window_ticks must be >= 1 and limit_m > 0, got 5, nan$"):
+    with pytest.raises(ValueError, match=refused + r"5, 500, nan, 0\.0$"):
         WireLengthMonitor(rig, window_ticks=5, limit_m=float("nan"))
+    with pytest.raises(ValueError, match=refused + r"0, 500, 0\.01, 0\.0$"):
+        WireLengthMonitor(rig, window_ticks=0, limit_m=0.01)
+    with pytest.raises(ValueError, match=refused + r"5, 0, 0\.01, 1\.0$"):
+        WireLengthMonitor(rig, window_ticks=5, limit_m=0.01, noise_ratio=1.0, noise_ticks=0)
+    with pytest.raises(ValueError, match=refused + r"5, 500, 0\.01, -1e-09$"):
+        WireLengthMonitor(rig, window_ticks=5, limit_m=0.01, noise_ratio=-1e-9)
     WireLengthObserver(rig, sigma_m=1e-9, anchor_s=1e-9)
     with pytest.raises(ValueError, match=r"^sigma_m and anchor_s must be > 0, got 0\.005, 0\.0$"):
         WireLengthObserver(rig, sigma_m=0.005, anchor_s=0.0)
