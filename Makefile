@@ -109,6 +109,7 @@ docs-tables-quick: setup
 	    --rig-configs host_tools/rigs/full_scale.toml host_tools/rigs/mockup.toml --seeds 1-3 --quick --jobs 2 \
 	    --out $(DOCS_QUICK_CAMPAIGN) || test $$? -eq 1
 	$(PY) -m hil campaign-table $(DOCS_QUICK_CAMPAIGN) --docs docs/planner.md docs/virtual-rig.md
+	$(PY) tools/true_tension_table.py $(DOCS_QUICK_CAMPAIGN) --into docs/planner.md --name session6
 
 fuzz: setup
 	FUZZ_RUNS=$(FUZZ_RUNS) bash tools/fuzz.sh

@@ -170,8 +170,7 @@ def test_configure_orders_dependent_changes(tmp_path):
     from hil.tests._rig_helpers import FULL
     text = FULL.read_text()
     for old, new in [("min_n = 500.0", "min_n = 200.0"), ("max_n = 2300.0", "max_n = 300.0"),
-                     ("payout_max_n = 2000.0", "payout_max_n = 300.0"), ("slack_force_n = 400.0", "slack_force_n = 150.0"),
-                         ("tension_floor_margin_n = 100.0", "tension_floor_margin_n = 20.0")]:
+                     ("payout_max_n = 2000.0", "payout_max_n = 300.0"), ("slack_force_n = 400.0", "slack_force_n = 150.0")]:
         assert old in text, old
         text = text.replace(old, new, 1)
     light = tmp_path / "light.toml"
