@@ -59,18 +59,19 @@ def test_reach_goal_meets_the_goal(reach_report):
 def test_reach_goal_keeps_true_tensions_in_band(reach_report):
     # Invariant (issue 13 item 2, as far as this design gets it): in every quick move on full
     # scale, seed 1, all five true wire tensions are inside [0.5 min_n, 1.1 max_n] for at least
-    # 85 % of the move's ticks, no wire ever exceeds 1.1 max_n (2530 N), and some wire is below
-    # 50 N for at most 3 % of the ticks. Measured (worst move): 0.95 / 1829 N / 0.02 with the
-    # pay-out ramps, the drums' inertia fed forward, the 100 N floor margin, the firmware's
-    # closed-loop pay-out speed and slack take-up (python tools/true_tension_table.py over the
-    # quick campaign, docs/planner.md "Campaign figures"); before the ramps, feed-forward and
-    # margin 0.71 / 1924 N / 0.129, which this fails.
+    # 80 % of the move's ticks, no wire ever exceeds 1.1 max_n (2530 N), and some wire is below
+    # 50 N for at most 6 % of the ticks. Measured (worst move): 0.82 / 2037 N / 0.05 with the
+    # pay-out ramps, the drums' inertia fed forward, the firmware's closed-loop pay-out speed and
+    # slack take-up (python tools/true_tension_table.py over the quick campaign, docs/planner.md
+    # "Campaign figures"; a 100 N floor margin gave 0.95 / 1829 N / 0.02 but let a lengthening
+    # wire's break move the frame 20.4 mm before detection, so it is off); before the ramps and
+    # feed-forward 0.71 / 1924 N / 0.129, which this fails.
     moves = [c.metrics for c in reach_report.cases if c.name.startswith("move")]
     assert len(moves) == 2
     for m in moves:
-        assert m["true_tension_in_band_fraction"] >= 0.85, m
+        assert m["true_tension_in_band_fraction"] >= 0.80, m
         assert m["true_tension_max_n"] <= 1.1 * 2300.0, m
-        assert m["true_slack_fraction"] <= 0.03, m
+        assert m["true_slack_fraction"] <= 0.06, m
 
 
 def test_follow_trajectory_meets_the_goal(tmp_path):
