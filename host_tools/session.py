@@ -268,15 +268,23 @@ class Session:
                    ticker=ep.ticker, backend=ep.backend, configure=configure, address=address)
 
     # ---- receiving --------------------------------------------------------------------------
-    def _pump(self, first_timeout_s: float) -> None:
-        """Reads and files every frame that has arrived (waiting up to first_timeout_s for one)."""
+    def _recv(self, timeout_s: float) -> bytes | None:
+        """The transport's next frame, or None. What the transport itself refuses (a CAN segment
+        lost or out of order, a CAN frame that is not 8 bytes) is counted by its reason and the
+        link goes on; a closed or broken transport is counted as such."""
         try:
-            wire = self.transport.recv_frame(timeout=first_timeout_s)
-        except Exception as exc:                            # transport closed or broken
+            return self.transport.recv_frame(timeout=timeout_s)
+        except LinkError as exc:
+            self._inbox.rx_errors[exc.reason.name] += 1
+        except Exception as exc:
             if not self._stop.is_set():
                 self._inbox.rx_errors[f"transport: {exc}"] += 1
                 time.sleep(0.05)
-            return
+        return None
+
+    def _pump(self, first_timeout_s: float) -> None:
+        """Reads and files every frame that has arrived (waiting up to first_timeout_s for one)."""
+        wire = self._recv(first_timeout_s)
         while wire is not None:
             now = time.monotonic()
             try:
@@ -287,7 +295,7 @@ class Session:
                 with self._cv:
                     self._dispatch(now, msg)
                     self._cv.notify_all()
-            wire = self.transport.recv_frame(timeout=0.0)
+            wire = self._recv(0.0)
 
     def _read_loop(self) -> None:
         while not self._stop.is_set():

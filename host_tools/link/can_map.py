@@ -69,8 +69,11 @@ class Reassembler:
 
     def push(self, frame_id: int, data: bytes) -> bytes | None:
         """Adds one segment; returns the frame's wire bytes when it completes.
-        Raises LinkError(BAD_SEGMENT) when a segment is missing, repeated or out of order."""
-        sig = _db.get_message_by_frame_id(frame_id).decode(bytes(data).ljust(8, b"\x00"))
+        Raises LinkError(BAD_SEGMENT) when a segment is missing, repeated or out of order, and
+        LinkError(BAD_LENGTH), changing nothing, for a frame that is not 8 bytes (no segment)."""
+        if len(data) != 8:
+            raise LinkError(Reason.BAD_LENGTH, f"id 0x{frame_id:x}: {len(data)} data bytes, a segment has 8")
+        sig = _db.get_message_by_frame_id(frame_id).decode(bytes(data))
         idx, transfer, last = int(sig["SegIndex"]), int(sig["Transfer"]), int(sig["Last"])
         chunk = bytes(int(sig[f"Data{k}"]) for k in range(SEGMENT_DATA_BYTES))
         part = self._partial.get(frame_id)

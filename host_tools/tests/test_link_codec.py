@@ -163,6 +163,21 @@ def test_can_segment_loss_or_disorder_is_bad_segment(damage):
     assert [r.push(fid, d) for fid, d in fresh][-1] == wire
 
 
+@pytest.mark.parametrize("size", [0, 1, 2, 7, 9])
+def test_can_frame_not_8_bytes_is_bad_length_and_changes_nothing(size):
+    # Invariant: a frame of a peer id that is not 8 bytes is no segment: BAD_LENGTH, and the
+    # transfer in progress completes as if it had not come (the C twin's rule, test_link_can).
+    # Guards: a short frame read as a zero-padded segment 0 that abandoned the open transfer.
+    wire, segs = _batch_segments(6)
+    r = can_map.Reassembler()
+    fid = segs[0][0]
+    assert r.push(*segs[0]) is None
+    with pytest.raises(LinkError) as e:
+        r.push(fid, bytes(size))
+    assert e.value.reason == Reason.BAD_LENGTH
+    assert [r.push(f, d) for f, d in segs[1:]][-1] == wire
+
+
 def test_can_frame_bits_stuffing():
     # Invariant: the exact bit count lies between the unstuffed length and the
     # worst case, and long runs of equal bits do cost stuff bits.

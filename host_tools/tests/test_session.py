@@ -88,3 +88,37 @@ def test_telemetry_since_is_every_kept_frame_from_a_tick_in_or_out_of_order() ->
         rig._dispatch(0.0, frame(k))
     assert not rig._inbox.telemetry_in_order
     assert (since(5), since(3)) == ([5, 5, 7, 6], [3, 5, 5, 7, 6])
+
+
+def test_a_frame_the_transport_refuses_is_counted_and_the_link_goes_on() -> None:
+    # Invariant: a LinkError from the transport itself (a CAN segment out of order, a CAN frame
+    # that is not 8 bytes) is counted by its reason, wherever in a read it comes (first or after
+    # a frame), and never escapes the reader; the frames after it are still read. Guards: the
+    # reader thread dying on one bad CAN frame (it was caught only on the first read, and as a
+    # broken transport).
+    import threading
+
+    from host_tools.link import Decoder, LinkError, Reason
+    from host_tools.session import _Inbox
+
+    class Scripted:
+        def __init__(self, script: list[object]) -> None:
+            self.script = script
+
+        def recv_frame(self, timeout: float | None = None) -> bytes | None:
+            item = self.script.pop(0) if self.script else None
+            if isinstance(item, Exception):
+                raise item
+            return item                   # type: ignore[return-value]
+
+    rig = object.__new__(Session)         # the receive side only: no link, no controller
+    rig._cv, rig._inbox, rig._stop, rig._decoder = threading.Condition(), _Inbox(), threading.Event(), Decoder(None)
+    bad = LinkError(Reason.BAD_SEGMENT, "segment 3 unexpected")
+    rig.transport = Scripted([bad, b"\x01\x00", LinkError(Reason.BAD_LENGTH, "5 data bytes"), b"\x01\x00"])
+    rig._pump(0.0)                        # the first read refused: nothing more this round
+    assert dict(rig._inbox.rx_errors) == {"BAD_SEGMENT": 1}
+    rig._pump(0.0)                        # a frame (too short: counted), then a refusal mid-read
+    rig._pump(0.0)                        # the link goes on: the next frame is read
+    errors = dict(rig._inbox.rx_errors)
+    assert errors.pop("BAD_SEGMENT") == 1 and errors.pop("BAD_LENGTH") == 3, rig._inbox.rx_errors
+    assert not errors and not rig.transport.script

@@ -19,7 +19,7 @@
 #include "link.h"
 #include "link_can.h"
 
-static link_can_rx_t rx, back_rx;
+static link_can_rx_t rx, back_rx, rx_before;
 static link_can_tx_t tx;
 static link_decoder_t dec;
 static link_frame_t frame;
@@ -42,10 +42,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         uint8_t dlc = data[at + 2] & 0x0Fu, sender, type;
         const uint8_t *out = NULL;
         size_t len = 0;
+        if (dlc != LINK_CAN_DATA_BYTES) memcpy(&rx_before, &rx, sizeof rx);
         link_reason_t r = link_can_rx_push(&rx, id, data + at + 3, dlc, &out, &len);
-        check(r == LINK_PENDING || r == LINK_OK || r == LINK_ERR_BAD_SEGMENT || r == LINK_ERR_TOO_LONG);
+        check(r == LINK_PENDING || r == LINK_OK || r == LINK_ERR_BAD_SEGMENT || r == LINK_ERR_TOO_LONG
+              || r == LINK_ERR_BAD_LENGTH);
         bool peer = link_can_decode_id(id, &sender, &type) && sender != node;
         if (!peer) check(r == LINK_PENDING);
+        /* a peer's frame that is not 8 bytes is refused and changes nothing */
+        if (peer && dlc != LINK_CAN_DATA_BYTES) check(r == LINK_ERR_BAD_LENGTH && memcmp(&rx_before, &rx, sizeof rx) == 0);
         if (r != LINK_OK) continue;
         check(len >= 1u && len <= LINK_CAN_RX_CAP && out[len - 1u] == 0u && memchr(out, 0, len) == out + len - 1u);
         memcpy(copy, out, len);

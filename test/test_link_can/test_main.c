@@ -379,23 +379,19 @@ static void test_segment_header_fields_at_their_bits(void)
     TEST_ASSERT_EQUAL_INT(LINK_PENDING, push_segment(1u, 8u, false, 0x11u, 8u));
 }
 
-/* Invariant: a short CAN frame (dlc < 8) reads as zero-padded, whatever the caller's buffer holds
- * past dlc, and a dlc above 8 reads 8 bytes: a last segment of 5 bytes ends at the padding's 0. */
-static void test_short_and_long_dlc(void)
+/* Invariant: a peer's CAN frame whose dlc is not 8 is no segment: refused as BAD_LENGTH, and it
+ * changes nothing, so the transfer in progress completes with its next segment. Guards: a short
+ * frame read as a zero-padded segment 0 (dlc < 2: header 0), which abandoned the open transfer. */
+static void test_wrong_dlc_refused_and_changes_nothing(void)
 {
-    const uint8_t *out;
-    size_t len;
-    uint8_t d[16];
+    static const uint8_t dlcs[] = {0u, 1u, 2u, 7u, 9u, 64u};
     TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_init(&rx, LINK_CAN_NODE_CONTROLLER));
-    memset(d, 0xEE, sizeof d);
-    d[0] = 0u;
-    d[1] = 0x80u; /* segment 0, transfer 0, last */
-    TEST_ASSERT_EQUAL_INT(LINK_OK, link_can_rx_push(&rx, link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_PING), d, 5u,
-                                                    &out, &len));
-    TEST_ASSERT_EQUAL_UINT(4u, len); /* 3 data bytes, then the padding's delimiter */
-    TEST_ASSERT_EQUAL_HEX8(0u, out[3]);
-    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_SEGMENT, link_can_rx_push(&rx, link_can_id(LINK_CAN_NODE_HOST, LINK_MSG_PING),
-                                                                 d, 12u, &out, &len)); /* 8 bytes: no delimiter */
+    TEST_ASSERT_EQUAL_INT(LINK_PENDING, push_segment(0u, 3u, false, 0x11u, 8u));
+    for (unsigned k = 0; k < sizeof dlcs; k++) {
+        TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_LENGTH, push_segment(0u, 0u, true, 0x00u, dlcs[k]));
+        TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_LENGTH, push_segment(1u, 3u, true, 0x00u, dlcs[k]));
+    }
+    TEST_ASSERT_EQUAL_INT(LINK_OK, push_segment(1u, 3u, true, 0x00u, 8u)); /* the open one completes */
 }
 
 /* Invariant: a transfer is taken up to LINK_CAN_RX_CAP bytes (LINK_MAX_ENCODED and one segment):
@@ -423,7 +419,7 @@ int main(void)
     RUN_TEST(test_type_read_only_from_the_first_block);
     RUN_TEST(test_inits_define_every_byte);
     RUN_TEST(test_segment_header_fields_at_their_bits);
-    RUN_TEST(test_short_and_long_dlc);
+    RUN_TEST(test_wrong_dlc_refused_and_changes_nothing);
     RUN_TEST(test_reassembly_cap_at_its_edge);
     UNITY_END();
     return 0;

@@ -115,9 +115,10 @@ static void append(link_can_partial_t *p, const uint8_t *chunk)
 link_reason_t link_can_rx_push(link_can_rx_t *rx, uint16_t id, const uint8_t *data, uint8_t dlc,
                                const uint8_t **wire, size_t *len)
 {
-    uint8_t node, type, d[LINK_CAN_DATA_BYTES] = {0};
+    uint8_t node, type, d[LINK_CAN_DATA_BYTES];
     if (!link_can_decode_id(id, &node, &type) || node == rx->node) return LINK_PENDING;
-    memcpy(d, data, dlc < LINK_CAN_DATA_BYTES ? dlc : LINK_CAN_DATA_BYTES);
+    if (dlc != LINK_CAN_DATA_BYTES) return LINK_ERR_BAD_LENGTH; /* not a segment: changes nothing */
+    memcpy(d, data, LINK_CAN_DATA_BYTES);
     uint16_t head = (uint16_t)(d[0] | (d[1] << 8));
     uint16_t idx = head & 0x7FFu;
     uint8_t transfer = (uint8_t)((head >> 11) & 0xFu), last = (uint8_t)(head >> 15);

@@ -108,12 +108,13 @@ typedef struct {
 link_reason_t link_can_rx_init(link_can_rx_t *rx, uint8_t node);
 
 /*
- * Adds one received CAN frame (dlc data bytes; fewer than 8 are read as
- * 0x00-padded). Returns LINK_PENDING (frame taken, or ignored: not a peer id
- * of the DBC), LINK_OK with *wire / *len set to the completed frame (COBS +
- * 0x00, for link_decoder_feed_buf; valid until the next push), or the
- * rejection: LINK_ERR_BAD_SEGMENT (segment lost, repeated, out of order, of
- * another transfer, or a last segment without the delimiter) or
+ * Adds one received CAN frame (dlc data bytes). Returns LINK_PENDING (frame
+ * taken, or ignored: not a peer id of the DBC), LINK_OK with *wire / *len set
+ * to the completed frame (COBS + 0x00, for link_decoder_feed_buf; valid until
+ * the next push), or the rejection: LINK_ERR_BAD_LENGTH (a peer id's frame
+ * whose dlc is not 8: no segment, and it changes nothing, so a transfer in
+ * progress goes on), LINK_ERR_BAD_SEGMENT (segment lost, repeated, out of
+ * order, of another transfer, or a last segment without the delimiter) or
  * LINK_ERR_TOO_LONG. Same results as host_tools/link/can_map.Reassembler.push.
  */
 link_reason_t link_can_rx_push(link_can_rx_t *rx, uint16_t id, const uint8_t *data, uint8_t dlc,
