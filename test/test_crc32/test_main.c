@@ -116,13 +116,17 @@ static void test_single_bit_errors_detected(void)
     }
 }
 
-/* Invariant: each build compiles the table it is named for, and the host default is
- * slicing-by-4 (crc32.h). All three give the same CRC, so only this sees a build that
+/* Invariant: each build compiles the table it is named for, and the library's default is
+ * crc32.h's: the nibble table on the Cortex-M and the ESP32, slicing-by-4 elsewhere. All three give the same CRC, so only this sees a build that
  * silently takes another table: the nibble table's 64 bytes are why the embedded default
  * fits its flash, and a byte build carrying 4 KiB (or 1 KiB that nothing reads) would not. */
 static void test_each_build_compiles_its_own_table(void)
 {
+#if defined(__arm__) || defined(__XTENSA__)
+    TEST_ASSERT_EQUAL_INT(CRC32_TABLE_NIBBLE, CRC32_TABLE);
+#else
     TEST_ASSERT_EQUAL_INT(CRC32_TABLE_SLICE4, CRC32_TABLE);
+#endif
     TEST_ASSERT_EQUAL_UINT(1024u, crc32_entries_slice4);
     TEST_ASSERT_EQUAL_UINT(256u, crc32_entries_byte);
     TEST_ASSERT_EQUAL_UINT(16u, crc32_entries_nibble);
