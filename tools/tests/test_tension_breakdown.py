@@ -1,7 +1,7 @@
 """tools/tension_breakdown.py: the per-tick set-points it rebuilds and how it classifies out-of-band wires."""
 from __future__ import annotations
 
-import importlib.util
+import sys
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -9,16 +9,12 @@ import numpy as np
 import pytest
 
 TOP = Path(__file__).resolve().parents[2]
-TOOL = TOP / "tools" / "tension_breakdown.py"
 FULL = TOP / "host_tools" / "rigs" / "full_scale.toml"
 
 
-def _tool():  # noqa: ANN202
-    spec = importlib.util.spec_from_file_location("tension_breakdown", TOOL)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+sys.path.insert(0, str(TOP / "tools"))
+import tension_breakdown as tension_breakdown_tool  # noqa: E402
+
 
 
 def _trace(n: int, first: int) -> SimpleNamespace:
@@ -32,7 +28,7 @@ def test_saved_setpoints_are_the_newest_batch_covering_each_tick(tmp_path: Path)
     # Invariant: a later batch replaces the rest of an earlier one from its start tick; ticks no
     # batch covers are NaN; the hold flag follows the batch that covers the tick; the drum speed
     # is the unstretched length's fall per 10 ms tick (+ = reeling in).
-    tb = _tool()
+    tb = tension_breakdown_tool
     vrig = _trace(30, 100)
     l0 = np.tile(np.linspace(2.0, 1.99, 30)[:, None], (1, 5))
     state = {"path": tmp_path / "t.npz", "unstretched": list(l0), "legs": [(100, 130)],
@@ -50,7 +46,7 @@ def test_out_of_band_wires_are_classified_by_phase_and_state() -> None:
     # out", a tension set-point with a still drum above it "locked", one with the drum turning in
     # "reeling in"; a move tick in the last take_up ticks of a period is the take-up pause, a
     # hold batch's tick is "hold" whatever its phase; the in-band share is over all counted ticks.
-    tb = _tool()
+    tb = tension_breakdown_tool
     n = 400
     t = np.full((n, 5), 600.0)
     sp = np.full((n, 5), 600.0)

@@ -1,21 +1,17 @@
 """tools/true_tension_table.py: rows from campaign output, the goal count, the docs markers."""
 from __future__ import annotations
 
-import importlib.util
 import json
+import sys
 from pathlib import Path
 
 TOP = Path(__file__).resolve().parents[2]
-TOOL = TOP / "tools" / "true_tension_table.py"
 FULL = TOP / "host_tools" / "rigs" / "full_scale.toml"   # tension.max_n 2300
 
 
-def _tool():  # noqa: ANN202
-    spec = importlib.util.spec_from_file_location("true_tension_table", TOOL)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+sys.path.insert(0, str(TOP / "tools"))
+import true_tension_table as true_tension_table_tool  # noqa: E402
+
 
 
 def _move(band: float, top: float, slack: float) -> dict:
@@ -38,7 +34,7 @@ def test_rows_worst_median_and_goal(tmp_path: Path) -> None:
     # moves; a move meets the goal only with in band >= 0.98 AND max <= 1.25 x max_n (2875 N
     # here): 0.99 at 2800 N does, 0.99 at 2900 N and 0.97 at 1000 N do not. Cases without
     # true tensions (the median case, wire_break) are not moves.
-    tt = _tool()
+    tt = true_tension_table_tool
     _run(tmp_path, "reach_goal", [_move(0.99, 2800.0, 0.0), _move(0.99, 2900.0, 0.01),
                                   _move(0.97, 1000.0, 0.04),
                                   {"name": "median", "passed": True, "metrics": {"median_error_m": 0.01}}])
@@ -53,7 +49,7 @@ def test_rows_worst_median_and_goal(tmp_path: Path) -> None:
 def test_into_replaces_only_its_block_and_refuses_without_markers(tmp_path: Path) -> None:
     # Invariant: --into rewrites the text between its NAME's markers and nothing else; a file
     # without them is left unchanged and the run fails (2) with one line naming the markers.
-    tt = _tool()
+    tt = true_tension_table_tool
     _run(tmp_path, "reach_goal", [_move(0.9, 2000.0, 0.02)])
     doc = tmp_path / "d.md"
     doc.write_text("a\n<!-- true-tension:x -->\nold\n<!-- /true-tension:x -->\nb\n")
