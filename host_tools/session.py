@@ -284,6 +284,9 @@ class Session:
 
     def _pump(self, first_timeout_s: float) -> None:
         """Reads and files every frame that has arrived (waiting up to first_timeout_s for one)."""
+        # Only a reader thread's waiters sleep on the condition; a ticker's caller reads in its own
+        # thread and never waits on it, so there is nobody to wake (notify_all is ~10 Python calls).
+        notify = self._reader is not None
         wire = self._recv(first_timeout_s)
         while wire is not None:
             now = time.monotonic()
@@ -294,7 +297,8 @@ class Session:
             else:
                 with self._cv:
                     self._dispatch(now, msg)
-                    self._cv.notify_all()
+                    if notify:
+                        self._cv.notify_all()
             wire = self._recv(0.0)
 
     def _read_loop(self) -> None:

@@ -10,7 +10,7 @@ import hashlib
 import math
 import struct
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from enum import IntEnum
 from typing import ClassVar, Iterable
 
@@ -315,11 +315,17 @@ class Telemetry(Message):
     def unpack(cls, payload: bytes) -> "Telemetry":
         _check_len(payload, cls._S.size)
         v = cls._S.unpack(payload)
-        t = cls(v[0], v[1], v[2:7], v[7:12], v[12:17], v[17:22], v[22], v[23], v[24], v[25], v[26], v[27],
-                v[28:33], v[33:38])
+        # The wire's floats are float32 already, so __init__'s rounding (__post_init__) would give
+        # them back unchanged: the fields are set as they come (a telemetry frame a tick is decoded).
+        t = cls.__new__(cls)
+        t.__dict__.update(zip(_TELEMETRY_FIELDS, (v[0], v[1], v[2:7], v[7:12], v[12:17], v[17:22], v[22], v[23],
+                                                  v[24], v[25], v[26], v[27], v[28:33], v[33:38])))
         t._check()
         t.state = State._value2member_map_[t.state]   # State(t.state), checked just above
         return t
+
+
+_TELEMETRY_FIELDS = tuple(f.name for f in fields(Telemetry))
 
 
 @dataclass
@@ -659,37 +665,39 @@ class Decoder:
             raw = cobs.decode(encoded)
         if len(raw) < HEADER_BYTES + CRC_BYTES:
             raise LinkError(Reason.BAD_LENGTH, "shorter than header + CRC")
-        if zlib.crc32(raw[:-CRC_BYTES]) != struct.unpack_from("<I", raw, len(raw) - CRC_BYTES)[0]:
+        if zlib.crc32(memoryview(raw)[:-CRC_BYTES]) != _CRC.unpack_from(raw, len(raw) - CRC_BYTES)[0]:
             raise LinkError(Reason.BAD_CRC)
         version, msg_type, flags, seq, length = _HEADER.unpack_from(raw)
-
-        def reject(reason: Reason, detail: str = "") -> LinkError:
-            return LinkError(reason, detail, msg_type, seq)
-
+        # The checks in link_decoder_feed's order; a refusal carries the frame's type and seq.
         if version != VERSION:
-            raise reject(Reason.BAD_VERSION, f"version {version}")
+            raise LinkError(Reason.BAD_VERSION, f"version {version}", msg_type, seq)
         if flags & ~FLAGS_KNOWN:
-            raise reject(Reason.BAD_FLAGS, f"flags 0x{flags:02x}")
-        tagged = bool(flags & FLAG_MAC)
+            raise LinkError(Reason.BAD_FLAGS, f"flags 0x{flags:02x}", msg_type, seq)
+        tagged = flags & FLAG_MAC
         body = HEADER_BYTES + length
         if length > MAX_PAYLOAD or len(raw) != body + (TAG_BYTES if tagged else 0) + CRC_BYTES:
-            raise reject(Reason.BAD_LENGTH, f"length field {length}, frame {len(raw)} bytes")
-        if msg_type not in MsgType._value2member_map_:
-            raise reject(Reason.UNKNOWN_TYPE, f"type {msg_type}")
+            raise LinkError(Reason.BAD_LENGTH, f"length field {length}, frame {len(raw)} bytes", msg_type, seq)
+        kind = _MSG_TYPE_OF.get(msg_type)      # the member itself (MsgType(msg_type) costs ~10x a lookup)
+        if kind is None:
+            raise LinkError(Reason.UNKNOWN_TYPE, f"type {msg_type}", msg_type, seq)
         if tagged:
             if self.auth is None or not hmac.compare_digest(self.auth.tag(raw[:body]), raw[body:body + TAG_BYTES]):
-                raise reject(Reason.BAD_MAC)
-        elif is_command(msg_type) and not self.allow_unauthenticated:
-            raise reject(Reason.MAC_REQUIRED, MsgType(msg_type).name)
+                raise LinkError(Reason.BAD_MAC, "", msg_type, seq)
+        elif kind in COMMAND_TYPES and not self.allow_unauthenticated:
+            raise LinkError(Reason.MAC_REQUIRED, kind.name, msg_type, seq)
         # Only authenticated frames are held to the sequence rules and move the window: an
         # untagged frame can change nothing, so its number is not checked.
-        authenticated = tagged or self.allow_unauthenticated
+        authenticated = bool(tagged) or self.allow_unauthenticated
         if authenticated:
             seq_ok = self.replay.check(msg_type, seq)
             if seq_ok != Reason.OK:
-                raise reject(seq_ok, f"seq {seq}")
+                raise LinkError(seq_ok, f"seq {seq}", msg_type, seq)
             self.replay.accept(msg_type, seq)
-        return Frame(MsgType(msg_type), seq, bytes(raw[HEADER_BYTES:body]), flags, authenticated)
+        return Frame(kind, seq, raw[HEADER_BYTES:body], flags, authenticated)
+
+
+_CRC = struct.Struct("<I")
+_MSG_TYPE_OF: dict[int, MsgType] = dict(MsgType._value2member_map_)  # type: ignore[arg-type]
 
 
 # Garbage longer than this before a delimiter is dropped unread (any frame this

@@ -23,6 +23,7 @@ import socket
 import threading
 import time
 from abc import ABC, abstractmethod
+from collections import deque
 from types import TracebackType
 
 from cobs import cobs
@@ -74,31 +75,40 @@ class _StreamTransport(Transport):
 
     def __init__(self) -> None:
         super().__init__()
-        self._buf = bytearray()
+        self._buf = bytearray()               # what came after the last delimiter (no 0x00 in it)
+        self._frames: deque[bytes] = deque()  # complete frames read and not yet returned
 
     @abstractmethod
     def _read(self, timeout: float) -> bytes: ...
 
+    def _take(self, data: bytes) -> None:
+        """Files what a read brought: each complete frame (with its 0x00; nothing between two
+        delimiters is an idle one, skipped), in order, and the rest for the next read. A read
+        brings several frames at once (a tick's telemetry and IMU samples): one split for all of
+        them instead of a search and a copy of the buffer's rest for each."""
+        if b"\x00" not in data:
+            self._buf += data
+        else:
+            *frames, rest = (self._buf + data).split(b"\x00") if self._buf else data.split(b"\x00")
+            self._frames.extend(bytes(f) + b"\x00" for f in frames if f)
+            self._buf = bytearray(rest)
+        if len(self._buf) > _STREAM_CAP:
+            self._frames.append(bytes(self._buf) + b"\x00")  # the decoder reports it TOO_LONG
+            self._buf.clear()
+
     def _recv(self, timeout: float | None) -> bytes | None:
+        if self._frames:
+            return self._frames.popleft()
         deadline = None if timeout is None else time.monotonic() + timeout
         looked = False                   # timeout 0 still looks once at what has arrived
         while True:
-            while self._buf[:1] == b"\x00":
-                del self._buf[:1]
-            end = self._buf.find(b"\x00")
-            if end >= 0:
-                frame = bytes(self._buf[:end + 1])
-                del self._buf[:end + 1]
-                return frame
-            if len(self._buf) > _STREAM_CAP:
-                frame = bytes(self._buf) + b"\x00"  # the decoder reports it TOO_LONG
-                self._buf.clear()
-                return frame
             left = 1.0 if deadline is None else deadline - time.monotonic()
             if left <= 0 and looked:
                 return None
             looked = True
-            self._buf += self._read(min(max(left, 0.0), 1.0))
+            self._take(self._read(min(max(left, 0.0), 1.0)))
+            if self._frames:
+                return self._frames.popleft()
 
 
 class SerialTransport(_StreamTransport):
