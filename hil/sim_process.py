@@ -95,7 +95,7 @@ def encode_step(seq: int, adc_raw: Sequence[int] | npt.NDArray[np.integer],
     # float32 values: their sum is finite exactly when each is (no overflow below 9 x 3.4e38).
     if acc.shape != (IMUS, 3) or not math.isfinite(sum(flat)):
         raise ValueError(f"accel_g must be {IMUS}x3 finite values in g, got shape {acc.shape}")
-    return STEP.pack(STEP_MAGIC, seq & 0xFFFFFFFF, *(int(a) for a in adc), 0, *flat)
+    return STEP.pack(STEP_MAGIC, seq & 0xFFFFFFFF, *map(int, adc), 0, *flat)
 
 
 def decode_outp(buf: bytes) -> Outputs:

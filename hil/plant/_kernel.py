@@ -215,10 +215,11 @@ def adc_transfer(v: float, v_lo: float, v_hi: float, w_lo: float, w_hi: float, s
 
 @njit(cache=True)
 def adc_read(current_a, noise_counts, draws, v_lo, v_hi, w_lo, w_hi, scale, full, offset, v_per_a, supply,  # type: ignore[no-untyped-def]
-             stuck):
-    """Raw counts (uint16, (5,)) for the five currents (A) with noise_counts x draws (standard
-    normal, (5,)) of noise; stuck[ch] >= 0 replaces a reading."""
-    raw = np.empty(5, dtype=np.uint16)
+             stuck, raw):
+    """Raw counts into raw (uint16, (5,)) for the five currents (A) with noise_counts x draws
+    (standard normal, (5,)) of noise; stuck[ch] >= 0 replaces a reading. The caller allocates
+    raw: an array this kernel allocated and returned would be boxed at every call, and numba's
+    boxing unpickles its dtype each time (half the plant's sensing time)."""
     for ch in range(5):
         v = 0.5 * supply + offset[ch] + v_per_a * current_a[ch]
         v = 0.0 if v < 0.0 else (supply if v > supply else v)
@@ -227,7 +228,6 @@ def adc_read(current_a, noise_counts, draws, v_lo, v_hi, w_lo, w_hi, scale, full
             raw[ch] = stuck[ch]
         else:
             raw[ch] = 0 if cnt < 0.0 else (int(full) if cnt > full else int(cnt))
-    return raw
 
 
 @njit(cache=True)
@@ -260,10 +260,11 @@ def frame_sensor_axes(theta: float):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def imu_read(frame, geo, wire_a, wire_b, accel_sum, tick_s, mount, bias, noise_g, draws, g):  # type: ignore[no-untyped-def]
-    """Accelerometer vectors (3, 3) float32 in g: IMUs on wires wire_a, wire_b and at the frame
-    centre, reading the tick's mean acceleration (accel_sum / tick_s) plus gravity in their
-    mounted axes, plus bias and noise_g x draws (standard normal, (9,), row by row)."""
+def imu_read(frame, geo, wire_a, wire_b, accel_sum, tick_s, mount, bias, noise_g, draws, g, out):  # type: ignore[no-untyped-def]
+    """Accelerometer vectors into out ((3, 3) float32, in g): IMUs on wires wire_a, wire_b and at
+    the frame centre, reading the tick's mean acceleration (accel_sum / tick_s) plus gravity in
+    their mounted axes, plus bias and noise_g x draws (standard normal, (9,), row by row). The
+    caller allocates out (as adc_read's raw)."""
     c, s = math.cos(frame[THETA]), math.sin(frame[THETA])
     axes = np.empty((3, 3, 3))
     for k, w in enumerate((wire_a, wire_b)):
@@ -272,7 +273,6 @@ def imu_read(frame, geo, wire_a, wire_b, accel_sum, tick_s, mount, bias, noise_g
                                    geo[3, w] - frame[PCY] - (s * bx + c * by), geo[4, w] - geo[5, w])
     axes[2] = frame_sensor_axes(frame[THETA])
     specific = np.array([accel_sum[0] / tick_s / g, (accel_sum[1] / tick_s + g) / g, 0.0])
-    out = np.empty((3, 3), dtype=np.float32)
     for k in range(3):
         for i in range(3):
             acc = 0.0
@@ -282,4 +282,3 @@ def imu_read(frame, geo, wire_a, wire_b, accel_sum, tick_s, mount, bias, noise_g
                     row += mount[k, i, m] * axes[k, m, j]
                 acc += row * specific[j]
             out[k, i] = acc + bias[k, i] + noise_g * draws[3 * k + i]
-    return out

@@ -89,9 +89,11 @@ class CurrentSensors:
         """Raw 12-bit counts (uint16, (5,)) the firmware's ADC reads for these currents (A)."""
         draws = self._noise.take() if self.noise_counts > 0.0 else _NO_DRAWS
         stuck = np.array([self.stuck.get(ch, -1) for ch in range(5)]) if self.stuck else _NOT_STUCK
-        return adc_read(np.asarray(current_a, dtype=np.float64), self.noise_counts, draws, self._v_lo, self._v_hi,
-                        self._w_lo, self._w_hi, self._scale_arr, self._full, self._offset, self._v_per_a,
-                        self._supply, stuck)
+        raw = np.empty(5, dtype=np.uint16)
+        adc_read(np.asarray(current_a, dtype=np.float64), self.noise_counts, draws, self._v_lo, self._v_hi,
+                 self._w_lo, self._w_hi, self._scale_arr, self._full, self._offset, self._v_per_a,
+                 self._supply, stuck, raw)
+        return raw
 
 
 _NOT_STUCK = np.full(5, -1, dtype=np.int64)
@@ -117,5 +119,7 @@ class Imus:
         """Accelerometer vectors (3, 3) in g for the plant's frame state and the tick's velocity change
         (hil/plant/_kernel.py's layouts; IMUs on `wires` and at the frame centre)."""
         draws = self._draws.take() if self._noise > 0.0 else _NO_DRAWS
-        return imu_read(frame, geo, wires[0], wires[1], accel_sum, tick_s, self._mount, self._bias, self._noise,
-                        draws, GRAVITY_M_S2)
+        out = np.empty((3, 3), dtype=np.float32)
+        imu_read(frame, geo, wires[0], wires[1], accel_sum, tick_s, self._mount, self._bias, self._noise,
+                 draws, GRAVITY_M_S2, out)
+        return out

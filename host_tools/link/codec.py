@@ -367,7 +367,9 @@ class ImuSample(Message):
     def unpack(cls, payload: bytes) -> "ImuSample":
         _check_len(payload, cls._S.size)
         v = cls._S.unpack(payload)
-        s = cls(v[0], v[1], v[2], v[3], (v[4], v[5], v[6]), v[7], v[8])
+        s = cls.__new__(cls)          # float32 from the wire: set as they come, as Telemetry.unpack
+        s.__dict__.update(node_id=v[0], sample_seq=v[1], timestamp_us=v[2], kind=v[3], v=v[4:7], magnitude_g=v[7],
+                          flags=v[8])
         s._check()
         return s
 
