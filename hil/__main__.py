@@ -20,12 +20,16 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from host_tools.cli import EXIT_BAD_INPUT, ArgumentParser, BadInput, check_reachable, positive
 from hil.scenarios import NAMES, Options, describe, scenario
 from host_tools.config import DEFAULT_RIG
+
+if TYPE_CHECKING:
+    import host_tools.session
 
 TOP = Path(__file__).resolve().parent.parent
 
@@ -239,15 +243,21 @@ def _bench_lockstep(args: argparse.Namespace, in_process: bool) -> tuple[float, 
         sim_pid = None if in_process else vrig.sim.proc.pid      # type: ignore[union-attr]
         t0, cpu0 = time.perf_counter(), time.process_time()
         sim0 = _cpu_s(sim_pid) if sim_pid else 0.0
-        end = rig.next_tick() + ticks
-        while rig.next_tick() < end:
-            now = rig.next_tick()
-            rig.submit_batch(now + 5, hold.setpoints)
-            rig.wait_until_tick(now + 10)
+        _bench_ticks(rig, hold.setpoints, ticks)
         wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
         sim_cpu = _cpu_s(sim_pid) - sim0 if sim_pid else 0.0
         assert rig.latest_telemetry().underruns == 0    # type: ignore[union-attr]
     return ticks / 100.0 / wall, 1e6 * cpu / ticks, 1e6 * sim_cpu / ticks
+
+
+def _bench_ticks(rig: "host_tools.session.Session", setpoints: np.ndarray, ticks: int) -> None:
+    """The timed part of the bench (tools/profile_lockstep.py bench samples it): `ticks` ticks, a
+    batch submitted and acked every 10."""
+    end = rig.next_tick() + ticks
+    while rig.next_tick() < end:
+        now = rig.next_tick()
+        rig.submit_batch(now + 5, setpoints)
+        rig.wait_until_tick(now + 10)
 
 
 def _cpu_s(pid: int) -> float:

@@ -113,6 +113,7 @@ def test_a_frame_the_transport_refuses_is_counted_and_the_link_goes_on() -> None
 
     rig = object.__new__(Session)         # the receive side only: no link, no controller
     rig._cv, rig._inbox, rig._stop, rig._decoder = threading.Condition(), _Inbox(), threading.Event(), Decoder(None)
+    rig._reader = None                    # read in the caller's thread, as a ticker's session
     bad = LinkError(Reason.BAD_SEGMENT, "segment 3 unexpected")
     rig.transport = Scripted([bad, b"\x01\x00", LinkError(Reason.BAD_LENGTH, "5 data bytes"), b"\x01\x00"])
     rig._pump(0.0)                        # the first read refused: nothing more this round
