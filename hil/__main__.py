@@ -267,22 +267,29 @@ def _cpu_s(pid: int) -> float:
 
 
 def _bench_campaign(args: argparse.Namespace) -> int:
-    """A small real campaign (quick reach_goal and follow_trajectory, seeds 1-2, 2 workers; each seed's
-    pair shares one drive): wall and CPU time per run and runs per hour. A full run is ~10x a quick
-    one in controller time (docs/virtual-rig.md)."""
+    """A small real campaign on 2 workers: reach_goal and follow_trajectory in full on seed 1 and
+    quick on seeds 2-3 (each seed's pair shares one drive, as in any campaign). Prints, per size,
+    the wall and CPU seconds a run takes, the campaign's wall time per run, and what 100 full runs
+    on a dedicated 2-core machine take: CPU-bound, two workers at once, so 100 x the CPU of a full
+    run / 2 (the wall time of a loaded machine says more about its load than about the code)."""
     import tempfile
     from hil import campaign
-    specs = campaign.plan(["reach_goal", "follow_trajectory"], [Path(args.rig_config)], [1, 2], quick=True)
+    scenarios, rig = ["reach_goal", "follow_trajectory"], [Path(args.rig_config)]
+    specs = campaign.plan(scenarios, rig, [1], quick=False) + campaign.plan(scenarios, rig, [2, 3], quick=True)
     with tempfile.TemporaryDirectory(prefix="wallbot-campaign-bench-") as tmp:
         t0 = time.monotonic()
         rows = campaign.run_campaign(specs, Path(tmp), jobs=2)
         elapsed = time.monotonic() - t0
-    print(f"campaign.wall_s_per_run {sum(r['wall_s'] for r in rows) / len(rows):.1f} s")
-    # CPU per run (the worker's, the firmware's included) changes little with the load: a dedicated
-    # 2-core machine runs 2 x 3600 / cpu_s of them an hour.
-    print(f"campaign.cpu_s_per_run {sum(r['cpu_s'] for r in rows) / len(rows):.1f} s")
-    print(f"campaign.quick_runs_per_hour_2_jobs {3600 * len(rows) / elapsed:.0f} runs")
-    print(f"campaign.quick_runs_passed {sum(r['passed'] for r in rows)} runs")
+    print(f"campaign.elapsed_s_per_run {elapsed / len(rows):.1f} s")      # the campaign's wall time / its runs
+    for size, quick in (("full", False), ("quick", True)):
+        sel = [r for r in rows if r["quick"] == quick]
+        # wall_s: a run's share of its drive's wall time in its worker; cpu_s: that worker's CPU
+        # (the firmware's included: it runs in the worker in lock-step), which the load changes little.
+        print(f"campaign.{size}_wall_s_per_run {sum(r['wall_s'] for r in sel) / len(sel):.1f} s")
+        print(f"campaign.{size}_cpu_s_per_run {sum(r['cpu_s'] for r in sel) / len(sel):.1f} s")
+        print(f"campaign.{size}_runs_passed {sum(r['passed'] for r in sel)} runs")
+    full_cpu = sum(r["cpu_s"] for r in rows if not r["quick"]) / sum(not r["quick"] for r in rows)
+    print(f"campaign.full_100_runs_2_cores_min {100 * full_cpu / 2 / 60:.0f} min")
     return 0
 
 
