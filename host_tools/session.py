@@ -285,7 +285,7 @@ class Session:
     def _pump(self, first_timeout_s: float) -> None:
         """Reads and files every frame that has arrived (waiting up to first_timeout_s for one)."""
         # Only a reader thread's waiters sleep on the condition; a ticker's caller reads in its own
-        # thread and never waits on it, so there is nobody to wake (notify_all is ~10 Python calls).
+        # thread and never waits on it, so there is nobody to wake (notify_all is several Python calls).
         notify = self._reader is not None
         wire = self._recv(first_timeout_s)
         while wire is not None:

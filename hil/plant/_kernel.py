@@ -219,7 +219,7 @@ def adc_read(current_a, noise_counts, draws, v_lo, v_hi, w_lo, w_hi, scale, full
     """Raw counts into raw (uint16, (5,)) for the five currents (A) with noise_counts x draws
     (standard normal, (5,)) of noise; stuck[ch] >= 0 replaces a reading. The caller allocates
     raw: an array this kernel allocated and returned would be boxed at every call, and numba's
-    boxing unpickles its dtype each time (half the plant's sensing time)."""
+    boxing unpickles its dtype each time (a Python call a read)."""
     for ch in range(5):
         v = 0.5 * supply + offset[ch] + v_per_a * current_a[ch]
         v = 0.0 if v < 0.0 else (supply if v > supply else v)

@@ -679,7 +679,7 @@ class Decoder:
         body = HEADER_BYTES + length
         if length > MAX_PAYLOAD or len(raw) != body + (TAG_BYTES if tagged else 0) + CRC_BYTES:
             raise LinkError(Reason.BAD_LENGTH, f"length field {length}, frame {len(raw)} bytes", msg_type, seq)
-        kind = _MSG_TYPE_OF.get(msg_type)      # the member itself (MsgType(msg_type) costs ~10x a lookup)
+        kind = _MSG_TYPE_OF.get(msg_type)      # the member itself (MsgType(msg_type) runs Python code)
         if kind is None:
             raise LinkError(Reason.UNKNOWN_TYPE, f"type {msg_type}", msg_type, seq)
         if tagged:
