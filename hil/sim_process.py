@@ -337,6 +337,24 @@ class SimLibrary:
         """Lets the firmware read and answer what the host sent, without a tick."""
         self._serve()
 
+    def step_function(self) -> object:
+        """sim_lib_step of this copy as a ctypes function of two raw pointers (STEP record in,
+        OUTP record out), for a compiled caller (hil.virtual_rig_kernel); the caller counts the
+        ticks it runs into `seq` (the next STEP record's sequence number)."""
+        ctypes = self._ctypes
+        fn = self._lib["sim_lib_step"]             # a function object of its own: its own argtypes
+        fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+        fn.restype = ctypes.c_int
+        return fn
+
+    @property
+    def seq(self) -> int:
+        return self._seq
+
+    @seq.setter
+    def seq(self, value: int) -> None:
+        self._seq = value
+
     def stats(self) -> dict[str, str]:
         return {"mode": "lockstep-library", "ticks": str(self._seq),
                 "dropped_tx_bytes": str(self._lib.sim_lib_dropped_tx_bytes())}

@@ -19,6 +19,7 @@ as the calibration mode stores it in NVS on a board.
 """
 from __future__ import annotations
 
+import math
 import os
 import secrets
 import tempfile
@@ -32,10 +33,14 @@ import numpy as np
 
 from host_tools.config import DEFAULT_RIG
 from hil.plant import Plant, PlantState, load_plant_params
+from hil.plant.params import GRAVITY_M_S2
 from hil.plant.adc_calibration import calibration_image
-from hil.sim_process import Outputs, SimLibrary, SimProcess
+from hil.sim_process import OUTP_MAGIC, STEP_MAGIC, Outputs, SimError, SimLibrary, SimProcess
 
 FAULTS = ("wire_break", "stuck_sensor", "short_leads")
+# Lock-step in process runs ticks through hil/virtual_rig_kernel.py; False: every tick in Python
+# (_step_once), the reference hil/tests/test_virtual_rig_kernel.py compares it with.
+COMPILED_TICKS = True
 
 
 class VirtualRigError(RuntimeError):
@@ -152,6 +157,10 @@ class VirtualRig:
             self._tmp.cleanup()
             raise
         self.link_address = self.sim.link_address
+        # Lock-step in process: runs of ticks in one compiled call (hil/virtual_rig_kernel.py), the
+        # same results as _step_once's Python; False runs every tick the Python way.
+        self.compiled_ticks = COMPILED_TICKS and isinstance(self.sim, SimLibrary)
+        self._compiled: tuple[object, ...] | None = None
         self._thread: threading.Thread | None = None
         if mode == "realtime":
             self._thread = threading.Thread(target=self._realtime_loop, name="virtual-rig", daemon=True)
@@ -182,6 +191,73 @@ class VirtualRig:
         out = self.sim.step(raw, acc)
         self._apply(out)
         self.ticks += 1
+
+    def _run_compiled(self, n: int) -> None:
+        """n lock-step ticks, each as _step_once would run it: through the compiled kernel, and a
+        tick the kernel leaves to Python (a noise block to draw, a reading to refuse) by
+        _step_once itself."""
+        from hil import virtual_rig_kernel as vk
+        sim = self.sim
+        assert isinstance(sim, SimLibrary)
+        if self._compiled is None:
+            chunk = 64
+            self._compiled = (sim.step_function(), np.zeros(56, np.uint8), np.zeros(32, np.uint8), chunk,
+                              np.empty(chunk, np.int64), np.empty(chunk, np.int64), np.empty((chunk, 3)),
+                              np.empty((chunk, 5)), np.empty((chunk, 5), np.uint8), np.empty((chunk, 5), np.uint8),
+                              np.empty(chunk, np.int64), np.empty(chunk, np.int64))
+        fn, rec, outp, chunk, t_seq, t_tick, t_frame, t_tension, t_duty, t_dir, t_state, t_faults = self._compiled
+        p, cs, im = self.plant, self.plant.current_sensors, self.plant.imus
+        while n > 0:
+            stuck = (np.array([cs.stuck.get(ch, -1) for ch in range(5)]) if cs.stuck
+                     else np.full(5, -1, dtype=np.int64))
+            cur_blocks, imu_blocks = cs._noise, im._draws
+            done, status, cur_next, imu_next = vk.run_ticks(
+                min(n, chunk), fn, rec, outp, sim.seq, STEP_MAGIC, OUTP_MAGIC,
+                p._frame, p._wires, p._accel_sum, p._geo, p._winch, p._short, p._broken, p._volts,
+                p._volt_per_step, p.duty_max, p._consts, p.substeps, p._imax, p._any_short,
+                cs.noise_counts, cur_blocks._buf, cur_blocks._next, cs._v_lo, cs._v_hi, cs._w_lo, cs._w_hi,
+                cs._scale_arr, cs._full, cs._offset, cs._v_per_a, cs._supply, stuck,
+                p._imu_wires[0], p._imu_wires[1], p.tick_s, im._mount, im._bias, im._noise, imu_blocks._buf,
+                imu_blocks._next, GRAVITY_M_S2,
+                t_seq, t_tick, t_frame, t_tension, t_duty, t_dir, t_state, t_faults)
+            cur_blocks._next, imu_blocks._next = cur_next, imu_next
+            applied = done if status in (vk.RAN, vk.NEEDS_PYTHON) else done - 1
+            sim.seq += applied + (1 if status == vk.BAD_OUTP_MAGIC else 0)
+            if applied > 0:
+                self._record_compiled(applied)
+            if status == vk.STEP_REFUSED:
+                raise SimError("the sim library refused a STEP record (or is closed)")
+            if status == vk.BAD_OUTP_MAGIC:
+                raise SimError(f"bad OUTP magic 0x{int(outp[:4].view(np.uint32)[0]):08x}")
+            n -= applied
+            if status == vk.NEEDS_PYTHON:
+                self._step_once()
+                n -= 1
+
+    def _record_compiled(self, k: int) -> None:
+        """The bookkeeping of k ticks the kernel ran: as _apply's (and _step_once's) for each."""
+        _, _, _, _, t_seq, t_tick, t_frame, t_tension, t_duty, t_dir, t_state, t_faults = self._compiled  # type: ignore[misc]
+        self.plant.tick += k
+        self.ticks += k
+        duty, dirs = t_duty[:k].tobytes(), t_dir[:k].tobytes()
+        last = 5 * (k - 1)
+        self.last_outputs = Outputs(int(t_seq[k - 1]), int(t_tick[k - 1]),
+                                    np.frombuffer(duty[last:last + 5], np.uint8),
+                                    np.frombuffer(dirs[last:last + 5], np.uint8), int(t_state[k - 1]),
+                                    int(t_faults[k - 1]))
+        if not self._keep_trace:
+            return
+        tr = self.trace
+        tr.tick.extend(t_tick[:k].tolist())
+        ox, oy = self.plant._com_offset_xy
+        for pcx, pcy, th in t_frame[:k].tolist():          # Plant.origin_tuple's arithmetic
+            c, s = math.cos(th), math.sin(th)
+            tr.pose.append((pcx - (c * ox - s * oy), pcy - (s * ox + c * oy), th))
+        tr.tension.extend(map(tuple, t_tension[:k].tolist()))
+        tr.duty.extend(duty[5 * j:5 * j + 5] for j in range(k))
+        tr.direction.extend(dirs[5 * j:5 * j + 5] for j in range(k))
+        tr.state.extend(t_state[:k].tolist())
+        tr.fault_flags.extend(t_faults[:k].tolist())
 
     def _realtime_loop(self) -> None:
         try:
@@ -227,6 +303,15 @@ class VirtualRig:
         """
         self._check()
         if self.mode == "lockstep":
+            if self.compiled_ticks and self._on_tick is None:
+                n = 0                 # the same ticks, on_ticks after the same ones, in runs between
+                while self.next_tick < tick:
+                    k = min(tick - self.next_tick, every if on_ticks is not None else tick - self.next_tick)
+                    self._run_compiled(k)
+                    n += k
+                    if on_ticks is not None and n % every == 0:
+                        on_ticks()
+                return
             n = 0
             while self.next_tick < tick:
                 self._step_once()

@@ -77,6 +77,8 @@ BENCH_PARTS: list[tuple[str, str, str]] = [
     ("sim: the tick call (firmware, its link I/O)", "hil/sim_process.py", "step"),
     ("sim: link service while the host waits (firmware)", "hil/sim_process.py", "service"),
     ("trace: per-tick truth and outputs", "hil/virtual_rig.py", "_apply"),
+    ("trace: the compiled ticks' entries", "hil/virtual_rig.py", "_record_compiled"),
+    ("compiled ticks: plant, STEP/OUTP records, the firmware's call", "hil/virtual_rig.py", "_run_compiled"),
     ("link in: transport (read syscalls, frame split)", "host_tools/link/transport.py", "recv_frame"),
     ("link in: frame checks (COBS, CRC, header, MAC)", "host_tools/link/codec.py", "decode"),
     ("link in: message parse and checks", "host_tools/link/codec.py", "message"),
