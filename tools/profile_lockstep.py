@@ -40,6 +40,9 @@ PARTS: list[tuple[str, list[tuple[str, str]], list[tuple[str, str]]]] = [
     ("sim step: STEP/OUTP records and the socket round trip (program) or the call, firmware included (library)",
      [("hil/sim_process.py", "step")], []),
     ("trace and outputs", [("hil/virtual_rig.py", "_apply")], [("hil/plant/model.py", "advance")]),
+    # (its few ticks left to Python, ~1 in 1024, are also in the rows above)
+    ("compiled ticks (library): plant, records, the firmware's call, the trace's entries",
+     [("hil/virtual_rig.py", "_run_compiled")], []),
     ("link in: telemetry, IMU, acks (read, COBS, CRC, MAC, decode)", [("host_tools/session.py", "_pump")], []),
     ("link out: batch encode, MAC, write; ack wait", [("host_tools/session.py", "submit_batch")], []),
     ("estimator: pose fix + Kalman", [("host_tools/loop.py", "estimate")], []),
