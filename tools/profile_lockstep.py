@@ -58,11 +58,18 @@ def _cum(st: dict, keys: list[tuple[str, str]]) -> float:
                if any(fn == kfn and f.endswith(kf) for kf, kfn in keys))
 
 
+def _cum_under(st: dict, keys: list[tuple[str, str]], callers: list[tuple[str, str]]) -> float:
+    """Cumulative CPU of the `keys` functions when called by one of `callers` (Plant.advance also
+    runs when the plant is rigged, outside the trace's _apply)."""
+    return sum(ct for (f, _, fn), (_, _, _, _, by) in st.items() if any(fn == kfn and f.endswith(kf) for kf, kfn in keys)
+               for (cf, _, cfn), (_, _, _, ct) in by.items() if any(cfn == k and cf.endswith(kf) for kf, k in callers))
+
+
 def breakdown(stats: pstats.Stats, total_s: float, sim_child_s: float) -> str:
     st = stats.stats  # type: ignore[attr-defined]
     lines = ["| part | CPU s | share |", "|---|---|---|"]
     for name, keys, less in PARTS:
-        cpu = _cum(st, keys) - _cum(st, less)
+        cpu = _cum(st, keys) - _cum_under(st, less, keys)
         lines.append(f"| {name} | {cpu:.1f} | {100 * cpu / total_s:.0f} % |")
     if sim_child_s > 0:
         lines.append(f"| sim program's own CPU (its process) | {sim_child_s:.1f} | {100 * sim_child_s / total_s:.0f} % |")
