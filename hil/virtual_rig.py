@@ -196,7 +196,7 @@ class VirtualRig:
         """n lock-step ticks, each as _step_once would run it: through the compiled kernel, and a
         tick the kernel leaves to Python (a noise block to draw, a reading to refuse) by
         _step_once itself."""
-        from hil import virtual_rig_kernel as vk
+        import hil.virtual_rig_kernel as vk       # numba loads its kernel at the first lock-step run
         sim = self.sim
         assert isinstance(sim, SimLibrary)
         if self._compiled is None:

@@ -24,7 +24,7 @@ BOXES = {
     "loop": ("host_tools.loop",),
     "operator": ("host_tools.operator", "host_tools.__main__", "host_tools.cli", "host_tools.calibration"),
     "plant": ("hil.plant",),
-    "virtual_rig": ("hil.sim_process", "hil.virtual_rig", "hil.rig"),
+    "virtual_rig": ("hil.sim_process", "hil.virtual_rig", "hil.virtual_rig_kernel", "hil.rig"),
     "scenarios": ("hil", "hil.scenarios", "hil.__main__", "hil.campaign", "hil.rig_generator", "hil.serve",
                   "hil.truth"),
     "link_tools": ("hil.link_peer", "hil.link_bench"),
