@@ -20,12 +20,16 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from host_tools.cli import EXIT_BAD_INPUT, ArgumentParser, BadInput, check_reachable, positive
 from hil.scenarios import NAMES, Options, describe, scenario
 from host_tools.config import DEFAULT_RIG
+
+if TYPE_CHECKING:
+    import host_tools.session
 
 TOP = Path(__file__).resolve().parent.parent
 
@@ -239,15 +243,21 @@ def _bench_lockstep(args: argparse.Namespace, in_process: bool) -> tuple[float, 
         sim_pid = None if in_process else vrig.sim.proc.pid      # type: ignore[union-attr]
         t0, cpu0 = time.perf_counter(), time.process_time()
         sim0 = _cpu_s(sim_pid) if sim_pid else 0.0
-        end = rig.next_tick() + ticks
-        while rig.next_tick() < end:
-            now = rig.next_tick()
-            rig.submit_batch(now + 5, hold.setpoints)
-            rig.wait_until_tick(now + 10)
+        _bench_ticks(rig, hold.setpoints, ticks)
         wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
         sim_cpu = _cpu_s(sim_pid) - sim0 if sim_pid else 0.0
         assert rig.latest_telemetry().underruns == 0    # type: ignore[union-attr]
     return ticks / 100.0 / wall, 1e6 * cpu / ticks, 1e6 * sim_cpu / ticks
+
+
+def _bench_ticks(rig: "host_tools.session.Session", setpoints: np.ndarray, ticks: int) -> None:
+    """The timed part of the bench (tools/profile_lockstep.py bench samples it): `ticks` ticks, a
+    batch submitted and acked every 10."""
+    end = rig.next_tick() + ticks
+    while rig.next_tick() < end:
+        now = rig.next_tick()
+        rig.submit_batch(now + 5, setpoints)
+        rig.wait_until_tick(now + 10)
 
 
 def _cpu_s(pid: int) -> float:
@@ -257,22 +267,29 @@ def _cpu_s(pid: int) -> float:
 
 
 def _bench_campaign(args: argparse.Namespace) -> int:
-    """A small real campaign (quick reach_goal and follow_trajectory, seeds 1-2, 2 workers; each seed's
-    pair shares one drive): wall and CPU time per run and runs per hour. A full run is ~10x a quick
-    one in controller time (docs/virtual-rig.md)."""
+    """A small real campaign on 2 workers: reach_goal and follow_trajectory in full on seed 1 and
+    quick on seeds 2-3 (each seed's pair shares one drive, as in any campaign). Prints, per size,
+    the wall and CPU seconds a run takes, the campaign's wall time per run, and what 100 full runs
+    on a dedicated 2-core machine take: CPU-bound, two workers at once, so 100 x the CPU of a full
+    run / 2 (the wall time of a loaded machine says more about its load than about the code)."""
     import tempfile
     from hil import campaign
-    specs = campaign.plan(["reach_goal", "follow_trajectory"], [Path(args.rig_config)], [1, 2], quick=True)
+    scenarios, rig = ["reach_goal", "follow_trajectory"], [Path(args.rig_config)]
+    specs = campaign.plan(scenarios, rig, [1], quick=False) + campaign.plan(scenarios, rig, [2, 3], quick=True)
     with tempfile.TemporaryDirectory(prefix="wallbot-campaign-bench-") as tmp:
         t0 = time.monotonic()
         rows = campaign.run_campaign(specs, Path(tmp), jobs=2)
         elapsed = time.monotonic() - t0
-    print(f"campaign.wall_s_per_run {sum(r['wall_s'] for r in rows) / len(rows):.1f} s")
-    # CPU per run (the worker's, the firmware's included) changes little with the load: a dedicated
-    # 2-core machine runs 2 x 3600 / cpu_s of them an hour.
-    print(f"campaign.cpu_s_per_run {sum(r['cpu_s'] for r in rows) / len(rows):.1f} s")
-    print(f"campaign.quick_runs_per_hour_2_jobs {3600 * len(rows) / elapsed:.0f} runs")
-    print(f"campaign.quick_runs_passed {sum(r['passed'] for r in rows)} runs")
+    print(f"campaign.elapsed_s_per_run {elapsed / len(rows):.1f} s")      # the campaign's wall time / its runs
+    for size, quick in (("full", False), ("quick", True)):
+        sel = [r for r in rows if r["quick"] == quick]
+        # wall_s: a run's share of its drive's wall time in its worker; cpu_s: that worker's CPU
+        # (the firmware's included: it runs in the worker in lock-step), which the load changes little.
+        print(f"campaign.{size}_wall_s_per_run {sum(r['wall_s'] for r in sel) / len(sel):.1f} s")
+        print(f"campaign.{size}_cpu_s_per_run {sum(r['cpu_s'] for r in sel) / len(sel):.1f} s")
+        print(f"campaign.{size}_runs_passed {sum(r['passed'] for r in sel)} runs")
+    full_cpu = sum(r["cpu_s"] for r in rows if not r["quick"]) / sum(not r["quick"] for r in rows)
+    print(f"campaign.full_100_runs_2_cores_min {100 * full_cpu / 2 / 60:.0f} min")
     return 0
 
 

@@ -95,7 +95,7 @@ def encode_step(seq: int, adc_raw: Sequence[int] | npt.NDArray[np.integer],
     # float32 values: their sum is finite exactly when each is (no overflow below 9 x 3.4e38).
     if acc.shape != (IMUS, 3) or not math.isfinite(sum(flat)):
         raise ValueError(f"accel_g must be {IMUS}x3 finite values in g, got shape {acc.shape}")
-    return STEP.pack(STEP_MAGIC, seq & 0xFFFFFFFF, *(int(a) for a in adc), 0, *flat)
+    return STEP.pack(STEP_MAGIC, seq & 0xFFFFFFFF, *map(int, adc), 0, *flat)
 
 
 def decode_outp(buf: bytes) -> Outputs:
@@ -336,6 +336,24 @@ class SimLibrary:
     def service(self) -> None:
         """Lets the firmware read and answer what the host sent, without a tick."""
         self._serve()
+
+    def step_function(self) -> object:
+        """sim_lib_step of this copy as a ctypes function of two raw pointers (STEP record in,
+        OUTP record out), for a compiled caller (hil.virtual_rig_kernel); the caller counts the
+        ticks it runs into `seq` (the next STEP record's sequence number)."""
+        ctypes = self._ctypes
+        fn = self._lib["sim_lib_step"]             # a function object of its own: its own argtypes
+        fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+        fn.restype = ctypes.c_int
+        return fn
+
+    @property
+    def seq(self) -> int:
+        return self._seq
+
+    @seq.setter
+    def seq(self, value: int) -> None:
+        self._seq = value
 
     def stats(self) -> dict[str, str]:
         return {"mode": "lockstep-library", "ticks": str(self._seq),
