@@ -2685,6 +2685,109 @@ static void test_stale_batch_never_drives(void)
     for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(0, out.duty[m]);
 }
 
+/* ------------------------------------------------- mut-mc3: constants at their edges */
+
+/* Invariant: the pay-out speed trim restarts at 0 with every pay-out stretch and holds its
+ * integral through the spin-up: in ticks 1..9 of a stretch it is proportional only, 0.3 m/s per
+ * m/s of speed error (mc_core.c MC_PAYOUT_KP); from tick 10 (MC_PAYOUT_SPINUP_TICKS) it integrates
+ * 10 /s x 10 ms of the error a tick (MC_PAYOUT_KI). Checked on two stretches with zero points
+ * between (the second must not carry the first's trim or its spin-up count). Guards: the spin-up's
+ * length or edge, a trim carried into the next stretch, the gains. */
+static void test_payout_trim_spin_up_and_gains(void)
+{
+    const float target = 1040.0f / 52000.0f; /* 20 mm/s */
+    const pi_ctrl_f32_t *pi = &mc.motor[2].speed_pi;
+    int i, m, k, stretch;
+    drum_start(2, 1.0f, 1.0f, 2.0f, true, 52000.0f);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 30 || i >= 50 ? -1040.0f : 0.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    for (stretch = 0; stretch < 2; stretch++) {
+        float integral = 0.0f;
+        for (k = 1; k <= 30; k++) {
+            float e;
+            tick();
+            e = target + telem().line_speed_m_s[2]; /* target - measured pay-out speed */
+            TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[2]);
+            if (k < 10) {
+                TEST_ASSERT_EQUAL_FLOAT(0.0f, pi->integral);
+                TEST_ASSERT_EQUAL_FLOAT(0.3f * e, pi->out);
+            } else {
+                TEST_ASSERT_TRUE(fabsf(0.4f * e) < 0.01f); /* inside the trim's clamp: it integrates */
+                integral += 10.0f * 0.01f * e;
+                TEST_ASSERT_EQUAL_FLOAT(integral, pi->integral);
+            }
+        }
+        TEST_ASSERT_TRUE(integral != 0.0f);
+        if (stretch == 0) {
+            ticks(20); /* points 30..49: no drive */
+            TEST_ASSERT_EQUAL_UINT8(0, out.duty[2]);
+        }
+    }
+}
+
+/* Invariant: the speed estimate uses the configured PWM resolution (duty_max + 1 steps are the
+ * whole supply): a 127-step bridge's duty d applies d x 12 / 128 V, so a broken wire (the drum
+ * spins free) reels in at d x 12 / 128 V / Ke x r / G, less its I R drop. Guards: the speed model
+ * left at the default 254 steps (half the speed reported, twice the pay-out duty). */
+static void test_speed_estimate_uses_configured_duty_max(void)
+{
+    mc_config_t c = mc_config_default();
+    const float line_per_v_s = 0.0127f / (153.0f * 0.0128f);
+    uint8_t duty;
+    c.duty_max = 127u;
+    c.k_pwm_a_per_step *= 2.0f; /* the same winch: R = 12 / (128 x k_pwm) */
+    start(&c);
+    plant.ratio = 2.0f;
+    plant.broken[1] = true;
+    fill(800.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(20);
+    duty = out.duty[1];
+    TEST_ASSERT_TRUE(duty > 40u);
+    tick();
+    TEST_ASSERT_FLOAT_WITHIN(0.002f, (float)duty * 12.0f / 128.0f * line_per_v_s, telem().line_speed_m_s[1]);
+}
+
+/* The widest speed the configuration's winch 0 could estimate (mc_config_validate's bound): full
+ * duty with no current plus the sensor's widest reading of I R drop. */
+static float widest_speed_m_s(const mc_config_t *c)
+{
+    motor_model_speed_config_t v = motor_model_speed_config_default();
+    motor_model_speed_f32_t e;
+    v.supply_v = c->supply_v;
+    v.resistance_ohm = c->armature_r_ohm[0];
+    v.back_emf_v_s_per_rad = c->back_emf_v_s_per_rad[0];
+    v.drum_radius_m = c->drum_radius_m;
+    v.gear_ratio = c->gear_ratio;
+    v.duty_max = c->duty_max;
+    TEST_ASSERT_TRUE(motor_model_speed_init_f32(&e, &v));
+    return (float)c->duty_max * e.m_s_per_step + c->sensor_supply_v / c->sensitivity_v_per_a * e.m_s_per_a;
+}
+
+/* Invariant: the speed bound is 100 m/s inclusive (MC_SPEED_LIMIT_M_S): the drum radius whose
+ * widest estimate is the last float at or below 100 m/s is accepted (on x86-64 it is exactly 100
+ * m/s), the next float radius (a widest estimate a float step above) refused. Guards: the bound
+ * moved or made exclusive. */
+static void test_config_speed_bound_exact(void)
+{
+    mc_config_t c = mc_config_default();
+    float r = c.drum_radius_m * 100.0f / widest_speed_m_s(&c);
+    int k;
+    for (k = 0; k < 4096 && (c.drum_radius_m = r, widest_speed_m_s(&c)) > 100.0f; k++) r = nextafterf(r, 0.0f);
+    for (k = 0; k < 4096; k++) {
+        c.drum_radius_m = nextafterf(r, INFINITY);
+        if (widest_speed_m_s(&c) > 100.0f) break;
+        r = c.drum_radius_m;
+    }
+    c.drum_radius_m = r;
+    TEST_ASSERT_TRUE(widest_speed_m_s(&c) <= 100.0f);
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c.drum_radius_m = nextafterf(r, INFINITY);
+    TEST_ASSERT_TRUE(widest_speed_m_s(&c) > 100.0f && widest_speed_m_s(&c) < 100.001f);
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -2788,6 +2891,9 @@ int main(void)
     RUN_TEST(test_run_tick_writes_its_outputs);
     RUN_TEST(test_telemetry_sequence_advances);
     RUN_TEST(test_stale_batch_never_drives);
+    RUN_TEST(test_payout_trim_spin_up_and_gains);
+    RUN_TEST(test_speed_estimate_uses_configured_duty_max);
+    RUN_TEST(test_config_speed_bound_exact);
     UNITY_END();
     return 0;
 }
