@@ -2788,6 +2788,185 @@ static void test_config_speed_bound_exact(void)
     TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
 }
 
+/* Invariant: a hold request is taken once, and a release only ends a SAFE_HOLD: a release with no
+ * hold in force, sent while HOLDING after an underrun, leaves the hold of the last point running;
+ * the underrun's SAFE_HOLD that follows stays SAFE_HOLD (the release is not applied again).
+ * Guards: the request word left set (every later safe-hold undone at the next tick), a release
+ * that stops a drive. */
+static void test_hold_requests_taken_once(void)
+{
+    const mc_config_t c = mc_config_default();
+    start(NULL);
+    fill(800.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 10));
+    ticks(12); /* 10 points, then 2 underrun ticks */
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_HOLDING, telem().state);
+    mc_core_safe_hold(&mc, false);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_HOLDING, telem().state);
+    TEST_ASSERT_TRUE(out.duty[0] > 0u);
+    ticks((int)c.hold_ticks - 3); /* the hold_ticks-th underrun tick: still holding */
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_HOLDING, telem().state);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, telem().state);
+    TEST_ASSERT_EQUAL_HEX32(MC_FLAG_UNDERRUN, telem().fault_flags);
+    ticks(5);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, telem().state);
+    TEST_ASSERT_EQUAL_HEX32(MC_FLAG_UNDERRUN, telem().fault_flags);
+}
+
+/* Invariant: a requested zero is taken only without drive and from full filters of undriven
+ * samples: after a drive of motor m alone (whichever m), it waits filter_window undriven ticks;
+ * while RUNNING it waits even with every set-point 0 (nothing driven), and is taken at the tick
+ * the drive stops; after a config change (the filters restart) it waits until they are full
+ * again. Guards: a motor's duty left out of the undriven count, the state or the fill check
+ * dropped. */
+static void test_zero_calibration_waits_for_every_motor_and_no_drive(void)
+{
+    mc_config_t c = mc_config_default();
+    int m, mm, i, k;
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        start(NULL);
+        plant.zero_v = 1.70f;
+        ticks((int)c.filter_window);
+        for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+            for (mm = 0; mm < (int)MC_NUM_MOTORS; mm++) batch[i][mm] = mm == m ? 900.0f : 0.0f;
+        TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+        ticks(30);
+        TEST_ASSERT_TRUE(out.duty[m] > 0u);
+        mc_core_safe_hold(&mc, true);
+        tick();
+        mc_core_calibrate_zero(&mc);
+        for (k = 0; k < (int)c.filter_window - 1; k++) {
+            tick();
+            for (mm = 0; mm < (int)MC_NUM_MOTORS; mm++) TEST_ASSERT_EQUAL_FLOAT(1.65f, mc.motor[mm].sensor.zero_v);
+        }
+        tick();
+        for (mm = 0; mm < (int)MC_NUM_MOTORS; mm++) TEST_ASSERT_FLOAT_WITHIN(0.001f, 1.70f, mc.motor[mm].sensor.zero_v);
+    }
+    start(NULL);
+    plant.zero_v = 1.70f;
+    ticks((int)c.filter_window);
+    fill(0.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+    mc_core_calibrate_zero(&mc);
+    ticks(20);
+    TEST_ASSERT_EQUAL_FLOAT(1.65f, mc.motor[0].sensor.zero_v);
+    mc_core_safe_hold(&mc, true);
+    tick();
+    TEST_ASSERT_FLOAT_WITHIN(0.001f, 1.70f, mc.motor[0].sensor.zero_v);
+    start(NULL);
+    plant.zero_v = 1.70f;
+    ticks(3 * (int)c.filter_window);
+    c.filter_window = 50u;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_set_config(&mc, &c));
+    mc_core_calibrate_zero(&mc);
+    for (k = 0; k < (int)c.filter_window - 1; k++) {
+        tick();
+        TEST_ASSERT_EQUAL_FLOAT(1.65f, mc.motor[0].sensor.zero_v);
+    }
+    tick(); /* the restarted filter's window-th sample */
+    TEST_ASSERT_FLOAT_WITHIN(0.001f, 1.70f, mc.motor[0].sensor.zero_v);
+}
+
+/* Invariant: a drive stop restarts every motor's tension loop: resumed after a commanded hold
+ * with a new set-point, each motor starts from the model's current for it (800 N: 47.5 steps ->
+ * 48), not from the integral it had at 2000 N. Guards: a motor skipped by the stop, or its mode
+ * left TENSION (no bumpless restart). */
+static void test_every_motor_restarts_after_a_stop(void)
+{
+    int m;
+    start(NULL);
+    fill(2000.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(30);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_UINT32_WITHIN(2, 107, out.duty[m]); /* 28 A */
+    mc_core_safe_hold(&mc, true);
+    tick();
+    mc_core_safe_hold(&mc, false);
+    tick();
+    fill(800.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    tick();
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(48, out.duty[m]);
+}
+
+/* Invariant: a fault count saturates at its limit even at the largest one (65535 ticks): a
+ * sensor stuck for longer still shows its cause. Guards: a count that steps past its limit (at
+ * 65535 it wraps to 0 and the cause vanishes while the sensor is still dead). */
+static void test_fault_count_saturates_at_the_largest_limit(void)
+{
+    mc_config_t c = mc_config_default();
+    long k;
+    c.stuck_ticks = 65535u;
+    start(&c);
+    plant.forced_raw[2] = 4095;
+    for (k = 0; k < 65534L; k++) tick();
+    TEST_ASSERT_EQUAL_HEX32(0, telem().fault_flags);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(2), telem().fault_flags);
+    for (k = 0; k < 3; k++) {
+        tick();
+        TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(2), mc_core_fault_causes(&mc));
+    }
+}
+
+/* Ticks until motor 4's broken wire (800 N) latches slack with slack_ticks 150, the set-points
+ * of ticks 10 .. first_tension - 1 being `before` (first_tension 0: tension throughout). */
+static int slack_trip_after(float before, int first_tension)
+{
+    mc_config_t c = mc_config_default();
+    int i, m, n;
+    c.slack_ticks = 150u;
+    start(&c);
+    plant.broken[4] = true;
+    for (n = 0; n < 1000; n++) {
+        if (n % 100 == 0) {
+            for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+                for (m = 0; m < (int)MC_NUM_MOTORS; m++)
+                    batch[i][m] = n + i >= 10 && n + i < first_tension ? before : 800.0f;
+            TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+        }
+        tick();
+        if (telem().fault_flags != 0u) {
+            TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(4), telem().fault_flags);
+            return n + 1;
+        }
+    }
+    return -1;
+}
+
+/* Invariant: a zero point and a driven pay-out restart the slack count from 0: after either, the
+ * broken wire latches exactly as long after its next tension stretch starts as from a fresh
+ * start. 10 tension ticks, then one zero point (tension again from tick 11) or 110 pay-out points
+ * (100 taken up: the count goes on, MC_SLACK_HOLD_TICKS; 10 driven; tension from tick 121).
+ * Guards: a restart at 1 (the fault a tick early). */
+static void test_slack_count_restarts_from_zero(void)
+{
+    int fresh = slack_trip_after(0.0f, 0);
+    TEST_ASSERT_TRUE(fresh > 150 && fresh < 160);
+    TEST_ASSERT_EQUAL_INT(11 + fresh, slack_trip_after(0.0f, 11));
+    TEST_ASSERT_EQUAL_INT(120 + fresh, slack_trip_after(-1000.0f, 120));
+}
+
+/* Invariant: every point and motor of a batch is validated, the first ones included: a NaN or
+ * an out-of-range set-point at point 0, motor 0 refuses the batch. Guards: a check loop that
+ * starts at point 1 or motor 1. */
+static void test_submit_validates_the_first_point_and_motor(void)
+{
+    start(NULL);
+    fill(600.0f);
+    batch[0][0] = NAN;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_NON_FINITE, submit(0, 100));
+    batch[0][0] = 3000.5f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_RANGE, submit(0, 1));
+    TEST_ASSERT_FALSE(force_buffer_pending(&mc.buffer, NULL));
+    batch[0][0] = 3000.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 1));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -2894,6 +3073,12 @@ int main(void)
     RUN_TEST(test_payout_trim_spin_up_and_gains);
     RUN_TEST(test_speed_estimate_uses_configured_duty_max);
     RUN_TEST(test_config_speed_bound_exact);
+    RUN_TEST(test_hold_requests_taken_once);
+    RUN_TEST(test_zero_calibration_waits_for_every_motor_and_no_drive);
+    RUN_TEST(test_every_motor_restarts_after_a_stop);
+    RUN_TEST(test_fault_count_saturates_at_the_largest_limit);
+    RUN_TEST(test_slack_count_restarts_from_zero);
+    RUN_TEST(test_submit_validates_the_first_point_and_motor);
     UNITY_END();
     return 0;
 }
