@@ -2967,6 +2967,40 @@ static void test_submit_validates_the_first_point_and_motor(void)
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 1));
 }
 
+/* Motor 1 pulled out by the frame (5 A of current on top of what its drive makes: its drum turns
+ * outward), 5 pay-out ticks, then tension at 462 N (8 A); at tension tick `at` its reading drops
+ * to 6 A, below slack_current_a, and the loop restarts at its 32.8 A ceiling (126 steps). Returns
+ * that tick's duty. */
+static uint8_t coast_restart_duty(int at)
+{
+    int i, m, k;
+    start(NULL);
+    plant.bemf_a[1] = -5.0f;
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 5 ? -500.0f : 462.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(5);
+    for (k = 1; k < at; k++) {
+        tick();
+        if (k >= 5) TEST_ASSERT_TRUE(out.duty[1] < 20u); /* the loop's own ~12 steps: the limit only caps */
+    }
+    plant.forced_raw[1] = raw_of_amps(6.0f, plant.zero_v);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(0, telem().fault_flags);
+    return out.duty[1];
+}
+
+/* Invariant: after a pay-out the drive is limited by the drum's outward speed for exactly 30
+ * tension ticks (MC_COAST_TICKS), and the limit only caps the loop's duty: a restart at the
+ * ceiling on the 30th tick drives what the ceiling's current needs at that speed (115 steps: the
+ * drum's back-EMF adds the rest), on the 31st the ceiling's own 126 steps. Guards: the coast
+ * window's length, a countdown that never ends, a limit that sets the duty instead of capping it. */
+static void test_coast_limit_lasts_coast_ticks(void)
+{
+    TEST_ASSERT_UINT32_WITHIN(2, 115, coast_restart_duty(30)); /* the reading in ADC steps */
+    TEST_ASSERT_EQUAL_UINT8(126, coast_restart_duty(31));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -3079,6 +3113,7 @@ int main(void)
     RUN_TEST(test_fault_count_saturates_at_the_largest_limit);
     RUN_TEST(test_slack_count_restarts_from_zero);
     RUN_TEST(test_submit_validates_the_first_point_and_motor);
+    RUN_TEST(test_coast_limit_lasts_coast_ticks);
     UNITY_END();
     return 0;
 }
