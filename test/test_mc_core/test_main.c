@@ -1,5 +1,13 @@
 /* Unit tests of lib/mc_core: the 100 Hz motor-controller core, driven
  * against a small first-order winch/sensor model. */
+#if defined(__x86_64__) && defined(__linux__)
+#define _GNU_SOURCE /* ucontext's REG_EFL: the telemetry preemption test single-steps the reader */
+#define MC_TEST_PREEMPT 1
+#include <signal.h>
+#include <sys/mman.h>
+#include <ucontext.h>
+#include <unistd.h>
+#endif
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
@@ -3001,6 +3009,108 @@ static void test_coast_limit_lasts_coast_ticks(void)
     TEST_ASSERT_EQUAL_UINT8(126, coast_restart_duty(31));
 }
 
+#ifdef MC_TEST_PREEMPT
+/* A tick preempting mc_core_get_telemetry between its two reads of the sequence counter, as the
+ * tick context preempts the main one. The core lives in pages of its own (mmap), and the one
+ * holding telem_seq is made inaccessible: each access to it faults and is let through for one
+ * instruction (the trap flag); after a read of the counter that starts an attempt (the odd-numbered
+ * reads: s1) a whole tick runs, up to preempt_left times. */
+static struct {
+    mc_core_t *core;
+    char *page;
+    size_t len;
+    int seq_reads;
+    bool seq_read_now; /* the faulting access was a read of telem_seq */
+    int preempt_left;
+} pre;
+
+static void on_fault(int sig, siginfo_t *si, void *ctx)
+{
+    ucontext_t *uc = (ucontext_t *)ctx;
+    (void)sig;
+    pre.seq_read_now = (char *)si->si_addr == (char *)&pre.core->telem_seq;
+    if (pre.seq_read_now) pre.seq_reads++;
+    (void)mprotect(pre.page, pre.len, PROT_READ | PROT_WRITE);
+    uc->uc_mcontext.gregs[REG_EFL] |= 0x100; /* trap after the faulting instruction */
+}
+
+static void on_trap(int sig, siginfo_t *si, void *ctx)
+{
+    ucontext_t *uc = (ucontext_t *)ctx;
+    (void)sig;
+    (void)si;
+    uc->uc_mcontext.gregs[REG_EFL] &= ~0x100;
+    if (pre.seq_read_now && (pre.seq_reads & 1) != 0 && pre.preempt_left > 0) {
+        const uint16_t raw[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
+        mc_outputs_t o;
+        pre.preempt_left--;
+        mc_core_tick(pre.core, raw, &o);
+    }
+    (void)mprotect(pre.page, pre.len, PROT_NONE);
+}
+
+/* mc_core_get_telemetry of pre.core with `preemptions` ticks, one after each of its first reads. */
+static bool telemetry_preempted(int preemptions, mc_telemetry_t *t)
+{
+    struct sigaction segv, trap, old_segv, old_trap;
+    const uintptr_t page = (uintptr_t)sysconf(_SC_PAGESIZE);
+    bool ok;
+    memset(&segv, 0, sizeof segv);
+    memset(&trap, 0, sizeof trap);
+    segv.sa_sigaction = on_fault;
+    segv.sa_flags = SA_SIGINFO;
+    trap.sa_sigaction = on_trap;
+    trap.sa_flags = SA_SIGINFO;
+    sigemptyset(&segv.sa_mask);
+    sigemptyset(&trap.sa_mask);
+    TEST_ASSERT_EQUAL_INT(0, sigaction(SIGSEGV, &segv, &old_segv));
+    TEST_ASSERT_EQUAL_INT(0, sigaction(SIGTRAP, &trap, &old_trap));
+    pre.page = (char *)((uintptr_t)&pre.core->telem_seq & ~(page - 1u));
+    pre.len = (size_t)page;
+    pre.seq_reads = 0;
+    pre.preempt_left = preemptions;
+    (void)mprotect(pre.page, pre.len, PROT_NONE);
+    ok = mc_core_get_telemetry(pre.core, t);
+    (void)mprotect(pre.page, pre.len, PROT_READ | PROT_WRITE);
+    TEST_ASSERT_EQUAL_INT(0, sigaction(SIGSEGV, &old_segv, NULL));
+    TEST_ASSERT_EQUAL_INT(0, sigaction(SIGTRAP, &old_trap, NULL));
+    return ok;
+}
+#endif
+
+/* Invariant: a telemetry read retries a preempted copy: with a tick between its two reads of the
+ * sequence counter on each of its first 3 attempts it still returns the snapshot of the last of
+ * those ticks, whole (4 attempts, mc_core.c TELEMETRY_RETRIES); preempted on all 4 it gives up and
+ * leaves *out unchanged. Guards: the retry count, a torn or stale snapshot returned. */
+static void test_telemetry_retries_preempted_reads(void)
+{
+#ifdef MC_TEST_PREEMPT
+    const size_t len = (sizeof(mc_core_t) + 2u * (size_t)sysconf(_SC_PAGESIZE));
+    const uint16_t raw[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
+    mc_telemetry_t t;
+    int k;
+    void *mem = mmap(NULL, len, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    TEST_ASSERT_TRUE(mem != MAP_FAILED);
+    pre.core = (mc_core_t *)mem;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_init(pre.core, NULL));
+    for (k = 0; k < 5; k++) mc_core_tick(pre.core, raw, &out);
+    memset(&t, 0, sizeof t);
+    TEST_ASSERT_TRUE(telemetry_preempted(3, &t));
+    TEST_ASSERT_EQUAL_UINT32(7, t.tick); /* ticks 5, 6 and 7 ran during the read */
+    TEST_ASSERT_EQUAL_UINT32(8, mc_core_next_tick(pre.core));
+    TEST_ASSERT_EQUAL_UINT32(16, pre.core->telem_seq);
+    memset(&t, 0xA5, sizeof t);
+    TEST_ASSERT_FALSE(telemetry_preempted(4, &t));
+    TEST_ASSERT_EQUAL_UINT32(0xA5A5A5A5u, t.tick);
+    TEST_ASSERT_EQUAL_UINT32(12, mc_core_next_tick(pre.core));
+    TEST_ASSERT_TRUE(telemetry_preempted(0, &t));
+    TEST_ASSERT_EQUAL_UINT32(11, t.tick);
+    TEST_ASSERT_EQUAL_INT(0, munmap(mem, len));
+#else
+    TEST_IGNORE_MESSAGE("needs x86-64 Linux (single-stepping the reader)");
+#endif
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -3114,6 +3224,7 @@ int main(void)
     RUN_TEST(test_slack_count_restarts_from_zero);
     RUN_TEST(test_submit_validates_the_first_point_and_motor);
     RUN_TEST(test_coast_limit_lasts_coast_ticks);
+    RUN_TEST(test_telemetry_retries_preempted_reads);
     UNITY_END();
     return 0;
 }
