@@ -3111,6 +3111,77 @@ static void test_telemetry_retries_preempted_reads(void)
 #endif
 }
 
+/* Invariant: a broken wire is found at any target, the high ones included: at 2000 N the loop's
+ * reel-in ceiling (28 + 15 = 43 A) is below slack_reel_current_ratio x the target's current
+ * (2 x 28 = 56 A), and a drive at the ceiling counts as reeling: the fault latches within
+ * slack_ticks + a few. Guards: the reeling threshold not capped at the ceiling (or the drive at it
+ * not counted: >= made >), which leaves a broken wire at a high target unseen. */
+static void test_slack_wire_found_at_a_high_target(void)
+{
+    const int trip = slack_trip_ticks(2000.0f, 400.0f, 50u, 1000);
+    TEST_ASSERT_TRUE(trip >= 50 && trip <= 60);
+}
+
+/* Invariant: the fresh ticks of a tension stretch give no slack verdict, whatever the ratio: one
+ * tension tick between pay-outs, with slack_reel_current_ratio 0.5 (the warm start's 12.4 A is
+ * above 0.5 x 12.4), leaves the pay-out after it driven, not taken up. Guards: the verdict taken
+ * on a fresh tick (the reading still shows the pay-out). */
+static void test_fresh_tick_gives_no_reeling_verdict(void)
+{
+    mc_config_t c = mc_config_default();
+    int i, m;
+    c.slack_reel_current_ratio = 0.5f;
+    start(&c);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i == 10 ? 800.0f : -1000.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(11);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]); /* point 10 */
+    tick();
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[m]);
+        TEST_ASSERT_TRUE(out.duty[m] > 0u);
+    }
+}
+
+/* Invariant: a tension stretch stays settled however long it lasts: a broken wire with the largest
+ * slack_ticks (65535) latches exactly 65535 - 50 ticks after one with 50 (the count never stops
+ * on the way). Guards: a fresh-tick count that wraps (the stretch read as fresh again after 65536
+ * ticks: the count stands still for two ticks). */
+static void test_long_tension_stretch_stays_settled(void)
+{
+    const int short_trip = slack_trip_ticks(150.0f, 120.0f, 50u, 1000);
+    TEST_ASSERT_EQUAL_INT(short_trip + 65535 - 50, slack_trip_ticks(150.0f, 120.0f, 65535u, 70000));
+}
+
+/* Invariant: a drive of one duty step is a drive, in both directions: a tension target whose model
+ * current rounds to one step (k_pwm 2 A/step, no stall current: 154 N -> 2 A) reels in at duty 1
+ * with its direction set, and its telemetry says so; a pay-out from a standing drum limited to one
+ * step (no stall current: 20 N -> 0.26 A x R 0.18 ohm = 1.0 step of 47 mV) pays out at duty 1.
+ * Guards: the direction dropped below a larger duty. */
+static void test_drive_at_duty_one(void)
+{
+    mc_config_t c = mc_config_default();
+    c.k_pwm_a_per_step = 2.0f;
+    c.stall_current_a = 0.0f;
+    c.slack_current_a = 1.0f;
+    start(&c);
+    fill(154.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(1, out.duty[0]);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, telem().direction[0]);
+    c = mc_config_default();
+    c.stall_current_a = 0.0f;
+    start(&c);
+    fill(-20.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(1, out.duty[0]);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[0]);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -3225,6 +3296,10 @@ int main(void)
     RUN_TEST(test_submit_validates_the_first_point_and_motor);
     RUN_TEST(test_coast_limit_lasts_coast_ticks);
     RUN_TEST(test_telemetry_retries_preempted_reads);
+    RUN_TEST(test_slack_wire_found_at_a_high_target);
+    RUN_TEST(test_fresh_tick_gives_no_reeling_verdict);
+    RUN_TEST(test_long_tension_stretch_stays_settled);
+    RUN_TEST(test_drive_at_duty_one);
     UNITY_END();
     return 0;
 }
