@@ -3182,6 +3182,26 @@ static void test_drive_at_duty_one(void)
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[0]);
 }
 
+/* Invariant: a take-up is decided by the last settled tick of the tension stretch just before the
+ * pay-out: a slack wire's stretch, a zero point, then a tension stretch too short to settle (one
+ * tick) leaves nothing to take up, and the pay-out after it is driven. Guards: a new tension
+ * stretch keeping the take-up of one before it. */
+static void test_new_tension_stretch_forgets_an_older_take_up(void)
+{
+    int i, m;
+    start(NULL);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 || i == 16 ? 800.0f : i == 15 ? 0.0f : -1000.0f;
+    plant.broken[1] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(15);
+    TEST_ASSERT_EQUAL_UINT8(MC_SLACK_HOLD_TICKS, mc.motor[1].slack_hold_ticks); /* reeling at the end */
+    ticks(2); /* the zero point, one fresh tension tick */
+    tick();
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[1]);
+    TEST_ASSERT_TRUE(out.duty[1] > 0u);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -3300,6 +3320,7 @@ int main(void)
     RUN_TEST(test_fresh_tick_gives_no_reeling_verdict);
     RUN_TEST(test_long_tension_stretch_stays_settled);
     RUN_TEST(test_drive_at_duty_one);
+    RUN_TEST(test_new_tension_stretch_forgets_an_older_take_up);
     UNITY_END();
     return 0;
 }
