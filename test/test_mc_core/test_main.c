@@ -3202,6 +3202,24 @@ static void test_new_tension_stretch_forgets_an_older_take_up(void)
     TEST_ASSERT_TRUE(out.duty[1] > 0u);
 }
 
+/* Invariant: a tension stretch starts bumplessly at the model's current for its target whatever
+ * the reading and the integral clamp: with integral_clamp 10 A and the wire pulled out (16 A flowing
+ * before the drive starts), 462 N starts at 8 A (duty 31), not lower. Guards: the integral not held
+ * for the fresh start (the restart's pre-subtracted step then hits the 10 A clamp). */
+static void test_tension_start_bumpless_under_a_low_clamp(void)
+{
+    mc_config_t c = mc_config_default();
+    c.integral_clamp = 10.0f;
+    start(&c);
+    plant.bemf_a[0] = -16.0f;
+    ticks(3);
+    fill(462.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(31, out.duty[0]);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -3321,6 +3339,7 @@ int main(void)
     RUN_TEST(test_long_tension_stretch_stays_settled);
     RUN_TEST(test_drive_at_duty_one);
     RUN_TEST(test_new_tension_stretch_forgets_an_older_take_up);
+    RUN_TEST(test_tension_start_bumpless_under_a_low_clamp);
     UNITY_END();
     return 0;
 }
