@@ -3220,6 +3220,28 @@ static void test_tension_start_bumpless_under_a_low_clamp(void)
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
 }
 
+/* Invariant: the coast limit after a pay-out binds only while the drum still turns outward (speed
+ * < 0): a broken wire (the drum spins free) reeled in at the ceiling right after a pay-out, on a
+ * winch of low armature resistance (0.09 ohm: the limit's duty for the ceiling's current at a
+ * small inward speed, ~111 steps, is below the ceiling's 126), drives the ceiling's duty. Guards:
+ * the limit applied at an inward speed. */
+static void test_coast_limit_only_while_paying_out(void)
+{
+    mc_config_t c = mc_config_default();
+    int i, m;
+    c.armature_r_ohm[2] = 0.09f;
+    start(&c);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i == 0 ? -1000.0f : 800.0f;
+    plant.broken[2] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(2); /* the pay-out, the fresh tension tick (warm start) */
+    TEST_ASSERT_TRUE(telem().line_speed_m_s[2] < 0.0f);
+    tick(); /* settled: the loop restarts at its ceiling */
+    TEST_ASSERT_TRUE(telem().line_speed_m_s[2] > 0.0f); /* reeling in: the warm start's drive */
+    TEST_ASSERT_EQUAL_UINT8(126, out.duty[2]);            /* 32.8 A / 0.2606 */
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -3340,6 +3362,7 @@ int main(void)
     RUN_TEST(test_drive_at_duty_one);
     RUN_TEST(test_new_tension_stretch_forgets_an_older_take_up);
     RUN_TEST(test_tension_start_bumpless_under_a_low_clamp);
+    RUN_TEST(test_coast_limit_only_while_paying_out);
     UNITY_END();
     return 0;
 }
