@@ -3183,9 +3183,10 @@ static void test_drive_at_duty_one(void)
 }
 
 /* Invariant: a take-up is decided by the last settled tick of the tension stretch just before the
- * pay-out: a slack wire's stretch, a zero point, then a tension stretch too short to settle (one
- * tick) leaves nothing to take up, and the pay-out after it is driven. Guards: a new tension
- * stretch keeping the take-up of one before it. */
+ * pay-out: a slack wire's stretch arms 100 ticks (1 s, MC_SLACK_HOLD_TICKS: docs/lib-mc_core.md's
+ * measured choice) of take-up, but a zero point and then a tension stretch too short to settle
+ * (one tick) leave nothing to take up, and the pay-out after it is driven. Guards: a new tension
+ * stretch keeping the take-up of one before it; the take-up's length. */
 static void test_new_tension_stretch_forgets_an_older_take_up(void)
 {
     int i, m;
@@ -3195,7 +3196,7 @@ static void test_new_tension_stretch_forgets_an_older_take_up(void)
     plant.broken[1] = true;
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
     ticks(15);
-    TEST_ASSERT_EQUAL_UINT8(MC_SLACK_HOLD_TICKS, mc.motor[1].slack_hold_ticks); /* reeling at the end */
+    TEST_ASSERT_EQUAL_UINT8(100, mc.motor[1].slack_hold_ticks); /* reeling at the end: 1 s of take-up */
     ticks(2); /* the zero point, one fresh tension tick */
     tick();
     TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[1]);
