@@ -3224,8 +3224,9 @@ static void test_tension_start_bumpless_under_a_low_clamp(void)
 /* Invariant: the coast limit after a pay-out binds only while the drum still turns outward (speed
  * < 0): a broken wire (the drum spins free) reeled in at the ceiling right after a pay-out, on a
  * winch of low armature resistance (0.09 ohm: the limit's duty for the ceiling's current at a
- * small inward speed, ~111 steps, is below the ceiling's 126), drives the ceiling's duty. Guards:
- * the limit applied at an inward speed. */
+ * small inward speed, ~111 steps, or standing, 63, is below the ceiling's 126), drives the
+ * ceiling's duty once its drum turns inward or stands. Guards: the limit applied at an inward or
+ * zero speed. */
 static void test_coast_limit_only_while_paying_out(void)
 {
     mc_config_t c = mc_config_default();
@@ -3241,6 +3242,20 @@ static void test_coast_limit_only_while_paying_out(void)
     tick(); /* settled: the loop restarts at its ceiling */
     TEST_ASSERT_TRUE(telem().line_speed_m_s[2] > 0.0f); /* reeling in: the warm start's drive */
     TEST_ASSERT_EQUAL_UINT8(126, out.duty[2]);            /* 32.8 A / 0.2606 */
+    /* A fast pay-out (29 mm/s): the first tension tick's limit is no drive at all; at the next the
+     * drum reads as standing (speed exactly 0: undriven, no current), and the restart at the
+     * ceiling is not limited. */
+    start(&c);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 40 ? -1500.0f : 800.0f;
+    plant.broken[2] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(41);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[2]);
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[2]);
+    tick();
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, telem().line_speed_m_s[2]);
+    TEST_ASSERT_EQUAL_UINT8(126, out.duty[2]);
 }
 
 int main(void)
