@@ -2693,7 +2693,7 @@ static void test_stale_batch_never_drives(void)
     for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(0, out.duty[m]);
 }
 
-/* ------------------------------------------------- mut-mc3: constants at their edges */
+/* ------------------------------------- named constants and loop state at their edges */
 
 /* Invariant: the pay-out speed trim restarts at 0 with every pay-out stretch and holds its
  * integral through the spin-up: in ticks 1..9 of a stretch it is proportional only, 0.3 m/s per
@@ -2721,8 +2721,8 @@ static void test_payout_trim_spin_up_and_gains(void)
                 TEST_ASSERT_EQUAL_FLOAT(0.0f, pi->integral);
                 TEST_ASSERT_EQUAL_FLOAT(0.3f * e, pi->out);
             } else {
-                TEST_ASSERT_TRUE(fabsf(0.4f * e) < 0.01f); /* inside the trim's clamp: it integrates */
                 integral += 10.0f * 0.01f * e;
+                TEST_ASSERT_TRUE(fabsf(0.3f * e + integral) < 0.01f); /* inside the trim's clamp: it integrates */
                 TEST_ASSERT_EQUAL_FLOAT(integral, pi->integral);
             }
         }
