@@ -3258,6 +3258,26 @@ static void test_coast_limit_only_while_paying_out(void)
     TEST_ASSERT_EQUAL_UINT8(126, out.duty[2]);
 }
 
+/* Invariant: a zero point is no drive and no slack evidence: between a taut wire's tension stretch
+ * and a pay-out, one zero point leaves the pay-out driven at once (nothing to take up). Guards: a
+ * zero set-point run through the tension loop (its 0 A "drive" reads as reeling, and the pay-out
+ * after it is held back as a take-up at 0 N). */
+static void test_zero_point_leaves_no_take_up(void)
+{
+    int i, m;
+    start(NULL);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 ? 800.0f : i == 15 ? 0.0f : -1000.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(16);
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[3]);
+    tick();
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[m]);
+        TEST_ASSERT_TRUE(out.duty[m] > 0u);
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -3379,6 +3399,7 @@ int main(void)
     RUN_TEST(test_new_tension_stretch_forgets_an_older_take_up);
     RUN_TEST(test_tension_start_bumpless_under_a_low_clamp);
     RUN_TEST(test_coast_limit_only_while_paying_out);
+    RUN_TEST(test_zero_point_leaves_no_take_up);
     UNITY_END();
     return 0;
 }
