@@ -3021,6 +3021,7 @@ static struct {
     size_t len;
     int seq_reads;
     bool seq_read_now; /* the faulting access was a read of telem_seq */
+    bool every_access;  /* a tick after every access to the page, not only after s1 */
     int preempt_left;
 } pre;
 
@@ -3040,7 +3041,7 @@ static void on_trap(int sig, siginfo_t *si, void *ctx)
     (void)sig;
     (void)si;
     uc->uc_mcontext.gregs[REG_EFL] &= ~0x100;
-    if (pre.seq_read_now && (pre.seq_reads & 1) != 0 && pre.preempt_left > 0) {
+    if ((pre.every_access || (pre.seq_read_now && (pre.seq_reads & 1) != 0)) && pre.preempt_left > 0) {
         const uint16_t raw[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
         mc_outputs_t o;
         pre.preempt_left--;
@@ -3049,12 +3050,15 @@ static void on_trap(int sig, siginfo_t *si, void *ctx)
     (void)mprotect(pre.page, pre.len, PROT_NONE);
 }
 
-/* mc_core_get_telemetry of pre.core with `preemptions` ticks, one after each of its first reads. */
-static bool telemetry_preempted(int preemptions, mc_telemetry_t *t)
+static void preempt_handlers(bool install)
 {
-    struct sigaction segv, trap, old_segv, old_trap;
-    const uintptr_t page = (uintptr_t)sysconf(_SC_PAGESIZE);
-    bool ok;
+    static struct sigaction old_segv, old_trap;
+    struct sigaction segv, trap;
+    if (!install) {
+        TEST_ASSERT_EQUAL_INT(0, sigaction(SIGSEGV, &old_segv, NULL));
+        TEST_ASSERT_EQUAL_INT(0, sigaction(SIGTRAP, &old_trap, NULL));
+        return;
+    }
     memset(&segv, 0, sizeof segv);
     memset(&trap, 0, sizeof trap);
     segv.sa_sigaction = on_fault;
@@ -3065,15 +3069,39 @@ static bool telemetry_preempted(int preemptions, mc_telemetry_t *t)
     sigemptyset(&trap.sa_mask);
     TEST_ASSERT_EQUAL_INT(0, sigaction(SIGSEGV, &segv, &old_segv));
     TEST_ASSERT_EQUAL_INT(0, sigaction(SIGTRAP, &trap, &old_trap));
-    pre.page = (char *)((uintptr_t)&pre.core->telem_seq & ~(page - 1u));
-    pre.len = (size_t)page;
+}
+
+/* A core in pages of its own (mmap), laid out so that byte `split` of its field at `field_off`
+ * (up to 15 bytes more: the core's alignment) lies at the start of a page; pre.page is that page.
+ * Returns the mapping (len bytes). */
+static void *preempt_core(size_t field_off, size_t split, size_t *len)
+{
+    const size_t page = (size_t)sysconf(_SC_PAGESIZE);
+    char *mem, *boundary;
+    *len = sizeof(mc_core_t) + 3u * page;
+    mem = (char *)mmap(NULL, *len, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    TEST_ASSERT_TRUE(mem != (char *)MAP_FAILED);
+    boundary = mem + ((field_off + split) / page + 1u) * page;
+    pre.core = (mc_core_t *)(void *)(((uintptr_t)(boundary - field_off - split) + 15u) & ~(uintptr_t)15u);
+    pre.page = (char *)((uintptr_t)((char *)pre.core + field_off + split) & ~(uintptr_t)(page - 1u));
+    pre.len = page;
+    TEST_ASSERT_TRUE((char *)pre.core >= mem && (char *)(pre.core + 1) <= mem + *len);
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_init(pre.core, NULL));
+    return mem;
+}
+
+/* mc_core_get_telemetry of pre.core with `preemptions` ticks, one after each of its first reads. */
+static bool telemetry_preempted(int preemptions, mc_telemetry_t *t)
+{
+    bool ok;
+    preempt_handlers(true);
     pre.seq_reads = 0;
+    pre.every_access = false;
     pre.preempt_left = preemptions;
     (void)mprotect(pre.page, pre.len, PROT_NONE);
     ok = mc_core_get_telemetry(pre.core, t);
     (void)mprotect(pre.page, pre.len, PROT_READ | PROT_WRITE);
-    TEST_ASSERT_EQUAL_INT(0, sigaction(SIGSEGV, &old_segv, NULL));
-    TEST_ASSERT_EQUAL_INT(0, sigaction(SIGTRAP, &old_trap, NULL));
+    preempt_handlers(false);
     return ok;
 }
 #endif
@@ -3085,14 +3113,11 @@ static bool telemetry_preempted(int preemptions, mc_telemetry_t *t)
 static void test_telemetry_retries_preempted_reads(void)
 {
 #ifdef MC_TEST_PREEMPT
-    const size_t len = (sizeof(mc_core_t) + 2u * (size_t)sysconf(_SC_PAGESIZE));
     const uint16_t raw[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
     mc_telemetry_t t;
     int k;
-    void *mem = mmap(NULL, len, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-    TEST_ASSERT_TRUE(mem != MAP_FAILED);
-    pre.core = (mc_core_t *)mem;
-    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_init(pre.core, NULL));
+    size_t len;
+    void *mem = preempt_core(offsetof(mc_core_t, telem_seq), 0u, &len);
     for (k = 0; k < 5; k++) mc_core_tick(pre.core, raw, &out);
     memset(&t, 0, sizeof t);
     TEST_ASSERT_TRUE(telemetry_preempted(3, &t));
@@ -3278,6 +3303,59 @@ static void test_zero_point_leaves_no_take_up(void)
     }
 }
 
+/* Invariant: a table load preempted by ticks never installs a half-written table: with a tick after
+ * every store into the second half of the pending table while mc_core_load_adc_table copies a new
+ * one in (table a installed before it, table c handed over and still pending), the table in force
+ * is still a, whole, when the load returns, and the new one, whole, after the next tick. Guards:
+ * the pending flag not cleared before the copy (a tick then installs a mix of c and the new one). */
+static void test_adc_table_load_preempted(void)
+{
+#ifdef MC_TEST_PREEMPT
+    const uint16_t raw[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
+    adc_lut_t a, b, c;
+    uint8_t img_a[ADC_LUT_IMAGE_BYTES], img_b[ADC_LUT_IMAGE_BYTES], img_c[ADC_LUT_IMAGE_BYTES];
+    size_t len;
+    void *mem = preempt_core(offsetof(mc_core_t, pending_lut), sizeof(adc_lut_t) / 2u, &len);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&a, 3.0f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&b, 3.2f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&c, 3.1f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&a, img_a, sizeof img_a));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&b, img_b, sizeof img_b));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&c, img_c, sizeof img_c));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, mc_core_load_adc_table(pre.core, img_a, sizeof img_a));
+    mc_core_tick(pre.core, raw, &out);
+    TEST_ASSERT_EQUAL_MEMORY(&a, &pre.core->lut, sizeof a);
+    /* a table handed over and not yet installed: the next load replaces it */
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, mc_core_load_adc_table(pre.core, img_c, sizeof img_c));
+    preempt_handlers(true);
+    pre.every_access = true;
+    pre.preempt_left = 1000;
+    (void)mprotect(pre.page, pre.len, PROT_NONE);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, mc_core_load_adc_table(pre.core, img_b, sizeof img_b));
+    (void)mprotect(pre.page, pre.len, PROT_READ | PROT_WRITE);
+    preempt_handlers(false);
+    TEST_ASSERT_TRUE(pre.preempt_left < 1000); /* ticks ran during the copy */
+    TEST_ASSERT_EQUAL_MEMORY(&a, &pre.core->lut, sizeof a);
+    mc_core_tick(pre.core, raw, &out);
+    TEST_ASSERT_EQUAL_MEMORY(&b, &pre.core->lut, sizeof b);
+    TEST_ASSERT_EQUAL_INT(0, munmap(mem, len));
+#else
+    TEST_IGNORE_MESSAGE("needs x86-64 Linux (single-stepping the main context)");
+#endif
+}
+
+/* Invariant: the table loads refuse a NULL core (ADC_LUT_ERR_NULL) before reading anything, with
+ * a valid image too. Guards: a load that dereferences NULL. */
+static void test_adc_table_load_null_core(void)
+{
+    adc_lut_t lut;
+    uint8_t img[ADC_LUT_IMAGE_BYTES];
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.3f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, img, sizeof img));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, mc_core_load_adc_table(NULL, img, sizeof img));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, mc_core_load_adc_table_from_storage(NULL));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -3400,6 +3478,8 @@ int main(void)
     RUN_TEST(test_tension_start_bumpless_under_a_low_clamp);
     RUN_TEST(test_coast_limit_only_while_paying_out);
     RUN_TEST(test_zero_point_leaves_no_take_up);
+    RUN_TEST(test_adc_table_load_preempted);
+    RUN_TEST(test_adc_table_load_null_core);
     UNITY_END();
     return 0;
 }
