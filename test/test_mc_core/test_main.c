@@ -3022,6 +3022,8 @@ static struct {
     int seq_reads;
     bool seq_read_now; /* the faulting access was a read of telem_seq */
     bool every_access;  /* a tick after every access to the page, not only after s1 */
+    int accesses;       /* accesses to the page so far */
+    int at_access;      /* a tick after this access only (and not after s1): 0 none */
     int preempt_left;
 } pre;
 
@@ -3030,7 +3032,7 @@ static void on_fault(int sig, siginfo_t *si, void *ctx)
     ucontext_t *uc = (ucontext_t *)ctx;
     (void)sig;
     pre.seq_read_now = (char *)si->si_addr == (char *)&pre.core->telem_seq;
-    if (pre.seq_read_now) pre.seq_reads++;
+    if (pre.seq_read_now && pre.at_access == 0) pre.seq_reads++;
     (void)mprotect(pre.page, pre.len, PROT_READ | PROT_WRITE);
     uc->uc_mcontext.gregs[REG_EFL] |= 0x100; /* trap after the faulting instruction */
 }
@@ -3041,7 +3043,9 @@ static void on_trap(int sig, siginfo_t *si, void *ctx)
     (void)sig;
     (void)si;
     uc->uc_mcontext.gregs[REG_EFL] &= ~0x100;
-    if ((pre.every_access || (pre.seq_read_now && (pre.seq_reads & 1) != 0)) && pre.preempt_left > 0) {
+    pre.accesses++;
+    if ((pre.every_access || pre.accesses == pre.at_access || (pre.seq_read_now && (pre.seq_reads & 1) != 0))
+        && pre.preempt_left > 0) {
         const uint16_t raw[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
         mc_outputs_t o;
         pre.preempt_left--;
@@ -3097,6 +3101,7 @@ static bool telemetry_preempted(int preemptions, mc_telemetry_t *t)
     preempt_handlers(true);
     pre.seq_reads = 0;
     pre.every_access = false;
+    pre.accesses = 0;
     pre.preempt_left = preemptions;
     (void)mprotect(pre.page, pre.len, PROT_NONE);
     ok = mc_core_get_telemetry(pre.core, t);
@@ -3329,6 +3334,7 @@ static void test_adc_table_load_preempted(void)
     TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, mc_core_load_adc_table(pre.core, img_c, sizeof img_c));
     preempt_handlers(true);
     pre.every_access = true;
+    pre.at_access = 0;
     pre.preempt_left = 1000;
     (void)mprotect(pre.page, pre.len, PROT_NONE);
     TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, mc_core_load_adc_table(pre.core, img_b, sizeof img_b));
@@ -3354,6 +3360,33 @@ static void test_adc_table_load_null_core(void)
     TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, img, sizeof img));
     TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, mc_core_load_adc_table(NULL, img, sizeof img));
     TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, mc_core_load_adc_table_from_storage(NULL));
+}
+
+/* Invariant: the telemetry sequence check is wrap-safe: with the counter about to wrap (0xFFFFFFFE)
+ * and a tick preempting the read in the middle of its copy (the counter goes on to 0), the torn
+ * copy is refused and the next attempt returns the new tick's snapshot, whole. Guards: a sequence
+ * compared by order (s1 >= s2 takes the torn copy across the wrap). */
+static void test_telemetry_torn_copy_refused_across_the_wrap(void)
+{
+#ifdef MC_TEST_PREEMPT
+    const uint16_t raw[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
+    mc_telemetry_t t;
+    int k;
+    size_t len;
+    void *mem = preempt_core(offsetof(mc_core_t, telem_seq), 0u, &len);
+    for (k = 0; k < 5; k++) mc_core_tick(pre.core, raw, &out);
+    pre.core->telem_seq = 0xFFFFFFFEu;
+    pre.at_access = 2; /* after the counter's read, the copy's first access */
+    TEST_ASSERT_TRUE(telemetry_preempted(1, &t));
+    pre.at_access = 0;
+    TEST_ASSERT_EQUAL_INT(0, pre.preempt_left);
+    TEST_ASSERT_EQUAL_UINT32(0u, pre.core->telem_seq);
+    TEST_ASSERT_EQUAL_UINT32(5, t.tick); /* the preempting tick's snapshot */
+    TEST_ASSERT_EQUAL_MEMORY(&pre.core->telem, &t, offsetof(mc_telemetry_t, paid_out_m));
+    TEST_ASSERT_EQUAL_INT(0, munmap(mem, len));
+#else
+    TEST_IGNORE_MESSAGE("needs x86-64 Linux (single-stepping the reader)");
+#endif
 }
 
 int main(void)
@@ -3480,6 +3513,7 @@ int main(void)
     RUN_TEST(test_zero_point_leaves_no_take_up);
     RUN_TEST(test_adc_table_load_preempted);
     RUN_TEST(test_adc_table_load_null_core);
+    RUN_TEST(test_telemetry_torn_copy_refused_across_the_wrap);
     UNITY_END();
     return 0;
 }
