@@ -1399,6 +1399,54 @@ static void test_clear_with_payload_and_untagged_pong_refused(void)
     TEST_ASSERT_EQUAL_UINT8(LINK_MSG_PONG, last_ack().acked_type);
 }
 
+/* Invariant: a rejected frame trusted past its CRC is answered with its own type and sequence
+ * number, each in its field: a replayed batch whose sequence number (6, after five pings) is not its
+ * type (FORCE_BATCH, 1). Guards: the two swapped (invisible where they are equal). */
+static void test_rejection_echoes_type_and_seq_apart(void)
+{
+    for (int k = 0; k < 5; k++) send_ping(&host_tx, (uint64_t)k);
+    uint32_t seq = host_tx.next_seq;
+    fill_batch(3u, 5u, 700.0f);
+    size_t n = link_encode_force_batch(&host_tx, &batch, 3000.0f, buf, sizeof buf);
+    TEST_ASSERT_TRUE(seq != (uint32_t)LINK_MSG_FORCE_BATCH);
+    mc_link_feed(&ml, buf, n);
+    mc_link_feed(&ml, buf, n);
+    link_ack_t a = last_ack();
+    TEST_ASSERT_EQUAL_UINT8(LINK_ERR_STALE_SEQUENCE, a.reason);
+    TEST_ASSERT_EQUAL_UINT8(LINK_MSG_FORCE_BATCH, a.acked_type);
+    TEST_ASSERT_EQUAL_UINT32(seq, a.acked_seq);
+}
+
+/* Invariant: each frame's size counts its own bytes only: two 25-byte refused frames in a row (one
+ * byte short of an ACK) both go unanswered, the second as the first. Guards: a count that starts
+ * the next frame at 1 (the second frame's 25 bytes read as 26: answered). */
+static void test_frame_size_counted_per_frame(void)
+{
+    uint8_t junk[25];
+    memset(junk, 0x31, sizeof junk);
+    junk[0] = 0x00u;
+    junk[1] = 23u; /* 22 data bytes: decodes, fails its CRC; 25 bytes in all */
+    junk[24] = 0x00u;
+    mc_link_feed(&ml, junk, sizeof junk);
+    mc_link_feed(&ml, junk, sizeof junk);
+    TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
+    TEST_ASSERT_EQUAL_UINT32(2u, ml.stats.rejects_unanswered);
+    TEST_ASSERT_EQUAL_UINT32(2u, ml.stats.rejects[LINK_ERR_BAD_CRC]);
+}
+
+/* Invariant: mc_link_restart_input on a link without a core (never initialised) changes nothing.
+ * Guards: the decoder fed on an unusable link. */
+static void test_restart_input_without_core_changes_nothing(void)
+{
+    static mc_link_t idle, before;
+    memset(&idle, 0x5A, sizeof idle);
+    idle.core = NULL;
+    before = idle;
+    mc_link_restart_input(&idle);
+    TEST_ASSERT_EQUAL_MEMORY(&before, &idle, sizeof idle);
+    mc_link_restart_input(NULL);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1460,6 +1508,9 @@ int main(void)
     RUN_TEST(test_adc_table_from_storage);
     RUN_TEST(test_core_codes_are_the_links);
     RUN_TEST(test_clear_with_payload_and_untagged_pong_refused);
+    RUN_TEST(test_rejection_echoes_type_and_seq_apart);
+    RUN_TEST(test_frame_size_counted_per_frame);
+    RUN_TEST(test_restart_input_without_core_changes_nothing);
     UNITY_END();
     return 0;
 }
