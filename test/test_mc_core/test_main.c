@@ -2550,6 +2550,10 @@ static void test_drive_rail_is_overcurrent_below_threshold(void)
     plant.forced_raw[1] = 4095;
     ticks((int)c.overcurrent_ticks);
     TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(1), telem().fault_flags);
+    /* its cause persists while the rail does, though the filtered ~41 A is below the 60 A */
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(1), mc_core_fault_causes(&mc));
+    TEST_ASSERT_EQUAL_INT(MC_CLEAR_ERR_PERSISTS, mc_core_request_clear_faults(&mc));
     start(&c);
     fill(-900.0f);
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));

@@ -1049,6 +1049,8 @@ static void test_snapshot_sent_field_for_field(void)
         s.duty[m] = (uint8_t)(10u + m);
         s.direction[m] = (int8_t)((int)(m % 3u) - 1);
         s.target_force_n[m] = -100.0f * (float)m;
+        s.line_speed_m_s[m] = 0.001f * (float)(m + 1u);
+        s.paid_out_m[m] = -2.5f + (float)m;
     }
     s.batch_id = 77u;
     s.batch_index = 42u;
@@ -1062,6 +1064,8 @@ static void test_snapshot_sent_field_for_field(void)
     TEST_ASSERT_EQUAL_UINT8_ARRAY(s.duty, t.duty, MC_NUM_MOTORS);
     for (m = 0; m < MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_INT8(s.direction[m], t.direction[m]);
     TEST_ASSERT_EQUAL_FLOAT_ARRAY(s.target_force_n, t.target_force_n, MC_NUM_MOTORS);
+    TEST_ASSERT_EQUAL_FLOAT_ARRAY(s.line_speed_m_s, t.line_speed_m_s, MC_NUM_MOTORS);
+    TEST_ASSERT_EQUAL_FLOAT_ARRAY(s.paid_out_m, t.paid_out_m, MC_NUM_MOTORS);
     TEST_ASSERT_EQUAL_UINT32(77u, t.batch_id);
     TEST_ASSERT_EQUAL_UINT16(42u, t.batch_index);
     TEST_ASSERT_EQUAL_UINT32(1234u, t.underruns);
