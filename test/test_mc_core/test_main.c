@@ -1,5 +1,13 @@
 /* Unit tests of lib/mc_core: the 100 Hz motor-controller core, driven
  * against a small first-order winch/sensor model. */
+#if defined(__x86_64__) && defined(__linux__)
+#define _GNU_SOURCE /* ucontext's REG_EFL: the telemetry preemption test single-steps the reader */
+#define MC_TEST_PREEMPT 1
+#include <signal.h>
+#include <sys/mman.h>
+#include <ucontext.h>
+#include <unistd.h>
+#endif
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
@@ -2542,6 +2550,10 @@ static void test_drive_rail_is_overcurrent_below_threshold(void)
     plant.forced_raw[1] = 4095;
     ticks((int)c.overcurrent_ticks);
     TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(1), telem().fault_flags);
+    /* its cause persists while the rail does, though the filtered ~41 A is below the 60 A */
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_OVERCURRENT(1), mc_core_fault_causes(&mc));
+    TEST_ASSERT_EQUAL_INT(MC_CLEAR_ERR_PERSISTS, mc_core_request_clear_faults(&mc));
     start(&c);
     fill(-900.0f);
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
@@ -2685,6 +2697,702 @@ static void test_stale_batch_never_drives(void)
     for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(0, out.duty[m]);
 }
 
+/* ------------------------------------- named constants and loop state at their edges */
+
+/* Invariant: the pay-out speed trim restarts at 0 with every pay-out stretch and holds its
+ * integral through the spin-up: in ticks 1..9 of a stretch it is proportional only, 0.3 m/s per
+ * m/s of speed error (mc_core.c MC_PAYOUT_KP); from tick 10 (MC_PAYOUT_SPINUP_TICKS) it integrates
+ * 10 /s x 10 ms of the error a tick (MC_PAYOUT_KI). Checked on two stretches with zero points
+ * between (the second must not carry the first's trim or its spin-up count). Guards: the spin-up's
+ * length or edge, a trim carried into the next stretch, the gains. */
+static void test_payout_trim_spin_up_and_gains(void)
+{
+    const float target = 1040.0f / 52000.0f; /* 20 mm/s */
+    const pi_ctrl_f32_t *pi = &mc.motor[2].speed_pi;
+    int i, m, k, stretch;
+    drum_start(2, 1.0f, 1.0f, 2.0f, true, 52000.0f);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 30 || i >= 50 ? -1040.0f : 0.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    for (stretch = 0; stretch < 2; stretch++) {
+        float integral = 0.0f;
+        for (k = 1; k <= 30; k++) {
+            float e;
+            tick();
+            e = target + telem().line_speed_m_s[2]; /* target - measured pay-out speed */
+            TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[2]);
+            if (k < 10) {
+                TEST_ASSERT_EQUAL_FLOAT(0.0f, pi->integral);
+                TEST_ASSERT_EQUAL_FLOAT(0.3f * e, pi->out);
+            } else {
+                integral += 10.0f * 0.01f * e;
+                TEST_ASSERT_TRUE(fabsf(0.3f * e + integral) < 0.01f); /* inside the trim's clamp: it integrates */
+                TEST_ASSERT_EQUAL_FLOAT(integral, pi->integral);
+            }
+        }
+        TEST_ASSERT_TRUE(integral != 0.0f);
+        if (stretch == 0) {
+            ticks(20); /* points 30..49: no drive */
+            TEST_ASSERT_EQUAL_UINT8(0, out.duty[2]);
+        }
+    }
+}
+
+/* Invariant: the speed estimate uses the configured PWM resolution (duty_max + 1 steps are the
+ * whole supply): a 127-step bridge's duty d applies d x 12 / 128 V, so a broken wire (the drum
+ * spins free) reels in at d x 12 / 128 V / Ke x r / G, less its I R drop. Guards: the speed model
+ * left at the default 254 steps (half the speed reported, twice the pay-out duty). */
+static void test_speed_estimate_uses_configured_duty_max(void)
+{
+    mc_config_t c = mc_config_default();
+    const float line_per_v_s = 0.0127f / (153.0f * 0.0128f);
+    uint8_t duty;
+    c.duty_max = 127u;
+    c.k_pwm_a_per_step *= 2.0f; /* the same winch: R = 12 / (128 x k_pwm) */
+    start(&c);
+    plant.ratio = 2.0f;
+    plant.broken[1] = true;
+    fill(800.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(20);
+    duty = out.duty[1];
+    TEST_ASSERT_TRUE(duty > 40u);
+    tick();
+    TEST_ASSERT_FLOAT_WITHIN(0.002f, (float)duty * 12.0f / 128.0f * line_per_v_s, telem().line_speed_m_s[1]);
+}
+
+/* The widest speed the configuration's winch 0 could estimate (mc_config_validate's bound): full
+ * duty with no current plus the sensor's widest reading of I R drop. */
+static float widest_speed_m_s(const mc_config_t *c)
+{
+    motor_model_speed_config_t v = motor_model_speed_config_default();
+    motor_model_speed_f32_t e;
+    v.supply_v = c->supply_v;
+    v.resistance_ohm = c->armature_r_ohm[0];
+    v.back_emf_v_s_per_rad = c->back_emf_v_s_per_rad[0];
+    v.drum_radius_m = c->drum_radius_m;
+    v.gear_ratio = c->gear_ratio;
+    v.duty_max = c->duty_max;
+    TEST_ASSERT_TRUE(motor_model_speed_init_f32(&e, &v));
+    return (float)c->duty_max * e.m_s_per_step + c->sensor_supply_v / c->sensitivity_v_per_a * e.m_s_per_a;
+}
+
+/* Invariant: the speed bound is 100 m/s inclusive (MC_SPEED_LIMIT_M_S): the drum radius whose
+ * widest estimate is the last float at or below 100 m/s is accepted (on x86-64 it is exactly 100
+ * m/s), the next float radius (a widest estimate a float step above) refused. Guards: the bound
+ * moved or made exclusive. */
+static void test_config_speed_bound_exact(void)
+{
+    mc_config_t c = mc_config_default();
+    float r = c.drum_radius_m * 100.0f / widest_speed_m_s(&c);
+    int k;
+    for (k = 0; k < 4096 && (c.drum_radius_m = r, widest_speed_m_s(&c)) > 100.0f; k++) r = nextafterf(r, 0.0f);
+    for (k = 0; k < 4096; k++) {
+        c.drum_radius_m = nextafterf(r, INFINITY);
+        if (widest_speed_m_s(&c) > 100.0f) break;
+        r = c.drum_radius_m;
+    }
+    c.drum_radius_m = r;
+    TEST_ASSERT_TRUE(widest_speed_m_s(&c) <= 100.0f);
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_config_validate(&c));
+    c.drum_radius_m = nextafterf(r, INFINITY);
+    TEST_ASSERT_TRUE(widest_speed_m_s(&c) > 100.0f && widest_speed_m_s(&c) < 100.001f);
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_ERR_WINCH, mc_config_validate(&c));
+}
+
+/* Invariant: a hold request is taken once, and a release only ends a SAFE_HOLD: a release with no
+ * hold in force, sent while HOLDING after an underrun, leaves the hold of the last point running;
+ * the underrun's SAFE_HOLD that follows stays SAFE_HOLD (the release is not applied again).
+ * Guards: the request word left set (every later safe-hold undone at the next tick), a release
+ * that stops a drive. */
+static void test_hold_requests_taken_once(void)
+{
+    const mc_config_t c = mc_config_default();
+    start(NULL);
+    fill(800.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 10));
+    ticks(12); /* 10 points, then 2 underrun ticks */
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_HOLDING, telem().state);
+    mc_core_safe_hold(&mc, false);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_HOLDING, telem().state);
+    TEST_ASSERT_TRUE(out.duty[0] > 0u);
+    ticks((int)c.hold_ticks - 3); /* the hold_ticks-th underrun tick: still holding */
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_HOLDING, telem().state);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, telem().state);
+    TEST_ASSERT_EQUAL_HEX32(MC_FLAG_UNDERRUN, telem().fault_flags);
+    ticks(5);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_SAFE_HOLD, telem().state);
+    TEST_ASSERT_EQUAL_HEX32(MC_FLAG_UNDERRUN, telem().fault_flags);
+}
+
+/* Invariant: a requested zero is taken only without drive and from full filters of undriven
+ * samples: after a drive of motor m alone (whichever m), it waits filter_window undriven ticks;
+ * while RUNNING it waits even with every set-point 0 (nothing driven), and is taken at the tick
+ * the drive stops; after a config change (the filters restart) it waits until they are full
+ * again. Guards: a motor's duty left out of the undriven count, the state or the fill check
+ * dropped. */
+static void test_zero_calibration_waits_for_every_motor_and_no_drive(void)
+{
+    mc_config_t c = mc_config_default();
+    int m, mm, i, k;
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        start(NULL);
+        plant.zero_v = 1.70f;
+        ticks((int)c.filter_window);
+        for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+            for (mm = 0; mm < (int)MC_NUM_MOTORS; mm++) batch[i][mm] = mm == m ? 900.0f : 0.0f;
+        TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+        ticks(30);
+        TEST_ASSERT_TRUE(out.duty[m] > 0u);
+        mc_core_safe_hold(&mc, true);
+        tick();
+        mc_core_calibrate_zero(&mc);
+        for (k = 0; k < (int)c.filter_window - 1; k++) {
+            tick();
+            for (mm = 0; mm < (int)MC_NUM_MOTORS; mm++) TEST_ASSERT_EQUAL_FLOAT(1.65f, mc.motor[mm].sensor.zero_v);
+        }
+        tick();
+        for (mm = 0; mm < (int)MC_NUM_MOTORS; mm++) TEST_ASSERT_FLOAT_WITHIN(0.001f, 1.70f, mc.motor[mm].sensor.zero_v);
+    }
+    start(NULL);
+    plant.zero_v = 1.70f;
+    ticks((int)c.filter_window);
+    fill(0.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+    mc_core_calibrate_zero(&mc);
+    ticks(20);
+    TEST_ASSERT_EQUAL_FLOAT(1.65f, mc.motor[0].sensor.zero_v);
+    mc_core_safe_hold(&mc, true);
+    tick();
+    TEST_ASSERT_FLOAT_WITHIN(0.001f, 1.70f, mc.motor[0].sensor.zero_v);
+    start(NULL);
+    plant.zero_v = 1.70f;
+    ticks(3 * (int)c.filter_window);
+    c.filter_window = 50u;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_set_config(&mc, &c));
+    mc_core_calibrate_zero(&mc);
+    for (k = 0; k < (int)c.filter_window - 1; k++) {
+        tick();
+        TEST_ASSERT_EQUAL_FLOAT(1.65f, mc.motor[0].sensor.zero_v);
+    }
+    tick(); /* the restarted filter's window-th sample */
+    TEST_ASSERT_FLOAT_WITHIN(0.001f, 1.70f, mc.motor[0].sensor.zero_v);
+}
+
+/* Invariant: a drive stop restarts every motor's tension loop: resumed after a commanded hold
+ * with a new set-point, each motor starts from the model's current for it (800 N: 47.5 steps ->
+ * 48), not from the integral it had at 2000 N. Guards: a motor skipped by the stop, or its mode
+ * left TENSION (no bumpless restart). */
+static void test_every_motor_restarts_after_a_stop(void)
+{
+    int m;
+    start(NULL);
+    fill(2000.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(30);
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_UINT32_WITHIN(2, 107, out.duty[m]); /* 28 A */
+    mc_core_safe_hold(&mc, true);
+    tick();
+    mc_core_safe_hold(&mc, false);
+    tick();
+    fill(800.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    tick();
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(48, out.duty[m]);
+}
+
+/* Invariant: a fault count saturates at its limit even at the largest one (65535 ticks): a
+ * sensor stuck for longer still shows its cause. Guards: a count that steps past its limit (at
+ * 65535 it wraps to 0 and the cause vanishes while the sensor is still dead). */
+static void test_fault_count_saturates_at_the_largest_limit(void)
+{
+    mc_config_t c = mc_config_default();
+    long k;
+    c.stuck_ticks = 65535u;
+    start(&c);
+    plant.forced_raw[2] = 4095;
+    for (k = 0; k < 65534L; k++) tick();
+    TEST_ASSERT_EQUAL_HEX32(0, telem().fault_flags);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(2), telem().fault_flags);
+    for (k = 0; k < 3; k++) {
+        tick();
+        TEST_ASSERT_EQUAL_HEX32(MC_FAULT_STUCK_SENSOR(2), mc_core_fault_causes(&mc));
+    }
+}
+
+/* Ticks until motor 4's broken wire (800 N) latches slack with slack_ticks 150, the set-points
+ * of ticks 10 .. first_tension - 1 being `before` (first_tension 0: tension throughout). */
+static int slack_trip_after(float before, int first_tension)
+{
+    mc_config_t c = mc_config_default();
+    int i, m, n;
+    c.slack_ticks = 150u;
+    start(&c);
+    plant.broken[4] = true;
+    for (n = 0; n < 1000; n++) {
+        if (n % 100 == 0) {
+            for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+                for (m = 0; m < (int)MC_NUM_MOTORS; m++)
+                    batch[i][m] = n + i >= 10 && n + i < first_tension ? before : 800.0f;
+            TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+        }
+        tick();
+        if (telem().fault_flags != 0u) {
+            TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(4), telem().fault_flags);
+            return n + 1;
+        }
+    }
+    return -1;
+}
+
+/* Invariant: a zero point and a driven pay-out restart the slack count from 0: after either, the
+ * broken wire latches exactly as long after its next tension stretch starts as from a fresh
+ * start. 10 tension ticks, then one zero point (tension again from tick 11) or 110 pay-out points
+ * (100 taken up: the count goes on, MC_SLACK_HOLD_TICKS; 10 driven; tension from tick 121).
+ * Guards: a restart at 1 (the fault a tick early). */
+static void test_slack_count_restarts_from_zero(void)
+{
+    int fresh = slack_trip_after(0.0f, 0);
+    TEST_ASSERT_TRUE(fresh > 150 && fresh < 160);
+    TEST_ASSERT_EQUAL_INT(11 + fresh, slack_trip_after(0.0f, 11));
+    TEST_ASSERT_EQUAL_INT(120 + fresh, slack_trip_after(-1000.0f, 120));
+}
+
+/* Invariant: every point and motor of a batch is validated, the first ones included: a NaN or
+ * an out-of-range set-point at point 0, motor 0 refuses the batch. Guards: a check loop that
+ * starts at point 1 or motor 1. */
+static void test_submit_validates_the_first_point_and_motor(void)
+{
+    start(NULL);
+    fill(600.0f);
+    batch[0][0] = NAN;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_NON_FINITE, submit(0, 100));
+    batch[0][0] = 3000.5f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_ERR_RANGE, submit(0, 1));
+    TEST_ASSERT_FALSE(force_buffer_pending(&mc.buffer, NULL));
+    batch[0][0] = 3000.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 1));
+}
+
+/* Motor 1 pulled out by the frame (5 A of current on top of what its drive makes: its drum turns
+ * outward), 5 pay-out ticks, then tension at 462 N (8 A); at tension tick `at` its reading drops
+ * to 6 A, below slack_current_a, and the loop restarts at its 32.8 A ceiling (126 steps). Returns
+ * that tick's duty. */
+static uint8_t coast_restart_duty(int at)
+{
+    int i, m, k;
+    start(NULL);
+    plant.bemf_a[1] = -5.0f;
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 5 ? -500.0f : 462.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(5);
+    for (k = 1; k < at; k++) {
+        tick();
+        if (k >= 5) TEST_ASSERT_TRUE(out.duty[1] < 20u); /* the loop's own ~12 steps: the limit only caps */
+    }
+    plant.forced_raw[1] = raw_of_amps(6.0f, plant.zero_v);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(0, telem().fault_flags);
+    return out.duty[1];
+}
+
+/* Invariant: after a pay-out the drive is limited by the drum's outward speed for exactly 30
+ * tension ticks (MC_COAST_TICKS), and the limit only caps the loop's duty: a restart at the
+ * ceiling on the 30th tick drives what the ceiling's current needs at that speed (115 steps: the
+ * drum's back-EMF adds the rest), on the 31st the ceiling's own 126 steps. Guards: the coast
+ * window's length, a countdown that never ends, a limit that sets the duty instead of capping it. */
+static void test_coast_limit_lasts_coast_ticks(void)
+{
+    TEST_ASSERT_UINT32_WITHIN(2, 115, coast_restart_duty(30)); /* the reading in ADC steps */
+    TEST_ASSERT_EQUAL_UINT8(126, coast_restart_duty(31));
+}
+
+#ifdef MC_TEST_PREEMPT
+/* A tick preempting mc_core_get_telemetry between its two reads of the sequence counter, as the
+ * tick context preempts the main one. The core lives in pages of its own (mmap), and the one
+ * holding telem_seq is made inaccessible: each access to it faults and is let through for one
+ * instruction (the trap flag); after a read of the counter that starts an attempt (the odd-numbered
+ * reads: s1) a whole tick runs, up to preempt_left times. */
+static struct {
+    mc_core_t *core;
+    char *page;
+    size_t len;
+    int seq_reads;
+    bool seq_read_now; /* the faulting access was a read of telem_seq */
+    bool every_access;  /* a tick after every access to the page, not only after s1 */
+    int accesses;       /* accesses to the page so far */
+    int at_access;      /* a tick after this access only (and not after s1): 0 none */
+    int preempt_left;
+} pre;
+
+static void on_fault(int sig, siginfo_t *si, void *ctx)
+{
+    ucontext_t *uc = (ucontext_t *)ctx;
+    (void)sig;
+    pre.seq_read_now = (char *)si->si_addr == (char *)&pre.core->telem_seq;
+    if (pre.seq_read_now && pre.at_access == 0) pre.seq_reads++;
+    (void)mprotect(pre.page, pre.len, PROT_READ | PROT_WRITE);
+    uc->uc_mcontext.gregs[REG_EFL] |= 0x100; /* trap after the faulting instruction */
+}
+
+static void on_trap(int sig, siginfo_t *si, void *ctx)
+{
+    ucontext_t *uc = (ucontext_t *)ctx;
+    (void)sig;
+    (void)si;
+    uc->uc_mcontext.gregs[REG_EFL] &= ~0x100;
+    pre.accesses++;
+    if ((pre.every_access || pre.accesses == pre.at_access || (pre.seq_read_now && (pre.seq_reads & 1) != 0))
+        && pre.preempt_left > 0) {
+        const uint16_t raw[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
+        mc_outputs_t o;
+        pre.preempt_left--;
+        mc_core_tick(pre.core, raw, &o);
+    }
+    (void)mprotect(pre.page, pre.len, PROT_NONE);
+}
+
+static void preempt_handlers(bool install)
+{
+    static struct sigaction old_segv, old_trap;
+    struct sigaction segv, trap;
+    if (!install) {
+        TEST_ASSERT_EQUAL_INT(0, sigaction(SIGSEGV, &old_segv, NULL));
+        TEST_ASSERT_EQUAL_INT(0, sigaction(SIGTRAP, &old_trap, NULL));
+        return;
+    }
+    memset(&segv, 0, sizeof segv);
+    memset(&trap, 0, sizeof trap);
+    segv.sa_sigaction = on_fault;
+    segv.sa_flags = SA_SIGINFO;
+    trap.sa_sigaction = on_trap;
+    trap.sa_flags = SA_SIGINFO;
+    sigemptyset(&segv.sa_mask);
+    sigemptyset(&trap.sa_mask);
+    TEST_ASSERT_EQUAL_INT(0, sigaction(SIGSEGV, &segv, &old_segv));
+    TEST_ASSERT_EQUAL_INT(0, sigaction(SIGTRAP, &trap, &old_trap));
+}
+
+/* A core in pages of its own (mmap), laid out so that byte `split` of its field at `field_off`
+ * (up to 15 bytes more: the core's alignment) lies at the start of a page; pre.page is that page.
+ * Returns the mapping (len bytes). */
+static void *preempt_core(size_t field_off, size_t split, size_t *len)
+{
+    const size_t page = (size_t)sysconf(_SC_PAGESIZE);
+    char *mem, *boundary;
+    *len = sizeof(mc_core_t) + 3u * page;
+    mem = (char *)mmap(NULL, *len, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    TEST_ASSERT_TRUE(mem != (char *)MAP_FAILED);
+    boundary = mem + ((field_off + split) / page + 1u) * page;
+    pre.core = (mc_core_t *)(void *)(((uintptr_t)(boundary - field_off - split) + 15u) & ~(uintptr_t)15u);
+    pre.page = (char *)((uintptr_t)((char *)pre.core + field_off + split) & ~(uintptr_t)(page - 1u));
+    pre.len = page;
+    TEST_ASSERT_TRUE((char *)pre.core >= mem && (char *)(pre.core + 1) <= mem + *len);
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_init(pre.core, NULL));
+    return mem;
+}
+
+/* mc_core_get_telemetry of pre.core with `preemptions` ticks, one after each of its first reads. */
+static bool telemetry_preempted(int preemptions, mc_telemetry_t *t)
+{
+    bool ok;
+    preempt_handlers(true);
+    pre.seq_reads = 0;
+    pre.every_access = false;
+    pre.accesses = 0;
+    pre.preempt_left = preemptions;
+    (void)mprotect(pre.page, pre.len, PROT_NONE);
+    ok = mc_core_get_telemetry(pre.core, t);
+    (void)mprotect(pre.page, pre.len, PROT_READ | PROT_WRITE);
+    preempt_handlers(false);
+    return ok;
+}
+#endif
+
+/* Invariant: a telemetry read retries a preempted copy: with a tick between its two reads of the
+ * sequence counter on each of its first 3 attempts it still returns the snapshot of the last of
+ * those ticks, whole (4 attempts, mc_core.c TELEMETRY_RETRIES); preempted on all 4 it gives up and
+ * leaves *out unchanged. Guards: the retry count, a torn or stale snapshot returned. */
+static void test_telemetry_retries_preempted_reads(void)
+{
+#ifdef MC_TEST_PREEMPT
+    const uint16_t raw[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
+    mc_telemetry_t t;
+    int k;
+    size_t len;
+    void *mem = preempt_core(offsetof(mc_core_t, telem_seq), 0u, &len);
+    for (k = 0; k < 5; k++) mc_core_tick(pre.core, raw, &out);
+    memset(&t, 0, sizeof t);
+    TEST_ASSERT_TRUE(telemetry_preempted(3, &t));
+    TEST_ASSERT_EQUAL_UINT32(7, t.tick); /* ticks 5, 6 and 7 ran during the read */
+    TEST_ASSERT_EQUAL_UINT32(8, mc_core_next_tick(pre.core));
+    TEST_ASSERT_EQUAL_UINT32(16, pre.core->telem_seq);
+    memset(&t, 0xA5, sizeof t);
+    TEST_ASSERT_FALSE(telemetry_preempted(4, &t));
+    TEST_ASSERT_EQUAL_UINT32(0xA5A5A5A5u, t.tick);
+    TEST_ASSERT_EQUAL_UINT32(12, mc_core_next_tick(pre.core));
+    TEST_ASSERT_TRUE(telemetry_preempted(0, &t));
+    TEST_ASSERT_EQUAL_UINT32(11, t.tick);
+    TEST_ASSERT_EQUAL_INT(0, munmap(mem, len));
+#else
+    TEST_IGNORE_MESSAGE("needs x86-64 Linux (single-stepping the reader)");
+#endif
+}
+
+/* Invariant: a broken wire is found at any target, the high ones included: at 2000 N the loop's
+ * reel-in ceiling (28 + 15 = 43 A) is below slack_reel_current_ratio x the target's current
+ * (2 x 28 = 56 A), and a drive at the ceiling counts as reeling: the fault latches within
+ * slack_ticks + a few. Guards: the reeling threshold not capped at the ceiling (or the drive at it
+ * not counted: >= made >), which leaves a broken wire at a high target unseen. */
+static void test_slack_wire_found_at_a_high_target(void)
+{
+    const int trip = slack_trip_ticks(2000.0f, 400.0f, 50u, 1000);
+    TEST_ASSERT_TRUE(trip >= 50 && trip <= 60);
+}
+
+/* Invariant: the fresh ticks of a tension stretch give no slack verdict, whatever the ratio: one
+ * tension tick between pay-outs, with slack_reel_current_ratio 0.5 (the warm start's 12.4 A is
+ * above 0.5 x 12.4), leaves the pay-out after it driven, not taken up. Guards: the verdict taken
+ * on a fresh tick (the reading still shows the pay-out). */
+static void test_fresh_tick_gives_no_reeling_verdict(void)
+{
+    mc_config_t c = mc_config_default();
+    int i, m;
+    c.slack_reel_current_ratio = 0.5f;
+    start(&c);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i == 10 ? 800.0f : -1000.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(11);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]); /* point 10 */
+    tick();
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[m]);
+        TEST_ASSERT_TRUE(out.duty[m] > 0u);
+    }
+}
+
+/* Invariant: a tension stretch stays settled however long it lasts: a broken wire with the largest
+ * slack_ticks (65535) latches exactly 65535 - 50 ticks after one with 50 (the count never stops
+ * on the way). Guards: a fresh-tick count that wraps (the stretch read as fresh again after 65536
+ * ticks: the count stands still for two ticks). */
+static void test_long_tension_stretch_stays_settled(void)
+{
+    const int short_trip = slack_trip_ticks(150.0f, 120.0f, 50u, 1000);
+    TEST_ASSERT_EQUAL_INT(short_trip + 65535 - 50, slack_trip_ticks(150.0f, 120.0f, 65535u, 70000));
+}
+
+/* Invariant: a drive of one duty step is a drive, in both directions: a tension target whose model
+ * current rounds to one step (k_pwm 2 A/step, no stall current: 154 N -> 2 A) reels in at duty 1
+ * with its direction set, and its telemetry says so; a pay-out from a standing drum limited to one
+ * step (no stall current: 20 N -> 0.26 A x R 0.18 ohm = 1.0 step of 47 mV) pays out at duty 1.
+ * Guards: the direction dropped below a larger duty. */
+static void test_drive_at_duty_one(void)
+{
+    mc_config_t c = mc_config_default();
+    c.k_pwm_a_per_step = 2.0f;
+    c.stall_current_a = 0.0f;
+    c.slack_current_a = 1.0f;
+    start(&c);
+    fill(154.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(1, out.duty[0]);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, telem().direction[0]);
+    c = mc_config_default();
+    c.stall_current_a = 0.0f;
+    start(&c);
+    fill(-20.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(1, out.duty[0]);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[0]);
+}
+
+/* Invariant: a take-up is decided by the last settled tick of the tension stretch just before the
+ * pay-out: a slack wire's stretch arms 100 ticks (1 s, MC_SLACK_HOLD_TICKS: docs/lib-mc_core.md's
+ * measured choice) of take-up, but a zero point and then a tension stretch too short to settle
+ * (one tick) leave nothing to take up, and the pay-out after it is driven. Guards: a new tension
+ * stretch keeping the take-up of one before it; the take-up's length. */
+static void test_new_tension_stretch_forgets_an_older_take_up(void)
+{
+    int i, m;
+    start(NULL);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 || i == 16 ? 800.0f : i == 15 ? 0.0f : -1000.0f;
+    plant.broken[1] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(15);
+    TEST_ASSERT_EQUAL_UINT8(100, mc.motor[1].slack_hold_ticks); /* reeling at the end: 1 s of take-up */
+    ticks(2); /* the zero point, one fresh tension tick */
+    tick();
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[1]);
+    TEST_ASSERT_TRUE(out.duty[1] > 0u);
+}
+
+/* Invariant: a tension stretch starts bumplessly at the model's current for its target whatever
+ * the reading and the integral clamp: with integral_clamp 10 A and the wire pulled out (16 A flowing
+ * before the drive starts), 462 N starts at 8 A (duty 31), not lower. Guards: the integral not held
+ * for the fresh start (the restart's pre-subtracted step then hits the 10 A clamp). */
+static void test_tension_start_bumpless_under_a_low_clamp(void)
+{
+    mc_config_t c = mc_config_default();
+    c.integral_clamp = 10.0f;
+    start(&c);
+    plant.bemf_a[0] = -16.0f;
+    ticks(3);
+    fill(462.0f);
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(31, out.duty[0]);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_REEL_IN, out.direction[0]);
+}
+
+/* Invariant: the coast limit after a pay-out binds only while the drum still turns outward (speed
+ * < 0): a broken wire (the drum spins free) reeled in at the ceiling right after a pay-out, on a
+ * winch of low armature resistance (0.09 ohm: the limit's duty for the ceiling's current at a
+ * small inward speed, ~111 steps, or standing, 63, is below the ceiling's 126), drives the
+ * ceiling's duty once its drum turns inward or stands. Guards: the limit applied at an inward or
+ * zero speed. */
+static void test_coast_limit_only_while_paying_out(void)
+{
+    mc_config_t c = mc_config_default();
+    int i, m;
+    c.armature_r_ohm[2] = 0.09f;
+    start(&c);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i == 0 ? -1000.0f : 800.0f;
+    plant.broken[2] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(2); /* the pay-out, the fresh tension tick (warm start) */
+    TEST_ASSERT_TRUE(telem().line_speed_m_s[2] < 0.0f);
+    tick(); /* settled: the loop restarts at its ceiling */
+    TEST_ASSERT_TRUE(telem().line_speed_m_s[2] > 0.0f); /* reeling in: the warm start's drive */
+    TEST_ASSERT_EQUAL_UINT8(126, out.duty[2]);            /* 32.8 A / 0.2606 */
+    /* A fast pay-out (29 mm/s): the first tension tick's limit is no drive at all; at the next the
+     * drum reads as standing (speed exactly 0: undriven, no current), and the restart at the
+     * ceiling is not limited. */
+    start(&c);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 40 ? -1500.0f : 800.0f;
+    plant.broken[2] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(41);
+    TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_NONE, out.direction[2]);
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[2]);
+    tick();
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, telem().line_speed_m_s[2]);
+    TEST_ASSERT_EQUAL_UINT8(126, out.duty[2]);
+}
+
+/* Invariant: a zero point is no drive and no slack evidence: between a taut wire's tension stretch
+ * and a pay-out, one zero point leaves the pay-out driven at once (nothing to take up). Guards: a
+ * zero set-point run through the tension loop (its 0 A "drive" reads as reeling, and the pay-out
+ * after it is held back as a take-up at 0 N). */
+static void test_zero_point_leaves_no_take_up(void)
+{
+    int i, m;
+    start(NULL);
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 ? 800.0f : i == 15 ? 0.0f : -1000.0f;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(16);
+    TEST_ASSERT_EQUAL_UINT8(0, out.duty[3]);
+    tick();
+    for (m = 0; m < (int)MC_NUM_MOTORS; m++) {
+        TEST_ASSERT_EQUAL_INT8(MOTOR_DIR_PAY_OUT, out.direction[m]);
+        TEST_ASSERT_TRUE(out.duty[m] > 0u);
+    }
+}
+
+/* Invariant: a table load preempted by ticks never installs a half-written table: with a tick after
+ * every store into the second half of the pending table while mc_core_load_adc_table copies a new
+ * one in (table a installed before it, table c handed over and still pending), the table in force
+ * is still a, whole, when the load returns, and the new one, whole, after the next tick. Guards:
+ * the pending flag not cleared before the copy (a tick then installs a mix of c and the new one). */
+static void test_adc_table_load_preempted(void)
+{
+#ifdef MC_TEST_PREEMPT
+    const uint16_t raw[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
+    adc_lut_t a, b, c;
+    uint8_t img_a[ADC_LUT_IMAGE_BYTES], img_b[ADC_LUT_IMAGE_BYTES], img_c[ADC_LUT_IMAGE_BYTES];
+    size_t len;
+    void *mem = preempt_core(offsetof(mc_core_t, pending_lut), sizeof(adc_lut_t) / 2u, &len);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&a, 3.0f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&b, 3.2f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&c, 3.1f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&a, img_a, sizeof img_a));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&b, img_b, sizeof img_b));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&c, img_c, sizeof img_c));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, mc_core_load_adc_table(pre.core, img_a, sizeof img_a));
+    mc_core_tick(pre.core, raw, &out);
+    TEST_ASSERT_EQUAL_MEMORY(&a, &pre.core->lut, sizeof a);
+    /* a table handed over and not yet installed: the next load replaces it */
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, mc_core_load_adc_table(pre.core, img_c, sizeof img_c));
+    preempt_handlers(true);
+    pre.every_access = true;
+    pre.at_access = 0;
+    pre.preempt_left = 1000;
+    (void)mprotect(pre.page, pre.len, PROT_NONE);
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, mc_core_load_adc_table(pre.core, img_b, sizeof img_b));
+    (void)mprotect(pre.page, pre.len, PROT_READ | PROT_WRITE);
+    preempt_handlers(false);
+    TEST_ASSERT_TRUE(pre.preempt_left < 1000); /* ticks ran during the copy */
+    TEST_ASSERT_EQUAL_MEMORY(&a, &pre.core->lut, sizeof a);
+    mc_core_tick(pre.core, raw, &out);
+    TEST_ASSERT_EQUAL_MEMORY(&b, &pre.core->lut, sizeof b);
+    TEST_ASSERT_EQUAL_INT(0, munmap(mem, len));
+#else
+    TEST_IGNORE_MESSAGE("needs x86-64 Linux (single-stepping the main context)");
+#endif
+}
+
+/* Invariant: the table loads refuse a NULL core (ADC_LUT_ERR_NULL) before reading anything, with
+ * a valid image too. Guards: a load that dereferences NULL. */
+static void test_adc_table_load_null_core(void)
+{
+    adc_lut_t lut;
+    uint8_t img[ADC_LUT_IMAGE_BYTES];
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_init_linear(&lut, 3.3f));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_serialise(&lut, img, sizeof img));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, mc_core_load_adc_table(NULL, img, sizeof img));
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NULL, mc_core_load_adc_table_from_storage(NULL));
+}
+
+/* Invariant: the telemetry sequence check is wrap-safe: with the counter about to wrap (0xFFFFFFFE)
+ * and a tick preempting the read in the middle of its copy (the counter goes on to 0), the torn
+ * copy is refused and the next attempt returns the new tick's snapshot, whole. Guards: a sequence
+ * compared by order (s1 >= s2 takes the torn copy across the wrap). */
+static void test_telemetry_torn_copy_refused_across_the_wrap(void)
+{
+#ifdef MC_TEST_PREEMPT
+    const uint16_t raw[MC_NUM_MOTORS] = {2048, 2048, 2048, 2048, 2048};
+    mc_telemetry_t t;
+    int k;
+    size_t len;
+    void *mem = preempt_core(offsetof(mc_core_t, telem_seq), 0u, &len);
+    for (k = 0; k < 5; k++) mc_core_tick(pre.core, raw, &out);
+    pre.core->telem_seq = 0xFFFFFFFEu;
+    pre.at_access = 2; /* after the counter's read, the copy's first access */
+    TEST_ASSERT_TRUE(telemetry_preempted(1, &t));
+    pre.at_access = 0;
+    TEST_ASSERT_EQUAL_INT(0, pre.preempt_left);
+    TEST_ASSERT_EQUAL_UINT32(0u, pre.core->telem_seq);
+    TEST_ASSERT_EQUAL_UINT32(5, t.tick); /* the preempting tick's snapshot */
+    TEST_ASSERT_EQUAL_MEMORY(&pre.core->telem, &t, offsetof(mc_telemetry_t, paid_out_m));
+    TEST_ASSERT_EQUAL_INT(0, munmap(mem, len));
+#else
+    TEST_IGNORE_MESSAGE("needs x86-64 Linux (single-stepping the reader)");
+#endif
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -2788,6 +3496,28 @@ int main(void)
     RUN_TEST(test_run_tick_writes_its_outputs);
     RUN_TEST(test_telemetry_sequence_advances);
     RUN_TEST(test_stale_batch_never_drives);
+    RUN_TEST(test_payout_trim_spin_up_and_gains);
+    RUN_TEST(test_speed_estimate_uses_configured_duty_max);
+    RUN_TEST(test_config_speed_bound_exact);
+    RUN_TEST(test_hold_requests_taken_once);
+    RUN_TEST(test_zero_calibration_waits_for_every_motor_and_no_drive);
+    RUN_TEST(test_every_motor_restarts_after_a_stop);
+    RUN_TEST(test_fault_count_saturates_at_the_largest_limit);
+    RUN_TEST(test_slack_count_restarts_from_zero);
+    RUN_TEST(test_submit_validates_the_first_point_and_motor);
+    RUN_TEST(test_coast_limit_lasts_coast_ticks);
+    RUN_TEST(test_telemetry_retries_preempted_reads);
+    RUN_TEST(test_slack_wire_found_at_a_high_target);
+    RUN_TEST(test_fresh_tick_gives_no_reeling_verdict);
+    RUN_TEST(test_long_tension_stretch_stays_settled);
+    RUN_TEST(test_drive_at_duty_one);
+    RUN_TEST(test_new_tension_stretch_forgets_an_older_take_up);
+    RUN_TEST(test_tension_start_bumpless_under_a_low_clamp);
+    RUN_TEST(test_coast_limit_only_while_paying_out);
+    RUN_TEST(test_zero_point_leaves_no_take_up);
+    RUN_TEST(test_adc_table_load_preempted);
+    RUN_TEST(test_adc_table_load_null_core);
+    RUN_TEST(test_telemetry_torn_copy_refused_across_the_wrap);
     UNITY_END();
     return 0;
 }
