@@ -17,6 +17,12 @@ the file. Format, one record a line, fields separated by single spaces:
                                   Rk is the result of the k-th frame: its
                                   decoder reason, or for an accepted frame the
                                   reason its payload parse returns (OK if valid)
+    config_get ID R               the reason a CONFIG_GET payload naming parameter ID parses
+                                  with (OK, or UNKNOWN_PARAM): every id of the table, the
+                                  retired ones, 0, one past the last and beyond
+    config_value ID V R           the reason a CONFIG_SET (and CONFIG_VALUE) payload (ID, float
+                                  V) parses with: each parameter's range ends and the float32
+                                  just outside them, NaN and infinities; V as %.9g (exact)
 
 The expectations of every stream record are written below by hand; the
 generator asserts that the Python codec agrees before writing anything.
@@ -46,6 +52,7 @@ TOP = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(TOP))
 
 from host_tools.link import can_map, codec  # noqa: E402
+from host_tools.link.params import PARAM_RANGES, Param  # noqa: E402
 from host_tools.link.codec import (  # noqa: E402
     Ack, Auth, ClearFaults, ConfigGet, ConfigSet, ConfigValue, Decoder, Encoder, ForceBatch, ImuSample, LinkError,
     Message, MsgType, Ping, Pong, Reason, SafeHold, State, Telemetry,
@@ -326,7 +333,40 @@ def render() -> str:
             raise SystemExit(f"gen_link_vectors: {name}: python codec gives {[r.name for r in got]},"
                              f" expected {[r.name for r in expected]}")
         lines.append(f"stream {name} {policy} {','.join(r.name for r in expected)} {data.hex()}")
+    for pid, value in config_cases():
+        if value is None:
+            lines.append(f"config_get {pid} {parse_reason(ConfigGet, struct.pack('<H', pid)).name}")
+        else:
+            lines.append(f"config_value {pid} {fmt(value)} "
+                         f"{parse_reason(ConfigSet, struct.pack('<Hf', pid, value)).name}")
     return "\n".join(lines) + "\n"
+
+
+def config_cases() -> list[tuple[int, float | None]]:
+    """(id, None): a CONFIG_GET of id; (id, value): a CONFIG_SET. Every id from 0 to one past the
+    last parameter, and ids past the reserved mask's 64 bits and the largest; for a parameter its
+    range ends and the float32 next to each outside the range."""
+    last = max(Param)
+    cases: list[tuple[int, float | None]] = []
+    for pid in [*range(0, last + 2), 63, 64, 0xFFFF]:
+        cases.append((pid, None))
+        if pid in PARAM_RANGES:
+            lo, hi = (np.float32(v) for v in PARAM_RANGES[Param(pid)])
+            edges = [lo, np.nextafter(lo, np.float32(-np.inf)), hi, np.nextafter(hi, np.float32(np.inf))]
+            cases += [(pid, float(v)) for v in edges]
+            cases += [(pid, v) for v in (float("nan"), float("inf"), float("-inf"))]
+        else:
+            cases += [(pid, 0.0), (pid, float("nan"))]
+    return cases
+
+
+def parse_reason(cls: type[Message], payload: bytes) -> Reason:
+    """The Python codec's verdict on a payload of message class cls."""
+    try:
+        cls.unpack(payload)
+    except LinkError as e:
+        return e.reason
+    return Reason.OK
 
 
 def can_segment_cases() -> list[tuple[str, str, int, bytes]]:

@@ -895,6 +895,73 @@ static void test_frames_ending_in_zero_round_trip(void)
     TEST_ASSERT_TRUE(ending_in_zero > 0u);
 }
 
+/* Invariant: the C parameter table is the Python codec's (both generated from lib/link/params.toml):
+ * every id from 0 to one past the last, and beyond, is known or UNKNOWN_PARAM to CONFIG_GET as the
+ * vectors say, and every parameter's range ends are accepted while the float32 just outside each is
+ * OUT_OF_RANGE (NaN and infinities NON_FINITE, an unknown id UNKNOWN_PARAM before its value is
+ * looked at) by the CONFIG_SET and CONFIG_VALUE parsers and encoders alike; a refusal writes nothing. */
+static void test_config_ranges_equal_python(void)
+{
+    static link_frame_t f;
+    unsigned gets = 0, known = 0, values = 0;
+    split_vectors();
+    for (unsigned i = 0; i < vec_nlines; i++) {
+        char line[160];
+        strncpy(line, vec_lines[i], sizeof line - 1);
+        line[sizeof line - 1] = '\0';
+        char *c = line;
+        const char *kw = vector_next_token(&c);
+        int is_get = strcmp(kw, "config_get") == 0;
+        if (!is_get && strcmp(kw, "config_value") != 0) continue;
+        uint16_t id = (uint16_t)strtoul(vector_next_token(&c), NULL, 10);
+        float value = is_get ? 0.0f : strtof(vector_next_token(&c), NULL);
+        link_reason_t want = reason_from_name(vector_next_token(&c));
+        char which[64];
+        snprintf(which, sizeof which, "%s %u %.9g", kw, (unsigned)id, (double)value);
+        memset(&f, 0, sizeof f);
+        f.payload[0] = (uint8_t)id;
+        f.payload[1] = (uint8_t)(id >> 8);
+        memcpy(f.payload + 2, &value, 4);
+        uint8_t out[64];
+        link_tx_t tx;
+        link_tx_init(&tx, NULL, 1u);
+        if (is_get) {
+            link_config_get_t got = {0xA5A5u};
+            float lo = -7.0f, hi = -7.0f;
+            f.type = LINK_MSG_CONFIG_GET;
+            f.len = 2u;
+            TEST_ASSERT_EQUAL_STRING_MESSAGE(link_reason_name(want), link_reason_name(link_parse_config_get(&f, &got)),
+                                             which);
+            TEST_ASSERT_EQUAL_UINT16_MESSAGE(want == LINK_OK ? id : 0xA5A5u, got.param_id, which);
+            TEST_ASSERT_EQUAL_INT_MESSAGE(want, link_param_range(id, &lo, &hi), which);
+            if (want != LINK_OK) TEST_ASSERT_TRUE_MESSAGE(lo == -7.0f && hi == -7.0f, which); /* nothing written */
+            link_config_get_t m = {id};
+            TEST_ASSERT_EQUAL_INT_MESSAGE(want == LINK_OK, link_encode_config_get(&tx, &m, out, sizeof out) > 0u, which);
+            if (id <= LINK_PARAM_LAST + 1u) gets++;
+            if (want == LINK_OK) known++;
+        } else {
+            link_config_set_t got = {0xA5A5u, -7.0f};
+            link_config_set_t m = {id, value};
+            f.len = 6u;
+            f.type = LINK_MSG_CONFIG_SET;
+            TEST_ASSERT_EQUAL_STRING_MESSAGE(link_reason_name(want), link_reason_name(link_parse_config_set(&f, &got)),
+                                             which);
+            f.type = LINK_MSG_CONFIG_VALUE;
+            TEST_ASSERT_EQUAL_STRING_MESSAGE(link_reason_name(want),
+                                             link_reason_name(link_parse_config_value(&f, &got)), which);
+            TEST_ASSERT_EQUAL_UINT16_MESSAGE(want == LINK_OK ? id : 0xA5A5u, got.param_id, which);
+            TEST_ASSERT_TRUE_MESSAGE(want == LINK_OK ? got.value == value : got.value == -7.0f, which);
+            TEST_ASSERT_EQUAL_INT_MESSAGE(want == LINK_OK, link_encode_config_set(&tx, &m, out, sizeof out) > 0u, which);
+            TEST_ASSERT_EQUAL_INT_MESSAGE(want == LINK_OK, link_encode_config_value(&tx, &m, out, sizeof out) > 0u,
+                                          which);
+            values++;
+        }
+    }
+    TEST_ASSERT_EQUAL_UINT_MESSAGE(LINK_PARAM_LAST + 2u, gets, "a config_get vector per id 0..LAST+1");
+    TEST_ASSERT_EQUAL_UINT(LINK_PARAM_COUNT, known);
+    TEST_ASSERT_TRUE(values >= 7u * LINK_PARAM_COUNT);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -922,5 +989,6 @@ int main(void)
     RUN_TEST(test_telemetry_checks_every_motor);
     RUN_TEST(test_imu_ranges_at_their_edges);
     RUN_TEST(test_frames_ending_in_zero_round_trip);
+    RUN_TEST(test_config_ranges_equal_python);
     return UNITY_END();
 }
