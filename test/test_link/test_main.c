@@ -962,6 +962,347 @@ static void test_config_ranges_equal_python(void)
     TEST_ASSERT_TRUE(values >= 7u * LINK_PARAM_COUNT);
 }
 
+/* ---- edges of the frame rules, found by mutation testing ---------------------------------- */
+/* Appends the CRC-32 of raw[0..n) to raw; returns n + 4. */
+static size_t seal(uint8_t *raw, size_t n)
+{
+    uint32_t crc = crc32_ieee(raw, n);
+    for (unsigned i = 0; i < 4u; i++) raw[n + i] = (uint8_t)(crc >> (8u * i));
+    return n + LINK_CRC_BYTES;
+}
+
+/* The decoder's verdict on one raw frame (sent as 0x00 + COBS + 0x00), *out as it left it. */
+static link_reason_t decode_raw(link_decoder_t *d, const uint8_t *raw, size_t n, link_frame_t *out)
+{
+    static uint8_t w[LINK_MAX_ENCODED + 16u];
+    size_t k = wire_from_raw(raw, n, w);
+    link_reason_t r = LINK_PENDING;
+    for (size_t i = 0; i < k; i++) {
+        link_reason_t ri = link_decoder_feed(d, w[i], out);
+        if (ri != LINK_PENDING) r = ri;
+    }
+    return r;
+}
+
+/* A raw frame's header: version, type, flags, seq, payload length. */
+static size_t put_header(uint8_t *raw, uint8_t type, uint8_t flags, uint32_t seq, uint16_t len)
+{
+    raw[0] = LINK_VERSION;
+    raw[1] = type;
+    raw[2] = flags;
+    for (unsigned i = 0; i < 4u; i++) raw[3 + i] = (uint8_t)(seq >> (8u * i));
+    raw[7] = (uint8_t)len;
+    raw[8] = (uint8_t)(len >> 8);
+    return LINK_HEADER_BYTES;
+}
+
+/* Invariant: the frame size limits hold on both sides: the shortest frame (header + CRC, an
+ * untagged CLEAR_FAULTS: 13 bytes) decodes, one byte less is BAD_LENGTH; a payload of exactly
+ * LINK_MAX_PAYLOAD bytes in a well-formed frame decodes whole, one more (2013, the frame still
+ * under LINK_MAX_RAW) is BAD_LENGTH, so no frame writes past link_frame_t's payload. */
+static void test_frame_length_limits_both_sides(void)
+{
+    static uint8_t raw[LINK_MAX_RAW + 8u];
+    link_rx_config_t bench = {NULL, 1};
+    link_decoder_init(&dec, &bench);
+    size_t n = seal(raw, put_header(raw, LINK_MSG_CLEAR_FAULTS, 0u, 1u, 0u));
+    TEST_ASSERT_EQUAL_UINT(LINK_HEADER_BYTES + LINK_CRC_BYTES, n);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, decode_raw(&dec, raw, n, &frame));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_clear_faults(&frame));
+    /* 12 bytes with a good CRC over the first 8: too short for a header and a CRC, so refused
+     * before anything in them is read (a wrong version byte is not what it reports) */
+    raw[0] = (uint8_t)(LINK_VERSION + 1u);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_LENGTH, decode_raw(&dec, raw, seal(raw, 8u), &frame));
+    TEST_ASSERT_EQUAL_UINT8(0u, frame.type);
+    for (unsigned extra = 0; extra < 2u; extra++) {
+        uint16_t len = (uint16_t)(LINK_MAX_PAYLOAD + extra);
+        size_t h = put_header(raw, LINK_MSG_PING, 0u, 2u + extra, len);
+        for (unsigned i = 0; i < len; i++) raw[h + i] = (uint8_t)(1u + i % 251u);
+        n = seal(raw, h + len);
+        TEST_ASSERT_TRUE(n <= LINK_MAX_RAW);
+        link_decoder_init(&dec, &bench);
+        memset(&frame, 0, sizeof frame);
+        link_reason_t r = decode_raw(&dec, raw, n, &frame);
+        if (extra == 0u) {
+            TEST_ASSERT_EQUAL_INT(LINK_OK, r);
+            TEST_ASSERT_EQUAL_UINT16(LINK_MAX_PAYLOAD, frame.len);
+            TEST_ASSERT_EQUAL_MEMORY(raw + h, frame.payload, LINK_MAX_PAYLOAD);
+        } else {
+            TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_LENGTH, r);
+            TEST_ASSERT_EQUAL_UINT16(0u, frame.len);
+        }
+    }
+}
+
+/* Invariant: a tagged frame verifies only under a key that was set: a decoder with no auth, or
+ * with an auth whose init was refused (has_key 0, its key block zeroed), refuses it as BAD_MAC,
+ * even when it was tagged under an all-zero key (the refused auth's block holds exactly that);
+ * the refusal moves no window. */
+static void test_tag_needs_a_key(void)
+{
+    static const uint8_t zero_key[LINK_KEY_MIN_BYTES] = {0};
+    link_auth_t zero, refused;
+    link_ping_t ping = {5u};
+    link_tx_t tx;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&zero, zero_key, sizeof zero_key, 0u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_auth_init(&refused, zero_key, 1u, 0u));
+    TEST_ASSERT_FALSE(refused.has_key);
+    link_tx_init(&tx, &zero, 9u);
+    size_t n = link_encode_ping(&tx, &ping, wire, sizeof wire);
+    TEST_ASSERT_TRUE(n > 0u);
+    link_reason_t got[2];
+    link_rx_config_t with_zero = {&zero, 0}, none = {NULL, 1}, not_set = {&refused, 1};
+    link_decoder_init(&dec, &with_zero);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, got[0]); /* the frame itself is good */
+    link_decoder_init(&dec, &none);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_MAC, got[0]);
+    TEST_ASSERT_FALSE(dec.replay.started);
+    link_decoder_init(&dec, &not_set);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_MAC, got[0]);
+    TEST_ASSERT_FALSE(dec.replay.started);
+}
+
+/* Invariant: a refused key replaces a good one: after a good init, a refused init leaves no key
+ * (has_key 0), so frames tagged under the old key no longer verify. */
+static void test_refused_key_removes_the_old_one(void)
+{
+    link_auth_t a;
+    link_ping_t ping = {6u};
+    link_tx_t tx;
+    link_reason_t got[2];
+    init_auth();
+    link_tx_init(&tx, &auth, 3u);
+    size_t n = link_encode_ping(&tx, &ping, wire, sizeof wire);
+    static const uint8_t key[32] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&a, key, sizeof key, 99u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_auth_init(&a, key, LINK_KEY_MAX_BYTES + 1u, 99u));
+    TEST_ASSERT_FALSE(a.has_key);
+    link_rx_config_t cfg = {&a, 1};
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_MAC, got[0]);
+}
+
+/* Invariant: a tag differing from the right one in any single byte (each of the 16) is BAD_MAC
+ * and changes nothing: the window stays where it was, so the genuine frame is accepted after. */
+static void test_every_tag_byte_is_checked(void)
+{
+    link_safe_hold_t hold = {1, 0};
+    link_tx_t tx;
+    link_reason_t got[2];
+    static uint8_t raw[64];
+    init_auth();
+    link_tx_init(&tx, &auth, 77u);
+    size_t n = link_encode_safe_hold(&tx, &hold, wire, sizeof wire);
+    link_rx_config_t cfg = {&auth, 0};
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2)); /* fills dec.raw with the frame */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, got[0]);
+    size_t body = LINK_HEADER_BYTES + 2u;
+    memcpy(raw, dec.raw, body + LINK_TAG_BYTES);
+    for (unsigned i = 0; i < LINK_TAG_BYTES; i++) {
+        raw[body + i] ^= 0x01u;
+        size_t m = seal(raw, body + LINK_TAG_BYTES);
+        link_decoder_init(&dec, &cfg);
+        TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_MAC, decode_raw(&dec, raw, m, &frame));
+        TEST_ASSERT_FALSE(dec.replay.started);
+        raw[body + i] ^= 0x01u;
+    }
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2)); /* the same decoder: window untouched */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, got[0]);
+}
+
+/* Invariant: a frame refused before its header could be trusted (BAD_CRC) reports nothing of an
+ * earlier accepted frame: type, flags, seq, length 0 and not authenticated. */
+static void test_refusal_clears_the_frame_header(void)
+{
+    link_ping_t ping = {8u};
+    link_tx_t tx;
+    link_reason_t got[2];
+    init_auth();
+    link_tx_init(&tx, &auth, 12345u);
+    size_t n = link_encode_ping(&tx, &ping, wire, sizeof wire);
+    link_rx_config_t cfg = {&auth, 0};
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, got[0]);
+    TEST_ASSERT_EQUAL_HEX8(LINK_FLAG_MAC, frame.flags);
+    TEST_ASSERT_EQUAL_UINT16(8u, frame.len);
+    wire[n - 2u] ^= 0x04u; /* a CRC byte */
+    if (wire[n - 2u] == 0u) wire[n - 2u] = 0x04u;
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_TRUE(got[0] == LINK_ERR_BAD_CRC || got[0] == LINK_ERR_BAD_COBS);
+    TEST_ASSERT_EQUAL_UINT8(0u, frame.type);
+    TEST_ASSERT_EQUAL_HEX8(0u, frame.flags);
+    TEST_ASSERT_EQUAL_UINT32(0u, frame.seq);
+    TEST_ASSERT_EQUAL_UINT16(0u, frame.len);
+    TEST_ASSERT_EQUAL_UINT8(0u, frame.authenticated);
+}
+
+/* Invariant: an empty window takes any first number up to LINK_SEQ_MAX_JUMP, 0 included, for an
+ * ordered command as for any frame (no ordered frame was accepted yet, so none is "later"); then
+ * the same number is stale and the next one accepted. */
+static void test_first_ordered_frame_may_be_zero(void)
+{
+    link_replay_t w;
+    link_replay_init(&w);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_CLEAR_FAULTS, 0u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_FORCE_BATCH, 0u));
+    link_replay_accept(&w, LINK_MSG_CLEAR_FAULTS, 0u);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_FORCE_BATCH, 0u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_FORCE_BATCH, 1u));
+}
+
+/* Invariant: ACK reasons are the wire's 0..LINK_REASON_LAST: the last one (SEQUENCE_JUMP) parses
+ * and encodes, one past it is refused both ways (parse OUT_OF_RANGE, encode 0, *out untouched). */
+static void test_ack_reason_at_its_edge(void)
+{
+    static link_frame_t f;
+    link_ack_t got, m = {LINK_MSG_PING, LINK_REASON_LAST, 5u, 0u};
+    link_tx_t tx;
+    memset(&f, 0, sizeof f);
+    f.type = LINK_MSG_ACK;
+    f.len = 10u;
+    f.payload[0] = LINK_MSG_PING;
+    f.payload[1] = (uint8_t)LINK_REASON_LAST;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_ack(&f, &got));
+    TEST_ASSERT_EQUAL_UINT8(LINK_REASON_LAST, got.reason);
+    link_tx_init(&tx, NULL, 1u);
+    TEST_ASSERT_TRUE(link_encode_ack(&tx, &m, wire, sizeof wire) > 0u);
+    f.payload[1] = (uint8_t)(LINK_REASON_LAST + 1u);
+    memset(&got, 0xA5, sizeof got);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_parse_ack(&f, &got));
+    TEST_ASSERT_EQUAL_HEX8(0xA5u, got.reason);
+    m.reason = (uint8_t)(LINK_REASON_LAST + 1u);
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_ack(&tx, &m, wire, sizeof wire));
+    TEST_ASSERT_EQUAL_UINT32(2u, tx.next_seq);
+}
+
+/* Invariant: every reason code on the wire has its own name (the names the vectors and the
+ * Python Reason enum use), PENDING is named, and any other value is "?". */
+static void test_reason_names(void)
+{
+    for (int r = 0; r <= (int)LINK_REASON_LAST; r++) {
+        const char *name = link_reason_name((link_reason_t)r);
+        TEST_ASSERT_TRUE(strcmp(name, "?") != 0 && name[0] != '\0');
+        for (int q = 0; q < r; q++) TEST_ASSERT_TRUE(strcmp(name, link_reason_name((link_reason_t)q)) != 0);
+    }
+    TEST_ASSERT_EQUAL_STRING("SEQUENCE_JUMP", link_reason_name(LINK_ERR_SEQUENCE_JUMP));
+    TEST_ASSERT_EQUAL_STRING("PENDING", link_reason_name(LINK_PENDING));
+    TEST_ASSERT_EQUAL_STRING("?", link_reason_name((link_reason_t)(LINK_REASON_LAST + 1)));
+    TEST_ASSERT_EQUAL_STRING("?", link_reason_name((link_reason_t)254));
+}
+
+/* Invariant: the framer refuses what it cannot send and uses no number for it: no output buffer,
+ * a type outside the table (0, one past the last), a payload over LINK_MAX_PAYLOAD, a payload
+ * length without its bytes; a payload of exactly LINK_MAX_PAYLOAD bytes is framed and decodes. */
+static void test_framer_refuses_what_it_cannot_send(void)
+{
+    static uint8_t payload[LINK_MAX_PAYLOAD + 1u];
+    link_tx_t tx;
+    link_ping_t ping = {1u};
+    for (unsigned i = 0; i < sizeof payload; i++) payload[i] = (uint8_t)(i * 7u);
+    link_tx_init(&tx, NULL, 40u);
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_ping(&tx, &ping, NULL, LINK_MAX_ENCODED));
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, 0u, payload, 4u, wire, sizeof wire));
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, LINK_MSG_CLEAR_FAULTS + 1u, payload, 4u, wire, sizeof wire));
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, LINK_MSG_PING, payload, LINK_MAX_PAYLOAD + 1u, wire,
+                                                  sizeof wire));
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, LINK_MSG_PING, NULL, 4u, wire, sizeof wire));
+    TEST_ASSERT_EQUAL_UINT32(40u, tx.next_seq);
+    TEST_ASSERT_TRUE(link_encode_frame(&tx, LINK_MSG_CLEAR_FAULTS, NULL, 0u, wire, sizeof wire) > 0u);
+    size_t n = link_encode_frame(&tx, LINK_MSG_PING, payload, LINK_MAX_PAYLOAD, wire, sizeof wire);
+    TEST_ASSERT_TRUE(n > 0u && n <= LINK_MAX_ENCODED);
+    TEST_ASSERT_EQUAL_UINT32(42u, tx.next_seq);
+    link_rx_config_t cfg = {NULL, 1};
+    link_decoder_init(&dec, &cfg);
+    link_reason_t r = LINK_PENDING;
+    for (size_t i = 0; i < n; i++) {
+        link_reason_t ri = link_decoder_feed(&dec, wire[i], &frame);
+        if (ri != LINK_PENDING) r = ri;
+    }
+    TEST_ASSERT_EQUAL_INT(LINK_OK, r);
+    TEST_ASSERT_EQUAL_UINT16(LINK_MAX_PAYLOAD, frame.len);
+    TEST_ASSERT_EQUAL_MEMORY(payload, frame.payload, LINK_MAX_PAYLOAD);
+}
+
+/* COBS as host_tools' cobs package writes it (the vectors' encoder): blocks of up to 254
+ * non-zero bytes; a full block (code 0xFF) implies no zero, and one that ends the data takes no
+ * closing block. Returns the encoded length, out without delimiters. */
+static size_t cobs_reference(const uint8_t *in, size_t n, uint8_t *out)
+{
+    size_t o = 1, code_at = 0;
+    uint8_t code = 1;
+    int ended_full = 0;
+    for (size_t i = 0; i < n; i++) {
+        ended_full = 0;
+        if (in[i] == 0u) {
+            out[code_at] = code; code = 1; code_at = o++;
+        } else {
+            out[o++] = in[i];
+            if (++code == 0xFFu) { out[code_at] = code; code = 1; code_at = o++; ended_full = 1; }
+        }
+    }
+    if (ended_full && n > 0u) return o - 1u; /* the block that would follow a final full one */
+    out[code_at] = code;
+    return o;
+}
+
+/* Invariant: COBS at its block edges: for every payload length from 230 to 530 bytes with no zero
+ * byte (runs of 253, 254, 255, 508 ... bytes, ending on and next to a block edge), with and
+ * without a trailing zero byte, the frame is 0x00 + exactly the reference COBS + 0x00 (no 0x00
+ * inside), and it decodes to the same payload byte by byte and in bulk. */
+static void test_cobs_block_edges(void)
+{
+    static uint8_t payload[600], ref[700], raw[700];
+    link_tx_t tx;
+    link_rx_config_t cfg = {NULL, 0}; /* untagged PINGs: no sequence rules, so any seq */
+    for (unsigned len = 230u; len <= 530u; len++) {
+        for (unsigned zero_end = 0; zero_end < 2u; zero_end++) {
+            for (unsigned i = 0; i < len; i++) payload[i] = (uint8_t)(0x11u + i % 200u);
+            if (zero_end) payload[len - 1u] = 0u;
+            link_tx_init(&tx, NULL, 0x01010101u);
+            size_t n = link_encode_frame(&tx, LINK_MSG_PING, payload, (uint16_t)len, wire, sizeof wire);
+            TEST_ASSERT_TRUE(n > 2u);
+            /* the raw frame as the framer lays it out, then its reference COBS */
+            size_t h = put_header(raw, LINK_MSG_PING, 0u, 0x01010101u, (uint16_t)len);
+            memcpy(raw + h, payload, len);
+            size_t rn = seal(raw, h + len);
+            size_t m = cobs_reference(raw, rn, ref);
+            TEST_ASSERT_EQUAL_UINT(m + 2u, n);
+            TEST_ASSERT_EQUAL_HEX8(0u, wire[0]);
+            TEST_ASSERT_EQUAL_MEMORY(ref, wire + 1, m);
+            TEST_ASSERT_EQUAL_HEX8(0u, wire[n - 1u]);
+            link_reason_t got[2];
+            link_decoder_init(&dec, &cfg);
+            TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+            TEST_ASSERT_EQUAL_UINT16(len, frame.len);
+            TEST_ASSERT_EQUAL_MEMORY(payload, frame.payload, len);
+            link_decoder_init(&dec, &cfg);
+            TEST_ASSERT_EQUAL_UINT(1u, feed_all_buf(&dec, wire, n, 97u, got, 2));
+            TEST_ASSERT_EQUAL_UINT16(len, frame.len);
+            TEST_ASSERT_EQUAL_MEMORY(payload, frame.payload, len);
+        }
+    }
+}
+
+/* Invariant: of all 256 type bytes exactly the five commands (FORCE_BATCH, CONFIG_GET,
+ * CONFIG_SET, SAFE_HOLD, CLEAR_FAULTS) need a MAC, and exactly the four that change state (not
+ * CONFIG_GET) are ordered; 0, every answer type and every byte past the table are neither. */
+static void test_command_and_ordered_types_exactly(void)
+{
+    for (unsigned t = 0; t < 256u; t++) {
+        int command = t == LINK_MSG_FORCE_BATCH || t == LINK_MSG_CONFIG_GET || t == LINK_MSG_CONFIG_SET ||
+                      t == LINK_MSG_SAFE_HOLD || t == LINK_MSG_CLEAR_FAULTS;
+        int ordered = command && t != LINK_MSG_CONFIG_GET;
+        TEST_ASSERT_EQUAL_INT_MESSAGE(command, link_type_is_command((uint8_t)t), "link_type_is_command");
+        TEST_ASSERT_EQUAL_INT_MESSAGE(ordered, link_type_is_ordered((uint8_t)t), "link_type_is_ordered");
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -990,5 +1331,16 @@ int main(void)
     RUN_TEST(test_imu_ranges_at_their_edges);
     RUN_TEST(test_frames_ending_in_zero_round_trip);
     RUN_TEST(test_config_ranges_equal_python);
+    RUN_TEST(test_frame_length_limits_both_sides);
+    RUN_TEST(test_tag_needs_a_key);
+    RUN_TEST(test_refused_key_removes_the_old_one);
+    RUN_TEST(test_every_tag_byte_is_checked);
+    RUN_TEST(test_refusal_clears_the_frame_header);
+    RUN_TEST(test_first_ordered_frame_may_be_zero);
+    RUN_TEST(test_ack_reason_at_its_edge);
+    RUN_TEST(test_reason_names);
+    RUN_TEST(test_framer_refuses_what_it_cannot_send);
+    RUN_TEST(test_cobs_block_edges);
+    RUN_TEST(test_command_and_ordered_types_exactly);
     return UNITY_END();
 }
