@@ -1303,6 +1303,205 @@ static void test_command_and_ordered_types_exactly(void)
     }
 }
 
+/* A valid message's payload in *f (encoded and decoded back), for the parsers' edge tests. */
+static void frame_of(size_t (*encode)(void), link_frame_t *f)
+{
+    link_reason_t res[2];
+    link_rx_config_t cfg = {NULL, 0};
+    size_t n = encode();
+    TEST_ASSERT_TRUE(n > 0u);
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, res, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, res[0]);
+    *f = frame;
+}
+
+static link_telemetry_t edge_tm;
+static size_t encode_edge_tm(void)
+{
+    link_tx_t tx;
+    link_tx_init(&tx, NULL, 1);
+    return link_encode_telemetry(&tx, &edge_tm, wire, sizeof wire);
+}
+
+/* Invariant: telemetry's ranges at their edges, each field on its own: batch_index 0..99 or 0xFFFF
+ * (100 and 0xFFFE refused), state 0..LINK_STATE_LAST (one more refused), every float list finite
+ * for the first motor and the last (line speed and paid-out length included), duty and direction
+ * of the first motor; the encoder refuses what the parser refuses. */
+static void test_telemetry_ranges_at_their_edges(void)
+{
+    static link_frame_t base, f;
+    static link_telemetry_t got;
+    const float nan = NAN;
+    memset(&edge_tm, 0, sizeof edge_tm);
+    edge_tm.batch_index = 0xFFFFu;
+    frame_of(encode_edge_tm, &base);
+    const struct { unsigned off, len; uint32_t v; link_reason_t want; } cases[] = {
+        {66u, 2u, 99u, LINK_OK}, {66u, 2u, 100u, LINK_ERR_OUT_OF_RANGE},
+        {66u, 2u, 0xFFFEu, LINK_ERR_OUT_OF_RANGE}, {66u, 2u, 0u, LINK_OK},
+        {72u, 1u, LINK_STATE_LAST, LINK_OK}, {72u, 1u, LINK_STATE_LAST + 1u, LINK_ERR_OUT_OF_RANGE},
+        {12u, 4u, 0u, LINK_ERR_NON_FINITE},                  /* current_a[0] */
+        {42u + 4u * 4u, 4u, 0u, LINK_ERR_NON_FINITE},        /* target_force_n[4] */
+        {78u, 4u, 0u, LINK_ERR_NON_FINITE},                  /* line_speed_m_s[0] */
+        {78u + 4u * 4u, 4u, 0u, LINK_ERR_NON_FINITE},        /* line_speed_m_s[4] */
+        {98u, 4u, 0u, LINK_ERR_NON_FINITE},                  /* paid_out_m[0] */
+        {98u + 4u * 4u, 4u, 0u, LINK_ERR_NON_FINITE},        /* paid_out_m[4] */
+        {32u, 1u, 255u, LINK_ERR_OUT_OF_RANGE},              /* duty[0] */
+        {37u, 1u, 2u, LINK_ERR_OUT_OF_RANGE},                /* direction[0] +2 */
+        {37u, 1u, 0xFEu, LINK_ERR_OUT_OF_RANGE},             /* direction[0] -2 */
+        {37u, 1u, 1u, LINK_OK},                              /* direction[0] +1 */
+    };
+    for (unsigned k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        f = base;
+        if (cases[k].len == 4u) memcpy(f.payload + cases[k].off, &nan, 4);
+        else for (unsigned b = 0; b < cases[k].len; b++) f.payload[cases[k].off + b] = (uint8_t)(cases[k].v >> (8u * b));
+        memset(&got, 0xA5, sizeof got);
+        TEST_ASSERT_EQUAL_INT_MESSAGE(cases[k].want, link_parse_telemetry(&f, &got), "telemetry edge case");
+        if (cases[k].want != LINK_OK) TEST_ASSERT_EQUAL_HEX8(0xA5u, ((uint8_t *)&got)[0]); /* nothing written */
+    }
+    edge_tm.batch_index = 99u;
+    edge_tm.state = LINK_STATE_LAST;
+    TEST_ASSERT_TRUE(encode_edge_tm() > 0u);
+    edge_tm.batch_index = 100u;
+    TEST_ASSERT_EQUAL_UINT(0u, encode_edge_tm());
+    edge_tm.batch_index = 0xFFFFu;
+    edge_tm.state = LINK_STATE_LAST + 1u;
+    TEST_ASSERT_EQUAL_UINT(0u, encode_edge_tm());
+}
+
+static link_imu_sample_t edge_im;
+static size_t encode_edge_im(void)
+{
+    link_tx_t tx;
+    link_tx_init(&tx, NULL, 1);
+    return link_encode_imu_sample(&tx, &edge_im, wire, sizeof wire);
+}
+
+/* Invariant: an IMU sample's rules at their edges: node 0..254 (255 refused), kind 0 or 1 (2
+ * refused), v and the magnitude finite, a wire direction of length 1 +- 0.01 counted over all
+ * three components (0.9901 and 1.0099 taken, 0.9899 and 1.0101 refused), tilt angles up to pi
+ * either sign on every component; the encoder refuses what the parser refuses. */
+static void test_imu_rules_at_their_edges(void)
+{
+    static link_frame_t base, f;
+    static link_imu_sample_t got;
+    memset(&edge_im, 0, sizeof edge_im);
+    edge_im.kind = LINK_IMU_KIND_WIRE_DIRECTION;
+    edge_im.v[0] = 1.0f;
+    edge_im.magnitude_g = 1.0f;
+    edge_im.node_id = 254u;
+    frame_of(encode_edge_im, &base);
+    const struct { float v[3]; uint8_t kind; link_reason_t want; } cases[] = {
+        {{0.9901f, 0, 0}, 0, LINK_OK}, {{1.0099f, 0, 0}, 0, LINK_OK},
+        {{0.9899f, 0, 0}, 0, LINK_ERR_OUT_OF_RANGE}, {{1.0101f, 0, 0}, 0, LINK_ERR_OUT_OF_RANGE},
+        {{0, 0.6f, 0.8f}, 0, LINK_OK}, {{0.6f, 0, 0.8f}, 0, LINK_OK}, {{0.6f, 0.8f, 0}, 0, LINK_OK},
+        {{0, 0, 1.0101f}, 0, LINK_ERR_OUT_OF_RANGE}, {{0, 1.0101f, 0}, 0, LINK_ERR_OUT_OF_RANGE},
+        {{0.6f, 0.8f, 0.2f}, 0, LINK_ERR_OUT_OF_RANGE},
+        {{-3.14159265f, 3.14159265f, -3.14159265f}, 1, LINK_OK},
+        {{0, 3.2f, 0}, 1, LINK_ERR_OUT_OF_RANGE}, {{0, 0, 3.2f}, 1, LINK_ERR_OUT_OF_RANGE},
+        {{-3.2f, 0, 0}, 1, LINK_ERR_OUT_OF_RANGE}, {{0, -3.2f, 0}, 1, LINK_ERR_OUT_OF_RANGE},
+        {{1.0f, 0, 0}, 2, LINK_ERR_OUT_OF_RANGE},
+        {{NAN, 0, 0}, 1, LINK_ERR_NON_FINITE}, {{0, NAN, 0}, 1, LINK_ERR_NON_FINITE},
+        {{0, 0, INFINITY}, 1, LINK_ERR_NON_FINITE},
+    };
+    for (unsigned k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        char which[32];
+        snprintf(which, sizeof which, "imu case %u", k);
+        f = base;
+        memcpy(f.payload + 14, cases[k].v, 12);
+        f.payload[13] = cases[k].kind;
+        memset(&got, 0xA5, sizeof got);
+        TEST_ASSERT_EQUAL_INT_MESSAGE(cases[k].want, link_parse_imu_sample(&f, &got), which);
+        if (cases[k].want != LINK_OK) TEST_ASSERT_EQUAL_HEX32_MESSAGE(0xA5u, got.node_id, which);
+        edge_im.kind = cases[k].kind;
+        memcpy(edge_im.v, cases[k].v, 12);
+        TEST_ASSERT_EQUAL_INT_MESSAGE(cases[k].want == LINK_OK, encode_edge_im() > 0u, which);
+    }
+    edge_im.kind = LINK_IMU_KIND_WIRE_DIRECTION;
+    edge_im.v[0] = 1.0f; edge_im.v[1] = 0.0f; edge_im.v[2] = 0.0f;
+    f = base;
+    f.payload[0] = 0xFFu;
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_parse_imu_sample(&f, &got));
+    edge_im.node_id = 0xFFu;
+    TEST_ASSERT_EQUAL_UINT(0u, encode_edge_im());
+    edge_im.node_id = 254u;
+    f = base;
+    const float nan = NAN;
+    memcpy(f.payload + 26, &nan, 4);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_NON_FINITE, link_parse_imu_sample(&f, &got));
+}
+
+/* Invariant: a batch's force limit is inclusive on both signs (|F| == max_force_n taken, the next
+ * float refused) for every value, the last one included, by the parser and the encoder alike;
+ * the encoder also refuses 0 and 101 points. */
+static void test_batch_force_limit_at_its_edge(void)
+{
+    static link_force_batch_t b, out;
+    static link_frame_t f;
+    const float max = 1000.0f, above = nextafterf(1000.0f, 2000.0f);
+    link_tx_t tx;
+    link_reason_t res[2];
+    link_rx_config_t cfg = {NULL, 1};
+    make_batch(&b, 3);
+    const struct { unsigned p, m; float v; link_reason_t want; } edge[] = {
+        {0u, 0u, max, LINK_OK}, {2u, 4u, -max, LINK_OK}, {0u, 0u, above, LINK_ERR_OUT_OF_RANGE},
+        {2u, 4u, -above, LINK_ERR_OUT_OF_RANGE}, {2u, 4u, INFINITY, LINK_ERR_NON_FINITE},
+    };
+    for (unsigned k = 0; k < sizeof edge / sizeof edge[0]; k++) {
+        make_batch(&b, 3);
+        for (unsigned p = 0; p < 3u; p++)
+            for (unsigned m = 0; m < LINK_MOTORS; m++) b.force_n[p][m] = 10.0f;
+        b.force_n[edge[k].p][edge[k].m] = edge[k].v;
+        link_tx_init(&tx, NULL, 1u);
+        size_t n = link_encode_force_batch(&tx, &b, max, wire, sizeof wire);
+        TEST_ASSERT_EQUAL_INT(edge[k].want == LINK_OK, n > 0u);
+        /* the parser's verdict on the same values: framed with a limit that lets them through */
+        link_tx_init(&tx, NULL, 1u);
+        n = link_encode_force_batch(&tx, &b, INFINITY, wire, sizeof wire);
+        if (edge[k].want == LINK_ERR_NON_FINITE) continue;
+        link_decoder_init(&dec, &cfg);
+        TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, res, 2));
+        f = frame;
+        TEST_ASSERT_EQUAL_INT(edge[k].want, link_parse_force_batch(&f, max, &out));
+    }
+    make_batch(&b, 0);
+    link_tx_init(&tx, NULL, 1u);
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_force_batch(&tx, &b, max, wire, sizeof wire));
+    make_batch(&b, LINK_BATCH_MAX_POINTS);
+    for (unsigned p = 0; p < LINK_BATCH_MAX_POINTS; p++)
+        for (unsigned m = 0; m < LINK_MOTORS; m++) b.force_n[p][m] = 1.0f;
+    TEST_ASSERT_TRUE(link_encode_force_batch(&tx, &b, max, wire, sizeof wire) > 0u);
+    b.n_points = LINK_BATCH_MAX_POINTS + 1u;
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_force_batch(&tx, &b, max, wire, sizeof wire));
+    TEST_ASSERT_EQUAL_UINT32(2u, tx.next_seq);
+}
+
+/* Invariant: SAFE_HOLD's hold is 0 or 1 both ways: 1 parses (cause passed through) and encodes,
+ * 2 is refused by the parser (*out untouched) and the encoder (no number used). */
+static void test_safe_hold_value_at_its_edge(void)
+{
+    static link_frame_t f;
+    link_safe_hold_t got, m = {1u, 2u};
+    link_tx_t tx;
+    memset(&f, 0, sizeof f);
+    f.type = LINK_MSG_SAFE_HOLD;
+    f.len = 2u;
+    f.payload[0] = 1u;
+    f.payload[1] = 2u;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_safe_hold(&f, &got));
+    TEST_ASSERT_EQUAL_UINT8(1u, got.hold);
+    TEST_ASSERT_EQUAL_UINT8(2u, got.cause);
+    f.payload[0] = 2u;
+    memset(&got, 0xA5, sizeof got);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_parse_safe_hold(&f, &got));
+    TEST_ASSERT_EQUAL_HEX8(0xA5u, got.hold);
+    link_tx_init(&tx, NULL, 1u);
+    TEST_ASSERT_TRUE(link_encode_safe_hold(&tx, &m, wire, sizeof wire) > 0u);
+    m.hold = 2u;
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_safe_hold(&tx, &m, wire, sizeof wire));
+    TEST_ASSERT_EQUAL_UINT32(2u, tx.next_seq);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1342,5 +1541,9 @@ int main(void)
     RUN_TEST(test_framer_refuses_what_it_cannot_send);
     RUN_TEST(test_cobs_block_edges);
     RUN_TEST(test_command_and_ordered_types_exactly);
+    RUN_TEST(test_telemetry_ranges_at_their_edges);
+    RUN_TEST(test_imu_rules_at_their_edges);
+    RUN_TEST(test_batch_force_limit_at_its_edge);
+    RUN_TEST(test_safe_hold_value_at_its_edge);
     return UNITY_END();
 }
