@@ -17,6 +17,8 @@ the file. Format, one record a line, fields separated by single spaces:
                                   Rk is the result of the k-th frame: its
                                   decoder reason, or for an accepted frame the
                                   reason its payload parse returns (OK if valid)
+    reason CODE NAME              every reason code of the wire and its name (codec.Reason), the
+                                  names link_reason_name gives
     config_get ID R               the reason a CONFIG_GET payload naming parameter ID parses
                                   with (OK, or UNKNOWN_PARAM): every id of the table, the
                                   retired ones, 0, one past the last and beyond
@@ -333,6 +335,7 @@ def render() -> str:
             raise SystemExit(f"gen_link_vectors: {name}: python codec gives {[r.name for r in got]},"
                              f" expected {[r.name for r in expected]}")
         lines.append(f"stream {name} {policy} {','.join(r.name for r in expected)} {data.hex()}")
+    lines += [f"reason {int(r)} {r.name}" for r in Reason]
     for pid, value in config_cases():
         if value is None:
             lines.append(f"config_get {pid} {parse_reason(ConfigGet, struct.pack('<H', pid)).name}")

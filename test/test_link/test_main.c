@@ -1181,16 +1181,25 @@ static void test_ack_reason_at_its_edge(void)
     TEST_ASSERT_EQUAL_UINT32(2u, tx.next_seq);
 }
 
-/* Invariant: every reason code on the wire has its own name (the names the vectors and the
- * Python Reason enum use), PENDING is named, and any other value is "?". */
-static void test_reason_names(void)
+/* Invariant: every reason code on the wire, 0..LINK_REASON_LAST, has the name the Python codec's
+ * Reason enum gives it (the vectors' reason records: one per code, the last one LAST), PENDING is
+ * named, and any other value is "?". */
+static void test_reason_names_equal_python(void)
 {
-    for (int r = 0; r <= (int)LINK_REASON_LAST; r++) {
-        const char *name = link_reason_name((link_reason_t)r);
-        TEST_ASSERT_TRUE(strcmp(name, "?") != 0 && name[0] != '\0');
-        for (int q = 0; q < r; q++) TEST_ASSERT_TRUE(strcmp(name, link_reason_name((link_reason_t)q)) != 0);
+    unsigned codes = 0;
+    split_vectors();
+    for (unsigned i = 0; i < vec_nlines; i++) {
+        char line[160];
+        strncpy(line, vec_lines[i], sizeof line - 1);
+        line[sizeof line - 1] = '\0';
+        char *c = line;
+        if (strcmp(vector_next_token(&c), "reason") != 0) continue;
+        unsigned code = (unsigned)strtoul(vector_next_token(&c), NULL, 10);
+        TEST_ASSERT_EQUAL_UINT(codes, code); /* 0, 1, ... in order, none skipped */
+        TEST_ASSERT_EQUAL_STRING(vector_next_token(&c), link_reason_name((link_reason_t)code));
+        codes++;
     }
-    TEST_ASSERT_EQUAL_STRING("SEQUENCE_JUMP", link_reason_name(LINK_ERR_SEQUENCE_JUMP));
+    TEST_ASSERT_EQUAL_UINT(LINK_REASON_LAST + 1u, codes);
     TEST_ASSERT_EQUAL_STRING("PENDING", link_reason_name(LINK_PENDING));
     TEST_ASSERT_EQUAL_STRING("?", link_reason_name((link_reason_t)(LINK_REASON_LAST + 1)));
     TEST_ASSERT_EQUAL_STRING("?", link_reason_name((link_reason_t)254));
@@ -1537,7 +1546,7 @@ int main(void)
     RUN_TEST(test_refusal_clears_the_frame_header);
     RUN_TEST(test_first_ordered_frame_may_be_zero);
     RUN_TEST(test_ack_reason_at_its_edge);
-    RUN_TEST(test_reason_names);
+    RUN_TEST(test_reason_names_equal_python);
     RUN_TEST(test_framer_refuses_what_it_cannot_send);
     RUN_TEST(test_cobs_block_edges);
     RUN_TEST(test_command_and_ordered_types_exactly);
