@@ -916,7 +916,7 @@ static void test_config_ranges_equal_python(void)
         uint16_t id = (uint16_t)strtoul(vector_next_token(&c), NULL, 10);
         float value = is_get ? 0.0f : strtof(vector_next_token(&c), NULL);
         link_reason_t want = reason_from_name(vector_next_token(&c));
-        char which[64];
+        char which[200];
         snprintf(which, sizeof which, "%s %u %.9g", kw, (unsigned)id, (double)value);
         memset(&f, 0, sizeof f);
         f.payload[0] = (uint8_t)id;
