@@ -563,7 +563,7 @@ static void test_sequence_jump_bounded(void)
 }
 
 /* Invariant: raising the window to a learned top refuses everything up to it (ordered or
- * not), accepts the next number, and never lowers a window already above it. */
+ * not, 0 included), accepts the next number, and never lowers a window already above it. */
 static void test_replay_raise(void)
 {
     link_replay_t w;
@@ -575,6 +575,11 @@ static void test_replay_raise(void)
     TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 500001u));
     link_replay_raise(&w, 10u);
     TEST_ASSERT_EQUAL_UINT32(500000u, link_replay_top(&w));
+    link_replay_init(&w); /* a PONG's seq_top 0 into an empty window: 0 counts as seen too */
+    link_replay_raise(&w, 0u);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_PING, 0u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 0u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 1u));
 }
 
 /* Invariant: authentication is on unless explicitly switched off: an untagged
@@ -1511,6 +1516,24 @@ static void test_safe_hold_value_at_its_edge(void)
     TEST_ASSERT_EQUAL_UINT32(2u, tx.next_seq);
 }
 
+/* Invariant: a raise to a top the window already has (or is above) changes nothing: the window's
+ * own record of what it accepted stays exact, so a gap below its top stays open once and an ordered
+ * command above the last ordered one is still taken (raise only moves a window up). */
+static void test_replay_raise_to_its_own_top_changes_nothing(void)
+{
+    link_replay_t w;
+    link_replay_init(&w);
+    link_replay_accept(&w, LINK_MSG_SAFE_HOLD, 10u);
+    link_replay_accept(&w, LINK_MSG_PING, 13u); /* 11 and 12 not seen */
+    link_replay_raise(&w, 13u);
+    TEST_ASSERT_EQUAL_UINT32(13u, link_replay_top(&w));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_PING, 12u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 11u));
+    link_replay_raise(&w, 12u);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 11u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_PING, 13u));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1554,5 +1577,6 @@ int main(void)
     RUN_TEST(test_imu_rules_at_their_edges);
     RUN_TEST(test_batch_force_limit_at_its_edge);
     RUN_TEST(test_safe_hold_value_at_its_edge);
+    RUN_TEST(test_replay_raise_to_its_own_top_changes_nothing);
     return UNITY_END();
 }
