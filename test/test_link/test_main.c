@@ -11,6 +11,7 @@
 
 #include "crc32.h"
 #include "link.h"
+#include "link_mac.h"
 #include "unity.h"
 #include "../helpers/init_check.h"
 #include "../vectors/vector_text.h"
@@ -1534,6 +1535,40 @@ static void test_replay_raise_to_its_own_top_changes_nothing(void)
     TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_PING, 13u));
 }
 
+/* Invariant: the tag is HMAC-SHA-256 (RFC 2104) over the session id (u32 LE) and the bytes, cut to
+ * 16 bytes: RFC 4231's test cases 1, 3 and 4 (keys of 20, 20 and 25 bytes; the session id carries
+ * the data's first four bytes, so every byte of it counts) give their published HMACs; the
+ * comparison tells a tag apart from one differing in any single bit of any byte. */
+static void test_tag_is_rfc4231_hmac_sha256(void)
+{
+    static const struct { uint8_t key_byte0, key_step; size_t key_len; uint8_t data_byte; size_t data_len;
+                          const char *text; const char *hmac; } cases[] = {
+        {0x0bu, 0u, 20u, 0u, 8u, "Hi There", "b0344c61d8db38535ca8afceaf0bf12b"},   /* test case 1 */
+        {0xaau, 0u, 20u, 0xddu, 50u, NULL, "773ea91e36800e46854db8ebd09181a7"},    /* test case 3 */
+        {0x01u, 1u, 25u, 0xcdu, 50u, NULL, "82558a389a443c0ea4cc819899f2083a"},    /* test case 4 */
+    };
+    for (unsigned k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        uint8_t key[32], data[64], want[LINK_TAG_BYTES], tag[LINK_TAG_BYTES];
+        link_auth_t a;
+        for (size_t i = 0; i < cases[k].key_len; i++) key[i] = (uint8_t)(cases[k].key_byte0 + cases[k].key_step * i);
+        if (cases[k].text) memcpy(data, cases[k].text, cases[k].data_len);
+        else memset(data, cases[k].data_byte, cases[k].data_len);
+        uint32_t session = (uint32_t)data[0] | ((uint32_t)data[1] << 8) | ((uint32_t)data[2] << 16) |
+                           ((uint32_t)data[3] << 24);
+        TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&a, key, cases[k].key_len, session));
+        TEST_ASSERT_EQUAL_UINT(LINK_TAG_BYTES, vector_parse_hex(cases[k].hmac, want, sizeof want));
+        link_mac_compute(&a, data + 4, cases[k].data_len - 4u, tag);
+        TEST_ASSERT_EQUAL_HEX8_ARRAY(want, tag, LINK_TAG_BYTES);
+        TEST_ASSERT_TRUE(link_mac_equal(want, tag));
+        for (unsigned i = 0; i < LINK_TAG_BYTES; i++)
+            for (unsigned bit = 0; bit < 8u; bit++) {
+                tag[i] ^= (uint8_t)(1u << bit);
+                TEST_ASSERT_FALSE(link_mac_equal(want, tag));
+                tag[i] ^= (uint8_t)(1u << bit);
+            }
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1578,5 +1613,6 @@ int main(void)
     RUN_TEST(test_batch_force_limit_at_its_edge);
     RUN_TEST(test_safe_hold_value_at_its_edge);
     RUN_TEST(test_replay_raise_to_its_own_top_changes_nothing);
+    RUN_TEST(test_tag_is_rfc4231_hmac_sha256);
     return UNITY_END();
 }
