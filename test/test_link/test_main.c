@@ -1069,6 +1069,15 @@ static void test_tag_needs_a_key(void)
     TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
     TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_MAC, got[0]);
     TEST_ASSERT_FALSE(dec.replay.started);
+    /* a sender whose key was refused sends untagged frames (no flag, no tag), not ones tagged
+     * under the zeroed block: 8 bytes shorter on the wire, and refused nowhere for a PING */
+    link_tx_init(&tx, &refused, 9u);
+    size_t m = link_encode_ping(&tx, &ping, wire, sizeof wire);
+    TEST_ASSERT_EQUAL_UINT(n - LINK_TAG_BYTES, m);
+    link_decoder_init(&dec, &with_zero);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, m, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, got[0]);
+    TEST_ASSERT_EQUAL_HEX8(0u, frame.flags);
 }
 
 /* Invariant: a refused key replaces a good one: after a good init, a refused init leaves no key
@@ -1569,6 +1578,29 @@ static void test_tag_is_rfc4231_hmac_sha256(void)
     }
 }
 
+/* Invariant: link_decoder_feed_buf reports LINK_PENDING whenever no frame completed: for no bytes
+ * at all, and for a chunk that ends inside a COBS data run (taken by the bulk copy alone). */
+static void test_feed_buf_pending_without_a_frame(void)
+{
+    link_ping_t ping = {0x1122334455667788ull};
+    link_tx_t tx;
+    link_reason_t r = LINK_OK;
+    link_rx_config_t cfg = {NULL, 0};
+    link_tx_init(&tx, NULL, 0x01010101u);
+    size_t n = link_encode_ping(&tx, &ping, wire, sizeof wire);
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(0u, link_decoder_feed_buf(&dec, wire, 0u, &frame, &r));
+    TEST_ASSERT_EQUAL_INT(LINK_PENDING, r);
+    /* 0x00, the first code byte, then a chunk of data bytes of that first block only */
+    TEST_ASSERT_EQUAL_UINT(2u, link_decoder_feed_buf(&dec, wire, 2u, &frame, &r));
+    TEST_ASSERT_TRUE(wire[1] >= 3u); /* that block holds the two bytes fed next */
+    r = LINK_OK;
+    TEST_ASSERT_EQUAL_UINT(2u, link_decoder_feed_buf(&dec, wire + 2, 2u, &frame, &r));
+    TEST_ASSERT_EQUAL_INT(LINK_PENDING, r);
+    TEST_ASSERT_EQUAL_UINT(n - 4u, link_decoder_feed_buf(&dec, wire + 4, n - 4u, &frame, &r));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, r);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1614,5 +1646,6 @@ int main(void)
     RUN_TEST(test_safe_hold_value_at_its_edge);
     RUN_TEST(test_replay_raise_to_its_own_top_changes_nothing);
     RUN_TEST(test_tag_is_rfc4231_hmac_sha256);
+    RUN_TEST(test_feed_buf_pending_without_a_frame);
     return UNITY_END();
 }
