@@ -1601,6 +1601,33 @@ static void test_feed_buf_pending_without_a_frame(void)
     TEST_ASSERT_EQUAL_INT(LINK_OK, r);
 }
 
+/* Invariant: the decoder itself refuses a frame whose length field is not its payload's size, one
+ * short or one long, untagged or tagged (BAD_LENGTH, nothing delivered: len 0), before any parser
+ * sees it; only the exact length decodes. */
+static void test_length_field_must_match_the_frame(void)
+{
+    static uint8_t raw[64];
+    link_rx_config_t cfg = {&auth, 0};
+    init_auth();
+    for (unsigned tagged = 0; tagged < 2u; tagged++)
+        for (int delta = -1; delta <= 1; delta++) {
+            size_t h = put_header(raw, LINK_MSG_PING, tagged ? LINK_FLAG_MAC : 0u, 50u + tagged,
+                                  (uint16_t)(8 + delta));
+            memset(raw + h, 0x42, 8u);
+            size_t body = h + 8u;
+            if (tagged) {
+                link_mac_compute(&auth, raw, (size_t)((int)body + delta), raw + body); /* a tag over what the field claims */
+                body += LINK_TAG_BYTES;
+            }
+            size_t n = seal(raw, body);
+            link_decoder_init(&dec, &cfg);
+            memset(&frame, 0, sizeof frame);
+            link_reason_t r = decode_raw(&dec, raw, n, &frame);
+            TEST_ASSERT_EQUAL_INT(delta == 0 ? LINK_OK : LINK_ERR_BAD_LENGTH, r);
+            if (delta != 0) TEST_ASSERT_EQUAL_UINT16(0u, frame.len);
+        }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1647,5 +1674,6 @@ int main(void)
     RUN_TEST(test_replay_raise_to_its_own_top_changes_nothing);
     RUN_TEST(test_tag_is_rfc4231_hmac_sha256);
     RUN_TEST(test_feed_buf_pending_without_a_frame);
+    RUN_TEST(test_length_field_must_match_the_frame);
     return UNITY_END();
 }
