@@ -265,6 +265,9 @@ def streams() -> list[tuple[str, str, list[Reason], bytes]]:
         ("batch_payout_beyond_max", "auth", [R.OUT_OF_RANGE],
          tagged(MsgType.FORCE_BATCH, 1, batch_payload(2, forces=under))),
         ("batch_zero_points", "auth", [R.OUT_OF_RANGE], tagged(MsgType.FORCE_BATCH, 1, batch_payload(0))),
+        # the point count is checked before the length: 0 points with two points' forces is OUT_OF_RANGE
+        ("batch_zero_points_with_forces", "auth", [R.OUT_OF_RANGE],
+         tagged(MsgType.FORCE_BATCH, 1, batch_payload(2, n_field=0))),
         ("batch_101_points", "auth", [R.OUT_OF_RANGE],
          tagged(MsgType.FORCE_BATCH, 1, batch_payload(100, n_field=101))),
         ("batch_bad_period", "auth", [R.BAD_PERIOD], tagged(MsgType.FORCE_BATCH, 1, batch_payload(2, period=20))),

@@ -786,7 +786,7 @@ static link_reason_t parse_as(uint8_t type, const link_frame_t *f)
     }
 }
 
-/* Invariant: each link_parse_* refuses a frame of another type (UNKNOWN_TYPE, whatever its length)
+/* Invariant: each link_parse_* refuses a frame of any other type (UNKNOWN_TYPE, whatever its length)
  * and a frame of its own type with a length no message of that type has (BAD_LENGTH). */
 static void test_every_parser_checks_type_then_length(void)
 {
@@ -795,9 +795,13 @@ static void test_every_parser_checks_type_then_length(void)
     for (uint8_t t = LINK_MSG_FORCE_BATCH; t <= LINK_MSG_CLEAR_FAULTS; t++) {
         snprintf(which, sizeof which, "parser of type %u", (unsigned)t);
         memset(&f, 0, sizeof f);
-        f.type = (uint8_t)(t == LINK_MSG_CLEAR_FAULTS ? LINK_MSG_PING : t + 1u);
-        f.len = 0;
-        TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_ERR_UNKNOWN_TYPE, parse_as(t, &f), which);
+        /* every other type, below and above its own (0 and 0xFF included) */
+        for (unsigned other = 0; other < 256u; other++) {
+            if (other == t) continue;
+            f.type = (uint8_t)other;
+            f.len = 0;
+            TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_ERR_UNKNOWN_TYPE, parse_as(t, &f), which);
+        }
         f.type = t;
         f.len = 5; /* no message has a 5-byte payload (a batch needs its 12-byte header) */
         TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_ERR_BAD_LENGTH, parse_as(t, &f), which);
@@ -1628,6 +1632,57 @@ static void test_length_field_must_match_the_frame(void)
         }
 }
 
+/* Invariant: a force batch's period is exactly LINK_BATCH_PERIOD_MS (one ms less or more is
+ * BAD_PERIOD, parsed and encoded alike) and its payload exactly 12 + 20 x n bytes (four bytes
+ * more is BAD_LENGTH, as four fewer is in the vectors). */
+static void test_batch_period_and_length_exact(void)
+{
+    static link_force_batch_t b, out;
+    static link_frame_t f, good;
+    link_tx_t tx;
+    link_reason_t res[2];
+    link_rx_config_t cfg = {NULL, 1};
+    make_batch(&b, 2);
+    link_tx_init(&tx, NULL, 1u);
+    size_t n = link_encode_force_batch(&tx, &b, 3000.0f, wire, sizeof wire);
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, res, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, res[0]);
+    good = frame;
+    for (int d = -1; d <= 1; d += 2) {
+        uint16_t period = (uint16_t)(LINK_BATCH_PERIOD_MS + d);
+        f = good;
+        f.payload[8] = (uint8_t)period;
+        f.payload[9] = (uint8_t)(period >> 8);
+        TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_PERIOD, link_parse_force_batch(&f, 3000.0f, &out));
+        b.period_ms = period;
+        TEST_ASSERT_EQUAL_UINT(0u, link_encode_force_batch(&tx, &b, 3000.0f, wire, sizeof wire));
+    }
+    f = good;
+    f.len = (uint16_t)(f.len + 4u);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_LENGTH, link_parse_force_batch(&f, 3000.0f, &out));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_force_batch(&good, 3000.0f, &out));
+}
+
+/* Invariant: the float lists are checked over their own elements only: a telemetry whose integer
+ * fields right after a list (the duties after the currents, the batch id after the target forces)
+ * happen to spell a NaN is valid, parsed and encoded. */
+static void test_telemetry_integers_are_not_floats(void)
+{
+    static link_frame_t f;
+    static link_telemetry_t got;
+    memset(&edge_tm, 0, sizeof edge_tm);
+    edge_tm.batch_index = 0xFFFFu;
+    edge_tm.duty[2] = 0xC0u; /* duty[0..3] = 00 00 C0 7F: a quiet NaN as a float */
+    edge_tm.duty[3] = 0x7Fu;
+    edge_tm.batch_id = 0x7FC00000u;
+    edge_tm.underruns = 0x7F800000u; /* +inf's bits */
+    frame_of(encode_edge_tm, &f);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_telemetry(&f, &got));
+    TEST_ASSERT_EQUAL_UINT32(0x7FC00000u, got.batch_id);
+    TEST_ASSERT_EQUAL_UINT8(0x7Fu, got.duty[3]);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1675,5 +1730,7 @@ int main(void)
     RUN_TEST(test_tag_is_rfc4231_hmac_sha256);
     RUN_TEST(test_feed_buf_pending_without_a_frame);
     RUN_TEST(test_length_field_must_match_the_frame);
+    RUN_TEST(test_batch_period_and_length_exact);
+    RUN_TEST(test_telemetry_integers_are_not_floats);
     return UNITY_END();
 }
