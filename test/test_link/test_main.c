@@ -1683,6 +1683,26 @@ static void test_telemetry_integers_are_not_floats(void)
     TEST_ASSERT_EQUAL_UINT8(0x7Fu, got.duty[3]);
 }
 
+/* Invariant: an IMU sample is judged by its fields alone: a valid sample whose struct padding
+ * (after flags) holds 0xFF bytes, a NaN if read as a float, encodes, and parses back. */
+static void test_imu_padding_is_not_a_field(void)
+{
+    static link_frame_t f;
+    static link_imu_sample_t got;
+    memset(&edge_im, 0xFF, sizeof edge_im);
+    edge_im.node_id = 3u;
+    edge_im.sample_seq = 9u;
+    edge_im.timestamp_us = 1000u;
+    edge_im.kind = LINK_IMU_KIND_TILT;
+    edge_im.v[0] = 0.5f; edge_im.v[1] = -0.5f; edge_im.v[2] = 0.0f;
+    edge_im.magnitude_g = 1.0f;
+    edge_im.flags = 0xFFu;
+    frame_of(encode_edge_im, &f);
+    memset(&got, 0xFF, sizeof got);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_imu_sample(&f, &got));
+    TEST_ASSERT_EQUAL_UINT8(0xFFu, got.flags);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1732,5 +1752,6 @@ int main(void)
     RUN_TEST(test_length_field_must_match_the_frame);
     RUN_TEST(test_batch_period_and_length_exact);
     RUN_TEST(test_telemetry_integers_are_not_floats);
+    RUN_TEST(test_imu_padding_is_not_a_field);
     return UNITY_END();
 }
