@@ -768,25 +768,38 @@ static void test_rejected_frame_not_authenticated(void)
 }
 
 /* ---- every parser's own type and length, and telemetry's per-motor checks ---- */
+/* The parser of `type` on f, into parsed_out (filled with 0xA5 first, so a refusal that writes
+ * anything shows). */
+static link_message_t parsed_out;
 static link_reason_t parse_as(uint8_t type, const link_frame_t *f)
 {
-    static link_message_t m;
+    memset(&parsed_out, 0xA5, sizeof parsed_out);
     switch (type) {
-    case LINK_MSG_FORCE_BATCH: return link_parse_force_batch(f, 1000.0f, &m.force_batch);
-    case LINK_MSG_ACK: return link_parse_ack(f, &m.ack);
-    case LINK_MSG_TELEMETRY: return link_parse_telemetry(f, &m.telemetry);
-    case LINK_MSG_IMU_SAMPLE: return link_parse_imu_sample(f, &m.imu_sample);
-    case LINK_MSG_PING: return link_parse_ping(f, &m.ping);
-    case LINK_MSG_PONG: return link_parse_pong(f, &m.pong);
-    case LINK_MSG_CONFIG_GET: return link_parse_config_get(f, &m.config_get);
-    case LINK_MSG_CONFIG_SET: return link_parse_config_set(f, &m.config_set);
-    case LINK_MSG_CONFIG_VALUE: return link_parse_config_value(f, &m.config_set);
-    case LINK_MSG_SAFE_HOLD: return link_parse_safe_hold(f, &m.safe_hold);
+    case LINK_MSG_FORCE_BATCH: return link_parse_force_batch(f, 1000.0f, &parsed_out.force_batch);
+    case LINK_MSG_ACK: return link_parse_ack(f, &parsed_out.ack);
+    case LINK_MSG_TELEMETRY: return link_parse_telemetry(f, &parsed_out.telemetry);
+    case LINK_MSG_IMU_SAMPLE: return link_parse_imu_sample(f, &parsed_out.imu_sample);
+    case LINK_MSG_PING: return link_parse_ping(f, &parsed_out.ping);
+    case LINK_MSG_PONG: return link_parse_pong(f, &parsed_out.pong);
+    case LINK_MSG_CONFIG_GET: return link_parse_config_get(f, &parsed_out.config_get);
+    case LINK_MSG_CONFIG_SET: return link_parse_config_set(f, &parsed_out.config_set);
+    case LINK_MSG_CONFIG_VALUE: return link_parse_config_value(f, &parsed_out.config_set);
+    case LINK_MSG_SAFE_HOLD: return link_parse_safe_hold(f, &parsed_out.safe_hold);
     default: return link_parse_clear_faults(f);
     }
 }
 
-/* Invariant: each link_parse_* refuses a frame of any other type (UNKNOWN_TYPE, whatever its length)
+/* 1 if parsed_out still holds parse_as's 0xA5 fill everywhere. */
+static int parsed_out_untouched(void)
+{
+    const uint8_t *b = (const uint8_t *)&parsed_out;
+    for (size_t i = 0; i < sizeof parsed_out; i++)
+        if (b[i] != 0xA5u) return 0;
+    return 1;
+}
+
+/* Invariant: each link_parse_* refuses, writing nothing to *out, a frame of any other type
+ * (UNKNOWN_TYPE, whatever its length)
  * and a frame of its own type with a length no message of that type has (BAD_LENGTH). */
 static void test_every_parser_checks_type_then_length(void)
 {
@@ -801,10 +814,12 @@ static void test_every_parser_checks_type_then_length(void)
             f.type = (uint8_t)other;
             f.len = 0;
             TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_ERR_UNKNOWN_TYPE, parse_as(t, &f), which);
+            TEST_ASSERT_TRUE_MESSAGE(parsed_out_untouched(), which); /* a refusal writes nothing */
         }
         f.type = t;
         f.len = 5; /* no message has a 5-byte payload (a batch needs its 12-byte header) */
         TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_ERR_BAD_LENGTH, parse_as(t, &f), which);
+        TEST_ASSERT_TRUE_MESSAGE(parsed_out_untouched(), which);
     }
 }
 
