@@ -1718,6 +1718,33 @@ static void test_imu_padding_is_not_a_field(void)
     TEST_ASSERT_EQUAL_UINT8(0xFFu, got.flags);
 }
 
+/* Invariant: a frame with no zero byte at all (COBS's worst case: one code byte per 254) is exactly
+ * LINK_MAX_ENCODED bytes at the largest payload, encodes into a buffer of exactly that size, decodes
+ * back, and a buffer one byte short is refused (the in-place staging never needs more room). */
+static void test_worst_case_frame_fits_its_bound(void)
+{
+    static uint8_t payload[LINK_MAX_PAYLOAD];
+    link_tx_t tx;
+    link_reason_t got[2];
+    init_auth();
+    link_rx_config_t cfg = {&auth, 0};
+    size_t n = 0;
+    for (unsigned seed = 0; seed < 64u && n != LINK_MAX_ENCODED; seed++) {
+        for (unsigned i = 0; i < sizeof payload; i++) payload[i] = (uint8_t)(1u + (seed + i) % 255u);
+        link_tx_init(&tx, &auth, 0x01010101u);
+        n = link_encode_frame(&tx, LINK_MSG_PING, payload, LINK_MAX_PAYLOAD, wire, LINK_MAX_ENCODED);
+    }
+    TEST_ASSERT_EQUAL_UINT(LINK_MAX_ENCODED, n); /* some seed's tag and CRC hold no zero either */
+    link_decoder_init(&dec, &cfg);
+    link_replay_raise(&dec.replay, 0x01010100u);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_UINT16(LINK_MAX_PAYLOAD, frame.len);
+    TEST_ASSERT_EQUAL_MEMORY(payload, frame.payload, LINK_MAX_PAYLOAD);
+    link_tx_init(&tx, &auth, 0x01010101u);
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, LINK_MSG_PING, payload, LINK_MAX_PAYLOAD, wire,
+                                                  LINK_MAX_ENCODED - 1u));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -1768,5 +1795,6 @@ int main(void)
     RUN_TEST(test_batch_period_and_length_exact);
     RUN_TEST(test_telemetry_integers_are_not_floats);
     RUN_TEST(test_imu_padding_is_not_a_field);
+    RUN_TEST(test_worst_case_frame_fits_its_bound);
     return UNITY_END();
 }
