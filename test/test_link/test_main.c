@@ -1255,6 +1255,7 @@ static void test_framer_refuses_what_it_cannot_send(void)
     TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, LINK_MSG_PING, payload, LINK_MAX_PAYLOAD + 1u, wire,
                                                   sizeof wire));
     TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, LINK_MSG_PING, NULL, 4u, wire, sizeof wire));
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, LINK_MSG_PING, NULL, 1u, wire, sizeof wire)); /* one byte is bytes too */
     TEST_ASSERT_EQUAL_UINT32(40u, tx.next_seq);
     TEST_ASSERT_TRUE(link_encode_frame(&tx, LINK_MSG_CLEAR_FAULTS, NULL, 0u, wire, sizeof wire) > 0u);
     size_t n = link_encode_frame(&tx, LINK_MSG_PING, payload, LINK_MAX_PAYLOAD, wire, sizeof wire);
