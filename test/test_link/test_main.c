@@ -11,6 +11,7 @@
 
 #include "crc32.h"
 #include "link.h"
+#include "link_mac.h"
 #include "unity.h"
 #include "../helpers/init_check.h"
 #include "../vectors/vector_text.h"
@@ -563,7 +564,7 @@ static void test_sequence_jump_bounded(void)
 }
 
 /* Invariant: raising the window to a learned top refuses everything up to it (ordered or
- * not), accepts the next number, and never lowers a window already above it. */
+ * not, 0 included), accepts the next number, and never lowers a window already above it. */
 static void test_replay_raise(void)
 {
     link_replay_t w;
@@ -575,6 +576,11 @@ static void test_replay_raise(void)
     TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 500001u));
     link_replay_raise(&w, 10u);
     TEST_ASSERT_EQUAL_UINT32(500000u, link_replay_top(&w));
+    link_replay_init(&w); /* a PONG's seq_top 0 into an empty window: 0 counts as seen too */
+    link_replay_raise(&w, 0u);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_PING, 0u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 0u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 1u));
 }
 
 /* Invariant: authentication is on unless explicitly switched off: an untagged
@@ -762,25 +768,38 @@ static void test_rejected_frame_not_authenticated(void)
 }
 
 /* ---- every parser's own type and length, and telemetry's per-motor checks ---- */
+/* The parser of `type` on f, into parsed_out (filled with 0xA5 first, so a refusal that writes
+ * anything shows). */
+static link_message_t parsed_out;
 static link_reason_t parse_as(uint8_t type, const link_frame_t *f)
 {
-    static link_message_t m;
+    memset(&parsed_out, 0xA5, sizeof parsed_out);
     switch (type) {
-    case LINK_MSG_FORCE_BATCH: return link_parse_force_batch(f, 1000.0f, &m.force_batch);
-    case LINK_MSG_ACK: return link_parse_ack(f, &m.ack);
-    case LINK_MSG_TELEMETRY: return link_parse_telemetry(f, &m.telemetry);
-    case LINK_MSG_IMU_SAMPLE: return link_parse_imu_sample(f, &m.imu_sample);
-    case LINK_MSG_PING: return link_parse_ping(f, &m.ping);
-    case LINK_MSG_PONG: return link_parse_pong(f, &m.pong);
-    case LINK_MSG_CONFIG_GET: return link_parse_config_get(f, &m.config_get);
-    case LINK_MSG_CONFIG_SET: return link_parse_config_set(f, &m.config_set);
-    case LINK_MSG_CONFIG_VALUE: return link_parse_config_value(f, &m.config_set);
-    case LINK_MSG_SAFE_HOLD: return link_parse_safe_hold(f, &m.safe_hold);
+    case LINK_MSG_FORCE_BATCH: return link_parse_force_batch(f, 1000.0f, &parsed_out.force_batch);
+    case LINK_MSG_ACK: return link_parse_ack(f, &parsed_out.ack);
+    case LINK_MSG_TELEMETRY: return link_parse_telemetry(f, &parsed_out.telemetry);
+    case LINK_MSG_IMU_SAMPLE: return link_parse_imu_sample(f, &parsed_out.imu_sample);
+    case LINK_MSG_PING: return link_parse_ping(f, &parsed_out.ping);
+    case LINK_MSG_PONG: return link_parse_pong(f, &parsed_out.pong);
+    case LINK_MSG_CONFIG_GET: return link_parse_config_get(f, &parsed_out.config_get);
+    case LINK_MSG_CONFIG_SET: return link_parse_config_set(f, &parsed_out.config_set);
+    case LINK_MSG_CONFIG_VALUE: return link_parse_config_value(f, &parsed_out.config_set);
+    case LINK_MSG_SAFE_HOLD: return link_parse_safe_hold(f, &parsed_out.safe_hold);
     default: return link_parse_clear_faults(f);
     }
 }
 
-/* Invariant: each link_parse_* refuses a frame of another type (UNKNOWN_TYPE, whatever its length)
+/* 1 if parsed_out still holds parse_as's 0xA5 fill everywhere. */
+static int parsed_out_untouched(void)
+{
+    const uint8_t *b = (const uint8_t *)&parsed_out;
+    for (size_t i = 0; i < sizeof parsed_out; i++)
+        if (b[i] != 0xA5u) return 0;
+    return 1;
+}
+
+/* Invariant: each link_parse_* refuses, writing nothing to *out, a frame of any other type
+ * (UNKNOWN_TYPE, whatever its length)
  * and a frame of its own type with a length no message of that type has (BAD_LENGTH). */
 static void test_every_parser_checks_type_then_length(void)
 {
@@ -789,12 +808,18 @@ static void test_every_parser_checks_type_then_length(void)
     for (uint8_t t = LINK_MSG_FORCE_BATCH; t <= LINK_MSG_CLEAR_FAULTS; t++) {
         snprintf(which, sizeof which, "parser of type %u", (unsigned)t);
         memset(&f, 0, sizeof f);
-        f.type = (uint8_t)(t == LINK_MSG_CLEAR_FAULTS ? LINK_MSG_PING : t + 1u);
-        f.len = 0;
-        TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_ERR_UNKNOWN_TYPE, parse_as(t, &f), which);
+        /* every other type, below and above its own (0 and 0xFF included) */
+        for (unsigned other = 0; other < 256u; other++) {
+            if (other == t) continue;
+            f.type = (uint8_t)other;
+            f.len = 0;
+            TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_ERR_UNKNOWN_TYPE, parse_as(t, &f), which);
+            TEST_ASSERT_TRUE_MESSAGE(parsed_out_untouched(), which); /* a refusal writes nothing */
+        }
         f.type = t;
         f.len = 5; /* no message has a 5-byte payload (a batch needs its 12-byte header) */
         TEST_ASSERT_EQUAL_INT_MESSAGE(LINK_ERR_BAD_LENGTH, parse_as(t, &f), which);
+        TEST_ASSERT_TRUE_MESSAGE(parsed_out_untouched(), which);
     }
 }
 
@@ -895,6 +920,832 @@ static void test_frames_ending_in_zero_round_trip(void)
     TEST_ASSERT_TRUE(ending_in_zero > 0u);
 }
 
+/* Invariant: the C parameter table is the Python codec's (both generated from lib/link/params.toml):
+ * every id from 0 to one past the last, and beyond, is known or UNKNOWN_PARAM to CONFIG_GET as the
+ * vectors say, and every parameter's range ends are accepted while the float32 just outside each is
+ * OUT_OF_RANGE (NaN and infinities NON_FINITE, an unknown id UNKNOWN_PARAM before its value is
+ * looked at) by the CONFIG_SET and CONFIG_VALUE parsers and encoders alike; a refusal writes nothing. */
+static void test_config_ranges_equal_python(void)
+{
+    static link_frame_t f;
+    unsigned gets = 0, known = 0, values = 0;
+    split_vectors();
+    for (unsigned i = 0; i < vec_nlines; i++) {
+        char line[160];
+        strncpy(line, vec_lines[i], sizeof line - 1);
+        line[sizeof line - 1] = '\0';
+        char *c = line;
+        const char *kw = vector_next_token(&c);
+        int is_get = strcmp(kw, "config_get") == 0;
+        if (!is_get && strcmp(kw, "config_value") != 0) continue;
+        uint16_t id = (uint16_t)strtoul(vector_next_token(&c), NULL, 10);
+        float value = is_get ? 0.0f : strtof(vector_next_token(&c), NULL);
+        link_reason_t want = reason_from_name(vector_next_token(&c));
+        char which[200];
+        snprintf(which, sizeof which, "%s %u %.9g", kw, (unsigned)id, (double)value);
+        memset(&f, 0, sizeof f);
+        f.payload[0] = (uint8_t)id;
+        f.payload[1] = (uint8_t)(id >> 8);
+        memcpy(f.payload + 2, &value, 4);
+        uint8_t out[64];
+        link_tx_t tx;
+        link_tx_init(&tx, NULL, 1u);
+        if (is_get) {
+            link_config_get_t got = {0xA5A5u};
+            float lo = -7.0f, hi = -7.0f;
+            f.type = LINK_MSG_CONFIG_GET;
+            f.len = 2u;
+            TEST_ASSERT_EQUAL_STRING_MESSAGE(link_reason_name(want), link_reason_name(link_parse_config_get(&f, &got)),
+                                             which);
+            TEST_ASSERT_EQUAL_UINT16_MESSAGE(want == LINK_OK ? id : 0xA5A5u, got.param_id, which);
+            TEST_ASSERT_EQUAL_INT_MESSAGE(want, link_param_range(id, &lo, &hi), which);
+            if (want != LINK_OK) TEST_ASSERT_TRUE_MESSAGE(lo == -7.0f && hi == -7.0f, which); /* nothing written */
+            link_config_get_t m = {id};
+            TEST_ASSERT_EQUAL_INT_MESSAGE(want == LINK_OK, link_encode_config_get(&tx, &m, out, sizeof out) > 0u, which);
+            if (id <= LINK_PARAM_LAST + 1u) gets++;
+            if (want == LINK_OK) known++;
+        } else {
+            link_config_set_t got = {0xA5A5u, -7.0f};
+            link_config_set_t m = {id, value};
+            f.len = 6u;
+            f.type = LINK_MSG_CONFIG_SET;
+            TEST_ASSERT_EQUAL_STRING_MESSAGE(link_reason_name(want), link_reason_name(link_parse_config_set(&f, &got)),
+                                             which);
+            f.type = LINK_MSG_CONFIG_VALUE;
+            TEST_ASSERT_EQUAL_STRING_MESSAGE(link_reason_name(want),
+                                             link_reason_name(link_parse_config_value(&f, &got)), which);
+            TEST_ASSERT_EQUAL_UINT16_MESSAGE(want == LINK_OK ? id : 0xA5A5u, got.param_id, which);
+            TEST_ASSERT_TRUE_MESSAGE(want == LINK_OK ? got.value == value : got.value == -7.0f, which);
+            TEST_ASSERT_EQUAL_INT_MESSAGE(want == LINK_OK, link_encode_config_set(&tx, &m, out, sizeof out) > 0u, which);
+            TEST_ASSERT_EQUAL_INT_MESSAGE(want == LINK_OK, link_encode_config_value(&tx, &m, out, sizeof out) > 0u,
+                                          which);
+            values++;
+        }
+    }
+    TEST_ASSERT_EQUAL_UINT_MESSAGE(LINK_PARAM_LAST + 2u, gets, "a config_get vector per id 0..LAST+1");
+    TEST_ASSERT_EQUAL_UINT(LINK_PARAM_COUNT, known);
+    TEST_ASSERT_TRUE(values >= 7u * LINK_PARAM_COUNT);
+}
+
+/* ---- edges of the frame rules, found by mutation testing ---------------------------------- */
+/* Appends the CRC-32 of raw[0..n) to raw; returns n + 4. */
+static size_t seal(uint8_t *raw, size_t n)
+{
+    uint32_t crc = crc32_ieee(raw, n);
+    for (unsigned i = 0; i < 4u; i++) raw[n + i] = (uint8_t)(crc >> (8u * i));
+    return n + LINK_CRC_BYTES;
+}
+
+/* The decoder's verdict on one raw frame (sent as 0x00 + COBS + 0x00), *out as it left it. */
+static link_reason_t decode_raw(link_decoder_t *d, const uint8_t *raw, size_t n, link_frame_t *out)
+{
+    static uint8_t w[LINK_MAX_ENCODED + 16u];
+    size_t k = wire_from_raw(raw, n, w);
+    link_reason_t r = LINK_PENDING;
+    for (size_t i = 0; i < k; i++) {
+        link_reason_t ri = link_decoder_feed(d, w[i], out);
+        if (ri != LINK_PENDING) r = ri;
+    }
+    return r;
+}
+
+/* A raw frame's header: version, type, flags, seq, payload length. */
+static size_t put_header(uint8_t *raw, uint8_t type, uint8_t flags, uint32_t seq, uint16_t len)
+{
+    raw[0] = LINK_VERSION;
+    raw[1] = type;
+    raw[2] = flags;
+    for (unsigned i = 0; i < 4u; i++) raw[3 + i] = (uint8_t)(seq >> (8u * i));
+    raw[7] = (uint8_t)len;
+    raw[8] = (uint8_t)(len >> 8);
+    return LINK_HEADER_BYTES;
+}
+
+/* Invariant: the frame size limits hold on both sides: the shortest frame (header + CRC, an
+ * untagged CLEAR_FAULTS: 13 bytes) decodes, one byte less is BAD_LENGTH; a payload of exactly
+ * LINK_MAX_PAYLOAD bytes in a well-formed frame decodes whole, one more (2013, the frame still
+ * under LINK_MAX_RAW) is BAD_LENGTH, so no frame writes past link_frame_t's payload. */
+static void test_frame_length_limits_both_sides(void)
+{
+    static uint8_t raw[LINK_MAX_RAW + 8u];
+    link_rx_config_t bench = {NULL, 1};
+    link_decoder_init(&dec, &bench);
+    size_t n = seal(raw, put_header(raw, LINK_MSG_CLEAR_FAULTS, 0u, 1u, 0u));
+    TEST_ASSERT_EQUAL_UINT(LINK_HEADER_BYTES + LINK_CRC_BYTES, n);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, decode_raw(&dec, raw, n, &frame));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_clear_faults(&frame));
+    /* 12 bytes with a good CRC over the first 8: too short for a header and a CRC, so refused
+     * before anything in them is read (a wrong version byte is not what it reports) */
+    raw[0] = (uint8_t)(LINK_VERSION + 1u);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_LENGTH, decode_raw(&dec, raw, seal(raw, 8u), &frame));
+    TEST_ASSERT_EQUAL_UINT8(0u, frame.type);
+    for (unsigned extra = 0; extra < 2u; extra++) {
+        uint16_t len = (uint16_t)(LINK_MAX_PAYLOAD + extra);
+        size_t h = put_header(raw, LINK_MSG_PING, 0u, 2u + extra, len);
+        for (unsigned i = 0; i < len; i++) raw[h + i] = (uint8_t)(1u + i % 251u);
+        n = seal(raw, h + len);
+        TEST_ASSERT_TRUE(n <= LINK_MAX_RAW);
+        link_decoder_init(&dec, &bench);
+        memset(&frame, 0, sizeof frame);
+        link_reason_t r = decode_raw(&dec, raw, n, &frame);
+        if (extra == 0u) {
+            TEST_ASSERT_EQUAL_INT(LINK_OK, r);
+            TEST_ASSERT_EQUAL_UINT16(LINK_MAX_PAYLOAD, frame.len);
+            TEST_ASSERT_EQUAL_MEMORY(raw + h, frame.payload, LINK_MAX_PAYLOAD);
+        } else {
+            TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_LENGTH, r);
+            TEST_ASSERT_EQUAL_UINT16(0u, frame.len);
+        }
+    }
+}
+
+/* Invariant: a tagged frame verifies only under a key that was set: a decoder with no auth, or
+ * with an auth whose init was refused (has_key 0, its key block zeroed), refuses it as BAD_MAC,
+ * even when it was tagged under an all-zero key (the refused auth's block holds exactly that);
+ * the refusal moves no window. */
+static void test_tag_needs_a_key(void)
+{
+    static const uint8_t zero_key[LINK_KEY_MIN_BYTES] = {0};
+    link_auth_t zero, refused;
+    link_ping_t ping = {5u};
+    link_tx_t tx;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&zero, zero_key, sizeof zero_key, 0u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_auth_init(&refused, zero_key, 1u, 0u));
+    TEST_ASSERT_FALSE(refused.has_key);
+    link_tx_init(&tx, &zero, 9u);
+    size_t n = link_encode_ping(&tx, &ping, wire, sizeof wire);
+    TEST_ASSERT_TRUE(n > 0u);
+    link_reason_t got[2];
+    link_rx_config_t with_zero = {&zero, 0}, none = {NULL, 1}, not_set = {&refused, 1};
+    link_decoder_init(&dec, &with_zero);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, got[0]); /* the frame itself is good */
+    link_decoder_init(&dec, &none);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_MAC, got[0]);
+    TEST_ASSERT_FALSE(dec.replay.started);
+    link_decoder_init(&dec, &not_set);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_MAC, got[0]);
+    TEST_ASSERT_FALSE(dec.replay.started);
+    /* a sender whose key was refused sends untagged frames (no flag, no tag), not ones tagged
+     * under the zeroed block: 8 bytes shorter on the wire, and refused nowhere for a PING */
+    link_tx_init(&tx, &refused, 9u);
+    size_t m = link_encode_ping(&tx, &ping, wire, sizeof wire);
+    TEST_ASSERT_EQUAL_UINT(n - LINK_TAG_BYTES, m);
+    link_decoder_init(&dec, &with_zero);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, m, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, got[0]);
+    TEST_ASSERT_EQUAL_HEX8(0u, frame.flags);
+}
+
+/* Invariant: a refused key replaces a good one: after a good init, a refused init leaves no key
+ * (has_key 0), so frames tagged under the old key no longer verify. */
+static void test_refused_key_removes_the_old_one(void)
+{
+    link_auth_t a;
+    link_ping_t ping = {6u};
+    link_tx_t tx;
+    link_reason_t got[2];
+    init_auth();
+    link_tx_init(&tx, &auth, 3u);
+    size_t n = link_encode_ping(&tx, &ping, wire, sizeof wire);
+    static const uint8_t key[32] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&a, key, sizeof key, 99u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_auth_init(&a, key, LINK_KEY_MAX_BYTES + 1u, 99u));
+    TEST_ASSERT_FALSE(a.has_key);
+    link_rx_config_t cfg = {&a, 1};
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_MAC, got[0]);
+}
+
+/* Invariant: a tag differing from the right one in any single byte (each of the 16) is BAD_MAC
+ * and changes nothing: the window stays where it was, so the genuine frame is accepted after. */
+static void test_every_tag_byte_is_checked(void)
+{
+    link_safe_hold_t hold = {1, 0};
+    link_tx_t tx;
+    link_reason_t got[2];
+    static uint8_t raw[64];
+    init_auth();
+    link_tx_init(&tx, &auth, 77u);
+    size_t n = link_encode_safe_hold(&tx, &hold, wire, sizeof wire);
+    link_rx_config_t cfg = {&auth, 0};
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2)); /* fills dec.raw with the frame */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, got[0]);
+    size_t body = LINK_HEADER_BYTES + 2u;
+    memcpy(raw, dec.raw, body + LINK_TAG_BYTES);
+    for (unsigned i = 0; i < LINK_TAG_BYTES; i++) {
+        raw[body + i] ^= 0x01u;
+        size_t m = seal(raw, body + LINK_TAG_BYTES);
+        link_decoder_init(&dec, &cfg);
+        TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_MAC, decode_raw(&dec, raw, m, &frame));
+        TEST_ASSERT_FALSE(dec.replay.started);
+        raw[body + i] ^= 0x01u;
+    }
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2)); /* the same decoder: window untouched */
+    TEST_ASSERT_EQUAL_INT(LINK_OK, got[0]);
+}
+
+/* Invariant: a frame refused before its header could be trusted (BAD_CRC) reports nothing of an
+ * earlier accepted frame: type, flags, seq, length 0 and not authenticated. */
+static void test_refusal_clears_the_frame_header(void)
+{
+    link_ping_t ping = {8u};
+    link_tx_t tx;
+    link_reason_t got[2];
+    init_auth();
+    link_tx_init(&tx, &auth, 12345u);
+    size_t n = link_encode_ping(&tx, &ping, wire, sizeof wire);
+    link_rx_config_t cfg = {&auth, 0};
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, got[0]);
+    TEST_ASSERT_EQUAL_HEX8(LINK_FLAG_MAC, frame.flags);
+    TEST_ASSERT_EQUAL_UINT16(8u, frame.len);
+    wire[n - 2u] ^= 0x04u; /* a CRC byte */
+    if (wire[n - 2u] == 0u) wire[n - 2u] = 0x04u;
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_TRUE(got[0] == LINK_ERR_BAD_CRC || got[0] == LINK_ERR_BAD_COBS);
+    TEST_ASSERT_EQUAL_UINT8(0u, frame.type);
+    TEST_ASSERT_EQUAL_HEX8(0u, frame.flags);
+    TEST_ASSERT_EQUAL_UINT32(0u, frame.seq);
+    TEST_ASSERT_EQUAL_UINT16(0u, frame.len);
+    TEST_ASSERT_EQUAL_UINT8(0u, frame.authenticated);
+}
+
+/* Invariant: an empty window takes any first number up to LINK_SEQ_MAX_JUMP, 0 included, for an
+ * ordered command as for any frame (no ordered frame was accepted yet, so none is "later"); then
+ * the same number is stale and the next one accepted. */
+static void test_first_ordered_frame_may_be_zero(void)
+{
+    link_replay_t w;
+    link_replay_init(&w);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_CLEAR_FAULTS, 0u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_FORCE_BATCH, 0u));
+    link_replay_accept(&w, LINK_MSG_CLEAR_FAULTS, 0u);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_FORCE_BATCH, 0u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_FORCE_BATCH, 1u));
+}
+
+/* Invariant: ACK reasons are the wire's 0..LINK_REASON_LAST: the last one (SEQUENCE_JUMP) parses
+ * and encodes, one past it is refused both ways (parse OUT_OF_RANGE, encode 0, *out untouched). */
+static void test_ack_reason_at_its_edge(void)
+{
+    static link_frame_t f;
+    link_ack_t got, m = {LINK_MSG_PING, LINK_REASON_LAST, 5u, 0u};
+    link_tx_t tx;
+    memset(&f, 0, sizeof f);
+    f.type = LINK_MSG_ACK;
+    f.len = 10u;
+    f.payload[0] = LINK_MSG_PING;
+    f.payload[1] = (uint8_t)LINK_REASON_LAST;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_ack(&f, &got));
+    TEST_ASSERT_EQUAL_UINT8(LINK_REASON_LAST, got.reason);
+    link_tx_init(&tx, NULL, 1u);
+    TEST_ASSERT_TRUE(link_encode_ack(&tx, &m, wire, sizeof wire) > 0u);
+    f.payload[1] = (uint8_t)(LINK_REASON_LAST + 1u);
+    memset(&got, 0xA5, sizeof got);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_parse_ack(&f, &got));
+    TEST_ASSERT_EQUAL_HEX8(0xA5u, got.reason);
+    m.reason = (uint8_t)(LINK_REASON_LAST + 1u);
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_ack(&tx, &m, wire, sizeof wire));
+    TEST_ASSERT_EQUAL_UINT32(2u, tx.next_seq);
+}
+
+/* Invariant: every reason code on the wire, 0..LINK_REASON_LAST, has the name the Python codec's
+ * Reason enum gives it (the vectors' reason records: one per code, the last one LAST), PENDING is
+ * named, and any other value is "?". */
+static void test_reason_names_equal_python(void)
+{
+    unsigned codes = 0;
+    split_vectors();
+    for (unsigned i = 0; i < vec_nlines; i++) {
+        char line[160];
+        strncpy(line, vec_lines[i], sizeof line - 1);
+        line[sizeof line - 1] = '\0';
+        char *c = line;
+        if (strcmp(vector_next_token(&c), "reason") != 0) continue;
+        unsigned code = (unsigned)strtoul(vector_next_token(&c), NULL, 10);
+        TEST_ASSERT_EQUAL_UINT(codes, code); /* 0, 1, ... in order, none skipped */
+        TEST_ASSERT_EQUAL_STRING(vector_next_token(&c), link_reason_name((link_reason_t)code));
+        codes++;
+    }
+    TEST_ASSERT_EQUAL_UINT(LINK_REASON_LAST + 1u, codes);
+    TEST_ASSERT_EQUAL_STRING("PENDING", link_reason_name(LINK_PENDING));
+    TEST_ASSERT_EQUAL_STRING("?", link_reason_name((link_reason_t)(LINK_REASON_LAST + 1)));
+    TEST_ASSERT_EQUAL_STRING("?", link_reason_name((link_reason_t)254));
+}
+
+/* Invariant: the framer refuses what it cannot send and uses no number for it: no output buffer,
+ * a type outside the table (0, one past the last), a payload over LINK_MAX_PAYLOAD, a payload
+ * length without its bytes; a payload of exactly LINK_MAX_PAYLOAD bytes is framed and decodes. */
+static void test_framer_refuses_what_it_cannot_send(void)
+{
+    static uint8_t payload[LINK_MAX_PAYLOAD + 1u];
+    link_tx_t tx;
+    link_ping_t ping = {1u};
+    for (unsigned i = 0; i < sizeof payload; i++) payload[i] = (uint8_t)(i * 7u);
+    link_tx_init(&tx, NULL, 40u);
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_ping(&tx, &ping, NULL, LINK_MAX_ENCODED));
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, 0u, payload, 4u, wire, sizeof wire));
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, LINK_MSG_CLEAR_FAULTS + 1u, payload, 4u, wire, sizeof wire));
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, LINK_MSG_PING, payload, LINK_MAX_PAYLOAD + 1u, wire,
+                                                  sizeof wire));
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, LINK_MSG_PING, NULL, 4u, wire, sizeof wire));
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, LINK_MSG_PING, NULL, 1u, wire, sizeof wire)); /* one byte is bytes too */
+    TEST_ASSERT_EQUAL_UINT32(40u, tx.next_seq);
+    TEST_ASSERT_TRUE(link_encode_frame(&tx, LINK_MSG_CLEAR_FAULTS, NULL, 0u, wire, sizeof wire) > 0u);
+    size_t n = link_encode_frame(&tx, LINK_MSG_PING, payload, LINK_MAX_PAYLOAD, wire, sizeof wire);
+    TEST_ASSERT_TRUE(n > 0u && n <= LINK_MAX_ENCODED);
+    TEST_ASSERT_EQUAL_UINT32(42u, tx.next_seq);
+    link_rx_config_t cfg = {NULL, 1};
+    link_decoder_init(&dec, &cfg);
+    link_reason_t r = LINK_PENDING;
+    for (size_t i = 0; i < n; i++) {
+        link_reason_t ri = link_decoder_feed(&dec, wire[i], &frame);
+        if (ri != LINK_PENDING) r = ri;
+    }
+    TEST_ASSERT_EQUAL_INT(LINK_OK, r);
+    TEST_ASSERT_EQUAL_UINT16(LINK_MAX_PAYLOAD, frame.len);
+    TEST_ASSERT_EQUAL_MEMORY(payload, frame.payload, LINK_MAX_PAYLOAD);
+}
+
+/* COBS as host_tools' cobs package writes it (the vectors' encoder): blocks of up to 254
+ * non-zero bytes; a full block (code 0xFF) implies no zero, and one that ends the data takes no
+ * closing block. Returns the encoded length, out without delimiters. */
+static size_t cobs_reference(const uint8_t *in, size_t n, uint8_t *out)
+{
+    size_t o = 1, code_at = 0;
+    uint8_t code = 1;
+    int ended_full = 0;
+    for (size_t i = 0; i < n; i++) {
+        ended_full = 0;
+        if (in[i] == 0u) {
+            out[code_at] = code; code = 1; code_at = o++;
+        } else {
+            out[o++] = in[i];
+            if (++code == 0xFFu) { out[code_at] = code; code = 1; code_at = o++; ended_full = 1; }
+        }
+    }
+    if (ended_full && n > 0u) return o - 1u; /* the block that would follow a final full one */
+    out[code_at] = code;
+    return o;
+}
+
+/* Invariant: COBS at its block edges: for every payload length from 230 to 530 bytes with no zero
+ * byte (runs of 253, 254, 255, 508 ... bytes, ending on and next to a block edge), with and
+ * without a trailing zero byte, the frame is 0x00 + exactly the reference COBS + 0x00 (no 0x00
+ * inside), and it decodes to the same payload byte by byte and in bulk. */
+static void test_cobs_block_edges(void)
+{
+    static uint8_t payload[600], ref[700], raw[700];
+    link_tx_t tx;
+    link_rx_config_t cfg = {NULL, 0}; /* untagged PINGs: no sequence rules, so any seq */
+    for (unsigned len = 230u; len <= 530u; len++) {
+        for (unsigned zero_end = 0; zero_end < 2u; zero_end++) {
+            for (unsigned i = 0; i < len; i++) payload[i] = (uint8_t)(0x11u + i % 200u);
+            if (zero_end) payload[len - 1u] = 0u;
+            link_tx_init(&tx, NULL, 0x01010101u);
+            size_t n = link_encode_frame(&tx, LINK_MSG_PING, payload, (uint16_t)len, wire, sizeof wire);
+            TEST_ASSERT_TRUE(n > 2u);
+            /* the raw frame as the framer lays it out, then its reference COBS */
+            size_t h = put_header(raw, LINK_MSG_PING, 0u, 0x01010101u, (uint16_t)len);
+            memcpy(raw + h, payload, len);
+            size_t rn = seal(raw, h + len);
+            size_t m = cobs_reference(raw, rn, ref);
+            TEST_ASSERT_EQUAL_UINT(m + 2u, n);
+            TEST_ASSERT_EQUAL_HEX8(0u, wire[0]);
+            TEST_ASSERT_EQUAL_MEMORY(ref, wire + 1, m);
+            TEST_ASSERT_EQUAL_HEX8(0u, wire[n - 1u]);
+            link_reason_t got[2];
+            link_decoder_init(&dec, &cfg);
+            TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+            TEST_ASSERT_EQUAL_UINT16(len, frame.len);
+            TEST_ASSERT_EQUAL_MEMORY(payload, frame.payload, len);
+            link_decoder_init(&dec, &cfg);
+            TEST_ASSERT_EQUAL_UINT(1u, feed_all_buf(&dec, wire, n, 97u, got, 2));
+            TEST_ASSERT_EQUAL_UINT16(len, frame.len);
+            TEST_ASSERT_EQUAL_MEMORY(payload, frame.payload, len);
+        }
+    }
+}
+
+/* Invariant: of all 256 type bytes exactly the five commands (FORCE_BATCH, CONFIG_GET,
+ * CONFIG_SET, SAFE_HOLD, CLEAR_FAULTS) need a MAC, and exactly the four that change state (not
+ * CONFIG_GET) are ordered; 0, every answer type and every byte past the table are neither. */
+static void test_command_and_ordered_types_exactly(void)
+{
+    for (unsigned t = 0; t < 256u; t++) {
+        int command = t == LINK_MSG_FORCE_BATCH || t == LINK_MSG_CONFIG_GET || t == LINK_MSG_CONFIG_SET ||
+                      t == LINK_MSG_SAFE_HOLD || t == LINK_MSG_CLEAR_FAULTS;
+        int ordered = command && t != LINK_MSG_CONFIG_GET;
+        TEST_ASSERT_EQUAL_INT_MESSAGE(command, link_type_is_command((uint8_t)t), "link_type_is_command");
+        TEST_ASSERT_EQUAL_INT_MESSAGE(ordered, link_type_is_ordered((uint8_t)t), "link_type_is_ordered");
+    }
+}
+
+/* A valid message's payload in *f (encoded and decoded back), for the parsers' edge tests. */
+static void frame_of(size_t (*encode)(void), link_frame_t *f)
+{
+    link_reason_t res[2];
+    link_rx_config_t cfg = {NULL, 0};
+    size_t n = encode();
+    TEST_ASSERT_TRUE(n > 0u);
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, res, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, res[0]);
+    *f = frame;
+}
+
+static link_telemetry_t edge_tm;
+static size_t encode_edge_tm(void)
+{
+    link_tx_t tx;
+    link_tx_init(&tx, NULL, 1);
+    return link_encode_telemetry(&tx, &edge_tm, wire, sizeof wire);
+}
+
+/* Invariant: telemetry's ranges at their edges, each field on its own: batch_index 0..99 or 0xFFFF
+ * (100 and 0xFFFE refused), state 0..LINK_STATE_LAST (one more refused), every float list finite
+ * for the first motor and the last (line speed and paid-out length included), duty and direction
+ * of the first motor; the encoder refuses what the parser refuses. */
+static void test_telemetry_ranges_at_their_edges(void)
+{
+    static link_frame_t base, f;
+    static link_telemetry_t got;
+    const float nan = NAN;
+    memset(&edge_tm, 0, sizeof edge_tm);
+    edge_tm.batch_index = 0xFFFFu;
+    frame_of(encode_edge_tm, &base);
+    const struct { unsigned off, len; uint32_t v; link_reason_t want; } cases[] = {
+        {66u, 2u, 99u, LINK_OK}, {66u, 2u, 100u, LINK_ERR_OUT_OF_RANGE},
+        {66u, 2u, 0xFFFEu, LINK_ERR_OUT_OF_RANGE}, {66u, 2u, 0u, LINK_OK},
+        {72u, 1u, LINK_STATE_LAST, LINK_OK}, {72u, 1u, LINK_STATE_LAST + 1u, LINK_ERR_OUT_OF_RANGE},
+        {12u, 4u, 0u, LINK_ERR_NON_FINITE},                  /* current_a[0] */
+        {42u + 4u * 4u, 4u, 0u, LINK_ERR_NON_FINITE},        /* target_force_n[4] */
+        {78u, 4u, 0u, LINK_ERR_NON_FINITE},                  /* line_speed_m_s[0] */
+        {78u + 4u * 4u, 4u, 0u, LINK_ERR_NON_FINITE},        /* line_speed_m_s[4] */
+        {98u, 4u, 0u, LINK_ERR_NON_FINITE},                  /* paid_out_m[0] */
+        {98u + 4u * 4u, 4u, 0u, LINK_ERR_NON_FINITE},        /* paid_out_m[4] */
+        {32u, 1u, 255u, LINK_ERR_OUT_OF_RANGE},              /* duty[0] */
+        {37u, 1u, 2u, LINK_ERR_OUT_OF_RANGE},                /* direction[0] +2 */
+        {37u, 1u, 0xFEu, LINK_ERR_OUT_OF_RANGE},             /* direction[0] -2 */
+        {37u, 1u, 1u, LINK_OK},                              /* direction[0] +1 */
+    };
+    for (unsigned k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        f = base;
+        if (cases[k].len == 4u) memcpy(f.payload + cases[k].off, &nan, 4);
+        else for (unsigned b = 0; b < cases[k].len; b++) f.payload[cases[k].off + b] = (uint8_t)(cases[k].v >> (8u * b));
+        memset(&got, 0xA5, sizeof got);
+        TEST_ASSERT_EQUAL_INT_MESSAGE(cases[k].want, link_parse_telemetry(&f, &got), "telemetry edge case");
+        if (cases[k].want != LINK_OK) TEST_ASSERT_EQUAL_HEX8(0xA5u, ((uint8_t *)&got)[0]); /* nothing written */
+    }
+    edge_tm.batch_index = 99u;
+    edge_tm.state = LINK_STATE_LAST;
+    TEST_ASSERT_TRUE(encode_edge_tm() > 0u);
+    edge_tm.batch_index = 100u;
+    TEST_ASSERT_EQUAL_UINT(0u, encode_edge_tm());
+    edge_tm.batch_index = 0xFFFFu;
+    edge_tm.state = LINK_STATE_LAST + 1u;
+    TEST_ASSERT_EQUAL_UINT(0u, encode_edge_tm());
+}
+
+static link_imu_sample_t edge_im;
+static size_t encode_edge_im(void)
+{
+    link_tx_t tx;
+    link_tx_init(&tx, NULL, 1);
+    return link_encode_imu_sample(&tx, &edge_im, wire, sizeof wire);
+}
+
+/* Invariant: an IMU sample's rules at their edges: node 0..254 (255 refused), kind 0 or 1 (2
+ * refused), v and the magnitude finite, a wire direction of length 1 +- 0.01 counted over all
+ * three components (0.9901 and 1.0099 taken, 0.9899 and 1.0101 refused), tilt angles up to pi
+ * either sign on every component; the encoder refuses what the parser refuses. */
+static void test_imu_rules_at_their_edges(void)
+{
+    static link_frame_t base, f;
+    static link_imu_sample_t got;
+    memset(&edge_im, 0, sizeof edge_im);
+    edge_im.kind = LINK_IMU_KIND_WIRE_DIRECTION;
+    edge_im.v[0] = 1.0f;
+    edge_im.magnitude_g = 1.0f;
+    edge_im.node_id = 254u;
+    frame_of(encode_edge_im, &base);
+    const struct { float v[3]; uint8_t kind; link_reason_t want; } cases[] = {
+        {{0.9901f, 0, 0}, 0, LINK_OK}, {{1.0099f, 0, 0}, 0, LINK_OK},
+        {{0.9899f, 0, 0}, 0, LINK_ERR_OUT_OF_RANGE}, {{1.0101f, 0, 0}, 0, LINK_ERR_OUT_OF_RANGE},
+        {{0, 0.6f, 0.8f}, 0, LINK_OK}, {{0.6f, 0, 0.8f}, 0, LINK_OK}, {{0.6f, 0.8f, 0}, 0, LINK_OK},
+        {{0, 0, 1.0101f}, 0, LINK_ERR_OUT_OF_RANGE}, {{0, 1.0101f, 0}, 0, LINK_ERR_OUT_OF_RANGE},
+        {{0.6f, 0.8f, 0.2f}, 0, LINK_ERR_OUT_OF_RANGE},
+        {{-3.14159265f, 3.14159265f, -3.14159265f}, 1, LINK_OK},
+        {{0, 3.2f, 0}, 1, LINK_ERR_OUT_OF_RANGE}, {{0, 0, 3.2f}, 1, LINK_ERR_OUT_OF_RANGE},
+        {{-3.2f, 0, 0}, 1, LINK_ERR_OUT_OF_RANGE}, {{0, -3.2f, 0}, 1, LINK_ERR_OUT_OF_RANGE},
+        {{1.0f, 0, 0}, 2, LINK_ERR_OUT_OF_RANGE},
+        {{NAN, 0, 0}, 1, LINK_ERR_NON_FINITE}, {{0, NAN, 0}, 1, LINK_ERR_NON_FINITE},
+        {{0, 0, INFINITY}, 1, LINK_ERR_NON_FINITE},
+    };
+    for (unsigned k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        char which[32];
+        snprintf(which, sizeof which, "imu case %u", k);
+        f = base;
+        memcpy(f.payload + 14, cases[k].v, 12);
+        f.payload[13] = cases[k].kind;
+        memset(&got, 0xA5, sizeof got);
+        TEST_ASSERT_EQUAL_INT_MESSAGE(cases[k].want, link_parse_imu_sample(&f, &got), which);
+        if (cases[k].want != LINK_OK) TEST_ASSERT_EQUAL_HEX32_MESSAGE(0xA5u, got.node_id, which);
+        edge_im.kind = cases[k].kind;
+        memcpy(edge_im.v, cases[k].v, 12);
+        TEST_ASSERT_EQUAL_INT_MESSAGE(cases[k].want == LINK_OK, encode_edge_im() > 0u, which);
+    }
+    edge_im.kind = LINK_IMU_KIND_WIRE_DIRECTION;
+    edge_im.v[0] = 1.0f; edge_im.v[1] = 0.0f; edge_im.v[2] = 0.0f;
+    f = base;
+    f.payload[0] = 0xFFu;
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_parse_imu_sample(&f, &got));
+    edge_im.node_id = 0xFFu;
+    TEST_ASSERT_EQUAL_UINT(0u, encode_edge_im());
+    edge_im.node_id = 254u;
+    f = base;
+    const float nan = NAN;
+    memcpy(f.payload + 26, &nan, 4);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_NON_FINITE, link_parse_imu_sample(&f, &got));
+}
+
+/* Invariant: a batch's force limit is inclusive on both signs (|F| == max_force_n taken, the next
+ * float refused) for every value, the last one included, by the parser and the encoder alike;
+ * the encoder also refuses 0 and 101 points. */
+static void test_batch_force_limit_at_its_edge(void)
+{
+    static link_force_batch_t b, out;
+    static link_frame_t f;
+    const float max = 1000.0f, above = nextafterf(1000.0f, 2000.0f);
+    link_tx_t tx;
+    link_reason_t res[2];
+    link_rx_config_t cfg = {NULL, 1};
+    make_batch(&b, 3);
+    const struct { unsigned p, m; float v; link_reason_t want; } edge[] = {
+        {0u, 0u, max, LINK_OK}, {2u, 4u, -max, LINK_OK}, {0u, 0u, above, LINK_ERR_OUT_OF_RANGE},
+        {2u, 4u, -above, LINK_ERR_OUT_OF_RANGE}, {2u, 4u, INFINITY, LINK_ERR_NON_FINITE},
+    };
+    for (unsigned k = 0; k < sizeof edge / sizeof edge[0]; k++) {
+        make_batch(&b, 3);
+        for (unsigned p = 0; p < 3u; p++)
+            for (unsigned m = 0; m < LINK_MOTORS; m++) b.force_n[p][m] = 10.0f;
+        b.force_n[edge[k].p][edge[k].m] = edge[k].v;
+        link_tx_init(&tx, NULL, 1u);
+        size_t n = link_encode_force_batch(&tx, &b, max, wire, sizeof wire);
+        TEST_ASSERT_EQUAL_INT(edge[k].want == LINK_OK, n > 0u);
+        /* the parser's verdict on the same values: framed with a limit that lets them through */
+        link_tx_init(&tx, NULL, 1u);
+        n = link_encode_force_batch(&tx, &b, INFINITY, wire, sizeof wire);
+        if (edge[k].want == LINK_ERR_NON_FINITE) continue;
+        link_decoder_init(&dec, &cfg);
+        TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, res, 2));
+        f = frame;
+        TEST_ASSERT_EQUAL_INT(edge[k].want, link_parse_force_batch(&f, max, &out));
+    }
+    make_batch(&b, 0);
+    link_tx_init(&tx, NULL, 1u);
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_force_batch(&tx, &b, max, wire, sizeof wire));
+    make_batch(&b, LINK_BATCH_MAX_POINTS);
+    for (unsigned p = 0; p < LINK_BATCH_MAX_POINTS; p++)
+        for (unsigned m = 0; m < LINK_MOTORS; m++) b.force_n[p][m] = 1.0f;
+    TEST_ASSERT_TRUE(link_encode_force_batch(&tx, &b, max, wire, sizeof wire) > 0u);
+    b.n_points = LINK_BATCH_MAX_POINTS + 1u;
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_force_batch(&tx, &b, max, wire, sizeof wire));
+    TEST_ASSERT_EQUAL_UINT32(2u, tx.next_seq);
+}
+
+/* Invariant: SAFE_HOLD's hold is 0 or 1 both ways: 1 parses (cause passed through) and encodes,
+ * 2 is refused by the parser (*out untouched) and the encoder (no number used). */
+static void test_safe_hold_value_at_its_edge(void)
+{
+    static link_frame_t f;
+    link_safe_hold_t got, m = {1u, 2u};
+    link_tx_t tx;
+    memset(&f, 0, sizeof f);
+    f.type = LINK_MSG_SAFE_HOLD;
+    f.len = 2u;
+    f.payload[0] = 1u;
+    f.payload[1] = 2u;
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_safe_hold(&f, &got));
+    TEST_ASSERT_EQUAL_UINT8(1u, got.hold);
+    TEST_ASSERT_EQUAL_UINT8(2u, got.cause);
+    f.payload[0] = 2u;
+    memset(&got, 0xA5, sizeof got);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_parse_safe_hold(&f, &got));
+    TEST_ASSERT_EQUAL_HEX8(0xA5u, got.hold);
+    link_tx_init(&tx, NULL, 1u);
+    TEST_ASSERT_TRUE(link_encode_safe_hold(&tx, &m, wire, sizeof wire) > 0u);
+    m.hold = 2u;
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_safe_hold(&tx, &m, wire, sizeof wire));
+    TEST_ASSERT_EQUAL_UINT32(2u, tx.next_seq);
+}
+
+/* Invariant: a raise to a top the window already has (or is above) changes nothing: the window's
+ * own record of what it accepted stays exact, so a gap below its top stays open once and an ordered
+ * command above the last ordered one is still taken (raise only moves a window up). */
+static void test_replay_raise_to_its_own_top_changes_nothing(void)
+{
+    link_replay_t w;
+    link_replay_init(&w);
+    link_replay_accept(&w, LINK_MSG_SAFE_HOLD, 10u);
+    link_replay_accept(&w, LINK_MSG_PING, 13u); /* 11 and 12 not seen */
+    link_replay_raise(&w, 13u);
+    TEST_ASSERT_EQUAL_UINT32(13u, link_replay_top(&w));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_PING, 12u));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 11u));
+    link_replay_raise(&w, 12u);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_replay_check(&w, LINK_MSG_SAFE_HOLD, 11u));
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, link_replay_check(&w, LINK_MSG_PING, 13u));
+}
+
+/* Invariant: the tag is HMAC-SHA-256 (RFC 2104) over the session id (u32 LE) and the bytes, cut to
+ * 16 bytes: RFC 4231's test cases 1, 3 and 4 (keys of 20, 20 and 25 bytes; the session id carries
+ * the data's first four bytes, so every byte of it counts) give their published HMACs; the
+ * comparison tells a tag apart from one differing in any single bit of any byte. */
+static void test_tag_is_rfc4231_hmac_sha256(void)
+{
+    static const struct { uint8_t key_byte0, key_step; size_t key_len; uint8_t data_byte; size_t data_len;
+                          const char *text; const char *hmac; } cases[] = {
+        {0x0bu, 0u, 20u, 0u, 8u, "Hi There", "b0344c61d8db38535ca8afceaf0bf12b"},   /* test case 1 */
+        {0xaau, 0u, 20u, 0xddu, 50u, NULL, "773ea91e36800e46854db8ebd09181a7"},    /* test case 3 */
+        {0x01u, 1u, 25u, 0xcdu, 50u, NULL, "82558a389a443c0ea4cc819899f2083a"},    /* test case 4 */
+    };
+    for (unsigned k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        uint8_t key[32], data[64], want[LINK_TAG_BYTES], tag[LINK_TAG_BYTES];
+        link_auth_t a;
+        for (size_t i = 0; i < cases[k].key_len; i++) key[i] = (uint8_t)(cases[k].key_byte0 + cases[k].key_step * i);
+        if (cases[k].text) memcpy(data, cases[k].text, cases[k].data_len);
+        else memset(data, cases[k].data_byte, cases[k].data_len);
+        uint32_t session = (uint32_t)data[0] | ((uint32_t)data[1] << 8) | ((uint32_t)data[2] << 16) |
+                           ((uint32_t)data[3] << 24);
+        TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(&a, key, cases[k].key_len, session));
+        TEST_ASSERT_EQUAL_UINT(LINK_TAG_BYTES, vector_parse_hex(cases[k].hmac, want, sizeof want));
+        link_mac_compute(&a, data + 4, cases[k].data_len - 4u, tag);
+        TEST_ASSERT_EQUAL_HEX8_ARRAY(want, tag, LINK_TAG_BYTES);
+        TEST_ASSERT_TRUE(link_mac_equal(want, tag));
+        for (unsigned i = 0; i < LINK_TAG_BYTES; i++)
+            for (unsigned bit = 0; bit < 8u; bit++) {
+                tag[i] ^= (uint8_t)(1u << bit);
+                TEST_ASSERT_FALSE(link_mac_equal(want, tag));
+                tag[i] ^= (uint8_t)(1u << bit);
+            }
+    }
+}
+
+/* Invariant: link_decoder_feed_buf reports LINK_PENDING whenever no frame completed: for no bytes
+ * at all, and for a chunk that ends inside a COBS data run (taken by the bulk copy alone). */
+static void test_feed_buf_pending_without_a_frame(void)
+{
+    link_ping_t ping = {0x1122334455667788ull};
+    link_tx_t tx;
+    link_reason_t r = LINK_OK;
+    link_rx_config_t cfg = {NULL, 0};
+    link_tx_init(&tx, NULL, 0x01010101u);
+    size_t n = link_encode_ping(&tx, &ping, wire, sizeof wire);
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(0u, link_decoder_feed_buf(&dec, wire, 0u, &frame, &r));
+    TEST_ASSERT_EQUAL_INT(LINK_PENDING, r);
+    /* 0x00, the first code byte, then a chunk of data bytes of that first block only */
+    TEST_ASSERT_EQUAL_UINT(2u, link_decoder_feed_buf(&dec, wire, 2u, &frame, &r));
+    TEST_ASSERT_TRUE(wire[1] >= 3u); /* that block holds the two bytes fed next */
+    r = LINK_OK;
+    TEST_ASSERT_EQUAL_UINT(2u, link_decoder_feed_buf(&dec, wire + 2, 2u, &frame, &r));
+    TEST_ASSERT_EQUAL_INT(LINK_PENDING, r);
+    TEST_ASSERT_EQUAL_UINT(n - 4u, link_decoder_feed_buf(&dec, wire + 4, n - 4u, &frame, &r));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, r);
+}
+
+/* Invariant: the decoder itself refuses a frame whose length field is not its payload's size, one
+ * short or one long, untagged or tagged (BAD_LENGTH, nothing delivered: len 0), before any parser
+ * sees it; only the exact length decodes. */
+static void test_length_field_must_match_the_frame(void)
+{
+    static uint8_t raw[64];
+    link_rx_config_t cfg = {&auth, 0};
+    init_auth();
+    for (unsigned tagged = 0; tagged < 2u; tagged++)
+        for (int delta = -1; delta <= 1; delta++) {
+            size_t h = put_header(raw, LINK_MSG_PING, tagged ? LINK_FLAG_MAC : 0u, 50u + tagged,
+                                  (uint16_t)(8 + delta));
+            memset(raw + h, 0x42, 8u);
+            size_t body = h + 8u;
+            if (tagged) {
+                link_mac_compute(&auth, raw, (size_t)((int)body + delta), raw + body); /* a tag over what the field claims */
+                body += LINK_TAG_BYTES;
+            }
+            size_t n = seal(raw, body);
+            link_decoder_init(&dec, &cfg);
+            memset(&frame, 0, sizeof frame);
+            link_reason_t r = decode_raw(&dec, raw, n, &frame);
+            TEST_ASSERT_EQUAL_INT(delta == 0 ? LINK_OK : LINK_ERR_BAD_LENGTH, r);
+            if (delta != 0) TEST_ASSERT_EQUAL_UINT16(0u, frame.len);
+        }
+}
+
+/* Invariant: a force batch's period is exactly LINK_BATCH_PERIOD_MS (one ms less or more is
+ * BAD_PERIOD, parsed and encoded alike) and its payload exactly 12 + 20 x n bytes (four bytes
+ * more is BAD_LENGTH, as four fewer is in the vectors). */
+static void test_batch_period_and_length_exact(void)
+{
+    static link_force_batch_t b, out;
+    static link_frame_t f, good;
+    link_tx_t tx;
+    link_reason_t res[2];
+    link_rx_config_t cfg = {NULL, 1};
+    make_batch(&b, 2);
+    link_tx_init(&tx, NULL, 1u);
+    size_t n = link_encode_force_batch(&tx, &b, 3000.0f, wire, sizeof wire);
+    link_decoder_init(&dec, &cfg);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, res, 2));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, res[0]);
+    good = frame;
+    for (int d = -1; d <= 1; d += 2) {
+        uint16_t period = (uint16_t)(LINK_BATCH_PERIOD_MS + d);
+        f = good;
+        f.payload[8] = (uint8_t)period;
+        f.payload[9] = (uint8_t)(period >> 8);
+        TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_PERIOD, link_parse_force_batch(&f, 3000.0f, &out));
+        b.period_ms = period;
+        TEST_ASSERT_EQUAL_UINT(0u, link_encode_force_batch(&tx, &b, 3000.0f, wire, sizeof wire));
+    }
+    f = good;
+    f.len = (uint16_t)(f.len + 4u);
+    TEST_ASSERT_EQUAL_INT(LINK_ERR_BAD_LENGTH, link_parse_force_batch(&f, 3000.0f, &out));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_force_batch(&good, 3000.0f, &out));
+}
+
+/* Invariant: the float lists are checked over their own elements only: a telemetry whose integer
+ * fields right after a list (the duties after the currents, the batch id after the target forces)
+ * happen to spell a NaN is valid, parsed and encoded. */
+static void test_telemetry_integers_are_not_floats(void)
+{
+    static link_frame_t f;
+    static link_telemetry_t got;
+    memset(&edge_tm, 0, sizeof edge_tm);
+    edge_tm.batch_index = 0xFFFFu;
+    edge_tm.duty[2] = 0xC0u; /* duty[0..3] = 00 00 C0 7F: a quiet NaN as a float */
+    edge_tm.duty[3] = 0x7Fu;
+    edge_tm.batch_id = 0x7FC00000u;
+    edge_tm.underruns = 0x7F800000u; /* +inf's bits */
+    frame_of(encode_edge_tm, &f);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_telemetry(&f, &got));
+    TEST_ASSERT_EQUAL_UINT32(0x7FC00000u, got.batch_id);
+    TEST_ASSERT_EQUAL_UINT8(0x7Fu, got.duty[3]);
+}
+
+/* Invariant: an IMU sample is judged by its fields alone: a valid sample whose struct padding
+ * (after flags) holds 0xFF bytes, a NaN if read as a float, encodes, and parses back. */
+static void test_imu_padding_is_not_a_field(void)
+{
+    static link_frame_t f;
+    static link_imu_sample_t got;
+    memset(&edge_im, 0xFF, sizeof edge_im);
+    edge_im.node_id = 3u;
+    edge_im.sample_seq = 9u;
+    edge_im.timestamp_us = 1000u;
+    edge_im.kind = LINK_IMU_KIND_TILT;
+    edge_im.v[0] = 0.5f; edge_im.v[1] = -0.5f; edge_im.v[2] = 0.0f;
+    edge_im.magnitude_g = 1.0f;
+    edge_im.flags = 0xFFu;
+    frame_of(encode_edge_im, &f);
+    memset(&got, 0xFF, sizeof got);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, link_parse_imu_sample(&f, &got));
+    TEST_ASSERT_EQUAL_UINT8(0xFFu, got.flags);
+}
+
+/* Invariant: a frame with no zero byte at all (COBS's worst case: one code byte per 254) is exactly
+ * LINK_MAX_ENCODED bytes at the largest payload, encodes into a buffer of exactly that size, decodes
+ * back, and a buffer one byte short is refused (the in-place staging never needs more room). */
+static void test_worst_case_frame_fits_its_bound(void)
+{
+    static uint8_t payload[LINK_MAX_PAYLOAD];
+    link_tx_t tx;
+    link_reason_t got[2];
+    init_auth();
+    link_rx_config_t cfg = {&auth, 0};
+    size_t n = 0;
+    for (unsigned seed = 0; seed < 64u && n != LINK_MAX_ENCODED; seed++) {
+        for (unsigned i = 0; i < sizeof payload; i++) payload[i] = (uint8_t)(1u + (seed + i) % 255u);
+        link_tx_init(&tx, &auth, 0x01010101u);
+        n = link_encode_frame(&tx, LINK_MSG_PING, payload, LINK_MAX_PAYLOAD, wire, LINK_MAX_ENCODED);
+    }
+    TEST_ASSERT_EQUAL_UINT(LINK_MAX_ENCODED, n); /* some seed's tag and CRC hold no zero either */
+    link_decoder_init(&dec, &cfg);
+    link_replay_raise(&dec.replay, 0x01010100u);
+    TEST_ASSERT_EQUAL_UINT(1u, feed_all(&dec, wire, n, got, 2));
+    TEST_ASSERT_EQUAL_UINT16(LINK_MAX_PAYLOAD, frame.len);
+    TEST_ASSERT_EQUAL_MEMORY(payload, frame.payload, LINK_MAX_PAYLOAD);
+    link_tx_init(&tx, &auth, 0x01010101u);
+    TEST_ASSERT_EQUAL_UINT(0u, link_encode_frame(&tx, LINK_MSG_PING, payload, LINK_MAX_PAYLOAD, wire,
+                                                  LINK_MAX_ENCODED - 1u));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -922,5 +1773,29 @@ int main(void)
     RUN_TEST(test_telemetry_checks_every_motor);
     RUN_TEST(test_imu_ranges_at_their_edges);
     RUN_TEST(test_frames_ending_in_zero_round_trip);
+    RUN_TEST(test_config_ranges_equal_python);
+    RUN_TEST(test_frame_length_limits_both_sides);
+    RUN_TEST(test_tag_needs_a_key);
+    RUN_TEST(test_refused_key_removes_the_old_one);
+    RUN_TEST(test_every_tag_byte_is_checked);
+    RUN_TEST(test_refusal_clears_the_frame_header);
+    RUN_TEST(test_first_ordered_frame_may_be_zero);
+    RUN_TEST(test_ack_reason_at_its_edge);
+    RUN_TEST(test_reason_names_equal_python);
+    RUN_TEST(test_framer_refuses_what_it_cannot_send);
+    RUN_TEST(test_cobs_block_edges);
+    RUN_TEST(test_command_and_ordered_types_exactly);
+    RUN_TEST(test_telemetry_ranges_at_their_edges);
+    RUN_TEST(test_imu_rules_at_their_edges);
+    RUN_TEST(test_batch_force_limit_at_its_edge);
+    RUN_TEST(test_safe_hold_value_at_its_edge);
+    RUN_TEST(test_replay_raise_to_its_own_top_changes_nothing);
+    RUN_TEST(test_tag_is_rfc4231_hmac_sha256);
+    RUN_TEST(test_feed_buf_pending_without_a_frame);
+    RUN_TEST(test_length_field_must_match_the_frame);
+    RUN_TEST(test_batch_period_and_length_exact);
+    RUN_TEST(test_telemetry_integers_are_not_floats);
+    RUN_TEST(test_imu_padding_is_not_a_field);
+    RUN_TEST(test_worst_case_frame_fits_its_bound);
     return UNITY_END();
 }
