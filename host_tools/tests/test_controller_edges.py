@@ -392,3 +392,37 @@ def test_move_tensions_carry_the_planned_acceleration_and_the_feedback(rig: RigC
     fb = mc._feedback_accel(b.poses[0], b.start_tick)
     assert np.all(fb != 0.0)
     assert np.array_equal(b.tensions, solve_points(rig, b.poses, b.accels + fb).tensions)
+
+
+def test_a_replan_off_the_profile_blends_its_offset_out_over_the_move(wide_wall: RigConfig) -> None:
+    # Invariant: a re-plan from an estimate whose rotation is off the checked move's profile takes the
+    # profile (not a quintic of its own in rotation): each point's rotation is the profile's at its
+    # position plus the estimate's offset from it, blended out linearly in time over the re-plan.
+    mc = MotionController(wide_wall)
+    mc.set_goal(_at(np.array([2.5, 2.2, 0.0])), 3.25, 2.4)
+    assert mc.move is not None and mc.move.profile is not None           # the premise
+    t, lead, dt = 300, wide_wall.planner.lead_ticks, wide_wall.control.dt_s
+    on = mc._reference_pose(t + lead)
+    offset = float(np.radians(0.1))
+    b = mc.update(_at(on + np.array([0.0, 0.0, offset]), t + lead), t)
+    assert b is not None and b.mode == "move" and b.message == ""
+    blend = 1.0 - np.arange(len(b.poses)) * dt / b.duration_s
+    start_offset = on[2] + offset - mc.move.profile.at(b.poses[:1, :2])[0]
+    assert abs(start_offset) > 0.5 * offset                               # the premise: off the profile
+    assert b.poses[:, 2] == pytest.approx(mc.move.profile.at(b.poses[:, :2]) + start_offset * blend, abs=1e-9)
+
+
+def test_a_hold_commands_the_raised_floor_and_keeps_the_planned_tensions(rig: RigConfig) -> None:
+    # Invariant: with a tension floor margin told, a hold batch's set-points are the pose's static
+    # tensions raised to min_n + margin on every wire (the same wrench: commanded_tensions at that
+    # pose), while the batch's tensions stay the plan's.
+    from host_tools.controller import commanded_tensions
+    margin = 150.0
+    told = dataclasses.replace(rig, planner=dataclasses.replace(rig.planner, tension_floor_margin_n=margin))
+    b = MotionController(told).update(_at(START), 0)
+    assert b is not None and b.mode == "hold"
+    static = solve_points(told, START).tensions
+    raised = commanded_tensions(told, START[None], static)
+    assert np.all(raised >= told.tension.min_n + margin - 1e-6) and not np.array_equal(raised, static)
+    assert np.array_equal(b.setpoints, np.repeat(raised, told.control.batch_points, axis=0).astype(np.float32))
+    assert np.array_equal(b.tensions, np.repeat(static, told.control.batch_points, axis=0))
