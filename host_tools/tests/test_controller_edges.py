@@ -376,6 +376,9 @@ def test_a_replan_never_leaves_the_rotation_tolerance(mockup: RigConfig, sign: f
     assert np.all(np.abs(b.poses[:, 2]) <= tol)
     if sign < 0:
         assert np.all(b.poses[:, 2] == -tol) and b.message == "feedback dropped (infeasible with it)"
+        # dropped means the planned acceleration alone, not no acceleration at all
+        assert np.any(b.accels != 0.0)
+        assert np.array_equal(b.tensions, solve_points(mockup, b.poses, b.accels).tensions)
     else:
         assert b.message == f"rotation adjusted at {mockup.control.batch_points} points"
         assert np.degrees(b.poses[:, 2]) == pytest.approx(np.full(len(b.poses), -4.75), abs=1e-9)   # the nearest that holds
@@ -426,3 +429,15 @@ def test_a_hold_commands_the_raised_floor_and_keeps_the_planned_tensions(rig: Ri
     assert np.all(raised >= told.tension.min_n + margin - 1e-6) and not np.array_equal(raised, static)
     assert np.array_equal(b.setpoints, np.repeat(raised, told.control.batch_points, axis=0).astype(np.float32))
     assert np.array_equal(b.tensions, np.repeat(static, told.control.batch_points, axis=0))
+
+
+def test_a_replan_clips_the_rotation_at_the_upper_tolerance_where_it_holds(rig: RigConfig) -> None:
+    # Invariant: an estimate spinning fast (10 rad/s) just inside +rotation_tolerance extrapolates beyond
+    # it; the re-plan clips every point to +tolerance exactly, and where that rotation holds (at the
+    # start, +7.5 deg does) nothing is adjusted.
+    tol = rig.frame.rotation_tolerance_rad
+    assert solve_points(rig, np.array([*START[:2], tol])).feasible[0]        # the premise
+    mc = _controller(rig)
+    b = mc.update(_at(np.array([*START[:2], tol - 0.001]), 0, velocity=np.array([0.0, 0.0, 10.0])), 0)
+    assert b is not None and b.mode == "move" and b.message == ""
+    assert np.all(b.poses[:, 2] == tol)
