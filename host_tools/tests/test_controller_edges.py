@@ -381,6 +381,11 @@ def test_a_replan_never_leaves_the_rotation_tolerance(mockup: RigConfig, sign: f
         assert np.array_equal(b.tensions, solve_points(mockup, b.poses, b.accels).tensions)
     else:
         assert b.message == f"rotation adjusted at {mockup.control.batch_points} points"
+        # the adjusted points get the pose feedback back where it holds (here it does)
+        p0 = np.array([*(xy + off), sign * (tol - 0.001)]) + np.array([0.0, 0.0, sign * 10.0]) * (
+            b.start_tick * mockup.control.dt_s)
+        with_feedback = solve_points(mockup, b.poses, b.accels + mc._feedback_accel(p0, b.start_tick))
+        assert with_feedback.feasible.all() and np.array_equal(b.tensions, with_feedback.tensions)
         assert np.degrees(b.poses[:, 2]) == pytest.approx(np.full(len(b.poses), -4.75), abs=1e-9)   # the nearest that holds
 
 
@@ -441,3 +446,15 @@ def test_a_replan_clips_the_rotation_at_the_upper_tolerance_where_it_holds(rig: 
     b = mc.update(_at(np.array([*START[:2], tol - 0.001]), 0, velocity=np.array([0.0, 0.0, 10.0])), 0)
     assert b is not None and b.mode == "move" and b.message == ""
     assert np.all(b.poses[:, 2] == tol)
+
+
+def test_a_replan_from_where_no_rotation_holds_is_refused_in_one_line(rig: RigConfig) -> None:
+    # Invariant: a re-plan whose points have no wrench-feasible rotation in the tolerance (an estimate
+    # far outside the workspace) raises InfeasibleMoveError naming where it starts and the first
+    # failing point's time and pose, instead of sending tensions the wires cannot give.
+    mc = _controller(rig)
+    far = np.array([0.3, 0.3, 0.0])
+    with pytest.raises(InfeasibleMoveError) as e:
+        mc.update(_at(far), 0)
+    assert str(e.value) == (f"re-plan from {describe_pose(far)} fails at t = 0.00 s, pose {describe_pose(far)}:"
+                            " no rotation in the tolerance is wrench-feasible")
