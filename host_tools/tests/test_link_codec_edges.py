@@ -77,6 +77,18 @@ def test_frame_level_refusals_carry_no_header() -> None:
     assert (e.msg_type, e.seq, str(e)) == (0, 0, "BAD_COBS")
 
 
+def test_an_unfinished_last_block_counts_its_bytes_towards_too_long() -> None:
+    # Invariant: a frame whose last COBS block is cut short counts the bytes it has (as
+    # link_decoder_feed, which has decoded them when the delimiter comes): beyond MAX_RAW it is
+    # TOO_LONG with that count, at MAX_RAW exactly it is only BAD_COBS.
+    full = (b"\xff" + b"\x01" * 254) * 8            # eight complete blocks: 2032 bytes, no zeros between
+    assert MAX_RAW - 8 * 254 == 9
+    for have, text in ((9, "BAD_COBS"), (10, f"TOO_LONG: {MAX_RAW + 1} bytes")):
+        cut = full + b"\xff" + b"\x01" * have       # a 254-byte block with only `have` bytes
+        e = _one(Decoder(AUTH), b"\x00" + cut + b"\x00")
+        assert (e.msg_type, e.seq, str(e)) == (0, 0, text), have
+
+
 def test_sequence_refusals_name_the_number() -> None:
     # Invariant: a replayed or too far jumping sequence number is refused naming it, with the frame's type.
     dec = Decoder(AUTH)
