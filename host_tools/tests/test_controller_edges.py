@@ -458,3 +458,58 @@ def test_a_replan_from_where_no_rotation_holds_is_refused_in_one_line(rig: RigCo
         mc.update(_at(far), 0)
     assert str(e.value) == (f"re-plan from {describe_pose(far)} fails at t = 0.00 s, pose {describe_pose(far)}:"
                             " no rotation in the tolerance is wrench-feasible")
+
+
+def test_adjusted_points_drop_the_feedback_where_it_does_not_hold(mockup: RigConfig) -> None:
+    # Invariant: after the rotation adjustment the feedback is tried again; where the points do not hold
+    # with it (here 3 cm off the reference in x and y, the feedback saturated) the batch carries the
+    # feedforward alone at the adjusted rotation (feasible: the adjustment chose it so), not no tensions.
+    tol = mockup.frame.rotation_tolerance_rad
+    xy = np.array([0.49375, 3.5833333333333335])
+    mc = MotionController(mockup)
+    mc.set_goal(_at(np.array([*xy, -0.05])), 0.52, 3.55)
+    est = _at(np.array([*(xy + 0.03), tol - 0.001]), 0, velocity=np.array([0.0, 0.0, 10.0]))
+    b = mc.update(est, 0)
+    assert b is not None and b.mode == "move"
+    assert b.message == f"rotation adjusted at {mockup.control.batch_points} points"
+    p0 = est.pose + est.velocity * (b.start_tick * mockup.control.dt_s)
+    assert not solve_points(mockup, b.poses, b.accels + mc._feedback_accel(p0, b.start_tick)).feasible.all()
+    alone = solve_points(mockup, b.poses, b.accels)
+    assert alone.feasible.all() and np.array_equal(b.tensions, alone.tensions)
+
+
+@pytest.mark.parametrize("case", ["across_the_pause", "tiny_efforts", "floor_margin"])
+def test_move_setpoints_on_absolute_ticks_any_effort_and_the_raised_floor(rig: RigConfig, case: str) -> None:
+    # Invariant: a move batch's set-points are minus the pay-out effort where it is positive (however
+    # small: 0.02-0.3 N with no breakaway and 100 N per m/s), judged on the points' absolute ticks (a batch
+    # from tick 245 pays nothing in the take-up pause at 250..299 and pays out before and after it), else
+    # the commanded tensions (with a floor margin told: the planned ones raised, commanded_tensions).
+    from host_tools.controller import commanded_tensions, payout_efforts
+    from host_tools.kinematics import wire_lengths
+    pl = rig.planner
+    told = {"across_the_pause": rig,
+            "tiny_efforts": dataclasses.replace(rig, planner=dataclasses.replace(pl, payout_breakaway_n=0.0,
+                                                                                 payout_n_per_m_s=100.0)),
+            "floor_margin": dataclasses.replace(rig, planner=dataclasses.replace(pl, tension_floor_margin_n=150.0))}[case]
+    lead, n, dt = pl.lead_ticks, rig.control.batch_points, rig.control.dt_s
+    now = 240 if case == "across_the_pause" else 400
+    mc = MotionController(told)
+    mc.set_goal(_at(START), *GOAL)
+    b = mc.update(_at(mc._reference_pose(now + lead), now + lead), now)
+    assert b is not None and b.mode == "move"
+    ticks = b.start_tick + np.arange(n - 1)
+    rates = np.diff(wire_lengths(told, b.poses), axis=0) / dt
+    error = wire_lengths(told, mc._reference_pose(b.start_tick)) - wire_lengths(told, b.poses[0])
+    efforts = payout_efforts(rates, error, told.planner, ticks)
+    commanded = commanded_tensions(told, b.poses, b.tensions)
+    assert np.array_equal(b.setpoints[:-1], np.where(efforts > 0.0, -efforts, commanded[:-1]).astype(np.float32))
+    paying = b.setpoints < 0
+    assert np.array_equal(b.payout_points, paying.sum(axis=0))
+    if case == "across_the_pause":
+        pause = (ticks % pl.payout_period_ticks) >= pl.payout_period_ticks - pl.payout_take_up_ticks
+        assert pause.sum() == pl.payout_take_up_ticks and b.start_tick == 245
+        assert not paying[:-1][pause].any() and paying[:-1][~pause].any(axis=0).sum() >= 2
+    elif case == "tiny_efforts":
+        assert paying.any() and np.all(b.setpoints[paying] > -1.0)
+    else:
+        assert np.all(commanded >= rig.tension.min_n + 150.0 - 1e-6) and not np.array_equal(commanded, b.tensions)
