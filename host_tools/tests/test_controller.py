@@ -280,3 +280,47 @@ def test_out_of_band_pose_is_held_and_moved_back_not_refused(wide_wall: RigConfi
     drifted = mc.goal - np.array([0.0, 0.0, np.radians(1.5)])
     assert not solve_points(wide_wall, drifted).feasible[0]
     assert mc.update(_at(drifted, 100), 100).mode == "move"      # type: ignore[union-attr]
+
+
+def test_payout_effort_edges_clamps_and_the_minimum_speed(rig: RigConfig) -> None:
+    # Invariant: the length error is capped at +-payout_max_error_m on both sides (seen with a gain small
+    # enough that the cap's effort stays below payout_max_n); a wire exactly at PAYOUT_MIN_SPEED_M_S
+    # holds, the next float above it pays out.
+    pl = dataclasses.replace(rig.planner, payout_gain_per_s=1.0)
+    at = np.array([pl.payout_ramp_ticks], dtype=np.int64)
+    assert payout_profile(pl, at)[0] == 1.0
+    cap = pl.payout_max_error_m
+    up = payout_efforts(np.zeros((1, 5)), np.full(5, 10.0), pl, at)[0]
+    assert up == pytest.approx(np.full(5, pl.payout_breakaway_n + cap * pl.payout_n_per_m_s))
+    assert np.all(up < pl.payout_max_n)
+    rate = 2.0 * cap * payout_running_share(pl)            # its speed 2 cap less the capped error: cap
+    down = payout_efforts(np.full((1, 5), rate), np.full(5, -10.0), pl, at)[0]
+    assert down == pytest.approx(np.full(5, pl.payout_breakaway_n + cap * pl.payout_n_per_m_s))
+    edge = payout_efforts(np.zeros((1, 5)), np.array([PAYOUT_MIN_SPEED_M_S, np.nextafter(PAYOUT_MIN_SPEED_M_S, 1.0),
+                                                      0.0, 0.0, 0.0]), pl, at)[0]
+    assert edge[0] == 0.0 and edge[1] > 0.0
+
+
+def test_drum_inertia_edges(rig: RigConfig) -> None:
+    # Invariant: fewer than two points get no feed-forward (zeros of their shape), two points already
+    # do (a line acceleration needs two); a wire whose planned rate is exactly 0 at a point (locked,
+    # between reeling and paying) gets nothing there.
+    told = dataclasses.replace(rig, winch=dataclasses.replace(rig.winch, rotor_inertia_kg_m2=3.0e-5))
+    pl = told.planner
+    start = pl.payout_period_ticks - pl.payout_take_up_ticks - 2      # the last two points before the pause
+    one = drum_inertia_pull(told, np.full((1, 5), -0.01), np.array([start], dtype=np.int64))
+    assert one.shape == (1, 5) and np.all(one == 0.0)
+    assert drum_inertia_pull(told, np.zeros((0, 5)), np.zeros(0, dtype=np.int64)).shape == (0, 5)
+    two = drum_inertia_pull(told, np.full((2, 5), -0.01), start + np.arange(2, dtype=np.int64))
+    assert np.all(two != 0.0)
+    rates = np.tile(np.linspace(-0.01, 0.01, 5)[:, None], (1, 5))      # point 2 at exactly 0
+    ff = drum_inertia_pull(told, rates, start - 2 + np.arange(5, dtype=np.int64))
+    assert rates[2, 0] == 0.0 and np.all(ff[2] == 0.0) and np.all(ff[:2] != 0.0)
+
+
+def test_reeling_floor_is_half_the_minimum_tension_where_that_is_above_the_slack_check(rig: RigConfig) -> None:
+    # Invariant: the slowing floor is the larger of half tension.min_n and faults.slack_force_n: with the
+    # slack check at 100 N, half of the 500 N minimum (250 N) is the floor.
+    told = dataclasses.replace(rig, faults=dataclasses.replace(rig.faults, slack_force_n=100.0))
+    got = reeling_pulls(told, np.array([[1000.0] * 5]), np.full((1, 5), -5000.0))[0]
+    assert got == pytest.approx(np.full(5, 0.5 * told.tension.min_n))

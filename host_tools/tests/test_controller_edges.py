@@ -478,7 +478,7 @@ def test_adjusted_points_drop_the_feedback_where_it_does_not_hold(mockup: RigCon
     assert alone.feasible.all() and np.array_equal(b.tensions, alone.tensions)
 
 
-@pytest.mark.parametrize("case", ["across_the_pause", "tiny_efforts", "floor_margin"])
+@pytest.mark.parametrize("case", ["across_the_pause", "tiny_efforts", "floor_margin", "drum_inertia"])
 def test_move_setpoints_on_absolute_ticks_any_effort_and_the_raised_floor(rig: RigConfig, case: str) -> None:
     # Invariant: a move batch's set-points are minus the pay-out effort where it is positive (however
     # small: 0.02-0.3 N with no breakaway and 100 N per m/s), judged on the points' absolute ticks (a batch
@@ -490,9 +490,10 @@ def test_move_setpoints_on_absolute_ticks_any_effort_and_the_raised_floor(rig: R
     told = {"across_the_pause": rig,
             "tiny_efforts": dataclasses.replace(rig, planner=dataclasses.replace(pl, payout_breakaway_n=0.0,
                                                                                  payout_n_per_m_s=100.0)),
-            "floor_margin": dataclasses.replace(rig, planner=dataclasses.replace(pl, tension_floor_margin_n=150.0))}[case]
+            "floor_margin": dataclasses.replace(rig, planner=dataclasses.replace(pl, tension_floor_margin_n=150.0)),
+            "drum_inertia": dataclasses.replace(rig, winch=dataclasses.replace(rig.winch, rotor_inertia_kg_m2=3.0e-5))}[case]
     lead, n, dt = pl.lead_ticks, rig.control.batch_points, rig.control.dt_s
-    now = 240 if case == "across_the_pause" else 400
+    now = 240 if case in ("across_the_pause", "drum_inertia") else 400
     mc = MotionController(told)
     mc.set_goal(_at(START), *GOAL)
     b = mc.update(_at(mc._reference_pose(now + lead), now + lead), now)
@@ -502,9 +503,15 @@ def test_move_setpoints_on_absolute_ticks_any_effort_and_the_raised_floor(rig: R
     error = wire_lengths(told, mc._reference_pose(b.start_tick)) - wire_lengths(told, b.poses[0])
     efforts = payout_efforts(rates, error, told.planner, ticks)
     commanded = commanded_tensions(told, b.poses, b.tensions)
-    assert np.array_equal(b.setpoints[:-1], np.where(efforts > 0.0, -efforts, commanded[:-1]).astype(np.float32))
     paying = b.setpoints < 0
-    assert np.array_equal(b.payout_points, paying.sum(axis=0))
+    assert np.array_equal(b.payout_points, paying.sum(axis=0)) and b.payout_points.dtype == np.int64
+    if case == "drum_inertia":   # the feed-forward on the points' absolute ticks (the last two need point n)
+        from host_tools.controller import drum_inertia_pull, reeling_pulls
+        pull = reeling_pulls(told, commanded[:-1], drum_inertia_pull(told, rates, ticks))
+        assert np.array_equal(b.setpoints[:-3], np.where(efforts > 0.0, -efforts, pull).astype(np.float32)[:-2])
+        assert not np.array_equal(pull, commanded[:-1])
+        return
+    assert np.array_equal(b.setpoints[:-1], np.where(efforts > 0.0, -efforts, commanded[:-1]).astype(np.float32))
     if case == "across_the_pause":
         pause = (ticks % pl.payout_period_ticks) >= pl.payout_period_ticks - pl.payout_take_up_ticks
         assert pause.sum() == pl.payout_take_up_ticks and b.start_tick == 245
@@ -513,3 +520,50 @@ def test_move_setpoints_on_absolute_ticks_any_effort_and_the_raised_floor(rig: R
         assert paying.any() and np.all(b.setpoints[paying] > -1.0)
     else:
         assert np.all(commanded >= rig.tension.min_n + 150.0 - 1e-6) and not np.array_equal(commanded, b.tensions)
+
+
+def test_a_new_goal_at_the_tick_of_the_last_batch_carries_its_first_point(rig: RigConfig) -> None:
+    # Invariant: a re-plan whose start tick is the last move batch's own start tick (a new goal set and
+    # planned in the same tick) carries that batch's first point's velocity, not the measured one.
+    mc, t = _moving(rig)
+    b1 = mc.last_batch
+    assert b1 is not None
+    now = b1.start_tick - rig.planner.lead_ticks
+    mc.set_goal(_at(b1.poses[0], now), GOAL[0] + 0.05, GOAL[1])
+    b2 = mc.update(_at(b1.poses[0], now + rig.planner.lead_ticks, velocity=np.array([0.0005, -0.0003, 0.0])), now)
+    assert b2 is not None and b2.mode == "move"
+    assert np.array_equal(b2.velocities[0, :2], b1.velocities[0, :2])
+
+
+def test_the_reference_is_timed_from_the_estimate_the_goal_was_set_at(rig: RigConfig) -> None:
+    # Invariant: the checked move's reference starts at the tick of the estimate set_goal planned from:
+    # at that tick it is the move's first pose, k ticks later its k-th, before it the first.
+    mc = MotionController(rig)
+    mc.set_goal(_at(START, 500), *GOAL)
+    assert mc.samples is not None
+    poses = mc.samples.poses
+    assert np.array_equal(mc._reference_pose(500), poses[0]) and np.array_equal(mc._reference_pose(537), poses[37])
+    assert np.array_equal(mc._reference_pose(10), poses[0])
+
+
+def test_feedback_moment_saturates_in_both_directions(rig: RigConfig) -> None:
+    # Invariant: the feedback moment is clipped to +-feedback_max_moment_nm: a large rotation error of
+    # either sign gives the limit with that sign.
+    mc = _controller(rig)
+    for sign in (1.0, -1.0):
+        fb = mc._feedback_accel(START + np.array([0.0, 0.0, -sign * 1.0]), 0)
+        assert fb[2] * rig.frame.inertia_zz_kg_m2 == pytest.approx(sign * rig.planner.feedback_max_moment_nm)
+
+
+def test_a_new_controller_holds_and_a_slow_replan_rate_is_allowed(rig: RigConfig) -> None:
+    # Invariant: a controller without a goal is holding; any replan_hz above 0 up to rate_hz is allowed
+    # (1 Hz and 0.5 Hz too: a batch every 100 / 200 ticks); a move that leaves a hold says so (holding False).
+    assert MotionController(rig).holding is True
+    assert MotionController(rig, replan_hz=1.0).replan_ticks == 100
+    assert MotionController(rig, replan_hz=0.5).replan_ticks == 200
+    mc = _controller(rig)
+    assert mc.holding is False
+    g = mc.goal
+    assert g is not None and mc.update(_at(g), 0).mode == "hold" and mc.holding is True     # type: ignore[union-attr]
+    far = np.array([g[0] + 0.05, g[1], g[2]])
+    assert mc.update(_at(far, 10), 10).mode == "move" and mc.holding is False              # type: ignore[union-attr]

@@ -12,7 +12,7 @@ from cobs import cobs
 
 from host_tools.link.codec import (
     FLAG_MAC, HEADER_BYTES, MAX_PAYLOAD, MAX_RAW, SEQ_MAX_JUMP, VERSION, Auth, ConfigSet, Decoder, Encoder, LinkError,
-    MsgType, Param, PARAM_RANGES, Ping, ReplayWindow, SafeHold, State, Telemetry,
+    MsgType, Param, PARAM_RANGES, Ping, Reason, ReplayWindow, SafeHold, State, Telemetry,
 )
 
 AUTH = Auth(b"edge-test key, 16 bytes or more", 0x1234)
@@ -191,3 +191,118 @@ def test_replay_window_reports_its_top() -> None:
     w.accept(MsgType.PING, 7)
     w.accept(MsgType.PING, 3)
     assert w.reported_top == 7
+
+
+def test_batch_refusals_name_the_period_and_the_value() -> None:
+    # Invariant: a batch with the wrong period says which period, one with a non-finite force says
+    # which value (row-major index), in one line.
+    from host_tools.link.codec import ForceBatch
+    forces = np.ones((2, 5), np.float32)
+    with pytest.raises(LinkError) as e:
+        ForceBatch(1, 2, forces, period_ms=20).pack()
+    assert str(e.value) == "BAD_PERIOD: period 20 ms"
+    forces[1, 2] = np.nan
+    with pytest.raises(LinkError) as e:
+        ForceBatch(1, 2, forces).pack()
+    assert str(e.value) == "NON_FINITE: value 7"
+
+
+def test_the_tag_covers_a_session_id_above_2_31() -> None:
+    # Invariant: the session id enters the tag as an unsigned 32-bit little-endian number, over its
+    # whole range (a device's session may have the top bit set).
+    import hashlib
+    import hmac
+    key = b"edge-test key, 16 bytes or more"
+    for session in (0x80000000, 0xFFFFFFFF):
+        want = hmac.digest(key, session.to_bytes(4, "little") + b"body", hashlib.sha256)[:16]
+        assert Auth(key, session).tag(b"body") == want
+
+
+def test_replay_window_remembers_every_late_arrival() -> None:
+    # Invariant: each number behind the top that was accepted stays refused while it is in the window,
+    # whatever arrived after it (a later late arrival does not forget an earlier one), and a jump ahead
+    # keeps the numbers it shifted along: one ahead by 1 still refuses the old top and what was seen.
+    w = ReplayWindow()
+    for seq in (40, 35, 30):
+        assert w.check(MsgType.PING, seq) == Reason.OK
+        w.accept(MsgType.PING, seq)
+    assert w.check(MsgType.PING, 35) == Reason.STALE_SEQUENCE and w.check(MsgType.PING, 30) == Reason.STALE_SEQUENCE
+    assert w.check(MsgType.PING, 36) == Reason.OK
+    w.accept(MsgType.PING, 41)
+    for seq in (40, 35, 30):
+        assert w.check(MsgType.PING, seq) == Reason.STALE_SEQUENCE, seq
+    assert w.check(MsgType.PING, 39) == Reason.OK and w.check(MsgType.PING, 36) == Reason.OK
+
+
+def test_an_encoder_numbers_from_zero_by_default() -> None:
+    # Invariant: a new Encoder's first frame carries sequence number 0 (the C side's first), then 1.
+    enc = Encoder()
+    dec = Decoder(allow_unauthenticated=True)
+    assert [dec.decode(enc.encode(Ping(5))).seq for _ in range(2)] == [0, 1]
+
+
+def test_an_unknown_type_is_named_up_to_the_largest_payload() -> None:
+    # Invariant: the encoder refuses an unknown type as UNKNOWN_TYPE with any payload up to MAX_PAYLOAD
+    # bytes (that size included); only a payload beyond it is TOO_LONG.
+    for size, reason in ((MAX_PAYLOAD, "UNKNOWN_TYPE"), (MAX_PAYLOAD + 1, "TOO_LONG")):
+        with pytest.raises(LinkError) as e:
+            Encoder().frame(0x63, bytes(size))
+        assert str(e.value) == reason, size
+
+
+def test_a_frame_fed_in_pieces_decodes_once_at_its_delimiter() -> None:
+    # Invariant: the decoder keeps an unfinished frame across feeds: a frame fed a byte at a time gives
+    # nothing until its closing delimiter, then exactly that frame.
+    wire = Encoder(AUTH, 3).encode(Ping(77))
+    dec = Decoder(AUTH)
+    got = [dec.feed(wire[i:i + 1]) for i in range(len(wire))]
+    assert all(g == [] for g in got[:-1])
+    (frame,) = got[-1]
+    assert not isinstance(frame, LinkError) and frame.seq == 3 and frame.message() == Ping(77)
+
+
+def test_garbage_beyond_the_cap_is_dropped_and_ends_the_frame_it_follows() -> None:
+    # Invariant: the decoder holds at most _BUF_CAP bytes of an unfinished frame whatever is fed (bounded
+    # memory); a valid frame's bytes followed by more than that before the delimiter are TOO_LONG, never
+    # that frame; the next frame decodes.
+    from host_tools.link.codec import _BUF_CAP
+    wire = Encoder(AUTH, 3).encode(Ping(77))
+    dec = Decoder(AUTH)
+    assert dec.feed(wire[:-1]) == []                      # the frame without its closing delimiter
+    for _ in range(3):
+        assert dec.feed(b"\x01" * _BUF_CAP) == []
+        assert len(dec._buf) <= _BUF_CAP
+    (e,) = dec.feed(b"\x00")
+    assert isinstance(e, LinkError) and e.reason == Reason.TOO_LONG
+    (frame,) = dec.feed(Encoder(AUTH, 4).encode(Ping(78)))
+    assert not isinstance(frame, LinkError) and frame.seq == 4
+
+
+def test_f32_rounding_is_the_same_on_a_first_call_and_beyond_float32s_range() -> None:
+    # Invariant: the per-count packers are made on a count's first use (an empty cache gives the same
+    # values), and a value beyond float32's range rounds to +-inf as numpy's float32 does (telemetry then
+    # refuses it as NON_FINITE).
+    from host_tools.link import codec
+    saved = dict(codec._F32_STRUCTS)
+    try:
+        codec._F32_STRUCTS.clear()
+        assert codec._f32s((0.1, 2.5, -1e-3)) == tuple(float(np.float32(v)) for v in (0.1, 2.5, -1e-3))
+        assert codec._f32s((0.1, 2.5, -1e-3)) == tuple(float(np.float32(v)) for v in (0.1, 2.5, -1e-3))
+    finally:
+        codec._F32_STRUCTS.clear()
+        codec._F32_STRUCTS.update(saved)
+    with np.errstate(over="ignore"):
+        assert codec._f32s((1e39, -1e39, 0.5)) == (float(np.float32(1e39)), float(np.float32(-1e39)), 0.5)
+        assert codec._f32s((1e39,)) == (float("inf"),)
+
+
+def test_the_decoder_reads_up_to_the_cap_and_drops_what_goes_beyond() -> None:
+    # Invariant: a frame of exactly _BUF_CAP encoded bytes is read whole (TOO_LONG counts all it
+    # decodes to: n bytes of 0x01 are n - 1 zeros); a piece that would take the buffer past the cap is
+    # dropped unread (the count stops at what came before it).
+    from host_tools.link.codec import _BUF_CAP
+    for last, counted in ((1, _BUF_CAP - 1), (2, _BUF_CAP - 2)):
+        dec = Decoder(AUTH)
+        assert dec.feed(b"\x01" * (_BUF_CAP - 1)) == [] and dec.feed(b"\x01" * last) == []
+        (e,) = dec.feed(b"\x00")
+        assert str(e) == f"TOO_LONG: {counted} bytes", last
