@@ -316,6 +316,11 @@ def test_drum_inertia_edges(rig: RigConfig) -> None:
     rates = np.tile(np.linspace(-0.01, 0.01, 5)[:, None], (1, 5))      # point 2 at exactly 0
     ff = drum_inertia_pull(told, rates, start - 2 + np.arange(5, dtype=np.int64))
     assert rates[2, 0] == 0.0 and np.all(ff[2] == 0.0) and np.all(ff[:2] != 0.0)
+    # only a zero line mass turns the feed-forward off: exactly 1 kg (1/64 kg m^2 through 8 rad per m) is fed forward
+    unit = dataclasses.replace(told, winch=dataclasses.replace(told.winch, rotor_inertia_kg_m2=1.0 / 64.0,
+                                                               gear_ratio=2.0, drum_diameter_m=0.5))
+    assert unit.winch.line_mass_kg == 1.0
+    assert np.all(drum_inertia_pull(unit, rates, start - 2 + np.arange(5, dtype=np.int64))[:2] != 0.0)
 
 
 def test_reeling_floor_is_half_the_minimum_tension_where_that_is_above_the_slack_check(rig: RigConfig) -> None:
