@@ -376,8 +376,16 @@ def test_a_replan_never_leaves_the_rotation_tolerance(mockup: RigConfig, sign: f
     assert np.all(np.abs(b.poses[:, 2]) <= tol)
     if sign < 0:
         assert np.all(b.poses[:, 2] == -tol) and b.message == "feedback dropped (infeasible with it)"
+        # dropped means the planned acceleration alone, not no acceleration at all
+        assert np.any(b.accels != 0.0)
+        assert np.array_equal(b.tensions, solve_points(mockup, b.poses, b.accels).tensions)
     else:
         assert b.message == f"rotation adjusted at {mockup.control.batch_points} points"
+        # the adjusted points get the pose feedback back where it holds (here it does)
+        p0 = np.array([*(xy + off), sign * (tol - 0.001)]) + np.array([0.0, 0.0, sign * 10.0]) * (
+            b.start_tick * mockup.control.dt_s)
+        with_feedback = solve_points(mockup, b.poses, b.accels + mc._feedback_accel(p0, b.start_tick))
+        assert with_feedback.feasible.all() and np.array_equal(b.tensions, with_feedback.tensions)
         assert np.degrees(b.poses[:, 2]) == pytest.approx(np.full(len(b.poses), -4.75), abs=1e-9)   # the nearest that holds
 
 
@@ -392,3 +400,170 @@ def test_move_tensions_carry_the_planned_acceleration_and_the_feedback(rig: RigC
     fb = mc._feedback_accel(b.poses[0], b.start_tick)
     assert np.all(fb != 0.0)
     assert np.array_equal(b.tensions, solve_points(rig, b.poses, b.accels + fb).tensions)
+
+
+def test_a_replan_off_the_profile_blends_its_offset_out_over_the_move(wide_wall: RigConfig) -> None:
+    # Invariant: a re-plan from an estimate whose rotation is off the checked move's profile takes the
+    # profile (not a quintic of its own in rotation): each point's rotation is the profile's at its
+    # position plus the estimate's offset from it, blended out linearly in time over the re-plan.
+    mc = MotionController(wide_wall)
+    mc.set_goal(_at(np.array([2.5, 2.2, 0.0])), 3.25, 2.4)
+    assert mc.move is not None and mc.move.profile is not None           # the premise
+    t, lead, dt = 300, wide_wall.planner.lead_ticks, wide_wall.control.dt_s
+    on = mc._reference_pose(t + lead)
+    offset = float(np.radians(0.1))
+    b = mc.update(_at(on + np.array([0.0, 0.0, offset]), t + lead), t)
+    assert b is not None and b.mode == "move" and b.message == ""
+    blend = 1.0 - np.arange(len(b.poses)) * dt / b.duration_s
+    start_offset = on[2] + offset - mc.move.profile.at(b.poses[:1, :2])[0]
+    assert abs(start_offset) > 0.5 * offset                               # the premise: off the profile
+    assert b.poses[:, 2] == pytest.approx(mc.move.profile.at(b.poses[:, :2]) + start_offset * blend, abs=1e-9)
+
+
+def test_a_hold_commands_the_raised_floor_and_keeps_the_planned_tensions(rig: RigConfig) -> None:
+    # Invariant: with a tension floor margin told, a hold batch's set-points are the pose's static
+    # tensions raised to min_n + margin on every wire (the same wrench: commanded_tensions at that
+    # pose), while the batch's tensions stay the plan's.
+    from host_tools.controller import commanded_tensions
+    margin = 150.0
+    told = dataclasses.replace(rig, planner=dataclasses.replace(rig.planner, tension_floor_margin_n=margin))
+    b = MotionController(told).update(_at(START), 0)
+    assert b is not None and b.mode == "hold"
+    static = solve_points(told, START).tensions
+    raised = commanded_tensions(told, START[None], static)
+    assert np.all(raised >= told.tension.min_n + margin - 1e-6) and not np.array_equal(raised, static)
+    assert np.array_equal(b.setpoints, np.repeat(raised, told.control.batch_points, axis=0).astype(np.float32))
+    assert np.array_equal(b.tensions, np.repeat(static, told.control.batch_points, axis=0))
+
+
+def test_a_replan_clips_the_rotation_at_the_upper_tolerance_where_it_holds(rig: RigConfig) -> None:
+    # Invariant: an estimate spinning fast (10 rad/s) just inside +rotation_tolerance extrapolates beyond
+    # it; the re-plan clips every point to +tolerance exactly, and where that rotation holds (at the
+    # start, +7.5 deg does) nothing is adjusted.
+    tol = rig.frame.rotation_tolerance_rad
+    assert solve_points(rig, np.array([*START[:2], tol])).feasible[0]        # the premise
+    mc = _controller(rig)
+    b = mc.update(_at(np.array([*START[:2], tol - 0.001]), 0, velocity=np.array([0.0, 0.0, 10.0])), 0)
+    assert b is not None and b.mode == "move" and b.message == ""
+    assert np.all(b.poses[:, 2] == tol)
+
+
+def test_a_replan_from_where_no_rotation_holds_is_refused_in_one_line(rig: RigConfig) -> None:
+    # Invariant: a re-plan whose points have no wrench-feasible rotation in the tolerance (an estimate
+    # far outside the workspace) raises InfeasibleMoveError naming where it starts and the first
+    # failing point's time and pose, instead of sending tensions the wires cannot give.
+    mc = _controller(rig)
+    far = np.array([0.3, 0.3, 0.0])
+    with pytest.raises(InfeasibleMoveError) as e:
+        mc.update(_at(far), 0)
+    assert str(e.value) == (f"re-plan from {describe_pose(far)} fails at t = 0.00 s, pose {describe_pose(far)}:"
+                            " no rotation in the tolerance is wrench-feasible")
+
+
+def test_adjusted_points_drop_the_feedback_where_it_does_not_hold(mockup: RigConfig) -> None:
+    # Invariant: after the rotation adjustment the feedback is tried again; where the points do not hold
+    # with it (here 3 cm off the reference in x and y, the feedback saturated) the batch carries the
+    # feedforward alone at the adjusted rotation (feasible: the adjustment chose it so), not no tensions.
+    tol = mockup.frame.rotation_tolerance_rad
+    xy = np.array([0.49375, 3.5833333333333335])
+    mc = MotionController(mockup)
+    mc.set_goal(_at(np.array([*xy, -0.05])), 0.52, 3.55)
+    est = _at(np.array([*(xy + 0.03), tol - 0.001]), 0, velocity=np.array([0.0, 0.0, 10.0]))
+    b = mc.update(est, 0)
+    assert b is not None and b.mode == "move"
+    assert b.message == f"rotation adjusted at {mockup.control.batch_points} points"
+    p0 = est.pose + est.velocity * (b.start_tick * mockup.control.dt_s)
+    assert not solve_points(mockup, b.poses, b.accels + mc._feedback_accel(p0, b.start_tick)).feasible.all()
+    alone = solve_points(mockup, b.poses, b.accels)
+    assert alone.feasible.all() and np.array_equal(b.tensions, alone.tensions)
+
+
+@pytest.mark.parametrize("case", ["across_the_pause", "tiny_efforts", "floor_margin", "drum_inertia"])
+def test_move_setpoints_on_absolute_ticks_any_effort_and_the_raised_floor(rig: RigConfig, case: str) -> None:
+    # Invariant: a move batch's set-points are minus the pay-out effort where it is positive (however
+    # small: 0.02-0.3 N with no breakaway and 100 N per m/s), judged on the points' absolute ticks (a batch
+    # from tick 245 pays nothing in the take-up pause at 250..299 and pays out before and after it), else
+    # the commanded tensions (with a floor margin told: the planned ones raised, commanded_tensions).
+    from host_tools.controller import commanded_tensions, payout_efforts
+    from host_tools.kinematics import wire_lengths
+    pl = rig.planner
+    told = {"across_the_pause": rig,
+            "tiny_efforts": dataclasses.replace(rig, planner=dataclasses.replace(pl, payout_breakaway_n=0.0,
+                                                                                 payout_n_per_m_s=100.0)),
+            "floor_margin": dataclasses.replace(rig, planner=dataclasses.replace(pl, tension_floor_margin_n=150.0)),
+            "drum_inertia": dataclasses.replace(rig, winch=dataclasses.replace(rig.winch, rotor_inertia_kg_m2=3.0e-5))}[case]
+    lead, n, dt = pl.lead_ticks, rig.control.batch_points, rig.control.dt_s
+    now = 240 if case in ("across_the_pause", "drum_inertia") else 400
+    mc = MotionController(told)
+    mc.set_goal(_at(START), *GOAL)
+    b = mc.update(_at(mc._reference_pose(now + lead), now + lead), now)
+    assert b is not None and b.mode == "move"
+    ticks = b.start_tick + np.arange(n - 1)
+    rates = np.diff(wire_lengths(told, b.poses), axis=0) / dt
+    error = wire_lengths(told, mc._reference_pose(b.start_tick)) - wire_lengths(told, b.poses[0])
+    efforts = payout_efforts(rates, error, told.planner, ticks)
+    commanded = commanded_tensions(told, b.poses, b.tensions)
+    paying = b.setpoints < 0
+    assert np.array_equal(b.payout_points, paying.sum(axis=0)) and b.payout_points.dtype == np.int64
+    if case == "drum_inertia":   # the feed-forward on the points' absolute ticks (the last two need point n)
+        from host_tools.controller import drum_inertia_pull, reeling_pulls
+        pull = reeling_pulls(told, commanded[:-1], drum_inertia_pull(told, rates, ticks))
+        assert np.array_equal(b.setpoints[:-3], np.where(efforts > 0.0, -efforts, pull).astype(np.float32)[:-2])
+        assert not np.array_equal(pull, commanded[:-1])
+        return
+    assert np.array_equal(b.setpoints[:-1], np.where(efforts > 0.0, -efforts, commanded[:-1]).astype(np.float32))
+    if case == "across_the_pause":
+        pause = (ticks % pl.payout_period_ticks) >= pl.payout_period_ticks - pl.payout_take_up_ticks
+        assert pause.sum() == pl.payout_take_up_ticks and b.start_tick == 245
+        assert not paying[:-1][pause].any() and paying[:-1][~pause].any(axis=0).sum() >= 2
+    elif case == "tiny_efforts":
+        assert paying.any() and np.all(b.setpoints[paying] > -1.0)
+    else:
+        assert np.all(commanded >= rig.tension.min_n + 150.0 - 1e-6) and not np.array_equal(commanded, b.tensions)
+
+
+def test_a_new_goal_at_the_tick_of_the_last_batch_carries_its_first_point(rig: RigConfig) -> None:
+    # Invariant: a re-plan whose start tick is the last move batch's own start tick (a new goal set and
+    # planned in the same tick) carries that batch's first point's velocity, not the measured one.
+    mc, t = _moving(rig)
+    b1 = mc.last_batch
+    assert b1 is not None
+    now = b1.start_tick - rig.planner.lead_ticks
+    mc.set_goal(_at(b1.poses[0], now), GOAL[0] + 0.05, GOAL[1])
+    b2 = mc.update(_at(b1.poses[0], now + rig.planner.lead_ticks, velocity=np.array([0.0005, -0.0003, 0.0])), now)
+    assert b2 is not None and b2.mode == "move"
+    assert np.array_equal(b2.velocities[0, :2], b1.velocities[0, :2])
+
+
+def test_the_reference_is_timed_from_the_estimate_the_goal_was_set_at(rig: RigConfig) -> None:
+    # Invariant: the checked move's reference starts at the tick of the estimate set_goal planned from:
+    # at that tick it is the move's first pose, k ticks later its k-th, before it the first.
+    mc = MotionController(rig)
+    mc.set_goal(_at(START, 500), *GOAL)
+    assert mc.samples is not None
+    poses = mc.samples.poses
+    assert np.array_equal(mc._reference_pose(500), poses[0]) and np.array_equal(mc._reference_pose(537), poses[37])
+    assert np.array_equal(mc._reference_pose(10), poses[0])
+
+
+def test_feedback_moment_saturates_in_both_directions(rig: RigConfig) -> None:
+    # Invariant: the feedback moment is clipped to +-feedback_max_moment_nm: a large rotation error of
+    # either sign gives the limit with that sign.
+    mc = _controller(rig)
+    for sign in (1.0, -1.0):
+        fb = mc._feedback_accel(START + np.array([0.0, 0.0, -sign * 1.0]), 0)
+        assert fb[2] * rig.frame.inertia_zz_kg_m2 == pytest.approx(sign * rig.planner.feedback_max_moment_nm)
+
+
+def test_a_new_controller_holds_and_a_slow_replan_rate_is_allowed(rig: RigConfig) -> None:
+    # Invariant: a controller without a goal is holding; any replan_hz above 0 up to rate_hz is allowed
+    # (1 Hz and 0.5 Hz too: a batch every 100 / 200 ticks); a move that leaves a hold says so (holding False).
+    assert MotionController(rig).holding is True
+    assert MotionController(rig, replan_hz=1.0).replan_ticks == 100
+    assert MotionController(rig, replan_hz=0.5).replan_ticks == 200
+    mc = _controller(rig)
+    assert mc.holding is False
+    g = mc.goal
+    assert g is not None and mc.update(_at(g), 0).mode == "hold" and mc.holding is True     # type: ignore[union-attr]
+    far = np.array([g[0] + 0.05, g[1], g[2]])
+    assert mc.update(_at(far, 10), 10).mode == "move" and mc.holding is False              # type: ignore[union-attr]
