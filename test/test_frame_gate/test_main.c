@@ -4,6 +4,7 @@
 #include "frame_gate.h"
 #include "link.h"
 #include "unity.h"
+#include "../helpers/init_check.h"
 
 static const uint8_t KEY[16] = {9, 8, 7, 6, 5, 4, 3, 2, 1, 2, 3, 4, 5, 6, 7, 8};
 static link_auth_t auth;
@@ -340,6 +341,13 @@ static void test_repeated_pong_keeps_window(void)
     TEST_ASSERT_EQUAL_INT(LINK_ERR_STALE_SEQUENCE, feed(cmd, n));
 }
 
+/* Guards: an init leaving a field (or padding) of the gate to whatever memory held. */
+static void test_init_sets_every_field(void)
+{
+    link_rx_config_t cfg = {&auth, 0u};
+    ASSERT_INIT_DEFINES_EVERY_BYTE(frame_gate_t, frame_gate_init(x, &cfg));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -360,6 +368,7 @@ int main(void)
     RUN_TEST(test_only_valid_pong_followed);
     RUN_TEST(test_lower_session_is_new_and_restarts_window);
     RUN_TEST(test_repeated_pong_keeps_window);
+    RUN_TEST(test_init_sets_every_field);
     UNITY_END();
     return 0;
 }

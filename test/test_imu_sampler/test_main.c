@@ -5,6 +5,7 @@
 #include "imu_sampler.h"
 #include "link.h"
 #include "unity.h"
+#include "../helpers/init_check.h"
 
 static imu_sampler_t s;
 static link_imu_sample_t m;
@@ -224,6 +225,13 @@ static void test_tilt_uses_the_mounting(void)
     TEST_ASSERT_FLOAT_WITHIN(2e-3f, -t, m.v[0]);
 }
 
+/* Guards: an init leaving a field (or padding) of the sampler to whatever memory held, for both kinds. */
+static void test_init_sets_every_field(void)
+{
+    ASSERT_INIT_DEFINES_EVERY_BYTE(imu_sampler_t, TEST_ASSERT_TRUE(imu_sampler_init(x, 3, LINK_IMU_KIND_WIRE_DIRECTION, 8)));
+    ASSERT_INIT_DEFINES_EVERY_BYTE(imu_sampler_t, TEST_ASSERT_TRUE(imu_sampler_init(x, 254, LINK_IMU_KIND_TILT, 1)));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -239,6 +247,7 @@ int main(void)
     RUN_TEST(test_saturated_reading_is_a_valid_message);
     RUN_TEST(test_tilt_sign_and_range);
     RUN_TEST(test_tilt_uses_the_mounting);
+    RUN_TEST(test_init_sets_every_field);
     UNITY_END();
     return 0;
 }
