@@ -318,6 +318,125 @@ static void test_y_checked_and_wrap_many_turns(void)
                           wire_angle_calibrate(&wa, a1, 20.0f * DEG, a2, 60.0f * DEG + 0.3f - 2.0f * 3.14159265f));
 }
 
+/* Invariant: every pointer argument is checked before use; a NULL one is ERR_NULL and changes nothing,
+ * with every other argument valid (so no later check could refuse the call instead). */
+static void test_each_null_argument_refused(void)
+{
+    wire_angle_t wa, before;
+    wire_angle_result_t res;
+    float a1[3], a2[3];
+    wire_angle_init(&wa);
+    body_reading(30.0f * DEG, 1.0f, a1);
+    body_reading(80.0f * DEG, 1.0f, a2);
+    before = wa;
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NULL, wire_angle_from_accel(&wa, a1, NULL));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NULL, wire_angle_from_accel(&wa, NULL, &res));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NULL, wire_angle_from_accel(NULL, a1, &res));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NULL, wire_angle_calibrate(NULL, a1, 30.0f * DEG, a2, 80.0f * DEG));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NULL, wire_angle_calibrate(&wa, NULL, 30.0f * DEG, a2, 80.0f * DEG));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NULL, wire_angle_calibrate(&wa, a1, 30.0f * DEG, NULL, 80.0f * DEG));
+    TEST_ASSERT_EQUAL_MEMORY(&before, &wa, sizeof wa);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_calibrate(&wa, a1, 30.0f * DEG, a2, 80.0f * DEG));
+}
+
+/* Invariant: the FIRST calibration sample passes the same checks as the second: a shaken (1.5 g) or
+ * NaN first sample is refused with its own reason, wa unchanged, although its direction is usable. */
+static void test_first_calibration_sample_checked(void)
+{
+    wire_angle_t wa, before;
+    float a1[3], a2[3];
+    wire_angle_init(&wa);
+    before = wa;
+    body_reading(30.0f * DEG, 1.5f, a1);
+    body_reading(80.0f * DEG, 1.0f, a2);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_MAGNITUDE, wire_angle_calibrate(&wa, a1, 30.0f * DEG, a2, 80.0f * DEG));
+    body_reading(30.0f * DEG, 1.0f, a1);
+    a1[2] = NAN;
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_NON_FINITE, wire_angle_calibrate(&wa, a1, 30.0f * DEG, a2, 80.0f * DEG));
+    TEST_ASSERT_EQUAL_MEMORY(&before, &wa, sizeof wa);
+}
+
+/* Invariant: the calibrated mounting is a rotation (unit, orthogonal rows) also when the samples are not
+ * exactly 1 g (1.08 g and 0.93 g, inside the tolerance): no sample magnitude leaks into R. Seen through
+ * the result: the in-plane part of a 1 g reading is 1 g. */
+static void test_calibration_gives_a_rotation_for_off_1g_samples(void)
+{
+    wire_angle_t wa;
+    wire_angle_result_t res;
+    float a1[3], a2[3], a[3], r[3][3];
+    rotation(0.4f, -0.2f, 0.3f, r);
+    sensor_reading(r, 25.0f * DEG, 1.08f, a1);
+    sensor_reading(r, 70.0f * DEG, 0.93f, a2);
+    wire_angle_init(&wa);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_calibrate(&wa, a1, 25.0f * DEG, a2, 70.0f * DEG));
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            float d = wa.r[i][0] * wa.r[j][0] + wa.r[i][1] * wa.r[j][1] + wa.r[i][2] * wa.r[j][2];
+            TEST_ASSERT_FLOAT_WITHIN(1e-5f, i == j ? 1.0f : 0.0f, d);
+        }
+    sensor_reading(r, 50.0f * DEG, 1.0f, a);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a, &res));
+    TEST_ASSERT_FLOAT_WITHIN(1e-5f, 50.0f * DEG, res.angle_rad);
+}
+
+/* Invariant: the two calibration tolerances are inclusive at their exact float values:
+ * |sin(theta1 - theta2)| == 0.2f passes (below it is refused, test_calibration_tolerances), and a second
+ * sample reading exactly 0.05f rad off its claimed angle passes. The edges are found with this platform's
+ * sinf and the library's own reading, so they are exact wherever the suite runs. */
+static void test_calibration_tolerances_inclusive_at_exact_edges(void)
+{
+    wire_angle_t wa;
+    wire_angle_result_t res;
+    float a1[3], a2[3], d = asinf(0.2f), read2;
+    int k;
+    for (k = 0; k < 64 && sinf(d) != 0.2f; k++) d = sinf(d) < 0.2f ? nextafterf(d, 1.0f) : nextafterf(d, 0.0f);
+    TEST_ASSERT_TRUE_MESSAGE(sinf(d) == 0.2f, "no float d with sinf(d) == 0.2f near asin(0.2)");
+    body_reading(d, 1.0f, a1);
+    body_reading(0.0f, 1.0f, a2);
+    wire_angle_init(&wa);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_calibrate(&wa, a1, d, a2, 0.0f));
+    /* The check's reading of a2 depends on theta2 only through the sign of sin(theta1 - theta2):
+     * calibrate once with the true angle, read a2, then claim exactly 0.05f less (exact in float:
+     * the reading is in [1/16, 1/8), so reading - 0.05f and its difference are representable). */
+    body_reading(0.8f, 1.0f, a1);
+    body_reading(0.1f, 1.0f, a2);
+    wire_angle_init(&wa);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_calibrate(&wa, a1, 0.8f, a2, 0.1f));
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_from_accel(&wa, a2, &res));
+    read2 = res.angle_rad;
+    TEST_ASSERT_TRUE(read2 >= 0.0625f && read2 < 0.125f);
+    TEST_ASSERT_TRUE(read2 - (read2 - 0.05f) == 0.05f);
+    wire_angle_init(&wa);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, wire_angle_calibrate(&wa, a1, 0.8f, a2, read2 - 0.05f));
+    wire_angle_init(&wa);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_CALIBRATION,
+                          wire_angle_calibrate(&wa, a1, 0.8f, a2, nextafterf(read2 - 0.05f, 0.0f)));
+}
+
+/* Invariant: the second sample must also be usable under the new mounting: with the in-plane minimum at
+ * its largest (1 g), a 0.95 g second sample (within the magnitude tolerance) lies out of plane, so the
+ * calibration is refused and wa unchanged, though the same direction at 1.05 g calibrates. The refused
+ * call follows the accepted one directly, the angle it would read being the same. */
+static void test_calibration_refuses_an_out_of_plane_second_sample(void)
+{
+    wire_angle_t ok_wa, wa, before;
+    float a1[3], a2[3], a2_short[3];
+    wire_angle_status_t st_ok, st_short;
+    body_reading(20.0f * DEG, 1.05f, a1);
+    body_reading(75.0f * DEG, 1.05f, a2);
+    body_reading(75.0f * DEG, 0.95f, a2_short);
+    wire_angle_init(&ok_wa);
+    wire_angle_init(&wa);
+    TEST_ASSERT_TRUE(wire_angle_set_limits(&ok_wa, 0.1f, 1.0f));
+    TEST_ASSERT_TRUE(wire_angle_set_limits(&wa, 0.1f, 1.0f));
+    before = wa;
+    st_ok = wire_angle_calibrate(&ok_wa, a1, 20.0f * DEG, a2, 75.0f * DEG);
+    st_short = wire_angle_calibrate(&wa, a1, 20.0f * DEG, a2_short, 75.0f * DEG);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_OK, st_ok);
+    TEST_ASSERT_EQUAL_INT(WIRE_ANGLE_ERR_CALIBRATION, st_short);
+    TEST_ASSERT_EQUAL_MEMORY(&before, &wa, sizeof wa);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -334,6 +453,11 @@ int main(void)
     RUN_TEST(test_sample_checks_at_their_edges);
     RUN_TEST(test_calibration_tolerances);
     RUN_TEST(test_y_checked_and_wrap_many_turns);
+    RUN_TEST(test_each_null_argument_refused);
+    RUN_TEST(test_first_calibration_sample_checked);
+    RUN_TEST(test_calibration_gives_a_rotation_for_off_1g_samples);
+    RUN_TEST(test_calibration_tolerances_inclusive_at_exact_edges);
+    RUN_TEST(test_calibration_refuses_an_out_of_plane_second_sample);
     UNITY_END();
     return 0;
 }
