@@ -451,6 +451,22 @@ static void test_image_header_checked_on_both_sides(void)
     TEST_ASSERT_EQUAL_INT(ADC_LUT_ERR_NOT_MONOTONIC, adc_lut_deserialise(&lut, img, sizeof img));
 }
 
+/* Invariant: a knot between the last two fitted readings is interpolated on that last segment (not
+ * held at the last reading's voltage, which applies only beyond it): raw 192 (0.06 V) to raw 1216
+ * (1.06 V) is 1 V per 1024 counts, so knot 20 (raw 640) reads 0.06 + 448 / 1024 V. */
+static void test_last_segment_interpolated(void)
+{
+    static const uint16_t raw[8] = {0, 32, 64, 96, 128, 160, 192, 1216};
+    static const float v[8] = {0.0f, 0.01f, 0.02f, 0.03f, 0.04f, 0.05f, 0.06f, 1.06f};
+    adc_lut_t lut;
+    TEST_ASSERT_EQUAL_INT(ADC_LUT_OK, adc_lut_build(&lut, v, raw, 8));
+    TEST_ASSERT_UINT32_WITHIN(1u, 600u, lut.knot[6]);    /* raw 192: the seventh reading */
+    TEST_ASSERT_UINT32_WITHIN(1u, 913u, lut.knot[7]);    /* raw 224: 0.06 + 32 / 1024 V */
+    TEST_ASSERT_UINT32_WITHIN(1u, 4975u, lut.knot[20]);  /* raw 640 */
+    TEST_ASSERT_UINT32_WITHIN(1u, 10600u, lut.knot[38]); /* raw 1216: the last reading */
+    TEST_ASSERT_EQUAL_UINT16(lut.knot[38], lut.knot[39]); /* held beyond it */
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -476,6 +492,7 @@ int main(void)
     RUN_TEST(test_apply_rounds_half_up);
     RUN_TEST(test_ties_are_pooled);
     RUN_TEST(test_flat_image_accepted);
+    RUN_TEST(test_last_segment_interpolated);
     UNITY_END();
     return 0;
 }
