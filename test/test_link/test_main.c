@@ -670,6 +670,12 @@ static void test_init_sets_every_field(void)
     link_rx_config_t cfg = {&vec_auth, 0u};
     ASSERT_INIT_DEFINES_EVERY_BYTE(link_decoder_t, link_decoder_init(x, &cfg));
     ASSERT_INIT_DEFINES_EVERY_BYTE(link_tx_t, link_tx_init(x, &vec_auth, 9u));
+    static const uint8_t key[LINK_KEY_MIN_BYTES] = {1, 2, 3};
+    ASSERT_INIT_DEFINES_EVERY_BYTE(link_auth_t, TEST_ASSERT_EQUAL_INT(LINK_OK, link_auth_init(x, key, sizeof key, 7u)));
+    /* a refused key leaves a defined, keyless state too (never the old key's bytes) */
+    ASSERT_INIT_DEFINES_EVERY_BYTE(link_auth_t,
+                                   TEST_ASSERT_EQUAL_INT(LINK_ERR_OUT_OF_RANGE, link_auth_init(x, key, sizeof key - 1u, 7u)));
+    ASSERT_INIT_DEFINES_EVERY_BYTE(link_replay_t, link_replay_init(x));
 }
 
 /* Invariant: a gap below the newest accepted number stays open: after 10, 12 and 13 the skipped 11 is

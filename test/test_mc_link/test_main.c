@@ -803,6 +803,24 @@ static void test_telemetry_matches_core(void)
 }
 
 /* Invariant: bad set-up arguments are refused; the port then ignores input instead of crashing. */
+/* Guards: mc_link_init leaving a field (or padding) to whatever memory held. The port points
+ * its decoder at its own key, so that pointer differs between two ports; it must name its own
+ * port's key, and every other byte must match (init_check.h's check, by hand). */
+static void test_init_sets_every_field(void)
+{
+    static mc_link_t a, b;
+    TEST_ASSERT_EQUAL_INT(MC_CONFIG_OK, mc_core_init(&core, NULL));
+    memset(&a, 0x00, sizeof a);
+    memset(&b, 0xA5, sizeof b);
+    TEST_ASSERT_EQUAL_INT(LINK_OK, mc_link_init(&a, &core, KEY, sizeof KEY, SESSION, false, capture, NULL));
+    TEST_ASSERT_EQUAL_INT(LINK_OK, mc_link_init(&b, &core, KEY, sizeof KEY, SESSION, false, capture, NULL));
+    TEST_ASSERT_TRUE(a.dec.cfg.auth == &a.auth);
+    TEST_ASSERT_TRUE(b.dec.cfg.auth == &b.auth);
+    TEST_ASSERT_TRUE(a.tx.auth == NULL && b.tx.auth == NULL);   /* answers go out untagged */
+    b.dec.cfg.auth = a.dec.cfg.auth;
+    TEST_ASSERT_EQUAL_MEMORY(&a, &b, sizeof a);
+}
+
 static void test_init_rejects_bad_arguments(void)
 {
     uint8_t long_key[LINK_KEY_MAX_BYTES + 1] = {0};
@@ -1486,6 +1504,7 @@ int main(void)
     RUN_TEST(test_foreign_type_refused);
     RUN_TEST(test_telemetry_matches_core);
     RUN_TEST(test_init_rejects_bad_arguments);
+    RUN_TEST(test_init_sets_every_field);
     RUN_TEST(test_no_key_refuses_commands);
     RUN_TEST(test_param_units_and_rounding_exact);
     RUN_TEST(test_signed_foreign_type_refused);
