@@ -546,15 +546,23 @@ static void test_slack_wire_not_paid_out(void)
     TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
 }
 
+/* The batch the slack take-up tests drive: 15 points of 800 N tension on every wire, then pay-out
+ * (-1000 N: a pay-out effort) to the end. */
+static void fill_tension_then_payout(void)
+{
+    int i, m;
+    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 ? 800.0f : -1000.0f;
+}
+
 /* Invariant: a wire found slack is taken up for MC_SLACK_HOLD_TICKS pay-out ticks, not longer,
  * even while it stays slack, then pays out (the next take-up pause decides again). Guards: a
  * take-up through a whole long pay-out stretch, in which a wire that came taut brakes the frame. */
 static void test_slack_take_up_is_bounded(void)
 {
-    int i, m, k;
+    int k;
     start(NULL);
-    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
-        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 ? 800.0f : -1000.0f;
+    fill_tension_then_payout();
     plant.broken[1] = true;
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
     ticks(15);
@@ -578,10 +586,9 @@ static void test_slack_take_up_is_bounded(void)
  * off its path). */
 static void test_slack_take_up_ends_when_taut(void)
 {
-    int i, m, k;
+    int k;
     start(NULL);
-    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
-        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 ? 800.0f : -1000.0f;
+    fill_tension_then_payout();
     plant.broken[1] = true;
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
     ticks(16);
@@ -2072,10 +2079,8 @@ static void test_calibrated_zero_survives_config_change(void)
  * carried over a safe-hold into an unrelated later move. */
 static void test_drive_stop_forgets_slack_hold(void)
 {
-    int i, m;
     start(NULL);
-    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
-        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 ? 800.0f : -1000.0f;
+    fill_tension_then_payout();
     plant.broken[1] = true;
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
     ticks(20);
@@ -2112,8 +2117,7 @@ static void test_slack_count_reset_by_zero_point_and_driven_payout(void)
     TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
     c.slack_ticks = 120u;
     start(&c);
-    for (i = 0; i < (int)MC_BATCH_POINTS; i++)
-        for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 ? 800.0f : -1000.0f;
+    fill_tension_then_payout();
     plant.broken[3] = true;
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100)); /* 15 tension, 85 pay-out (taken up) */
     tick();

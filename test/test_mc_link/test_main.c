@@ -1325,16 +1325,23 @@ static void test_several_frames_in_one_feed(void)
     TEST_ASSERT_EQUAL_UINT8(LINK_MSG_SAFE_HOLD, a.acked_type);
 }
 
+/* A 25-byte frame on the wire (delimiters included, one byte short of an ACK): 22 data bytes
+ * that decode and fail their CRC. */
+static void crc_failing_frame(uint8_t junk[25])
+{
+    memset(junk, 0x31, 25);
+    junk[0] = 0x00u;
+    junk[1] = 23u;
+    junk[24] = 0x00u;
+}
+
 /* Invariant: after mc_link_restart_input the next frame's size is counted from zero: a rejected
  * frame of 25 bytes (one short of an ACK) right after it gets no answer. Guards: a leftover
  * count (even of one byte) tipping a small reject into an answer. */
 static void test_restart_input_counts_from_zero(void)
 {
     uint8_t junk[25];
-    memset(junk, 0x31, sizeof junk);
-    junk[0] = 0x00u;
-    junk[1] = 23u;
-    junk[24] = 0x00u;
+    crc_failing_frame(junk);
     mc_link_feed(&ml, junk, 10u);
     mc_link_restart_input(&ml);
     mc_link_feed(&ml, junk, sizeof junk);
@@ -1447,10 +1454,7 @@ static void test_rejection_echoes_type_and_seq_apart(void)
 static void test_frame_size_counted_per_frame(void)
 {
     uint8_t junk[25];
-    memset(junk, 0x31, sizeof junk);
-    junk[0] = 0x00u;
-    junk[1] = 23u; /* 22 data bytes: decodes, fails its CRC; 25 bytes in all */
-    junk[24] = 0x00u;
+    crc_failing_frame(junk);
     mc_link_feed(&ml, junk, sizeof junk);
     mc_link_feed(&ml, junk, sizeof junk);
     TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)wire_len);
