@@ -8,8 +8,9 @@ import pytest
 from host_tools.config import RigConfig
 import dataclasses
 
-from host_tools.controller import (PAYOUT_MIN_SPEED_M_S, Batch, MotionController, commanded_tensions,
-                                   drum_inertia_pull, payout_efforts, payout_profile, reeling_pulls)
+from host_tools.controller import (PAYOUT_MIN_SPEED_M_S, Batch, MotionController, along_the_way,
+                                   commanded_tensions, drum_inertia_pull, payout_efforts, payout_profile,
+                                   reeling_pulls)
 from host_tools.kinematics import structure_matrix
 from host_tools.estimation import PoseEstimate, PoseKalmanFilter, least_squares_pose, wire_plane_angles
 from host_tools.kinematics import wire_lengths
@@ -193,6 +194,41 @@ def test_goal_outside_the_workspace_is_refused_and_the_old_goal_kept(rig: RigCon
     with pytest.raises(InfeasibleMoveError, match="outside the wrench-feasible workspace"):
         mc.set_goal(_at(START), 0.2, 3.8)
     assert mc.goal is not None and mc.goal[:2] == pytest.approx([1.8, 2.1])
+
+
+def _cross_track(xy: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    u = (b - a) / np.hypot(*(b - a))
+    d = xy - a
+    return np.abs(d[:, 0] * u[1] - d[:, 1] * u[0])
+
+
+def test_a_move_starts_with_the_velocity_along_its_way_only(rig: RigConfig) -> None:
+    # Invariant: the reference of a move (what the pose feedback pulls towards) stays on the
+    # straight line from its start to its goal whatever velocity the estimate carries across
+    # it; the component along the way is kept (a goal changed mid-move goes on smoothly). A
+    # carried cross velocity v bulges a quintic ~0.2 v T off the line (4 mm/s over 70 s: 60 mm).
+    cross, along = np.array([0.0, 0.004, 0.0]), np.array([0.003, 0.0, 0.0])
+    est = PoseEstimate(START.copy(), cross + along, 0)
+    mc = MotionController(rig)
+    move = mc.set_goal(est, 2.2, 2.2)                  # straight right: the cross velocity is y
+    xy = move.samples.poses[:, :2]
+    assert _cross_track(xy, START[:2], move.goal[:2]).max() < 1e-6
+    assert move.samples.velocities[0, :2] == pytest.approx(along[:2], abs=1e-9)
+    # the first re-plan after set_goal (no move batch yet) starts the same way
+    v0, a0 = mc._planned_state(rig.planner.lead_ticks, est.velocity, START)
+    assert v0[:2] == pytest.approx(along[:2], abs=1e-12) and not a0.any()
+
+
+def test_along_the_way_projects_on_the_way_and_keeps_the_rotation_rate() -> None:
+    # Invariant: the translational part is projected on the unit vector to the goal (sign
+    # kept: a frame moving away keeps that), the rotation rate is untouched, the input is not
+    # modified, and at the goal itself (no way) no translational velocity is carried.
+    v = np.array([0.003, -0.004, 0.01])
+    out = along_the_way(v, [1.0, 1.0, 0.0], [1.0, 3.0])          # way straight up
+    assert out == pytest.approx([0.0, -0.004, 0.01]) and v[0] == 0.003
+    diag = along_the_way(v, [0.0, 0.0, 0.0], [1.0, 1.0])
+    assert diag == pytest.approx([-0.0005, -0.0005, 0.01])
+    assert along_the_way(v, [2.0, 2.0, 0.0], [2.0, 2.0]) == pytest.approx([0.0, 0.0, 0.01])
 
 
 def test_feedback_pulls_towards_the_reference(rig: RigConfig) -> None:
