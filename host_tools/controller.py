@@ -148,11 +148,11 @@ def reeling_pulls(rig: RigConfig, commanded: F64, inertia: F64) -> F64:
 
 
 def along_the_way(velocity: F64, pose: ArrayLike, goal_xy: ArrayLike) -> F64:
-    """The part of a measured velocity (3,) a plan from pose to goal_xy starts with: its
-    component along the straight way there (and the rotation rate), not across it. A
-    quintic turns a start velocity v across the way into a bulge of ~0.2 v T off the line:
-    4 mm/s of estimate noise after a hold, over a 70 s move, is 60 mm, and the pose feedback
-    then pulls the frame along that bulge (follow_trajectory, full scale seed 1, move 12)."""
+    """The part of a planned velocity (3,) a new plan from pose to goal_xy carries on with:
+    its component along the straight way there (and the rotation rate), not across it. A
+    quintic turns a start velocity v across the way into a bulge of ~0.2 v T off the line
+    (15 mm/s over a 70 s move: 0.2 m); the frame's momentum at these speeds (under 1 N s)
+    is the pose feedback's to take up."""
     way = np.asarray(goal_xy, dtype=np.float64)[:2] - np.asarray(pose, dtype=np.float64)[:2]
     norm = float(np.hypot(*way))
     out = np.array(velocity, dtype=np.float64)
@@ -186,7 +186,12 @@ class MotionController:
         """Plan and check the whole move from the estimate; raises InfeasibleMoveError (goal
         outside the wrench-feasible workspace, or a point on the way that fails) and then keeps
         the previous goal."""
-        start = np.vstack([estimate.pose, along_the_way(estimate.velocity, estimate.pose, (x, y)), np.zeros(3)])
+        # From rest, or (a goal changed mid-move) on with the running plan's velocity along the
+        # new way; never the estimate's velocity: after a hold it is noise and settling, and a
+        # quintic carries a start velocity v ~0.2 v T off its start (4 mm/s over a 70 s move: 60 mm,
+        # follow_trajectory's move 12 on full scale seed 1), with the pose feedback pulling after it.
+        v0, _ = self._planned_state(estimate.tick)
+        start = np.vstack([estimate.pose, along_the_way(v0, estimate.pose, (x, y)), np.zeros(3)])
         move = plan_move(self.rig, start, x, y, rotation)
         self.move, self.goal, self.holding, self._next_tick = move, move.goal, False, None
         self._move_tick = estimate.tick
@@ -213,7 +218,7 @@ class MotionController:
         start_tick = now_tick + rig.planner.lead_ticks
         lead_s = (start_tick - estimate.tick) * rig.control.dt_s
         p0 = estimate.pose + estimate.velocity * lead_s
-        v0, a0 = self._planned_state(start_tick, estimate.velocity, p0)
+        v0, a0 = self._planned_state(start_tick)
         if self.goal is not None and not self.holding and self.at_goal(estimate):
             self.holding = True
         elif self.goal is not None and self.holding and (not self._within(estimate, 2.0)
@@ -282,15 +287,13 @@ class MotionController:
         """(5,) wire lengths at the reference pose of `tick` (m)."""
         return wire_lengths(self.rig, self._reference_pose(tick))
 
-    def _planned_state(self, start_tick: int, measured_velocity: F64, pose: F64) -> tuple[F64, F64]:
+    def _planned_state(self, start_tick: int) -> tuple[F64, F64]:
         """Velocity and acceleration of the last move batch's plan at start_tick (so a re-plan
-        continues the profile instead of restarting it from rest), else (the measured velocity
-        along the way to the goal, 0)."""
+        continues the profile instead of restarting it), else rest: a hold's frame is at rest
+        (what the estimate says it does is noise, or a push the pose feedback answers)."""
         b = self.last_batch
         if b is None or b.mode != "move" or not 0 <= start_tick - b.start_tick < len(b.velocities):
-            if self.goal is None:
-                return measured_velocity, np.zeros(3)
-            return along_the_way(measured_velocity, pose, self.goal), np.zeros(3)
+            return np.zeros(3), np.zeros(3)
         k = start_tick - b.start_tick
         return b.velocities[k].copy(), b.accels[k].copy()
 

@@ -202,21 +202,32 @@ def _cross_track(xy: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.abs(d[:, 0] * u[1] - d[:, 1] * u[0])
 
 
-def test_a_move_starts_with_the_velocity_along_its_way_only(rig: RigConfig) -> None:
-    # Invariant: the reference of a move (what the pose feedback pulls towards) stays on the
-    # straight line from its start to its goal whatever velocity the estimate carries across
-    # it; the component along the way is kept (a goal changed mid-move goes on smoothly). A
-    # carried cross velocity v bulges a quintic ~0.2 v T off the line (4 mm/s over 70 s: 60 mm).
-    cross, along = np.array([0.0, 0.004, 0.0]), np.array([0.003, 0.0, 0.0])
-    est = PoseEstimate(START.copy(), cross + along, 0)
+def test_a_move_starts_from_rest_or_the_running_plan_along_its_new_way(rig: RigConfig) -> None:
+    # Invariant: a move's reference (what the pose feedback pulls towards) stays on the straight
+    # line from its start to its goal. From a hold it starts at rest whatever velocity the
+    # estimate shows (noise: a quintic carries a start velocity v ~0.2 v T off its start, 4 mm/s
+    # over 70 s is 60 mm), and so does its first re-plan; a goal changed mid-move goes on with
+    # the running plan's velocity along the new way (not across it).
+    est = PoseEstimate(START.copy(), np.array([-0.003, 0.004, 0.001]), 0)
     mc = MotionController(rig)
-    move = mc.set_goal(est, 2.2, 2.2)                  # straight right: the cross velocity is y
-    xy = move.samples.poses[:, :2]
-    assert _cross_track(xy, START[:2], move.goal[:2]).max() < 1e-6
-    assert move.samples.velocities[0, :2] == pytest.approx(along[:2], abs=1e-9)
-    # the first re-plan after set_goal (no move batch yet) starts the same way
-    v0, a0 = mc._planned_state(rig.planner.lead_ticks, est.velocity, START)
-    assert v0[:2] == pytest.approx(along[:2], abs=1e-12) and not a0.any()
+    move = mc.set_goal(est, 2.2, 2.2)                  # straight right
+    assert _cross_track(move.samples.poses[:, :2], START[:2], move.goal[:2]).max() < 1e-6
+    assert move.samples.velocities[0, :2] == pytest.approx([0.0, 0.0], abs=1e-12)   # rotation: its profile's
+    assert mc._planned_state(rig.planner.lead_ticks) == (pytest.approx(np.zeros(3)), pytest.approx(np.zeros(3)))
+    tick = 40
+    first = mc.update(PoseEstimate(START.copy(), est.velocity, tick), tick)
+    assert first is not None and first.mode == "move" and first.velocities[0, :2] == pytest.approx([0.0, 0.0], abs=1e-12)
+    for t in range(tick + mc.replan_ticks, tick + 1500, mc.replan_ticks):   # ~15 s along, on the plan
+        prev = mc.last_batch
+        assert prev is not None
+        mc.update(PoseEstimate(prev.poses[t - prev.start_tick], np.zeros(3), t), t)
+    b = mc.last_batch
+    assert b is not None and b.mode == "move" and np.hypot(*b.velocities[10, :2]) > 1e-4
+    here = b.poses[10]
+    turn = mc.set_goal(PoseEstimate(here, np.zeros(3), b.start_tick + 10), here[0], 2.6)   # now straight up
+    assert _cross_track(turn.samples.poses[:, :2], here[:2], turn.goal[:2]).max() < 1e-6
+    assert turn.samples.velocities[0, :2] == pytest.approx([0.0, b.velocities[10, 1]], abs=1e-12)
+    assert b.velocities[10, 0] > 1e-4                  # it was moving right: that part is not carried
 
 
 def test_along_the_way_projects_on_the_way_and_keeps_the_rotation_rate() -> None:
