@@ -198,7 +198,9 @@ def test_a_new_goal_is_moved_to_even_when_it_is_near(rig: RigConfig) -> None:
 
 def test_the_batch_starts_where_the_estimate_will_be_at_its_first_tick(rig: RigConfig) -> None:
     # Invariant: a batch is planned from the estimate extrapolated at its velocity to the batch's start
-    # tick (lead_ticks after the call, plus the estimate's own age), not from where the estimate was.
+    # tick (lead_ticks after the call, plus the estimate's own age), not from where the estimate was;
+    # the first batch of a move starts its plan at rest (the estimate's velocity moves the start, it is
+    # not carried into the plan: test_controller's "starts from rest").
     mc = _controller(rig)
     v = np.array([0.004, -0.003, 0.0])
     est = _at(START, 3, velocity=v)
@@ -206,7 +208,7 @@ def test_the_batch_starts_where_the_estimate_will_be_at_its_first_tick(rig: RigC
     assert b is not None and b.mode == "move"
     lead_s = (10 + rig.planner.lead_ticks - 3) * rig.control.dt_s
     assert b.poses[0, :2] == pytest.approx(START[:2] + v[:2] * lead_s, abs=1e-12)
-    assert b.velocities[0, :2] == pytest.approx(v[:2], abs=1e-12)
+    assert b.velocities[0, :2] == pytest.approx([0.0, 0.0], abs=1e-12)
 
 
 def test_a_replan_carries_the_last_plan_on_and_keeps_its_arrival(rig: RigConfig) -> None:
@@ -229,7 +231,7 @@ def test_a_replan_carries_the_last_plan_on_and_keeps_its_arrival(rig: RigConfig)
 def test_the_last_plan_is_carried_only_while_its_batch_lasts(rig: RigConfig, late: int, carried: bool) -> None:
     # Invariant: a re-plan whose start tick is still inside the last batch (its point batch_points - 1
     # at the latest) starts from that plan's velocity; one starting at or after the batch's end starts
-    # from the measured velocity.
+    # at rest (the measured velocity is not carried into a plan).
     assert rig.control.batch_points == 100
     mc, _ = _moving(rig)
     b1 = mc.last_batch
@@ -241,7 +243,7 @@ def test_the_last_plan_is_carried_only_while_its_batch_lasts(rig: RigConfig, lat
     if carried:
         assert np.array_equal(b2.velocities[0, :2], b1.velocities[late, :2])
     else:
-        assert b2.velocities[0, :2] == pytest.approx(measured[:2], abs=1e-15)
+        assert np.array_equal(b2.velocities[0, :2], np.zeros(2))
         assert np.array_equal(b2.accels[0, :2], np.zeros(2))
 
 
@@ -285,15 +287,19 @@ def test_feedback_is_the_configured_gain_below_saturation(rig: RigConfig) -> Non
 
 
 @pytest.mark.parametrize("sign", [1.0, -1.0])
-def test_a_replan_from_a_too_fast_estimate_starts_inside_the_speed_limits(rig: RigConfig, sign: float) -> None:
-    # Invariant: a carried or measured velocity beyond the move's speed limits is clipped to 0.98 of
-    # them, in either direction, before re-planning, so the plan can keep its limits.
+def test_a_replan_from_a_too_fast_plan_starts_inside_the_speed_limits(rig: RigConfig, sign: float) -> None:
+    # Invariant: a carried velocity beyond the move's speed limits (a plan made under other limits)
+    # is clipped to 0.98 of them, in either direction, before re-planning, so the plan can keep them.
     from host_tools.planner import motion_limits
-    mc = _controller(rig)
-    assert mc.move is not None
+    mc, t = _moving(rig)
+    assert mc.move is not None and mc.last_batch is not None
     _, v_max = motion_limits(rig, mc.move.speed_limit_m_s)
-    v = np.array([10 * v_max[0] * sign, -10 * v_max[1] * sign, 0.0])
-    b = mc.update(_at(START, 5, velocity=v), 0)
+    b1 = mc.last_batch
+    fast = b1.velocities.copy()
+    fast[:, 0], fast[:, 1] = 10 * v_max[0] * sign, -10 * v_max[1] * sign
+    mc.last_batch = dataclasses.replace(b1, velocities=fast)
+    k = t + rig.planner.lead_ticks - b1.start_tick
+    b = mc.update(_at(b1.poses[k], t + rig.planner.lead_ticks), t)
     assert b is not None and b.mode == "move"
     assert b.velocities[0, :2] == pytest.approx([0.98 * v_max[0] * sign, -0.98 * v_max[1] * sign], rel=1e-12)
 
