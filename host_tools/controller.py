@@ -153,7 +153,7 @@ def along_the_way(velocity: F64, pose: ArrayLike, goal_xy: ArrayLike) -> F64:
     quintic turns a start velocity v across the way into a bulge of ~0.2 v T off the line
     (15 mm/s over a 70 s move: 0.2 m); the frame's momentum at these speeds (under 1 N s)
     is the pose feedback's to take up."""
-    way = np.asarray(goal_xy, dtype=np.float64)[:2] - np.asarray(pose, dtype=np.float64)[:2]
+    way = np.asarray(goal_xy)[:2] - np.asarray(pose)[:2]      # goal_xy: (x, y) or a pose
     norm = float(np.hypot(*way))
     out = np.array(velocity, dtype=np.float64)
     if norm == 0.0:

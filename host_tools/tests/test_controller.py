@@ -237,9 +237,12 @@ def test_along_the_way_projects_on_the_way_and_keeps_the_rotation_rate() -> None
     v = np.array([0.003, -0.004, 0.01])
     out = along_the_way(v, [1.0, 1.0, 0.0], [1.0, 3.0])          # way straight up
     assert out == pytest.approx([0.0, -0.004, 0.01]) and v[0] == 0.003
-    diag = along_the_way(v, [0.0, 0.0, 0.0], [1.0, 1.0])
+    diag = along_the_way(v, [0, 0, 0], [1, 1, 0.5])                # integers, and a goal pose
+    assert diag.dtype == np.float64
     assert diag == pytest.approx([-0.0005, -0.0005, 0.01])
     assert along_the_way(v, [2.0, 2.0, 0.0], [2.0, 2.0]) == pytest.approx([0.0, 0.0, 0.01])
+    whole = along_the_way(np.array([3, 4, 1]), [0.0, 0.0, 0.0], [3.0, 4.0])   # an integer velocity
+    assert whole.dtype == np.float64 and whole == pytest.approx([3.0, 4.0, 1.0])
 
 
 def test_feedback_pulls_towards_the_reference(rig: RigConfig) -> None:
