@@ -375,6 +375,40 @@ static void test_small_error_out_of_saturation_integrates(void)
     TEST_ASSERT_EQUAL_FLOAT(-50.0f, pi.integral);
 }
 
+/* Invariant (conditional integration at e == 0): a zero error pushes neither further into nor out of a
+ * saturated output, so the step advances the integral (by 0): the integral is brought inside its
+ * current limits, never held outside them. It is outside them after pi_ctrl_set_integral_max_f32
+ * lowered the ceiling below it (mc_core does so every tick). Upper side: out +-10 saturated high by an
+ * integral of 60.5 (restart(10, -50): 10 + kp*50 + ki*ts*50), the ceiling lowered to 30; lower side:
+ * out 5..10 saturated low by an integral of 4 (restart(5, 1): 5 - kp*1), the ceiling lowered to 2. */
+static void test_zero_error_clamps_an_integral_outside_a_lowered_limit(void)
+{
+    pi_ctrl_f32_t pi;
+    pi_ctrl_config_f32_t c = pi_ctrl_config_default_f32();
+    c.kp = 1.0f; c.ki = 1.0f; c.ts_s = 0.01f;
+    c.integral_min = -200.0f; c.integral_max = 200.0f; c.out_min = -10.0f; c.out_max = 10.0f;
+    TEST_ASSERT_TRUE(pi_ctrl_init_f32(&pi, &c));
+    pi_ctrl_restart_f32(&pi, 10.0f, -50.0f);
+    TEST_ASSERT_EQUAL_FLOAT(60.5f, pi.integral);
+    TEST_ASSERT_TRUE(pi_ctrl_set_integral_max_f32(&pi, 30.0f));
+    TEST_ASSERT_EQUAL_FLOAT(10.0f, pi_ctrl_step_f32(&pi, 0.0f, 0.0f)); /* u_free = 30 > out_max, e = 0 */
+    TEST_ASSERT_EQUAL_FLOAT(30.0f, pi.integral);                      /* clamped, not held at 60.5 */
+    TEST_ASSERT_TRUE(pi_ctrl_set_integral_max_f32(&pi, 200.0f));
+    /* what the clamp changes downstream: 30 - 45 - 0.45 saturates low (60.5 would give +15.05) */
+    TEST_ASSERT_EQUAL_FLOAT(-10.0f, pi_ctrl_step_f32(&pi, 0.0f, 45.0f));
+
+    c.kp = 1.0f; c.ki = 0.0f; c.out_min = 5.0f; c.out_max = 10.0f;
+    TEST_ASSERT_TRUE(pi_ctrl_init_f32(&pi, &c));
+    pi_ctrl_restart_f32(&pi, 5.0f, 1.0f);
+    TEST_ASSERT_EQUAL_FLOAT(4.0f, pi.integral);
+    TEST_ASSERT_TRUE(pi_ctrl_set_integral_max_f32(&pi, 2.0f));
+    TEST_ASSERT_EQUAL_FLOAT(5.0f, pi_ctrl_step_f32(&pi, 0.0f, 0.0f)); /* u_free = 2 < out_min, e = 0 */
+    TEST_ASSERT_EQUAL_FLOAT(2.0f, pi.integral);                     /* clamped, not held at 4 */
+    TEST_ASSERT_TRUE(pi_ctrl_set_integral_max_f32(&pi, 200.0f));
+    /* 2 + 2.5 saturates low (4 would give 6.5) */
+    TEST_ASSERT_EQUAL_FLOAT(5.0f, pi_ctrl_step_f32(&pi, 2.5f, 0.0f));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -397,6 +431,7 @@ int main(void)
     RUN_TEST(test_conditional_integration_edges);
     RUN_TEST(test_restart_terms);
     RUN_TEST(test_small_error_out_of_saturation_integrates);
+    RUN_TEST(test_zero_error_clamps_an_integral_outside_a_lowered_limit);
     UNITY_END();
     return 0;
 }
