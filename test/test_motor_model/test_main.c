@@ -183,6 +183,25 @@ static void test_config_rules_at_their_edges(void)
     }
 }
 
+/* Invariant: k_tau and max_current must each be strictly positive on their own, not only through the
+ * current budget stall + max_force / k_tau <= max_current, which lets both edges through: with
+ * k_tau = -0.0f the quotient is -inf (the budget passes whatever max_current is); with max_current = 0,
+ * stall 0 and a max_force whose quotient underflows to 0 (1.4e-45 / 2), the budget is 0 <= 0. */
+static void test_config_refuses_k_tau_minus_zero_and_max_current_zero(void)
+{
+    motor_model_config_t c = motor_model_config_default();
+    c.k_tau_n_per_a = -0.0f;
+    TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+    c = motor_model_config_default();
+    c.stall_current_a = 0.0f; c.k_tau_n_per_a = 2.0f; c.max_force_n = 1.4e-45f; c.max_current_a = 1.0f;
+    TEST_ASSERT_TRUE(motor_model_config_valid(&c));  /* the same config with a positive max_current */
+    TEST_ASSERT_EQUAL_FLOAT(0.0f, c.max_force_n / c.k_tau_n_per_a); /* the quotient underflows */
+    c.max_current_a = 0.0f;
+    TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+    c.max_current_a = -0.0f;
+    TEST_ASSERT_FALSE(motor_model_config_valid(&c));
+}
+
 /* Guards: the force limit inclusive at +-max_force, the current clamp at
  * max_current exactly, duty rounding half up, duty_max reached exactly. */
 static void test_limits_at_their_edges(void)
@@ -596,6 +615,7 @@ int main(void)
     RUN_TEST(test_target_limited_to_max_current);
     RUN_TEST(test_config_validation);
     RUN_TEST(test_config_rules_at_their_edges);
+    RUN_TEST(test_config_refuses_k_tau_minus_zero_and_max_current_zero);
     RUN_TEST(test_limits_at_their_edges);
     RUN_TEST(test_speed_defaults_match_rig);
     RUN_TEST(test_speed_coefficients);
