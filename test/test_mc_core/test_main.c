@@ -2628,6 +2628,33 @@ static void test_fault_ignores_batch_published_after_latch(void)
     for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(0, out.duty[m]);
 }
 
+/* Invariant: a release (mc_core_safe_hold false) arriving in the same tick as the clear of a latched
+ * fault does not end the fault on its own: only the clear does, and it drops a batch that reached the
+ * buffer as the fault latched (a submit preempted by the tick between its state check and its
+ * publish). Released first, the clear would find IDLE, keep the stale batch, and the tick would start
+ * it RUNNING. Guards: the release treating FAULT like SAFE_HOLD. */
+static void test_release_with_clear_keeps_no_stale_batch(void)
+{
+    const mc_config_t c = mc_config_default();
+    int i, m;
+    start(NULL);
+    plant.forced_raw[3] = 0;
+    ticks((int)c.stuck_ticks);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    fill(900.0f);
+    publish_raw(99u, mc_core_next_tick(&mc) + 3u, 50);
+    plant.forced_raw[3] = -1;
+    tick();
+    mc_core_safe_hold(&mc, false);
+    TEST_ASSERT_EQUAL_INT(MC_CLEAR_OK, mc_core_request_clear_faults(&mc));
+    for (i = 0; i < 10; i++) {
+        mc_core_feed_watchdog(&mc);
+        tick();
+        TEST_ASSERT_EQUAL_UINT8(MC_STATE_IDLE, telem().state);
+        for (m = 0; m < (int)MC_NUM_MOTORS; m++) TEST_ASSERT_EQUAL_UINT8(0, out.duty[m]);
+    }
+}
+
 /* Invariant: a tension loop's integral ceiling never passes what full duty delivers: with duty_max
  * 100 (26.06 A) a slack wire at 1500 N (reel-in ceiling 36.5 A) has its ceiling at 26.06 A.
  * Guards: a ceiling above the output range (a wound-up integral that holds full duty). */
@@ -3496,6 +3523,7 @@ int main(void)
     RUN_TEST(test_drive_rail_is_overcurrent_below_threshold);
     RUN_TEST(test_resume_restarts_hold_count);
     RUN_TEST(test_fault_ignores_batch_published_after_latch);
+    RUN_TEST(test_release_with_clear_keeps_no_stale_batch);
     RUN_TEST(test_integral_ceiling_within_full_duty);
     RUN_TEST(test_run_tick_writes_its_outputs);
     RUN_TEST(test_telemetry_sequence_advances);
