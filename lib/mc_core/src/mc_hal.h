@@ -27,8 +27,9 @@ void mc_hal_write_outputs(const mc_outputs_t *out);
 /* Monotonic time since power-up, microseconds. */
 uint64_t mc_hal_micros(void);
 
-/* Persistent storage of the ADC table image: loads up to cap bytes into buf,
- * sets *len; false if nothing is stored. Main context only. */
+/* Persistent storage of the ADC table image: loads up to cap bytes into buf and
+ * returns true with *len set to the bytes loaded; false if nothing is stored
+ * (*len then unspecified: mc_core reads it only after true). Main context only. */
 bool mc_hal_storage_load(uint8_t *buf, size_t cap, size_t *len);
 
 /* Stores len bytes; false on failure. Main context only. */
