@@ -317,3 +317,16 @@ def test_too_few_measurements_counts_the_rotation_in_the_refusal(rig: RigConfig)
     with pytest.raises(DegenerateGeometryError) as e:
         least_squares_pose(rig, th, POSE[2])
     assert str(e.value) == "1 wire angle(s) and the rotation cannot fix 3 unknowns"
+
+
+def test_prediction_takes_a_float32_acceleration_at_its_value(rig: RigConfig) -> None:
+    # Invariant: a float32 commanded acceleration is converted to float64 before it meets dt, so the
+    # state is bit for bit the one predicted from the same values given as float64 (under NumPy 2's
+    # promotion rules a Python-float dt times a float32 array would be rounded in float32).
+    a32 = np.array([0.1, 0.2, 0.3], np.float32)
+    states = []
+    for a in (a32, a32.astype(np.float64)):
+        kf = PoseKalmanFilter(rig, PoseFix(POSE.copy(), np.eye(3) * 1e-4, 1.0), 0)
+        kf.predict(3, a)
+        states.append(kf.x)
+    assert np.array_equal(states[0], states[1])

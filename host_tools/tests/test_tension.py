@@ -36,6 +36,16 @@ def test_every_solution_is_within_limits_with_tiny_residual(rig: RigConfig) -> N
     assert np.all(np.isnan(sol.tensions[~sol.feasible]))
 
 
+def test_a_float32_wrench_gives_the_residual_of_its_float64_value(rig: RigConfig) -> None:
+    # Invariant: the wrench is converted to float64 before any arithmetic, so a float32 wrench gives
+    # bit for bit the residual of the same values as float64 (a float32 ||w|| differs by ~1e-8).
+    a, w = _random_problems(rig, 50, 7)
+    w32 = w.astype(np.float32)
+    t = np.full((50, 5), 1500.0)
+    assert np.all(np.linalg.norm(w32, axis=1) > 1.0)   # ||w||, not the 1 N floor, is the divisor
+    assert np.array_equal(equilibrium_residual(a, w32, t), equilibrium_residual(a, w32.astype(np.float64), t))
+
+
 def test_feasibility_agrees_with_linear_programming(rig: RigConfig) -> None:
     # Invariant: the polygon is empty exactly when the LP {A t = w, LO <= t <= HI} is infeasible.
     a, w = _random_problems(rig, 200, 2)
