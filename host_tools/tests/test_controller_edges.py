@@ -286,6 +286,18 @@ def test_feedback_is_the_configured_gain_below_saturation(rig: RigConfig) -> Non
     assert np.array_equal(MotionController(rig)._feedback_accel(START, 0), np.zeros(3))
 
 
+def test_a_zero_feedback_force_limit_gives_no_feedback_force(rig: RigConfig) -> None:
+    # Invariant: feedback_max_force_n = 0 (a valid limit: feedback off in x, y) gives zero feedback
+    # force, with or without a position error, and no division by the zero norm at zero error.
+    off = dataclasses.replace(rig, planner=dataclasses.replace(rig.planner, feedback_max_force_n=0.0))
+    mc = _controller(off)
+    assert mc.samples is not None
+    ref = mc.samples.poses[37]
+    for d in (np.zeros(3), np.array([0.01, -0.02, 0.0])):
+        fb = mc._feedback_accel(ref + d, 37)
+        assert np.array_equal(fb[:2], np.zeros(2)), d
+
+
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_a_replan_from_a_too_fast_plan_starts_inside_the_speed_limits(rig: RigConfig, sign: float) -> None:
     # Invariant: a carried velocity beyond the move's speed limits (a plan made under other limits)
