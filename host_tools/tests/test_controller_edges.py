@@ -298,6 +298,24 @@ def test_a_zero_feedback_force_limit_gives_no_feedback_force(rig: RigConfig) -> 
         assert np.array_equal(fb[:2], np.zeros(2)), d
 
 
+def test_a_feedback_of_exactly_one_is_dropped_where_it_is_infeasible() -> None:
+    # Invariant: any nonzero feedback, (1, 1, 1) m/s^2, rad/s^2 included, is dropped (the feedforward
+    # alone solved) where the points are infeasible with it and feasible without. Gains chosen so the
+    # feedback is exactly 1: force gain mass / e at an error of e = 2^-6 m, a moment saturated at I.
+    told = load_rig_config(DEFAULT_RIG)
+    fr, e = told.frame, 1.0 / 64
+    rig = dataclasses.replace(told, planner=dataclasses.replace(
+        told.planner, feedback_force_n_per_m=fr.mass_kg / e, feedback_max_force_n=1e6,
+        feedback_moment_nm_per_rad=1e6, feedback_max_moment_nm=fr.inertia_zz_kg_m2))
+    mc = MotionController(rig)
+    mc.set_goal(_at(np.array([2.54, 1.0, 0.0])), 2.59, 1.0)    # near the wall's right edge
+    pose = mc._reference_pose(0) - np.array([e, e, 1e-4])
+    assert np.array_equal(mc._feedback_accel(pose, 0), np.ones(3))
+    batch = mc.update(_at(pose, 0), -rig.planner.lead_ticks)  # the batch starts at tick 0, from pose
+    assert batch is not None and batch.mode == "move"
+    assert batch.message == "feedback dropped (infeasible with it)"
+
+
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_a_replan_from_a_too_fast_plan_starts_inside_the_speed_limits(rig: RigConfig, sign: float) -> None:
     # Invariant: a carried velocity beyond the move's speed limits (a plan made under other limits)
