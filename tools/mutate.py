@@ -355,6 +355,10 @@ _WORKER: _Judge | None = None  # in a MUTATE_JOBS worker process
 def _worker_init(work: Path, suites: list[str], files: list[Path], equivalents: dict[tuple[str, ...], str],
                  timeouts: dict[str, float]) -> None:
     global _WORKER
+    # Pool.terminate() ends workers with SIGTERM: main()'s handler (a clean exit for the run itself),
+    # inherited through fork, ran Python's exit in an idle worker instead, which hung in a lock
+    # (a run waited 6 min after its last mutant); a worker has nothing to clean up.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _WORKER = _Judge(work, f"tree-{os.getpid()}", suites, files, equivalents, timeouts)
 
 
