@@ -227,18 +227,22 @@ def test_a_replan_carries_the_last_plan_on_and_keeps_its_arrival(rig: RigConfig)
     assert b2.duration_s == pytest.approx(b1.duration_s - k * rig.control.dt_s, abs=1e-9)
 
 
-@pytest.mark.parametrize("late,carried", [(99, True), (100, False)])
+@pytest.mark.parametrize("late,carried", [(0, True), (99, True), (100, False)])
 def test_the_last_plan_is_carried_only_while_its_batch_lasts(rig: RigConfig, late: int, carried: bool) -> None:
-    # Invariant: a re-plan whose start tick is still inside the last batch (its point batch_points - 1
-    # at the latest) starts from that plan's velocity; one starting at or after the batch's end starts
-    # at rest (the measured velocity is not carried into a plan).
+    # Invariant: a re-plan whose start tick is still inside the last batch (its first point, at the
+    # same start tick, to its point batch_points - 1) starts from that plan's velocity; one starting at
+    # or after the batch's end starts at rest (the measured velocity is not carried into a plan).
     assert rig.control.batch_points == 100
-    mc, _ = _moving(rig)
-    b1 = mc.last_batch
-    assert b1 is not None
-    now = b1.start_tick + late - rig.planner.lead_ticks
+    mc, t = _moving(rig)
+    b0 = mc.last_batch
+    assert b0 is not None
+    lead = rig.planner.lead_ticks
+    b1 = mc.update(_at(b0.poses[t + lead - b0.start_tick], t + lead), t)   # a batch carried on from b0
+    assert b1 is not None and np.linalg.norm(b1.velocities[0, :2]) > 0.0     # so its first velocity is not rest
+    now = b1.start_tick + late - lead
+    mc._next_tick = None                       # due now, whatever the re-planning period
     measured = np.array([0.0005, -0.0003, 0.0])
-    b2 = mc.update(_at(b1.poses[min(late, 99)], now + rig.planner.lead_ticks, velocity=measured), now)
+    b2 = mc.update(_at(b1.poses[min(late, 99)], now + lead, velocity=measured), now)
     assert b2 is not None and b2.mode == "move"
     if carried:
         assert np.array_equal(b2.velocities[0, :2], b1.velocities[late, :2])
