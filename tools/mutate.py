@@ -543,6 +543,13 @@ def mutate_py(target: str, module: str, equivalents: dict[tuple[str, ...], str],
         spent.write_text(f"{sc.earlier_seconds + time.monotonic() - t0:.1f}\n")
     statuses = _py_statuses(work, env)
     sc.generated = len(statuses)
+    # A listed name is counted without looking at mutmut's verdict: say where the list is wrong
+    # (renumbered after its function changed, or a mutant the tests do kill).
+    for t, name in sorted(k for k in equivalents if len(k) == 2 and k[0] == target):
+        if name not in statuses:
+            progress(f"{target}: warning: listed equivalent {name} is no mutant of this run (stale entry)")
+        elif statuses[name] in ("killed", "timeout", "segfault"):
+            progress(f"{target}: warning: listed equivalent {name} is {statuses[name]} by the tests (wrong entry)")
     for name in sorted(statuses):
         status = statuses[name]
         if (target, name) in equivalents:
