@@ -330,3 +330,81 @@ def test_prediction_takes_a_float32_acceleration_at_its_value(rig: RigConfig) ->
         kf.predict(3, a)
         states.append(kf.x)
     assert np.array_equal(states[0], states[1])
+
+
+def test_float32_wire_angles_are_taken_at_their_value(rig: RigConfig) -> None:
+    # Invariant: wire angles given as float32 are converted to float64 before any arithmetic (the crossing's
+    # cos and sin would otherwise be rounded in float32, ~1e-7 m off): the crossing and the fit are bit for
+    # bit the ones from the same values given as float64.
+    th32 = wire_plane_angles(rig, POSE).astype(np.float32)
+    th64 = th32.astype(np.float64)
+    assert np.array_equal(two_wire_intersection(rig, th32, POSE[2]), two_wire_intersection(rig, th64, POSE[2]))
+    f32, f64 = least_squares_pose(rig, th32, POSE[2]), least_squares_pose(rig, th64, POSE[2])
+    assert np.array_equal(f32.pose, f64.pose) and np.array_equal(f32.covariance, f64.covariance)
+
+
+@pytest.mark.parametrize("pose", [POSE, np.array([0.4, 3.5, -0.2]), np.array([2.9, 0.5, 0.3])])
+def test_wire_angle_model_is_gravity_read_in_the_wire_imus_frame(rig: RigConfig, pose: np.ndarray) -> None:
+    # Invariant: the model is what lib/wire_angle reads: body x along the 3-D wire (towards the anchor), body z
+    # the wall normal made orthogonal to it, y = z x x, and theta = atan2(a_x, a_y) of the at-rest reading
+    # a = +y_wall (1 g up). Built here from cross products, independently of the closed form; the standoff
+    # (u_z ~ -0.01 .. -0.08 on this rig) makes the out-of-plane terms count well above the 1e-12 tolerance.
+    from host_tools.kinematics import wire_directions
+    up, normal = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    expect = []
+    for ex in wire_directions(rig, pose):
+        ez = normal - (normal @ ex) * ex
+        ez /= np.linalg.norm(ez)
+        ey = np.cross(ez, ex)
+        expect.append(np.arctan2(up @ ex, up @ ey))
+    assert wire_plane_angles(rig, pose) == pytest.approx(expect, abs=1e-12)
+    assert wire_plane_angles(rig, np.stack([pose, POSE]))[0] == pytest.approx(expect, abs=1e-12)
+
+
+def test_a_fit_without_a_crossing_starts_at_the_wall_centre(rig: RigConfig) -> None:
+    # Invariant: with no initial pose and no two-wire crossing to start from, Gauss-Newton starts at the wall
+    # centre, at the measured rotation if there is one (else 0): the fit is bit for bit the one given that
+    # start explicitly. No rotation (the crossing needs one), and a missing first wire IMU angle (M1), each
+    # leave the crossing out.
+    pose = np.array([0.9, 3.1, 0.08])
+    th = wire_plane_angles(rig, pose)
+    centre = np.array([rig.wall.width_m / 2, rig.wall.height_m / 2, 0.0])
+    for angles, rot, start_rot in ((th, float("nan"), 0.0), (np.where(np.arange(5) == 0, np.nan, th), pose[2], pose[2])):
+        start = centre + np.array([0.0, 0.0, start_rot])
+        default, given = least_squares_pose(rig, angles, rot), least_squares_pose(rig, angles, rot, initial=start)
+        assert np.array_equal(default.pose, given.pose) and np.array_equal(default.covariance, given.covariance)
+        assert default.pose == pytest.approx(pose, abs=1e-9)
+
+
+def test_a_fit_is_refused_where_its_wires_are_parallel_at_the_pose(rig: RigConfig) -> None:
+    # Invariant: three measurements that leave a direction of the pose free are refused with one exact line,
+    # not answered: at rotation 0 M1's and M2's attachments are at one height, so with the frame up there
+    # both wires are horizontal and neither angle (0 and pi) changes when the frame moves sideways.
+    from host_tools.estimation import DegenerateGeometryError
+    from host_tools.kinematics import rotated_attachments
+    pose = np.array([1.0, rig.anchors[0, 1] - rotated_attachments(rig, np.array([0.0, 0.0, 0.0]))[0, 1], 0.0])
+    th = np.where(np.arange(5) < 2, wire_plane_angles(rig, pose), np.nan)
+    with pytest.raises(DegenerateGeometryError) as e:
+        least_squares_pose(rig, th, 0.0, initial=pose)
+    assert str(e.value) == ("wire angles and rotation do not determine the pose"
+                            " (near-parallel wires at this position)")
+
+
+def test_a_fit_takes_at_most_30_gauss_newton_steps(rig: RigConfig, monkeypatch: pytest.MonkeyPatch) -> None:
+    # Invariant: a fix's work is bounded (it runs in the control loop): angles that no pose explains (every
+    # wire 0.2 rad off, no rotation) never converge, and the fit stops after exactly 30 steps (each step
+    # evaluates the model at the point and 3 offsets, 4 poses); consistent angles converge in a few.
+    import host_tools.estimation as estimation
+    steps = []
+    model = estimation.wire_plane_angles
+
+    def counted(r: RigConfig, poses: np.ndarray) -> np.ndarray:
+        steps.append(len(poses) == 4)
+        return model(r, poses)
+    monkeypatch.setattr(estimation, "wire_plane_angles", counted)
+    th = model(rig, POSE)
+    least_squares_pose(rig, th + 0.2)
+    assert sum(steps) == 30 and len(steps) == 30          # no convergence: no final evaluation
+    steps.clear()
+    assert least_squares_pose(rig, th).pose == pytest.approx(POSE, abs=1e-9)
+    assert sum(steps) <= 10 and len(steps) == sum(steps) + 1
