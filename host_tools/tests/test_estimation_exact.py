@@ -408,3 +408,70 @@ def test_a_fit_takes_at_most_30_gauss_newton_steps(rig: RigConfig, monkeypatch: 
     steps.clear()
     assert least_squares_pose(rig, th).pose == pytest.approx(POSE, abs=1e-9)
     assert sum(steps) <= 10 and len(steps) == sum(steps) + 1
+
+
+@pytest.mark.parametrize("slack", range(5))
+def test_lengths_fit_leaves_out_the_inconsistent_wire_whatever_its_share_of_the_move(rig: RigConfig,
+                                                                                     slack: int) -> None:
+    # Invariant: the wire left out is the one the other four's fit cannot explain, judged by the fit's
+    # residual (fitted minus measured changes), not by how much each wire changed: in a 36 mm move (wire
+    # changes 2-35 mm) 5 mm of slack reeled in on any one wire, the smallest changes included, is found.
+    from host_tools.estimation import lengths_pose_change
+    from host_tools.kinematics import wire_lengths
+    moved = POSE + np.array([0.03, 0.02, 0.0])
+    dl = wire_lengths(rig, moved) - wire_lengths(rig, POSE)
+    dl[slack] -= 0.005
+    dp, left_out = lengths_pose_change(rig, POSE, dl)
+    assert left_out == slack and dp[:2] == pytest.approx([0.03, 0.02], abs=5e-4)
+
+
+def test_a_crossing_at_an_anchor_is_refused(rig: RigConfig) -> None:
+    # Invariant: each wire's crossing must lie a positive distance from its anchor along the wire (s > 0):
+    # s = 0 exactly is refused as s < 0 is. At rotation 0 M1's and M2's attachments are at one height and
+    # their anchors too, so a horizontal M2 (angle 0) runs through the point where M1's attachment is on its
+    # anchor: it crosses M1 (straight up) there, and the solve gives s_M1 = 0.0.
+    from host_tools.estimation import DegenerateGeometryError
+    th = np.full(5, np.nan)
+    th[0], th[1] = np.pi / 2, 0.0
+    with pytest.raises(DegenerateGeometryError, match="^wire angles of M1 and M2 cross behind an anchor"):
+        two_wire_intersection(rig, th, 0.0, wires=("M1", "M2"))
+    th[1] = 0.05                                               # M2 rising to its anchor: the frame below the top
+    assert two_wire_intersection(rig, th, 0.0, wires=("M1", "M2"))[1] < rig.anchors[0, 1]
+
+
+def test_length_update_gates_at_3_sigma_by_default(rig: RigConfig) -> None:
+    # Invariant: without a gate argument a wire is used up to 3 standard deviations of innovation (here,
+    # with no pose uncertainty, 3 sigma_m) and left out beyond: 2.99 sigma used, 3.01 sigma not.
+    from host_tools.kinematics import wire_lengths
+    sigma = 0.001
+    for k, expect in ((2.99, True), (3.01, False)):
+        kf = PoseKalmanFilter(rig, PoseFix(POSE.copy(), np.zeros((3, 3)), 1.0), tick=0)
+        z = np.full(5, np.nan)
+        z[0] = wire_lengths(rig, POSE)[0] + k * sigma
+        assert kf.update_lengths(z, sigma)[0] == expect
+
+
+def test_length_monitor_threshold_is_the_limit_before_any_gap(rig: RigConfig) -> None:
+    # Invariant: a new monitor has seen no gap, so its noise is 0 and its threshold is the largest of limit_m
+    # and the floor, whatever noise_ratio is.
+    from host_tools.estimation import WireLengthMonitor
+    mon = WireLengthMonitor(rig, window_ticks=50, limit_m=0.005, noise_ratio=6.0, noise_ticks=100)
+    assert mon.noise_m == 0.0 and mon.threshold() == 0.005 and mon.threshold(floor_m=0.008) == 0.008
+    assert not mon.faulty(0.005) and mon.faulty(0.0051)
+
+
+def test_length_monitor_noise_is_the_median_of_exactly_the_last_noise_ticks(rig: RigConfig) -> None:
+    # Invariant: at tick t the noise is the median gap of ticks t - noise_ticks .. t - 1 (noise_ticks of them,
+    # the oldest inclusive); older gaps are forgotten by their tick (not by their size). With the lengths
+    # unchanged each gap is exactly the estimate's x offset from the first pose: gaps 1, 2, ... 8 mm at ticks
+    # 101 .. 108, noise_ticks 3.
+    from host_tools.estimation import WireLengthMonitor
+    mon = WireLengthMonitor(rig, window_ticks=1000, limit_m=0.001, noise_ratio=1.0, noise_ticks=3)
+    mon.update(100, POSE, np.zeros(5))
+    seen = []
+    for k in range(1, 9):
+        gap, _ = mon.update(100 + k, POSE + np.array([0.001 * k, 0.0, 0.0]), np.zeros(5))
+        assert gap == pytest.approx(0.001 * k, abs=1e-12)
+        seen.append(mon.noise_m)
+    # tick 101: [0] (tick 100), 102: [0, 1], 103: [0, 1, 2], from 104 the three before: [k-3, k-2, k-1]
+    assert seen == pytest.approx([0.0, 0.0005, 0.001, 0.002, 0.003, 0.004, 0.005, 0.006], abs=1e-12)
