@@ -297,3 +297,69 @@ def test_coefficients_are_double_for_any_input_and_one_axis_works_alone() -> Non
     one = quintic_coefficients(s32[:, 1], e32[:, 1], 7.3)
     assert one.shape == (6,)
     np.testing.assert_array_equal(one, batch[1])
+
+
+def test_peak_ratio_is_exact_where_a_slow_moves_peaks_are_flat() -> None:
+    # Invariant: the peaks are refined to the critical point also where the normalised polynomial is
+    # nearly flat there (a slow 16 s move with small boundary velocities and accelerations: its second
+    # derivative in normalised time is small at the peak, and the grid's best sample is 0.2 % low).
+    s = np.array([[-0.00024, -9e-05, 0.0], [2e-05, -0.0001, -0.00012], [-0.00029, 0.00014, 7e-05]])
+    e = np.array([[-0.00024, 0.00011, -0.00013], [0.00027, 7e-05, -4e-05], [0.0002, -7e-05, 0.00022]])
+    traj = Trajectory(quintic_coefficients(s, e, 16.353), 16.353)
+    exact = max(np.max(_exact_peak(traj.coefficients, 16.353, 2) / A_MAX),
+                np.max(_exact_peak(traj.coefficients, 16.353, 1) / V_MAX))
+    assert traj.peak_ratio(A_MAX, V_MAX) == pytest.approx(exact, rel=1e-9)
+
+
+def _hints_at_the_limit(s: np.ndarray, e: np.ndarray, a: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+    """Two adjacent hints (to the last bit) that plan_trajectory keeps and does not keep: bisection on its own
+    decision, between the planned duration (kept as a hint) and half of it (over the limits, not kept)."""
+    def kept(t: float) -> bool:
+        return plan_trajectory(s, e, a, v, hint_s=t).duration_s == t
+    inside = plan_trajectory(s, e, a, v).duration_s
+    outside = 0.5 * inside
+    assert kept(inside) and not kept(outside)                           # the bracket
+    while float(np.nextafter(outside, inside)) != inside:
+        mid = 0.5 * (outside + inside)
+        inside, outside = (mid, outside) if kept(mid) else (inside, mid)
+    return inside, outside                   # Python floats, as the planner's own durations (a NumPy float64
+                                             # times a float32 array is float64; a Python float is not)
+
+
+@pytest.mark.parametrize("end_pos", [[1.003, 2.002, 0.051], [1.61, 1.73, 0.1]])
+def test_single_precision_inputs_decide_a_hint_at_the_limit_as_double_does(end_pos: list[float]) -> None:
+    # Invariant: states and limits are converted to float64 before any arithmetic, also inside the duration
+    # search (T v, T^2 a and T v_max, T^2 a_max would otherwise be rounded in float32, ~1e-7): float32 inputs
+    # decide the two hints either side of the limit's edge (adjacent doubles) as the same values in double do
+    # (kept exactly, or searched to the same duration), for an acceleration-bound (short) and a velocity-bound
+    # (long) move.
+    start = np.array([[1.0, 2.0, 0.05], [0.0013, -0.0011, 0.0007], [0.0011, 0.0021, -0.0013]], np.float32)
+    end = np.array([end_pos, [0.0011, 0.0017, -0.0013], [-0.0017, 0.0012, 0.0019]], np.float32)
+    a32, v32 = A_MAX.astype(np.float32), V_MAX.astype(np.float32)
+    d64 = [x.astype(np.float64) for x in (start, end, a32, v32)]
+    for hint in _hints_at_the_limit(*d64):
+        assert plan_trajectory(start, end, a32, v32, hint_s=hint).duration_s == \
+            plan_trajectory(*d64, hint_s=hint).duration_s
+
+
+def test_no_arithmetic_on_a_zero_duration() -> None:
+    # Invariant: the limits are never evaluated at T = 0 (0 / 0 in the normalisation): neither the default
+    # min_duration_s of 0 nor a zero hint is tried, so planning raises no floating-point warning.
+    import warnings
+    s, e = rest_state([1.0, 1.0, 0.0]), rest_state([1.02, 1.01, 0.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with np.errstate(all="warn"):
+            plain = plan_trajectory(s, e, A_MAX, V_MAX)
+            assert plan_trajectory(s, e, A_MAX, V_MAX, hint_s=0.0).duration_s == plain.duration_s
+
+
+def test_the_search_tries_4096_s_itself() -> None:
+    # Invariant: "no duration up to 4096 s" is inclusive: a move that needs about 3000 s (0.16 m at
+    # 1e-4 m/s), searched from a 2048 s minimum that is too short, is planned at 4096 s's bisection, not
+    # refused.
+    v = np.array([1e-4, 1e-4, 1e-4])
+    s, e = rest_state([1.0, 1.0, 0.0]), rest_state([1.16, 1.0, 0.0])
+    traj = plan_trajectory(s, e, A_MAX, v, min_duration_s=2048.0)
+    assert 2048.0 < traj.duration_s < 4096.0
+    assert USE_FRACTION <= traj.peak_ratio(A_MAX, v) <= 1.0
