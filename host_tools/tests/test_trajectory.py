@@ -363,3 +363,32 @@ def test_the_search_tries_4096_s_itself() -> None:
     traj = plan_trajectory(s, e, A_MAX, v, min_duration_s=2048.0)
     assert 2048.0 < traj.duration_s < 4096.0
     assert USE_FRACTION <= traj.peak_ratio(A_MAX, v) <= 1.0
+
+
+def test_a_minimum_the_limits_do_not_allow_is_not_the_duration() -> None:
+    # Invariant: min_duration_s is returned as is only when the limits allow it: a minimum 10 % shorter than
+    # the planned duration (peaks ~1.2x the limits) is searched past to a duration that keeps them.
+    s, e = rest_state([1.0, 1.0, 0.0]), rest_state([1.02, 1.01, 0.0])
+    plain = plan_trajectory(s, e, A_MAX, V_MAX)
+    short = plan_trajectory(s, e, A_MAX, V_MAX, min_duration_s=0.9 * plain.duration_s)
+    assert short.duration_s > 0.9 * plain.duration_s and _meets_the_99_percent_rule(short)
+
+
+def test_the_duration_is_never_below_the_minimum() -> None:
+    # Invariant: the duration is at least min_duration_s even where only shorter ones keep the limits: with
+    # boundary accelerations that over long durations swing the move past them (peaks over the limits beyond
+    # ~190 s, within them from ~0.52 s), a 250 s minimum is refused, not answered with a 0.52 s plan.
+    s = np.array([[1.0, 2.0, 0.05], [0.0013, -0.0011, 0.0007], [0.0011, 0.0021, -0.0013]])
+    e = np.array([[1.003, 2.002, 0.051], [0.0011, 0.0017, -0.0013], [-0.0017, 0.0012, 0.0019]])
+    assert plan_trajectory(s, e, A_MAX, V_MAX).duration_s < 1.0             # the premise: short ones keep them
+    with pytest.raises(TrajectoryError, match=r"^no duration up to 4096 s keeps within the limits"):
+        plan_trajectory(s, e, A_MAX, V_MAX, min_duration_s=250.0)
+
+
+@pytest.mark.parametrize("step_m", [1e-8, 1e-10])
+def test_moves_far_below_the_search_start_meet_the_rule(step_m: float) -> None:
+    # Invariant: the 99 % rule holds however short the move: a 10 nm and a 0.1 nm step (~1 ms and ~0.1 ms)
+    # are bisected into the band; the bisection's width stop (relative, 1e-9 of T) never ends it first.
+    s, e = rest_state([1.0, 1.0, 0.0]), rest_state([1.0 + step_m, 1.0, 0.0])
+    traj = plan_trajectory(s, e, A_MAX, V_MAX)
+    assert traj.duration_s < 2e-3 and _meets_the_99_percent_rule(traj)
