@@ -369,7 +369,8 @@ def test_a_fit_without_a_crossing_starts_at_the_wall_centre(rig: RigConfig) -> N
     pose = np.array([0.9, 3.1, 0.08])
     th = wire_plane_angles(rig, pose)
     centre = np.array([rig.wall.width_m / 2, rig.wall.height_m / 2, 0.0])
-    for angles, rot, start_rot in ((th, float("nan"), 0.0), (np.where(np.arange(5) == 0, np.nan, th), pose[2], pose[2])):
+    no_m1 = np.where(np.arange(5) == 0, np.nan, th)
+    for angles, rot, start_rot in ((th, float("nan"), 0.0), (no_m1, pose[2], pose[2])):
         start = centre + np.array([0.0, 0.0, start_rot])
         default, given = least_squares_pose(rig, angles, rot), least_squares_pose(rig, angles, rot, initial=start)
         assert np.array_equal(default.pose, given.pose) and np.array_equal(default.covariance, given.covariance)
