@@ -330,3 +330,149 @@ def test_prediction_takes_a_float32_acceleration_at_its_value(rig: RigConfig) ->
         kf.predict(3, a)
         states.append(kf.x)
     assert np.array_equal(states[0], states[1])
+
+
+def test_float32_wire_angles_are_taken_at_their_value(rig: RigConfig) -> None:
+    # Invariant: wire angles given as float32 are converted to float64 before any arithmetic (the crossing's
+    # cos and sin would otherwise be rounded in float32, ~1e-7 m off): the crossing and the fit are bit for
+    # bit the ones from the same values given as float64.
+    th32 = wire_plane_angles(rig, POSE).astype(np.float32)
+    th64 = th32.astype(np.float64)
+    assert np.array_equal(two_wire_intersection(rig, th32, POSE[2]), two_wire_intersection(rig, th64, POSE[2]))
+    f32, f64 = least_squares_pose(rig, th32, POSE[2]), least_squares_pose(rig, th64, POSE[2])
+    assert np.array_equal(f32.pose, f64.pose) and np.array_equal(f32.covariance, f64.covariance)
+
+
+@pytest.mark.parametrize("pose", [POSE, np.array([0.4, 3.5, -0.2]), np.array([2.9, 0.5, 0.3])])
+def test_wire_angle_model_is_gravity_read_in_the_wire_imus_frame(rig: RigConfig, pose: np.ndarray) -> None:
+    # Invariant: the model is what lib/wire_angle reads: body x along the 3-D wire (towards the anchor), body z
+    # the wall normal made orthogonal to it, y = z x x, and theta = atan2(a_x, a_y) of the at-rest reading
+    # a = +y_wall (1 g up). Built here from cross products, independently of the closed form; the standoff
+    # (u_z ~ -0.01 .. -0.08 on this rig) makes the out-of-plane terms count well above the 1e-12 tolerance.
+    from host_tools.kinematics import wire_directions
+    up, normal = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    expect = []
+    for ex in wire_directions(rig, pose):
+        ez = normal - (normal @ ex) * ex
+        ez /= np.linalg.norm(ez)
+        ey = np.cross(ez, ex)
+        expect.append(np.arctan2(up @ ex, up @ ey))
+    assert wire_plane_angles(rig, pose) == pytest.approx(expect, abs=1e-12)
+    assert wire_plane_angles(rig, np.stack([pose, POSE]))[0] == pytest.approx(expect, abs=1e-12)
+
+
+def test_a_fit_without_a_crossing_starts_at_the_wall_centre(rig: RigConfig) -> None:
+    # Invariant: with no initial pose and no two-wire crossing to start from, Gauss-Newton starts at the wall
+    # centre, at the measured rotation if there is one (else 0): the fit is bit for bit the one given that
+    # start explicitly. No rotation (the crossing needs one), and a missing first wire IMU angle (M1), each
+    # leave the crossing out.
+    pose = np.array([0.9, 3.1, 0.08])
+    th = wire_plane_angles(rig, pose)
+    centre = np.array([rig.wall.width_m / 2, rig.wall.height_m / 2, 0.0])
+    no_m1 = np.where(np.arange(5) == 0, np.nan, th)
+    for angles, rot, start_rot in ((th, float("nan"), 0.0), (no_m1, pose[2], pose[2])):
+        start = centre + np.array([0.0, 0.0, start_rot])
+        default, given = least_squares_pose(rig, angles, rot), least_squares_pose(rig, angles, rot, initial=start)
+        assert np.array_equal(default.pose, given.pose) and np.array_equal(default.covariance, given.covariance)
+        assert default.pose == pytest.approx(pose, abs=1e-9)
+
+
+def test_a_fit_is_refused_where_its_wires_are_parallel_at_the_pose(rig: RigConfig) -> None:
+    # Invariant: three measurements that leave a direction of the pose free are refused with one exact line,
+    # not answered: at rotation 0 M1's and M2's attachments are at one height, so with the frame up there
+    # both wires are horizontal and neither angle (0 and pi) changes when the frame moves sideways.
+    from host_tools.estimation import DegenerateGeometryError
+    from host_tools.kinematics import rotated_attachments
+    pose = np.array([1.0, rig.anchors[0, 1] - rotated_attachments(rig, np.array([0.0, 0.0, 0.0]))[0, 1], 0.0])
+    th = np.where(np.arange(5) < 2, wire_plane_angles(rig, pose), np.nan)
+    with pytest.raises(DegenerateGeometryError) as e:
+        least_squares_pose(rig, th, 0.0, initial=pose)
+    assert str(e.value) == ("wire angles and rotation do not determine the pose"
+                            " (near-parallel wires at this position)")
+
+
+def test_a_fit_takes_at_most_30_gauss_newton_steps(rig: RigConfig, monkeypatch: pytest.MonkeyPatch) -> None:
+    # Invariant: a fix's work is bounded (it runs in the control loop): angles that no pose explains (every
+    # wire 0.2 rad off, no rotation) never converge, and the fit stops after exactly 30 steps (each step
+    # evaluates the model at the point and 3 offsets, 4 poses); consistent angles converge in a few.
+    import host_tools.estimation as estimation
+    steps = []
+    model = estimation.wire_plane_angles
+
+    def counted(r: RigConfig, poses: np.ndarray) -> np.ndarray:
+        steps.append(len(poses) == 4)
+        return model(r, poses)
+    monkeypatch.setattr(estimation, "wire_plane_angles", counted)
+    th = model(rig, POSE)
+    least_squares_pose(rig, th + 0.2)
+    assert sum(steps) == 30 and len(steps) == 30          # no convergence: no final evaluation
+    steps.clear()
+    assert least_squares_pose(rig, th).pose == pytest.approx(POSE, abs=1e-9)
+    assert sum(steps) <= 10 and len(steps) == sum(steps) + 1
+
+
+@pytest.mark.parametrize("slack", range(5))
+def test_lengths_fit_leaves_out_the_inconsistent_wire_whatever_its_share_of_the_move(rig: RigConfig,
+                                                                                     slack: int) -> None:
+    # Invariant: the wire left out is the one the other four's fit cannot explain, judged by the fit's
+    # residual (fitted minus measured changes), not by how much each wire changed: in a 36 mm move (wire
+    # changes 2-35 mm) 5 mm of slack reeled in on any one wire, the smallest changes included, is found.
+    from host_tools.estimation import lengths_pose_change
+    from host_tools.kinematics import wire_lengths
+    moved = POSE + np.array([0.03, 0.02, 0.0])
+    dl = wire_lengths(rig, moved) - wire_lengths(rig, POSE)
+    dl[slack] -= 0.005
+    dp, left_out = lengths_pose_change(rig, POSE, dl)
+    assert left_out == slack and dp[:2] == pytest.approx([0.03, 0.02], abs=5e-4)
+
+
+def test_a_crossing_at_an_anchor_is_refused(rig: RigConfig) -> None:
+    # Invariant: each wire's crossing must lie a positive distance from its anchor along the wire (s > 0):
+    # s = 0 exactly is refused as s < 0 is. At rotation 0 M1's and M2's attachments are at one height and
+    # their anchors too, so a horizontal M2 (angle 0) runs through the point where M1's attachment is on its
+    # anchor: it crosses M1 (straight up) there, and the solve gives s_M1 = 0.0.
+    from host_tools.estimation import DegenerateGeometryError
+    th = np.full(5, np.nan)
+    th[0], th[1] = np.pi / 2, 0.0
+    with pytest.raises(DegenerateGeometryError, match="^wire angles of M1 and M2 cross behind an anchor"):
+        two_wire_intersection(rig, th, 0.0, wires=("M1", "M2"))
+    th[1] = 0.05                                               # M2 rising to its anchor: the frame below the top
+    assert two_wire_intersection(rig, th, 0.0, wires=("M1", "M2"))[1] < rig.anchors[0, 1]
+
+
+def test_length_update_gates_at_3_sigma_by_default(rig: RigConfig) -> None:
+    # Invariant: without a gate argument a wire is used up to 3 standard deviations of innovation (here,
+    # with no pose uncertainty, 3 sigma_m) and left out beyond: 2.99 sigma used, 3.01 sigma not.
+    from host_tools.kinematics import wire_lengths
+    sigma = 0.001
+    for k, expect in ((2.99, True), (3.01, False)):
+        kf = PoseKalmanFilter(rig, PoseFix(POSE.copy(), np.zeros((3, 3)), 1.0), tick=0)
+        z = np.full(5, np.nan)
+        z[0] = wire_lengths(rig, POSE)[0] + k * sigma
+        assert kf.update_lengths(z, sigma)[0] == expect
+
+
+def test_length_monitor_threshold_is_the_limit_before_any_gap(rig: RigConfig) -> None:
+    # Invariant: a new monitor has seen no gap, so its noise is 0 and its threshold is the largest of limit_m
+    # and the floor, whatever noise_ratio is.
+    from host_tools.estimation import WireLengthMonitor
+    mon = WireLengthMonitor(rig, window_ticks=50, limit_m=0.005, noise_ratio=6.0, noise_ticks=100)
+    assert mon.noise_m == 0.0 and mon.threshold() == 0.005 and mon.threshold(floor_m=0.008) == 0.008
+    assert not mon.faulty(0.005) and mon.faulty(0.0051)
+
+
+def test_length_monitor_noise_is_the_median_of_exactly_the_last_noise_ticks(rig: RigConfig) -> None:
+    # Invariant: at tick t the noise is the median gap of ticks t - noise_ticks .. t - 1 (noise_ticks of them,
+    # the oldest inclusive); older gaps are forgotten by their tick (not by their size). With the lengths
+    # unchanged each gap is exactly the estimate's x offset from the first pose: gaps 1, 2, ... 8 mm at ticks
+    # 101 .. 108, noise_ticks 3.
+    from host_tools.estimation import WireLengthMonitor
+    mon = WireLengthMonitor(rig, window_ticks=1000, limit_m=0.001, noise_ratio=1.0, noise_ticks=3)
+    mon.update(100, POSE, np.zeros(5))
+    seen = []
+    for k in range(1, 9):
+        gap, _ = mon.update(100 + k, POSE + np.array([0.001 * k, 0.0, 0.0]), np.zeros(5))
+        assert gap == pytest.approx(0.001 * k, abs=1e-12)
+        seen.append(mon.noise_m)
+    # tick 101: [0] (tick 100), 102: [0, 1], 103: [0, 1, 2], from 104 the three before: [k-3, k-2, k-1]
+    assert seen == pytest.approx([0.0, 0.0005, 0.001, 0.002, 0.003, 0.004, 0.005, 0.006], abs=1e-12)
