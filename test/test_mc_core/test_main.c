@@ -2596,6 +2596,15 @@ static void publish_raw(uint32_t id, uint32_t start_tick, uint16_t n)
     TEST_ASSERT_EQUAL_INT(FORCE_BUFFER_OK, force_buffer_publish(&mc.buffer, id, start_tick, n));
 }
 
+/* Started with M4's sensor stuck at its rail until the stuck-sensor fault latches (FAULT). */
+static void start_latched_stuck_sensor(const mc_config_t *c)
+{
+    start(NULL);
+    plant.forced_raw[3] = 0;
+    ticks((int)c->stuck_ticks);
+    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+}
+
 /* Invariant: a latched fault ignores the force buffer, and the clear that ends it starts from no
  * batch: one that reached the buffer as the fault latched never drives, neither during the fault
  * (even after a silence longer than the link timeout: FAULT every tick, no duty) nor after the
@@ -2605,10 +2614,7 @@ static void test_fault_ignores_batch_published_after_latch(void)
 {
     const mc_config_t c = mc_config_default();
     int i, m;
-    start(NULL);
-    plant.forced_raw[3] = 0;
-    ticks((int)c.stuck_ticks);
-    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    start_latched_stuck_sensor(&c);
     ticks((int)c.link_timeout_ticks + 50);
     fill(900.0f);
     publish_raw(99u, mc_core_next_tick(&mc), 10);
@@ -2637,10 +2643,7 @@ static void test_release_with_clear_keeps_no_stale_batch(void)
 {
     const mc_config_t c = mc_config_default();
     int i, m;
-    start(NULL);
-    plant.forced_raw[3] = 0;
-    ticks((int)c.stuck_ticks);
-    TEST_ASSERT_EQUAL_UINT8(MC_STATE_FAULT, telem().state);
+    start_latched_stuck_sensor(&c);
     fill(900.0f);
     publish_raw(99u, mc_core_next_tick(&mc) + 3u, 50);
     plant.forced_raw[3] = -1;
