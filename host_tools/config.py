@@ -162,6 +162,7 @@ class PlannerConfig:
     payout_speed_share: float = 1.0  # share of the planned pay-out speed the controller is asked for
     payout_ramp_ticks: int = 0     # pay-out effort ramps up over the first and down over the last this many ticks of a stretch
     tension_floor_margin_n: float = 0.0  # commanded tensions keep this far above tension.min_n where the wires can hold that
+    reference_max_lag_m: float = 0.0   # the move's reference waits for a frame this far behind it (0: it keeps the clock's time)
 
     @property
     def payout_controller_n_per_m_s(self) -> float:
@@ -417,7 +418,8 @@ def parse_rig_config(data: dict[str, Any], path: Path = Path("<memory>")) -> Rig
         s.number("process_accel_sigma_m_s2", positive=True),
         s.number("payout_speed_share", positive=True, default=1.0),
         payout_ramp_ticks=s.integer("payout_ramp_ticks", minimum=0, default=0),
-        tension_floor_margin_n=s.number("tension_floor_margin_n", non_negative=True, default=0.0))
+        tension_floor_margin_n=s.number("tension_floor_margin_n", non_negative=True, default=0.0),
+        reference_max_lag_m=s.number("reference_max_lag_m", non_negative=True, default=0.0))
     s.done()
     if planner.payout_speed_share > 1.0:
         raise RigConfigError(f"{path}: planner.payout_speed_share: must be within (0, 1], got"

@@ -13,8 +13,12 @@ Feedback: every batch is re-planned from the current estimate (its pose,
 extrapolated to the tick where the batch takes effect) to the goal, carrying
 the previous plan's velocity so a frame that lags is driven on rather than
 re-started from rest. Each lengthening wire's effort is its planned rate plus a
-gain times its length error against the move checked at set_goal (time-indexed,
-so re-planning cannot reset it), and pose feedback adds a wrench towards it.
+gain times its length error against the reference (the move checked at
+set_goal, so re-planning cannot reset it), and pose feedback adds a wrench
+towards it. The reference's clock runs with the controller's, slowed as the
+frame falls behind it (`planner.reference_max_lag_m`) and stopped while the
+controller is not driving: it waits for the frame instead of paying the wires
+out ahead of it.
 """
 from __future__ import annotations
 
@@ -177,7 +181,8 @@ class MotionController:
         self.goal: F64 | None = None
         self.holding = True
         self._next_tick: int | None = None
-        self._move_tick = 0                       # tick the move's reference starts at
+        self._ref_index = 0.0                     # where the reference is in the move's samples ...
+        self._ref_tick = 0                        # ... at this controller tick
         self.last_batch: Batch | None = None
 
     # -- goals -------------------------------------------------------------------------------
@@ -194,7 +199,7 @@ class MotionController:
         start = np.vstack([estimate.pose, along_the_way(v0, estimate.pose, (x, y)), np.zeros(3)])
         move = plan_move(self.rig, start, x, y, rotation)
         self.move, self.goal, self.holding, self._next_tick = move, move.goal, False, None
-        self._move_tick = estimate.tick
+        self._ref_index, self._ref_tick = 0.0, estimate.tick
         return move
 
     def at_goal(self, estimate: PoseEstimate) -> bool:
@@ -227,6 +232,7 @@ class MotionController:
         if self.goal is None or self.holding:
             batch = self._hold(start_tick, estimate.pose, "at goal" if self.goal is not None else "no goal")
         else:
+            self._advance_reference(start_tick, p0)
             batch = self._move(start_tick, p0, v0, a0)
         self.last_batch = batch
         return batch
@@ -278,10 +284,31 @@ class MotionController:
                          moment / self.rig.frame.inertia_zz_kg_m2])
 
     def _reference_pose(self, tick: int) -> F64:
-        """Where the move checked at set_goal is at `tick` (its goal once it has ended)."""
+        """Where the reference (the move checked at set_goal) is at `tick` (its goal once it has
+        ended): from where its clock stands, on at the controller's pace."""
         assert self.move is not None
         ref = self.move.samples.poses
-        return ref[min(max(tick - self._move_tick, 0), len(ref) - 1)]
+        k = int(np.floor(self._ref_index + tick - self._ref_tick + 1e-9))
+        return ref[min(max(k, 0), len(ref) - 1)]
+
+    def _advance_reference(self, tick: int, pose: F64) -> None:
+        """Moves the reference's clock on to `tick`, the frame (estimated) at `pose`.
+
+        With `planner.reference_max_lag_m` > 0 it advances by the ticks since the last batch, at
+        most one re-planning period (a pause in driving, such as the loop's length-disagreement
+        hold, does not count), times 1 - lag / reference_max_lag_m (0 beyond it), the lag being
+        the frame's distance from where the reference stands. Why: a reference that runs on
+        ahead of a frame its reeling wires cannot lift at the planned pace tops up the pay-out
+        of the lengthening ones against lengths the frame is not at, and they go slack (full
+        scale seed 6: M5 at 0 N, then 0.11 m behind after four length holds). With 0 the
+        reference keeps the controller's time."""
+        elapsed = tick - self._ref_tick
+        lag_max = self.rig.planner.reference_max_lag_m
+        if lag_max > 0.0:
+            lag = float(np.hypot(*(self._reference_pose(self._ref_tick)[:2] - pose[:2])))
+            elapsed = min(max(elapsed, 0), self.replan_ticks) * max(0.0, 1.0 - lag / lag_max)
+        self._ref_index += elapsed
+        self._ref_tick = tick
 
     def _reference_lengths(self, tick: int) -> F64:
         """(5,) wire lengths at the reference pose of `tick` (m)."""

@@ -176,10 +176,20 @@ def test_replan_rate_is_checked_and_sets_the_batch_cadence(rig: RigConfig) -> No
             MotionController(rig, replan_hz=bad)
 
 
+def _drive_on_reference(mc: MotionController, until: int) -> None:
+    """Updates mc every re-planning period from tick 0 to before `until`, the estimate always on
+    the reference: its clock (which runs only while the controller drives) then stands at `until`."""
+    lead = mc.rig.planner.lead_ticks
+    for t in range(0, until, mc.replan_ticks):
+        b = mc.update(_at(mc._reference_pose(t + lead), t + lead), t)
+        assert b is not None and b.mode == "move"
+
+
 def _moving(rig: RigConfig) -> tuple[MotionController, int]:
     """A controller 4 s into its move, the estimate on the checked move; (it, the next tick due)."""
     mc = _controller(rig)
     t = 40 * mc.replan_ticks
+    _drive_on_reference(mc, t)
     b = mc.update(_at(mc._reference_pose(t + rig.planner.lead_ticks), t), t)
     assert b is not None and b.mode == "move"
     return mc, t + mc.replan_ticks
@@ -521,7 +531,7 @@ def test_adjusted_points_drop_the_feedback_where_it_does_not_hold(mockup: RigCon
 @pytest.mark.parametrize("case", ["across_the_pause", "tiny_efforts", "floor_margin", "drum_inertia"])
 def test_move_setpoints_on_absolute_ticks_any_effort_and_the_raised_floor(rig: RigConfig, case: str) -> None:
     # Invariant: a move batch's set-points are minus the pay-out effort where it is positive (however
-    # small: 0.02-0.3 N with no breakaway and 100 N per m/s), judged on the points' absolute ticks (a batch
+    # small: 0.3-0.6 N with no breakaway and 20 N per m/s, 4 s into the move), judged on the points' absolute ticks (a batch
     # from tick 245 pays nothing in the take-up pause at 250..299 and pays out before and after it), else
     # the commanded tensions (with a floor margin told: the planned ones raised, commanded_tensions).
     from host_tools.controller import commanded_tensions, payout_efforts
@@ -529,13 +539,14 @@ def test_move_setpoints_on_absolute_ticks_any_effort_and_the_raised_floor(rig: R
     pl = rig.planner
     told = {"across_the_pause": rig,
             "tiny_efforts": dataclasses.replace(rig, planner=dataclasses.replace(pl, payout_breakaway_n=0.0,
-                                                                                 payout_n_per_m_s=100.0)),
+                                                                                 payout_n_per_m_s=20.0)),
             "floor_margin": dataclasses.replace(rig, planner=dataclasses.replace(pl, tension_floor_margin_n=150.0)),
             "drum_inertia": dataclasses.replace(rig, winch=dataclasses.replace(rig.winch, rotor_inertia_kg_m2=3.0e-5))}[case]
     lead, n, dt = pl.lead_ticks, rig.control.batch_points, rig.control.dt_s
     now = 240 if case in ("across_the_pause", "drum_inertia") else 400
     mc = MotionController(told)
     mc.set_goal(_at(START), *GOAL)
+    _drive_on_reference(mc, now)
     b = mc.update(_at(mc._reference_pose(now + lead), now + lead), now)
     assert b is not None and b.mode == "move"
     ticks = b.start_tick + np.arange(n - 1)
@@ -557,7 +568,7 @@ def test_move_setpoints_on_absolute_ticks_any_effort_and_the_raised_floor(rig: R
         assert pause.sum() == pl.payout_take_up_ticks and b.start_tick == 245
         assert not paying[:-1][pause].any() and paying[:-1][~pause].any(axis=0).sum() >= 2
     elif case == "tiny_efforts":
-        assert paying.any() and np.all(b.setpoints[paying] > -1.0)
+        assert paying.any() and np.all(b.setpoints[paying] > -1.0), b.setpoints[paying].min()
     else:
         assert np.all(commanded >= rig.tension.min_n + 150.0 - 1e-6) and not np.array_equal(commanded, b.tensions)
 
@@ -607,3 +618,59 @@ def test_a_new_controller_holds_and_a_slow_replan_rate_is_allowed(rig: RigConfig
     assert g is not None and mc.update(_at(g), 0).mode == "hold" and mc.holding is True     # type: ignore[union-attr]
     far = np.array([g[0] + 0.05, g[1], g[2]])
     assert mc.update(_at(far, 10), 10).mode == "move" and mc.holding is False              # type: ignore[union-attr]
+
+
+def _lagging(rig: RigConfig, lag_max: float) -> tuple[MotionController, int]:
+    """A controller with planner.reference_max_lag_m = lag_max driven 2 s on its reference;
+    (it, the tick its next batch is due)."""
+    mc = MotionController(dataclasses.replace(rig, planner=dataclasses.replace(rig.planner,
+                                                                               reference_max_lag_m=lag_max)))
+    mc.set_goal(_at(START), *GOAL)
+    _drive_on_reference(mc, 200)
+    return mc, 200
+
+
+@pytest.mark.parametrize("share, advanced", [(0.0, 1.0), (0.5, 0.5), (1.0, 0.0), (1.2, 0.0)])
+def test_the_reference_advances_slower_the_further_the_frame_is_behind(rig: RigConfig, share: float,
+                                                                        advanced: float) -> None:
+    # Invariant: per batch the reference's clock advances by the ticks since the last one times
+    # 1 - lag / reference_max_lag_m, and not at all from that lag on (never back): a frame on its
+    # reference gets it at the controller's pace, one half the limit behind half of it.
+    mc, t = _lagging(rig, 0.05)
+    i0, ref = mc._ref_index, mc._reference_pose(mc._ref_tick)
+    pose = ref + np.array([0.6, 0.8, 0.0]) * share * 0.05        # |(0.6, 0.8)| = 1: the lag is share x limit
+    b = mc.update(_at(pose, t + rig.planner.lead_ticks), t)
+    assert b is not None and b.mode == "move"
+    assert mc._ref_tick == t + rig.planner.lead_ticks
+    assert mc._ref_index == pytest.approx(i0 + advanced * mc.replan_ticks, abs=1e-9)
+
+
+@pytest.mark.parametrize("lag_max, advanced", [(0.05, 10), (0.0, 260)])
+def test_a_pause_in_driving_does_not_run_the_reference_on(rig: RigConfig, lag_max: float, advanced: int) -> None:
+    # Invariant: with the reference waiting for the frame (reference_max_lag_m > 0), ticks without
+    # batches (the loop's length-disagreement hold sends none for 2.5 s) advance it by one
+    # re-planning period at most; with 0 it keeps the controller's time, the whole gap (the last
+    # batch was at tick 190, this one 260 ticks later).
+    mc, t = _lagging(rig, lag_max)
+    assert mc.replan_ticks == 10
+    i0, here = mc._ref_index, mc._reference_pose(mc._ref_tick)
+    later = t + 250
+    b = mc.update(_at(here, later + rig.planner.lead_ticks), later)
+    assert b is not None and b.mode == "move"
+    assert mc._ref_index == pytest.approx(i0 + advanced, abs=1e-9)
+
+
+def test_a_frame_that_does_not_move_is_never_left_further_behind_than_the_limit(rig: RigConfig) -> None:
+    # Invariant: a frame held where the move starts (its reeling wires cannot lift it) is left at
+    # most reference_max_lag_m behind (plus what the reference moves in the last period it
+    # advanced), and the reference gets close to that (it waits, not stops).
+    mc, _ = _lagging(rig, 0.05)
+    mc.set_goal(_at(START, 0), *GOAL)
+    mc._next_tick = None
+    lags = []
+    for t in range(0, 6000, mc.replan_ticks):
+        mc.update(_at(START, t + rig.planner.lead_ticks), t)
+        lags.append(float(np.hypot(*(mc._reference_pose(mc._ref_tick)[:2] - START[:2]))))
+    assert mc.move is not None
+    step = mc.replan_ticks * rig.control.dt_s * float(np.max(np.hypot(*mc.move.samples.velocities[:, :2].T)))
+    assert 0.0 < step < 0.002 and max(lags) <= 0.05 + step and lags[-1] > 0.045
