@@ -18,7 +18,7 @@ export PLATFORMIO_SETTING_CHECK_PLATFORMIO_INTERVAL := 3650
 export PLATFORMIO_SETTING_CHECK_PRUNE_SYSTEM_THRESHOLD := 0
 
 .PHONY: setup test test-native test-order test-portability test-qemu test-qemu-m4f test-qemu-rv32 test-glue \
-        test-fuzz test-py demo bench docs-tables docs-tables-quick fuzz mutate clean
+        test-fuzz test-py demo bench docs-tables docs-tables-quick docs-tables-done-when fuzz mutate clean
 
 build/.apt-stamp: tools/apt-packages.txt tools/setup_apt.sh
 	@bash tools/setup_apt.sh
@@ -100,6 +100,16 @@ docs-tables: setup
 	    host_tools/rigs/mockup.toml host_tools/tests/rigs/wide_wall.toml --seeds 1-3 --jobs 2 \
 	    --out $(DOCS_CAMPAIGN) || test $$? -eq 1
 	$(PY) -m hil campaign-table $(DOCS_CAMPAIGN) --docs docs/planner.md docs/virtual-rig.md
+
+# The acceptance campaign of issue 13 (full scale, mock-up and 6 generated rigs, seeds 1-10, the
+# four closed-loop scenarios: 320 runs, ~1 h on 2 cores), into the per-rig tables of the blocks
+# tied to it (dir=build/campaign-done-when in docs/planner.md).
+DONE_WHEN_CAMPAIGN := build/campaign-done-when
+docs-tables-done-when: setup
+	$(PY) -m hil campaign --scenarios reach_goal,follow_trajectory,wire_break,pose_estimation \
+	    --rig-configs host_tools/rigs/full_scale.toml host_tools/rigs/mockup.toml --generate 6 --seeds 1-10 \
+	    --jobs 2 --out $(DONE_WHEN_CAMPAIGN) || test $$? -eq 1
+	$(PY) -m hil campaign-table $(DONE_WHEN_CAMPAIGN) --docs docs/planner.md
 
 # The same tables from the quick campaign (the scenarios' --quick versions, full_scale and mockup,
 # seeds 1-3, wire_break too): ~10 min on a loaded 2-core machine where the full one takes hours.

@@ -283,10 +283,39 @@ def _cell(metric: str, value: float | None) -> str:
     return f"{value:.3g}" if abs(value) < 1e4 else f"{value:.0f}"
 
 
+def _scenario_names(rows: list[dict[str, Any]], scenarios: list[str] | None) -> list[str]:
+    return sorted({r["scenario"] for r in rows}, key=lambda s: (scenarios or []).index(s) if scenarios else s)
+
+
+def markdown_by_rig(rows: list[dict[str, Any]], scenarios: list[str] | None = None) -> str:
+    """One table per scenario with a line per rig: runs and cases passed over its seeds, the
+    seeds that failed, and the worst of each metric over all of them (a campaign of many seeds)."""
+    rows = [r for r in rows if scenarios is None or r["scenario"] in scenarios]
+    tables = []
+    for sc in _scenario_names(rows, scenarios):
+        sel = [r for r in rows if r["scenario"] == sc]
+        cols = _columns(sc, sel)
+        lines = [f"`{sc}` (per rig, worst over its seeds' cases{'; quick' if sel[0]['quick'] else ''}):", "",
+                 "| rig | seeds | runs passed | failed seeds | cases passed | " + " | ".join(_label(c) for c in cols) + " |",
+                 "|---|---|---|---|---|" + "---|" * len(cols)]
+        for rig in sorted({r["rig"] for r in sel}):
+            mine = [r for r in sel if r["rig"] == rig]
+            seeds = sorted(r["seed"] for r in mine)
+            span = (f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 and seeds == list(range(seeds[0], seeds[-1] + 1))
+                    else ",".join(map(str, seeds)))
+            failed = ", ".join(str(r["seed"]) for r in mine if not r["passed"]) or "-"
+            worst = _worst([{"metrics": r["worst"]} for r in mine])
+            lines.append(f"| {rig} | {span} | {sum(r['passed'] for r in mine)} / {len(mine)} | {failed} |"
+                         f" {sum(r['cases_passed'] for r in mine)} / {sum(r['cases'] for r in mine)} | "
+                         + " | ".join(_cell(c, worst.get(c)) for c in cols) + " |")
+        tables.append("\n".join(lines))
+    return "\n\n".join(tables) + "\n"
+
+
 def markdown(rows: list[dict[str, Any]], scenarios: list[str] | None = None) -> str:
     """The roll-up table, then one table per scenario (worst of each metric over the run's cases)."""
     rows = [r for r in rows if scenarios is None or r["scenario"] in scenarios]
-    names = sorted({r["scenario"] for r in rows}, key=lambda s: (scenarios or []).index(s) if scenarios else s)
+    names = _scenario_names(rows, scenarios)
     out = ["| scenario | rig | runs passed | cases passed | wall s / run |", "|---|---|---|---|---|"]
     for sc in names:
         for rig in sorted({r["rig"] for r in rows if r["scenario"] == sc}):
@@ -361,13 +390,22 @@ def rewrite_docs(doc: Path, out_dir: Path) -> int:
     """Replaces each campaign-table block's body in doc with tables from out_dir; returns how many.
     A block names its scenarios and may narrow the rows to seeds and rig names:
     <!-- campaign-table scenarios=reach_goal,follow_trajectory seeds=1 rigs=full-scale,mockup -->.
+    `dir=build/NAME` ties a block to that campaign output (others leave it alone; blocks without
+    are every campaign's) and `by=rig` gives a line per rig instead of per run (many seeds).
     A block that selects no row is refused (and the file left as it was)."""
     rows = load_rows(out_dir)
     meta = json.loads((out_dir / "summary.json").read_text()) if (out_dir / "summary.json").is_file() else {}
     cmd = " ".join(meta.get("command") or ["python -m hil campaign", "..."])
 
+    here = out_dir.resolve()
+    seen = 0
+
     def body(m: re.Match[str]) -> str:
+        nonlocal seen
         args = dict(kv.split("=", 1) for kv in m.group("args").split())
+        if "dir" in args and (TOP / args["dir"]).resolve() != here:
+            return m.group(0)                       # another campaign's block
+        seen += 1
         scenarios = args["scenarios"].split(",") if "scenarios" in args else None
         seeds = parse_seeds(args["seeds"]) if "seeds" in args else None
         rigs = args["rigs"].split(",") if "rigs" in args else None
@@ -375,10 +413,12 @@ def rewrite_docs(doc: Path, out_dir: Path) -> int:
                and (seeds is None or r["seed"] in seeds) and (rigs is None or r["rig"] in rigs)]
         if not sel:
             raise CampaignError(f"--docs: {doc}: block{m.group('args').rstrip()} selects no row of {out_dir}")
-        table = markdown(sel, scenarios)
+        table = (markdown_by_rig if args.get("by") == "rig" else markdown)(sel, scenarios)
         commits = sorted({str(r.get("commit", "unknown")) for r in sel}) or ["unknown"]
         # The Makefile's campaign behind these rows: the quick one (--quick scenarios) or the full one.
-        refresh = "make docs-tables-quick" if any(r.get("quick") for r in sel) else "make docs-tables"
+        refresh = ("make docs-tables-quick" if any(r.get("quick") for r in sel) else
+                   "make docs-tables-" + Path(args["dir"]).name.removeprefix("campaign-") if "dir" in args
+                   else "make docs-tables")
         note = (f"Measured at commit {', '.join(commits)}. Generated by `python -m hil campaign-table"
                 f" {out_dir.relative_to(TOP) if out_dir.is_relative_to(TOP) else out_dir}"
                 f" --docs {doc.relative_to(TOP) if doc.is_relative_to(TOP) else doc}` from `{cmd}`"
@@ -387,11 +427,11 @@ def rewrite_docs(doc: Path, out_dir: Path) -> int:
         return m.group(1) + note + table + m.group(4)
 
     text = doc.read_text()
-    new, n = BLOCK.subn(body, text)
-    if n == 0:
-        raise CampaignError(f"--docs: {doc}: no <!-- campaign-table --> block")
+    new = BLOCK.sub(body, text)
+    if seen == 0:
+        raise CampaignError(f"--docs: {doc}: no <!-- campaign-table --> block for {out_dir}")
     doc.write_text(new)
-    return n
+    return seen
 
 
 # ---- command line -----------------------------------------------------------------------------

@@ -135,6 +135,44 @@ def test_worst_metric_and_docs_block(tmp_path):
         campaign.rewrite_docs(tmp_path / "plain.md", out)
 
 
+def _row(out: Path, rig: str, seed: int, passed: bool, error_m: float, in_band: float) -> None:
+    run = f"{rig}-s{seed}"
+    row = {"rig": rig, "rig_file": f"{rig}.toml", "seed": seed, "scenario": "reach_goal", "quick": False,
+           "run": run, "passed": passed, "cases_passed": 2 if passed else 1, "cases": 2, "error": None,
+           "wall_s": 3.0, "commit": "abc1234567",
+           "worst": {"position_error_m": error_m, "true_tension_in_band_fraction": in_band},
+           "report": {"cases": [{"name": "move 1: a", "passed": True}, {"name": "move 2: b", "passed": passed}]}}
+    (out / "runs" / run).mkdir(parents=True)
+    (out / "runs" / run / "row.json").write_text(json.dumps(row))
+
+
+def test_a_block_tied_to_its_campaign_with_a_line_per_rig(tmp_path):
+    # Invariant: a block with dir= is rewritten only from that campaign output (a block of another
+    # is left as it is, and a doc with none for this one is refused); by=rig gives one line per rig
+    # with its runs passed, the seeds that failed and the worst of each metric over its seeds; its
+    # note names the Makefile target of that campaign.
+    out = tmp_path / "campaign-by-rig"
+    for seed, passed, err, band in [(1, True, 0.010, 0.90), (2, False, 0.120, 0.95), (3, True, 0.030, 0.60)]:
+        _row(out, "wide", seed, passed, err, band)
+    _row(out, "tall", 1, True, 0.005, 0.99)
+    campaign.write_summary(out, ["python -m hil", "campaign"])
+    other = "<!-- campaign-table dir=build/campaign-other scenarios=reach_goal -->\nkept\n<!-- /campaign-table -->\n"
+    doc = tmp_path / "doc.md"
+    doc.write_text(other + f"<!-- campaign-table dir={out} by=rig scenarios=reach_goal -->\n"
+                   "old\n<!-- /campaign-table -->\n")
+    assert campaign.rewrite_docs(doc, out) == 1
+    text = doc.read_text()
+    assert text.startswith(other) and "old" not in text
+    assert "| wide | 1-3 | 2 / 3 | 2 | 5 / 6 | 120.0 | 0.6 |" in text
+    assert "| tall | 1 | 1 / 1 | - | 2 / 2 | 5.0 | 0.99 |" in text
+    assert "`make docs-tables-by-rig` refreshes" in text     # the dir's name after "campaign-"
+    only_other = tmp_path / "other.md"
+    only_other.write_text(other)
+    with pytest.raises(campaign.CampaignError, match="no <!-- campaign-table --> block for"):
+        campaign.rewrite_docs(only_other, out)
+    assert only_other.read_text() == other
+
+
 @pytest.mark.parametrize("args, says", [
     (["--scenarios", "reach_goal,nope", "--rig-configs", str(FULL)], "unknown nope"),
     (["--scenarios", "reach_goal", "--rig-configs", "missing.toml"], "missing.toml: no such file"),
