@@ -12,8 +12,9 @@ against it), so the controller's current check (seconds) comes too late; the clo
 sees the estimate move further than the paid-out lengths say (host_tools.loop,
 WireLengthMonitor: further than the estimate's noise allows), stops the move, pulls the wires
 paid out last and those reeling in with a probe and safe-holds on the one whose drum still
-spins up (it pulls on nothing). Checks that it is detected, that the frame moved < 0.02 m between the
-break and the detection, that nothing drives afterwards and the frame stays held.
+spins up (it pulls on nothing). Checks that it is detected (within the slack time plus 3 s,
+as the first case), that the frame moved < 0.02 m between the break and the detection, that
+nothing drives afterwards and the frame stays held.
 
 Set-up: none; the controller runs with the fault thresholds of the rig file's
 `[faults]` (Session.configure pushes them on every open), reported as metrics. They
@@ -63,7 +64,10 @@ def _lengthening_case(rep: Report, opts: Options) -> None:
         at = rig.next_tick()
         vrig.inject("wire_break", motor, None)
         opts.say(f"wire_break: lengthening wire {MOTOR_NAMES[motor]} breaks at tick {at}")
-        end = at + int(round(3.0 * loop.cfg.control.rate_hz))
+        # As long as the first case's wait (the slack time plus 3 s): where the frame hardly swings
+        # (generated rig 1-2, seed 1: 7.5 mm) the gap grows past the limit only after 0.7 s, and
+        # the probe takes 2.5 s; what counts is the motion before the detection.
+        end = at + int(round((rig.config_get(Param.SLACK_TIME_MS) / 1000.0 + 3.0) * loop.cfg.control.rate_hz))
         detected_tick = seen_tick = None
         how = ""
         while rig.next_tick() < end:
