@@ -18,7 +18,7 @@ export PLATFORMIO_SETTING_CHECK_PLATFORMIO_INTERVAL := 3650
 export PLATFORMIO_SETTING_CHECK_PRUNE_SYSTEM_THRESHOLD := 0
 
 .PHONY: setup test test-native test-order test-portability test-qemu test-qemu-m4f test-qemu-rv32 test-glue \
-        test-fuzz test-py demo bench docs-tables docs-tables-quick docs-tables-done-when fuzz mutate clean
+        test-fuzz test-py demo bench docs-tables docs-tables-quick docs-tables-done-when docs-tables-wire-break fuzz mutate clean
 
 build/.apt-stamp: tools/apt-packages.txt tools/setup_apt.sh
 	@bash tools/setup_apt.sh
@@ -110,6 +110,13 @@ docs-tables-done-when: setup
 	    --rig-configs host_tools/rigs/full_scale.toml host_tools/rigs/mockup.toml --generate 6 --seeds 1-10 \
 	    --jobs 2 --out $(DONE_WHEN_CAMPAIGN) || test $$? -eq 1
 	$(PY) -m hil campaign-table $(DONE_WHEN_CAMPAIGN) --docs docs/planner.md
+
+# wire_break (quick) on the shipped rigs and 4 generated ones, seeds 1-10: docs/scenarios.md's table.
+WIRE_BREAK_CAMPAIGN := build/campaign-wire-break
+docs-tables-wire-break: setup
+	$(PY) -m hil campaign --scenarios wire_break --rig-configs host_tools/rigs/full_scale.toml \
+	    host_tools/rigs/mockup.toml --generate 4 --seeds 1-10 --quick --jobs 2 --out $(WIRE_BREAK_CAMPAIGN) || test $$? -eq 1
+	$(PY) -m hil campaign-table $(WIRE_BREAK_CAMPAIGN) --docs docs/scenarios.md
 
 # The same tables from the quick campaign (the scenarios' --quick versions, full_scale and mockup,
 # seeds 1-3, wire_break too): ~10 min on a loaded 2-core machine where the full one takes hours.

@@ -137,7 +137,7 @@ def test_worst_metric_and_docs_block(tmp_path):
 
 def _row(out: Path, rig: str, seed: int, passed: bool, error_m: float, in_band: float) -> None:
     run = f"{rig}-s{seed}"
-    row = {"rig": rig, "rig_file": f"{rig}.toml", "seed": seed, "scenario": "reach_goal", "quick": False,
+    row = {"rig": rig, "rig_file": f"{rig}.toml", "seed": seed, "scenario": "reach_goal", "quick": seed == 1,
            "run": run, "passed": passed, "cases_passed": 2 if passed else 1, "cases": 2, "error": None,
            "wall_s": 3.0, "commit": "abc1234567",
            "worst": {"position_error_m": error_m, "true_tension_in_band_fraction": in_band},
@@ -150,7 +150,7 @@ def test_a_block_tied_to_its_campaign_with_a_line_per_rig(tmp_path):
     # Invariant: a block with dir= is rewritten only from that campaign output (a block of another
     # is left as it is, and a doc with none for this one is refused); by=rig gives one line per rig
     # with its runs passed, the seeds that failed and the worst of each metric over its seeds; its
-    # note names the Makefile target of that campaign.
+    # note names the Makefile target of that campaign (also for quick rows).
     out = tmp_path / "campaign-by-rig"
     for seed, passed, err, band in [(1, True, 0.010, 0.90), (2, False, 0.120, 0.95), (3, True, 0.030, 0.60)]:
         _row(out, "wide", seed, passed, err, band)
