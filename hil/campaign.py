@@ -37,12 +37,13 @@ ROW_FILE = "row.json"
 WALL_CLOCK_FIELDS = ("wall_s", "cpu_s", "commit")
 # Metrics whose worst value is the smallest (everything else: the largest).
 WORST_IS_MIN = ("in_band",)
-# Columns of a scenario's table (worst over its cases); metrics named true_* are added wherever
-# a scenario reports them. Scenarios not listed show every numeric metric.
+# Columns of a scenario's table (worst over its cases); the true-tension metrics
+# (hil.scenarios._common.TRUE_TENSION_METRICS) are added wherever a scenario reports them.
+# Scenarios not listed show every numeric metric.
 HEADLINE = {
     "reach_goal": ("median_error_m", "position_error_m", "rotation_error_deg", "seconds", "s_per_m_moved"),
     "follow_trajectory": ("max_cross_track_m", "rms_cross_track_m", "final_error_m", "seconds"),
-    "pose_estimation": (),
+    "pose_estimation": ("position_error_m", "rotation_error_deg", "mean_error_m", "max_error_m"),
     "wire_break": ("detection_ticks", "max_motion_after_fault_m", "seen_ticks_after_break",
                    "motion_before_detection_m", "max_motion_until_safe_hold_m"),
 }
@@ -266,9 +267,10 @@ def _columns(scenario: str, rows: list[dict[str, Any]]) -> list[str]:
     seen: list[str] = []
     for r in rows:
         seen += [k for k in r["worst"] if k not in seen]
+    from hil.scenarios._common import TRUE_TENSION_METRICS
     head = HEADLINE.get(scenario)
     cols = [k for k in head if k in seen] if head is not None else list(seen)
-    return cols + [k for k in seen if k.startswith("true_") and k not in cols]
+    return cols + [k for k in seen if k in TRUE_TENSION_METRICS and k not in cols]
 
 
 def _label(metric: str) -> str:
@@ -390,8 +392,9 @@ def rewrite_docs(doc: Path, out_dir: Path) -> int:
     """Replaces each campaign-table block's body in doc with tables from out_dir; returns how many.
     A block names its scenarios and may narrow the rows to seeds and rig names:
     <!-- campaign-table scenarios=reach_goal,follow_trajectory seeds=1 rigs=full-scale,mockup -->.
-    `dir=build/NAME` ties a block to that campaign output (others leave it alone; blocks without
-    are every campaign's) and `by=rig` gives a line per rig instead of per run (many seeds).
+    `dir=build/NAME` ties a block to that campaign output: a DIR some block of the doc is tied
+    to rewrites those blocks only, any other DIR the untied ones. `by=rig` gives a line per rig
+    instead of per run (many seeds).
     A block that selects no row is refused (and the file left as it was)."""
     rows = load_rows(out_dir)
     meta = json.loads((out_dir / "summary.json").read_text()) if (out_dir / "summary.json").is_file() else {}
@@ -399,11 +402,18 @@ def rewrite_docs(doc: Path, out_dir: Path) -> int:
 
     here = out_dir.resolve()
     seen = 0
+    text = doc.read_text()
+
+    def block_dir(m: re.Match[str]) -> Path | None:
+        d = dict(kv.split("=", 1) for kv in m.group("args").split()).get("dir")
+        return None if d is None else (TOP / d).resolve()
+
+    tied = any(block_dir(m) == here for m in BLOCK.finditer(text))
 
     def body(m: re.Match[str]) -> str:
         nonlocal seen
         args = dict(kv.split("=", 1) for kv in m.group("args").split())
-        if "dir" in args and (TOP / args["dir"]).resolve() != here:
+        if block_dir(m) != (here if tied else None):
             return m.group(0)                       # another campaign's block
         seen += 1
         scenarios = args["scenarios"].split(",") if "scenarios" in args else None
@@ -426,7 +436,6 @@ def rewrite_docs(doc: Path, out_dir: Path) -> int:
                 " every such table; do not edit by hand.\n\n")
         return m.group(1) + note + table + m.group(4)
 
-    text = doc.read_text()
     new = BLOCK.sub(body, text)
     if seen == 0:
         raise CampaignError(f"--docs: {doc}: no <!-- campaign-table --> block for {out_dir}")

@@ -74,6 +74,11 @@ TRUE_BAND_HIGH_SHARE = 1.1
 TRUE_SLACK_N = 50.0
 
 
+# What true_tension_metrics reports (the campaign tables add these columns wherever a scenario has them).
+TRUE_TENSION_METRICS = ("true_tension_in_band_fraction", "true_tension_max_n", "true_slack_fraction",
+                        "true_low_while_paying_out_share", "true_high_while_locked_share")
+
+
 def true_tension_metrics(truth: Truth | None, rig_config: object, start_tick: int,
                          end_tick: int) -> dict[str, float | None]:
     """The plant's true wire tensions over the move's ticks [start_tick, end_tick) (virtual rig's
@@ -82,9 +87,7 @@ def true_tension_metrics(truth: Truth | None, rig_config: object, start_tick: in
     `true_slack_fraction` (share of samples with any wire below TRUE_SLACK_N); where the truth has
     the drive (the in-process trace), of the wire-samples below the band the share paying out, of
     those above it the share locked (no drive). None without truth."""
-    none: dict[str, float | None] = {"true_tension_in_band_fraction": None, "true_tension_max_n": None,
-                                      "true_slack_fraction": None, "true_low_while_paying_out_share": None,
-                                      "true_high_while_locked_share": None}
+    none: dict[str, float | None] = dict.fromkeys(TRUE_TENSION_METRICS)
     if truth is None:
         return none
     got = truth.samples(start_tick, end_tick)

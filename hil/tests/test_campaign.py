@@ -147,8 +147,9 @@ def _row(out: Path, rig: str, seed: int, passed: bool, error_m: float, in_band: 
 
 
 def test_a_block_tied_to_its_campaign_with_a_line_per_rig(tmp_path):
-    # Invariant: a block with dir= is rewritten only from that campaign output (a block of another
-    # is left as it is, and a doc with none for this one is refused); by=rig gives one line per rig
+    # Invariant: a block with dir= is rewritten only from that campaign output, which then leaves
+    # the untied blocks and another campaign's as they are (a DIR no block is tied to rewrites the
+    # untied ones only; a doc with no block for a DIR is refused); by=rig gives one line per rig
     # with its runs passed, the seeds that failed and the worst of each metric over its seeds; its
     # note names the Makefile target of that campaign (also for quick rows).
     out = tmp_path / "campaign-by-rig"
@@ -156,7 +157,8 @@ def test_a_block_tied_to_its_campaign_with_a_line_per_rig(tmp_path):
         _row(out, "wide", seed, passed, err, band)
     _row(out, "tall", 1, True, 0.005, 0.99)
     campaign.write_summary(out, ["python -m hil", "campaign"])
-    other = "<!-- campaign-table dir=build/campaign-other scenarios=reach_goal -->\nkept\n<!-- /campaign-table -->\n"
+    other = ("<!-- campaign-table dir=build/campaign-other scenarios=reach_goal -->\nkept\n<!-- /campaign-table -->\n"
+             "<!-- campaign-table scenarios=reach_goal -->\nuntied\n<!-- /campaign-table -->\n")
     doc = tmp_path / "doc.md"
     doc.write_text(other + f"<!-- campaign-table dir={out} by=rig scenarios=reach_goal -->\n"
                    "old\n<!-- /campaign-table -->\n")
@@ -166,11 +168,17 @@ def test_a_block_tied_to_its_campaign_with_a_line_per_rig(tmp_path):
     assert "| wide | 1-3 | 2 / 3 | 2 | 5 / 6 | 120.0 | 0.6 |" in text
     assert "| tall | 1 | 1 / 1 | - | 2 / 2 | 5.0 | 0.99 |" in text
     assert "`make docs-tables-by-rig` refreshes" in text     # the dir's name after "campaign-"
+    untied = tmp_path / "c2"
+    _row(untied, "tall", 1, True, 0.005, 0.99)
+    campaign.write_summary(untied, ["python -m hil", "campaign"])
+    assert campaign.rewrite_docs(doc, untied) == 1             # the untied block only
+    again = doc.read_text()
+    tied_block = text[text.index(f"<!-- campaign-table dir={out}"):]
+    assert "untied" not in again and "kept" in again and again.endswith(tied_block)
     only_other = tmp_path / "other.md"
-    only_other.write_text(other)
+    only_other.write_text(other.split("<!-- campaign-table scenarios")[0])
     with pytest.raises(campaign.CampaignError, match="no <!-- campaign-table --> block for"):
-        campaign.rewrite_docs(only_other, out)
-    assert only_other.read_text() == other
+        campaign.rewrite_docs(only_other, untied)
 
 
 @pytest.mark.parametrize("args, says", [
