@@ -39,10 +39,13 @@ uint32_t sim_jitter_quantile_us(const sim_jitter_t *j, float q)
     uint64_t need = (uint64_t)((float)j->count * q);
     if ((float)need < (float)j->count * q) need++;
     if (need == 0) need = 1;
+    /* Never above the largest start seen (as printed, whole us): the bin's upper edge is, for
+     * the latest tick (p99 45 us against a 44.9 us maximum printed as 44). */
+    uint32_t top = (uint32_t)(j->max_ns / 1000);
     uint64_t seen = 0;
     for (uint32_t k = 0; k < SIM_JITTER_BINS; k++) {
         seen += j->bins[k];
-        if (seen >= need) return k + 1;
+        if (seen >= need) return k + 1 < top ? k + 1 : top;
     }
-    return SIM_JITTER_BINS;
+    return SIM_JITTER_BINS < top ? SIM_JITTER_BINS : top;
 }

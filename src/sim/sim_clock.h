@@ -36,7 +36,8 @@ void sim_jitter_add(sim_jitter_t *j, int64_t late_ns, int64_t period_ns);
 
 /**
  * @param q quantile 0..1 (0.5 median, 0.99 p99)
- * @return the upper edge of the bin holding that quantile, us (0 if empty)
+ * @return the upper edge of the bin holding that quantile, at most the largest start seen in
+ *         whole us (max_ns / 1000, as the stats print it), us (0 if empty)
  */
 uint32_t sim_jitter_quantile_us(const sim_jitter_t *j, float q);
 
