@@ -674,3 +674,14 @@ def test_a_frame_that_does_not_move_is_never_left_further_behind_than_the_limit(
     assert mc.move is not None
     step = mc.replan_ticks * rig.control.dt_s * float(np.max(np.hypot(*mc.move.samples.velocities[:, :2].T)))
     assert 0.0 < step < 0.002 and max(lags) <= 0.05 + step and lags[-1] > 0.045
+
+
+@pytest.mark.parametrize("goal_tick", [5, 20])
+def test_a_batch_at_or_before_the_references_tick_does_not_move_it(rig: RigConfig, goal_tick: int) -> None:
+    # Invariant: the reference's clock never runs on for a batch taking effect at (0 ticks since)
+    # or before (a goal set from an estimate newer than the batch's tick) where it stands.
+    mc = MotionController(dataclasses.replace(rig, planner=dataclasses.replace(rig.planner, reference_max_lag_m=0.05)))
+    mc.set_goal(_at(START, goal_tick), *GOAL)
+    b = mc.update(_at(START, goal_tick), 0)
+    assert b is not None and b.start_tick == rig.planner.lead_ticks == 5
+    assert mc._ref_index == 0.0 and mc._ref_tick == 5
