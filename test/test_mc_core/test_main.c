@@ -767,6 +767,36 @@ static void test_tension_after_fast_payout_limits_current(void)
     TEST_ASSERT_TRUE(plant.v_m_s[3] > -0.001f);
 }
 
+/* Invariant: the current a drum draws as a tension stretch starts while it still coasts out
+ * after a pay-out (above the target's: the drive fights the drum's motion) is no sign of a taut
+ * wire: a free drum (2 A of friction: a broken wire) counted before the pay-out goes on from that
+ * count after it, latching fewer than slack_ticks ticks after tension starts again. 60 tension
+ * ticks at 800 N, 150 pay-out ticks at 2000 N (100 taken up, 50 driven: the drum runs out at
+ * ~38 mm/s), tension from tick 210. Guards: the coasting drum's current restarting the count (a
+ * broken wire paid out by turns never latched). */
+static void test_slack_count_not_restarted_by_coasting_drum(void)
+{
+    int k, i, m, trip = -1;
+    float coast_peak = 0.0f;
+    drum_start(3, 1.0f, 1.0f, 2.0f, true, 52000.0f);
+    mc.cfg.slack_ticks = 300u;
+    for (k = 0; k < 800 && trip < 0; k++) {
+        if (k % 100 == 0) {
+            for (i = 0; i < (int)MC_BATCH_POINTS; i++)
+                for (m = 0; m < (int)MC_NUM_MOTORS; m++)
+                    batch[i][m] = k + i >= 60 && k + i < 210 ? -2000.0f : 800.0f;
+            TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+        }
+        tick();
+        mc_core_feed_watchdog(&mc);
+        if (k >= 210 && k < 240 && plant.i_a[3] > coast_peak) coast_peak = plant.i_a[3];
+        if (telem().fault_flags != 0u) trip = k;
+    }
+    TEST_ASSERT_TRUE(coast_peak > 2.0f + 800.0f / 77.0f); /* the premise: above the target's current */
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(3), telem().fault_flags);
+    TEST_ASSERT_TRUE(trip > 210 && trip - 210 < 300);
+}
+
 /* ------------------------------------------------------------ watchdog */
 
 /* Guards: underrun not holding the last point, holding forever, or not
@@ -2097,13 +2127,17 @@ static void test_drive_stop_forgets_slack_hold(void)
     TEST_ASSERT_EQUAL_UINT8(58, out.duty[1]);
 }
 
-/* Invariant: a slack stretch ends with a zero set-point (no drive) and with a pay-out that is
- * driven (the take-up over): the count starts again, so two slack stretches never pass a limit
- * their sum would (13 + 13 counted ticks and a 25-tick limit with a zero point between them;
- * 13 + 100 take-up and 13 ticks and a 120-tick limit with 5 driven pay-out ticks between). (A take-up carries the count:
- * test_slack_count_carries_through_take_up.) Guards: the HOLD or the driven pay-out path not
- * resetting the count, which flags a healthy wire that was slack twice. */
-static void test_slack_count_reset_by_zero_point_and_driven_payout(void)
+/* Invariant: only a taut wire restarts the slack count (its loop draws the target's current): a
+ * zero set-point (no drive) or a driven pay-out between two slack stretches leaves it standing, so
+ * a broken wire latches once its counted ticks add up to the limit (14 + 11 counted tension ticks
+ * with 5 zero points between them against a 25-tick limit; 14 + 100 take-up and 6 ticks with 5
+ * driven pay-out ticks between against 120), while 20 taut ticks between two stretches restart
+ * it (14, taut, then 24 counted: no fault against 25, the fault at the 25th). (A take-up carries
+ * the count too: test_slack_count_carries_through_take_up.) Guards: a pay-out or a zero point
+ * restarting the count (a broken wire paid out and reeled in by turns, its drum spinning up anew
+ * each time, was never flagged: mock-up seed 5 on the virtual rig), and a taut wire not
+ * restarting it (a healthy wire slack twice flagged). */
+static void test_slack_count_stands_through_payout_and_zero_point(void)
 {
     mc_config_t c = mc_config_default();
     int i, m;
@@ -2113,8 +2147,10 @@ static void test_slack_count_reset_by_zero_point_and_driven_payout(void)
         for (m = 0; m < (int)MC_NUM_MOTORS; m++) batch[i][m] = i < 15 || i >= 20 ? 800.0f : 0.0f;
     plant.broken[3] = true;
     TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 35));
-    ticks(35);
+    ticks(31);
     TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(3), telem().fault_flags);
     c.slack_ticks = 120u;
     start(&c);
     fill_tension_then_payout();
@@ -2127,9 +2163,23 @@ static void test_slack_count_reset_by_zero_point_and_driven_payout(void)
     for (i = 0; i < 134; i++) { /* a host's heartbeat: the whole run drives */
         tick();
         mc_core_feed_watchdog(&mc);
+        if (telem().fault_flags != 0u) break;
     }
-    TEST_ASSERT_EQUAL_UINT8(MC_STATE_RUNNING, telem().state);
+    TEST_ASSERT_EQUAL_INT(125, i); /* tick 126: 14 counted, 100 taken up (15-114), 5 driven (115-119), fresh 120, 6 counted */
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(3), telem().fault_flags);
+    c.slack_ticks = 25u;
+    start(&c);
+    fill(800.0f);
+    plant.broken[3] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(15);
+    plant.broken[3] = false;
+    ticks(20);
+    plant.broken[3] = true;
+    ticks(25); /* the first reads the taut current still: 24 counted */
     TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(3), telem().fault_flags);
 }
 
 /* Invariant: the tension loop's ceiling stays within the configured integral_clamp: a slack wire
@@ -2984,17 +3034,19 @@ static int slack_trip_after(float before, int first_tension)
     return -1;
 }
 
-/* Invariant: a zero point and a driven pay-out restart the slack count from 0: after either, the
- * broken wire latches exactly as long after its next tension stretch starts as from a fresh
- * start. 10 tension ticks, then one zero point (tension again from tick 11) or 110 pay-out points
- * (100 taken up: the count goes on, MC_SLACK_HOLD_TICKS; 10 driven; tension from tick 121).
- * Guards: a restart at 1 (the fault a tick early). */
-static void test_slack_count_restarts_from_zero(void)
+/* Invariant: a zero point and a driven pay-out stand the slack count still: a broken wire latches
+ * after as many counted tension ticks as from a fresh start (150), later only by the ticks it was
+ * not in tension and the first one back (MC_FRESH_TICKS - 1: it still shows the drive before).
+ * 10 tension ticks, then one zero point (tension again from tick 11: 1 + 1 ticks later) or 110
+ * pay-out points (100 taken up: the count goes on, MC_SLACK_HOLD_TICKS; 10 driven; tension from
+ * tick 120: 10 + 1 later). Guards: a restart (the fault 9 ticks later still) and a count that
+ * goes on through the zero point or the driven pay-out (a tick or 10 early). */
+static void test_slack_count_stands_still_off_tension(void)
 {
     int fresh = slack_trip_after(0.0f, 0);
     TEST_ASSERT_TRUE(fresh > 150 && fresh < 160);
-    TEST_ASSERT_EQUAL_INT(11 + fresh, slack_trip_after(0.0f, 11));
-    TEST_ASSERT_EQUAL_INT(120 + fresh, slack_trip_after(-1000.0f, 120));
+    TEST_ASSERT_EQUAL_INT(fresh + 1 + 1, slack_trip_after(0.0f, 11));
+    TEST_ASSERT_EQUAL_INT(fresh + 10 + 1, slack_trip_after(-1000.0f, 120));
 }
 
 /* Invariant: every point and motor of a batch is validated, the first ones included: a NaN or
@@ -3505,7 +3557,7 @@ int main(void)
     RUN_TEST(test_zero_calibration_after_a_long_idle_is_immediate);
     RUN_TEST(test_calibrated_zero_survives_config_change);
     RUN_TEST(test_drive_stop_forgets_slack_hold);
-    RUN_TEST(test_slack_count_reset_by_zero_point_and_driven_payout);
+    RUN_TEST(test_slack_count_stands_through_payout_and_zero_point);
     RUN_TEST(test_integral_ceiling_within_clamp);
     RUN_TEST(test_slack_reel_ratio_is_the_configured_one);
     RUN_TEST(test_slack_current_threshold_exact);
@@ -3538,7 +3590,8 @@ int main(void)
     RUN_TEST(test_zero_calibration_waits_for_every_motor_and_no_drive);
     RUN_TEST(test_every_motor_restarts_after_a_stop);
     RUN_TEST(test_fault_count_saturates_at_the_largest_limit);
-    RUN_TEST(test_slack_count_restarts_from_zero);
+    RUN_TEST(test_slack_count_stands_still_off_tension);
+    RUN_TEST(test_slack_count_not_restarted_by_coasting_drum);
     RUN_TEST(test_submit_validates_the_first_point_and_motor);
     RUN_TEST(test_coast_limit_lasts_coast_ticks);
     RUN_TEST(test_telemetry_retries_preempted_reads);

@@ -450,8 +450,8 @@ static void stage_setpoint(mc_core_t *mc, uint32_t tick, mc_setpoint_t *sp)
  * the winch's spread of the target before the loop acts); the trim restarts at 0
  * with every pay-out stretch and integrates after MC_PAYOUT_SPINUP_TICKS.
  * (A wire the tension stretch before found slack is not paid out but taken up:
- * stage_drive.) A pay-out restarts the slack count. Returns the duty; *dir the
- * direction. */
+ * stage_drive.) A pay-out leaves the slack count as it is (drive_tension). Returns
+ * the duty; *dir the direction. */
 static uint8_t drive_payout(mc_core_t *mc, mc_motor_t *mo, const motor_target_t *t, float force_n, float speed_m_s,
                             int8_t *dir)
 {
@@ -473,7 +473,6 @@ static uint8_t drive_payout(mc_core_t *mc, mc_motor_t *mo, const motor_target_t 
     limit = motor_model_speed_duty_f32(&mo->speed, -speed_m_s, t->current_a);
     duty = motor_model_duty_steps(&mc->model, steps < limit ? steps : limit);
     *dir = duty > 0u ? MOTOR_DIR_PAY_OUT : MOTOR_DIR_NONE;
-    mo->slack_count = 0u;
     return duty;
 }
 
@@ -542,8 +541,17 @@ static uint8_t drive_tension(mc_core_t *mc, mc_motor_t *mo, uint32_t m, const mo
             mo->slack_hold_ticks = MC_SLACK_HOLD_TICKS;
             mo->take_up_force_n = force_n;
         }
-        if (persist(&mo->slack_count, pulls_nothing && reeling, c->slack_ticks))
-            mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);
+        /* Only a taut wire restarts the count: it draws its target's current (not while the
+         * drum still coasts out of a pay-out: then the drive fights the drum's motion). A drum
+         * spinning up (reeling, between slack_current_a and the target: a free drum's
+         * accelerating current), a pay-out or no drive is no evidence: the count stands. A
+         * broken wire paid out now and then, its drum spinning up anew each time, otherwise
+         * reached slack_ticks only once the pay-outs stopped (mock-up seed 5: not within 6 s). */
+        if (pulls_nothing && reeling) {
+            if (persist(&mo->slack_count, true, c->slack_ticks)) mc->fault_flags |= MC_FAULT_SLACK_WIRE(m);
+        } else if (meas >= t->current_a && mo->coast_ticks == 0u) {
+            mo->slack_count = 0u;
+        }
     }
     return duty;
 }
@@ -573,8 +581,7 @@ static void stage_drive(mc_core_t *mc, const mc_sense_t *s, const mc_setpoint_t 
                  * feedback keeps asking, and paying out would only add to it. It goes on being
                  * reeled in at that stretch's set-point until it comes taut (the loop stops
                  * reeling), for at most MC_SLACK_HOLD_TICKS: a free drum keeps turning, so a broken
-                 * wire's slack count goes on (a stopped drum spins up again at its target current,
-                 * which reads as a load and restarted the count). */
+                 * wire's slack count goes on. */
                 mo->slack_hold_ticks--;
                 force_n = mo->take_up_force_n;
                 t = motor_model_target(&mc->model, force_n);
@@ -585,8 +592,6 @@ static void stage_drive(mc_core_t *mc, const mc_sense_t *s, const mc_setpoint_t 
             } else if (t.mode == MOTOR_MODE_TENSION) {
                 duty = drive_tension(mc, mo, m, &t, s->now_a[m], s->speed_m_s[m], force_n, cap_max, taking_up);
                 dir = duty > 0u ? t.dir : MOTOR_DIR_NONE;
-            } else {
-                mo->slack_count = 0u;
             }
             mo->mode = (uint8_t)t.mode;
             d->target_a[m] = (float)t.dir * t.current_a;

@@ -56,8 +56,12 @@
  *     loop reeling (driving at least min(slack_reel_current_ratio x the
  *     target's current, the loop's ceiling)), yet the unfiltered current below
  *     slack_current_a, for slack_ticks counted ticks (a free-spinning winch
- *     draws no current); the fresh ticks of a tension stretch neither count
- *     nor reset; a take-up (below) counts as tension.
+ *     draws no current); a take-up (below) counts as tension. Only a taut
+ *     wire restarts the count: a settled tension tick drawing at least the
+ *     target's current, not while the drum still coasts out of a pay-out
+ *     (MC_COAST_TICKS: that current is the drive fighting the drum's motion).
+ *     Fresh ticks, a drum spinning up (reeling, between slack_current_a and
+ *     the target), pay-out and no drive are no evidence: the count stands.
  * PI per motor, tension mode only: e = target current - unfiltered current
  * (A), output a current command in [0, duty_max * k_pwm] A; ki 50 /s closes
  * half the error per tick: the armature settles within a tick, and a loop on
@@ -80,8 +84,7 @@
  * the tension stretch before is taken up instead: reeled in at that stretch's
  * set-point until the loop stops reeling (taut) or MC_SLACK_HOLD_TICKS pass
  * (more pay-out would only add to its slack; a broken wire's drum keeps
- * turning, so its slack evidence goes on: a stopped drum spinning up again at
- * its target current reads as a load and restarted the count).
+ * turning, so its slack evidence goes on).
  * Units: N, A, V, duty steps 0..254, ticks of 10 ms (uint32, wrap-safe).
  * No heap; every buffer is fixed; mc_core_t is about 9 kB.
  */
