@@ -56,12 +56,21 @@ MAX_TRANSIENT_IN_A_ROW = 10
 # stalled drum's speed estimate can be off by: the bridge's resolution; measured: 0.1 mm per
 # window on the healthy moves' holds) and at least LENGTH_SPIN_SHARE of what it reeled in the
 # window before (still speeding up, or at its reel ceiling): safe-hold. Otherwise the move goes on.
+# A slack wire's drum is a free drum until its slack is in: one with its constants off the told
+# ones (Kt -15 %, friction +15 %) pulls only ~0.1 x its friction beyond it under the probe and is
+# still speeding up at the end of the hold (mock-up-like rig, seed 5: 1.0 then 1.6 mm per 0.5 s,
+# a 1.5 mm floor; broken drums reeled 4.2-18 mm). So a drum spinning up slower than
+# LENGTH_SURE_STEPS x the floor's speed is given another window, up to LENGTH_VERIFY_MAX_TICKS of
+# hold in all: it is broken if it still spins up then or gets faster than that; slack, it
+# comes taut and stops (the frame is held by the other drums meanwhile).
 LENGTH_WINDOW_TICKS = 50
 LENGTH_LIMIT_M = 0.005
 LENGTH_KF_SIGMAS = 4.5
 LENGTH_NOISE_RATIO = 6.0
 LENGTH_NOISE_TICKS = 500
 LENGTH_VERIFY_TICKS = 250
+LENGTH_VERIFY_MAX_TICKS = 500
+LENGTH_SURE_STEPS = 30.0
 LENGTH_REEL_STEPS = 10.0
 LENGTH_SPIN_SHARE = 0.9
 LENGTH_PROBE_FRICTION_SHARE = 0.5
@@ -236,6 +245,7 @@ class ClosedLoop:
         self.wire_fault_tick: int | None = None  # the controller's tick when the loop safe-held for it
         self.wire_fault_seen_tick: int | None = None  # ... and when it saw the disagreement and stopped the move
         self._suspect: tuple[int, np.ndarray, float, float] | None = None   # (tick, hold tensions, gap, limit)
+        self._hold_ticks = LENGTH_VERIFY_TICKS   # how long this probe hold lasts (_verify may lengthen it)
         self.length_pauses = 0                   # holds after which the move went on
         self.length_events: list[tuple[int, float, float]] = []   # (tick, gap m, fastest reel-in m at the end)
         # use_lengths: the paid-out lengths also correct the estimate, worth it once the winches'
@@ -311,21 +321,31 @@ class ClosedLoop:
             return f"safe-hold NOT acknowledged ({exc})"
 
     def _verify(self) -> None:
-        """While a length disagreement is verified: probe batches; VERIFY ticks on, a wire whose drum
-        still spins up is a wire fault (wire_fault, safe-hold), else the move goes on."""
+        """While a length disagreement is verified: probe batches; VERIFY ticks on (more for a drum
+        spinning up slowly, up to VERIFY_MAX), a wire whose drum still spins up is a wire fault
+        (wire_fault, safe-hold), else the move goes on."""
         assert self._suspect is not None and self.kf is not None
         seen, hold, gap, limit = self._suspect
         now = self.rig.next_tick()
-        if now - seen < LENGTH_VERIFY_TICKS:
-            n = self.cfg.control.batch_points
-            self._submit_in_time(now + self.cfg.planner.lead_ticks,
-                                 np.repeat(hold[None, :], n, axis=0).astype(np.float32))
-            return
-        reel_last, reel_before = self._reeled(now)
-        floor = reel_floor_m(self.cfg, LENGTH_WINDOW_TICKS)
-        spinning = (reel_last > floor) & (reel_last >= LENGTH_SPIN_SHARE * reel_before)
-        k = int(np.argmax(np.where(spinning, reel_last, -np.inf)))
-        self._suspect = None
+        if now - seen >= self._hold_ticks:
+            reel_last, reel_before = self._reeled(now)
+            floor = reel_floor_m(self.cfg, LENGTH_WINDOW_TICKS)
+            spinning = (reel_last > floor) & (reel_last >= LENGTH_SPIN_SHARE * reel_before)
+            k = int(np.argmax(np.where(spinning, reel_last, -np.inf)))
+            slow = reel_last[k] < LENGTH_SURE_STEPS / LENGTH_REEL_STEPS * floor
+            if not (spinning[k] and slow and self._hold_ticks < LENGTH_VERIFY_MAX_TICKS):
+                self._judge(now, spinning, k, reel_last, reel_before, floor)
+                return
+            self._hold_ticks += LENGTH_WINDOW_TICKS   # a slow drum still spinning up: slack or broken?
+        n = self.cfg.control.batch_points
+        self._submit_in_time(now + self.cfg.planner.lead_ticks, np.repeat(hold[None, :], n, axis=0).astype(np.float32))
+
+    def _judge(self, now: int, spinning: np.ndarray, k: int, reel_last: np.ndarray, reel_before: np.ndarray,
+               floor: float) -> None:
+        """The end of a probe hold: wire k, spinning up, is broken (wire_fault); none: the move goes on."""
+        assert self._suspect is not None and self.kf is not None
+        seen, _, gap, limit = self._suspect
+        self._suspect, self._hold_ticks = None, LENGTH_VERIFY_TICKS   # the next hold starts short
         self.length_events.append((seen, gap, float(reel_last[k])))
         if spinning[k]:
             self.wire_fault_tick, self.wire_fault_seen_tick = now, seen
@@ -333,7 +353,7 @@ class ClosedLoop:
             self.wire_fault = (f"broken wire {self.cfg.wires[k].name}: the frame moved {1000 * gap:.0f} mm in"
                                f" {self.lengths.window * self.cfg.control.dt_s:g} s without its wires paying out or"
                                f" reeling in (limit {1000 * limit:.0f} mm), and pulled gently for"
-                               f" {LENGTH_VERIFY_TICKS * self.cfg.control.dt_s:g} s {self.cfg.wires[k].name} still"
+                               f" {(now - seen) * self.cfg.control.dt_s:g} s {self.cfg.wires[k].name} still"
                                f" spins up ({1000 * reel_last[k]:.1f} mm reeled in in the last {window_s:g} s,"
                                f" {1000 * reel_before[k]:.1f} mm in the {window_s:g} s before; limit"
                                f" {1000 * floor:.1f} mm): it pulls on nothing")

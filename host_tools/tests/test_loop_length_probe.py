@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from host_tools.config import load_rig_config
-from host_tools.loop import (LENGTH_VERIFY_TICKS, LENGTH_WINDOW_TICKS, ClosedLoop, probe_tension_n,
-                             reel_floor_m)
+from host_tools.loop import (LENGTH_SURE_STEPS, LENGTH_REEL_STEPS, LENGTH_VERIFY_MAX_TICKS, LENGTH_VERIFY_TICKS,
+                             LENGTH_WINDOW_TICKS, ClosedLoop, probe_tension_n, reel_floor_m)
 
 RIG = "host_tools/rigs/mockup.toml"
 
@@ -88,6 +88,66 @@ def test_a_drum_creeping_below_the_speed_estimates_resolution_is_no_fault() -> N
     _, loop = _probe_hold(lambda t: [0.0, 0.0, 0.0, 0.0, 0.9 * floor_speed])
     loop._verify()
     assert loop.wire_fault is None and loop.length_pauses == 1
+
+
+def _hold_until_verdict(speeds_m_s, loop: ClosedLoop | None = None) -> tuple[ClosedLoop, int, int]:
+    """Runs a probe hold as ClosedLoop.step does (_verify every 10 ticks) on telemetry whose wires
+    reel in at speeds_m_s(t) (t in s from the hold's start); returns the loop, the hold's tick of
+    its verdict and the probe batches sent. On `loop`: a further hold, its telemetry after the last."""
+    if loop is None:
+        loop = _loop(_FakeRig())
+    rig: _FakeRig = loop.rig  # type: ignore[assignment]
+    t0 = rig.next_tick()
+    sent: list[int] = []
+    loop._submit_in_time = lambda start, sp: sent.append(start)  # type: ignore[method-assign,assignment]
+    loop._suspect = (t0 + 1, np.full(5, 30.0), 0.02, 0.012)
+    paid = np.asarray(rig.tel[-1].paid_out_m) if rig.tel else np.zeros(5)
+    for tick in range(2 * LENGTH_VERIFY_MAX_TICKS):
+        paid = paid - np.asarray(speeds_m_s(tick * 0.01)) * 0.01
+        rig.tel.append(_Tel(t0 + tick, (30.0,) * 5, tuple(paid)))
+        if tick % 10 == 1:
+            loop._verify()
+            if loop._suspect is None:
+                return loop, tick, len(sent)
+    raise AssertionError("no verdict")
+
+
+FLOOR_M_S = reel_floor_m(load_rig_config(RIG), LENGTH_WINDOW_TICKS) / (LENGTH_WINDOW_TICKS * 0.01)
+SURE_M_S = LENGTH_SURE_STEPS / LENGTH_REEL_STEPS * FLOOR_M_S     # 3 x the floor's speed
+
+
+def test_a_slow_drum_still_spinning_up_is_held_longer_and_no_fault_once_taut() -> None:
+    # Invariant: a drum spinning up at the end of the hold slower than LENGTH_SURE_STEPS x the
+    # floor's speed (a slack wire on a weak winch: Kt -15 %, friction +15 %) is not judged yet:
+    # the probe goes on a window at a time, and once its slack is in and it stops the move goes
+    # on. (Judged at the hold's end it was named broken: generated rig 1-1, seed 5.)
+    def speeds(t: float) -> list[float]:
+        v = 0.5 * SURE_M_S * min(1.0, t / 2.5) if t < 3.0 else 0.0
+        return [0.0, 0.0, 0.0, v, 0.0]
+    loop, tick, sent = _hold_until_verdict(speeds)
+    assert loop.wire_fault is None and loop.length_pauses == 1
+    assert LENGTH_VERIFY_TICKS < tick - 1 <= LENGTH_VERIFY_MAX_TICKS
+    assert sent == (tick - 1) // 10           # probe batches all through the longer hold
+    # ... and the next hold is a short one again: a fast drum is judged at its first end.
+    loop, tick, _ = _hold_until_verdict(lambda t: [0.0, 0.0, 0.0, 0.0, 1.2 * SURE_M_S * t / 2.5], loop)
+    assert loop.wire_fault is not None and "broken wire M5" in loop.wire_fault
+    assert tick - 1 == LENGTH_VERIFY_TICKS
+
+
+def test_a_slow_drum_spinning_up_to_the_longest_hold_is_the_broken_wire() -> None:
+    # Invariant: a slow drum that keeps speeding up through the longest hold pulls on nothing: it
+    # is named broken at LENGTH_VERIFY_MAX_TICKS (not before, not never).
+    loop, tick, _ = _hold_until_verdict(lambda t: [0.0, 0.0, 0.0, FLOOR_M_S * (1.0 + t / 5.0), 0.0])
+    assert loop.wire_fault is not None and "broken wire M4" in loop.wire_fault
+    assert tick - 1 == LENGTH_VERIFY_MAX_TICKS
+
+
+def test_a_fast_drum_is_judged_at_the_end_of_the_first_hold() -> None:
+    # Invariant: a drum spinning up faster than LENGTH_SURE_STEPS x the floor's speed is named
+    # broken when the first hold ends (the lengthening break's detection time depends on it).
+    loop, tick, _ = _hold_until_verdict(lambda t: [0.0, 0.0, 0.0, 0.0, 1.2 * SURE_M_S * t / 2.5])
+    assert loop.wire_fault is not None and "broken wire M5" in loop.wire_fault
+    assert tick - 1 == LENGTH_VERIFY_TICKS
 
 
 def test_the_hold_probes_only_the_wires_paid_out_last_or_reeling_in() -> None:
