@@ -20,10 +20,20 @@ F64 = NDArray[np.float64]
 
 _MIN_CROSSING_SIN = np.sin(np.radians(2.0))   # two wires closer than 2 deg: no usable crossing
 _MAX_CONDITION = 1e10                          # least-squares normal matrix condition limit
+_FIT_STEPS = 30                                # Gauss-Newton steps at most (3-5 for consistent angles)
+_FIT_DONE_STEP = 1e-9                          # a step this small (m, rad): converged, stop
+# Where the budget runs out, a last step below this is settled all the same (the forward-
+# difference Jacobian's noise keeps steps at 1e-9-1e-8 for angles 0.1-0.2 rad inconsistent).
+_FIT_SETTLED_STEP = 1e-6
 
 
 class DegenerateGeometryError(ValueError):
     """The measurements do not determine the pose (parallel wires, too few angles...)."""
+
+
+class UnsettledFitError(DegenerateGeometryError):
+    """The least-squares fit had not settled after its step budget: no fix (the angles fit no pose
+    well: a bad IMU, a wrong calibration), rather than the last iterate passed on as one."""
 
 
 def wire_plane_angles(rig: RigConfig, pose: ArrayLike) -> F64:
@@ -104,7 +114,8 @@ def least_squares_pose(rig: RigConfig, angles: ArrayLike, rotation_rad: float = 
     Gauss-Newton from `initial` (default: the two-wire intersection if available,
     else the wall centre). Weights from imu.wire_angle_sigma_rad and
     imu.frame_rotation_sigma_rad. Raises DegenerateGeometryError when fewer than
-    three independent measurements constrain (x, y, rotation).
+    three independent measurements constrain (x, y, rotation), UnsettledFitError (one) when
+    the fit has not settled within its step budget.
     """
     th = _check_angles(rig, angles)
     have = np.isfinite(th)
@@ -130,7 +141,7 @@ def least_squares_pose(rig: RigConfig, angles: ArrayLike, rotation_rad: float = 
         return r
 
     h = 1e-7
-    for _ in range(30):
+    for _ in range(_FIT_STEPS):
         both = residuals(np.vstack([x, x + np.eye(3) * h]))   # the point and 3 forward steps
         res = both[0]
         jac = (both[1:] - res).T / h
@@ -140,9 +151,13 @@ def least_squares_pose(rig: RigConfig, angles: ArrayLike, rotation_rad: float = 
                                           " (near-parallel wires at this position)")
         step = np.linalg.solve(normal, -jac.T @ res)
         x = x + step
-        if np.max(np.abs(step)) < 1e-9:
+        if np.max(np.abs(step)) < _FIT_DONE_STEP:
             res = residuals(x[None])[0]
             break
+    else:
+        if not np.max(np.abs(step)) < _FIT_SETTLED_STEP:
+            raise UnsettledFitError(f"the pose fit had not settled after {_FIT_STEPS} Gauss-Newton steps (last step"
+                                    f" {np.max(np.abs(step)):.2g} m or rad): the angles fit no pose")
     return PoseFix(x, np.linalg.inv(normal), float(np.sqrt(np.mean(res ** 2))))
 
 

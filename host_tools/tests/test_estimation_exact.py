@@ -394,7 +394,8 @@ def test_a_fit_is_refused_where_its_wires_are_parallel_at_the_pose(rig: RigConfi
 def test_a_fit_takes_at_most_30_gauss_newton_steps(rig: RigConfig, monkeypatch: pytest.MonkeyPatch) -> None:
     # Invariant: a fix's work is bounded (it runs in the control loop): angles that no pose explains (every
     # wire 0.2 rad off, no rotation) never converge, and the fit stops after exactly 30 steps (each step
-    # evaluates the model at the point and 3 offsets, 4 poses); consistent angles converge in a few.
+    # evaluates the model at the point and 3 offsets, 4 poses) and says so (its last step is 0.63: it
+    # returned that iterate as a fix before); consistent angles converge in a few.
     import host_tools.estimation as estimation
     steps = []
     model = estimation.wire_plane_angles
@@ -404,7 +405,8 @@ def test_a_fit_takes_at_most_30_gauss_newton_steps(rig: RigConfig, monkeypatch: 
         return model(r, poses)
     monkeypatch.setattr(estimation, "wire_plane_angles", counted)
     th = model(rig, POSE)
-    least_squares_pose(rig, th + 0.2)
+    with pytest.raises(estimation.UnsettledFitError):
+        least_squares_pose(rig, th + 0.2)
     assert sum(steps) == 30 and len(steps) == 30          # no convergence: no final evaluation
     steps.clear()
     assert least_squares_pose(rig, th).pose == pytest.approx(POSE, abs=1e-9)
@@ -476,3 +478,23 @@ def test_length_monitor_noise_is_the_median_of_exactly_the_last_noise_ticks(rig:
         seen.append(mon.noise_m)
     # tick 101: [0] (tick 100), 102: [0, 1], 103: [0, 1, 2], from 104 the three before: [k-3, k-2, k-1]
     assert seen == pytest.approx([0.0, 0.0005, 0.001, 0.002, 0.003, 0.004, 0.005, 0.006], abs=1e-12)
+
+
+@pytest.mark.parametrize("last_step, settled", [(1e-3, False), (2e-6, False), (5e-7, True)])
+def test_a_fit_that_has_not_settled_is_no_fix(rig: RigConfig, monkeypatch: pytest.MonkeyPatch,
+                                              last_step: float, settled: bool) -> None:
+    # Invariant: where the step budget runs out, the last iterate is passed on only if its step was
+    # below a micrometre (settled: the Jacobian's noise alone keeps it from 1e-9); otherwise the fit
+    # raises UnsettledFitError with one line (the loop keeps predicting), never a pose it did not find.
+    import host_tools.estimation as estimation
+    steps = iter([np.array([(-1) ** k * 0.01, 0.0, 0.0]) for k in range(29)] + [np.array([0.0, last_step, 0.0])])
+    monkeypatch.setattr(estimation.np.linalg, "solve", lambda a, b: next(steps))
+    th = wire_plane_angles(rig, POSE)
+    if settled:
+        assert least_squares_pose(rig, th, POSE[2], initial=POSE).pose[1] == pytest.approx(POSE[1] + last_step)
+    else:
+        with pytest.raises(estimation.UnsettledFitError) as e:
+            least_squares_pose(rig, th, POSE[2], initial=POSE)
+        assert str(e.value) == (f"the pose fit had not settled after 30 Gauss-Newton steps (last step {last_step:.2g}"
+                                " m or rad): the angles fit no pose")
+        assert isinstance(e.value, estimation.DegenerateGeometryError)
