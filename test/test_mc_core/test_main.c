@@ -797,6 +797,33 @@ static void test_slack_count_not_restarted_by_coasting_drum(void)
     TEST_ASSERT_TRUE(trip > 210 && trip - 210 < 300);
 }
 
+/* Invariant: a drum that draws more than slack_current_a but less than its target's current
+ * while its loop reels (a free drum accelerating under the loop: 4.4-4.8 A against 4.3 A and a
+ * 5.25 A target for ~1 s on the mock-up, seed 5) is no evidence: the count stands through it and
+ * goes on after. A free drum (2 A of friction) at 800 N counts from tick ~1, drags 9 A (between
+ * 6.75 and 12.4 A) for ticks 100-149, then 2 A again: it latches 300 counted ticks on, at tick
+ * ~350, not 300 ticks after the drag. Guards: a reset on any current above slack_current_a. */
+static void test_slack_count_stands_while_a_drum_drags_below_its_target(void)
+{
+    int k, trip = -1;
+    drum_start(3, 1.0f, 1.0f, 2.0f, true, 52000.0f);
+    mc.cfg.slack_ticks = 300u;
+    fill(800.0f);
+    for (k = 0; k < 600 && trip < 0; k++) {
+        if (k % 100 == 0) TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(mc_core_next_tick(&mc), 100));
+        plant.load_a[3] = k >= 100 && k < 150 ? 9.0f : 2.0f;
+        tick();
+        mc_core_feed_watchdog(&mc);
+        if (k == 140) { /* the premise: reeling at its ceiling, the current between the two */
+            TEST_ASSERT_TRUE(plant.i_a[3] > 6.75f && plant.i_a[3] < 2.0f + 800.0f / 77.0f);
+            TEST_ASSERT_EQUAL_UINT8(126, out.duty[3]);
+        }
+        if (telem().fault_flags != 0u) trip = k;
+    }
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(3), telem().fault_flags);
+    TEST_ASSERT_TRUE(trip > 300 && trip < 150 + 300);
+}
+
 /* ------------------------------------------------------------ watchdog */
 
 /* Guards: underrun not holding the last point, holding forever, or not
@@ -3592,6 +3619,7 @@ int main(void)
     RUN_TEST(test_fault_count_saturates_at_the_largest_limit);
     RUN_TEST(test_slack_count_stands_still_off_tension);
     RUN_TEST(test_slack_count_not_restarted_by_coasting_drum);
+    RUN_TEST(test_slack_count_stands_while_a_drum_drags_below_its_target);
     RUN_TEST(test_submit_validates_the_first_point_and_motor);
     RUN_TEST(test_coast_limit_lasts_coast_ticks);
     RUN_TEST(test_telemetry_retries_preempted_reads);
