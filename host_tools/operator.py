@@ -194,6 +194,9 @@ def _driving(conn: Connection, name: str, start_pose: list[float] | None, calibr
     Ctrl-C anywhere ends in an acknowledged safe-hold; the session is closed either way.
     Raises _Ended with the exit code when the command cannot go on."""
     known, cal = _imu_start(conn, start_pose, calibration)
+    # Ctrl-C must safe-hold whatever started us: a process inherits an ignored SIGINT (a background
+    # job of a non-interactive shell, as a CI launcher may be), and Python then leaves it ignored.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         session = open_session(conn, configure=True)
     except KeyboardInterrupt:

@@ -144,11 +144,14 @@ def test_move_arrives_at_the_goal(served_rig: tuple[list[str], PacedRig], tmp_pa
 
 def test_ctrl_c_safe_holds_and_exits_130(served_rig: tuple[list[str], PacedRig]) -> None:
     # Invariant: SIGINT during a move sends safe-hold, waits for its acknowledgement and exits
-    # 130; the controller is then in SAFE_HOLD with the commanded-hold flag and no drive.
+    # 130; the controller is then in SAFE_HOLD with the commanded-hold flag and no drive; and so
+    # even where `move` was started with SIGINT ignored (inherited: a background job of a
+    # non-interactive shell, as a clean-clone CI run was: the move then ran on to its goal).
     # Catches an interrupt that leaves the controller streaming or exits before the ack.
     link, vr = served_rig
     start = surveyed_start(FULL)
-    p = host_tools("move", *link, "--to", f"{start[0] - 0.3:.4f}", f"{start[1] - 0.2:.4f}", *start_pose_args())
+    p = host_tools("move", *link, "--to", f"{start[0] - 0.3:.4f}", f"{start[1] - 0.2:.4f}", *start_pose_args(),
+                   preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     assert p.stdout is not None
     deadline = time.monotonic() + TIMEOUT_S
     while time.monotonic() < deadline:                   # wait for the move to be under way
