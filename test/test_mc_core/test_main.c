@@ -1541,6 +1541,37 @@ static float amps_at_raw(int m, uint16_t raw)
     return current_sensor_amps(&mc.motor[m].sensor, (float)adc_lut_apply(&mc.lut, raw) * ADC_LUT_UNIT_V);
 }
 
+/* Invariant: a reading of exactly the target's current is a taut wire: it restarts the count.
+ * A broken wire under the set-point whose target current is exactly what raw 3040 (~20 A) reads
+ * counts 29 ticks, reads exactly that for one tick, then nothing again: it latches 40 counted
+ * ticks later, not 11. Guards: > for >= (equal is taut too). */
+static void test_slack_count_restarted_by_exactly_the_target_current(void)
+{
+    const uint16_t r = 3040u;
+    mc_config_t c = mc_config_default();
+    float meas, f;
+    int k;
+    start(NULL);
+    meas = amps_at_raw(4, r);
+    f = (meas - c.stall_current_a) * c.k_tau_n_per_a;
+    for (k = 0; k < 64 && motor_model_target(&mc.model, f).current_a != meas; k++)
+        f = nextafterf(f, motor_model_target(&mc.model, f).current_a < meas ? INFINITY : -INFINITY);
+    TEST_ASSERT_TRUE(motor_model_target(&mc.model, f).current_a == meas); /* the premise, exactly */
+    c.slack_ticks = 40u;
+    start(&c);
+    fill(f);
+    plant.broken[4] = true;
+    TEST_ASSERT_EQUAL_INT(MC_SUBMIT_OK, submit(0, 100));
+    ticks(30);
+    plant.forced_raw[4] = (int)r;
+    tick();
+    plant.forced_raw[4] = -1;
+    ticks(39);
+    TEST_ASSERT_EQUAL_UINT32(0, telem().fault_flags);
+    tick();
+    TEST_ASSERT_EQUAL_HEX32(MC_FAULT_SLACK_WIRE(4), telem().fault_flags);
+}
+
 /* Invariant: every float field of the configuration is checked for NaN and both infinities
  * first, whatever later check it would also fail (MC_CONFIG_ERR_NON_FINITE names it).
  * Guards: a field dropped from the finite check (then NaN passes the range checks that NaN
@@ -3620,6 +3651,7 @@ int main(void)
     RUN_TEST(test_slack_count_stands_still_off_tension);
     RUN_TEST(test_slack_count_not_restarted_by_coasting_drum);
     RUN_TEST(test_slack_count_stands_while_a_drum_drags_below_its_target);
+    RUN_TEST(test_slack_count_restarted_by_exactly_the_target_current);
     RUN_TEST(test_submit_validates_the_first_point_and_motor);
     RUN_TEST(test_coast_limit_lasts_coast_ticks);
     RUN_TEST(test_telemetry_retries_preempted_reads);
