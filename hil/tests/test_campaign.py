@@ -263,4 +263,6 @@ def test_a_shared_drive_reports_as_a_run_of_its_own(tmp_path):
     assert g_rg["report"]["cases"] and g_ft["report"]["cases"]
     assert g_ft.pop("drive_shared_with") == [rg.run_id]
     assert campaign.reproducible(g_ft) == campaign.reproducible(a_ft)
-    assert json.loads((tmp_path / "g" / "runs" / ft.run_id / "row.json").read_text())["wall_s"] == g_ft["wall_s"]
+    stored = json.loads((tmp_path / "g" / "runs" / ft.run_id / "row.json").read_text())
+    stored.pop("drive_shared_with")
+    assert stored == json.loads(json.dumps(g_ft))        # the row on disk is the row returned, whole
